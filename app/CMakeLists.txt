@@ -1,0 +1,8 @@
+# dc3dcd: the headless command line. Thin: option parsing, wiring, exit codes.
+file(GLOB DC3DCD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(dc3dcd ${DC3DCD_CLI_SOURCES})
+target_link_libraries(dc3dcd PRIVATE dc3dcd_core CLI11::CLI11 nlohmann_json::nlohmann_json)
+if(DC3DCD_BUILD_UI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/studio/CMakeLists.txt)
+  add_subdirectory(studio)
+endif()
+install(TARGETS dc3dcd RUNTIME DESTINATION bin)

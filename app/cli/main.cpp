@@ -1,0 +1,2 @@
+#include <cstdio>
+int main() { std::puts("dc3dcd " DC3DCD_VERSION); return 0; }

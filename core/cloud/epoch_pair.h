@@ -1,0 +1,32 @@
+// Two epochs of one area on ONE shared double-precision origin, so that their float offsets are
+// directly comparable (cross-epoch neighbour searches, differences, cylinders).
+#pragma once
+
+#include <string>
+
+#include "cloud/point_cloud.h"
+
+namespace dc3dcd {
+
+class EpochPair {
+ public:
+  // Rebases both clouds on a shared origin (the centre of the union of their boxes, rounded to
+  // the metre) and checks that they overlap in plan; throws Error naming both files and both
+  // bounding boxes when they don't (a usual sign of different CRSs), or when one is empty.
+  EpochPair(PointCloud epoch1, PointCloud epoch2, std::string name1 = "epoch 1",
+            std::string name2 = "epoch 2");
+
+  PointCloud& epoch1() { return e1_; }
+  PointCloud& epoch2() { return e2_; }
+  const PointCloud& epoch1() const { return e1_; }
+  const PointCloud& epoch2() const { return e2_; }
+  const std::string& name1() const { return n1_; }
+  const std::string& name2() const { return n2_; }
+  const Eigen::Vector3d& origin() const { return e1_.origin(); }
+
+ private:
+  PointCloud e1_, e2_;
+  std::string n1_, n2_;
+};
+
+}  // namespace dc3dcd

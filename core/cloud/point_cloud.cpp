@@ -1,0 +1,113 @@
+#include "cloud/point_cloud.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace dc3dcd {
+
+std::string Box3d::toString() const {
+  if (empty()) return "[empty]";
+  std::ostringstream s;
+  s.precision(3);
+  s << std::fixed << "[" << min.x() << ", " << max.x() << "] x [" << min.y() << ", " << max.y()
+    << "] x [" << min.z() << ", " << max.z() << "]";
+  return s.str();
+}
+
+void PointCloud::resize(std::size_t count) {
+  positions_.resize(3 * count);
+  for (auto& a : attributes_) a.resize(count);
+}
+
+void PointCloud::reserve(std::size_t count) { positions_.reserve(3 * count); }
+
+void PointCloud::rebase(const Eigen::Vector3d& newOrigin) {
+  const Eigen::Vector3d shift = origin_ - newOrigin;
+  for (std::size_t i = 0; i < size(); ++i)
+    for (int d = 0; d < 3; ++d)
+      positions_[3 * i + d] = float(double(positions_[3 * i + d]) + shift[d]);
+  origin_ = newOrigin;
+}
+
+void PointCloud::setPosition(std::size_t i, const Eigen::Vector3d& absolute) {
+  for (int d = 0; d < 3; ++d) positions_[3 * i + d] = float(absolute[d] - origin_[d]);
+}
+
+void PointCloud::appendPoint(const Eigen::Vector3d& absolute) {
+  const std::size_t n = size();
+  positions_.resize(3 * (n + 1));
+  setPosition(n, absolute);
+  for (auto& a : attributes_) a.resize(n + 1);
+}
+
+Box3d PointCloud::bounds() const {
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+  Eigen::Vector3f hi = -lo;
+  for (std::size_t i = 0; i < size(); ++i) {
+    lo = lo.cwiseMin(offsetAt(i));
+    hi = hi.cwiseMax(offsetAt(i));
+  }
+  Box3d box;
+  if (!empty()) {
+    box.min = origin_ + lo.cast<double>();
+    box.max = origin_ + hi.cast<double>();
+  }
+  return box;
+}
+
+AttributeChannel* PointCloud::find(const std::string& name) {
+  for (auto& a : attributes_)
+    if (a.name() == name) return &a;
+  return nullptr;
+}
+
+const AttributeChannel* PointCloud::find(const std::string& name) const {
+  return const_cast<PointCloud*>(this)->find(name);
+}
+
+AttributeChannel& PointCloud::attribute(const std::string& name) {
+  if (auto* a = find(name)) return *a;
+  throw Error("the cloud has no attribute '" + name + "'");
+}
+
+const AttributeChannel& PointCloud::attribute(const std::string& name) const {
+  return const_cast<PointCloud*>(this)->attribute(name);
+}
+
+AttributeChannel& PointCloud::addAttribute(const AttributeInfo& info) {
+  if (auto* a = find(info.name)) {
+    if (a->type() == info.type) return *a;
+    *a = AttributeChannel(info, size());
+    return *a;
+  }
+  attributes_.emplace_back(info, size());
+  return attributes_.back();
+}
+
+void PointCloud::removeAttribute(const std::string& name) {
+  for (auto it = attributes_.begin(); it != attributes_.end(); ++it)
+    if (it->name() == name) {
+      attributes_.erase(it);
+      return;
+    }
+}
+
+PointCloud PointCloud::subset(const std::vector<std::uint32_t>& indices) const {
+  PointCloud out;
+  out.origin_ = origin_;
+  out.header_ = header_;
+  out.positions_.resize(3 * indices.size());
+  for (std::size_t k = 0; k < indices.size(); ++k)
+    for (int d = 0; d < 3; ++d) out.positions_[3 * k + d] = positions_[3 * std::size_t(indices[k]) + d];
+  for (const auto& a : attributes_) out.attributes_.push_back(a.gather(indices));
+  return out;
+}
+
+void PointCloud::checkFinite(const std::string& sourceName) const {
+  for (std::size_t i = 0; i < positions_.size(); ++i)
+    if (!std::isfinite(positions_[i]))
+      throwFileError(sourceName, "point " + std::to_string(i / 3) + " has a non-finite " +
+                                     "xyz"[i % 3] + " coordinate");
+}
+
+}  // namespace dc3dcd

@@ -1,0 +1,105 @@
+// The point cloud of one epoch. Positions are float32 offsets from one double-precision origin
+// (LAS coordinates are 1e6..1e7 m: float32 alone would lose centimetres). Positions are stored
+// interleaved (x0 y0 z0 x1 ...) because every spatial consumer — k-d tree, grid subsampling,
+// KPConv tensors — wants a point's three coordinates together; attributes are a structure of
+// arrays, one typed channel per named attribute.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cloud/attribute.h"
+#include "cloud/source_header.h"
+
+namespace dc3dcd {
+
+struct Box3d {
+  Eigen::Vector3d min{Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity())};
+  Eigen::Vector3d max{Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity())};
+  bool empty() const { return !(min.x() <= max.x()); }
+  void extend(const Eigen::Vector3d& p) {
+    min = min.cwiseMin(p);
+    max = max.cwiseMax(p);
+  }
+  void extend(const Box3d& b) {
+    if (!b.empty()) { extend(b.min); extend(b.max); }
+  }
+  // Planar (x, y) overlap: epochs of one area overlap in plan even if their heights differ.
+  bool overlapsXY(const Box3d& o) const {
+    return !empty() && !o.empty() && min.x() <= o.max.x() && o.min.x() <= max.x() &&
+           min.y() <= o.max.y() && o.min.y() <= max.y();
+  }
+  std::string toString() const;  // "[xmin, xmax] x [ymin, ymax] x [zmin, zmax]"
+};
+
+class PointCloud {
+ public:
+  PointCloud() = default;
+
+  std::size_t size() const { return positions_.size() / 3; }
+  bool empty() const { return positions_.empty(); }
+  // Resizes positions and every attribute channel.
+  void resize(std::size_t count);
+  void reserve(std::size_t count);
+
+  const Eigen::Vector3d& origin() const { return origin_; }
+  // Sets the origin without moving points in space (offsets are recomputed in double).
+  void rebase(const Eigen::Vector3d& newOrigin);
+  // Sets the origin as a plain value (for a cloud being filled: offsets are relative to it).
+  void setOrigin(const Eigen::Vector3d& origin) { origin_ = origin; }
+
+  float* positions() { return positions_.data(); }
+  const float* positions() const { return positions_.data(); }
+  std::vector<float>& positionVector() { return positions_; }
+  const std::vector<float>& positionVector() const { return positions_; }
+  Eigen::Map<const Eigen::Vector3f> offsetAt(std::size_t i) const {
+    return Eigen::Map<const Eigen::Vector3f>(positions_.data() + 3 * i);
+  }
+  // Absolute position in double precision.
+  Eigen::Vector3d position(std::size_t i) const {
+    return origin_ + offsetAt(i).cast<double>();
+  }
+  void setPosition(std::size_t i, const Eigen::Vector3d& absolute);
+  // Appends one point at an absolute position; attribute channels are extended with zeros.
+  void appendPoint(const Eigen::Vector3d& absolute);
+
+  // Absolute bounding box of the points (empty for an empty cloud).
+  Box3d bounds() const;
+
+  // Attribute channels.
+  bool has(const std::string& name) const { return find(name) != nullptr; }
+  AttributeChannel* find(const std::string& name);
+  const AttributeChannel* find(const std::string& name) const;
+  // Throws Error when absent.
+  AttributeChannel& attribute(const std::string& name);
+  const AttributeChannel& attribute(const std::string& name) const;
+  // Adds a zero-filled channel; if one of that name exists with the same type it is returned,
+  // with another type it is replaced.
+  AttributeChannel& addAttribute(const AttributeInfo& info);
+  template <class T>
+  T* add(const std::string& name, const std::string& description = {}) {
+    return addAttribute({name, scalarTypeOf<T>(), description}).template data<T>();
+  }
+  void removeAttribute(const std::string& name);
+  std::vector<AttributeChannel>& attributes() { return attributes_; }
+  const std::vector<AttributeChannel>& attributes() const { return attributes_; }
+
+  SourceHeader& header() { return header_; }
+  const SourceHeader& header() const { return header_; }
+
+  // The points at `indices` (positions, attributes, origin and header kept).
+  PointCloud subset(const std::vector<std::uint32_t>& indices) const;
+
+  // Throws Error naming `sourceName` if any coordinate is NaN or infinite.
+  void checkFinite(const std::string& sourceName) const;
+
+ private:
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  std::vector<float> positions_;
+  std::vector<AttributeChannel> attributes_;
+  SourceHeader header_;
+};
+
+}  // namespace dc3dcd

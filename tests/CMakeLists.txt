@@ -1,0 +1,35 @@
+# Tests: plain executables on tests/support/testing.h (they build without Qt), QtTest for the UI.
+# Labels: unit, e2e, ui, bench. The default test command runs all but bench.
+add_library(dc3dcd_testing STATIC support/testing_main.cpp)
+target_include_directories(dc3dcd_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_compile_definitions(dc3dcd_testing PRIVATE DC3DCD_SHARED_DIR="${DC3DCD_SHARED_DIR}")
+
+# dc3dcd_add_test(NAME <name> SOURCES <files> [LABELS unit|e2e|ui|bench] [LIBS ...] [TIMEOUT s])
+function(dc3dcd_add_test)
+  cmake_parse_arguments(T "" "NAME;TIMEOUT" "SOURCES;LABELS;LIBS" ${ARGN})
+  if(NOT T_LABELS)
+    set(T_LABELS unit)
+  endif()
+  if("bench" IN_LIST T_LABELS AND NOT DC3DCD_BUILD_BENCH)
+    return()
+  endif()
+  if(NOT "bench" IN_LIST T_LABELS AND NOT DC3DCD_BUILD_TESTS)
+    return()
+  endif()
+  add_executable(${T_NAME} ${T_SOURCES})
+  target_link_libraries(${T_NAME} PRIVATE dc3dcd_core dc3dcd_testing ${T_LIBS})
+  target_compile_definitions(${T_NAME} PRIVATE DC3DCD_SHARED_DIR="${DC3DCD_SHARED_DIR}"
+    DC3DCD_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_test(NAME ${T_NAME} COMMAND ${T_NAME})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 600)
+  endif()
+  set_tests_properties(${T_NAME} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+    ENVIRONMENT "DC3DCD_SHARED_DIR=${DC3DCD_SHARED_DIR};OMP_NUM_THREADS=2")
+endfunction()
+
+foreach(area common cloud io sim geometry features cluster eval baselines nn train predict cli ui bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
+    add_subdirectory(${area})
+  endif()
+endforeach()
