@@ -1,30 +1,41 @@
-# dc3dcd_core: the engine. Never includes Qt or VTK. Each concept folder lists its sources in its
-# own sources.cmake (appending to DC3DCD_CORE_SOURCES), so areas grow without touching this file.
-set(DC3DCD_CORE_SOURCES)
-set(DC3DCD_TORCH_SOURCES)
-foreach(area common cloud io sim geometry features cluster eval baselines nn train predict project)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/${area}/sources.cmake OPTIONAL)
-endforeach()
-
-add_library(dc3dcd_core STATIC ${DC3DCD_CORE_SOURCES})
-target_include_directories(dc3dcd_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(dc3dcd_core PUBLIC DC3DCD_VERSION="${PROJECT_VERSION}"
-  PRIVATE DC3DCD_RESOURCES_DIR="${PROJECT_SOURCE_DIR}/resources")
-target_compile_options(dc3dcd_core PRIVATE -Wall -Wextra -Wno-unused-parameter)
-target_link_libraries(dc3dcd_core
-  PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX nanoflann::nanoflann nlohmann_json::nlohmann_json)
-# Torch headers are expensive: the few files that include them (nn/, cluster/, train/, predict/
-# list themselves in DC3DCD_TORCH_SOURCES) build in their own object library with a precompiled
-# <torch/torch.h>; everything else in core never sees it.
-if(DC3DCD_TORCH_SOURCES)
-  add_library(dc3dcd_core_torch OBJECT ${DC3DCD_TORCH_SOURCES})
-  target_include_directories(dc3dcd_core_torch PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_options(dc3dcd_core_torch PRIVATE -Wall -Wno-unused-parameter)
-  target_link_libraries(dc3dcd_core_torch PUBLIC Eigen3::Eigen ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX
-    nanoflann::nanoflann nlohmann_json::nlohmann_json)
-  target_compile_definitions(dc3dcd_core_torch PRIVATE DC3DCD_VERSION="${PROJECT_VERSION}"
+# The engine: one static library per concept folder (dc3dcd_<area>), each built from the *.cpp of
+# its folder and linked to the areas it may use; dc3dcd_core is all of them. Never includes Qt or
+# VTK. Torch headers are expensive to compile: only the areas marked TORCH see them, through a
+# precompiled <torch/torch.h>.
+function(dc3dcd_area name)
+  cmake_parse_arguments(A "TORCH" "" "DEPS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
+  if(NOT srcs)
+    add_library(dc3dcd_${name} INTERFACE)
+    target_include_directories(dc3dcd_${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(dc3dcd_${name} INTERFACE ${A_DEPS})
+    return()
+  endif()
+  add_library(dc3dcd_${name} STATIC ${srcs})
+  target_include_directories(dc3dcd_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(dc3dcd_${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  target_compile_definitions(dc3dcd_${name} PRIVATE DC3DCD_VERSION="${PROJECT_VERSION}"
     DC3DCD_RESOURCES_DIR="${PROJECT_SOURCE_DIR}/resources")
-  target_precompile_headers(dc3dcd_core_torch PRIVATE <torch/torch.h>)
-  target_sources(dc3dcd_core PRIVATE $<TARGET_OBJECTS:dc3dcd_core_torch>)
-endif()
+  target_link_libraries(dc3dcd_${name} PUBLIC ${A_DEPS})
+  if(A_TORCH)
+    target_link_libraries(dc3dcd_${name} PUBLIC ${TORCH_LIBRARIES})
+    target_precompile_headers(dc3dcd_${name} PRIVATE <torch/torch.h>)
+  endif()
+endfunction()
+
+dc3dcd_area(common DEPS Eigen3::Eigen Threads::Threads)
+dc3dcd_area(cloud DEPS dc3dcd_common)
+dc3dcd_area(io DEPS dc3dcd_cloud nlohmann_json::nlohmann_json)
+dc3dcd_area(sim DEPS dc3dcd_cloud)
+dc3dcd_area(geometry DEPS dc3dcd_cloud nanoflann::nanoflann OpenMP::OpenMP_CXX)
+dc3dcd_area(features DEPS dc3dcd_geometry)
+dc3dcd_area(eval DEPS dc3dcd_common nlohmann_json::nlohmann_json)
+dc3dcd_area(cluster TORCH DEPS dc3dcd_common OpenMP::OpenMP_CXX)
+dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_cluster)
+dc3dcd_area(data DEPS dc3dcd_geometry)
+dc3dcd_area(nn TORCH DEPS dc3dcd_data nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+
+add_library(dc3dcd_core INTERFACE)
+target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_cloud dc3dcd_io dc3dcd_sim
+  dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_nn)
+target_compile_definitions(dc3dcd_core INTERFACE DC3DCD_VERSION="${PROJECT_VERSION}")

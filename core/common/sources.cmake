@@ -1,6 +1,0 @@
-list(APPEND DC3DCD_CORE_SOURCES
-  ${CMAKE_CURRENT_LIST_DIR}/error.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/progress.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/atomic_file.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/rng.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/log.cpp)
