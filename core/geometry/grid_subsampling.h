@@ -1,0 +1,35 @@
+// Grid (voxel) subsampling as the reference does it (reference-method.md §1.3, §2.4): voxel key =
+// round(p / d) per axis on ABSOLUTE coordinates (voxels centred on multiples of d, so both epochs
+// share one grid), position = barycentre of the voxel's points, real-valued attributes = mean,
+// categorical attributes (classes, labels, ids, return numbers, flags) = majority, ties to the
+// smallest value. The map from every input point to its voxel lets predictions come back to every
+// original point.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "cloud/point_cloud.h"
+
+namespace dc3dcd {
+
+struct GridSubsampling {
+  PointCloud cloud;                    // one point per occupied voxel, same origin as the input
+  std::vector<std::uint32_t> voxelOf;  // input point i -> index of its voxel in `cloud`
+};
+
+// Voxels are ordered by their (x, y, z) key, so the result does not depend on input order.
+GridSubsampling gridSubsample(const PointCloud& cloud, double voxelSize);
+
+// Positions only, on interleaved float xyz in the frame whose origin is `origin` (for the network
+// pyramid, where points are already cylinder-normalised: pass origin = 0 and the grid is aligned
+// on that frame). Returns barycentres; fills voxelOf if given.
+std::vector<float> gridSubsamplePositions(const float* xyz, std::size_t count, double voxelSize,
+                                          const Eigen::Vector3d& origin = Eigen::Vector3d::Zero(),
+                                          std::vector<std::uint32_t>* voxelOf = nullptr);
+
+// True for channels averaged in a voxel (intensity, colours, scan angle, GPS time, floating
+// extra dimensions); false for channels whose majority is kept (classes, labels, ids, flags).
+bool isRealValuedAttribute(const AttributeInfo& info);
+
+}  // namespace dc3dcd
