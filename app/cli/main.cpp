@@ -1,2 +1,35 @@
-#include <cstdio>
-int main() { std::puts("dc3dcd " DC3DCD_VERSION); return 0; }
+// dc3dcd: the headless command line. Every step the studio does is a subcommand here, on the same
+// engine code path; nothing needs a display.
+#include <omp.h>
+
+#include "cli_support.h"
+#include "common/log.h"
+
+using namespace dc3dcd;
+
+int main(int argc, char** argv) {
+  CLI::App app{"dc3dcd — unsupervised multiclass change detection between two LiDAR epochs (DC3DCD)",
+               "dc3dcd"};
+  app.set_version_flag("--version", std::string("dc3dcd ") + DC3DCD_VERSION);
+  app.require_subcommand(1);
+  app.fallthrough();
+  auto& g = cli::globals();
+  app.add_flag("-q,--quiet", g.quiet, "No progress bars or informational messages");
+  app.add_flag("-v,--verbose", g.verbose, "Debug messages");
+  app.add_option("--threads", g.threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  for (cli::Registrar r : {cli::registerInfo, cli::registerConvert, cli::registerSimulate}) r(app);
+
+  app.parse_complete_callback([&] {
+    if (g.quiet) setLogLevel(LogLevel::Warning);
+    if (g.verbose) setLogLevel(LogLevel::Debug);
+    if (g.threads > 0) omp_set_num_threads(g.threads);
+  });
+  cli::installInterruptHandler();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints help / the usage error
+    return code == 0 ? 0 : 2;
+  }
+  return cli::exitCode();
+}

@@ -1,0 +1,81 @@
+#include "cli_support.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+
+#include "common/error.h"
+
+namespace dc3dcd::cli {
+
+namespace {
+std::atomic<bool> g_interrupted{false};
+void onInterrupt(int) { g_interrupted = true; }
+long long nowMs() {
+  using namespace std::chrono;
+  return duration_cast<milliseconds>(steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+GlobalOptions& globals() {
+  static GlobalOptions g;
+  return g;
+}
+
+int& exitCode() {
+  static int code = 0;
+  return code;
+}
+
+void installInterruptHandler() { std::signal(SIGINT, onInterrupt); }
+
+ProgressBar::ProgressBar(std::string task)
+    : task_(std::move(task)), draw_(!globals().quiet && ::isatty(STDERR_FILENO)) {}
+
+ProgressBar::~ProgressBar() {
+  if (draw_ && lastDrawn_ >= 0) std::fprintf(stderr, "\r\033[K");
+}
+
+void ProgressBar::report(double fraction, const std::string& message) {
+  if (!draw_) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  const long long t = nowMs();
+  if (fraction < 1.0 && t - lastTimeMs_ < 100) return;  // ~10 redraws per second at most
+  lastTimeMs_ = t;
+  lastDrawn_ = fraction;
+  const int width = 30, filled = int(fraction * width + 0.5);
+  std::string bar(std::size_t(filled), '#');
+  bar.resize(std::size_t(width), '.');
+  std::fprintf(stderr, "\r\033[K%s [%s] %3d%%  %s", task_.c_str(), bar.c_str(), int(fraction * 100 + 0.5),
+               message.substr(0, 60).c_str());
+  std::fflush(stderr);
+}
+
+bool ProgressBar::cancelRequested() const { return g_interrupted.load(); }
+
+int runGuarded(const std::function<void()>& body) {
+  try {
+    body();
+    return 0;
+  } catch (const Cancelled&) {
+    std::fprintf(stderr, "\ndc3dcd: cancelled\n");
+    return 130;
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "dc3dcd: %s\n", e.what());
+    return 2;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "dc3dcd: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "dc3dcd: out of memory\n");
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "dc3dcd: internal error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace dc3dcd::cli

@@ -1,0 +1,54 @@
+// What every subcommand of the `dc3dcd` command line shares: the progress bar on stderr (only when
+// stderr is a terminal, silenced by --quiet), Ctrl+C → cancellation (exit 130, outputs never
+// half-written), and the mapping of errors to exit codes (0 ok, 1 bad input or failed computation,
+// 2 usage, 130 cancelled).
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <mutex>
+#include <string>
+
+#include "common/progress.h"
+
+namespace dc3dcd::cli {
+
+struct GlobalOptions {
+  bool quiet = false;
+  bool verbose = false;
+  int threads = 0;  // 0: all cores
+};
+GlobalOptions& globals();
+
+// Draws "[#####.....]  45%  message" on stderr, throttled; cancel when Ctrl+C was pressed.
+class ProgressBar final : public Progress {
+ public:
+  explicit ProgressBar(std::string task);
+  ~ProgressBar() override;
+  void report(double fraction, const std::string& message) override;
+  bool cancelRequested() const override;
+
+ private:
+  std::string task_;
+  bool draw_;
+  std::mutex mutex_;
+  double lastDrawn_ = -1;
+  long long lastTimeMs_ = 0;
+};
+
+// Installs the SIGINT handler that turns Ctrl+C into cancellation.
+void installInterruptHandler();
+
+// Runs a subcommand body and maps exceptions to exit codes with one line on stderr.
+int runGuarded(const std::function<void()>& body);
+
+// Registration of the subcommands (one file each); each sets the subcommand's callback.
+using Registrar = void (*)(CLI::App& app);
+void registerInfo(CLI::App& app);
+void registerConvert(CLI::App& app);
+void registerSimulate(CLI::App& app);
+
+// The exit code a subcommand callback leaves for main().
+int& exitCode();
+
+}  // namespace dc3dcd::cli
