@@ -111,4 +111,28 @@ std::vector<float> gridSubsamplePositions(const float* xyz, std::size_t count, d
   return barycentres(xyz, runs);
 }
 
+std::vector<std::int32_t> voxelMajority(const std::vector<std::uint32_t>& voxelOf, std::size_t voxels,
+                                        const std::int32_t* labels) {
+  // Sort (voxel, label) pairs once; the first longest label run of each voxel wins.
+  std::vector<std::pair<std::uint32_t, std::int32_t>> pairs(voxelOf.size());
+  for (std::size_t i = 0; i < voxelOf.size(); ++i) {
+    if (voxelOf[i] >= voxels) throw Error("voxelMajority: voxel index out of range");
+    pairs[i] = {voxelOf[i], labels[i]};
+  }
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<std::int32_t> out(voxels, -1);
+  std::vector<std::size_t> bestCount(voxels, 0);
+  for (std::size_t a = 0; a < pairs.size();) {
+    std::size_t b = a;
+    while (b < pairs.size() && pairs[b] == pairs[a]) ++b;
+    const std::uint32_t v = pairs[a].first;
+    if (b - a > bestCount[v]) {
+      bestCount[v] = b - a;
+      out[v] = pairs[a].second;
+    }
+    a = b;
+  }
+  return out;
+}
+
 }  // namespace dc3dcd

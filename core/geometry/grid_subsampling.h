@@ -28,6 +28,11 @@ std::vector<float> gridSubsamplePositions(const float* xyz, std::size_t count, d
                                           const Eigen::Vector3d& origin = Eigen::Vector3d::Zero(),
                                           std::vector<std::uint32_t>* voxelOf = nullptr);
 
+// Majority label per voxel (ties to the smallest label), for labels carried outside a PointCloud
+// (pseudo-labels): voxelOf[i] < voxels is the voxel of point i (as GridSubsampling::voxelOf).
+std::vector<std::int32_t> voxelMajority(const std::vector<std::uint32_t>& voxelOf, std::size_t voxels,
+                                        const std::int32_t* labels);
+
 // True for channels averaged in a voxel (intensity, colours, scan angle, GPS time, floating
 // extra dimensions); false for channels whose majority is kept (classes, labels, ids, flags).
 bool isRealValuedAttribute(const AttributeInfo& info);

@@ -1,6 +1,7 @@
 #include "geometry/kd_tree.h"
 
 #include <algorithm>
+#include <cmath>
 #include <nanoflann.hpp>
 #include <numeric>
 
@@ -74,43 +75,104 @@ std::uint32_t KdTree::nearest(const float* query, float* sqDistance) const {
   return i;
 }
 
+namespace {
+// nanoflann's leaves only test `dist < worstDist()`, and its RadiusResultSet keeps `dist < r²`:
+// both exclusive. Our radius queries are inclusive (a point exactly at r belongs to the ball or
+// cylinder, as in the reference's `<= r`), so the result sets below report the next float above
+// r² as their worst distance and keep `dist <= r²` themselves.
+float inclusiveBound(float r2) { return std::nextafter(r2, std::numeric_limits<float>::infinity()); }
+
+// Every point within r (unsorted), collected into caller-owned vectors.
+struct CollectResult {
+  float r2, bound;
+  std::vector<std::uint32_t>& indices;
+  std::vector<float>* sqDistances;
+  std::size_t size() const { return indices.size(); }
+  bool full() const { return true; }
+  bool addPoint(float d, std::uint32_t i) {
+    if (d <= r2) {
+      indices.push_back(i);
+      if (sqDistances) sqDistances->push_back(d);
+    }
+    return true;
+  }
+  float worstDist() const { return bound; }
+};
+
+// Counts without storing.
+struct CountResult {
+  float r2, bound;
+  std::size_t n = 0;
+  std::size_t size() const { return n; }
+  bool full() const { return true; }
+  bool addPoint(float d, std::uint32_t) {
+    n += d <= r2;
+    return true;
+  }
+  float worstDist() const { return bound; }
+};
+
+// The k nearest within r, sorted: a kNN result set whose initial worst distance is r² instead
+// of +inf, so sparse regions and small radii prune the search from the start (kNN-then-cut
+// visits the k nearest however far they are).
+struct BoundedKnnResult {
+  std::uint32_t* idx;
+  float* dist;
+  std::size_t capacity, n = 0;
+  float r2, bound;
+  std::size_t size() const { return n; }
+  bool full() const { return n == capacity; }
+  bool addPoint(float d, std::uint32_t i) {
+    if (d > r2) return true;
+    std::size_t k = n;
+    for (; k > 0 && dist[k - 1] > d; --k)
+      if (k < capacity) {
+        dist[k] = dist[k - 1];
+        idx[k] = idx[k - 1];
+      }
+    if (k < capacity) {
+      dist[k] = d;
+      idx[k] = i;
+    }
+    if (n < capacity) ++n;
+    return true;
+  }
+  float worstDist() const { return n < capacity ? bound : dist[capacity - 1]; }
+};
+}  // namespace
+
 void KdTree::radius(const float* query, float radius, std::vector<std::uint32_t>& indices,
                     std::vector<float>* sqDistances, bool sorted) const {
   indices.clear();
   if (sqDistances) sqDistances->clear();
-  if (count_ == 0) return;
-  std::vector<std::pair<std::uint32_t, float>> found;
+  if (count_ == 0 || !(radius >= 0)) return;
   const float r2 = radius * radius;
-  impl_->visit([&](const auto& t) {
-    return t.radiusSearch(query, r2, found, nanoflann::SearchParams(32, 0, sorted));
+  if (!sorted) {
+    CollectResult result{r2, inclusiveBound(r2), indices, sqDistances};
+    impl_->visit([&](const auto& t) { return t.findNeighbors(result, query, nanoflann::SearchParams()); });
+    return;
+  }
+  std::vector<float> dist;
+  CollectResult result{r2, inclusiveBound(r2), indices, &dist};
+  impl_->visit([&](const auto& t) { return t.findNeighbors(result, query, nanoflann::SearchParams()); });
+  std::vector<std::uint32_t> order(indices.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return dist[a] < dist[b] || (dist[a] == dist[b] && indices[a] < indices[b]);
   });
-  indices.reserve(found.size());
-  for (const auto& [i, d] : found) {
-    indices.push_back(i);
-    if (sqDistances) sqDistances->push_back(d);
+  std::vector<std::uint32_t> sortedIndices(order.size());
+  for (std::size_t k = 0; k < order.size(); ++k) sortedIndices[k] = indices[order[k]];
+  indices.swap(sortedIndices);
+  if (sqDistances) {
+    sqDistances->resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) (*sqDistances)[k] = dist[order[k]];
   }
 }
 
-namespace {
-// Counts without storing: nanoflann result-set interface.
-struct CountResult {
-  float r2;
-  std::size_t n = 0;
-  void init() {}
-  void clear() { n = 0; }
-  std::size_t size() const { return n; }
-  bool full() const { return true; }
-  bool addPoint(float d, std::uint32_t) {
-    if (d <= r2) ++n;
-    return true;
-  }
-  float worstDist() const { return r2; }
-};
-}  // namespace
-
 std::size_t KdTree::countWithin(const float* query, float radius) const {
-  if (count_ == 0) return 0;
-  CountResult result{radius * radius};
+  if (count_ == 0 || !(radius >= 0)) return 0;
+  const float r2 = radius * radius;
+  CountResult result{r2, inclusiveBound(r2)};
   impl_->visit([&](const auto& t) { return t.findNeighbors(result, query, nanoflann::SearchParams()); });
   return result.n;
 }
@@ -136,19 +198,15 @@ NeighbourTable KdTree::radiusBatch(const float* queries, std::size_t n, float ra
   table.sqDistance.assign(n * maxNeighbours, std::numeric_limits<float>::infinity());
   if (maxNeighbours == 0) return table;
   const float r2 = radius * radius;
-#pragma omp parallel
-  {
-    std::vector<std::uint32_t> idx(maxNeighbours);
-    std::vector<float> dist(maxNeighbours);
-#pragma omp for schedule(dynamic, 256)
-    for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(n); ++q) {
-      // The maxNeighbours nearest, then cut at the radius: nearest kept when the limit is hit.
-      const std::size_t found = knn(queries + 3 * q, maxNeighbours, idx.data(), dist.data());
-      for (std::size_t c = 0; c < found && dist[c] <= r2; ++c) {
-        table.index[q * maxNeighbours + c] = idx[c];
-        table.sqDistance[q * maxNeighbours + c] = dist[c];
-      }
-    }
+  const float bound = inclusiveBound(r2);
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(n); ++q) {
+    if (count_ == 0 || !(radius >= 0)) continue;
+    BoundedKnnResult result{table.index.data() + q * maxNeighbours,
+                            table.sqDistance.data() + q * maxNeighbours, maxNeighbours, 0, r2, bound};
+    impl_->visit([&](const auto& t) {
+      return t.findNeighbors(result, queries + 3 * q, nanoflann::SearchParams());
+    });
   }
   return table;
 }
