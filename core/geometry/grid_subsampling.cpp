@@ -1,6 +1,7 @@
 #include "geometry/grid_subsampling.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
