@@ -51,6 +51,10 @@ struct NetworkBatch {
   std::vector<std::uint32_t> sourceIndex2;
   std::vector<std::int32_t> labels2;    // pseudo-labels (or truth) per epoch-2 dl0 point; may be empty
   int cylinders = 0;
+  // Per cylinder: the tile (EpochPair of a multi-tile dataset) it was cut from, and its centre
+  // (x, y) in that tile's shared offset frame, [B, 2]. sourceIndex2 indexes that tile's dl0 cloud.
+  std::vector<std::uint32_t> tileOfCylinder;
+  std::vector<float> centres;
 };
 
 // The per-level search parameters of a backbone preset (reference-method.md §2.2, §2.6).

@@ -1,0 +1,239 @@
+#include "data/cylinder_dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "data/pyramid.h"
+#include "geometry/grid_subsampling.h"
+
+namespace dc3dcd {
+
+namespace {
+
+// Majority raw label per dl0 voxel (ties to the smallest), read through the voxel map so that
+// float-typed label channels are not averaged.
+std::vector<std::int32_t> voxelMajorityLabels(const AttributeChannel& raw, const std::vector<std::uint32_t>& voxelOf,
+                                              std::size_t voxels) {
+  std::vector<std::map<std::int32_t, std::uint32_t>> votes(voxels);
+  for (std::size_t i = 0; i < voxelOf.size(); ++i) ++votes[voxelOf[i]][std::int32_t(std::lround(raw.value(i)))];
+  std::vector<std::int32_t> out(voxels, 0);
+  for (std::size_t v = 0; v < voxels; ++v) {
+    std::uint32_t best = 0;
+    for (const auto& [label, count] : votes[v])  // ascending labels: strict > keeps the smallest
+      if (count > best) {
+        best = count;
+        out[v] = label;
+      }
+  }
+  return out;
+}
+
+std::vector<float> handCraftedTable(const PointCloud& dl0, const std::string& tileName, const std::string& epoch) {
+  const int f = CylinderDataset::kHandCraftedChannels;
+  std::vector<float> table(dl0.size() * std::size_t(f));
+  for (int c = 0; c < f; ++c) {
+    const std::string name = "f" + std::to_string(c);
+    const AttributeChannel* channel = dl0.find(name);
+    if (!channel)
+      throwFileError(tileName, epoch + " has no hand-crafted feature channel '" + name +
+                                   "' (compute the features first, or train without them)");
+    for (std::size_t i = 0; i < dl0.size(); ++i) table[i * f + std::size_t(c)] = float(channel->value(i));
+  }
+  return table;
+}
+
+}  // namespace
+
+CylinderDataset::CylinderDataset(DatasetOptions options, PyramidSpec spec)
+    : options_(std::move(options)), spec_(std::move(spec)) {
+  validatePyramidSpec(spec_);
+  if (!(options_.cylinderRadius > 0)) throw Error("dataset: cylinder radius must be > 0");
+  if (std::fabs(spec_.firstGridSize - options_.firstGridSize) > 1e-6f * options_.firstGridSize)
+    throw Error("dataset: the pyramid's first grid size (" + std::to_string(spec_.firstGridSize) +
+                ") differs from dl0 (" + std::to_string(options_.firstGridSize) + ")");
+}
+
+void CylinderDataset::addTile(const EpochPair& pair, const std::string& name, Progress& progress) {
+  auto tile = std::make_unique<DatasetTile>();
+  tile->name = name;
+  progress.report(0.0, name + ": grid subsampling (dl0)");
+  GridSubsampling s1 = gridSubsample(pair.epoch1(), options_.firstGridSize);
+  progress.checkCancel();
+  GridSubsampling s2 = gridSubsample(pair.epoch2(), options_.firstGridSize);
+  progress.checkCancel();
+  tile->dl0First = std::move(s1.cloud);
+  tile->dl0Second = std::move(s2.cloud);
+  tile->voxelOfRaw1 = std::move(s1.voxelOf);
+  tile->voxelOfRaw2 = std::move(s2.voxelOf);
+  if (options_.handCraftedFeatures) {
+    tile->handCrafted1 = handCraftedTable(tile->dl0First, name, pair.name1());
+    tile->handCrafted2 = handCraftedTable(tile->dl0Second, name, pair.name2());
+  }
+  if (const AttributeChannel* labels = pair.epoch2().find(options_.labelAttribute))
+    tile->labels2 = voxelMajorityLabels(*labels, tile->voxelOfRaw2, tile->dl0Second.size());
+  progress.report(0.6, name + ": cylinder trees");
+  tile->sampler = std::make_unique<CylinderSampler>(tile->dl0First, tile->dl0Second);
+  tiles_.push_back(std::move(tile));
+  addGridCylinders(std::uint32_t(tiles_.size() - 1));
+  rebuildTrainingDraw();
+  progress.report(1.0, name + ": indexed");
+}
+
+void CylinderDataset::addGridCylinders(std::uint32_t t) {
+  const DatasetTile& tile = *tiles_[t];
+  const std::vector<CylinderCentre> all = gridCentres(tile.dl0Second, options_.cylinderRadius, options_.gridMode);
+  std::size_t skipped = 0;
+  for (const CylinderCentre& c : nonEmptyCentres(*tile.sampler, all, options_.cylinderRadius, &skipped))
+    grid_.push_back({t, c});
+  gridSkipped_ += skipped;
+  if (skipped)
+    logInfo(tile.name + ": " + std::to_string(skipped) + " of " + std::to_string(all.size()) +
+            " grid cylinders skipped (no point of one epoch)");
+}
+
+bool CylinderDataset::hasLabels() const {
+  for (const auto& t : tiles_)
+    if (t->labels2.empty()) return false;
+  return !tiles_.empty();
+}
+
+void CylinderDataset::setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile) {
+  if (labelsPerTile.size() != tiles_.size())
+    throw Error("dataset: " + std::to_string(labelsPerTile.size()) + " label sets for " +
+                std::to_string(tiles_.size()) + " tiles");
+  for (std::size_t t = 0; t < tiles_.size(); ++t)
+    if (labelsPerTile[t].size() != tiles_[t]->dl0Second.size())
+      throw Error("dataset: tile " + tiles_[t]->name + ": " + std::to_string(labelsPerTile[t].size()) +
+                  " labels for " + std::to_string(tiles_[t]->dl0Second.size()) + " epoch-2 dl0 points");
+  for (std::size_t t = 0; t < tiles_.size(); ++t) tiles_[t]->labels2 = std::move(labelsPerTile[t]);
+  rebuildTrainingDraw();
+}
+
+void CylinderDataset::rebuildTrainingDraw() {
+  // One draw over the candidates of every tile (the reference balances over the whole training
+  // set). BalancedCentreDraw groups candidates by label with a stable sort; the same stable sort
+  // of (candidate, tile) tells which tile a drawn candidate belongs to — checked below.
+  struct Tagged {
+    CylinderCentre centre;
+    std::uint32_t tile;
+  };
+  std::vector<Tagged> tagged;
+  for (std::uint32_t t = 0; t < tiles_.size(); ++t) {
+    const DatasetTile& tile = *tiles_[t];
+    const std::vector<std::int32_t> zeros(tile.labels2.empty() ? tile.dl0Second.size() : 0, 0);
+    const std::int32_t* labels = tile.labels2.empty() ? zeros.data() : tile.labels2.data();
+    for (const CylinderCentre& c : trainingCandidates(tile.dl0Second.positions(), tile.dl0Second.size(),
+                                                      tile.dl0Second.origin(), labels, options_.cylinderRadius))
+      tagged.push_back({c, t});
+  }
+  draw_.reset();
+  drawTile_.clear();
+  if (tagged.empty()) return;
+  std::vector<CylinderCentre> candidates;
+  for (const Tagged& x : tagged) candidates.push_back(x.centre);
+  draw_ = std::make_unique<BalancedCentreDraw>(std::move(candidates), options_.referenceCentreIndexing);
+  std::stable_sort(tagged.begin(), tagged.end(),
+                   [](const Tagged& a, const Tagged& b) { return a.centre.label < b.centre.label; });
+  const std::vector<CylinderCentre>& sorted = draw_->candidates();
+  if (sorted.size() != tagged.size()) throw Error("dataset: training draw lost candidates (internal)");
+  for (std::size_t i = 0; i < tagged.size(); ++i) {
+    const CylinderCentre& a = sorted[i];
+    const CylinderCentre& b = tagged[i].centre;
+    if (a.x != b.x || a.y != b.y || a.label != b.label)
+      throw Error("dataset: training draw candidate order is not a stable sort by label (internal)");
+    drawTile_.push_back(tagged[i].tile);
+  }
+}
+
+const BalancedCentreDraw& CylinderDataset::trainingDraw() const {
+  if (!draw_) throw Error("dataset: no training candidates (no tile added?)");
+  return *draw_;
+}
+
+CylinderPair CylinderDataset::cylinderPair(const CylinderRef& ref, Rng* rng) const {
+  const DatasetTile& tile = *tiles_.at(ref.tile);
+  const CylinderIndices cyl = tile.sampler->extract(ref.centre, options_.cylinderRadius);
+  if (cyl.empty())
+    throw Error("dataset: tile " + tile.name + ": the cylinder at (" + std::to_string(ref.centre.x) + ", " +
+                std::to_string(ref.centre.y) + ") has no point of one epoch");
+  CylinderPair pair;
+  pair.tile = ref.tile;
+  pair.centre = ref.centre;
+  normalisedPositions(*tile.sampler, cyl, ref.centre, rng ? &options_.augmentation : nullptr, rng, pair.xyz1,
+                      pair.xyz2);
+  const int f = options_.handCraftedFeatures ? kHandCraftedChannels : 0;
+  pair.featureChannels = 1 + f;
+  pair.features1 = inputFeatures(cyl.epoch1, tile.handCrafted1, f);
+  pair.features2 = inputFeatures(cyl.epoch2, tile.handCrafted2, f);
+  pair.sourceIndex2 = cyl.epoch2;
+  if (!tile.labels2.empty()) {
+    pair.labels2.reserve(cyl.epoch2.size());
+    for (const std::uint32_t i : cyl.epoch2) pair.labels2.push_back(tile.labels2[i]);
+  }
+  return pair;
+}
+
+NetworkBatch CylinderDataset::batchOf(const std::vector<CylinderRef>& cylinders, Rng* rng) const {
+  std::vector<NetworkBatch> parts;
+  parts.reserve(cylinders.size());
+  for (const CylinderRef& ref : cylinders) parts.push_back(buildCylinderBatch(cylinderPair(ref, rng), spec_));
+  return concatenateBatches(std::move(parts));
+}
+
+NetworkBatch CylinderDataset::trainingBatch(std::uint64_t seed, std::uint64_t batchIndex, int batchSize) const {
+  if (batchSize < 1) throw Error("dataset: batch size must be >= 1");
+  const BalancedCentreDraw& draw = trainingDraw();
+  Rng rng(deriveSeed(seed, batchIndex));
+  std::vector<CylinderRef> refs;
+  for (int b = 0; b < batchSize; ++b) {
+    for (int attempt = 0;; ++attempt) {
+      if (attempt > options_.maxRedraws)
+        throw Error("dataset: " + std::to_string(options_.maxRedraws) +
+                    " training cylinders in a row had no point of one epoch (do the epochs overlap?)");
+      const CylinderCentre& c = draw.draw(rng);
+      const CylinderRef ref{drawTile_[std::size_t(&c - draw.candidates().data())], c};
+      if (tiles_[ref.tile]->sampler->hasBothEpochs(c.x, c.y, options_.cylinderRadius)) {
+        refs.push_back(ref);
+        break;
+      }
+      ++redrawn_;
+    }
+  }
+  // Augmentation draws follow all centre draws (same stream, fixed order): deterministic.
+  return batchOf(refs, &rng);
+}
+
+std::size_t CylinderDataset::batchCount(std::size_t cylinders, int batchSize) {
+  if (batchSize < 1) throw Error("dataset: batch size must be >= 1");
+  return (cylinders + std::size_t(batchSize) - 1) / std::size_t(batchSize);
+}
+
+NetworkBatch CylinderDataset::gridBatch(const std::vector<std::size_t>& order, std::uint64_t batchIndex,
+                                        int batchSize) const {
+  const std::size_t begin = std::size_t(batchIndex) * std::size_t(batchSize);
+  if (batchSize < 1 || begin >= order.size())
+    throw Error("dataset: grid batch " + std::to_string(batchIndex) + " is out of range (" +
+                std::to_string(batchCount(order.size(), std::max(batchSize, 1))) + " batches)");
+  const std::size_t end = std::min(order.size(), begin + std::size_t(batchSize));
+  std::vector<CylinderRef> refs;
+  for (std::size_t k = begin; k < end; ++k) refs.push_back(grid_.at(order[k]));
+  return batchOf(refs, nullptr);
+}
+
+std::vector<std::uint16_t> CylinderDataset::gridCoverCounts(std::size_t t) const {
+  const DatasetTile& tile = *tiles_.at(t);
+  std::vector<std::uint16_t> count(tile.dl0Second.size(), 0);
+  for (const CylinderRef& ref : grid_) {
+    if (ref.tile != t) continue;
+    for (const std::uint32_t i : tile.sampler->extract(ref.centre, options_.cylinderRadius).epoch2) {
+      if (count[i] == UINT16_MAX) throw Error("dataset: a point is covered by more than 65535 grid cylinders");
+      ++count[i];
+    }
+  }
+  return count;
+}
+
+}  // namespace dc3dcd

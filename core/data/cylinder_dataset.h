@@ -1,0 +1,123 @@
+// The cylinder-pair dataset over one or several tiles (EpochPairs): the dl0 clouds of both epochs
+// (gridSubsample at d, §1.3) with the voxel maps back to the raw points, the 2-D cylinder trees,
+// the current (pseudo-)labels of epoch 2, and the two ways of producing NetworkBatches:
+// * training (§1.4 mode 1, §1.7): centres drawn label-balanced from the r/10 candidates of the
+//   current pseudo-labels, augmented (rotation + jitter);
+// * the k-means / pseudo-label / prediction passes (§1.4 mode 2): the regular r/2 grid, no
+//   augmentation, every (non-empty) centre once, in a given order.
+// Batches are pure functions of (seed, batch index) and the dataset state, so worker threads
+// can build them in any order (data/batch_queue.h) and the result does not depend on timing.
+// Not thread-safe against setPseudoLabels(): update labels only while no batch is being built.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cloud/epoch_pair.h"
+#include "common/progress.h"
+#include "data/cylinder_pair.h"
+#include "data/network_batch.h"
+#include "geometry/cylinder.h"
+
+namespace dc3dcd {
+
+struct DatasetOptions {
+  float firstGridSize = 1.0f;    // d (Urb3DCD 1 m, AHN 0.5 m)
+  float cylinderRadius = 50.0f;  // r (Urb3DCD 50 m, AHN 25 m; CPU preset 20 m)
+  bool handCraftedFeatures = false;  // input [1, f0..f9] instead of [1]
+  // Epoch-2 attribute giving the initial labels (majority inside the dl0 voxels); absent → no
+  // labels until setPseudoLabels() (training candidates then all carry label 0).
+  std::string labelAttribute = "label_ch";
+  GridCentreMode gridMode = GridCentreMode::PerVoxel3D;
+  bool referenceCentreIndexing = false;  // BalancedCentreDraw's floor(u·(n_k − 1)) quirk
+  // Training draws whose cylinder lacks one epoch are redrawn (the reference has no guard there)
+  // up to this many times per slot before giving up with an Error.
+  int maxRedraws = 1000;
+  AugmentOptions augmentation;
+};
+
+// One tile: everything the pipeline needs from an EpochPair, kept after the raw clouds are gone.
+struct DatasetTile {
+  std::string name;
+  PointCloud dl0First, dl0Second;           // the dl0 clouds (same origin as the pair)
+  std::vector<std::uint32_t> voxelOfRaw1, voxelOfRaw2;  // raw point → its dl0 point
+  std::vector<float> handCrafted1, handCrafted2;        // [n_dl0, 10] when features are used
+  std::vector<std::int32_t> labels2;        // current (pseudo-)label per epoch-2 dl0 point, or empty
+  std::unique_ptr<CylinderSampler> sampler;  // 2-D trees on the dl0 clouds
+};
+
+// A cylinder to cut: tile + centre (in that tile's offset frame).
+struct CylinderRef {
+  std::uint32_t tile = 0;
+  CylinderCentre centre;
+};
+
+class CylinderDataset {
+ public:
+  static constexpr int kHandCraftedChannels = 10;
+
+  CylinderDataset(DatasetOptions options, PyramidSpec spec);
+  CylinderDataset(const CylinderDataset&) = delete;
+  CylinderDataset& operator=(const CylinderDataset&) = delete;
+
+  // Subsamples both epochs at d and indexes them. Throws Error naming the tile when features are
+  // requested and a channel f0..f9 is missing.
+  void addTile(const EpochPair& pair, const std::string& name, Progress& progress = noProgress());
+
+  const DatasetOptions& options() const { return options_; }
+  const PyramidSpec& spec() const { return spec_; }
+  int featureChannels() const { return 1 + (options_.handCraftedFeatures ? kHandCraftedChannels : 0); }
+  std::size_t tileCount() const { return tiles_.size(); }
+  const DatasetTile& tile(std::size_t t) const { return *tiles_.at(t); }
+
+  // ---- labels ----
+  // Replaces the labels of every tile (one per epoch-2 dl0 point each) and rebuilds the balanced
+  // training draw (§4.6: after every clustering step).
+  void setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile);
+  bool hasLabels() const;
+  // The global draw over the candidates of all tiles (throws Error when there is none).
+  const BalancedCentreDraw& trainingDraw() const;
+
+  // ---- training ----
+  // batchSize cylinders drawn with Rng(deriveSeed(seed, batchIndex)), augmented.
+  NetworkBatch trainingBatch(std::uint64_t seed, std::uint64_t batchIndex, int batchSize) const;
+  // Training draws rejected so far because one epoch was empty (all threads together).
+  std::size_t redrawnTrainingCylinders() const { return redrawn_.load(); }
+
+  // ---- grid passes ----
+  // Non-empty regular-grid cylinders of all tiles, tile by tile, each tile's in grid-key order
+  // (x-major: spatial order, what the streaming PredictionAccumulator wants).
+  const std::vector<CylinderRef>& gridCylinders() const { return grid_; }
+  // Grid centres dropped because one epoch had no point in their cylinder.
+  std::size_t skippedGridCylinders() const { return gridSkipped_; }
+  // Batch `batchIndex` of the grid cylinders listed in `order` (indices into gridCylinders(),
+  // e.g. a shuffled permutation for the k-means pass); the last batch may be shorter.
+  NetworkBatch gridBatch(const std::vector<std::size_t>& order, std::uint64_t batchIndex, int batchSize) const;
+  static std::size_t batchCount(std::size_t cylinders, int batchSize);
+  // Per epoch-2 dl0 point of tile t: how many grid cylinders contain it (what the streaming
+  // accumulator needs to finalise a point once its last covering cylinder is done).
+  std::vector<std::uint16_t> gridCoverCounts(std::size_t t) const;
+
+  // ---- one cylinder / one batch ----
+  // Cuts one pair; augmented when `rng` is given. Throws Error when one epoch is empty.
+  CylinderPair cylinderPair(const CylinderRef& ref, Rng* rng) const;
+  NetworkBatch batchOf(const std::vector<CylinderRef>& cylinders, Rng* rng) const;
+
+ private:
+  void rebuildTrainingDraw();
+  void addGridCylinders(std::uint32_t t);
+
+  DatasetOptions options_;
+  PyramidSpec spec_;
+  std::vector<std::unique_ptr<DatasetTile>> tiles_;
+  std::vector<CylinderRef> grid_;
+  std::size_t gridSkipped_ = 0;
+  std::unique_ptr<BalancedCentreDraw> draw_;
+  std::vector<std::uint32_t> drawTile_;  // tile of draw_->candidates()[i]
+  mutable std::atomic<std::size_t> redrawn_{0};
+};
+
+}  // namespace dc3dcd
