@@ -1,0 +1,52 @@
+// Ground filter: the Simple Morphological Filter (SMRF, Pingel, Clarke & McBride 2013, ISPRS J.
+// 77: 21–30) as PDAL's `filters.smrf` runs it — the tool the reference uses for its DTM
+// (reference-method.md §5.2, window 33, slope 0.15, threshold 0.5, cell 1.0, scalar 1.25).
+//
+// Steps (one cell grid from the points' planar bounding box, cell index = floor((p − min)/cell)):
+//  1. ZImin: minimum z per cell; empty cells inpainted with the mean of the 8 nearest filled
+//     cells (PDAL's "knnfill", one of the two inpaintings Pingel et al. found best).
+//  2. Low outliers: the progressive filter on −ZImin with slope 5 and a one-cell window.
+//  3. Objects: the progressive filter on ZImin — for radius 1 … ceil(window/cell) cells, open
+//     the surface (erosion then dilation; the erosion is cumulative), flag cells where the last
+//     surface minus the new opening exceeds slope × cell × radius.
+//  4. ZIpro: ZImin with object and low cells removed, inpainted again (provisional DEM).
+//  5. A point is ground when |z − ZIpro(cell)| ≤ threshold + scalar × slope of ZIpro at the cell
+//     (slope = gradient magnitude of ZIpro/cell, central differences inside, one-sided at edges).
+// Like PDAL, the structuring element is a diamond (iterated 4-neighbour erosion/dilation) rather
+// than the paper's disk, and step 5 uses the cell's value rather than a spline interpolation.
+// No return-number filtering: the reference passes X, Y, Z only, so all points are candidates.
+// Net cutting (PDAL `cut`, default 0 = off) is not implemented.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "common/progress.h"
+
+namespace dc3dcd {
+
+struct SmrfOptions {
+  double cell = 1.0;       // m
+  double slope = 0.15;     // rise over run
+  double window = 33.0;    // maximum window radius, m (PDAL's "window")
+  double threshold = 0.5;  // m
+  double scalar = 1.25;    // threshold increase per unit of slope
+};
+
+struct SmrfResult {
+  std::vector<std::uint8_t> ground;  // 1 per ground point, 0 otherwise
+  std::size_t groundCount = 0;
+  // The provisional DEM ZIpro (row-major from the bottom row: index = row * cols + col, cell
+  // (col, row) covers [minX + col·cell, +cell) × [minY + row·cell, +cell)).
+  std::vector<double> provisionalDem;
+  int cols = 0, rows = 0;
+  double minX = 0, minY = 0;
+};
+
+// `xyz`: interleaved float coordinates of one cloud. Throws Error for bad options; an empty
+// cloud gives an empty result. Multi-threaded; checks `progress` for cancellation.
+SmrfResult smrfGround(const float* xyz, std::size_t count, const SmrfOptions& options = {},
+                      Progress& progress = noProgress());
+
+}  // namespace dc3dcd
