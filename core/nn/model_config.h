@@ -1,0 +1,85 @@
+// Configuration presets (resources/presets/*.json): the network's shape (levels, widths, kernel
+// points, neighbour limits), the data geometry (dl0, cylinder radius, batch) and the training
+// schedule. `paper` reproduces reference-method.md §2–§4; `cpu` is a smaller network sized for a
+// laptop. Parsing is strict: an unknown key or a bad value is an Error naming the file and key;
+// a missing key takes the reference (paper) value. No Torch here.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "data/network_batch.h"
+
+namespace dc3dcd {
+
+enum class Backbone { Siamese, EncoderFusion };
+// "siamkpconv" / "efskpconv" (the CLI's --backbone words).
+std::string backboneName(Backbone b);
+Backbone parseBackbone(const std::string& word);  // throws UsageError
+
+struct NetworkConfig {
+  Backbone backbone = Backbone::EncoderFusion;
+  bool inputFeatures = true;            // input = [1, f0..f9] (11 channels), else [1]
+  int levels = 5;
+  std::vector<int> encoderWidths{128, 256, 512, 1024, 2048};  // output of each level (block b)
+  int simpleWidth = 64;                 // level-0 block a (SimpleBlock) output
+  std::vector<int> decoderWidths{64, 128, 256, 512};  // decoder output at levels 0..levels-2
+  int headWidth = 64;                   // the clustered feature dimension
+  int clusters = 1000;                  // K, prototype rows
+  int kernelPoints = 25;
+  std::vector<int> maxNeighbours{25, 30, 38, 38, 38};  // per level (PyramidSpec convention)
+  float kpExtentFactor = 1.0f;          // σ = factor × grid size of the support points
+  float kernelRadiusFactor = 1.5f;      // kernel radius = factor × σ
+  float searchRadiusFactor = 2.5f;      // neighbour search radius = factor × σ
+  float bnMomentum = 0.02f;             // PyTorch convention
+  float bnEps = 1e-5f;
+  float encoderSlope = 0.1f, decoderSlope = 0.2f;
+  float dropout = 0.5f;
+
+  int inputChannels() const { return inputFeatures ? 11 : 1; }
+};
+
+struct DataConfig {
+  float firstGridSize = 1.0f;           // dl0 (m)
+  float cylinderRadius = 50.0f;         // m
+  int batchSize = 10;                   // cylinder pairs per batch
+  int samplesPerEpoch = 3000;           // cylinders drawn per training epoch
+};
+
+struct TrainingConfig {
+  int epochs = 55;
+  double learningRate = 1e-3, momentum = 0.98, weightDecay = 1e-3;
+  double gradClipValue = 100, l2Penalty = 1e-6;
+  double lrDecay = 0.9885;              // exponential, per epoch
+  int kmeansInitBatches = 50, kmeansChunkBatches = 50, kmeansIterations = 20;
+};
+
+struct ModelConfig {
+  std::string name = "paper";
+  std::string description;
+  NetworkConfig network;
+  DataConfig data;
+  TrainingConfig training;
+
+  // The per-level search parameters the data pipeline needs to build NetworkBatch.
+  PyramidSpec pyramidSpec() const;
+  // Grid size of level l: dl0 · 2^l.
+  float gridSize(int level) const;
+
+  // Canonical JSON (every key written).
+  std::string toJson() const;
+  // `source` names the file (or "<string>") in error messages.
+  static ModelConfig fromJson(const std::string& text, const std::string& source);
+  static ModelConfig fromFile(const std::string& path);
+  // "cpu" / "paper" → resources/presets/<name>.json; anything with '/' or ".json" is a path.
+  static ModelConfig preset(const std::string& nameOrPath);
+
+  // What a trained model's weights depend on (network shape, K, dl0): empty if `other` could
+  // load this model's weights, else the first differing key, e.g. "network.encoderWidths".
+  std::string firstArchitectureDifference(const ModelConfig& other) const;
+};
+
+// resources/presets ($DC3DCD_RESOURCES_DIR/presets when set).
+std::string defaultPresetDir();
+
+}  // namespace dc3dcd
