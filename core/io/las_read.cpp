@@ -1,0 +1,251 @@
+// readLas: point records decoded chunk by chunk (a few MiB at a time, never the whole file in
+// memory besides the cloud) straight into typed channel pointers, one tight loop per format family.
+#include <algorithm>
+#include <climits>
+#include <cmath>
+
+#include "common/log.h"
+#include "io/las.h"
+#include "io/las_format.h"
+
+namespace dc3dcd {
+namespace {
+
+using las::load;
+
+constexpr std::size_t kChunkBytes = 8u << 20;
+
+// Where decoded values go: the channels' own arrays (null when the format lacks the field).
+struct Targets {
+  float* xyz = nullptr;
+  std::uint16_t* intensity = nullptr;
+  std::uint8_t *ret = nullptr, *nret = nullptr, *cls = nullptr, *syn = nullptr, *key = nullptr,
+               *wh = nullptr, *ovl = nullptr, *chan = nullptr, *dir = nullptr, *edge = nullptr,
+               *user = nullptr;
+  std::int8_t* angle8 = nullptr;
+  std::int16_t* angle16 = nullptr;
+  std::uint16_t* psid = nullptr;
+  double* gps = nullptr;
+  std::uint16_t *r = nullptr, *g = nullptr, *b = nullptr, *nir = nullptr;
+};
+
+// offset from the cloud origin = raw * scale + shift, with shift = LAS offset - origin.
+struct Transform {
+  double scale[3], shift[3];
+};
+
+struct RawBox {
+  std::int32_t lo[3] = {INT32_MAX, INT32_MAX, INT32_MAX};
+  std::int32_t hi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
+};
+
+template <bool Ext, bool Gps, bool Rgb, bool Nir>
+void decode(const std::uint8_t* rec, std::size_t n, std::size_t stride, std::size_t first,
+            const Targets& t, const Transform& tr, RawBox& box) {
+  constexpr int gpsAt = Ext ? 22 : 20;
+  constexpr int rgbAt = Ext ? 30 : (Gps ? 28 : 20);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t* p = rec + i * stride;
+    const std::size_t j = first + i;
+    for (int d = 0; d < 3; ++d) {
+      const std::int32_t v = load<std::int32_t>(p + 4 * d);
+      box.lo[d] = std::min(box.lo[d], v);
+      box.hi[d] = std::max(box.hi[d], v);
+      t.xyz[3 * j + d] = float(double(v) * tr.scale[d] + tr.shift[d]);
+    }
+    t.intensity[j] = load<std::uint16_t>(p + 12);
+    const std::uint8_t b14 = p[14], b15 = p[15];
+    if constexpr (!Ext) {
+      t.ret[j] = b14 & 7;
+      t.nret[j] = (b14 >> 3) & 7;
+      t.dir[j] = (b14 >> 6) & 1;
+      t.edge[j] = b14 >> 7;
+      t.cls[j] = b15 & 31;  // bits 5-7 are flags: a class never exceeds 31 here
+      t.syn[j] = (b15 >> 5) & 1;
+      t.key[j] = (b15 >> 6) & 1;
+      t.wh[j] = b15 >> 7;
+      t.angle8[j] = std::int8_t(p[16]);
+      t.user[j] = p[17];
+      t.psid[j] = load<std::uint16_t>(p + 18);
+    } else {
+      t.ret[j] = b14 & 15;
+      t.nret[j] = b14 >> 4;
+      t.syn[j] = b15 & 1;
+      t.key[j] = (b15 >> 1) & 1;
+      t.wh[j] = (b15 >> 2) & 1;
+      t.ovl[j] = (b15 >> 3) & 1;
+      t.chan[j] = (b15 >> 4) & 3;
+      t.dir[j] = (b15 >> 6) & 1;
+      t.edge[j] = b15 >> 7;
+      t.cls[j] = p[16];  // full byte: 0-255
+      t.user[j] = p[17];
+      t.angle16[j] = load<std::int16_t>(p + 18);
+      t.psid[j] = load<std::uint16_t>(p + 20);
+    }
+    if constexpr (Gps) t.gps[j] = load<double>(p + gpsAt);
+    if constexpr (Rgb) {
+      t.r[j] = load<std::uint16_t>(p + rgbAt);
+      t.g[j] = load<std::uint16_t>(p + rgbAt + 2);
+      t.b[j] = load<std::uint16_t>(p + rgbAt + 4);
+    }
+    if constexpr (Nir) t.nir[j] = load<std::uint16_t>(p + 36);
+  }
+}
+
+using DecodeFn = void (*)(const std::uint8_t*, std::size_t, std::size_t, std::size_t,
+                          const Targets&, const Transform&, RawBox&);
+
+DecodeFn decoderFor(const las::FormatLayout& l) {
+  if (l.extended) {
+    if (l.nir) return decode<true, true, true, true>;
+    if (l.rgb) return decode<true, true, true, false>;
+    return decode<true, true, false, false>;
+  }
+  if (l.gps && l.rgb) return decode<false, true, true, false>;
+  if (l.gps) return decode<false, true, false, false>;
+  if (l.rgb) return decode<false, false, true, false>;
+  return decode<false, false, false, false>;
+}
+
+template <std::size_t S>
+void copyField(const std::uint8_t* rec, std::size_t n, std::size_t stride, int at, std::byte* dst) {
+  for (std::size_t i = 0; i < n; ++i) std::memcpy(dst + i * S, rec + i * stride + at, S);
+}
+
+void decodeExtra(const std::uint8_t* rec, std::size_t n, std::size_t stride, int at,
+                 std::size_t size, std::byte* dst) {
+  switch (size) {
+    case 1: copyField<1>(rec, n, stride, at, dst); break;
+    case 2: copyField<2>(rec, n, stride, at, dst); break;
+    case 4: copyField<4>(rec, n, stride, at, dst); break;
+    default: copyField<8>(rec, n, stride, at, dst); break;
+  }
+}
+
+template <class T>
+T* channel(PointCloud& c, const char* name) {
+  AttributeChannel* a = c.find(name);
+  return a ? a->data<T>() : nullptr;
+}
+
+Targets targetsOf(PointCloud& c) {
+  Targets t;
+  t.xyz = c.positions();
+  t.intensity = channel<std::uint16_t>(c, attr::Intensity);
+  t.ret = channel<std::uint8_t>(c, attr::ReturnNumber);
+  t.nret = channel<std::uint8_t>(c, attr::NumberOfReturns);
+  t.cls = channel<std::uint8_t>(c, attr::Classification);
+  t.syn = channel<std::uint8_t>(c, attr::Synthetic);
+  t.key = channel<std::uint8_t>(c, attr::KeyPoint);
+  t.wh = channel<std::uint8_t>(c, attr::Withheld);
+  t.ovl = channel<std::uint8_t>(c, attr::Overlap);
+  t.chan = channel<std::uint8_t>(c, attr::ScannerChannel);
+  t.dir = channel<std::uint8_t>(c, attr::ScanDirection);
+  t.edge = channel<std::uint8_t>(c, attr::EdgeOfFlightLine);
+  t.user = channel<std::uint8_t>(c, attr::UserData);
+  t.psid = channel<std::uint16_t>(c, attr::PointSourceId);
+  t.gps = channel<double>(c, attr::GpsTime);
+  t.r = channel<std::uint16_t>(c, attr::Red);
+  t.g = channel<std::uint16_t>(c, attr::Green);
+  t.b = channel<std::uint16_t>(c, attr::Blue);
+  t.nir = channel<std::uint16_t>(c, attr::Nir);
+  const AttributeChannel& angle = c.attribute(attr::ScanAngle);
+  if (angle.type() == ScalarType::Int8)
+    t.angle8 = c.attribute(attr::ScanAngle).data<std::int8_t>();
+  else
+    t.angle16 = c.attribute(attr::ScanAngle).data<std::int16_t>();
+  return t;
+}
+
+// An origin near the data so float offsets keep their precision: the header's min corner
+// rounded down to the metre when the first point lies inside the header's box, else the first
+// point itself (headers with zero or stale bounds exist, CC#1845).
+Eigen::Vector3d chooseOrigin(const las::Header& h, const std::uint8_t* firstRecord) {
+  const SourceHeader& s = h.source;
+  const Box3d& box = h.bounds;
+  if (!firstRecord) return box.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(box.min.array().floor());
+  Eigen::Vector3d first;
+  for (int d = 0; d < 3; ++d)
+    first[d] = double(load<std::int32_t>(firstRecord + 4 * d)) * s.scale[d] + s.offset[d];
+  bool inside = !box.empty();
+  for (int d = 0; d < 3 && inside; ++d) {
+    const double slack = 1.0 + std::fabs(s.scale[d]);
+    inside = first[d] >= box.min[d] - slack && first[d] <= box.max[d] + slack;
+  }
+  return inside ? Eigen::Vector3d(box.min.array().floor()) : Eigen::Vector3d(first.array().floor());
+}
+
+void checkHeaderBounds(const std::string& path, const las::Header& h, const RawBox& raw) {
+  const SourceHeader& s = h.source;
+  Box3d points;
+  for (int d = 0; d < 3; ++d) {
+    const double a = double(raw.lo[d]) * s.scale[d] + s.offset[d];
+    const double b = double(raw.hi[d]) * s.scale[d] + s.offset[d];
+    points.min[d] = std::min(a, b);  // a negative scale swaps them
+    points.max[d] = std::max(a, b);
+  }
+  bool ok = !h.bounds.empty();
+  for (int d = 0; d < 3 && ok; ++d) {
+    const double tol = std::fabs(s.scale[d]) + 1e-9 * std::fabs(points.max[d]);
+    ok = std::fabs(points.min[d] - h.bounds.min[d]) <= tol &&
+         std::fabs(points.max[d] - h.bounds.max[d]) <= tol;
+  }
+  if (!ok)
+    logWarning(path + ": header bounds " + h.bounds.toString() + " differ from the points' " +
+               points.toString());
+}
+
+}  // namespace
+
+PointCloud readLas(const std::string& path, Progress& progress) {
+  las::InputFile file(path);
+  las::Header h = las::readHeader(path, file, false);
+  for (const std::string& w : h.warnings) logWarning(path + ": " + w);
+  const las::FormatLayout layout = las::layoutOf(h.source.pointFormat);
+  const std::size_t n = std::size_t(h.pointCount);
+  const std::size_t stride = std::size_t(h.source.pointRecordLength);
+
+  PointCloud cloud;
+  cloud.header() = h.source;
+  cloud.resize(n);
+  for (const AttributeInfo& a : las::standardAttributes(layout)) cloud.addAttribute(a);
+  for (const las::ExtraField& e : h.extras) cloud.addAttribute(e.info);
+  const Targets targets = targetsOf(cloud);
+  std::vector<std::pair<std::byte*, const las::ExtraField*>> extras;
+  for (const las::ExtraField& e : h.extras)
+    extras.push_back({cloud.attribute(e.info.name).bytes(), &e});
+  const DecodeFn decodeChunk = decoderFor(layout);
+
+  const std::size_t perChunk = std::max<std::size_t>(1, kChunkBytes / stride);
+  std::vector<std::uint8_t> buffer(std::min(n, perChunk) * stride);
+  Transform tr{};
+  RawBox raw;
+  for (std::size_t first = 0; first < n; first += perChunk) {
+    progress.checkCancel();
+    const std::size_t m = std::min(perChunk, n - first);
+    if (first == 0)
+      file.readAt(h.offsetToPoints, buffer.data(), m * stride);
+    else
+      file.readNext(buffer.data(), m * stride);
+    if (first == 0) {
+      cloud.setOrigin(chooseOrigin(h, buffer.data()));
+      for (int d = 0; d < 3; ++d) {
+        tr.scale[d] = h.source.scale[d];
+        tr.shift[d] = h.source.offset[d] - cloud.origin()[d];
+      }
+    }
+    decodeChunk(buffer.data(), m, stride, first, targets, tr, raw);
+    for (auto& [dst, e] : extras) {
+      const std::size_t size = scalarSize(e->info.type);
+      decodeExtra(buffer.data(), m, stride, e->byteOffset, size, dst + first * size);
+    }
+    progress.report(double(first + m) / double(n), "reading " + path);
+  }
+  if (n == 0)
+    cloud.setOrigin(chooseOrigin(h, nullptr));
+  else
+    checkHeaderBounds(path, h, raw);
+  return cloud;
+}
+
+}  // namespace dc3dcd
