@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/progress.h"
+#include "sim/city_simulator.h"
 
 namespace dc3dcd::cli {
 
@@ -47,6 +48,9 @@ using Registrar = void (*)(CLI::App& app);
 void registerInfo(CLI::App& app);
 void registerConvert(CLI::App& app);
 void registerSimulate(CLI::App& app);
+void registerDemo(CLI::App& app);
+// Options of the city simulator, shared by simulate and demo.
+void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
 
 // The exit code a subcommand callback leaves for main().
 int& exitCode();

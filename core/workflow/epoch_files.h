@@ -1,0 +1,40 @@
+// The file-level steps every command shares: reading an epoch pair, reading per-point labels or
+// cluster ids (from a text column or a cloud attribute), and writing a per-point result on epoch 2
+// as an extra dimension of a copy of epoch 2 and/or as one value per line (cli.md conventions).
+// The studio calls the same functions.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cloud/epoch_pair.h"
+#include "common/progress.h"
+
+namespace dc3dcd {
+
+// Reads both files, checks that every coordinate is finite and that the epochs overlap.
+EpochPair loadEpochPair(const std::string& path1, const std::string& path2,
+                        Progress& progress = noProgress());
+
+// Per-point integer values from `path`: a text file with one integer per line (blank lines and
+// '#' comments skipped), or any point cloud file, taking its attribute `attribute` (default
+// "label_ch", then "cluster_id", "change_class", "classification" in that order).
+std::vector<std::int32_t> readPerPointValues(const std::string& path, const std::string& attribute = "");
+
+// One value per line, atomically.
+void writePerPointValues(const std::string& path, const std::vector<std::int32_t>& values);
+
+// Where the outputs of a per-point result go: a copy of epoch 2 with extra dimensions (`cloudPath`,
+// format by extension; empty: none) and/or a text column (`textPath`; empty: none).
+struct ResultOutputs {
+  std::string cloudPath;
+  std::string textPath;
+};
+void writeEpochResult(const PointCloud& epoch2WithResult, const std::vector<std::int32_t>& column,
+                      const ResultOutputs& outputs, Progress& progress = noProgress());
+
+// Writes `<dir>/<name>` after creating `dir`; returns the path.
+std::string outputPath(const std::string& dir, const std::string& name);
+
+}  // namespace dc3dcd

@@ -1,0 +1,70 @@
+#include "workflow/simulate_job.h"
+
+#include "io/cloud_io.h"
+#include "workflow/epoch_files.h"
+#include "workflow/run_record.h"
+
+namespace dc3dcd {
+
+nlohmann::json toJson(const CitySimOptions& o) {
+  return {{"seed", o.seed},
+          {"size_m", o.size},
+          {"density1", o.density1},
+          {"density2", o.density2},
+          {"noise1_m", o.noise1},
+          {"noise2_m", o.noise2},
+          {"building_change_rate", o.buildingChangeRate},
+          {"vegetation_change_rate", o.vegetationChangeRate},
+          {"mobile_object_rate", o.mobileObjectRate},
+          {"origin", {o.origin.x(), o.origin.y(), o.origin.z()}}};
+}
+
+namespace {
+
+// The Urb3DCD-V2 file layout: only x y z label_ch, element `params`.
+PointCloud urb3dcdStyle(const PointCloud& cloud) {
+  PointCloud out = cloud;
+  std::vector<std::string> drop;
+  for (const auto& a : out.attributes())
+    if (a.name() != attr::ChangeLabel) drop.push_back(a.name());
+  for (const auto& n : drop) out.removeAttribute(n);
+  return out;
+}
+
+std::vector<std::int32_t> truthColumn(const PointCloud& epoch2) {
+  const AttributeChannel& labels = epoch2.attribute(attr::ChangeLabel);
+  std::vector<std::int32_t> truth(epoch2.size());
+  for (std::size_t i = 0; i < truth.size(); ++i) truth[i] = std::int32_t(labels.value(i));
+  return truth;
+}
+
+}  // namespace
+
+SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const CitySimOptions& options,
+                                  const std::string& dir, Progress& progress) {
+  const nlohmann::json record = makeRunRecord("simulate", options.seed, toJson(options));
+  SimulatedFiles files{outputPath(dir, "epoch1.las"),      outputPath(dir, "epoch2.las"),
+                       outputPath(dir, "pointCloud0.ply"), outputPath(dir, "pointCloud1.ply"),
+                       outputPath(dir, "truth_epoch2.txt"), outputPath(dir, "simulation.json")};
+  const PointCloud* epochs[2] = {&pair.epoch1, &pair.epoch2};
+  const std::string* las[2] = {&files.epoch1Las, &files.epoch2Las};
+  const std::string* ply[2] = {&files.epoch1Ply, &files.epoch2Ply};
+  for (int e = 0; e < 2; ++e) {
+    SubProgress step(progress, 0.45 * e, 0.45 * (e + 1));
+    PointCloud withRecord = *epochs[e];
+    attachRunRecord(withRecord, record);
+    writeCloud(withRecord, *las[e], {}, step);
+    WriteOptions plyOptions;
+    plyOptions.plyElement = "params";
+    writeCloud(urb3dcdStyle(*epochs[e]), *ply[e], plyOptions, step);
+  }
+  writePerPointValues(files.truthTxt, truthColumn(pair.epoch2));
+  nlohmann::json summary = record;
+  summary["description"] = pair.description;
+  summary["points"] = {pair.epoch1.size(), pair.epoch2.size()};
+  writeJsonFile(files.recordJson, summary);
+  progress.report(1.0, "written");
+  return files;
+}
+
+}  // namespace dc3dcd

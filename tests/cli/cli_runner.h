@@ -1,0 +1,50 @@
+// Runs the dc3dcd executable (path from env DC3DCD_CLI, set by CTest) and captures its exit code,
+// stdout and stderr, for the end-to-end tests of the command line.
+#pragma once
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+#include "testing.h"
+
+namespace dc3dcd::test {
+
+struct CliResult {
+  int code = -1;
+  std::string out, err;
+  int errLines() const {
+    int n = 0;
+    for (char c : err) n += c == '\n';
+    return n;
+  }
+};
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+inline std::string cliPath() {
+  const char* p = std::getenv("DC3DCD_CLI");
+  return p ? p : DC3DCD_BINARY_DIR "/app/dc3dcd";
+}
+
+// `args` is appended to the command line as is (quote paths yourself if needed).
+inline CliResult runCli(const std::string& args) {
+  static int counter = 0;
+  const std::string base = tempDir() + "/cli" + std::to_string(counter++);
+  const std::string cmd = cliPath() + " " + args + " </dev/null >" + base + ".out 2>" + base + ".err";
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(base + ".out");
+  r.err = slurp(base + ".err");
+  return r;
+}
+
+}  // namespace dc3dcd::test
