@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <map>
 
 #include "common/error.h"
@@ -177,9 +178,23 @@ CylinderPair CylinderDataset::cylinderPair(const CylinderRef& ref, Rng* rng) con
 }
 
 NetworkBatch CylinderDataset::batchOf(const std::vector<CylinderRef>& cylinders, Rng* rng) const {
-  std::vector<NetworkBatch> parts;
-  parts.reserve(cylinders.size());
-  for (const CylinderRef& ref : cylinders) parts.push_back(buildCylinderBatch(cylinderPair(ref, rng), spec_));
+  // Cut (and augment) in order — the random draws follow the cylinder order — then build the
+  // pyramids in parallel, one cylinder per thread (each result lands in its own slot).
+  std::vector<CylinderPair> pairs;
+  pairs.reserve(cylinders.size());
+  for (const CylinderRef& ref : cylinders) pairs.push_back(cylinderPair(ref, rng));
+  std::vector<NetworkBatch> parts(pairs.size());
+  std::vector<std::exception_ptr> errors(pairs.size());
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::ptrdiff_t b = 0; b < std::ptrdiff_t(pairs.size()); ++b) {
+    try {
+      parts[std::size_t(b)] = buildCylinderBatch(std::move(pairs[std::size_t(b)]), spec_);
+    } catch (...) {
+      errors[std::size_t(b)] = std::current_exception();
+    }
+  }
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
   return concatenateBatches(std::move(parts));
 }
 

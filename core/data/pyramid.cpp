@@ -4,6 +4,8 @@
 #include <cmath>
 #include <string>
 
+#include <omp.h>
+
 #include "common/error.h"
 #include "geometry/grid_subsampling.h"
 #include "geometry/kd_tree.h"
@@ -11,6 +13,21 @@
 namespace dc3dcd {
 
 namespace {
+
+// Below this many queries a table is built on the calling thread: forking an OpenMP team per
+// small cylinder table costs more than the searches (and spins on a loaded machine).
+constexpr std::size_t kParallelQueries = 4096;
+
+class ScopedSerialBelow {
+ public:
+  explicit ScopedSerialBelow(std::size_t queries) : saved_(omp_get_max_threads()) {
+    if (queries < kParallelQueries) omp_set_num_threads(1);
+  }
+  ~ScopedSerialBelow() { omp_set_num_threads(saved_); }
+
+ private:
+  int saved_;
+};
 
 // kd-tree rows (local indices, kNoNeighbour padding) → IndexTable with the shadow convention.
 IndexTable toIndexTable(const NeighbourTable& t, std::int64_t shadow) {
@@ -24,6 +41,7 @@ IndexTable toIndexTable(const NeighbourTable& t, std::int64_t shadow) {
 }
 
 IndexTable nearestTable(const KdTree& targets, const std::vector<float>& queries) {
+  const ScopedSerialBelow serial(queries.size() / 3);
   const std::vector<std::uint32_t> nn = targets.nearestBatch(queries.data(), queries.size() / 3);
   IndexTable out;
   out.rows = std::int64_t(nn.size());
@@ -33,6 +51,7 @@ IndexTable nearestTable(const KdTree& targets, const std::vector<float>& queries
 }
 
 IndexTable radiusTable(const KdTree& supports, const std::vector<float>& queries, float radius, int limit) {
+  const ScopedSerialBelow serial(queries.size() / 3);
   return toIndexTable(supports.radiusBatch(queries.data(), queries.size() / 3, radius, std::size_t(limit)),
                       std::int64_t(supports.size()));
 }

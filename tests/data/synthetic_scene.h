@@ -5,6 +5,7 @@
 // exercise voxel grids, cylinders and neighbour limits with city-like densities.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -89,7 +90,7 @@ inline EpochPair syntheticCity(const SceneOptions& o) {
   Rng rng(o.seed);
   std::vector<Box> boxes;
   for (int k = 0; k < o.buildings; ++k) {
-    const double w = 8 + 17 * uniform01(rng), h = 8 + 17 * uniform01(rng);
+    const double w = std::min(o.size / 2, 8 + 17 * uniform01(rng)), h = std::min(o.size / 2, 8 + 17 * uniform01(rng));
     const double x = (o.size - w) * uniform01(rng), y = (o.size - h) * uniform01(rng);
     boxes.push_back({x, y, x + w, y + h, 4 + 16 * uniform01(rng)});
   }
@@ -115,7 +116,7 @@ inline EpochPair syntheticCity(const SceneOptions& o) {
     for (int k = 0; k < int(boxes.size()); ++k) {
       if (!present(k)) continue;
       const Box& box = boxes[std::size_t(k)];
-      if (e == 0 && box.x1 > o.holeMin && box.x0 < o.holeMax && box.y1 > o.holeMin && box.y0 < o.holeMax) continue;
+      if (e == 0 && o.holeMax > o.holeMin && box.x1 > o.holeMin && box.x0 < o.holeMax && box.y1 > o.holeMin && box.y0 < o.holeMax) continue;
       const std::int32_t label = (e == 1 && k % 5 == 4) ? 1 : 0;
       addRect(b, rng, box.x0, box.y0, box.x1, box.y1, box.height, o.density, label);
       addWalls(b, rng, box, o.density / 2, label);
