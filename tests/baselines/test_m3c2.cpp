@@ -1,3 +1,4 @@
+#include <Eigen/Geometry>
 #include <cmath>
 
 #include "baselines/m3c2.h"
@@ -36,6 +37,17 @@ PointCloud noisyPlane(const Plane& plane, double side, std::size_t count, double
     const double a = (uniform01(rng) - 0.5) * side, b = (uniform01(rng) - 0.5) * side;
     c.appendPoint(kFar + a * plane.u + b * plane.v + (shift + sigma * standardNormal(rng)) * plane.normal);
   }
+  return c;
+}
+
+// A regular `step` grid on the plane shifted by shift·n: noise-free and centrally symmetric about
+// grid nodes, so a vertical cylinder through a slope sees no sampling imbalance.
+PointCloud gridPlane(const Plane& plane, double side, double step, double shift) {
+  PointCloud c;
+  c.setOrigin(kFar);
+  const int half = int(std::lround(side / (2 * step)));
+  for (int i = -half; i <= half; ++i)
+    for (int j = -half; j <= half; ++j) c.appendPoint(kFar + step * (i * plane.u + j * plane.v) + shift * plane.normal);
   return c;
 }
 
@@ -112,7 +124,7 @@ TEST_CASE("M3C2 significance: none for zero displacement with a registration err
   EpochPair moved(noisyPlane(plane, 10, 40000, 0, sigma, rng), noisyPlane(plane, 10, 40000, -0.5, sigma, rng));
   r = computeM3C2(moved, coreGrid(plane, 2.0), o);
   CHECK_EQ(r.significantCount, std::size_t(9));
-  for (float d : r.distance) CHECK_NEAR(d, -0.5, 0.003);  // signed: epoch 2 below epoch 1
+  for (float d : r.distance) CHECK_NEAR(d, -0.5, 0.004);  // 5 standard errors; signed: epoch 2 below epoch 1
 }
 
 TEST_CASE("M3C2 median mode: median distance and interquartile spread") {
@@ -130,10 +142,10 @@ TEST_CASE("M3C2 median mode: median distance and interquartile spread") {
 }
 
 TEST_CASE("M3C2 vertical orientation measures along z; radii and half-length are exact bounds") {
-  // Tilted plane shifted along its normal: the vertical M3C2 distance is shift / cos(tilt).
+  // Tilted plane shifted along its normal: the vertical M3C2 distance is shift / cos(tilt). (With
+  // random sampling the slope inside the disc, not the method, would dominate the error.)
   const Plane plane = makePlane(30);
-  Rng rng(deriveSeed(kDefaultSeed, 9));
-  EpochPair pair(noisyPlane(plane, 12, 60000, 0, 0.005, rng), noisyPlane(plane, 12, 60000, 0.3, 0.005, rng));
+  EpochPair pair(gridPlane(plane, 12, 0.05, 0), gridPlane(plane, 12, 0.05, 0.3));
   M3C2Options o = planeOptions();
   o.orientation = M3C2Orientation::Vertical;
   o.normalRadius = 0;          // unused when vertical
