@@ -133,7 +133,7 @@ std::vector<CylinderCentre> nonEmptyCentres(const CylinderSampler& sampler,
                                             const std::vector<CylinderCentre>& centres, float radius,
                                             std::size_t* skipped) {
   std::vector<char> keep(centres.size());
-#pragma omp parallel for schedule(dynamic, 64)
+#pragma omp parallel for schedule(dynamic, 64) if (centres.size() > 256)
   for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(centres.size()); ++i)
     keep[i] = sampler.hasBothEpochs(centres[i].x, centres[i].y, radius);
   std::vector<CylinderCentre> out;

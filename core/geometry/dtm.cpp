@@ -120,7 +120,7 @@ DtmRaster::DtmRaster(const float* xyz, std::size_t count, const std::uint8_t* gr
   if (filled.size() == values_.size()) return;
   const std::vector<Cell> hull = convexHull(filled);
   const KdTree tree(centres.data(), filledValues.size(), 2);
-#pragma omp parallel for schedule(dynamic, 8)
+#pragma omp parallel for schedule(dynamic, 8) if (values_.size() > 20000)
   for (long r = 0; r < rows_; ++r) {
     const auto [first, last] = hullSpan(hull, r);
     std::uint32_t idx[8];
@@ -165,7 +165,7 @@ DtmRaster buildDtm(const float* xyz, std::size_t count, const DtmOptions& option
 
 std::vector<float> heightsAboveDtm(const DtmRaster& dtm, const float* xyz, std::size_t count) {
   std::vector<float> out(count);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (count > 20000)
   for (std::ptrdiff_t i = 0; i < std::ptrdiff_t(count); ++i)
     out[i] = float(double(xyz[3 * i + 2]) - dtm.heightAt(xyz[3 * i], xyz[3 * i + 1]));
   return out;

@@ -183,7 +183,7 @@ NeighbourTable KdTree::knnBatch(const float* queries, std::size_t n, std::size_t
   table.cols = k;
   table.index.assign(n * k, kNoNeighbour);
   table.sqDistance.assign(n * k, std::numeric_limits<float>::infinity());
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (n > 512)
   for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(n); ++q)
     knn(queries + 3 * q, k, table.index.data() + q * k, table.sqDistance.data() + q * k);
   return table;
@@ -199,7 +199,7 @@ NeighbourTable KdTree::radiusBatch(const float* queries, std::size_t n, float ra
   if (maxNeighbours == 0) return table;
   const float r2 = radius * radius;
   const float bound = inclusiveBound(r2);
-#pragma omp parallel for schedule(dynamic, 256)
+#pragma omp parallel for schedule(dynamic, 256) if (n > 512)
   for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(n); ++q) {
     if (count_ == 0 || !(radius >= 0)) continue;
     BoundedKnnResult result{table.index.data() + q * maxNeighbours,
@@ -215,7 +215,7 @@ std::vector<std::uint32_t> KdTree::nearestBatch(const float* queries, std::size_
                                                 std::vector<float>* sqDistances) const {
   std::vector<std::uint32_t> out(n, kNoNeighbour);
   if (sqDistances) sqDistances->assign(n, std::numeric_limits<float>::infinity());
-#pragma omp parallel for schedule(dynamic, 512)
+#pragma omp parallel for schedule(dynamic, 512) if (n > 1024)
   for (std::ptrdiff_t q = 0; q < std::ptrdiff_t(n); ++q)
     out[q] = nearest(queries + 3 * q, sqDistances ? sqDistances->data() + q : nullptr);
   return out;

@@ -33,7 +33,7 @@ void inpaintNearest8(std::vector<double>& z, const Grid& g) {
     }
   if (values.empty() || values.size() == g.size()) return;
   const KdTree tree(centres.data(), values.size(), 2);
-#pragma omp parallel for schedule(dynamic, 16)
+#pragma omp parallel for schedule(dynamic, 16) if (g.size() > 20000)
   for (int r = 0; r < g.rows; ++r) {
     std::uint32_t idx[8];
     float dist[8];
@@ -53,7 +53,7 @@ void inpaintNearest8(std::vector<double>& z, const Grid& g) {
 // Cells outside the raster are ignored.
 void crossPass(std::vector<double>& z, std::vector<double>& tmp, const Grid& g, bool takeMin) {
   tmp = z;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (g.size() > 50000)
   for (int r = 0; r < g.rows; ++r)
     for (int c = 0; c < g.cols; ++c) {
       const std::size_t i = std::size_t(r) * g.cols + c;

@@ -1,0 +1,206 @@
+#include "features/hand_crafted.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "common/error.h"
+#include "geometry/column_counter.h"
+#include "geometry/kd_tree.h"
+#include "geometry/local_shape.h"
+
+namespace dc3dcd {
+
+namespace {
+
+const char* const kNames[kHandCraftedFeatures] = {"f0", "f1", "f2", "f3", "f4", "f5", "f6", "f7", "f8", "f9"};
+const char* const kDescriptions[kHandCraftedFeatures] = {
+    "normal x",     "normal y",      "normal z",        "linearity",         "planarity",
+    "omnivariance", "vertical rank", "elevation range", "normalised height", "stability"};
+
+double seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// Points in an order that walks the plane cell by cell (cells of `cell` metres, row-major):
+// consecutive queries then touch the same tree leaves and counter cells (cache locality).
+std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t n, float cell) {
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  if (n == 0) return order;
+  float lo[2] = {xyz[0], xyz[1]}, hi[2] = {xyz[0], xyz[1]};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], xyz[3 * i + d]), hi[d] = std::max(hi[d], xyz[3 * i + d]);
+  const double nx = std::floor((double(hi[0]) - lo[0]) / cell) + 1, ny = std::floor((double(hi[1]) - lo[1]) / cell) + 1;
+  if (nx * ny > 16.0 * double(n) + 1e6) return order;  // absurdly sparse: not worth it
+  std::vector<std::uint32_t> key(n);
+  for (std::size_t i = 0; i < n; ++i)
+    key[i] = std::uint32_t(std::floor((double(xyz[3 * i + 1]) - lo[1]) / cell) * nx +
+                           std::floor((double(xyz[3 * i]) - lo[0]) / cell));
+  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  return order;
+}
+
+AttributeInfo featureInfo(int f) {
+  AttributeInfo info;
+  info.name = kNames[f];
+  info.type = ScalarType::Float32;
+  info.description = kDescriptions[f];
+  return info;
+}
+
+}  // namespace
+
+const char* featureName(int f) { return kNames[f]; }
+const char* featureDescription(int f) { return kDescriptions[f]; }
+
+std::array<float, 8> neighbourhoodFeatures(const float* xyz, std::uint32_t self, const std::uint32_t* knn,
+                                           std::size_t k) {
+  std::array<float, 8> f{};
+  // Normal from all of N10 (PDAL filters.normal, knn 10 with the point itself), Nz >= 0.
+  const LocalShape all = analyseNeighbourhood(xyz, knn, k);
+  Eigen::Vector3d n = all.valid ? all.normal : Eigen::Vector3d::UnitZ();
+  if (n.z() < 0) n = -n;
+  f[0] = float(n.x());
+  f[1] = float(n.y());
+  f[2] = float(n.z());
+  // Eigenvalues from N10 minus its first element (9 points), as the reference script.
+  if (k > 1) {
+    const LocalShape rest = analyseNeighbourhood(xyz, knn + 1, k - 1);
+    const double l1 = rest.eigenvalues[0], l2 = rest.eigenvalues[1], l3 = rest.eigenvalues[2];
+    if (rest.valid && l1 > 0) {
+      f[3] = float(1.0 - l2 / l1);
+      f[4] = float((l2 - l3) / l1);
+      f[5] = float(std::cbrt(l1 * l2 * l3));
+    }
+  }
+  // Vertical rank (1 = lowest; p first among equal heights) and elevation range over N10.
+  const float z = xyz[3 * std::size_t(self) + 2];
+  float zMin = z, zMax = z;
+  int lower = 0;
+  for (std::size_t j = 0; j < k; ++j) {
+    const float zj = xyz[3 * std::size_t(knn[j]) + 2];
+    lower += zj < z;
+    zMin = std::min(zMin, zj);
+    zMax = std::max(zMax, zj);
+  }
+  f[6] = float(1 + lower);
+  f[7] = zMax - zMin;
+  return f;
+}
+
+FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const float* otherXyz,
+                                      std::size_t otherCount, const FeatureOptions& o, Progress& progress) {
+  if (o.knn < 1 || o.knn > 64) throw Error("hand-crafted features: knn must be in 1..64");
+  if (!(o.radius > 0) || !std::isfinite(o.radius)) throw Error("hand-crafted features: radius must be > 0");
+  const auto start = std::chrono::steady_clock::now();
+  FeatureSet out;
+  out.count = count;
+  out.values.assign(count * kHandCraftedFeatures, 0.0f);
+  if (count == 0) return out;
+
+  auto t = std::chrono::steady_clock::now();
+  const KdTree tree(xyz, count, 3);
+  out.timings.treeBuild = seconds(t);
+
+  t = std::chrono::steady_clock::now();
+  {
+    SubProgress dtmProgress(progress, 0.0, 0.2);
+    const DtmRaster dtm = buildDtm(xyz, count, o.dtm, dtmProgress);
+    const std::vector<float> h = heightsAboveDtm(dtm, xyz, count);
+    for (std::size_t i = 0; i < count; ++i) out.values[kHandCraftedFeatures * i + 8] = h[i];
+  }
+  out.timings.dtm = seconds(t);
+
+  t = std::chrono::steady_clock::now();
+  const ColumnCounter other(otherXyz, otherCount, o.radius);
+  out.timings.stabilityIndex = seconds(t);
+
+  t = std::chrono::steady_clock::now();
+  const std::vector<std::uint32_t> order = spatialOrder(xyz, count, o.radius);
+  const std::size_t chunk = 4096, chunks = (count + chunk - 1) / chunk;
+  std::atomic<bool> cancelled{false};
+  std::atomic<std::size_t> done{0};
+#pragma omp parallel if (chunks > 1)
+  {
+    std::vector<std::uint32_t> idx(o.knn);
+    std::vector<float> dist(o.knn);
+#pragma omp for schedule(dynamic, 1)
+    for (std::ptrdiff_t c = 0; c < std::ptrdiff_t(chunks); ++c) {
+      if (cancelled.load(std::memory_order_relaxed)) continue;
+      if (progress.cancelRequested()) {
+        cancelled = true;
+        continue;
+      }
+      const std::size_t end = std::min(count, std::size_t(c + 1) * chunk);
+      for (std::size_t k = std::size_t(c) * chunk; k < end; ++k) {
+        const std::uint32_t i = order[k];
+        const float* p = xyz + 3 * std::size_t(i);
+        const std::size_t found = tree.knn(p, o.knn, idx.data(), dist.data());
+        const std::array<float, 8> f = neighbourhoodFeatures(xyz, i, idx.data(), found);
+        float* row = out.values.data() + kHandCraftedFeatures * std::size_t(i);
+        std::copy(f.begin(), f.end(), row);
+        const ColumnCounter::Counts n = other.count(p, o.radius);
+        row[9] = stability(n.ball, n.cylinder);
+      }
+      const std::size_t d = done.fetch_add(1) + 1;
+      if (d % 16 == 0) progress.report(0.2 + 0.8 * double(d) / double(chunks), "hand-crafted features");
+    }
+  }
+  if (cancelled) throw Cancelled();
+  out.timings.neighbourhood = seconds(t);
+  out.timings.total = seconds(start);
+  progress.report(1.0, "hand-crafted features: done");
+  return out;
+}
+
+FeatureSet computeHandCraftedFeatures(const PointCloud& cloud, const PointCloud& other, const FeatureOptions& o,
+                                      Progress& progress) {
+  if (cloud.origin() != other.origin())
+    throw Error("hand-crafted features: the two epochs must share one origin (build an EpochPair)");
+  return computeHandCraftedFeatures(cloud.positions(), cloud.size(), other.positions(), other.size(), o, progress);
+}
+
+FeatureSet computeHandCraftedFeatures(const EpochPair& pair, WhichEpoch which, const FeatureOptions& o,
+                                      Progress& progress) {
+  const bool first = which == WhichEpoch::Epoch1;
+  return computeHandCraftedFeatures(first ? pair.epoch1() : pair.epoch2(), first ? pair.epoch2() : pair.epoch1(), o,
+                                    progress);
+}
+
+void addFeatureChannels(PointCloud& cloud, const FeatureSet& features) {
+  if (features.count != cloud.size() || features.values.size() != features.count * kHandCraftedFeatures)
+    throw Error("hand-crafted features: " + std::to_string(features.count) + " feature rows for a cloud of " +
+                std::to_string(cloud.size()) + " points");
+  for (int f = 0; f < kHandCraftedFeatures; ++f) {
+    float* v = cloud.addAttribute(featureInfo(f)).data<float>();
+    for (std::size_t i = 0; i < features.count; ++i) v[i] = features.values[kHandCraftedFeatures * i + std::size_t(f)];
+  }
+}
+
+bool hasFeatureChannels(const PointCloud& cloud) {
+  for (const char* n : kNames)
+    if (!cloud.has(n)) return false;
+  return true;
+}
+
+FeatureSet featuresFromChannels(const PointCloud& cloud, const std::string& sourceName) {
+  FeatureSet out;
+  out.count = cloud.size();
+  out.values.resize(out.count * kHandCraftedFeatures);
+  for (int f = 0; f < kHandCraftedFeatures; ++f) {
+    const AttributeChannel* a = cloud.find(kNames[f]);
+    if (!a)
+      throwFileError(sourceName, std::string("no field '") + kNames[f] +
+                                     "' (hand-crafted features f0..f9 expected, e.g. an Urb3DCD "
+                                     "...featuresRad5KNN10.ply file)");
+    const bool plainFloat = a->type() == ScalarType::Float32 && a->info().scale == 1.0 && a->info().offset == 0.0;
+    const float* direct = plainFloat ? a->data<float>() : nullptr;
+    for (std::size_t i = 0; i < out.count; ++i)
+      out.values[kHandCraftedFeatures * i + std::size_t(f)] = direct ? direct[i] : float(a->value(i));
+  }
+  return out;
+}
+
+}  // namespace dc3dcd
