@@ -19,11 +19,11 @@ int decimalsOf(double v) {
   return 9;
 }
 
-// Decimals for which 10^-d is at most a quarter of the float32 step at `maxAbs`.
+// The finest decimal not below the float32 step at `maxAbs`: digits past it would be float noise.
 int decimalsForFloatStep(double maxAbs) {
   if (!(maxAbs > 0)) return 0;
   const double step = std::ldexp(1.0, std::ilogb(maxAbs) - 23);
-  return std::clamp(int(std::ceil(std::log10(4.0 / step))), 0, 9);
+  return std::clamp(int(std::floor(std::log10(1.0 / step))), 0, 9);
 }
 
 }  // namespace

@@ -17,9 +17,10 @@ namespace dc3dcd::textfmt {
 //   (0.01 -> 2) — the file's own values;
 // - else, with `shortestDoubles` (ASCII PLY, a machine format): the shortest digits of the double
 //   — exact;
-// - else (XYZ, read by people too): fixed decimals fine enough for a quarter of the float32 step
-//   of the largest offset on that axis (5 decimals for offsets up to 1 km), trailing zeros
-//   dropped — "633994.12" rather than "633994.11999998093".
+// - else (XYZ, read by people too): fixed decimals down to the float32 step of the largest offset
+//   on that axis (4 decimals for offsets up to 1 km), trailing zeros dropped — "633994.12"
+//   rather than "633994.11999998093"; within about one float32 step of the value, and exactly
+//   the source's digits when it had no more decimals than that.
 class CoordinateFormat {
  public:
   CoordinateFormat(const PointCloud& cloud, bool shortestDoubles);
