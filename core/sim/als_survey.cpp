@@ -13,7 +13,7 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kMaxReturns = 5;         // LAS point formats 0-5 carry at most 5 returns
 constexpr double kDeadZone = 1.2;      // metres: two echoes closer than this merge into one
-constexpr double kContinue = 0.75;     // chance a pulse keeps enough energy after a canopy echo
+constexpr double kContinue = 0.5;      // chance a pulse keeps enough energy after a canopy echo
 constexpr double kJitter = 0.8;        // of the pulse spacing: irregular but even pattern
 constexpr double kLineTurnSeconds = 120;
 
@@ -93,7 +93,9 @@ SurveyResult scanEpoch(const Scene& scene, const CityModel& model, const SurveyP
   RayScratch scratch;
   Echo echoes[kMaxReturns];
   double lineStart = par.gpsStart;
+  int linesUsed = 0;
   for (int k = 0; k < lines; ++k) {
+    const std::size_t pointsBefore = col.gpsTime.size();
     Rng rng(deriveSeed(par.seed, std::uint64_t(k)));
     const double cLine = -half + (par.lineOffset - 0.5) * spacing + k * spacing;
     const bool forward = k % 2 == 0;  // lines are flown back and forth
@@ -141,10 +143,11 @@ SurveyResult scanEpoch(const Scene& scene, const CityModel& model, const SurveyP
       }
     }
     lineStart += scanLines * scanPeriod + kLineTurnSeconds;
+    linesUsed += col.gpsTime.size() > pointsBefore;
   }
 
   SurveyResult out;
-  out.flightLines = lines;
+  out.flightLines = linesUsed;
   PointCloud& cloud = out.cloud;
   cloud.setOrigin(origin);
   cloud.positionVector() = std::move(col.xyz);

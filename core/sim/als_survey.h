@@ -27,7 +27,7 @@ struct SurveyParams {
 
 struct SurveyResult {
   PointCloud cloud;
-  int flightLines = 0;
+  int flightLines = 0;  // lines that contributed points
 };
 
 // Scans one epoch. Every return inside the tile is kept, in acquisition order (GPS time never

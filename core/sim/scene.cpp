@@ -10,9 +10,10 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Extinction coefficients (1/m): how quickly a crown stops a pulse. With these, roughly a quarter
-// of the pulses that enter a broad-leaved crown still reach the ground below it.
-constexpr double kBroadleafExtinction = 0.4, kConiferExtinction = 0.55, kHedgeExtinction = 0.9;
+// Extinction coefficients (1/m): how quickly a crown stops a pulse. With these (and the echo
+// model of als_survey.cpp) about a third of the pulses that enter a broad-leaved crown still
+// reach the ground below it, as leaf-on ALS.
+constexpr double kBroadleafExtinction = 0.9, kConiferExtinction = 1.1, kHedgeExtinction = 1.5;
 
 // Ray against an axis-aligned box: the parameter interval inside it.
 bool slab(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, const Eigen::Vector3d& o,
