@@ -1,9 +1,11 @@
 #include "sim/als_survey.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 
+#include "common/error.h"
 #include "common/rng.h"
 
 namespace dc3dcd::sim {
@@ -66,92 +68,150 @@ int traceEchoes(const Scene& scene, const Eigen::Vector3d& o, const Eigen::Vecto
   return n;
 }
 
+// The geometry of one survey in the frame of its flight lines (s along, c across the lines,
+// both from the tile centre).
+struct Survey {
+  const Scene& scene;
+  const SurveyParams& par;
+  Rect tile, reach;
+  Eigen::Vector2d along, across, centre;
+  double zRef, spacing, margin, half, step, scanPeriod;
+  int lines, scanLines, pulsesPerScan;
+
+  Survey(const Scene& sc, const CityModel& model, const SurveyParams& p) : scene(sc), par(p), tile(model.tile) {
+    zRef = 0.5 * (model.terrain.minHeight() + model.terrain.maxHeight());
+    const double tanMax = std::tan(p.maxScanAngleDeg * kPi / 180);
+    spacing = 2 * p.flightHeight * tanMax;                         // strips just touch
+    margin = (sc.top() - sc.bottom()) * tanMax * 1.2 + 1.0;       // reach of an oblique ray
+    const double h = p.headingDeg * kPi / 180;
+    along = {std::cos(h), std::sin(h)};
+    across = {-std::sin(h), std::cos(h)};
+    centre = {tile.cx(), tile.cy()};
+    half = 0.5 * tile.width() * (std::fabs(along.x()) + std::fabs(along.y()));  // the tile in line frame
+    step = 1.0 / std::sqrt(p.density);
+    reach = tile.expanded(margin);
+    lines = int(std::ceil((2 * half - p.lineOffset * spacing) / spacing)) + 1;
+    scanLines = int(std::ceil(2 * half / step));
+    pulsesPerScan = int(std::ceil((spacing + 2 * margin) / step));
+    scanPeriod = step / p.speed;
+  }
+  double lineCentre(int k) const { return -half + (par.lineOffset - 0.5) * spacing + k * spacing; }
+  double lineStart(int k) const { return par.gpsStart + k * (scanLines * scanPeriod + kLineTurnSeconds); }
+};
+
+constexpr int kRowsPerBlock = 32;  // scan lines per work item (each has its own random stream)
+
+// Scans rows [i0, i1) of flight line k (in flight order) into `col`.
+void scanBlock(const Survey& sv, int k, int i0, int i1, Columns& col) {
+  const SurveyParams& par = sv.par;
+  Rng rng(deriveSeed(deriveSeed(par.seed, std::uint64_t(k)), std::uint64_t(i0)));
+  RayScratch scratch;
+  Echo echoes[kMaxReturns];
+  const double cLine = sv.lineCentre(k);
+  const bool forward = k % 2 == 0;  // lines are flown back and forth
+  const std::uint16_t lineId = std::uint16_t(par.firstLineId + k);
+  for (int i = i0; i < i1; ++i) {
+    const int row = forward ? i : sv.scanLines - 1 - i;
+    const double scanTime = sv.lineStart(k) + i * sv.scanPeriod;
+    for (int j = 0; j < sv.pulsesPerScan; ++j) {
+      const double s = -sv.half + (row + 0.5 + kJitter * (uniform01(rng) - 0.5)) * sv.step;
+      const double c = cLine - 0.5 * sv.spacing - sv.margin + (j + 0.5 + kJitter * (uniform01(rng) - 0.5)) * sv.step;
+      const Eigen::Vector2d target = sv.centre + s * sv.along + c * sv.across;
+      if (!sv.reach.contains(target.x(), target.y())) continue;
+      // Across-track scanning: the ray lies in the vertical plane through the line, normal to it.
+      const double offset = c - cLine;
+      const Eigen::Vector3d d =
+          Eigen::Vector3d(offset * sv.across.x(), offset * sv.across.y(), -par.flightHeight).normalized();
+      const Eigen::Vector3d o =
+          Eigen::Vector3d(target.x(), target.y(), sv.zRef) - d * ((sv.scene.top() - sv.zRef) / -d.z());
+      const RayStop stop = sv.scene.cast(o, d, scratch);
+      const int n = traceEchoes(sv.scene, o, d, stop, scratch.spans, rng, echoes);
+      if (n == 0) continue;
+      const Eigen::Vector3d first = o + echoes[0].t * d;
+      if (std::fabs((first.head<2>() - sv.centre).dot(sv.across) - cLine) > 0.5 * sv.spacing) continue;  // another line's
+      const double gps = scanTime + (double(j) / sv.pulsesPerScan) * sv.scanPeriod;
+      const std::int8_t angle = std::int8_t(std::lround(std::atan2(offset, par.flightHeight) * 180 / kPi));
+      for (int e = 0; e < n; ++e) {
+        const Echo& echo = echoes[e];
+        const Eigen::Vector3d p = o + (echo.t + par.rangeNoise * standardNormal(rng)) * d;
+        const double gain = 1.0 + 0.06 * standardNormal(rng);
+        if (!(p.x() >= sv.tile.x0 && p.x() < sv.tile.x1 && p.y() >= sv.tile.y0 && p.y() < sv.tile.y1)) continue;
+        col.xyz.insert(col.xyz.end(), {float(p.x()), float(p.y()), float(p.z())});
+        const double raw = 65535.0 * echo.info.reflectance * echo.info.cosIncidence * echo.energy * gain;
+        col.intensity.push_back(std::uint16_t(std::clamp(raw, 0.0, 65535.0)));
+        col.returnNumber.push_back(std::uint8_t(e + 1));
+        col.numberOfReturns.push_back(std::uint8_t(n));
+        col.classification.push_back(echo.info.classification);
+        col.surface.push_back(std::uint8_t(echo.info.surface));
+        col.scanAngle.push_back(angle);
+        col.gpsTime.push_back(gps);
+        col.lineId.push_back(lineId);
+        col.label.push_back(echo.info.label);
+      }
+    }
+  }
+}
+
+template <class T>
+void append(std::vector<T>& to, const std::vector<T>& from) {
+  to.insert(to.end(), from.begin(), from.end());
+}
+
 }  // namespace
 
 SurveyResult scanEpoch(const Scene& scene, const CityModel& model, const SurveyParams& par,
                        const Eigen::Vector3d& origin, bool surfaceAttribute, Progress& progress) {
-  const Rect& tile = model.tile;
-  const double zRef = 0.5 * (model.terrain.minHeight() + model.terrain.maxHeight());
-  const double tanMax = std::tan(par.maxScanAngleDeg * kPi / 180);
-  const double spacing = 2 * par.flightHeight * tanMax;       // line spacing: strips just touch
-  const double margin = (scene.top() - scene.bottom()) * tanMax * 1.2 + 1.0;  // oblique reach
-  const double h = par.headingDeg * kPi / 180;
-  const Eigen::Vector2d along(std::cos(h), std::sin(h)), across(-std::sin(h), std::cos(h));
-  const Eigen::Vector2d centre(tile.cx(), tile.cy());
-  const double half = 0.5 * tile.width() * (std::fabs(along.x()) + std::fabs(along.y()));  // tile in line frame
-  const double step = 1.0 / std::sqrt(par.density);
-  const Rect reach = tile.expanded(margin);
+  const Survey sv(scene, model, par);
+  struct Block {
+    int line, i0, i1;
+  };
+  std::vector<Block> blocks;
+  for (int k = 0; k < sv.lines; ++k)
+    for (int i = 0; i < sv.scanLines; i += kRowsPerBlock) blocks.push_back({k, i, std::min(sv.scanLines, i + kRowsPerBlock)});
 
-  const int lines = int(std::ceil((2 * half - par.lineOffset * spacing) / spacing)) + 1;
-  const int scanLines = int(std::ceil(2 * half / step));
-  const int pulsesPerScan = int(std::ceil((spacing + 2 * margin) / step));
-  const double scanPeriod = step / par.speed;
+  // Blocks run in parallel, each on its own random stream, and are joined in flight order: the
+  // result does not depend on the number of threads.
+  std::vector<Columns> parts(blocks.size());
+  std::atomic<bool> cancelled{false};
+  std::atomic<std::size_t> done{0};
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::ptrdiff_t b = 0; b < std::ptrdiff_t(blocks.size()); ++b) {
+    if (cancelled.load() || progress.cancelRequested()) {
+      cancelled = true;
+      continue;
+    }
+    scanBlock(sv, blocks[b].line, blocks[b].i0, blocks[b].i1, parts[b]);
+    progress.report(double(++done) / blocks.size(), "scanning flight line " + std::to_string(par.firstLineId + blocks[b].line));
+  }
+  if (cancelled) throw Cancelled();
 
   Columns col;
-  const std::size_t expected = std::size_t(tile.area() * par.density * 1.15);
-  col.xyz.reserve(3 * expected);
-  RayScratch scratch;
-  Echo echoes[kMaxReturns];
-  double lineStart = par.gpsStart;
-  int linesUsed = 0;
-  for (int k = 0; k < lines; ++k) {
-    const std::size_t pointsBefore = col.gpsTime.size();
-    Rng rng(deriveSeed(par.seed, std::uint64_t(k)));
-    const double cLine = -half + (par.lineOffset - 0.5) * spacing + k * spacing;
-    const bool forward = k % 2 == 0;  // lines are flown back and forth
-    const std::uint16_t lineId = std::uint16_t(par.firstLineId + k);
-    for (int i = 0; i < scanLines; ++i) {
-      if (i % 64 == 0) {
-        progress.checkCancel();
-        progress.report((k + double(i) / scanLines) / lines, "scanning flight line " + std::to_string(lineId));
-      }
-      const int row = forward ? i : scanLines - 1 - i;
-      const double scanTime = lineStart + i * scanPeriod;
-      for (int j = 0; j < pulsesPerScan; ++j) {
-        const double s = -half + (row + 0.5 + kJitter * (uniform01(rng) - 0.5)) * step;
-        const double c = cLine - 0.5 * spacing - margin + (j + 0.5 + kJitter * (uniform01(rng) - 0.5)) * step;
-        const Eigen::Vector2d target = centre + s * along + c * across;
-        if (!reach.contains(target.x(), target.y())) continue;
-        // Across-track scanning: the ray lies in the vertical plane through the line, normal to it.
-        const double offset = c - cLine;
-        const Eigen::Vector3d d = Eigen::Vector3d(offset * across.x(), offset * across.y(), -par.flightHeight).normalized();
-        const Eigen::Vector3d o = Eigen::Vector3d(target.x(), target.y(), zRef) - d * ((scene.top() - zRef) / -d.z());
-        const RayStop stop = scene.cast(o, d, scratch);
-        const int n = traceEchoes(scene, o, d, stop, scratch.spans, rng, echoes);
-        if (n == 0) continue;
-        const Eigen::Vector3d first = o + echoes[0].t * d;
-        if (std::fabs((first.head<2>() - centre).dot(across) - cLine) > 0.5 * spacing) continue;  // another line's
-        const double gps = scanTime + (double(j) / pulsesPerScan) * scanPeriod;
-        const double angle = std::atan2(offset, par.flightHeight) * 180 / kPi;
-        for (int e = 0; e < n; ++e) {
-          const Echo& echo = echoes[e];
-          const Eigen::Vector3d p = o + (echo.t + par.rangeNoise * standardNormal(rng)) * d;
-          const double gain = 1.0 + 0.06 * standardNormal(rng);
-          if (!(p.x() >= tile.x0 && p.x() < tile.x1 && p.y() >= tile.y0 && p.y() < tile.y1)) continue;
-          col.xyz.insert(col.xyz.end(), {float(p.x()), float(p.y()), float(p.z())});
-          const double raw = 65535.0 * echo.info.reflectance * echo.info.cosIncidence * echo.energy * gain;
-          col.intensity.push_back(std::uint16_t(std::clamp(raw, 0.0, 65535.0)));
-          col.returnNumber.push_back(std::uint8_t(e + 1));
-          col.numberOfReturns.push_back(std::uint8_t(n));
-          col.classification.push_back(echo.info.classification);
-          col.surface.push_back(std::uint8_t(echo.info.surface));
-          col.scanAngle.push_back(std::int8_t(std::lround(angle)));
-          col.gpsTime.push_back(gps);
-          col.lineId.push_back(lineId);
-          col.label.push_back(echo.info.label);
-        }
-      }
-    }
-    lineStart += scanLines * scanPeriod + kLineTurnSeconds;
-    linesUsed += col.gpsTime.size() > pointsBefore;
+  std::size_t total = 0;
+  for (const Columns& p : parts) total += p.gpsTime.size();
+  col.xyz.reserve(3 * total);
+  std::vector<bool> lineUsed(sv.lines, false);
+  for (std::size_t b = 0; b < parts.size(); ++b) {
+    Columns& p = parts[b];
+    if (!p.gpsTime.empty()) lineUsed[blocks[b].line] = true;
+    append(col.xyz, p.xyz);
+    append(col.intensity, p.intensity);
+    append(col.lineId, p.lineId);
+    append(col.returnNumber, p.returnNumber);
+    append(col.numberOfReturns, p.numberOfReturns);
+    append(col.classification, p.classification);
+    append(col.surface, p.surface);
+    append(col.scanAngle, p.scanAngle);
+    append(col.gpsTime, p.gpsTime);
+    append(col.label, p.label);
+    p = Columns();  // free as we go: the 1000 m tile has millions of points
   }
 
   SurveyResult out;
-  out.flightLines = linesUsed;
+  out.flightLines = int(std::count(lineUsed.begin(), lineUsed.end(), true));
   PointCloud& cloud = out.cloud;
   cloud.setOrigin(origin);
   cloud.positionVector() = std::move(col.xyz);
-  auto fill = [&](const char* name, const char* description, auto& values) {
+  auto fill = [&](const char* name, const char* description, const auto& values) {
     using T = typename std::decay_t<decltype(values)>::value_type;
     AttributeInfo info;
     info.name = name;

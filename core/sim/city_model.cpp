@@ -26,14 +26,21 @@ Terrain::Terrain(const Rect& extent, double cell, std::vector<double> relief,
     auto& list = s.axis == 0 ? carriageX_ : carriageY_;
     list.emplace_back(s.center - s.carriageHalfWidth, s.center + s.carriageHalfWidth);
   }
+  std::sort(carriageX_.begin(), carriageX_.end());
+  std::sort(carriageY_.begin(), carriageY_.end());
 }
 
+namespace {
+// Whether v lies in one of the sorted, disjoint intervals.
+bool inIntervals(const std::vector<std::pair<double, double>>& list, double v) {
+  auto it = std::upper_bound(list.begin(), list.end(), v,
+                             [](double value, const std::pair<double, double>& i) { return value < i.first; });
+  return it != list.begin() && v <= std::prev(it)->second;
+}
+}  // namespace
+
 bool Terrain::onCarriageway(double x, double y) const {
-  for (const auto& [lo, hi] : carriageX_)
-    if (x >= lo && x <= hi) return true;
-  for (const auto& [lo, hi] : carriageY_)
-    if (y >= lo && y <= hi) return true;
-  return false;
+  return inIntervals(carriageX_, x) || inIntervals(carriageY_, y);
 }
 
 double Terrain::height(double x, double y) const {

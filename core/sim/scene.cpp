@@ -279,11 +279,14 @@ bool Scene::hitSolid(const Solid& s, const Eigen::Vector3d& o, const Eigen::Vect
 // The terrain is smooth and the rays nearly vertical: a fixed-point iteration on the height
 // converges in a few steps (|grad h| * tan(scan angle) << 1).
 double Scene::groundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+  const Terrain& terrain = model_.terrain;
   const double down = -d.z();
-  double t = (o.z() - model_.terrain.height(o.x(), o.y())) / down;
-  for (int k = 0; k < 4; ++k) {
+  double t = (o.z() - 0.5 * (terrain.minHeight() + terrain.maxHeight())) / down;
+  for (int k = 0; k < 6; ++k) {  // at a curb it may hop between the two sides: stop anyway
     const Eigen::Vector3d p = o + t * d;
-    t = (o.z() - model_.terrain.height(p.x(), p.y())) / down;
+    const double next = (o.z() - terrain.height(p.x(), p.y())) / down;
+    if (std::fabs(next - t) < 1e-5) return next;
+    t = next;
   }
   return t;
 }

@@ -1,7 +1,11 @@
 // The synthetic city: determinism, Urb3DCD label semantics and proportions, airborne sampling
 // (densities, facades, canopy penetration), LAS-like attributes, option checks.
+#include <omp.h>
+
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -113,6 +117,19 @@ TEST_CASE("same seed gives bit-identical clouds, another seed another city") {
   const SimulatedPair c = simulateCityPair(defaultOptions(2));
   CHECK(!identical(a.epoch1, c.epoch1));
   CHECK(!identical(a.epoch2, c.epoch2));
+}
+
+TEST_CASE("the result does not depend on the number of threads") {
+  CitySimOptions o = defaultOptions(9);
+  o.size = 100;
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const SimulatedPair serial = simulateCityPair(o);
+  omp_set_num_threads(std::max(2, threads));
+  const SimulatedPair parallel = simulateCityPair(o);
+  omp_set_num_threads(threads);
+  CHECK(identical(serial.epoch1, parallel.epoch1));
+  CHECK(identical(serial.epoch2, parallel.epoch2));
 }
 
 TEST_CASE("label_ch: epoch 1 all unchanged, epoch 2 has every change class in sane proportions") {
@@ -337,8 +354,8 @@ TEST_CASE("options out of range are refused with the option's name; cancel stops
   o.density1 = 100;
   CHECK_THROWS_WITH(simulateCityPair(o), "M points");
 
-  struct CancelAtHalf : Progress {
-    double last = 0;
+  struct CancelLate : Progress {  // reports come from worker threads
+    std::atomic<double> last{0};
     void report(double f, const std::string&) override { last = f; }
     bool cancelRequested() const override { return last > 0.3; }
   } cancel;
@@ -350,8 +367,11 @@ TEST_CASE("report: seeds 1, 2, 3 at the default size") {
     CitySimOptions o;
     o.seed = seed;
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     const SimulatedPair p = simulateCityPair(o);
+    const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s\n  generated in %.2f s\n", p.description.c_str(), s);
+    std::printf("%s\n  generated in %.2f s wall, %.2f s CPU (%d threads)\n", p.description.c_str(), s, cpu,
+                omp_get_max_threads());
   }
 }
