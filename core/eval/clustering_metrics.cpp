@@ -15,6 +15,18 @@ namespace {
 // Dense ids 0..m−1 for arbitrary integer labels (first-seen order; NMI does not depend on it).
 std::vector<std::int32_t> denseLabels(const std::int32_t* a, std::int64_t n, int* count) {
   std::vector<std::int32_t> out(n);
+  const auto [lo, hi] = std::minmax_element(a, a + n);
+  if (n > 0 && *lo >= 0 && *hi < (1 << 22)) {  // cluster ids and class ids: a lookup table
+    std::vector<std::int32_t> table(std::size_t(*hi) + 1, -1);
+    std::int32_t next = 0;
+    for (std::int64_t i = 0; i < n; ++i) {
+      std::int32_t& id = table[a[i]];
+      if (id < 0) id = next++;
+      out[i] = id;
+    }
+    *count = next;
+    return out;
+  }
   std::unordered_map<std::int32_t, std::int32_t> ids;
   for (std::int64_t i = 0; i < n; ++i) {
     auto it = ids.find(a[i]);
