@@ -88,6 +88,8 @@ class AttributeChannel {
   ScalarType type() const { return info_.type; }
   std::size_t size() const { return data_.size() / scalarSize(info_.type); }
   void resize(std::size_t count) { data_.resize(count * scalarSize(info_.type)); }
+  // Capacity without touching memory (readers reserve, advise huge pages, then resize).
+  void reserve(std::size_t count) { data_.reserve(count * scalarSize(info_.type)); }
 
   // Typed access; throws Error if T is not the channel's type.
   template <class T>

@@ -1,5 +1,7 @@
 // readLas: point records decoded chunk by chunk (a few MiB at a time, never the whole file in
 // memory besides the cloud) straight into typed channel pointers, one tight loop per format family.
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -13,7 +15,7 @@ namespace {
 
 using las::load;
 
-constexpr std::size_t kChunkBytes = 8u << 20;
+constexpr std::size_t kChunkBytes = std::size_t(1) << 20;  // fits L2 between fread and decode
 
 // Where decoded values go: the channels' own arrays (null when the format lacks the field).
 struct Targets {
@@ -39,20 +41,33 @@ struct RawBox {
   std::int32_t hi[3] = {INT32_MIN, INT32_MIN, INT32_MIN};
 };
 
+// Pointers, scales and the box are copied into locals: the uint8_t stores may alias anything,
+// so members read through a reference would be reloaded after every store.
 template <bool Ext, bool Gps, bool Rgb, bool Nir>
 void decode(const std::uint8_t* rec, std::size_t n, std::size_t stride, std::size_t first,
-            const Targets& t, const Transform& tr, RawBox& box) {
+            const Targets& targets, const Transform& transform, RawBox& rawBox) {
   constexpr int gpsAt = Ext ? 22 : 20;
   constexpr int rgbAt = Ext ? 30 : (Gps ? 28 : 20);
+  const Targets t = targets;
+  const double sx = transform.scale[0], sy = transform.scale[1], sz = transform.scale[2];
+  const double dx = transform.shift[0], dy = transform.shift[1], dz = transform.shift[2];
+  std::int32_t lox = rawBox.lo[0], loy = rawBox.lo[1], loz = rawBox.lo[2];
+  std::int32_t hix = rawBox.hi[0], hiy = rawBox.hi[1], hiz = rawBox.hi[2];
+  float* xyz = t.xyz + 3 * first;
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint8_t* p = rec + i * stride;
     const std::size_t j = first + i;
-    for (int d = 0; d < 3; ++d) {
-      const std::int32_t v = load<std::int32_t>(p + 4 * d);
-      box.lo[d] = std::min(box.lo[d], v);
-      box.hi[d] = std::max(box.hi[d], v);
-      t.xyz[3 * j + d] = float(double(v) * tr.scale[d] + tr.shift[d]);
-    }
+    const std::int32_t x = load<std::int32_t>(p), y = load<std::int32_t>(p + 4),
+                       z = load<std::int32_t>(p + 8);
+    lox = std::min(lox, x);
+    hix = std::max(hix, x);
+    loy = std::min(loy, y);
+    hiy = std::max(hiy, y);
+    loz = std::min(loz, z);
+    hiz = std::max(hiz, z);
+    xyz[3 * i] = float(double(x) * sx + dx);
+    xyz[3 * i + 1] = float(double(y) * sy + dy);
+    xyz[3 * i + 2] = float(double(z) * sz + dz);
     t.intensity[j] = load<std::uint16_t>(p + 12);
     const std::uint8_t b14 = p[14], b15 = p[15];
     if constexpr (!Ext) {
@@ -90,6 +105,8 @@ void decode(const std::uint8_t* rec, std::size_t n, std::size_t stride, std::siz
     }
     if constexpr (Nir) t.nir[j] = load<std::uint16_t>(p + 36);
   }
+  rawBox.lo[0] = lox, rawBox.lo[1] = loy, rawBox.lo[2] = loz;
+  rawBox.hi[0] = hix, rawBox.hi[1] = hiy, rawBox.hi[2] = hiz;
 }
 
 using DecodeFn = void (*)(const std::uint8_t*, std::size_t, std::size_t, std::size_t,
@@ -157,6 +174,27 @@ Targets targetsOf(PointCloud& c) {
   return t;
 }
 
+// Big channels are faulted in 2 MiB pages where the kernel allows it (THP "madvise" mode): page
+// faults, not decoding, dominate reading into fresh memory. Purely advisory.
+void adviseHugePages(void* data, std::size_t bytes) {
+  constexpr std::uintptr_t kPage = 4096;
+  if (bytes < (std::size_t(4) << 20)) return;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + kPage - 1) & ~(kPage - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kPage - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Channels and positions for n points: reserved, advised, then sized (zero-filled once).
+void allocate(PointCloud& cloud, std::size_t n) {
+  cloud.reserve(n);
+  adviseHugePages(cloud.positionVector().data(), 3 * n * sizeof(float));
+  for (AttributeChannel& a : cloud.attributes()) {
+    a.reserve(n);
+    adviseHugePages(a.bytes(), n * scalarSize(a.type()));
+  }
+  cloud.resize(n);
+}
+
 // An origin near the data so float offsets keep their precision: the header's min corner
 // rounded down to the metre when the first point lies inside the header's box, else the first
 // point itself (headers with zero or stale bounds exist, CC#1845).
@@ -207,9 +245,9 @@ PointCloud readLas(const std::string& path, Progress& progress) {
 
   PointCloud cloud;
   cloud.header() = h.source;
-  cloud.resize(n);
   for (const AttributeInfo& a : las::standardAttributes(layout)) cloud.addAttribute(a);
   for (const las::ExtraField& e : h.extras) cloud.addAttribute(e.info);
+  allocate(cloud, n);
   const Targets targets = targetsOf(cloud);
   std::vector<std::pair<std::byte*, const las::ExtraField*>> extras;
   for (const las::ExtraField& e : h.extras)
