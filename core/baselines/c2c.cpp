@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "baselines/parallel_chunks.h"
+#include "baselines/spatial_order.h"
 #include "common/error.h"
 #include "geometry/local_shape.h"
 
@@ -54,7 +55,8 @@ C2CResult computeC2C(const KdTree& reference, const float* queries, std::size_t 
   const float* ref = reference.points();
 
   detail::parallelChunks<LocalModelScratch>(
-      count, 1 << 15, progress, "C2C distances", [&](std::size_t i, LocalModelScratch& scratch) {
+      count, 1 << 15, progress, "C2C distances", spatialOrder(queries, count),
+      [&](std::size_t i, LocalModelScratch& scratch) {
         const float* q = queries + 3 * i;
         float sq = 0;
         const std::uint32_t n = reference.nearest(q, &sq);
@@ -84,11 +86,19 @@ C2CResult computeC2C(const KdTree& reference, const float* queries, std::size_t 
   return result;
 }
 
+C2CResult computeC2C(const float* referenceXyz, std::size_t referenceCount, const float* queries,
+                     std::size_t count, const C2COptions& options, Progress& progress) {
+  progress.report(0.0, "C2C: reference k-d tree");
+  const SortedKdTree reference(referenceXyz, referenceCount);
+  SubProgress queryProgress(progress, 0.1, 1.0);
+  C2CResult result = computeC2C(reference.tree(), queries, count, options, queryProgress);
+  for (std::uint32_t& n : result.nearest) n = reference.original()[n];
+  return result;
+}
+
 C2CResult computeC2C(const EpochPair& pair, const C2COptions& options, Progress& progress) {
-  progress.report(0.0, "C2C: k-d tree of " + pair.name1());
-  const KdTree tree(pair.epoch1());
-  SubProgress queries(progress, 0.1, 1.0);
-  return computeC2C(tree, pair.epoch2().positions(), pair.epoch2().size(), options, queries);
+  return computeC2C(pair.epoch1().positions(), pair.epoch1().size(), pair.epoch2().positions(),
+                    pair.epoch2().size(), options, progress);
 }
 
 void addC2CChannels(PointCloud& cloud, const C2CResult& result) {

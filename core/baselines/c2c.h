@@ -50,6 +50,9 @@ struct C2CResult {
 // Distances from every epoch-2 point to epoch 1. Builds the epoch-1 k-d tree once.
 C2CResult computeC2C(const EpochPair& pair, const C2COptions& options = {},
                      Progress& progress = noProgress());
+// Between raw interleaved float xyz arrays in one frame (builds a Z-ordered reference tree).
+C2CResult computeC2C(const float* reference, std::size_t referenceCount, const float* queries,
+                     std::size_t count, const C2COptions& options = {}, Progress& progress = noProgress());
 // Against a prebuilt reference tree; `queries` are interleaved float xyz in the tree's frame.
 C2CResult computeC2C(const KdTree& reference, const float* queries, std::size_t count,
                      const C2COptions& options = {}, Progress& progress = noProgress());

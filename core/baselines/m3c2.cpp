@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "baselines/parallel_chunks.h"
+#include "baselines/spatial_order.h"
 #include "common/error.h"
 #include "geometry/grid_subsampling.h"
 #include "geometry/kd_tree.h"
@@ -141,16 +142,18 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   progress.report(0.0, "M3C2: k-d trees");
   const PointCloud& e1 = pair.epoch1();
   const PointCloud& e2 = pair.epoch2();
-  const KdTree tree1(e1), tree2(e2);
-  std::vector<float> both;
-  std::unique_ptr<KdTree> treeBoth;
+  // Trees over Z-ordered copies (spatial_order.h): only positions are read from them here.
+  const SortedKdTree sorted1(e1.positions(), e1.size()), sorted2(e2.positions(), e2.size());
+  const KdTree& tree1 = sorted1.tree();
+  const KdTree& tree2 = sorted2.tree();
+  std::unique_ptr<SortedKdTree> sortedBoth;
   const KdTree* normalTree = &tree1;
   if (o.normalSource == M3C2NormalSource::Epoch2) normalTree = &tree2;
   if (o.normalSource == M3C2NormalSource::Both && o.orientation != M3C2Orientation::Vertical) {
-    both = e1.positionVector();
+    std::vector<float> both = e1.positionVector();
     both.insert(both.end(), e2.positionVector().begin(), e2.positionVector().end());
-    treeBoth = std::make_unique<KdTree>(both.data(), both.size() / 3);
-    normalTree = treeBoth.get();
+    sortedBoth = std::make_unique<SortedKdTree>(both.data(), both.size() / 3);
+    normalTree = &sortedBoth->tree();
   }
   progress.checkCancel();
 
@@ -168,7 +171,8 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   const Eigen::Vector3d origin = pair.origin();
 
   SubProgress cores(progress, 0.15, 1.0);
-  detail::parallelChunks<Scratch>(coreCount, 4096, cores, "M3C2 core points", [&](std::size_t i, Scratch& s) {
+  const std::vector<std::uint32_t> order = spatialOrder(coreXyz, coreCount);
+  detail::parallelChunks<Scratch>(coreCount, 4096, cores, "M3C2 core points", order, [&](std::size_t i, Scratch& s) {
     const Eigen::Vector3d core(coreXyz[3 * i], coreXyz[3 * i + 1], coreXyz[3 * i + 2]);
     Eigen::Vector3d n;
     if (!coreNormal(normalTree, core, origin, o, s, n)) {

@@ -6,16 +6,19 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include "common/progress.h"
 
 namespace dc3dcd::detail {
 
-// body(i, scratch) must not throw.
+// body(i, scratch) must not throw. With a non-empty `order` (a permutation of 0..count-1, e.g.
+// spatialOrder()), the k-th visited index is order[k]: neighbouring searches share cache lines.
 template <class Scratch, class Body>
 void parallelChunks(std::size_t count, std::size_t chunk, Progress& progress,
-                    const std::string& message, Body&& body) {
+                    const std::string& message, const std::vector<std::uint32_t>& order, Body&& body) {
   chunk = std::max<std::size_t>(chunk, 1);
   for (std::size_t begin = 0; begin < count; begin += chunk) {
     progress.checkCancel();
@@ -25,7 +28,8 @@ void parallelChunks(std::size_t count, std::size_t chunk, Progress& progress,
     {
       Scratch scratch;
 #pragma omp for schedule(dynamic, 64)
-      for (std::ptrdiff_t i = first; i < last; ++i) body(std::size_t(i), scratch);
+      for (std::ptrdiff_t k = first; k < last; ++k)
+        body(order.empty() ? std::size_t(k) : std::size_t(order[std::size_t(k)]), scratch);
     }
     progress.report(double(last) / double(count), message);
   }
