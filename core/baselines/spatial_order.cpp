@@ -47,8 +47,11 @@ std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t count) {
     std::uint64_t code = 0;
     for (int k = 0; k < 3; ++k) {
       const double c = (double(xyz[3 * i + k]) - lo[k]) * scale[k];
-      const std::uint64_t cell = std::isfinite(c) ? std::uint64_t(std::clamp(c, 0.0, 1023.0)) : 1023;
-      code |= spreadBits(cell) << k;
+      if (!std::isfinite(xyz[3 * i + k])) {
+        code = (std::uint64_t(1) << 30) - 1;  // after every finite point
+        break;
+      }
+      code |= spreadBits(std::uint64_t(std::clamp(c, 0.0, 1023.0))) << k;
     }
     keys[i] = (code << 32) | std::uint64_t(i);
   }
