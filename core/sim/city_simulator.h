@@ -1,6 +1,15 @@
 // The embedded default data: a deterministic synthetic bi-temporal city tile, scanned twice by a
 // simulated airborne LiDAR, standing in for Urb3DCD-V2 (simulated ALS over a city model, change
-// labels on every epoch-2 point). Same options and seed -> bit-identical clouds.
+// labels on every epoch-2 point). Same options and seed -> bit-identical clouds, whatever the
+// number of threads (the scan runs in parallel blocks, each on its own random stream).
+//
+// How it is made (sim/city_model.h, sim/scene.h, sim/als_survey.h): a street grid on smooth
+// relief, blocks split into parcels (buildings with flat / gable / hip roofs and L-shapes,
+// gardens and parks with broad-leaved and conifer trees and hedges, empty lots, parking lots),
+// street trees, parked and driving cars; epoch 2 demolishes and builds, removes, grows and plants
+// vegetation, and turns the cars over. Each epoch is scanned from its own flight lines (heading,
+// altitude, density, noise, line placement differ): pulses on a jittered grid, across-track rays
+// within +-15 deg, first solid or ground hit, vegetation as a porous medium with multiple returns.
 //
 // Both epochs carry `label_ch` (int32, as Urb3DCD where both files have it: all 0 in epoch 1) with
 // Urb3DCD's classes (reference-method.md §1.2) on epoch 2:
@@ -31,8 +40,9 @@ struct CitySimOptions {
   // 1000 m gives ~5-6 M (benchmarks). Accepted: 20..4000 m.
   double size = 200;
   // Pulse density on open horizontal ground (pulses / m^2 = points / m^2 there). Urb3DCD-V2's
-  // "Lidar05" sub-dataset is sparser (~0.5 pt/m^2); 5-6 keeps a 200 m tile meaningful at the
-  // reference's 1 m subsampling while staying small. Accepted: (0, 100].
+  // low-density "Lidar05" sub-dataset is sparser (0.5 pt/m^2 by its name; not checked here); 5-6
+  // keep a 200 m tile meaningful at the reference's 1 m subsampling while staying small (the
+  // reference's r = 50 m cylinders then hold ~40 k raw points). Accepted: (0, 100].
   double density1 = 5.0, density2 = 6.0;
   // Range noise (1 sigma, metres, along the laser ray). Accepted: [0, 1].
   double noise1 = 0.03, noise2 = 0.05;
@@ -47,7 +57,8 @@ struct CitySimOptions {
   // always has), so tests and the demo can evaluate all six change classes. [0, 100].
   int minChangeInstances = 2;
   // Lower-left corner of the tile in absolute coordinates (Lambert-93, Lyon: Urb3DCD's city);
-  // the ground lies around `groundElevation` metres.
+  // the ground lies around `groundElevation` metres. A point's absolute position is origin +
+  // (x, y, z) with x, y in [0, size) and z its elevation: the clouds' origin is `origin`.
   Eigen::Vector3d origin{842000.0, 6519000.0, 0.0};
   double groundElevation = 170.0;
   // Adds "sim_surface" (uint8: 0 ground, 1 roof, 2 facade, 3 tree crown, 4 hedge, 5 trunk, 6 car)

@@ -119,7 +119,7 @@ Scene::Scene(const CityModel& model, int epoch) : model_(model) {
   for (const Building& b : model.buildings)
     for (const BuildingPart& p : b.parts) top_ = std::max(top_, p.topZ());
   for (const Car& c : model.cars) top_ = std::max(top_, c.groundZ + c.bodyHeight + c.cabinHeight);
-  for (const Volume& v : volumes_) top_ = std::max(top_, v.shape.hi.z());
+  for (const Plant& p : model.plants) top_ = std::max({top_, p.crown[0].hi.z(), p.crown[1].hi.z()});
   top_ += 1.0;
   bottom_ = model.terrain.minHeight() - 1.0;
   binItems();
