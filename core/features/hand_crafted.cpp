@@ -2,6 +2,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <exception>
+#include <memory>
 #include <cmath>
 #include <numeric>
 
@@ -67,7 +69,7 @@ std::array<float, 8> neighbourhoodFeatures(const float* xyz, std::uint32_t self,
   f[2] = float(n.z());
   // Eigenvalues from N10 minus its first element (9 points), as the reference script.
   if (k > 1) {
-    const LocalShape rest = analyseNeighbourhood(xyz, knn + 1, k - 1);
+    const LocalShape rest = analyseNeighbourhood(xyz, knn + 1, k - 1, /*withNormal=*/false);
     const double l1 = rest.eigenvalues[0], l2 = rest.eigenvalues[1], l3 = rest.eigenvalues[2];
     if (rest.valid && l1 > 0) {
       f[3] = float(1.0 - l2 / l1);
@@ -100,24 +102,38 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
   out.values.assign(count * kHandCraftedFeatures, 0.0f);
   if (count == 0) return out;
 
-  auto t = std::chrono::steady_clock::now();
-  const KdTree tree(xyz, count, 3);
-  out.timings.treeBuild = seconds(t);
-
-  t = std::chrono::steady_clock::now();
+  // The k-d tree build is serial (nanoflann): overlap it with the DTM and the stability index.
+  std::unique_ptr<KdTree> tree;
+  std::unique_ptr<ColumnCounter> other;
+  std::exception_ptr failure;
+#pragma omp parallel sections if (count > 20000)
   {
-    SubProgress dtmProgress(progress, 0.0, 0.2);
-    const DtmRaster dtm = buildDtm(xyz, count, o.dtm, dtmProgress);
-    const std::vector<float> h = heightsAboveDtm(dtm, xyz, count);
-    for (std::size_t i = 0; i < count; ++i) out.values[kHandCraftedFeatures * i + 8] = h[i];
+#pragma omp section
+    {
+      const auto t0 = std::chrono::steady_clock::now();
+      tree = std::make_unique<KdTree>(xyz, count, 3);
+      out.timings.treeBuild = seconds(t0);
+    }
+#pragma omp section
+    {
+      try {
+        auto t0 = std::chrono::steady_clock::now();
+        SubProgress dtmProgress(progress, 0.0, 0.2);
+        const DtmRaster dtm = buildDtm(xyz, count, o.dtm, dtmProgress);
+        const std::vector<float> h = heightsAboveDtm(dtm, xyz, count);
+        for (std::size_t i = 0; i < count; ++i) out.values[kHandCraftedFeatures * i + 8] = h[i];
+        out.timings.dtm = seconds(t0);
+        t0 = std::chrono::steady_clock::now();
+        other = std::make_unique<ColumnCounter>(otherXyz, otherCount, o.radius);
+        out.timings.stabilityIndex = seconds(t0);
+      } catch (...) {
+        failure = std::current_exception();  // exceptions must not leave an OpenMP block
+      }
+    }
   }
-  out.timings.dtm = seconds(t);
+  if (failure) std::rethrow_exception(failure);
 
-  t = std::chrono::steady_clock::now();
-  const ColumnCounter other(otherXyz, otherCount, o.radius);
-  out.timings.stabilityIndex = seconds(t);
-
-  t = std::chrono::steady_clock::now();
+  auto t = std::chrono::steady_clock::now();
   const std::vector<std::uint32_t> order = spatialOrder(xyz, count, o.radius);
   const std::size_t chunk = 4096, chunks = (count + chunk - 1) / chunk;
   std::atomic<bool> cancelled{false};
@@ -137,11 +153,11 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
       for (std::size_t k = std::size_t(c) * chunk; k < end; ++k) {
         const std::uint32_t i = order[k];
         const float* p = xyz + 3 * std::size_t(i);
-        const std::size_t found = tree.knn(p, o.knn, idx.data(), dist.data());
+        const std::size_t found = tree->knn(p, o.knn, idx.data(), dist.data());
         const std::array<float, 8> f = neighbourhoodFeatures(xyz, i, idx.data(), found);
         float* row = out.values.data() + kHandCraftedFeatures * std::size_t(i);
         std::copy(f.begin(), f.end(), row);
-        const ColumnCounter::Counts n = other.count(p, o.radius);
+        const ColumnCounter::Counts n = other->count(p, o.radius);
         row[9] = stability(n.ball, n.cylinder);
       }
       const std::size_t d = done.fetch_add(1) + 1;

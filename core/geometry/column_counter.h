@@ -1,11 +1,13 @@
 // Exact neighbour COUNTS in a ball and in the infinite vertical cylinder of the same radius
 // (the stability feature f9, reference-method.md §5.1), for many queries against one cloud.
 //
-// A k-d tree visits every counted point (≈ 1 000 per query at ALS densities and r = 5 m). Here
-// the cloud is bucketed into planar cells with each cell's points sorted by z: a cell entirely
-// inside the circle adds its whole count to the cylinder, and to the ball the points whose |dz|
-// is certainly small enough (a binary search in z); only points near the sphere or circle
-// boundary are tested one by one. The result is identical to testing every point with float
+// A k-d tree visits every counted point (≈ 1 000 per query at ALS densities and r = 5 m) through
+// its branchy traversal. Here the cloud is bucketed into planar cells (r/2) stored row by row,
+// each cell's points sorted by z: along each row of cells the circle's chord splits the cells
+// into wholly inside (their count goes to the cylinder by a prefix difference; their z range
+// decides the ball in O(1) when it lies within or beyond the sphere's slab) and crossed ones,
+// whose points — merged into contiguous runs — are tested by vectorised loops. About 10× faster
+// than two k-d tree counts (tests/bench/bench_features). The result is identical to testing every point with float
 // arithmetic `dx² + dy² (+ dz²) ≤ r²` (the k-d tree's metric): cell-level shortcuts use safety
 // margins and leave borderline points to the per-point test.
 #pragma once

@@ -5,7 +5,8 @@
 
 namespace dc3dcd {
 
-LocalShape analyseNeighbourhood(const float* xyz, const std::uint32_t* indices, std::size_t count) {
+LocalShape analyseNeighbourhood(const float* xyz, const std::uint32_t* indices, std::size_t count,
+                                bool withNormal) {
   LocalShape shape;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   std::size_t n = 0;
@@ -27,13 +28,22 @@ LocalShape analyseNeighbourhood(const float* xyz, const std::uint32_t* indices, 
     cov.noalias() += d * d.transpose();
   }
   cov /= double(n - 1);
-  // The iterative solver, not computeDirect(): the closed form loses the small eigenvalues of
-  // flat neighbourhoods, and planarity/omnivariance depend on exactly those.
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
-  const Eigen::Vector3d ev = solver.eigenvalues().cwiseMax(0.0);  // ascending
+  // The closed form (computeDirect) is ~4× faster than the iterative solver and agrees with it
+  // to ~1e-11 λ1 on centred double covariances; that absolute error matters only where λ3 is
+  // itself tiny (flat neighbourhoods: omnivariance, planarity) or the two smallest eigenvalues
+  // nearly coincide (the closed form loses digits there and the normal is ill-conditioned), so
+  // those fall back to the iterative solver.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+  solver.computeDirect(cov, withNormal ? Eigen::ComputeEigenvectors : Eigen::EigenvaluesOnly);
+  Eigen::Vector3d ev = solver.eigenvalues().cwiseMax(0.0);  // ascending
+  const bool wellConditioned = ev[0] > 1e-6 * ev[2] && ev[1] - ev[0] > 1e-3 * ev[2];
+  if (!wellConditioned && ev[2] > 0) {
+    solver.compute(cov, withNormal ? Eigen::ComputeEigenvectors : Eigen::EigenvaluesOnly);
+    ev = solver.eigenvalues().cwiseMax(0.0);
+  }
   if (!(ev[2] > 0)) return shape;
   shape.eigenvalues = Eigen::Vector3d(ev[2], ev[1], ev[0]);
-  shape.normal = solver.eigenvectors().col(0).normalized();
+  if (withNormal) shape.normal = solver.eigenvectors().col(0).normalized();
   shape.valid = true;
   return shape;
 }

@@ -21,6 +21,8 @@ struct LocalShape {
 
 // Sample covariance (denominator n − 1, as numpy.cov in the reference) of the points
 // xyz[3*indices[k] ...], k < count. Indices equal to UINT32_MAX (padding) are skipped.
-LocalShape analyseNeighbourhood(const float* xyz, const std::uint32_t* indices, std::size_t count);
+// `withNormal = false` skips the eigenvector (the normal stays +z): eigenvalues only, faster.
+LocalShape analyseNeighbourhood(const float* xyz, const std::uint32_t* indices, std::size_t count,
+                                bool withNormal = true);
 
 }  // namespace dc3dcd

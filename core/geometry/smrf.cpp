@@ -50,10 +50,12 @@ void inpaintNearest8(std::vector<double>& z, const Grid& g) {
 }
 
 // One pass of 4-neighbour (cross) erosion (`takeMin`) or dilation: a diamond of radius 1.
-// Cells outside the raster are ignored.
+// Cells outside the raster are ignored. Serial on purpose: the progressive filter runs ~600
+// passes of ~1 ns per cell, and a parallel region per pass costs more in barriers than it saves
+// (badly so on a loaded machine); callers overlap SMRF with other work instead.
 void crossPass(std::vector<double>& z, std::vector<double>& tmp, const Grid& g, bool takeMin) {
-  tmp = z;
-#pragma omp parallel for schedule(static) if (g.size() > 50000)
+  tmp.swap(z);
+  z.resize(tmp.size());
   for (int r = 0; r < g.rows; ++r)
     for (int c = 0; c < g.cols; ++c) {
       const std::size_t i = std::size_t(r) * g.cols + c;

@@ -7,6 +7,8 @@
 
 #include "common/rng.h"
 #include "features/hand_crafted.h"
+#include "geometry/column_counter.h"
+#include "geometry/kd_tree.h"
 #include "testing.h"
 
 using namespace dc3dcd;
@@ -243,4 +245,24 @@ TEST_CASE("epoch pair: each epoch against the other; channels f0..f9 round trip"
   CHECK_EQ(featuresFromChannels(c).at(7, 5), 2.5f);
   CHECK_EQ(std::string(featureName(9)), std::string("f9"));
   CHECK_EQ(std::string(featureDescription(8)), std::string("normalised height"));
+}
+
+TEST_CASE("large clouds (parallel path) assemble the same per-point values") {
+  Rng rng(55);
+  const std::vector<float> a = randomCloud(rng, 30000, 60, 8), b = randomCloud(rng, 20000, 60, 8);
+  const FeatureSet fs = computeHandCraftedFeatures(a.data(), 30000, b.data(), 20000);
+  const KdTree tree(a.data(), 30000);
+  const DtmRaster dtm = buildDtm(a.data(), 30000);
+  const ColumnCounter counter(b.data(), 20000, 5);
+  std::uint32_t idx[10];
+  float dist[10];
+  for (std::size_t i = 0; i < 30000; i += 101) {
+    const std::size_t k = tree.knn(&a[3 * i], 10, idx, dist);
+    const auto f = neighbourhoodFeatures(a.data(), std::uint32_t(i), idx, k);
+    for (int j = 0; j < 8; ++j) CHECK_EQ(fs.at(i, j), f[j]);
+    CHECK_EQ(fs.at(i, 8), float(double(a[3 * i + 2]) - dtm.heightAt(a[3 * i], a[3 * i + 1])));
+    const auto n = counter.count(&a[3 * i], 5);
+    CHECK_EQ(fs.at(i, 9), stability(n.ball, n.cylinder));
+  }
+  CHECK(fs.timings.total > 0);
 }
