@@ -49,6 +49,10 @@ void registerInfo(CLI::App& app);
 void registerConvert(CLI::App& app);
 void registerSimulate(CLI::App& app);
 void registerDemo(CLI::App& app);
+void registerFeatures(CLI::App& app);
+void registerBaseline(CLI::App& app);
+void registerEval(CLI::App& app);
+void registerDistance(CLI::App& app);
 // Options of the city simulator, shared by simulate and demo.
 void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
 

@@ -73,18 +73,29 @@ std::vector<std::int32_t> readPerPointValues(const std::string& path, const std:
                            (attribute.empty() ? " (nor cluster_id, change_class, classification)" : ""));
 }
 
-void writePerPointValues(const std::string& path, const std::vector<std::int32_t>& values) {
+namespace {
+template <class T>
+void writeColumn(const std::string& path, const std::vector<T>& values) {
   AtomicFile file(path);
   std::string buffer;
-  buffer.reserve(values.size() * 4);
-  char tmp[16];
-  for (std::int32_t v : values) {
+  buffer.reserve(values.size() * 8);
+  char tmp[32];
+  for (T v : values) {
     auto [ptr, ec] = std::to_chars(tmp, tmp + sizeof tmp, v);
     buffer.append(tmp, ptr);
     buffer.push_back('\n');
   }
   file.stream().write(buffer.data(), std::streamsize(buffer.size()));
   file.commit();
+}
+}  // namespace
+
+void writePerPointValues(const std::string& path, const std::vector<std::int32_t>& values) {
+  writeColumn(path, values);
+}
+
+void writePerPointValues(const std::string& path, const std::vector<float>& values) {
+  writeColumn(path, values);
 }
 
 void writeEpochResult(const PointCloud& epoch2WithResult, const std::vector<std::int32_t>& column,

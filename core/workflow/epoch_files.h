@@ -24,6 +24,8 @@ std::vector<std::int32_t> readPerPointValues(const std::string& path, const std:
 
 // One value per line, atomically.
 void writePerPointValues(const std::string& path, const std::vector<std::int32_t>& values);
+// Real values, one per line (shortest round-trip form; NaN written as "nan": no data).
+void writePerPointValues(const std::string& path, const std::vector<float>& values);
 
 // Where the outputs of a per-point result go: a copy of epoch 2 with extra dimensions (`cloudPath`,
 // format by extension; empty: none) and/or a text column (`textPath`; empty: none).

@@ -58,8 +58,8 @@ std::string describeEq(const char* ea, const char* eb, const A& a, const B& b) {
   } while (0)
 #define CHECK_EQ(a, b)                                                                     \
   do {                                                                                     \
-    const auto& va_ = (a);                                                                 \
-    const auto& vb_ = (b);                                                                 \
+    const auto va_ = (a);                                                                  \
+    const auto vb_ = (b);                                                                  \
     if (!(va_ == vb_))                                                                     \
       ::dc3dcd::test::recordFailure(__FILE__, __LINE__, ::dc3dcd::test::describeEq(#a, #b, va_, vb_)); \
   } while (0)

@@ -1,0 +1,132 @@
+// dc3dcd distance c2c|m3c2 E1 E2: change distances on epoch 2 (C2C, M3C2 with radii), optional
+// Otsu binarisation of C2C (the paper's y_sim source).
+#include <cstdio>
+
+#include "baselines/c2c.h"
+#include "baselines/m3c2.h"
+#include "baselines/otsu.h"
+#include "cli_support.h"
+#include "common/log.h"
+#include "io/cloud_io.h"
+#include "workflow/epoch_files.h"
+#include "workflow/run_record.h"
+
+namespace dc3dcd::cli {
+
+namespace {
+
+struct PairArgs {
+  std::string e1, e2, out, txt;
+};
+
+void addPairArgs(CLI::App* cmd, PairArgs& a) {
+  cmd->add_option("epoch1", a.e1, "First epoch (the reference)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("epoch2", a.e2, "Second epoch (distances computed for its points)")->required()->check(CLI::ExistingFile);
+  cmd->add_option("-o,--out", a.out, "Copy of epoch 2 (or of the core points) with the distances as extra dimensions");
+  cmd->add_option("--txt", a.txt, "The distance, one per line (nan = no data)");
+}
+
+void requireOutput(const PairArgs& a) {
+  if (a.out.empty() && a.txt.empty()) throw UsageError("distance: give -o FILE and/or --txt FILE");
+}
+
+void registerC2C(CLI::App* parent) {
+  auto* cmd = parent->add_subcommand("c2c", "Cloud-to-cloud distance of every epoch-2 point to epoch 1");
+  struct Opts {
+    PairArgs pair;
+    std::string model = "nn";
+    C2COptions c2c;
+    bool otsu = false;
+  };
+  auto o = std::make_shared<Opts>();
+  addPairArgs(cmd, o->pair);
+  cmd->add_option("--model", o->model, "nn: nearest point; plane: least-squares plane on the k nearest (CloudCompare's local model)")
+      ->check(CLI::IsMember({"nn", "plane"}))->capture_default_str();
+  cmd->add_option("--k", o->c2c.localModelNeighbours, "Neighbours of the local plane")->capture_default_str()->check(CLI::Range(3, 1000));
+  cmd->add_flag("--split", o->c2c.splitComponents, "Also write c2c_dz (signed vertical) and c2c_dxy (horizontal)");
+  cmd->add_flag("--otsu", o->otsu, "Also write c2c_otsu_changed: 1 where the distance is above its Otsu threshold");
+  cmd->callback([o] {
+    exitCode() = runGuarded([&] {
+      requireOutput(o->pair);
+      o->c2c.model = o->model == "nn" ? C2CModel::NearestNeighbour : C2CModel::LeastSquaresPlane;
+      ProgressBar bar("c2c");
+      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar);
+      const C2CResult r = computeC2C(pair, o->c2c, bar);
+      PointCloud& e2 = pair.epoch2();
+      addC2CChannels(e2, r);
+      if (o->otsu) {
+        const double t = otsuThreshold(r.distance);
+        addOtsuChangedChannel(e2, changedAbove(r.distance, t));
+        logInfo("Otsu threshold on C2C: " + std::to_string(t) + " m");
+      }
+      attachRunRecord(e2, makeRunRecord("distance c2c", 0, {{"model", o->model}, {"k", o->c2c.localModelNeighbours}}));
+      if (!o->pair.out.empty()) writeCloud(e2, o->pair.out, {}, bar);
+      if (!o->pair.txt.empty()) writePerPointValues(o->pair.txt, r.distance);
+    });
+  });
+}
+
+void registerM3C2(CLI::App* parent) {
+  auto* cmd = parent->add_subcommand("m3c2",
+      "M3C2 distance at core points. All lengths are RADII: CloudCompare's dialog asks for diameters "
+      "(its normal scale D = 2 x --normal-radius, projection scale d = 2 x --cylinder-radius)");
+  struct Opts {
+    PairArgs pair;
+    std::string core, normalSource = "epoch1";
+    double coreSpacing = 0;
+    bool median = false, vertical = false;
+    M3C2Options m3c2;
+  };
+  auto o = std::make_shared<Opts>();
+  addPairArgs(cmd, o->pair);
+  cmd->add_option("--normal-radius", o->m3c2.normalRadius, "RADIUS of the normal sphere, m")->required()->check(CLI::PositiveNumber);
+  cmd->add_option("--cylinder-radius", o->m3c2.cylinderRadius, "RADIUS of the projection cylinder, m")->required()->check(CLI::PositiveNumber);
+  cmd->add_option("--cylinder-half-length", o->m3c2.cylinderHalfLength, "HALF-length of the cylinder along the normal, m")
+      ->required()->check(CLI::PositiveNumber);
+  cmd->add_option("--core", o->core, "Core points file (default: every epoch-2 point)")->check(CLI::ExistingFile);
+  cmd->add_option("--core-spacing", o->coreSpacing, "Core points = epoch 2 subsampled on this grid, m")->check(CLI::PositiveNumber);
+  cmd->add_option("--normal-source", o->normalSource, "Points the normals come from")
+      ->check(CLI::IsMember({"epoch1", "epoch2", "both"}))->capture_default_str();
+  cmd->add_flag("--vertical", o->vertical, "Vertical normals (no PCA): a DEM of difference on points");
+  cmd->add_flag("--median", o->median, "Median and interquartile range instead of mean and std dev");
+  cmd->add_option("--registration-error", o->m3c2.registrationError, "Registration error added to the LoD, m")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->callback([o] {
+    exitCode() = runGuarded([&] {
+      requireOutput(o->pair);
+      if (!o->core.empty() && o->coreSpacing > 0) throw UsageError("distance m3c2: --core and --core-spacing exclude each other");
+      auto& m = o->m3c2;
+      m.normalSource = o->normalSource == "epoch1" ? M3C2NormalSource::Epoch1
+                       : o->normalSource == "epoch2" ? M3C2NormalSource::Epoch2 : M3C2NormalSource::Both;
+      if (o->vertical) m.orientation = M3C2Orientation::Vertical;
+      if (o->median) m.statistic = M3C2Statistic::Median;
+      checkM3C2Options(m);
+      ProgressBar bar("m3c2");
+      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar);
+      PointCloud core = !o->core.empty()      ? readCloud(o->core)
+                        : o->coreSpacing > 0 ? m3c2CorePointsBySubsampling(pair, o->coreSpacing)
+                                             : pair.epoch2();
+      const M3C2Result r = computeM3C2(pair, core, m, bar);
+      addM3C2Channels(core, r);
+      logInfo("M3C2: " + std::to_string(r.size()) + " core points, " + std::to_string(r.significantCount) +
+              " significant, " + std::to_string(r.emptyCylinderCount) + " without data");
+      attachRunRecord(core, makeRunRecord("distance m3c2", 0,
+                                          {{"normal_radius_m", m.normalRadius}, {"cylinder_radius_m", m.cylinderRadius},
+                                           {"cylinder_half_length_m", m.cylinderHalfLength}, {"normal_source", o->normalSource},
+                                           {"registration_error_m", m.registrationError}, {"median", o->median}}));
+      if (!o->pair.out.empty()) writeCloud(core, o->pair.out, {}, bar);
+      if (!o->pair.txt.empty()) writePerPointValues(o->pair.txt, r.distance);
+    });
+  });
+}
+
+}  // namespace
+
+void registerDistance(CLI::App& app) {
+  auto* cmd = app.add_subcommand("distance", "Change distances on epoch 2: c2c or m3c2");
+  cmd->require_subcommand(1);
+  registerC2C(cmd);
+  registerM3C2(cmd);
+}
+
+}  // namespace dc3dcd::cli
