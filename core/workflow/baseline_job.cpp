@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "common/error.h"
-#include "common/log.h"
 #include "geometry/grid_subsampling.h"
 
 namespace dc3dcd {
@@ -106,8 +105,6 @@ BaselineResult runKMeansBaseline(EpochPair& pair, const BaselineOptions& options
   result.clusterSizes.assign(std::size_t(options.k), 0);
   for (std::int32_t c : result.clusterOfPoint) ++result.clusterSizes[std::size_t(c)];
   addClusterChannel(e2, result.clusterOfPoint);
-  logInfo("k-means baseline: K = " + std::to_string(options.k) + ", " + std::to_string(n) +
-          " points clustered, seed " + std::to_string(options.seed));
   return result;
 }
 
