@@ -21,6 +21,9 @@ for arg in "$@"; do
   esac
 done
 [ "$with_ui" = 1 ] && want+=("${ui[@]}")
+# Node.js runs the independent LAS reader (npm package copc) that the tests check our writer with;
+# machines that already have a node keep theirs.
+command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 || want+=(nodejs npm)
 
 missing=()
 for p in "${want[@]}"; do

@@ -80,7 +80,11 @@ class PointCloud {
   AttributeChannel& addAttribute(const AttributeInfo& info);
   template <class T>
   T* add(const std::string& name, const std::string& description = {}) {
-    return addAttribute({name, scalarTypeOf<T>(), description}).template data<T>();
+    AttributeInfo info;
+    info.name = name;
+    info.type = scalarTypeOf<T>();
+    info.description = description;
+    return addAttribute(info).template data<T>();
   }
   void removeAttribute(const std::string& name);
   std::vector<AttributeChannel>& attributes() { return attributes_; }
