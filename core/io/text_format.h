@@ -12,7 +12,8 @@ namespace dc3dcd::textfmt {
 
 // The precision of a cloud's absolute coordinates, decided once per cloud:
 // - every absolute coordinate is exactly a float32 (float32 sources, simulated data at origin 0):
-//   written as the shortest float digits — exact round trip;
+//   written as the shortest float digits — the exact values (a text reader that rebases them may
+//   still round once: readXyz stays within one float32 step);
 // - else, when the source had a LAS scale/offset: as many decimals as scale and offset need
 //   (0.01 -> 2) — the file's own values;
 // - else, with `shortestDoubles` (ASCII PLY, a machine format): the shortest digits of the double
