@@ -2,6 +2,8 @@
 
 #include <omp.h>
 
+#include <algorithm>
+
 #include "common/error.h"
 
 namespace dc3dcd {
@@ -11,8 +13,10 @@ BatchQueue::BatchQueue(Producer producer, std::uint64_t count, BatchQueueOptions
   if (!producer_) throw Error("batch queue: no producer");
   if (options.workers < 1) throw Error("batch queue: workers must be >= 1, found " + std::to_string(options.workers));
   if (capacity_ < 1) throw Error("batch queue: capacity must be >= 1");
+  const int threads = options.threadsPerWorker > 0 ? options.threadsPerWorker
+                                                   : std::max(1, omp_get_max_threads() / options.workers);
   try {
-    for (int w = 0; w < options.workers; ++w) workers_.emplace_back(&BatchQueue::work, this, options.threadsPerWorker);
+    for (int w = 0; w < options.workers; ++w) workers_.emplace_back(&BatchQueue::work, this, threads);
   } catch (...) {
     stop();
     throw;
@@ -23,7 +27,7 @@ BatchQueue::~BatchQueue() { stop(); }
 
 void BatchQueue::work(int threads) {
   // nthreads-var is per thread: this only limits the OpenMP regions started from this worker.
-  if (threads > 0) omp_set_num_threads(threads);
+  omp_set_num_threads(threads);
   for (;;) {
     std::uint64_t index;
     {

@@ -24,8 +24,9 @@ namespace dc3dcd {
 struct BatchQueueOptions {
   int workers = 2;           // CPU threads building batches (>= 1)
   std::size_t capacity = 4;  // batches built ahead of the consumer, delivered or not (>= 1)
-  // OpenMP threads each worker's k-d tree batch queries may use (0: leave the OpenMP default).
-  // With several workers on few cores, 1 avoids oversubscription.
+  // OpenMP threads each worker's batch building may use (per-cylinder pyramids, large k-d tree
+  // queries). 0: the OpenMP threads of the constructing thread shared evenly among the workers
+  // (at least 1), so workers × threads does not oversubscribe the cores.
   int threadsPerWorker = 0;
 };
 

@@ -149,7 +149,6 @@ void appendTable(IndexTable& out, const IndexTable& part, std::int64_t partTarge
     throw Error("batch: index tables of different widths (" + std::to_string(part.cols) + " vs " +
                 std::to_string(out.cols) + ")");
   out.rows += part.rows;
-  out.index.reserve(out.index.size() + part.index.size());
   for (const std::int64_t v : part.index)
     out.index.push_back(v == partTargetRows ? totalTargetRows : v + targetOffset);
 }
@@ -177,6 +176,19 @@ EpochPyramid concatenateEpoch(const std::vector<NetworkBatch>& parts, bool secon
     PyramidLevel& level = out.levels[l];
     level.gridSize = first.levels[l].gridSize;
     level.batchOffsets = {0};
+    // Reserve once: growing by each part's exact size would copy the tables B times.
+    std::size_t points = 0, neighbours = 0, pooling = 0, upsampling = 0;
+    for (const NetworkBatch& p : parts) {
+      const PyramidLevel& part = epochOf(p).levels[l];
+      points += part.points.size();
+      neighbours += part.neighbours.index.size();
+      pooling += part.pooling.index.size();
+      upsampling += part.upsampling.index.size();
+    }
+    level.points.reserve(points);
+    level.neighbours.index.reserve(neighbours);
+    level.pooling.index.reserve(pooling);
+    level.upsampling.index.reserve(upsampling);
     std::int64_t offset = 0, finerOffset = 0;
     for (std::size_t b = 0; b < parts.size(); ++b) {
       const PyramidLevel& part = epochOf(parts[b]).levels[l];
@@ -191,6 +203,9 @@ EpochPyramid concatenateEpoch(const std::vector<NetworkBatch>& parts, bool secon
       if (l) finerOffset += finerRows[b];
     }
   }
+  std::size_t features = 0;
+  for (const NetworkBatch& p : parts) features += epochOf(p).features.size();
+  out.features.reserve(features);
   for (const NetworkBatch& p : parts) {
     const EpochPyramid& e = epochOf(p);
     out.features.insert(out.features.end(), e.features.begin(), e.features.end());
@@ -221,11 +236,18 @@ NetworkBatch concatenateBatches(std::vector<NetworkBatch> parts) {
     std::int64_t total1 = 0;
     for (const std::int64_t r : rows1) total1 += r;
     std::int64_t offset1 = 0;
+    std::size_t size = 0;
+    for (const NetworkBatch& p : parts) size += p.crossNearest[l].index.size();
+    out.crossNearest[l].index.reserve(size);
     for (std::size_t b = 0; b < parts.size(); ++b) {
       appendTable(out.crossNearest[l], parts[b].crossNearest[l], rows1[b], offset1, total1);
       offset1 += rows1[b];
     }
   }
+  std::size_t points2 = 0;
+  for (const NetworkBatch& p : parts) points2 += p.sourceIndex2.size();
+  out.sourceIndex2.reserve(points2);
+  out.labels2.reserve(parts.front().labels2.empty() ? 0 : points2);
   for (NetworkBatch& p : parts) {
     out.sourceIndex2.insert(out.sourceIndex2.end(), p.sourceIndex2.begin(), p.sourceIndex2.end());
     out.labels2.insert(out.labels2.end(), p.labels2.begin(), p.labels2.end());
