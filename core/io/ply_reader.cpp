@@ -117,7 +117,7 @@ class PointSink {
 
   // Bytes of one record with the lists left out (the layout store() expects).
   std::size_t packedBytes() const { return packedBytes_; }
-  // The layout of column k in the packed record: offset, type, and what it feeds.
+  // Number of scalar properties (x, y, z included), in file order.
   std::size_t columnCount() const { return columns_.size(); }
 
   // Decodes n packed records into points first .. first + n - 1.
@@ -139,7 +139,7 @@ class PointSink {
     for (std::size_t i = 0; i < n; ++i) setPosition(first + i, xyz_.data() + 3 * i);
   }
 
-  // One text record's x, y, z (already parsed) and attribute values by column.
+  // Stores the absolute x, y, z of point `index` as an offset (text records call it directly).
   void setPosition(std::size_t index, const double* p) {
     for (int d = 0; d < 3; ++d)
       if (!std::isfinite(p[d]))
@@ -208,9 +208,10 @@ class ByteStream {
   std::uint64_t position() const { return pos_; }
   std::uint64_t remaining() const { return fileSize_ - pos_; }
 
-  // n contiguous bytes (n <= kBlockBytes), or nullptr when the file ends first.
+  // n contiguous bytes, or nullptr when the file ends first.
   const std::byte* take(std::size_t n) {
     if (end_ - begin_ < n) {
+      if (n > buffer_.size()) buffer_.resize(n);  // a record wider than a block
       std::memmove(buffer_.data(), buffer_.data() + begin_, end_ - begin_);
       end_ -= begin_;
       begin_ = 0;
@@ -447,13 +448,11 @@ class AsciiBodyReader {
     }
     if (t != fields_.size() || column != sink.columnCount())
       throwFileError(path_, "line " + std::to_string(lines_.lineNumber()) + ": expected " +
-                                std::to_string(std::max(t, expectedValues(e))) + " values for record " +
+                                std::to_string(std::max(t, e.properties.size())) + " values for record " +
                                 std::to_string(index) + " of element '" + e.name + "', found " +
                                 std::to_string(fields_.size()));
     sink.setPosition(index, xyz);
   }
-
-  static std::size_t expectedValues(const Element& e) { return e.properties.size(); }
 
   // Integer properties must hold integers of their range: no silent rounding or clamping.
   void store(AttributeChannel& c, std::size_t index, double v, std::size_t t, const Property& p) const {
