@@ -36,11 +36,15 @@ std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t n, float c
     for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], xyz[3 * i + d]), hi[d] = std::max(hi[d], xyz[3 * i + d]);
   const double nx = std::floor((double(hi[0]) - lo[0]) / cell) + 1, ny = std::floor((double(hi[1]) - lo[1]) / cell) + 1;
   if (nx * ny > 16.0 * double(n) + 1e6) return order;  // absurdly sparse: not worth it
-  std::vector<std::uint32_t> key(n);
-  for (std::size_t i = 0; i < n; ++i)
+  // Counting sort on the cell key (stable: input order within a cell).
+  std::vector<std::uint32_t> key(n), start(std::size_t(nx * ny) + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
     key[i] = std::uint32_t(std::floor((double(xyz[3 * i + 1]) - lo[1]) / cell) * nx +
                            std::floor((double(xyz[3 * i]) - lo[0]) / cell));
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+    ++start[key[i] + 1];
+  }
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  for (std::size_t i = 0; i < n; ++i) order[start[key[i]]++] = std::uint32_t(i);
   return order;
 }
 
