@@ -8,6 +8,17 @@
 // Batches are pure functions of (seed, batch index) and the dataset state, so worker threads
 // can build them in any order (data/batch_queue.h) and the result does not depend on timing.
 // Not thread-safe against setPseudoLabels(): update labels only while no batch is being built.
+//
+// Where this departs from the reference (reference-method.md §1.4, §4.10), and why:
+// * Grid centres whose cylinder lacks one epoch are dropped once, up front, and counted
+//   (skippedGridCylinders, logged per tile). The reference instead substitutes the next grid
+//   centre, i.e. visits that one twice: for k-means that double-weights a cylinder's points and
+//   for prediction it adds a second, identical vote — both accidents, not design.
+// * Training draws whose cylinder lacks one epoch are redrawn from the same stream (counted in
+//   redrawnTrainingCylinders); the reference has no guard and fails.
+// * Every batch has its own stream deriveSeed(seed, batchIndex): the reference reseeds each
+//   loader worker with its id every epoch, so rotation angles repeat across epochs.
+// * The label-balanced draw runs over the candidates of all tiles at once, as the reference does.
 #pragma once
 
 #include <atomic>

@@ -3,6 +3,9 @@
 // voxels of level l−1 with grid = d·2^l (in the cylinder-normalised frame, shared by both epochs
 // so their grids align), and per level the index tables of NetworkBatch. Every search runs inside
 // one cylinder; batches are made by concatenating single-cylinder batches and offsetting indices.
+// Deviation (§2.3): when a radius search finds more than maxNeighbours points, the NEAREST are
+// kept (sorted by distance); the reference's GPU kernel keeps the first found in index order.
+// Tables have a fixed width = maxNeighbours (the reference's partial-dense layout).
 #pragma once
 
 #include <vector>
