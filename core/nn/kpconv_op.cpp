@@ -43,7 +43,8 @@ struct Geometry {
   const T* support;
   const std::int64_t* neighbours;
   std::int64_t nq, ns, H;
-  const T* kernel;
+  // Kernel points as three coordinate arrays, so the distance loop over k vectorises.
+  std::vector<T> kx, ky, kz;
   int K;
   T sigma;
 };
@@ -51,27 +52,63 @@ struct Geometry {
 template <class T>
 Geometry<T> geometryOf(const Tensor& query, const Tensor& support, const Tensor& neighbours,
                        const Tensor& kernelPoints, double sigma) {
-  return {query.data_ptr<T>(), support.data_ptr<T>(), neighbours.data_ptr<std::int64_t>(),
-          query.size(0), support.size(0), neighbours.size(1), kernelPoints.data_ptr<T>(),
-          int(kernelPoints.size(0)), T(sigma)};
+  Geometry<T> g{query.data_ptr<T>(), support.data_ptr<T>(), neighbours.data_ptr<std::int64_t>(),
+                query.size(0), support.size(0), neighbours.size(1), {}, {}, {},
+                int(kernelPoints.size(0)), T(sigma)};
+  const T* kp = kernelPoints.data_ptr<T>();
+  for (int k = 0; k < g.K; ++k) {
+    g.kx.push_back(kp[3 * k]);
+    g.ky.push_back(kp[3 * k + 1]);
+    g.kz.push_back(kp[3 * k + 2]);
+  }
+  return g;
 }
 
-// The non-zero influences of support point n on query i: kernel index and h, `count` returned.
-// The same arithmetic, in the same order, as kpconvReference.
+// Per-thread scratch of one query: squared distances to the kernel points, then the compacted
+// non-zero influences (kernel index, h).
 template <class T>
-inline int influences(const Geometry<T>& g, std::int64_t i, std::int64_t n, int* ks, T* hs) {
+struct InfluenceScratch {
+  explicit InfluenceScratch(int k) : d2(k), ks(k), hs(k) {}
+  std::vector<T> d2;
+  std::vector<int> ks;
+  std::vector<T> hs;
+};
+
+// The non-zero influences of support point n on query i; returns their count. The same
+// arithmetic, in the same order, as kpconvReference.
+#if defined(__GNUC__)
+#define DC3DCD_INLINE inline __attribute__((always_inline))
+#else
+#define DC3DCD_INLINE inline
+#endif
+// The row kernels are compiled for several instruction sets and picked at load time (GCC
+// function multi-versioning): the distance and axpy loops gain 2–4× from AVX2/AVX-512 while the
+// binary still runs on any x86-64.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define DC3DCD_MULTIVERSION __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define DC3DCD_MULTIVERSION
+#endif
+
+template <class T>
+DC3DCD_INLINE int influences(const Geometry<T>& g, std::int64_t i, std::int64_t n, InfluenceScratch<T>& s) {
   const T* q = g.query + 3 * i;
-  const T* s = g.support + 3 * n;
-  const T dx = s[0] - q[0], dy = s[1] - q[1], dz = s[2] - q[2];
+  const T* p = g.support + 3 * n;
+  const T dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+  const T* kx = g.kx.data();
+  const T* ky = g.ky.data();
+  const T* kz = g.kz.data();
+  T* d2 = s.d2.data();
+  for (int k = 0; k < g.K; ++k) {
+    const T ex = dx - kx[k], ey = dy - ky[k], ez = dz - kz[k];
+    d2[k] = ex * ex + ey * ey + ez * ez;
+  }
   const T sigma2 = g.sigma * g.sigma;
   int count = 0;
   for (int k = 0; k < g.K; ++k) {
-    const T* x = g.kernel + 3 * k;
-    const T ex = dx - x[0], ey = dy - x[1], ez = dz - x[2];
-    const T d2 = ex * ex + ey * ey + ez * ez;
-    if (d2 < sigma2) {
-      ks[count] = k;
-      hs[count] = T(1) - std::sqrt(d2) / g.sigma;
+    if (d2[k] < sigma2) {
+      s.ks[count] = k;
+      s.hs[count] = T(1) - std::sqrt(d2[k]) / g.sigma;
       ++count;
     }
   }
@@ -80,59 +117,73 @@ inline int influences(const Geometry<T>& g, std::int64_t i, std::int64_t n, int*
 
 // Visits every (kernel point k, influence h, support point n) of query i.
 template <class T, class Visit>
-inline void forEachInfluence(const Geometry<T>& g, std::int64_t i, int* ks, T* hs, Visit&& visit) {
+DC3DCD_INLINE void forEachInfluence(const Geometry<T>& g, std::int64_t i, InfluenceScratch<T>& s, Visit&& visit) {
   const std::int64_t* row = g.neighbours + i * g.H;
   for (std::int64_t j = 0; j < g.H; ++j) {
     const std::int64_t n = row[j];
     if (n < 0 || n >= g.ns) continue;  // padded slot: the shadow point has zero features
-    const int count = influences(g, i, n, ks, hs);
-    for (int t = 0; t < count; ++t) visit(ks[t], hs[t], n);
+    const int count = influences(g, i, n, s);
+    for (int t = 0; t < count; ++t) visit(s.ks[t], s.hs[t], n);
   }
 }
 
-// Rows [row0, row0 + rows) of A = kernel-weighted neighbour sums, [rows, K·Cin] row-major.
 template <class T>
-void buildWeightedSums(const Geometry<T>& g, const T* features, std::int64_t cin, std::int64_t row0,
-                       std::int64_t rows, T* a) {
-  const std::int64_t width = g.K * cin;
-  at::parallel_for(0, rows, 16, [&](std::int64_t begin, std::int64_t end) {
-    std::vector<int> ks(g.K);
-    std::vector<T> hs(g.K);
-    for (std::int64_t r = begin; r < end; ++r) {
-      T* out = a + r * width;
-      std::fill(out, out + width, T(0));
-      forEachInfluence(g, row0 + r, ks.data(), hs.data(), [&](int k, T h, std::int64_t n) {
-        const T* f = features + n * cin;
-        T* dst = out + k * cin;
-        for (std::int64_t c = 0; c < cin; ++c) dst[c] += h * f[c];
-      });
-    }
+DC3DCD_INLINE void axpy(T* dst, T h, const T* src, std::int64_t n) {
+  for (std::int64_t c = 0; c < n; ++c) dst[c] += h * src[c];
+}
+
+// Row i of A: Σ_n h(n, k) f_n per kernel point k.
+template <class T>
+DC3DCD_INLINE void weightedSumsRowImpl(const Geometry<T>& g, std::int64_t i, const T* x, std::int64_t cin,
+                                       T* ar, InfluenceScratch<T>& s) {
+  std::fill(ar, ar + g.K * cin, T(0));
+  forEachInfluence(g, i, s, [&](int k, T h, std::int64_t n) { axpy(ar + k * cin, h, x + n * cin, cin); });
+}
+
+// Backward of row i: rebuilds A's row (if `ar`) and scatters dA's row into dx (if `dar`).
+template <class T>
+DC3DCD_INLINE void backwardRowImpl(const Geometry<T>& g, std::int64_t i, const T* x, std::int64_t cin, T* ar,
+                                   const T* dar, T* dx, InfluenceScratch<T>& s) {
+  if (ar) std::fill(ar, ar + g.K * cin, T(0));
+  forEachInfluence(g, i, s, [&](int k, T h, std::int64_t n) {
+    if (ar) axpy(ar + k * cin, h, x + n * cin, cin);
+    if (dar) axpy(dx + n * cin, h, dar + k * cin, cin);
   });
 }
 
-// dFeatures[n] += Σ h · dA[i, k, :] for rows [row0 + begin, row0 + end) into `buffer` [Ns, Cin].
-template <class T>
-void scatterGradients(const Geometry<T>& g, const T* dA, std::int64_t cin, std::int64_t row0,
-                      std::int64_t begin, std::int64_t end, T* buffer) {
-  const std::int64_t width = g.K * cin;
-  std::vector<int> ks(g.K);
-  std::vector<T> hs(g.K);
-  for (std::int64_t r = begin; r < end; ++r) {
-    const T* src = dA + r * width;
-    forEachInfluence(g, row0 + r, ks.data(), hs.data(), [&](int k, T h, std::int64_t n) {
-      const T* s = src + k * cin;
-      T* dst = buffer + n * cin;
-      for (std::int64_t c = 0; c < cin; ++c) dst[c] += h * s[c];
-    });
-  }
+DC3DCD_MULTIVERSION void weightedSumsRow(const Geometry<float>& g, std::int64_t i, const float* x,
+                                         std::int64_t cin, float* ar, InfluenceScratch<float>& s) {
+  weightedSumsRowImpl(g, i, x, cin, ar, s);
+}
+DC3DCD_MULTIVERSION void weightedSumsRow(const Geometry<double>& g, std::int64_t i, const double* x,
+                                         std::int64_t cin, double* ar, InfluenceScratch<double>& s) {
+  weightedSumsRowImpl(g, i, x, cin, ar, s);
+}
+DC3DCD_MULTIVERSION void backwardRow(const Geometry<float>& g, std::int64_t i, const float* x, std::int64_t cin,
+                                     float* ar, const float* dar, float* dx, InfluenceScratch<float>& s) {
+  backwardRowImpl(g, i, x, cin, ar, dar, dx, s);
+}
+DC3DCD_MULTIVERSION void backwardRow(const Geometry<double>& g, std::int64_t i, const double* x, std::int64_t cin,
+                                     double* ar, const double* dar, double* dx, InfluenceScratch<double>& s) {
+  backwardRowImpl(g, i, x, cin, ar, dar, dx, s);
 }
 
-// Query rows per chunk: A of one chunk stays around 16 MB (cache-friendly, bounded memory) but
-// is tall enough for an efficient GEMM.
+// Query rows per chunk: A of one chunk stays around 16 MB (bounded memory) but is tall enough for
+// an efficient GEMM.
 std::int64_t chunkRows(std::int64_t nq, std::int64_t width, std::size_t elementSize) {
   const std::int64_t budget = std::int64_t(16) << 20;
   const std::int64_t rows = std::max<std::int64_t>(256, budget / std::max<std::int64_t>(1, width * elementSize));
   return std::max<std::int64_t>(1, std::min(nq, rows));
+}
+
+// A [rows, width] scratch matrix reused across calls on this thread: a fresh 10+ MB allocation
+// per layer call costs page faults comparable to the arithmetic.
+template <class T>
+Tensor scratchMatrix(std::int64_t rows, std::int64_t width, int slot) {
+  thread_local std::vector<T> buffers[2];
+  std::vector<T>& b = buffers[slot];
+  if (b.size() < std::size_t(rows * width)) b.resize(std::size_t(rows * width));
+  return torch::from_blob(b.data(), {rows, width}, torch::CppTypeToScalarType<T>::value);
 }
 
 template <class T>
@@ -145,17 +196,26 @@ Tensor fusedForward(const Tensor& query, const Tensor& support, const Tensor& ne
   Tensor out = torch::empty({g.nq, cout}, features.options());
   if (g.nq == 0) return out;
   const std::int64_t chunk = chunkRows(g.nq, width, sizeof(T));
-  Tensor a = torch::empty({chunk, width}, features.options());
+  const Tensor a = scratchMatrix<T>(chunk, width, 0);
+  const T* x = features.data_ptr<T>();
   for (std::int64_t row0 = 0; row0 < g.nq; row0 += chunk) {
     const std::int64_t rows = std::min(chunk, g.nq - row0);
-    Tensor block = a.narrow(0, 0, rows);
-    buildWeightedSums(g, features.data_ptr<T>(), cin, row0, rows, block.data_ptr<T>());
+    T* base = a.data_ptr<T>();
+    // A[r] = Σ_n h(n, k) f_n per kernel point k.
+    at::parallel_for(0, rows, 16, [&](std::int64_t begin, std::int64_t end) {
+      InfluenceScratch<T> s(g.K);
+      for (std::int64_t r = begin; r < end; ++r) weightedSumsRow(g, row0 + r, x, cin, base + r * width, s);
+    });
     Tensor dst = out.narrow(0, row0, rows);
-    at::mm_out(dst, block, w);
+    at::mm_out(dst, a.narrow(0, 0, rows), w);
   }
   return out;
 }
 
+// Per chunk: dA = dOut·Wᵀ (GEMM), then one parallel pass that, with the influences computed
+// once per neighbour, rebuilds A (for dW) and scatters dA into the thread's dFeatures buffer;
+// then dW += Aᵀ·dOut (GEMM). Query rows are split statically between threads, thread t owning
+// buffer t, so no two threads ever write the same memory.
 template <class T>
 std::pair<Tensor, Tensor> fusedBackward(const Tensor& gradOut, const Tensor& query,
                                         const Tensor& support, const Tensor& neighbours,
@@ -168,29 +228,33 @@ std::pair<Tensor, Tensor> fusedBackward(const Tensor& gradOut, const Tensor& que
   Tensor dW, dX;
   if (needWeights) dW = torch::zeros({width, cout}, weights.options());
   const int threads = std::max(1, at::get_num_threads());
-  Tensor buffers;  // one [Ns, Cin] accumulator per thread: no two threads write the same row
+  Tensor buffers;
   if (needFeatures) buffers = torch::zeros({threads, g.ns, cin}, features.options());
   if (g.nq > 0 && (needFeatures || needWeights)) {
     const std::int64_t chunk = chunkRows(g.nq, width, sizeof(T));
-    Tensor a = torch::empty({chunk, width}, features.options());
+    const Tensor a = scratchMatrix<T>(chunk, width, 0);
+    const Tensor da = needFeatures ? scratchMatrix<T>(chunk, width, 1) : Tensor();
+    const T* x = features.data_ptr<T>();
     for (std::int64_t row0 = 0; row0 < g.nq; row0 += chunk) {
       const std::int64_t rows = std::min(chunk, g.nq - row0);
       const Tensor dOut = gradOut.narrow(0, row0, rows);
-      Tensor block = a.narrow(0, 0, rows);
-      if (needWeights) {
-        buildWeightedSums(g, features.data_ptr<T>(), cin, row0, rows, block.data_ptr<T>());
-        dW.addmm_(block.t(), dOut);
-      }
       if (needFeatures) {
-        at::mm_out(block, dOut, w.t());  // dA = dOut · Wᵀ, reusing A's storage
-        const T* dA = block.data_ptr<T>();
-        T* base = buffers.data_ptr<T>();
-        at::parallel_for(0, threads, 1, [&](std::int64_t t0, std::int64_t t1) {
-          for (std::int64_t t = t0; t < t1; ++t)
-            scatterGradients(g, dA, cin, row0, rows * t / threads, rows * (t + 1) / threads,
-                             base + t * g.ns * cin);
-        });
+        Tensor dst = da.narrow(0, 0, rows);
+        at::mm_out(dst, dOut, w.t());
       }
+      T* aBase = a.data_ptr<T>();
+      const T* daBase = needFeatures ? da.data_ptr<T>() : nullptr;
+      T* bufBase = needFeatures ? buffers.data_ptr<T>() : nullptr;
+      at::parallel_for(0, threads, 1, [&](std::int64_t t0, std::int64_t t1) {
+        InfluenceScratch<T> s(g.K);
+        for (std::int64_t t = t0; t < t1; ++t) {
+          T* dx = needFeatures ? bufBase + t * g.ns * cin : nullptr;
+          for (std::int64_t r = rows * t / threads; r < rows * (t + 1) / threads; ++r)
+            backwardRow(g, row0 + r, x, cin, needWeights ? aBase + r * width : nullptr,
+                        needFeatures ? daBase + r * width : nullptr, dx, s);
+        }
+      });
+      if (needWeights) dW.addmm_(a.narrow(0, 0, rows).t(), dOut);
     }
   }
   if (needFeatures) dX = threads == 1 ? buffers[0] : buffers.sum(0);
