@@ -1,0 +1,263 @@
+#include "nn/change_segmentation_model.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "common/atomic_file.h"
+#include "common/error.h"
+#include "nn/model_internal.h"
+
+namespace dc3dcd {
+namespace {
+
+constexpr const char* kFormat = "dc3dcd-model";
+constexpr int kFormatVersion = 1;
+constexpr const char* kHeaderKey = "dc3dcd_header";
+
+torch::Device torchDevice(ComputeDevice d) {
+  if (d == ComputeDevice::Cpu) return torch::kCPU;
+  if (!torch::cuda::is_available())
+    throw Error("--device cuda: no CUDA device is available (this LibTorch has no CUDA support or no GPU "
+                "was found); use --device cpu");
+  return torch::Device(torch::kCUDA, 0);
+}
+
+std::vector<float> toVector(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kCPU, torch::kFloat).contiguous();
+  std::vector<float> v(std::size_t(c.numel()));
+  if (!v.empty()) std::memcpy(v.data(), c.data_ptr<float>(), v.size() * sizeof(float));
+  return v;
+}
+
+// A 64-bit checksum of a tensor's bytes: Torch's archive reader does not verify its zip CRCs, so
+// a corrupted (not truncated) file would otherwise load silently wrong weights.
+std::string checksum(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().cpu().contiguous();
+  const auto* bytes = static_cast<const unsigned char*>(c.data_ptr());
+  const std::size_t n = std::size_t(c.numel()) * c.element_size();
+  std::uint64_t h = 0x9E3779B97F4A7C15ull ^ n;
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w;
+    std::memcpy(&w, bytes + i, 8);
+    h = (h ^ w) * 0xFF51AFD7ED558CCDull;
+    h ^= h >> 32;
+  }
+  for (; i < n; ++i) h = (h ^ bytes[i]) * 0x100000001B3ull;
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+  return text;
+}
+
+std::unique_ptr<ChangeSegmentationModel::Impl> makeImpl(const ModelConfig& config, std::uint64_t seed,
+                                                         ComputeDevice device) {
+  auto impl = std::make_unique<ChangeSegmentationModel::Impl>();
+  impl->config = config;
+  impl->seed = seed;
+  impl->computeDevice = device;
+  impl->device = torchDevice(device);
+  impl->net = nn::makeBackbone(config, seed);
+  impl->net->to(impl->device);
+  impl->dropoutRng = Rng(deriveSeed(seed, 0xD50F));
+  return impl;
+}
+
+}  // namespace
+
+ComputeDevice parseComputeDevice(const std::string& word) {
+  if (word == "cpu") return ComputeDevice::Cpu;
+  if (word == "cuda") return ComputeDevice::Cuda;
+  throw UsageError("--device: expected cpu or cuda, found '" + word + "'");
+}
+
+bool cudaAvailable() { return torch::cuda::is_available(); }
+
+SgdSettings SgdSettings::from(const TrainingConfig& t) {
+  SgdSettings s;
+  s.learningRate = t.learningRate;
+  s.momentum = t.momentum;
+  s.weightDecay = t.weightDecay;
+  s.gradClipValue = t.gradClipValue;
+  s.l2Penalty = t.l2Penalty;
+  return s;
+}
+
+nn::HeadOutput ChangeSegmentationModel::Impl::run(const nn::BatchTensors& batch, bool training) {
+  net->train(training);
+  return net->forward(batch, training ? &dropoutRng : nullptr);
+}
+
+ChangeSegmentationModel::ChangeSegmentationModel(const ModelConfig& config, std::uint64_t seed, ComputeDevice device)
+    : impl_(makeImpl(config, seed, device)) {}
+ChangeSegmentationModel::ChangeSegmentationModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ChangeSegmentationModel::~ChangeSegmentationModel() = default;
+ChangeSegmentationModel::ChangeSegmentationModel(ChangeSegmentationModel&&) noexcept = default;
+ChangeSegmentationModel& ChangeSegmentationModel::operator=(ChangeSegmentationModel&&) noexcept = default;
+
+const ModelConfig& ChangeSegmentationModel::config() const { return impl_->config; }
+std::uint64_t ChangeSegmentationModel::seed() const { return impl_->seed; }
+ComputeDevice ChangeSegmentationModel::device() const { return impl_->computeDevice; }
+
+std::int64_t ChangeSegmentationModel::parameterCount() const {
+  std::int64_t n = 0;
+  for (const torch::Tensor& p : impl_->net->parameters()) n += p.numel();
+  return n;
+}
+
+ModelOutput ChangeSegmentationModel::forward(const NetworkBatch& batch, bool training) {
+  torch::NoGradGuard noGrad;
+  const nn::BatchTensors t = nn::toTensors(batch, impl_->config.network, impl_->device);
+  const nn::HeadOutput out = impl_->run(t, training);
+  ModelOutput m;
+  m.points = out.features.size(0);
+  m.featureDim = int(out.features.size(1));
+  m.clusters = int(out.logProbs.size(1));
+  m.features = toVector(out.features);
+  m.logProbs = toVector(out.logProbs);
+  return m;
+}
+
+void ChangeSegmentationModel::setPrototypes(const float* centroids, int clusters, int dim) {
+  const NetworkConfig& n = impl_->config.network;
+  if (clusters != n.clusters || dim != n.headWidth)
+    throw Error("setPrototypes: the model has " + std::to_string(n.clusters) + " prototypes of dimension " +
+                std::to_string(n.headWidth) + ", got " + std::to_string(clusters) + " × " + std::to_string(dim));
+  const torch::Tensor c = torch::from_blob(const_cast<float*>(centroids), {clusters, dim}, torch::kFloat);
+  impl_->net->head->setPrototypes(c);
+}
+
+std::vector<float> ChangeSegmentationModel::prototypes() const { return toVector(impl_->net->head->prototypes); }
+
+TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
+                                                   const std::vector<std::int32_t>& pseudoLabels,
+                                                   const std::vector<float>& classWeights, const SgdSettings& sgd) {
+  Impl& m = *impl_;
+  const int k = m.config.network.clusters;
+  const std::vector<std::int32_t>& labels = pseudoLabels.empty() ? batch.labels2 : pseudoLabels;
+  const std::int64_t n2 = batch.epoch2.levels.empty() ? 0 : batch.epoch2.levels[0].size();
+  if (std::int64_t(labels.size()) != n2)
+    throw Error("trainStep: expected " + std::to_string(n2) + " pseudo-labels (one per epoch-2 point), got " +
+                std::to_string(labels.size()));
+  if (int(classWeights.size()) != k)
+    throw Error("trainStep: expected " + std::to_string(k) + " class weights, got " + std::to_string(classWeights.size()));
+  std::vector<std::int64_t> target(labels.size());
+  double targetWeight = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] < 0 || labels[i] >= k)
+      throw Error("trainStep: pseudo-label " + std::to_string(labels[i]) + " of point " + std::to_string(i) +
+                  " out of range [0, " + std::to_string(k - 1) + "]");
+    target[i] = labels[i];
+  }
+  for (float w : classWeights)
+    if (!(w >= 0) || !std::isfinite(w)) throw Error("trainStep: class weights must be finite and >= 0");
+  for (std::int64_t y : target) targetWeight += classWeights[std::size_t(y)];
+  if (!(targetWeight > 0)) throw Error("trainStep: every point of the batch has class weight 0 (the loss is undefined)");
+
+  if (!m.optimiser)
+    m.optimiser = std::make_unique<torch::optim::SGD>(m.net->parameters(), torch::optim::SGDOptions(sgd.learningRate));
+  for (auto& group : m.optimiser->param_groups()) {
+    auto& o = static_cast<torch::optim::SGDOptions&>(group.options());
+    o.lr(sgd.learningRate).momentum(sgd.momentum).weight_decay(sgd.weightDecay).dampening(0).nesterov(false);
+  }
+
+  const nn::BatchTensors t = nn::toTensors(batch, m.config.network, m.device);
+  const nn::HeadOutput out = m.run(t, true);
+  const torch::Tensor y = torch::from_blob(target.data(), {std::int64_t(target.size())}, torch::kLong).to(m.device);
+  const torch::Tensor w = torch::from_blob(const_cast<float*>(classWeights.data()), {k}, torch::kFloat).to(m.device);
+  // Mean reduction with weights = Σ W_y (−log p_y) / Σ W_y (§4.7).
+  const torch::Tensor nll = torch::nll_loss(out.logProbs, y, w);
+  torch::Tensor l2 = torch::zeros({}, out.logProbs.options());
+  for (const torch::Tensor& p : nn::l2PenaltyParameters(*m.net)) l2 = l2 + p.pow(2).sum();
+  const torch::Tensor loss = nll + sgd.l2Penalty * l2;
+  m.optimiser->zero_grad();
+  loss.backward();
+  torch::nn::utils::clip_grad_value_(m.net->parameters(), sgd.gradClipValue);
+  m.optimiser->step();
+  return {loss.item<double>(), nll.item<double>()};
+}
+
+// ---------------------------------------------------------------------------------------------
+// One file: a Torch archive holding a JSON header (format, version, seed, preset) as a uint8
+// tensor, then every parameter ("param/<name>") and buffer ("buffer/<name>": BN statistics,
+// kernel points, prototypes).
+
+void ChangeSegmentationModel::save(const std::string& path) const {
+  const Impl& m = *impl_;
+  nlohmann::json header{{"format", kFormat}, {"version", kFormatVersion}, {"seed", m.seed},
+                        {"config", nlohmann::json::parse(m.config.toJson())}};
+  nlohmann::json sums = nlohmann::json::object();
+  for (const auto& p : m.net->named_parameters(true)) sums["param/" + p.key()] = checksum(p.value());
+  for (const auto& b : m.net->named_buffers(true)) sums["buffer/" + b.key()] = checksum(b.value());
+  header["checksums"] = sums;
+  const std::string text = header.dump();
+  torch::serialize::OutputArchive archive;
+  archive.write(kHeaderKey, torch::from_blob(const_cast<char*>(text.data()), {std::int64_t(text.size())}, torch::kUInt8).clone());
+  for (const auto& p : m.net->named_parameters(true)) archive.write("param/" + p.key(), p.value().detach().cpu());
+  for (const auto& b : m.net->named_buffers(true)) archive.write("buffer/" + b.key(), b.value().cpu(), true);
+  AtomicFile file(path);
+  archive.save_to(file.stream());
+  file.commit();
+}
+
+ChangeSegmentationModel ChangeSegmentationModel::load(const std::string& path, ComputeDevice device,
+                                                      const ModelConfig* expected) {
+  if (!std::filesystem::exists(path)) throwFileError(path, "no such model file");
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path, torch::kCPU);
+  } catch (const std::exception& e) {
+    std::string why = e.what();
+    why = why.substr(0, why.find('\n'));
+    throwFileError(path, "not a dc3dcd model, or the file is truncated/corrupt (" + why + ")");
+  }
+  torch::Tensor headerTensor;
+  if (!archive.try_read(kHeaderKey, headerTensor) || headerTensor.scalar_type() != torch::kUInt8)
+    throwFileError(path, "not a dc3dcd model (no dc3dcd header)");
+  headerTensor = headerTensor.contiguous();
+  const std::string text(reinterpret_cast<const char*>(headerTensor.data_ptr<std::uint8_t>()), std::size_t(headerTensor.numel()));
+  nlohmann::json header;
+  try {
+    header = nlohmann::json::parse(text);
+  } catch (const std::exception&) {
+    throwFileError(path, "corrupt model header (invalid JSON)");
+  }
+  if (!header.is_object() || header.value("format", std::string()) != kFormat)
+    throwFileError(path, "not a dc3dcd model (header format is not '" + std::string(kFormat) + "')");
+  if (header.value("version", 0) != kFormatVersion)
+    throwFileError(path, "model format version " + std::to_string(header.value("version", 0)) +
+                             " is not supported (expected " + std::to_string(kFormatVersion) + ")");
+  if (!header.contains("config") || !header.contains("seed") || !header["seed"].is_number_unsigned() ||
+      !header.contains("checksums") || !header["checksums"].is_object())
+    throwFileError(path, "corrupt model header (missing config, seed or checksums)");
+  const ModelConfig config = ModelConfig::fromJson(header["config"].dump(), path + " (embedded preset)");
+  if (expected) {
+    const std::string diff = expected->firstArchitectureDifference(config);
+    if (!diff.empty())
+      throwFileError(path, "the model was built with preset '" + config.name + "', which differs from the requested '" +
+                               expected->name + "' in " + diff);
+  }
+  ChangeSegmentationModel model(makeImpl(config, header["seed"].get<std::uint64_t>(), ComputeDevice::Cpu));
+  torch::NoGradGuard noGrad;
+  auto restore = [&](const std::string& key, torch::Tensor& target, bool isBuffer) {
+    torch::Tensor stored;
+    if (!archive.try_read(key, stored, isBuffer)) throwFileError(path, "missing tensor '" + key + "'");
+    if (stored.sizes() != target.sizes() || stored.scalar_type() != target.scalar_type())
+      throwFileError(path, "tensor '" + key + "' has the wrong shape or type");
+    if (header["checksums"].value(key, std::string()) != checksum(stored))
+      throwFileError(path, "corrupt model: checksum mismatch in tensor '" + key + "'");
+    target.copy_(stored);
+  };
+  for (auto& p : model.impl_->net->named_parameters(true)) restore("param/" + p.key(), p.value(), false);
+  for (auto& b : model.impl_->net->named_buffers(true)) restore("buffer/" + b.key(), b.value(), true);
+  model.impl_->computeDevice = device;
+  model.impl_->device = torchDevice(device);
+  model.impl_->net->to(model.impl_->device);
+  return model;
+}
+
+}  // namespace dc3dcd

@@ -1,0 +1,86 @@
+// The change segmentation network as the rest of the engine sees it (no Torch types): build it
+// from a preset, run it on a NetworkBatch (64-d clustering features and K log-probabilities per
+// epoch-2 dl0 point), set the frozen prototype layer from k-means centroids, take one weighted-NLL
+// SGD step (reference-method.md §4.7, §4.9), save and load the whole model in one file.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/rng.h"
+#include "data/network_batch.h"
+#include "nn/model_config.h"
+
+namespace dc3dcd {
+
+enum class ComputeDevice { Cpu, Cuda };
+// "cpu" / "cuda" (the CLI's --device); throws UsageError otherwise.
+ComputeDevice parseComputeDevice(const std::string& word);
+bool cudaAvailable();
+
+struct ModelOutput {
+  std::int64_t points = 0;      // n2 = epoch-2 dl0 points of the batch
+  int featureDim = 0;           // headWidth (64)
+  int clusters = 0;             // K
+  std::vector<float> features;  // n2 × featureDim, row-major (post-dropout when training)
+  std::vector<float> logProbs;  // n2 × K, row-major
+};
+
+struct SgdSettings {
+  double learningRate = 1e-3, momentum = 0.98, weightDecay = 1e-3;
+  double gradClipValue = 100;   // element-wise clip before the step
+  double l2Penalty = 1e-6;      // λ of the extra λ·Σw² loss term (§2.8)
+  static SgdSettings from(const TrainingConfig& t);
+};
+
+struct TrainStepResult {
+  double loss = 0;  // nll + λ·Σw²
+  double nll = 0;   // Σ W_y (−log p_y) / Σ W_y
+};
+
+class ChangeSegmentationModel {
+ public:
+  // Weights, kernel rotations and dropout masks all derive from `seed`.
+  explicit ChangeSegmentationModel(const ModelConfig& config, std::uint64_t seed = kDefaultSeed,
+                                   ComputeDevice device = ComputeDevice::Cpu);
+  ~ChangeSegmentationModel();
+  ChangeSegmentationModel(ChangeSegmentationModel&&) noexcept;
+  ChangeSegmentationModel& operator=(ChangeSegmentationModel&&) noexcept;
+
+  const ModelConfig& config() const;
+  std::uint64_t seed() const;
+  ComputeDevice device() const;
+  std::int64_t parameterCount() const;
+
+  // training = true: batch-norm batch statistics (and running-stat updates) and dropout;
+  // false: eval mode (the clustering features). No gradients are kept either way.
+  ModelOutput forward(const NetworkBatch& batch, bool training = false);
+
+  // K × dim centroids (dim = headWidth); rows are L2-normalised into the frozen prototype layer.
+  void setPrototypes(const float* centroids, int clusters, int dim);
+  std::vector<float> prototypes() const;  // K × headWidth as stored (normalised)
+
+  // One SGD step on L = Σ W_y (−log p_y) / Σ W_y + λ Σ w² with y = pseudoLabels (one per epoch-2
+  // dl0 point; empty → batch.labels2) and W = classWeights (K entries). Momentum buffers persist
+  // across calls; the prototype layer never changes.
+  TrainStepResult trainStep(const NetworkBatch& batch, const std::vector<std::int32_t>& pseudoLabels,
+                            const std::vector<float>& classWeights, const SgdSettings& sgd);
+
+  // One file (weights, BN statistics, kernel points, prototypes, the preset, the seed), written
+  // atomically. load() throws Error naming the file when it is not a dc3dcd model, is truncated or
+  // corrupt, or — with `expected` — was built from a different architecture.
+  void save(const std::string& path) const;
+  static ChangeSegmentationModel load(const std::string& path, ComputeDevice device = ComputeDevice::Cpu,
+                                      const ModelConfig* expected = nullptr);
+
+  struct Impl;
+  Impl& impl() { return *impl_; }  // for core/nn/model_internal.h users (train, predict)
+
+ private:
+  explicit ChangeSegmentationModel(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dc3dcd
