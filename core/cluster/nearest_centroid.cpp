@@ -91,25 +91,48 @@ void argminScalar(const float* dots, const float* cnorm, int k, std::int32_t* la
 }
 
 #if defined(__x86_64__) && defined(__GNUC__)
-// AVX2 form: 8 lanes keep a running minimum and its index (lane j sees ids ≡ j mod 8 in
-// increasing order, so a strict < keeps the smallest id per lane), then the lanes are merged
-// with ties to the smallest id, then the tail: the same answer as argminScalar.
+// AVX2 form: 4 accumulators × 8 lanes keep a running minimum and its index (four independent
+// chains: one chain is bound by the compare → blend latency). Each lane sees its ids in
+// increasing order, so a strict < keeps the smallest id per lane; accumulators and lanes are then
+// merged with ties to the smallest id, then the tail: the same answer as argminScalar.
+__attribute__((target("avx2,fma"))) inline void argminStep(const float* dots, const float* cnorm, int c,
+                                                           __m256& best, __m256i& bestId) {
+  const __m256 v = _mm256_fmadd_ps(_mm256_loadu_ps(dots + c), _mm256_set1_ps(-2.f), _mm256_loadu_ps(cnorm + c));
+  const __m256 lt = _mm256_cmp_ps(v, best, _CMP_LT_OQ);
+  best = _mm256_blendv_ps(best, v, lt);
+  const __m256i id = _mm256_add_epi32(_mm256_set1_epi32(c), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  bestId = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(bestId), _mm256_castsi256_ps(id), lt));
+}
+
+// Keeps in (best, bestId) the lexicographically smaller of (value, id) per lane.
+__attribute__((target("avx2,fma"))) inline void argminMerge(__m256& best, __m256i& bestId, __m256 other,
+                                                            __m256i otherId) {
+  const __m256 lt = _mm256_cmp_ps(other, best, _CMP_LT_OQ);
+  const __m256 eq = _mm256_cmp_ps(other, best, _CMP_EQ_OQ);
+  const __m256 smallerId = _mm256_castsi256_ps(_mm256_cmpgt_epi32(bestId, otherId));
+  const __m256 take = _mm256_or_ps(lt, _mm256_and_ps(eq, smallerId));
+  best = _mm256_blendv_ps(best, other, take);
+  bestId = _mm256_castps_si256(_mm256_blendv_ps(_mm256_castsi256_ps(bestId), _mm256_castsi256_ps(otherId), take));
+}
+
 __attribute__((target("avx2,fma"))) void argminAvx2(const float* dots, const float* cnorm, int k,
                                                     std::int32_t* label, float* score) {
-  const __m256 minusTwo = _mm256_set1_ps(-2.f);
-  __m256 best = _mm256_set1_ps(std::numeric_limits<float>::infinity());
-  __m256i bestId = _mm256_setzero_si256();
-  __m256i id = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-  const __m256i eight = _mm256_set1_epi32(8);
+  const __m256 inf = _mm256_set1_ps(std::numeric_limits<float>::infinity());
+  __m256 b0 = inf, b1 = inf, b2 = inf, b3 = inf;
+  __m256i i0 = _mm256_setzero_si256(), i1 = i0, i2 = i0, i3 = i0;
   int c = 0;
-  for (; c + 8 <= k; c += 8) {
-    const __m256 v = _mm256_fmadd_ps(_mm256_loadu_ps(dots + c), minusTwo, _mm256_loadu_ps(cnorm + c));
-    const __m256 lt = _mm256_cmp_ps(v, best, _CMP_LT_OQ);
-    best = _mm256_blendv_ps(best, v, lt);
-    bestId = _mm256_castps_si256(
-        _mm256_blendv_ps(_mm256_castsi256_ps(bestId), _mm256_castsi256_ps(id), lt));
-    id = _mm256_add_epi32(id, eight);
+  for (; c + 32 <= k; c += 32) {
+    argminStep(dots, cnorm, c, b0, i0);
+    argminStep(dots, cnorm, c + 8, b1, i1);
+    argminStep(dots, cnorm, c + 16, b2, i2);
+    argminStep(dots, cnorm, c + 24, b3, i3);
   }
+  for (; c + 8 <= k; c += 8) argminStep(dots, cnorm, c, b0, i0);
+  argminMerge(b0, i0, b1, i1);
+  argminMerge(b2, i2, b3, i3);
+  argminMerge(b0, i0, b2, i2);
+  const __m256 best = b0;
+  const __m256i bestId = i0;
   alignas(32) float lanes[8];
   alignas(32) std::int32_t laneIds[8];
   _mm256_store_ps(lanes, best);

@@ -21,7 +21,8 @@ struct TilingOptions {
 };
 
 // Nearest of the k centroids (k × d, row-major) for each of the n rows of `data` (n × d,
-// row-major): labels[i] in [0, k), ties to the smallest centroid id. When not null,
+// row-major): labels[i] in [0, k), ties (equal computed scores) to the smallest centroid id — two
+// identical centroids in different GEMM columns may score a last-bit apart, as in faiss. When not null,
 // squaredDistances[i] receives ‖x_i − c_label‖², clamped at 0 (the expansion can round below 0).
 // Returns the inertia, Σ_i ‖x_i − c_label‖², summed in double in row order. Input must be finite
 // (callers validate once; see requireFinite).

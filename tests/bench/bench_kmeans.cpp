@@ -1,11 +1,14 @@
 // k-means speed against faiss (the reference's library) on the same data in one run:
 // n × 64 floats from a Gaussian mixture, K = 50 and 1000, 20 iterations, random init, 2 threads.
 // The same points are written to a .npy file for tests/bench/faiss_kmeans.py. Like faiss's
-// train(), the timed call does the 20 iterations and no extra final assignment.
+// train(), the timed call does the 20 iterations and no extra final assignment. Wall times
+// (ours_s, faiss_s, ratio) and process CPU times (ours_cpu_s, faiss_cpu_s: less sensitive to a
+// busy machine, but they count OpenMP spin-waiting too).
 // Environment: DC3DCD_BENCH_KMEANS_N (points, default 1000000), DC3DCD_BENCH_KMEANS_K (comma list,
 // default "50,1000"), DC3DCD_BENCH_KMEANS_TILE (tile rows, default automatic),
 // DC3DCD_BENCH_KMEANS_FAISS=0 to skip faiss.
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -101,11 +104,13 @@ TEST_CASE("kmeans vs faiss") {
     o.tiling.threads = threads;
     o.tiling.tileRows = int(envInt("DC3DCD_BENCH_KMEANS_TILE", 0));
     const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
     const KMeansResult r = kmeans(x.data(), n, d, o);
+    const double oursCpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
     const double ours = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     nlohmann::json line = {{"bench", "kmeans"}, {"k", k}, {"n", n}, {"d", d},
                            {"iterations", iterations}, {"threads", threads},
-                           {"tile_rows", o.tiling.tileRows}, {"ours_s", ours},
+                           {"tile_rows", o.tiling.tileRows}, {"ours_s", ours}, {"ours_cpu_s", oursCpu},
                            {"gflops", 2.0 * n * k * d * iterations / ours / 1e9},
                            {"ours_obj", r.iterationInertia.back()}, {"splits", r.splits}};
     if (withFaiss) {
@@ -113,6 +118,7 @@ TEST_CASE("kmeans vs faiss") {
       if (f.contains("faiss_s")) {
         line["faiss_s"] = f["faiss_s"];
         line["faiss_obj"] = f["obj"];
+        line["faiss_cpu_s"] = f["faiss_cpu_s"];
         line["ratio"] = ours / f["faiss_s"].get<double>();
       } else {
         line["faiss_error"] = f.value("error", "unknown");

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """faiss side of tests/bench/bench_kmeans.cpp: k-means with the reference's faiss settings
 (reference-method.md 4.3: 20 iterations, random init, no subsampling, 1 redo, exact L2) on a
-float32 .npy file; prints one JSON line {"faiss_s": train seconds, "obj": final objective}.
+float32 .npy file; prints one JSON line {"faiss_s": train seconds, "faiss_cpu_s": process CPU seconds,
+"obj": final objective}.
 
 usage: faiss_kmeans.py DATA.npy K [ITERATIONS] [THREADS]
 """
@@ -34,12 +35,12 @@ def main():
     clus.verbose = False
     clus.seed = 1234
     index = faiss.IndexFlatL2(d)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     clus.train(x, index)
-    seconds = time.perf_counter() - start
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
     stats = clus.iteration_stats
     obj = stats.at(stats.size() - 1).obj if stats.size() else None
-    print(json.dumps({"faiss_s": seconds, "obj": obj, "n": n, "d": d, "k": k,
+    print(json.dumps({"faiss_s": seconds, "faiss_cpu_s": cpu, "obj": obj, "n": n, "d": d, "k": k,
                       "threads": faiss.omp_get_max_threads()}))
 
 

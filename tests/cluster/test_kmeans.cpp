@@ -104,36 +104,59 @@ class CancelAfter : public Progress {
 }  // namespace
 
 TEST_CASE("nearest centroid equals brute force, ties to the smallest id, tail lanes") {
-  const int d = 13, k = 37;  // k not a multiple of the 8 SIMD lanes
-  const Blobs b = makeBlobs(5, 300, d, 4.0, 1.0, 7);
-  std::vector<float> c = gatherRows(b.points.data(), d, [] {
-    std::vector<std::int64_t> r;
-    for (int i = 0; i < 37; ++i) r.push_back(i * 31);
-    return r;
-  }());
-  // Centroid 30 duplicates centroid 5: ties must go to 5, so 30 stays empty.
-  std::copy(c.begin() + 5 * d, c.begin() + 6 * d, c.begin() + 30 * d);
-  for (int tileRows : {0, 7, 64}) {
-    std::vector<std::int32_t> labels(b.n);
-    std::vector<float> dist(b.n);
-    const double obj = assignToNearestCentroid(b.points.data(), b.n, d, c.data(), k, labels.data(),
-                                               dist.data(), {2, tileRows});
-    const std::vector<std::int32_t> expected = bruteAssign(b.points, b.n, d, c, k);
-    CHECK(labels == expected);
-    double ref = 0;
-    bool distancesOk = true;
-    for (std::int64_t i = 0; i < b.n; ++i) {
-      const double e = sqDist(&b.points[i * d], &c[std::size_t(expected[i]) * d], d);
-      ref += e;
-      distancesOk = distancesOk && std::fabs(dist[i] - e) <= 1e-4 * (1 + e);
+  // Small integer coordinates make every GEMM product exact, whatever the BLAS kernel's order:
+  // computed scores then tie exactly where the true distances tie, and the kernel must give the
+  // smallest id. (With general floats, two identical centroids in different GEMM columns can
+  // differ in the last bit, so "ties to the smallest id" is about equal computed scores.)
+  const int d = 13;
+  const std::int64_t n = 1500;
+  Rng rng(7);
+  std::vector<float> x(n * d);
+  for (float& v : x) v = float(int(uniformIndex(rng, 7)) - 3);
+  // k = 37: one 32-wide block + a scalar tail; k = 77: two blocks, one 8-wide step, a tail.
+  for (int k : {37, 77}) {
+    std::vector<std::int64_t> rows;
+    for (int i = 0; i < k; ++i) rows.push_back(i * 19);
+    std::vector<float> c = gatherRows(x.data(), d, rows);
+    const std::vector<std::pair<int, int>> dups = k == 37 ? std::vector<std::pair<int, int>>{{5, 30}, {6, 36}}
+                                                          : std::vector<std::pair<int, int>>{{3, 40}, {3, 70}, {9, 76}, {12, 66}};
+    for (auto [from, to] : dups) std::copy(c.begin() + from * d, c.begin() + (from + 1) * d, c.begin() + to * d);
+    const std::vector<std::int32_t> expected = bruteAssign(x, n, d, c, k);
+    for (int tileRows : {0, 7, 64}) {
+      std::vector<std::int32_t> labels(n);
+      std::vector<float> dist(n);
+      const double obj = assignToNearestCentroid(x.data(), n, d, c.data(), k, labels.data(), dist.data(),
+                                                 {2, tileRows});
+      CHECK(labels == expected);
+      double ref = 0;
+      bool distancesOk = true;
+      for (std::int64_t i = 0; i < n; ++i) {
+        const double e = sqDist(&x[i * d], &c[std::size_t(expected[i]) * d], d);
+        ref += e;
+        distancesOk = distancesOk && dist[i] == float(e);
+      }
+      CHECK(distancesOk);
+      CHECK_EQ(obj, ref);
+      for (auto [from, to] : dups) {
+        CHECK(std::count(labels.begin(), labels.end(), to) == 0);
+        CHECK(std::count(labels.begin(), labels.end(), from) > 0);
+      }
     }
-    CHECK(distancesOk);
-    CHECK_NEAR(obj, ref, 1e-5 * ref);
-    CHECK(std::count(labels.begin(), labels.end(), 30) == 0);
-    CHECK(std::count(labels.begin(), labels.end(), 5) > 0);
+    CHECK_EQ(inertia(x.data(), n, d, c), assignToNearestCentroid(x.data(), n, d, c.data(), k,
+             std::vector<std::int32_t>(n).data()));
   }
-  CHECK_NEAR(inertia(b.points.data(), b.n, d, c), assignToNearestCentroid(b.points.data(), b.n, d,
-             c.data(), k, std::vector<std::int32_t>(b.n).data()), 1e-9);
+  // General floats: the same as brute force in double wherever the two best distances differ.
+  const Blobs b = makeBlobs(5, 300, d, 4.0, 1.0, 7);
+  std::vector<float> c = gatherRows(b.points.data(), d, {0, 17, 33, 48, 64, 80, 99, 120, 141, 160, 181});
+  const std::vector<std::int32_t> labels = nearestCentroids(b.points.data(), b.n, d, c);
+  const std::vector<std::int32_t> expected = bruteAssign(b.points, b.n, d, c, 11);
+  int mismatches = 0;
+  for (std::int64_t i = 0; i < b.n; ++i) {
+    if (labels[i] == expected[i]) continue;
+    const double gap = sqDist(&b.points[i * d], &c[labels[i] * d], d) - sqDist(&b.points[i * d], &c[expected[i] * d], d);
+    mismatches += gap > 1e-4;
+  }
+  CHECK_EQ(mismatches, 0);
 }
 
 TEST_CASE("Lloyd iterations match a brute-force Lloyd in double from the same seeds") {
