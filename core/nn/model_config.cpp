@@ -108,8 +108,8 @@ Schema schemaOf(ModelConfig& c) {
   s.network["kpExtentFactor"] = number(n.kpExtentFactor, 1e-3f, 100.f);
   s.network["kernelRadiusFactor"] = number(n.kernelRadiusFactor, 1e-3f, 100.f);
   s.network["searchRadiusFactor"] = number(n.searchRadiusFactor, 1e-3f, 100.f);
-  s.network["bnMomentum"] = number(n.bnMomentum, 0.f, 1.f);
-  s.network["bnEps"] = number(n.bnEps, 0.f, 1.f);
+  s.network["bnMomentum"] = number(n.bnMomentum, 0.0, 1.0);
+  s.network["bnEps"] = number(n.bnEps, 0.0, 1.0);
   s.network["encoderSlope"] = number(n.encoderSlope, 0.f, 1.f);
   s.network["decoderSlope"] = number(n.decoderSlope, 0.f, 1.f);
   s.network["dropout"] = number(n.dropout, 0.f, 0.99f);

@@ -31,8 +31,8 @@ struct NetworkConfig {
   float kpExtentFactor = 1.0f;          // σ = factor × grid size of the support points
   float kernelRadiusFactor = 1.5f;      // kernel radius = factor × σ
   float searchRadiusFactor = 2.5f;      // neighbour search radius = factor × σ
-  float bnMomentum = 0.02f;             // PyTorch convention
-  float bnEps = 1e-5f;
+  double bnMomentum = 0.02;             // PyTorch convention
+  double bnEps = 1e-5;
   float encoderSlope = 0.1f, decoderSlope = 0.2f;
   float dropout = 0.5f;
 

@@ -1,0 +1,100 @@
+// Presets: paper.json reproduces the reference's numbers, cpu.json the small network; both yield
+// the data pipeline's PyramidSpec; parsing is strict (unknown key, wrong type, out-of-range value,
+// inconsistent list lengths → Error naming the file and key); JSON round trip.
+#include <fstream>
+
+#include "common/error.h"
+#include "nn/model_config.h"
+#include "testing.h"
+
+using namespace dc3dcd;
+
+namespace {
+
+std::string writeTemp(const std::string& name, const std::string& text) {
+  const std::string path = test::tempDir() + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+}  // namespace
+
+TEST_CASE("paper preset = the reference's numbers") {
+  const ModelConfig c = ModelConfig::preset("paper");
+  const NetworkConfig& n = c.network;
+  CHECK_EQ(c.name, std::string("paper"));
+  CHECK(n.backbone == Backbone::EncoderFusion);
+  CHECK(n.inputFeatures);
+  CHECK_EQ(n.inputChannels(), 11);
+  CHECK_EQ(n.levels, 5);
+  CHECK(n.encoderWidths == std::vector<int>({128, 256, 512, 1024, 2048}));
+  CHECK(n.decoderWidths == std::vector<int>({64, 128, 256, 512}));
+  CHECK_EQ(n.simpleWidth, 64);
+  CHECK_EQ(n.headWidth, 64);
+  CHECK_EQ(n.clusters, 1000);
+  CHECK_EQ(n.kernelPoints, 25);
+  CHECK(n.maxNeighbours == std::vector<int>({25, 30, 38, 38, 38}));
+  CHECK_EQ(n.bnMomentum, 0.02);
+  CHECK_EQ(n.dropout, 0.5f);
+  CHECK_EQ(c.data.firstGridSize, 1.0f);
+  CHECK_EQ(c.data.cylinderRadius, 50.0f);
+  CHECK_EQ(c.data.batchSize, 10);
+  CHECK_EQ(c.training.learningRate, 1e-3);
+  CHECK_EQ(c.training.momentum, 0.98);
+  CHECK_EQ(c.training.weightDecay, 1e-3);
+  CHECK_EQ(c.training.gradClipValue, 100.0);
+  CHECK_EQ(c.training.l2Penalty, 1e-6);
+  const PyramidSpec s = c.pyramidSpec();
+  CHECK_EQ(s.levels, 5);
+  CHECK_EQ(s.firstGridSize, 1.0f);
+  CHECK_EQ(s.radiusFactor, 2.5f);
+  CHECK(s.maxNeighbours == n.maxNeighbours);
+  CHECK_EQ(c.gridSize(4), 16.0f);
+  // The defaults of an empty preset are the paper's.
+  const ModelConfig empty = ModelConfig::fromJson("{}", "<empty>");
+  CHECK(empty.firstArchitectureDifference(c).empty());
+}
+
+TEST_CASE("cpu preset: 3 levels, 32/64/128, 15 kernel points, 20 m cylinders, batches of 4") {
+  const ModelConfig c = ModelConfig::preset("cpu");
+  CHECK_EQ(c.network.levels, 3);
+  CHECK(c.network.encoderWidths == std::vector<int>({32, 64, 128}));
+  CHECK_EQ(c.network.kernelPoints, 15);
+  CHECK_EQ(c.data.cylinderRadius, 20.0f);
+  CHECK_EQ(c.data.batchSize, 4);
+  CHECK(c.data.samplesPerEpoch > 0);
+  CHECK_EQ(c.pyramidSpec().levels, 3);
+  CHECK_EQ(c.firstArchitectureDifference(ModelConfig::preset("paper")), std::string("network.decoderWidths"));  // first in key order
+}
+
+TEST_CASE("JSON round trip") {
+  ModelConfig c = ModelConfig::preset("cpu");
+  c.network.backbone = Backbone::Siamese;
+  c.network.clusters = 37;
+  const ModelConfig back = ModelConfig::fromJson(c.toJson(), "<round trip>");
+  CHECK_EQ(back.toJson(), c.toJson());
+  CHECK(back.network.backbone == Backbone::Siamese);
+}
+
+TEST_CASE("strict parsing: errors name the file and the key") {
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("a.json", R"({"network": {"levls": 3}})")),
+                    "a.json: unknown key 'network.levls'");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("b.json", R"({"colour": 1})")), "b.json: unknown key 'colour'");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("c.json", R"({"network": {"levels": "five"}})")),
+                    "c.json: key 'network.levels': expected an integer");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("d.json", R"({"data": {"firstGridSize": -1}})")),
+                    "d.json: key 'data.firstGridSize': value -1 out of range");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("e.json", R"({"network": {"backbone": "unet"}})")),
+                    "key 'network.backbone': expected \"siamkpconv\" or \"efskpconv\"");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("f.json", R"({"network": {"levels": 3}})")),
+                    "f.json: key 'network.encoderWidths': expected 3 entries (network.levels), found 5");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("g.json", R"({"network": {"encoderWidths": [128, 256, 510, 1024, 2048]}})")),
+                    "not a multiple of 4");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("h.json", R"({"network": {"maxNeighbours": [25, 0, 38, 38, 38]}})")),
+                    "key 'network.maxNeighbours': entry 0 out of range");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("i.json", "{ not json")), "i.json: invalid JSON");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("j.json", R"({"network": 3})")), "'network' must be a JSON object");
+  CHECK_THROWS_WITH(ModelConfig::fromFile(test::tempDir() + "/absent.json"), "absent.json: cannot open preset");
+  CHECK_THROWS_WITH(ModelConfig::preset("laptop"), "--preset: unknown preset 'laptop'");
+  CHECK_THROWS_WITH(parseBackbone("kpconv"), "--backbone: expected siamkpconv or efskpconv");
+}
