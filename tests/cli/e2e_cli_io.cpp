@@ -30,6 +30,9 @@ struct Corruption {
   std::string source;
   std::function<void(std::string&)> apply;
   std::string expect;  // a word the message must contain (besides the path)
+  // `info` reads headers only and shows a LAZ header with a warning: reading the points (convert)
+  // is what must fail for a compressed file.
+  bool readPoints = false;
 };
 
 std::vector<Corruption> corruptions() {
@@ -49,7 +52,7 @@ std::vector<Corruption> corruptions() {
       {"nan_scale.las", realLas(), [nan](std::string& b) { patch<double>(b, 139, nan); }, "scale"},
       {"nan_offset.las", realLas(), [nan](std::string& b) { patch<double>(b, 171, nan); }, "offset"},
       {"unknown_format.las", realLas(), [](std::string& b) { patch<std::uint8_t>(b, 104, 42); }, "format"},
-      {"compressed.las", realLas(), [](std::string& b) { b[104] = char(std::uint8_t(b[104]) | 0x80); }, "LAZ"},
+      {"compressed.las", realLas(), [](std::string& b) { b[104] = char(std::uint8_t(b[104]) | 0x80); }, "LAZ", true},
       {"bad_version.las", realLas(), [](std::string& b) { b[25] = 9; }, "version"},
       {"garbage.las", realLas(), [](std::string& b) { b = std::string(4096, '\x5a'); }, ""},
       {"truncated_body.ply", plyFile(), [](std::string& b) { b.resize(b.size() - 7); }, ""},
@@ -70,7 +73,7 @@ std::vector<Corruption> corruptions() {
 
 }  // namespace
 
-TEST_CASE("info on each corrupted file: exit 1, one line naming the file") {
+TEST_CASE("each corrupted file: exit 1, one line naming the file") {
   const std::string dir = tempDir() + "/corrupt";
   fs::create_directories(dir);
   for (const auto& c : corruptions()) {
@@ -78,7 +81,7 @@ TEST_CASE("info on each corrupted file: exit 1, one line naming the file") {
     c.apply(bytes);
     const std::string path = dir + "/" + c.name;
     writeBytes(path, bytes);
-    const CliResult r = runCli("info " + path);
+    const CliResult r = c.readPoints ? runCli("convert " + path + " " + path + ".ply") : runCli("info " + path);
     if (r.code != 1 || r.errLines() != 1 || r.err.find(path) == std::string::npos ||
         r.err.find(c.expect) == std::string::npos)
       recordFailure(__FILE__, __LINE__, c.name + ": exit " + std::to_string(r.code) + ", stderr: " + r.err);

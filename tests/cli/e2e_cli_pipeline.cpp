@@ -60,7 +60,7 @@ TEST_CASE("features then baseline then eval") {
   // The cluster ids can also come from the LAS written by baseline, the truth from the PLY.
   CliResult e2 = runCli("eval --json --pred " + t + "/km.las --truth " + d + "/pointCloud1.ply");
   REQUIRE(e2.code == 0);
-  CHECK(e2.out.find("\"miou_ch\"") != std::string::npos || e2.out.find("miou") != std::string::npos);
+  CHECK(e2.out.find("\"mIoU_ch\"") != std::string::npos);
   // Mismatched lengths: one line, exit 1.
   CliResult bad = runCli("eval --pred " + t + "/km.txt --truth " + d + "/pointCloud0.ply");
   CHECK_EQ(bad.code, 1);
