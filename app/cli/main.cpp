@@ -1,8 +1,7 @@
 // dc3dcd: the headless command line. Every step the studio does is a subcommand here, on the same
 // engine code path; nothing needs a display.
-#include <omp.h>
-
 #include "cli_support.h"
+#include "cluster/compute_threads.h"
 #include "common/log.h"
 
 using namespace dc3dcd;
@@ -23,7 +22,7 @@ int main(int argc, char** argv) {
   app.parse_complete_callback([&] {
     if (g.quiet) setLogLevel(LogLevel::Warning);
     if (g.verbose) setLogLevel(LogLevel::Debug);
-    if (g.threads > 0) omp_set_num_threads(g.threads);
+    setComputeThreads(g.threads);
   });
   cli::installInterruptHandler();
   try {
