@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,13 @@ Header readHeader(const std::string& path);
 
 // The PLY type name written for a scalar type (uchar, short, float, ...; 64-bit as int64/uint64).
 const char* typeName(ScalarType t);
+
+// Binary PLY bodies are byte-swapped when their endianness differs from the host's.
+inline bool hostIsBigEndian() {
+  const std::uint16_t one = 1;
+  std::uint8_t first;
+  std::memcpy(&first, &one, 1);
+  return first == 0;
+}
 
 }  // namespace dc3dcd::ply

@@ -25,13 +25,6 @@ using ply::Storage;
 
 constexpr std::size_t kBlockBytes = std::size_t(4) << 20;
 
-bool hostIsBigEndian() {
-  const std::uint16_t one = 1;
-  std::uint8_t first;
-  std::memcpy(&first, &one, 1);
-  return first == 0;
-}
-
 template <class T>
 T load(const std::byte* p, bool swap) {
   T v;
@@ -258,7 +251,7 @@ class BinaryBodyReader {
  public:
   BinaryBodyReader(const std::string& path, const Header& h, Progress& progress)
       : path_(path), h_(h), progress_(progress),
-        swap_((h.storage == Storage::BinaryBigEndian) != hostIsBigEndian()),
+        swap_((h.storage == Storage::BinaryBigEndian) != ply::hostIsBigEndian()),
         in_(path, h.bodyOffset, h.fileSize) {}
 
   void read(PointSink& sink) {

@@ -59,13 +59,6 @@ std::string headerText(const PointCloud& cloud, const std::string& element, bool
   return h;
 }
 
-bool hostIsBigEndian() {
-  const std::uint16_t one = 1;
-  std::uint8_t first;
-  std::memcpy(&first, &one, 1);
-  return first == 0;
-}
-
 template <class T>
 void put(std::byte* dst, T v, bool swap) {
   std::memcpy(dst, &v, sizeof(T));
@@ -75,7 +68,7 @@ void put(std::byte* dst, T v, bool swap) {
 void writeBinaryBody(const PointCloud& cloud, ScalarType coordType,
                      const std::vector<OutColumn>& columns, std::ostream& out, Progress& progress,
                      const std::string& path) {
-  const bool swap = hostIsBigEndian();
+  const bool swap = ply::hostIsBigEndian();
   const std::size_t cs = scalarSize(coordType);
   std::size_t stride = 3 * cs;
   for (const auto& c : columns) stride += scalarSize(c.type);

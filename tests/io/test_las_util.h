@@ -11,35 +11,15 @@
 #include <vector>
 
 #include "cloud/point_cloud.h"
+#include "io_manifest.h"
 #include "testing.h"
 
 namespace lastest {
 
-using Row = std::map<std::string, std::string>;
+using Row = iotest::ManifestRow;
+using iotest::ioDir;
 
-inline std::string ioDir() { return dc3dcd::test::sharedDir() + "/data/io/"; }
-
-// Rows of MANIFEST.tsv whose format is LAS.
-inline std::vector<Row> lasManifest() {
-  std::ifstream in(ioDir() + "MANIFEST.tsv");
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> columns;
-  {
-    std::stringstream s(line);
-    std::string c;
-    while (std::getline(s, c, '\t')) columns.push_back(c);
-  }
-  std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    std::stringstream s(line);
-    std::string c;
-    Row row;
-    for (std::size_t k = 0; k < columns.size() && std::getline(s, c, '\t'); ++k) row[columns[k]] = c;
-    if (row["format"] == "LAS") rows.push_back(row);
-  }
-  return rows;
-}
+inline std::vector<Row> lasManifest() { return iotest::manifest("LAS"); }
 
 inline std::vector<std::uint8_t> readBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

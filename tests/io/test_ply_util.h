@@ -11,36 +11,16 @@
 #include <vector>
 
 #include "cloud/point_cloud.h"
+#include "io_manifest.h"
 #include "testing.h"
 
 namespace plytest {
 
-using Row = std::map<std::string, std::string>;
-
-inline std::string ioDir() { return dc3dcd::test::sharedDir() + "/data/io/"; }
+using Row = iotest::ManifestRow;
+using iotest::ioDir;
 inline std::string tmp(const std::string& name) { return dc3dcd::test::tempDir() + "/" + name; }
 
-// Rows of MANIFEST.tsv (columns named by its header line) whose format column is `format`.
-inline std::vector<Row> manifest(const std::string& format) {
-  std::ifstream in(ioDir() + "MANIFEST.tsv");
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> columns;
-  {
-    std::stringstream s(line);
-    std::string c;
-    while (std::getline(s, c, '\t')) columns.push_back(c);
-  }
-  std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    std::stringstream s(line);
-    std::string c;
-    Row row;
-    for (std::size_t k = 0; k < columns.size() && std::getline(s, c, '\t'); ++k) row[columns[k]] = c;
-    if (row["format"] == format) rows.push_back(row);
-  }
-  return rows;
-}
+inline std::vector<Row> manifest(const std::string& format) { return iotest::manifest(format); }
 
 // The property names the manifest notes list for an element: "elements: vertex 4 {x,y,z,red}".
 inline std::vector<std::string> notedProperties(const std::string& notes, const std::string& element) {
