@@ -33,7 +33,7 @@ dc3dcd_area(eval DEPS dc3dcd_common nlohmann_json::nlohmann_json)
 dc3dcd_area(cluster TORCH DEPS dc3dcd_common OpenMP::OpenMP_CXX)
 dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_cluster)
 dc3dcd_area(data DEPS dc3dcd_geometry)
-dc3dcd_area(nn TORCH DEPS dc3dcd_data nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+dc3dcd_area(nn TORCH DEPS dc3dcd_data nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 # Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs).
 dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster
   dc3dcd_baselines dc3dcd_data dc3dcd_nn nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

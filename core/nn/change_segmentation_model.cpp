@@ -10,7 +10,9 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "nn/cpu_threads.h"
 #include "nn/model_internal.h"
+#include "nn/prototype_loss.h"
 
 namespace dc3dcd {
 namespace {
@@ -56,6 +58,7 @@ std::string checksum(const torch::Tensor& t) {
 
 std::unique_ptr<ChangeSegmentationModel::Impl> makeImpl(const ModelConfig& config, std::uint64_t seed,
                                                          ComputeDevice device) {
+  nn::useSingleThreadedBlas();  // see nn/cpu_threads.h
   auto impl = std::make_unique<ChangeSegmentationModel::Impl>();
   impl->config = config;
   impl->seed = seed;
@@ -87,9 +90,9 @@ SgdSettings SgdSettings::from(const TrainingConfig& t) {
   return s;
 }
 
-nn::HeadOutput ChangeSegmentationModel::Impl::run(const nn::BatchTensors& batch, bool training) {
+nn::HeadOutput ChangeSegmentationModel::Impl::run(const nn::BatchTensors& batch, bool training, bool withLogProbs) {
   net->train(training);
-  return net->forward(batch, training ? &dropoutRng : nullptr);
+  return net->forward(batch, training ? &dropoutRng : nullptr, withLogProbs);
 }
 
 ChangeSegmentationModel::ChangeSegmentationModel(const ModelConfig& config, std::uint64_t seed, ComputeDevice device)
@@ -166,12 +169,15 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   }
 
   const nn::BatchTensors t = nn::toTensors(batch, m.config.network, m.device);
-  const nn::HeadOutput out = m.run(t, true);
+  const bool cpu = m.device.is_cpu();
+  const nn::HeadOutput out = m.run(t, true, !cpu);
   const torch::Tensor y = torch::from_blob(target.data(), {std::int64_t(target.size())}, torch::kLong).to(m.device);
   const torch::Tensor w = torch::from_blob(const_cast<float*>(classWeights.data()), {k}, torch::kFloat).to(m.device);
-  // Mean reduction with weights = Σ W_y (−log p_y) / Σ W_y (§4.7).
-  const torch::Tensor nll = torch::nll_loss(out.logProbs, y, w);
-  torch::Tensor l2 = torch::zeros({}, out.logProbs.options());
+  // Σ W_y (−log p_y) / Σ W_y (§4.7): tile by tile on CPU (nn/prototype_loss.h), Torch's weighted
+  // nll_loss (mean reduction = the same formula) elsewhere.
+  const torch::Tensor nll = cpu ? nn::prototypeWeightedNll(out.features, m.net->head->prototypes, y, w)
+                                : torch::nll_loss(out.logProbs, y, w);
+  torch::Tensor l2 = torch::zeros({}, out.features.options());
   for (const torch::Tensor& p : nn::l2PenaltyParameters(*m.net)) l2 = l2 + p.pow(2).sum();
   const torch::Tensor loss = nll + sgd.l2Penalty * l2;
   m.optimiser->zero_grad();

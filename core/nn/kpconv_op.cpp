@@ -168,54 +168,72 @@ DC3DCD_MULTIVERSION void backwardRow(const Geometry<double>& g, std::int64_t i, 
   backwardRowImpl(g, i, x, cin, ar, dar, dx, s);
 }
 
-// Query rows per chunk: A of one chunk stays around 16 MB (bounded memory) but is tall enough for
-// an efficient GEMM.
-std::int64_t chunkRows(std::int64_t nq, std::int64_t width, std::size_t elementSize) {
-  const std::int64_t budget = std::int64_t(16) << 20;
-  const std::int64_t rows = std::max<std::int64_t>(256, budget / std::max<std::int64_t>(1, width * elementSize));
-  return std::max<std::int64_t>(1, std::min(nq, rows));
+// Query rows per tile: A of one tile stays around 1 MB (it lives in cache between being built
+// and being multiplied) but has at least 64 rows, so the per-tile GEMM stays efficient.
+std::int64_t tileRows(std::int64_t width, std::size_t elementSize) {
+  const std::int64_t budget = std::int64_t(1) << 20;
+  return std::clamp<std::int64_t>(budget / std::max<std::int64_t>(1, width * std::int64_t(elementSize)), 64, 512);
 }
 
-// A [rows, width] scratch matrix reused across calls on this thread: a fresh 10+ MB allocation
-// per layer call costs page faults comparable to the arithmetic.
+// A [rows, width] scratch matrix reused across calls on this thread: fresh allocations per layer
+// call cost page faults comparable to the arithmetic.
 template <class T>
 Tensor scratchMatrix(std::int64_t rows, std::int64_t width, int slot) {
   thread_local std::vector<T> buffers[2];
   std::vector<T>& b = buffers[slot];
   if (b.size() < std::size_t(rows * width)) b.resize(std::size_t(rows * width));
-  return torch::from_blob(b.data(), {rows, width}, torch::CppTypeToScalarType<T>::value);
+  return torch::from_blob(b.data(), {rows, width}, c10::CppTypeToScalarType<T>::value);
 }
 
+// Runs body(thread, firstRow, endRow) on `threads` static, contiguous row ranges in ONE parallel
+// region (few regions: each costs a barrier, and a descheduled team member stalls the others).
+template <class Body>
+void forEachThreadRange(std::int64_t rows, int threads, Body&& body) {
+  at::parallel_for(0, threads, 1, [&](std::int64_t t0, std::int64_t t1) {
+    // Grad mode is thread-local: the worker threads must not record the GEMMs either.
+    torch::NoGradGuard noGrad;
+    for (std::int64_t t = t0; t < t1; ++t) body(t, rows * t / threads, rows * (t + 1) / threads);
+  });
+}
+
+int threadsFor(std::int64_t rows, std::int64_t tile) {
+  return int(std::max<std::int64_t>(1, std::min<std::int64_t>(at::get_num_threads(), (rows + tile - 1) / tile)));
+}
+
+// Each thread builds A tile by tile and multiplies it in place (out_tile = A_tile · W): the GEMMs
+// run on LibTorch's threads with a single-threaded BLAS (see nn/cpu_threads.h), not on a second
+// thread pool competing for the same cores.
 template <class T>
 Tensor fusedForward(const Tensor& query, const Tensor& support, const Tensor& neighbours,
                     const Tensor& features, const Tensor& weights, const Tensor& kernelPoints,
                     double sigma) {
   const Geometry<T> g = geometryOf<T>(query, support, neighbours, kernelPoints, sigma);
   const std::int64_t cin = features.size(1), cout = weights.size(2), width = g.K * cin;
-  const Tensor w = weights.reshape({width, cout});
+  const Tensor w = weights.detach().reshape({width, cout});
   Tensor out = torch::empty({g.nq, cout}, features.options());
   if (g.nq == 0) return out;
-  const std::int64_t chunk = chunkRows(g.nq, width, sizeof(T));
-  const Tensor a = scratchMatrix<T>(chunk, width, 0);
+  const std::int64_t tile = tileRows(width, sizeof(T));
   const T* x = features.data_ptr<T>();
-  for (std::int64_t row0 = 0; row0 < g.nq; row0 += chunk) {
-    const std::int64_t rows = std::min(chunk, g.nq - row0);
-    T* base = a.data_ptr<T>();
-    // A[r] = Σ_n h(n, k) f_n per kernel point k.
-    at::parallel_for(0, rows, 16, [&](std::int64_t begin, std::int64_t end) {
-      InfluenceScratch<T> s(g.K);
-      for (std::int64_t r = begin; r < end; ++r) weightedSumsRow(g, row0 + r, x, cin, base + r * width, s);
-    });
-    Tensor dst = out.narrow(0, row0, rows);
-    at::mm_out(dst, a.narrow(0, 0, rows), w);
-  }
+  forEachThreadRange(g.nq, threadsFor(g.nq, tile), [&](std::int64_t, std::int64_t begin, std::int64_t end) {
+    const Tensor a = scratchMatrix<T>(tile, width, 0);
+    InfluenceScratch<T> s(g.K);
+    for (std::int64_t row0 = begin; row0 < end; row0 += tile) {
+      const std::int64_t rows = std::min(tile, end - row0);
+      T* base = a.data_ptr<T>();
+      for (std::int64_t r = 0; r < rows; ++r) weightedSumsRow(g, row0 + r, x, cin, base + r * width, s);
+      Tensor dst = out.narrow(0, row0, rows);
+      at::mm_out(dst, a.narrow(0, 0, rows), w);
+    }
+  });
   return out;
 }
 
-// Per chunk: dA = dOut·Wᵀ (GEMM), then one parallel pass that, with the influences computed
-// once per neighbour, rebuilds A (for dW) and scatters dA into the thread's dFeatures buffer;
-// then dW += Aᵀ·dOut (GEMM). Query rows are split statically between threads, thread t owning
-// buffer t, so no two threads ever write the same memory.
+// Per thread and tile: dA = dOut·Wᵀ (GEMM), one pass that computes the influences once per
+// neighbour to rebuild A's rows (for dW) and scatter dA into the thread's own dFeatures buffer,
+// then dW_thread += Aᵀ·dOut (GEMM). Threads own disjoint query rows and separate accumulators
+// (summed at the end), so nothing is written concurrently and no atomics are needed. A is
+// recomputed rather than kept from the forward pass: keeping it would cost K·Cin floats per
+// query point per layer (as much as the reference's [N, K, Cin] intermediate).
 template <class T>
 std::pair<Tensor, Tensor> fusedBackward(const Tensor& gradOut, const Tensor& query,
                                         const Tensor& support, const Tensor& neighbours,
@@ -224,41 +242,39 @@ std::pair<Tensor, Tensor> fusedBackward(const Tensor& gradOut, const Tensor& que
                                         bool needWeights) {
   const Geometry<T> g = geometryOf<T>(query, support, neighbours, kernelPoints, sigma);
   const std::int64_t cin = features.size(1), cout = weights.size(2), width = g.K * cin;
-  const Tensor w = weights.reshape({width, cout});
-  Tensor dW, dX;
-  if (needWeights) dW = torch::zeros({width, cout}, weights.options());
-  const int threads = std::max(1, at::get_num_threads());
-  Tensor buffers;
-  if (needFeatures) buffers = torch::zeros({threads, g.ns, cin}, features.options());
+  const Tensor w = weights.detach().reshape({width, cout});
+  const std::int64_t tile = tileRows(width, sizeof(T));
+  const int threads = threadsFor(g.nq, tile);
+  Tensor dWs, dXs;
+  if (needWeights) dWs = torch::zeros({threads, width, cout}, weights.options());
+  if (needFeatures) dXs = torch::zeros({threads, g.ns, cin}, features.options());
   if (g.nq > 0 && (needFeatures || needWeights)) {
-    const std::int64_t chunk = chunkRows(g.nq, width, sizeof(T));
-    const Tensor a = scratchMatrix<T>(chunk, width, 0);
-    const Tensor da = needFeatures ? scratchMatrix<T>(chunk, width, 1) : Tensor();
     const T* x = features.data_ptr<T>();
-    for (std::int64_t row0 = 0; row0 < g.nq; row0 += chunk) {
-      const std::int64_t rows = std::min(chunk, g.nq - row0);
-      const Tensor dOut = gradOut.narrow(0, row0, rows);
-      if (needFeatures) {
-        Tensor dst = da.narrow(0, 0, rows);
-        at::mm_out(dst, dOut, w.t());
-      }
-      T* aBase = a.data_ptr<T>();
-      const T* daBase = needFeatures ? da.data_ptr<T>() : nullptr;
-      T* bufBase = needFeatures ? buffers.data_ptr<T>() : nullptr;
-      at::parallel_for(0, threads, 1, [&](std::int64_t t0, std::int64_t t1) {
-        InfluenceScratch<T> s(g.K);
-        for (std::int64_t t = t0; t < t1; ++t) {
-          T* dx = needFeatures ? bufBase + t * g.ns * cin : nullptr;
-          for (std::int64_t r = rows * t / threads; r < rows * (t + 1) / threads; ++r)
-            backwardRow(g, row0 + r, x, cin, needWeights ? aBase + r * width : nullptr,
-                        needFeatures ? daBase + r * width : nullptr, dx, s);
+    forEachThreadRange(g.nq, threads, [&](std::int64_t t, std::int64_t begin, std::int64_t end) {
+      const Tensor a = scratchMatrix<T>(tile, width, 0);
+      const Tensor da = needFeatures ? scratchMatrix<T>(tile, width, 1) : Tensor();
+      Tensor dW = needWeights ? dWs[t] : Tensor();
+      T* dx = needFeatures ? dXs[t].data_ptr<T>() : nullptr;
+      InfluenceScratch<T> s(g.K);
+      for (std::int64_t row0 = begin; row0 < end; row0 += tile) {
+        const std::int64_t rows = std::min(tile, end - row0);
+        const Tensor dOut = gradOut.narrow(0, row0, rows);
+        if (needFeatures) {
+          Tensor dst = da.narrow(0, 0, rows);
+          at::mm_out(dst, dOut, w.t());
         }
-      });
-      if (needWeights) dW.addmm_(a.narrow(0, 0, rows).t(), dOut);
-    }
+        T* aBase = a.data_ptr<T>();
+        const T* daBase = needFeatures ? da.data_ptr<T>() : nullptr;
+        for (std::int64_t r = 0; r < rows; ++r)
+          backwardRow(g, row0 + r, x, cin, needWeights ? aBase + r * width : nullptr,
+                      needFeatures ? daBase + r * width : nullptr, dx, s);
+        if (needWeights) dW.addmm_(a.narrow(0, 0, rows).t(), dOut);
+      }
+    });
   }
-  if (needFeatures) dX = threads == 1 ? buffers[0] : buffers.sum(0);
-  if (needWeights) dW = dW.view(weights.sizes());
+  Tensor dX, dW;
+  if (needFeatures) dX = threads == 1 ? dXs[0] : dXs.sum(0);
+  if (needWeights) dW = (threads == 1 ? dWs[0] : dWs.sum(0)).view(weights.sizes());
   return {dX, dW};
 }
 

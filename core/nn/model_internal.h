@@ -22,7 +22,7 @@ struct ChangeSegmentationModel::Impl {
   Rng dropoutRng;
 
   // Forward on tensors (gradients as the caller's mode allows).
-  nn::HeadOutput run(const nn::BatchTensors& batch, bool training);
+  nn::HeadOutput run(const nn::BatchTensors& batch, bool training, bool withLogProbs = true);
 };
 
 }  // namespace dc3dcd

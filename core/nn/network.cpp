@@ -1,5 +1,7 @@
 #include "nn/network.h"
 
+#include <ATen/CPUGeneratorImpl.h>
+
 #include <atomic>
 #include <cmath>
 #include <string>
@@ -173,7 +175,7 @@ HeadImpl::HeadImpl(int cin, const NetworkConfig& c, Initialiser& init) : dropout
   prototypes = register_buffer("prototypes", uniformTensor({c.clusters, c.headWidth}, 1.0 / std::sqrt(double(c.headWidth)), rng));
 }
 
-HeadOutput HeadImpl::forward(const torch::Tensor& x, Rng* dropoutRng) {
+HeadOutput HeadImpl::forward(const torch::Tensor& x, Rng* dropoutRng, bool withLogProbs) {
   torch::Tensor f = fc(x);
   if (is_training() && dropout > 0 && dropoutRng) {
     // The mask comes from our Rng (through a seeded CPU generator), not Torch's global one.
@@ -182,6 +184,7 @@ HeadOutput HeadImpl::forward(const torch::Tensor& x, Rng* dropoutRng) {
     f = f * keep.to(f.device()) / (1.0 - dropout);
   }
   // Prototype layer: logits = f · c_k/‖c_k‖, no bias, no temperature; frozen (a buffer).
+  if (!withLogProbs) return {f, torch::Tensor()};
   return {f, torch::log_softmax(f.mm(prototypes.t()), 1)};
 }
 
@@ -226,11 +229,11 @@ SiamKPConvImpl::SiamKPConvImpl(const ModelConfig& c, Initialiser& init) {
   head = register_module("head", Head(decoderOutputWidth(c.network, c.network.encoderWidths), c.network, init));
 }
 
-HeadOutput SiamKPConvImpl::forward(const BatchTensors& b, Rng* dropoutRng) {
+torch::Tensor SiamKPConvImpl::trunk(const BatchTensors& b) {
   const std::vector<torch::Tensor> a = encoder(b.epoch1), e2 = encoder(b.epoch2);
   std::vector<torch::Tensor> diff;
   for (std::size_t l = 0; l < a.size(); ++l) diff.push_back(e2[l] - gatherRows(a[l], b.crossNearest[l]));  // t2 − t1
-  return head->forward(decoder(diff, b.epoch2), dropoutRng);
+  return decoder(diff, b.epoch2);
 }
 
 EFSiamKPConvImpl::EFSiamKPConvImpl(const ModelConfig& c, Initialiser& init) {
@@ -242,7 +245,7 @@ EFSiamKPConvImpl::EFSiamKPConvImpl(const ModelConfig& c, Initialiser& init) {
   head = register_module("head", Head(decoderOutputWidth(c.network, skips), c.network, init));
 }
 
-HeadOutput EFSiamKPConvImpl::forward(const BatchTensors& b, Rng* dropoutRng) {
+torch::Tensor EFSiamKPConvImpl::trunk(const BatchTensors& b) {
   std::vector<torch::Tensor> fused;
   torch::Tensor a = b.epoch1.features, s = b.epoch2.features;
   for (std::size_t l = 0; l < b.crossNearest.size(); ++l) {
@@ -251,7 +254,7 @@ HeadOutput EFSiamKPConvImpl::forward(const BatchTensors& b, Rng* dropoutRng) {
     s = torch::cat({bl, bl - gatherRows(a, b.crossNearest[l])}, 1);  // S_l = [B_l ‖ B_l − A_l[NN_l]]
     fused.push_back(s);
   }
-  return head->forward(decoder(fused, b.epoch2), dropoutRng);
+  return decoder(fused, b.epoch2);
 }
 
 std::shared_ptr<BackboneImpl> makeBackbone(const ModelConfig& c, std::uint64_t seed) {

@@ -120,7 +120,8 @@ struct HeadOutput {
 class HeadImpl : public torch::nn::Module {
  public:
   HeadImpl(int cin, const NetworkConfig& c, Initialiser& init);
-  HeadOutput forward(const torch::Tensor& x, Rng* dropoutRng);
+  // `withLogProbs` false: features only (the training loss computes its own, tile by tile).
+  HeadOutput forward(const torch::Tensor& x, Rng* dropoutRng, bool withLogProbs = true);
   void setPrototypes(const torch::Tensor& centroids);
   UnaryBlock fc{nullptr};
   torch::Tensor prototypes;
@@ -130,14 +131,18 @@ TORCH_MODULE(Head);
 
 class BackboneImpl : public torch::nn::Module {
  public:
-  virtual HeadOutput forward(const BatchTensors& b, Rng* dropoutRng) = 0;
+  // The decoder's output at the epoch-2 dl0 points (the head's input).
+  virtual torch::Tensor trunk(const BatchTensors& b) = 0;
+  HeadOutput forward(const BatchTensors& b, Rng* dropoutRng, bool withLogProbs = true) {
+    return head->forward(trunk(b), dropoutRng, withLogProbs);
+  }
   Head head{nullptr};
 };
 
 class SiamKPConvImpl : public BackboneImpl {
  public:
   SiamKPConvImpl(const ModelConfig& c, Initialiser& init);
-  HeadOutput forward(const BatchTensors& b, Rng* dropoutRng) override;
+  torch::Tensor trunk(const BatchTensors& b) override;
   Encoder encoder{nullptr};
   Decoder decoder{nullptr};
 };
@@ -145,7 +150,7 @@ class SiamKPConvImpl : public BackboneImpl {
 class EFSiamKPConvImpl : public BackboneImpl {
  public:
   EFSiamKPConvImpl(const ModelConfig& c, Initialiser& init);
-  HeadOutput forward(const BatchTensors& b, Rng* dropoutRng) override;
+  torch::Tensor trunk(const BatchTensors& b) override;
   Encoder encoderA{nullptr}, encoderB{nullptr};
   Decoder decoder{nullptr};
 };

@@ -11,6 +11,7 @@
 
 #include "nn/change_segmentation_model.h"
 #include "nn/model_internal.h"
+#include "nn/prototype_loss.h"
 #include "synthetic_batch.h"
 #undef CHECK
 #undef CHECK_EQ
@@ -131,6 +132,25 @@ TEST_CASE("weighted NLL: Σ W_y (−log p_y) / Σ W_y plus the L2 term") {
   std::vector<std::int32_t> bad(batch.labels2.size(), 8);
   CHECK_THROWS_WITH(model.trainStep(batch, bad, w, sgd), "out of range [0, 7]");
   CHECK_THROWS_WITH(model.setPrototypes(zeros.data(), 8, 1), "8 prototypes of dimension 64");
+}
+
+TEST_CASE("tiled prototype NLL = log_softmax + weighted nll_loss, value and feature gradient") {
+  at::set_num_threads(2);
+  torch::manual_seed(3);
+  for (std::int64_t n : {7, 300, 1000}) {  // below, at and across several 256-row tiles
+    const torch::Tensor f0 = torch::randn({n, 64}) * 3;
+    torch::Tensor p = torch::randn({50, 64});
+    p = p / p.norm(2, 1, true);
+    const torch::Tensor y = torch::randint(0, 50, {n}, torch::kLong);
+    const torch::Tensor w = torch::rand({50}) + 0.1;
+    torch::Tensor fa = f0.clone().requires_grad_(true), fb = f0.clone().requires_grad_(true);
+    const torch::Tensor a = nn::prototypeWeightedNll(fa, p, y, w);
+    const torch::Tensor b = torch::nll_loss(torch::log_softmax(fb.mm(p.t()), 1), y, w);
+    CHECK_NEAR(a.item<double>(), b.item<double>(), 1e-5 * std::fabs(b.item<double>()));
+    (a * 2).backward();
+    (b * 2).backward();
+    CHECK(torch::allclose(fa.grad(), fb.grad(), 1e-4, 1e-6));
+  }
 }
 
 TEST_CASE("paper preset: the table's shapes, forward + backward on a small pair") {
