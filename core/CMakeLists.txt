@@ -30,16 +30,18 @@ dc3dcd_area(sim DEPS dc3dcd_cloud OpenMP::OpenMP_CXX)
 dc3dcd_area(geometry DEPS dc3dcd_cloud nanoflann::nanoflann OpenMP::OpenMP_CXX)
 dc3dcd_area(features DEPS dc3dcd_geometry)
 dc3dcd_area(eval DEPS dc3dcd_common nlohmann_json::nlohmann_json)
-dc3dcd_area(cluster TORCH DEPS dc3dcd_common OpenMP::OpenMP_CXX)
+# The CPU thread policy (OpenMP, LibTorch's pool, OpenBLAS): a few ATen declarations, no PCH needed.
+dc3dcd_area(compute DEPS ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+dc3dcd_area(cluster TORCH DEPS dc3dcd_common dc3dcd_compute OpenMP::OpenMP_CXX)
 dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_cluster)
 dc3dcd_area(data DEPS dc3dcd_geometry)
-dc3dcd_area(nn TORCH DEPS dc3dcd_data nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+dc3dcd_area(nn TORCH DEPS dc3dcd_data dc3dcd_compute nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 # Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs).
 dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster
   dc3dcd_baselines dc3dcd_data dc3dcd_nn nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 add_library(dc3dcd_core INTERFACE)
-target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_cloud dc3dcd_io dc3dcd_sim
+target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim
   dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_nn
   dc3dcd_workflow)
 target_compile_definitions(dc3dcd_core INTERFACE DC3DCD_VERSION="${PROJECT_VERSION}")

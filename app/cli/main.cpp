@@ -1,7 +1,7 @@
 // dc3dcd: the headless command line. Every step the studio does is a subcommand here, on the same
 // engine code path; nothing needs a display.
 #include "cli_support.h"
-#include "cluster/compute_threads.h"
+#include "compute/compute_threads.h"
 #include "common/log.h"
 
 using namespace dc3dcd;

@@ -1,7 +1,5 @@
 #include "cluster/nearest_centroid.h"
 
-#include <dlfcn.h>
-
 #include <ATen/ATen.h>
 #include <ATen/Parallel.h>
 #include <omp.h>
@@ -18,6 +16,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "compute/compute_threads.h"
 
 namespace dc3dcd {
 
@@ -25,40 +24,7 @@ namespace {
 
 // Each thread runs its own single-threaded GEMM on its own tile: measured here (OpenBLAS 0.3.21
 // pthread, 2 cores, 1000 × 64 centroids) 190 GFLOP/s, against 130 GFLOP/s for one 2-thread GEMM
-// per tile. A pthread OpenBLAS does not notice it is called from an OpenMP region, so it is told
-// to stay single-threaded while a search runs (found with dlsym: a pip LibTorch brings MKL, which
-// already runs single-threaded inside a parallel region, and has no such symbol).
-class SingleThreadedBlas {
- public:
-  SingleThreadedBlas() {
-    std::lock_guard<std::mutex> lock(state().mutex);
-    State& s = state();
-    if (s.users++ > 0 || !s.set || !s.get) return;
-    s.saved = s.get();
-    s.set(1);
-  }
-  ~SingleThreadedBlas() {
-    std::lock_guard<std::mutex> lock(state().mutex);
-    State& s = state();
-    if (--s.users > 0 || !s.set || s.saved <= 0) return;
-    s.set(s.saved);
-  }
-  SingleThreadedBlas(const SingleThreadedBlas&) = delete;
-  SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
-
- private:
-  struct State {
-    void (*set)(int) = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
-    int (*get)() = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
-    std::mutex mutex;
-    int users = 0;
-    int saved = 0;
-  };
-  static State& state() {
-    static State s;
-    return s;
-  }
-};
+// per tile; SingleThreadedBlas (compute/compute_threads.h) keeps OpenBLAS out of the way.
 
 // Tile height so that tileRows × K products take about 2 MiB (they are written by the GEMM and
 // read back at once by the argmin): measured flat between 256 and 1024 rows for K = 1000.

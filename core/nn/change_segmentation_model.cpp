@@ -10,7 +10,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
-#include "nn/cpu_threads.h"
+#include "compute/compute_threads.h"
 #include "nn/model_internal.h"
 #include "nn/prototype_loss.h"
 
@@ -58,7 +58,7 @@ std::string checksum(const torch::Tensor& t) {
 
 std::unique_ptr<ChangeSegmentationModel::Impl> makeImpl(const ModelConfig& config, std::uint64_t seed,
                                                          ComputeDevice device) {
-  nn::useSingleThreadedBlas();  // see nn/cpu_threads.h
+  useSingleThreadedBlas();  // see compute/compute_threads.h
   auto impl = std::make_unique<ChangeSegmentationModel::Impl>();
   impl->config = config;
   impl->seed = seed;

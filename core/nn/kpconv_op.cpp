@@ -201,7 +201,7 @@ int threadsFor(std::int64_t rows, std::int64_t tile) {
 }
 
 // Each thread builds A tile by tile and multiplies it in place (out_tile = A_tile · W): the GEMMs
-// run on LibTorch's threads with a single-threaded BLAS (see nn/cpu_threads.h), not on a second
+// run on LibTorch's threads with a single-threaded BLAS (see compute/compute_threads.h), not on a second
 // thread pool competing for the same cores.
 template <class T>
 Tensor fusedForward(const Tensor& query, const Tensor& support, const Tensor& neighbours,

@@ -21,7 +21,7 @@
 #include "features/hand_crafted.h"
 #include "geometry/kd_tree.h"
 #include "nn/change_segmentation_model.h"
-#include "nn/cpu_threads.h"
+#include "compute/compute_threads.h"
 #include "nn/kernel_points.h"
 #include "nn/kpconv_op.h"
 #include "nn/network.h"
@@ -79,21 +79,21 @@ void benchLayer(bool profileFused) {
     out.backward(gradOut);
   };
   if (profileFused) {  // `bench_kpconv profile`: only the fused op, for perf
-    nn::useSingleThreadedBlas();
+    useSingleThreadedBlas();
     const double t = medianMillis(100, [&] { run(nn::KPConvImpl::Fused); });
     std::printf("{\"bench\":\"kpconv_layer_profile\",\"fused_ms\":%.2f}\n", t);
     return;
   }
   // Each side in its best configuration: the fused op runs its GEMMs on LibTorch's threads with a
   // single-threaded BLAS; the reference is plain LibTorch, whose big GEMMs want the BLAS threads.
-  nn::useSingleThreadedBlas();
+  useSingleThreadedBlas();
   const double fused = medianMillis(15, [&] { run(nn::KPConvImpl::Fused); });
   // Breakdown: forward alone, and the three dense GEMMs alone (the floor of the fused op).
   const double fusedForward = medianMillis(15, [&] {
     torch::NoGradGuard g;
     nn::kpconv(points, points, neighbours, features, weights, kernel, sigma, nn::KPConvImpl::Fused);
   });
-  const bool openBlas = nn::setBlasThreads(at::get_num_threads());
+  const bool openBlas = setBlasThreads(at::get_num_threads());
   torch::Tensor a = torch::randn({n, k * cin}), wf = weights.detach().reshape({k * cin, cout});
   const double gemms = medianMillis(15, [&] {
     torch::Tensor o = a.mm(wf);
@@ -101,7 +101,7 @@ void benchLayer(bool profileFused) {
     torch::Tensor da = gradOut.mm(wf.t());
   });
   const double reference = medianMillis(7, [&] { run(nn::KPConvImpl::Reference); });
-  nn::useSingleThreadedBlas();
+  useSingleThreadedBlas();
   const double referenceSingleBlas = medianMillis(7, [&] { run(nn::KPConvImpl::Reference); });
   // Dense arithmetic of forward + backward: 3 GEMMs of 2·N·K·Cin·Cout and 3 passes of weighted
   // sums (forward, backward rebuild, scatter) of 2·N·H·K·Cin.

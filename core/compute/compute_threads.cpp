@@ -1,0 +1,62 @@
+#include "compute/compute_threads.h"
+
+#include <ATen/Parallel.h>
+#include <dlfcn.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <mutex>
+
+namespace dc3dcd {
+
+namespace {
+
+struct BlasState {
+  void (*set)(int) = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  int (*get)() = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  std::mutex mutex;
+  int users = 0;
+  int saved = 0;
+};
+
+BlasState& blas() {
+  static BlasState s;
+  return s;
+}
+
+}  // namespace
+
+void setComputeThreads(int n) {
+  if (n <= 0) return;
+  omp_set_num_threads(n);
+  at::set_num_threads(n);
+  useSingleThreadedBlas();
+}
+
+int computeThreads() { return at::get_num_threads(); }
+
+bool setBlasThreads(int threads) {
+  BlasState& s = blas();
+  if (!s.set) return false;
+  s.set(std::max(1, threads));
+  return true;
+}
+
+bool useSingleThreadedBlas() { return setBlasThreads(1); }
+
+SingleThreadedBlas::SingleThreadedBlas() {
+  BlasState& s = blas();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  if (s.users++ > 0 || !s.set || !s.get) return;
+  s.saved = s.get();
+  s.set(1);
+}
+
+SingleThreadedBlas::~SingleThreadedBlas() {
+  BlasState& s = blas();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  if (--s.users > 0 || !s.set || s.saved <= 0) return;
+  s.set(s.saved);
+}
+
+}  // namespace dc3dcd
