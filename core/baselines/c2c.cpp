@@ -105,13 +105,9 @@ void addC2CChannels(PointCloud& cloud, const C2CResult& result) {
   if (cloud.size() != result.distance.size())
     throw Error("C2C channels: the cloud has " + std::to_string(cloud.size()) +
                 " points but there are " + std::to_string(result.distance.size()) + " distances");
-  auto copy = [&](const char* name, const char* description, const std::vector<float>& values) {
-    float* out = cloud.add<float>(name, description);
-    std::copy(values.begin(), values.end(), out);
-  };
-  copy(attr::C2C, "C2C distance to epoch 1 (m)", result.distance);
-  if (!result.dz.empty()) copy(attr::C2CDz, "C2C vertical z2 - z1 (m)", result.dz);
-  if (!result.dxy.empty()) copy(attr::C2CDxy, "C2C horizontal component (m)", result.dxy);
+  cloud.add(attr::C2C, result.distance, "C2C distance to epoch 1 (m)");
+  if (!result.dz.empty()) cloud.add(attr::C2CDz, result.dz, "C2C vertical z2 - z1 (m)");
+  if (!result.dxy.empty()) cloud.add(attr::C2CDxy, result.dxy, "C2C horizontal component (m)");
 }
 
 }  // namespace dc3dcd

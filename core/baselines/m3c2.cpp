@@ -249,18 +249,13 @@ void addM3C2Channels(PointCloud& cloud, const M3C2Result& r) {
   if (cloud.size() != r.size())
     throw Error("M3C2 channels: the cloud has " + std::to_string(cloud.size()) + " points but there are " +
                 std::to_string(r.size()) + " core points");
-  auto copy = [&](const char* name, const char* description, const auto& values) {
-    using T = typename std::decay_t<decltype(values)>::value_type;
-    T* out = cloud.add<T>(name, description);
-    std::copy(values.begin(), values.end(), out);
-  };
-  copy(attr::M3C2Distance, "M3C2 distance (m), NaN: no data", r.distance);
-  copy(attr::M3C2Lod, "M3C2 LoD95 (m), NaN: no data", r.lod);
-  copy(attr::M3C2Significant, "M3C2 |distance| > LoD95", r.significant);
-  copy(attr::M3C2N1, "M3C2 epoch-1 cylinder points", r.n1);
-  copy(attr::M3C2N2, "M3C2 epoch-2 cylinder points", r.n2);
-  copy(attr::M3C2Std1, "M3C2 epoch-1 spread (m)", r.std1);
-  copy(attr::M3C2Std2, "M3C2 epoch-2 spread (m)", r.std2);
+  cloud.add(attr::M3C2Distance, r.distance, "M3C2 distance (m), NaN: no data");
+  cloud.add(attr::M3C2Lod, r.lod, "M3C2 LoD95 (m), NaN: no data");
+  cloud.add(attr::M3C2Significant, r.significant, "M3C2 |distance| > LoD95");
+  cloud.add(attr::M3C2N1, r.n1, "M3C2 epoch-1 cylinder points");
+  cloud.add(attr::M3C2N2, r.n2, "M3C2 epoch-2 cylinder points");
+  cloud.add(attr::M3C2Std1, r.std1, "M3C2 epoch-1 spread (m)");
+  cloud.add(attr::M3C2Std2, r.std2, "M3C2 epoch-2 spread (m)");
   const char* names[3] = {attr::M3C2Nx, attr::M3C2Ny, attr::M3C2Nz};
   const char* descriptions[3] = {"M3C2 normal x", "M3C2 normal y", "M3C2 normal z"};
   for (int k = 0; k < 3; ++k) {

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -85,6 +86,17 @@ class PointCloud {
     info.type = scalarTypeOf<T>();
     info.description = description;
     return addAttribute(info).template data<T>();
+  }
+  // Adds (or replaces) a channel of T holding `values`, one per point; throws Error on a size
+  // mismatch. How per-point results (distances, counts, simulated columns) become attributes.
+  template <class T>
+  T* add(const std::string& name, const std::vector<T>& values, const std::string& description = {}) {
+    if (values.size() != size())
+      throw Error("attribute '" + name + "': " + std::to_string(values.size()) + " values for " +
+                  std::to_string(size()) + " points");
+    T* out = add<T>(name, description);
+    std::copy(values.begin(), values.end(), out);
+    return out;
   }
   void removeAttribute(const std::string& name);
   std::vector<AttributeChannel>& attributes() { return attributes_; }

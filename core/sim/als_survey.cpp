@@ -211,24 +211,15 @@ SurveyResult scanEpoch(const Scene& scene, const CityModel& model, const SurveyP
   PointCloud& cloud = out.cloud;
   cloud.setOrigin(origin);
   cloud.positionVector() = std::move(col.xyz);
-  auto fill = [&](const char* name, const char* description, const auto& values) {
-    using T = typename std::decay_t<decltype(values)>::value_type;
-    AttributeInfo info;
-    info.name = name;
-    info.type = scalarTypeOf<T>();
-    info.description = description;
-    T* dst = cloud.addAttribute(info).template data<T>();
-    std::memcpy(dst, values.data(), values.size() * sizeof(T));
-  };
-  fill(attr::Intensity, "", col.intensity);
-  fill(attr::ReturnNumber, "", col.returnNumber);
-  fill(attr::NumberOfReturns, "", col.numberOfReturns);
-  fill(attr::Classification, "", col.classification);
-  fill(attr::ScanAngle, "", col.scanAngle);
-  fill(attr::PointSourceId, "", col.lineId);
-  fill(attr::GpsTime, "", col.gpsTime);
-  fill(attr::ChangeLabel, "Urb3DCD change class", col.label);
-  if (surfaceAttribute) fill("sim_surface", "simulated surface hit", col.surface);
+  cloud.add(attr::Intensity, col.intensity, "");
+  cloud.add(attr::ReturnNumber, col.returnNumber, "");
+  cloud.add(attr::NumberOfReturns, col.numberOfReturns, "");
+  cloud.add(attr::Classification, col.classification, "");
+  cloud.add(attr::ScanAngle, col.scanAngle, "");
+  cloud.add(attr::PointSourceId, col.lineId, "");
+  cloud.add(attr::GpsTime, col.gpsTime, "");
+  cloud.add(attr::ChangeLabel, col.label, "Urb3DCD change class");
+  if (surfaceAttribute) cloud.add("sim_surface", col.surface, "simulated surface hit");
   progress.report(1.0, "scanned");
   return out;
 }
