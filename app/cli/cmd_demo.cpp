@@ -14,17 +14,6 @@
 
 namespace dc3dcd::cli {
 
-namespace {
-
-std::vector<std::int32_t> labelsOf(const PointCloud& cloud) {
-  const AttributeChannel& a = cloud.attribute(attr::ChangeLabel);
-  std::vector<std::int32_t> v(cloud.size());
-  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::int32_t(a.value(i));
-  return v;
-}
-
-}  // namespace
-
 void registerDemo(CLI::App& app) {
   auto* cmd = app.add_subcommand("demo", "The main job on the embedded default data: simulate, inspect, features, k-means baseline, metrics");
   struct Opts {
@@ -47,7 +36,7 @@ void registerDemo(CLI::App& app) {
       for (const std::string* f : {&files.epoch1Las, &files.epoch2Las})
         std::printf("\n%s", toText(inspectCloud(*f)).c_str());
 
-      const std::vector<std::int32_t> truth = labelsOf(sim.epoch2);
+      const std::vector<std::int32_t> truth = integerValues(sim.epoch2, attr::ChangeLabel);
       EpochPair pair(std::move(sim.epoch1), std::move(sim.epoch2), files.epoch1Las, files.epoch2Las);
       o->baseline.seed = o->sim.seed;
       const BaselineResult km = runKMeansBaseline(pair, o->baseline, baseStep);

@@ -45,6 +45,13 @@ std::vector<std::int32_t> readTextColumn(const std::string& path) {
 
 }  // namespace
 
+std::vector<std::int32_t> integerValues(const PointCloud& cloud, const std::string& name) {
+  const AttributeChannel& a = cloud.attribute(name);
+  std::vector<std::int32_t> values(cloud.size());
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::int32_t(a.value(i));
+  return values;
+}
+
 std::vector<std::int32_t> readPerPointValues(const std::string& path, const std::string& attribute) {
   const FileFormat format = sniffFormat(path);
   if (format == FileFormat::Xyz) {
@@ -63,11 +70,7 @@ std::vector<std::int32_t> readPerPointValues(const std::string& path, const std:
   if (!attribute.empty()) candidates = {attribute};
   else candidates = {"label_ch", "cluster_id", "change_class", "classification"};
   for (const auto& name : candidates) {
-    if (const AttributeChannel* a = cloud.find(name)) {
-      std::vector<std::int32_t> values(cloud.size());
-      for (std::size_t i = 0; i < values.size(); ++i) values[i] = std::int32_t(a->value(i));
-      return values;
-    }
+    if (cloud.has(name)) return integerValues(cloud, name);
   }
   throwFileError(path, "no per-point attribute '" + candidates.front() + "'" +
                            (attribute.empty() ? " (nor cluster_id, change_class, classification)" : ""));

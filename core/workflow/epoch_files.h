@@ -22,6 +22,10 @@ EpochPair loadEpochPair(const std::string& path1, const std::string& path2,
 // "label_ch", then "cluster_id", "change_class", "classification" in that order).
 std::vector<std::int32_t> readPerPointValues(const std::string& path, const std::string& attribute = "");
 
+// The integer values of a cloud's attribute `name` (physical values), one per point; throws Error
+// when the cloud has no such attribute.
+std::vector<std::int32_t> integerValues(const PointCloud& cloud, const std::string& name);
+
 // One value per line, atomically.
 void writePerPointValues(const std::string& path, const std::vector<std::int32_t>& values);
 // Real values, one per line (shortest round-trip form; NaN written as "nan": no data).

@@ -31,13 +31,6 @@ PointCloud urb3dcdStyle(const PointCloud& cloud) {
   return out;
 }
 
-std::vector<std::int32_t> truthColumn(const PointCloud& epoch2) {
-  const AttributeChannel& labels = epoch2.attribute(attr::ChangeLabel);
-  std::vector<std::int32_t> truth(epoch2.size());
-  for (std::size_t i = 0; i < truth.size(); ++i) truth[i] = std::int32_t(labels.value(i));
-  return truth;
-}
-
 }  // namespace
 
 SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const CitySimOptions& options,
@@ -58,7 +51,7 @@ SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const CitySimOption
     plyOptions.plyElement = "params";
     writeCloud(urb3dcdStyle(*epochs[e]), *ply[e], plyOptions, step);
   }
-  writePerPointValues(files.truthTxt, truthColumn(pair.epoch2));
+  writePerPointValues(files.truthTxt, integerValues(pair.epoch2, attr::ChangeLabel));
   nlohmann::json summary = record;
   summary["description"] = pair.description;
   summary["points"] = {pair.epoch1.size(), pair.epoch2.size()};

@@ -11,6 +11,7 @@
 #include "sim/city_simulator.h"
 #include "testing.h"
 #include "workflow/baseline_job.h"
+#include "workflow/epoch_files.h"
 
 using namespace dc3dcd;
 
@@ -31,13 +32,6 @@ Spread spread(const std::vector<double>& v) {
   return s;
 }
 
-std::vector<std::int32_t> truthOf(const PointCloud& c) {
-  const AttributeChannel& a = c.attribute(attr::ChangeLabel);
-  std::vector<std::int32_t> t(c.size());
-  for (std::size_t i = 0; i < t.size(); ++i) t[i] = std::int32_t(a.value(i));
-  return t;
-}
-
 }  // namespace
 
 TEST_CASE("k-means baseline quality on simulated scenes") {
@@ -45,7 +39,7 @@ TEST_CASE("k-means baseline quality on simulated scenes") {
     CitySimOptions sim;
     sim.seed = scene;
     SimulatedPair s = simulateCityPair(sim);
-    const std::vector<std::int32_t> truth = truthOf(s.epoch2);
+    const std::vector<std::int32_t> truth = integerValues(s.epoch2, attr::ChangeLabel);
     EpochPair pair(std::move(s.epoch1), std::move(s.epoch2));
     const auto t0 = std::chrono::steady_clock::now();
     ensureFeatureChannels(pair, {});
