@@ -1,0 +1,83 @@
+// Per-cluster statistics of epoch 2, in ONE place: the studio's cluster table and `dc3dcd predict
+// --stats` both call computeClusterStatistics. What an analyst needs to name a pseudo-cluster
+// without looking at every point: its size and plan area, how much its surface moved up or down
+// since epoch 1, how much of it is new (no epoch-1 point near), where it is, and the mean of the
+// hand-crafted features when the cloud carries them.
+//
+// Definitions (all lengths in metres, absolute coordinates):
+// - height change of an epoch-2 point: its z minus the z of the PLANAR-nearest epoch-1 point
+//   (nearest in x, y). Planar, because the question is "what was below/above this point before":
+//   a new building's roof gets + its height (the 3-D nearest epoch-1 point of a roof edge would
+//   be a ground point beside it, and a roof centre's might be anywhere); a demolished building's
+//   ground gets − its height. The cluster's value is the mean over its points.
+// - share without epoch 1: fraction of the cluster's points with no epoch-1 point within
+//   `newPointRadius` (3-D distance, inclusive), the usual sign of something that appeared.
+// - plan area: number of occupied `cellSize` × `cellSize` cells of the (x, y) plane, times the
+//   cell area (cells on a grid anchored at the pair's origin, so clusters are comparable).
+// Deterministic: the neighbour searches are per point, and every sum is accumulated in point
+// order in double precision, whatever the number of threads.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cloud/epoch_pair.h"
+#include "common/progress.h"
+
+namespace dc3dcd {
+
+struct ClusterStatisticsOptions {
+  double newPointRadius = 1.0;  // m, 3-D: "no epoch-1 point within"
+  double cellSize = 1.0;        // m, plan-area cells
+};
+
+// One row of the cluster table.
+struct ClusterStats {
+  std::int32_t id = 0;
+  std::int64_t points = 0;
+  double planArea = 0;                 // m²
+  double meanHeightChange = 0;         // m (epoch 2 − planar-nearest epoch 1)
+  double shareWithoutEpoch1 = 0;       // in [0, 1]
+  Box3d bounds;                        // absolute
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // absolute
+  std::vector<double> meanFeatures;    // f0..f9 when epoch 2 carries them, else empty
+};
+
+struct ClusterStatsTable {
+  std::vector<ClusterStats> clusters;  // clusters with at least one point, by increasing id
+  std::int64_t points = 0;             // epoch-2 points
+  std::int64_t unclusteredPoints = 0;  // points with no cluster (id < 0)
+  bool hasFeatures = false;
+  ClusterStatisticsOptions options;
+
+  // The row of cluster `id`, or nullptr.
+  const ClusterStats* find(std::int32_t id) const;
+  // {"points", "unclustered_points", "options", "clusters": [{"id", "points", "plan_area_m2",
+  //  "mean_height_change_m", "share_without_epoch1", "bounds": {"min", "max"}, "centroid",
+  //  "mean_features": {"f0": ...} (when present)}]}
+  nlohmann::json toJson() const;
+  // Reads toJson()'s form back; throws Error naming `source` and the field.
+  static ClusterStatsTable fromJson(const nlohmann::json& j, const std::string& source);
+};
+
+// clusterOfPoint2[i]: cluster id of epoch-2 point i (< 0: none). Throws Error on a length
+// mismatch or a non-positive radius / cell size. Epoch 1 may not be empty (EpochPair checks).
+ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
+                                           const ClusterStatisticsOptions& options = {},
+                                           Progress& progress = noProgress());
+
+// Plan area per group: occupied cellSize² cells of the points of each group id in [0, groups)
+// (points with another id are skipped), on a grid anchored at the cloud's origin. Used for the
+// cluster table and for the per-class areas of an exported change map.
+std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
+                                    std::int32_t groups, double cellSize = 1.0);
+
+// The cluster ids of a cloud's `cluster_id` channel, one per point, with the channel's no-data
+// value (65535 in our files) and negative values as -1. Throws Error naming `sourceName` when the
+// cloud has no `cluster_id`.
+std::vector<std::int32_t> clusterIdsOf(const PointCloud& cloud, const std::string& sourceName = "the cloud");
+
+}  // namespace dc3dcd

@@ -1,0 +1,200 @@
+// The analyst's review session: an observable model, no widget, no Qt (3D Slicer's shape: the
+// state and its logic here, widgets only observe it). Tests drive it exactly as the studio does.
+//
+// What it holds: the inputs (epoch paths, clusters path), the class schema, the cluster table
+// (ClusterStatsTable: id, points, plan area, height change, ...), the mapping cluster → class
+// code, the undo and redo stacks of label commands, the review cursor, and an opaque "view" JSON
+// the UI owns (camera, colour mode, ...).
+//
+// How a widget uses it:
+// - Open: ReviewSession::load(path) when the session file exists, else ReviewSession::create(...)
+//   with the cluster table computed by computeClusterStatistics (in a worker thread).
+//   openOrCreate() does exactly that choice. A bad file throws one Error naming file and field;
+//   a bad file is never overwritten (create() refuses an existing path).
+// - Observe: addListener(f) → f(const ReviewChange&) after every change, on the thread that made
+//   it (the UI calls the model on its GUI thread). ReviewChange says what changed (flags) and
+//   which clusters; the table refreshes those rows, the views re-highlight when Cursor is set,
+//   a status line shows progressText(). removeListener(token) before the widget dies.
+// - Act: every keyboard action is one call: assignCurrentAndAdvance(code) (a digit: the class of
+//   schema.indexOfHotkey(key)), next() / previous() (N, Space / P, Backspace), unassign(
+//   current()) (U), undo() / redo() (Ctrl+Z / Ctrl+Shift+Z), setCurrent(id) (a click in the
+//   table), assignBatch(ids, code) (name a group). Label actions are commands on the undo stack;
+//   undo and redo put the cursor back where the command found it / left it. A new label action
+//   clears the redo stack. Navigation is not undoable but is saved.
+// - Autosave: with a session path set (create/load set it), EVERY action writes the whole session
+//   atomically (temporary file + rename) before the call returns, so killing the process loses at
+//   most the action in flight. A failed write does not undo the action in memory: saveError()
+//   holds the message, listeners get ReviewChange::SaveFailed, and the next action retries.
+//   save() (Ctrl+S) writes again; setView(json) stores the UI's view and saves — call it on
+//   meaningful changes (camera released, colour mode), not on every mouse move.
+// - Export: exportChangeMap (workflow/change_map_export.h) with changeMapping().
+//
+// Session file (JSON): {"format": "dc3dcd-session", "version": 1, "inputs": {...}, "schema":
+// {...}, "mapping": {"<cluster id>": <class code>}, "review": {"cursor": <cluster id>},
+// "history": {"undo": [command...], "redo": [command...]}, "view": {...}, "clusters": {cluster
+// table}}. It is also a mapping file for `dc3dcd apply-mapping`.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eval/class_schema.h"
+#include "review/change_mapping.h"
+#include "review/cluster_statistics.h"
+
+namespace dc3dcd {
+
+struct ReviewInputs {
+  std::string epoch1, epoch2;   // the pair
+  std::string clusters;         // a cloud with cluster_id, or a text column (may be epoch 2 itself)
+  std::string clustersAttribute = "cluster_id";
+};
+
+// One undoable label action: every listed cluster goes from its `before` class to `after`.
+struct LabelCommand {
+  enum class Kind { Assign, Unassign, AssignBatch };
+  Kind kind = Kind::Assign;
+  std::vector<std::int32_t> clusters;
+  std::vector<int> before;      // per cluster, kUnassigned when it had none
+  int after = kUnassigned;      // kUnassigned for Unassign
+  std::optional<std::int32_t> cursorBefore, cursorAfter;
+
+  // "assign cluster 12 → New building", "unassign cluster 12", "assign 5 clusters → Demolition"
+  std::string describe(const ClassSchema& schema) const;
+};
+
+// What a listener is told. `clusters`: the clusters whose class changed (empty otherwise).
+struct ReviewChange {
+  enum Flag : unsigned {
+    Mapping = 1u << 0,     // some clusters changed class
+    Cursor = 1u << 1,      // current() changed
+    History = 1u << 2,     // canUndo / canRedo / their texts changed
+    View = 1u << 3,        // view() replaced
+    Saved = 1u << 4,       // the session file now holds this state
+    SaveFailed = 1u << 5,  // the write failed: see saveError()
+  };
+  unsigned flags = 0;
+  std::vector<std::int32_t> clusters;
+  bool has(Flag f) const { return (flags & f) != 0; }
+};
+
+struct ReviewProgress {
+  int namedClusters = 0, clusters = 0;
+  std::int64_t namedPoints = 0, points = 0;  // points of the clustered epoch-2 points
+};
+
+class ReviewSession {
+ public:
+  using Listener = std::function<void(const ReviewChange&)>;
+
+  ReviewSession() = default;
+  ReviewSession(ReviewSession&&) = default;
+  ReviewSession& operator=(ReviewSession&&) = default;
+  ReviewSession(const ReviewSession&) = delete;
+  ReviewSession& operator=(const ReviewSession&) = delete;
+
+  // A new session on `table` (at least one cluster), cursor on the first cluster of the review
+  // order. With a non-empty `sessionPath` it is written at once and after every action; throws
+  // Error if that file already exists (load it instead: it holds someone's work).
+  static ReviewSession create(ReviewInputs inputs, ClassSchema schema, ClusterStatsTable table,
+                              const std::string& sessionPath = "");
+  // Resumes a session file exactly (mapping, history, cursor, view); autosaves to the same path.
+  // Throws Error "<path>: <field>: <problem>" on a missing, truncated or inconsistent file.
+  static ReviewSession load(const std::string& sessionPath);
+  // load() if `sessionPath` exists, else create().
+  static ReviewSession openOrCreate(const std::string& sessionPath, ReviewInputs inputs, ClassSchema schema,
+                                    ClusterStatsTable table);
+  // Where the studio keeps the session of a pair by default: "<epoch 2 without extension>.session.json".
+  static std::string defaultPath(const std::string& epoch2Path);
+
+  // ---- State ------------------------------------------------------------------------------------
+  const ReviewInputs& inputs() const { return inputs_; }
+  const ClassSchema& schema() const { return schema_; }
+  const ClusterStatsTable& clusters() const { return table_; }
+  const ClusterStats* cluster(std::int32_t id) const { return table_.find(id); }
+  const std::map<std::int32_t, int>& mapping() const { return mapping_; }
+  int classOf(std::int32_t cluster) const;  // kUnassigned when unnamed
+  ChangeMapping changeMapping() const { return {schema_, mapping_}; }
+
+  // Cluster ids, biggest cluster first, ties by smaller id.
+  const std::vector<std::int32_t>& reviewOrder() const { return order_; }
+  // The cluster under review (nullopt only for a default-constructed session).
+  std::optional<std::int32_t> current() const { return cursor_; }
+  // Position of current() in reviewOrder() (0-based), or -1.
+  int currentPosition() const;
+
+  ReviewProgress progress() const;
+  // "37 / 50 clusters named, 91 % of points" (percent rounded down: 100 % only when all named).
+  std::string progressText() const;
+
+  const std::vector<LabelCommand>& undoStack() const { return undo_; }
+  const std::vector<LabelCommand>& redoStack() const { return redo_; }
+  bool canUndo() const { return !undo_.empty(); }
+  bool canRedo() const { return !redo_.empty(); }
+  // describe() of the command undo() / redo() would apply; empty when none (menu texts).
+  std::string undoText() const;
+  std::string redoText() const;
+
+  const nlohmann::json& view() const { return view_; }
+  const std::string& path() const { return path_; }
+  const std::string& saveError() const { return saveError_; }
+
+  // ---- Label commands (undoable; each saves) -----------------------------------------------------
+  // Throws Error for an unknown cluster or a code that is not a class of the schema. A command
+  // that would change nothing is not recorded (and saves nothing).
+  void assign(std::int32_t cluster, int classCode);
+  void unassign(std::int32_t cluster);
+  void assignBatch(const std::vector<std::int32_t>& clusters, int classCode);  // kUnassigned: unassign all
+  // The digit key: the current cluster gets `classCode` and the cursor moves to the next cluster of
+  // the review order (it stays on the last one), as ONE command: undo restores class and cursor.
+  void assignCurrentAndAdvance(int classCode);
+  bool undo();  // false when there is nothing to undo
+  bool redo();
+
+  // ---- Navigation (saved, not undoable) ----------------------------------------------------------
+  bool next();      // false at the end of the review order
+  bool previous();  // false at the start
+  bool nextUnnamed();  // the next cluster after current() (wrapping) with no class; false if none
+  void setCurrent(std::int32_t cluster);  // throws Error for an unknown cluster
+
+  // ---- View and file -----------------------------------------------------------------------------
+  void setView(nlohmann::json view);
+  // Writes the session now (to path()); throws Error naming the file on failure.
+  void save();
+  // Starts autosaving to `path` (written at once); empty stops autosaving.
+  void setPath(const std::string& path);
+
+  nlohmann::json toJson() const;
+
+  // ---- Observers ---------------------------------------------------------------------------------
+  int addListener(Listener listener);  // returns a token for removeListener
+  void removeListener(int token);
+
+ private:
+  void apply(LabelCommand command);  // records, applies, saves, notifies
+  void setClasses(const std::vector<std::int32_t>& clusters, const std::vector<int>& classes);
+  void moveCursor(std::optional<std::int32_t> to, unsigned flags);
+  void checkCluster(std::int32_t cluster) const;
+  void checkCode(int classCode) const;
+  void buildOrder();
+  void changed(ReviewChange change);  // autosave + notify
+
+  ReviewInputs inputs_;
+  ClassSchema schema_;
+  ClusterStatsTable table_;
+  std::map<std::int32_t, int> mapping_;
+  std::vector<std::int32_t> order_;
+  std::optional<std::int32_t> cursor_;
+  std::vector<LabelCommand> undo_, redo_;
+  nlohmann::json view_ = nlohmann::json::object();
+  std::string path_, saveError_;
+  std::vector<std::pair<int, Listener>> listeners_;
+  int nextToken_ = 1;
+};
+
+}  // namespace dc3dcd
