@@ -1,0 +1,300 @@
+#include "render/point_scene.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkEDLShading.h>
+#include <vtkFloatArray.h>
+#include <vtkLookupTable.h>
+#include <vtkNew.h>
+#include <vtkOpenGLRenderer.h>
+#include <vtkPNGWriter.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderStepsPass.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkScalarBarActor.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
+#include <vtkTypeInt32Array.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkVariant.h>
+#include <vtkWindowToImageFilter.h>
+
+#include "common/error.h"
+
+namespace dc3dcd::render {
+
+std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget) {
+  std::vector<std::uint32_t> idx;
+  if (budget == 0 || count <= budget) return idx;
+  const double step = double(count) / double(budget);
+  idx.reserve(budget);
+  for (std::size_t j = 0; j < budget; ++j) idx.push_back(std::uint32_t(std::min<double>(double(count - 1), std::floor(j * step))));
+  return idx;
+}
+
+PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex)
+    : displayIndex_(std::move(displayIndex)) {
+  count_ = displayIndex_.empty() ? cloud.size() : displayIndex_.size();
+  vtkNew<vtkFloatArray> xyz;
+  xyz->SetNumberOfComponents(3);
+  xyz->SetNumberOfTuples(vtkIdType(count_));
+  float* dst = xyz->GetPointer(0);
+  const float* src = cloud.positions();
+  for (std::size_t j = 0; j < count_; ++j) {
+    const std::size_t i = cloudIndex(j);
+    dst[3 * j] = src[3 * i];
+    dst[3 * j + 1] = src[3 * i + 1];
+    dst[3 * j + 2] = src[3 * i + 2];
+  }
+  vtkNew<vtkPoints> points;
+  points->SetData(xyz);
+
+  // One poly-vertex cell holding every point, in 32-bit storage (4 bytes per point, not 16).
+  vtkNew<vtkTypeInt32Array> offsets, connectivity;
+  offsets->SetNumberOfValues(2);
+  offsets->SetValue(0, 0);
+  offsets->SetValue(1, std::int32_t(count_));
+  connectivity->SetNumberOfValues(vtkIdType(count_));
+  std::int32_t* c = connectivity->GetPointer(0);
+  for (std::size_t j = 0; j < count_; ++j) c[j] = std::int32_t(j);
+  vtkNew<vtkCellArray> verts;
+  verts->SetData(offsets, connectivity);
+
+  poly_ = vtkSmartPointer<vtkPolyData>::New();
+  poly_->SetPoints(points);
+  if (count_ > 0) poly_->SetVerts(verts);
+  colors_ = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  colors_->SetName("colors");
+  colors_->SetNumberOfComponents(3);
+  colors_->SetNumberOfTuples(vtkIdType(count_));
+  colors_->Fill(200);
+  poly_->GetPointData()->SetScalars(colors_);
+
+  vtkNew<vtkPolyDataMapper> mapper;
+  mapper->SetInputData(poly_);
+  mapper->SetColorModeToDirectScalars();
+  mapper->ScalarVisibilityOn();
+  mapper->SetScalarModeToUsePointData();
+  actor_ = vtkSmartPointer<vtkActor>::New();
+  actor_->SetMapper(mapper);
+  actor_->GetProperty()->SetPointSize(2.0f);
+  actor_->GetProperty()->SetRepresentationToPoints();
+  actor_->GetProperty()->LightingOff();
+}
+
+PointScene::~PointScene() = default;
+
+vtkActor* PointScene::actor() const { return actor_; }
+vtkPolyData* PointScene::polyData() const { return poly_; }
+
+void PointScene::setColors(const std::vector<std::uint8_t>& rgb) {
+  if (rgb.size() != 3 * count_) return;
+  std::copy(rgb.begin(), rgb.end(), colors_->GetPointer(0));
+  colors_->Modified();
+  poly_->Modified();
+}
+
+void PointScene::setPointSize(float size) { actor_->GetProperty()->SetPointSize(size); }
+
+bool PointScene::maskBounds(const std::vector<std::uint8_t>& mask, double b[6]) const {
+  if (mask.size() != count_) return false;
+  const float* p = static_cast<vtkFloatArray*>(poly_->GetPoints()->GetData())->GetPointer(0);
+  b[0] = b[2] = b[4] = 1e300;
+  b[1] = b[3] = b[5] = -1e300;
+  bool any = false;
+  for (std::size_t j = 0; j < count_; ++j) {
+    if (!mask[j]) continue;
+    any = true;
+    for (int k = 0; k < 3; ++k) {
+      b[2 * k] = std::min(b[2 * k], double(p[3 * j + k]));
+      b[2 * k + 1] = std::max(b[2 * k + 1], double(p[3 * j + k]));
+    }
+  }
+  return any;
+}
+
+vtkSmartPointer<vtkScalarBarActor> makeLegend(const ColorScale& scale, std::size_t maxEntries) {
+  if (scale.categorical && scale.entries.empty()) return nullptr;
+  if (!scale.categorical && scale.ramp.size() < 2) return nullptr;
+  vtkNew<vtkLookupTable> lut;
+  auto bar = vtkSmartPointer<vtkScalarBarActor>::New();
+  if (scale.categorical) {
+    const std::size_t n = std::min(maxEntries, scale.entries.size());
+    lut->SetNumberOfTableValues(vtkIdType(n));
+    lut->IndexedLookupOn();
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& e = scale.entries[i];
+      lut->SetTableValue(vtkIdType(i), e.color[0] / 255.0, e.color[1] / 255.0, e.color[2] / 255.0, 1.0);
+      lut->SetAnnotation(vtkVariant(e.value), e.label);
+    }
+    bar->SetDrawAnnotations(true);
+    bar->SetMaximumWidthInPixels(260);
+  } else {
+    lut->SetNumberOfTableValues(vtkIdType(scale.ramp.size()));
+    for (std::size_t i = 0; i < scale.ramp.size(); ++i)
+      lut->SetTableValue(vtkIdType(i), scale.ramp[i][0] / 255.0, scale.ramp[i][1] / 255.0, scale.ramp[i][2] / 255.0, 1.0);
+    lut->SetRange(scale.min, scale.max);
+    bar->SetNumberOfLabels(5);
+    bar->SetLabelFormat("%-#6.1f");
+    bar->SetMaximumWidthInPixels(110);
+  }
+  lut->Build();
+  bar->SetLookupTable(lut);
+  bar->SetTitle(scale.title.c_str());
+  bar->SetPosition(0.86, 0.08);
+  bar->SetWidth(0.12);
+  bar->SetHeight(0.55);
+  bar->SetMaximumHeightInPixels(420);
+  bar->GetTitleTextProperty()->SetFontSize(14);
+  bar->GetTitleTextProperty()->SetBold(true);
+  bar->GetLabelTextProperty()->SetFontSize(12);
+  bar->GetAnnotationTextProperty()->SetFontSize(12);
+  bar->SetUnconstrainedFontSize(true);
+  bar->SetTextPositionToPrecedeScalarBar();
+  return bar;
+}
+
+void frameBounds(vtkCamera* camera, const double b[6], double minSize) {
+  double c[3], half = 0;
+  for (int k = 0; k < 3; ++k) {
+    c[k] = 0.5 * (b[2 * k] + b[2 * k + 1]);
+    half = std::max(half, 0.5 * (b[2 * k + 1] - b[2 * k]));
+  }
+  const double radius = std::max(std::sqrt(3.0) * half, 0.5 * minSize);
+  double pos[3], fp[3];
+  camera->GetPosition(pos);
+  camera->GetFocalPoint(fp);
+  double d[3] = {pos[0] - fp[0], pos[1] - fp[1], pos[2] - fp[2]};
+  double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  if (!(len > 0)) {
+    d[0] = 0; d[1] = -1; d[2] = 1;
+    len = std::sqrt(2.0);
+  }
+  const double angle = camera->GetViewAngle() * M_PI / 180.0;
+  const double dist = 1.15 * radius / std::sin(0.5 * angle);
+  camera->SetFocalPoint(c);
+  camera->SetPosition(c[0] + d[0] / len * dist, c[1] + d[1] / len * dist, c[2] + d[2] / len * dist);
+}
+
+void setObliqueView(vtkCamera* camera, const double b[6]) {
+  const double c[3] = {0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])};
+  camera->SetFocalPoint(c);
+  camera->SetPosition(c[0], c[1] - 1.0, c[2] + 1.2);  // from the south, ~50 degrees down
+  camera->SetViewUp(0, 0, 1);
+  camera->OrthogonalizeViewUp();
+  frameBounds(camera, b);
+}
+
+void setEyeDomeLighting(vtkRenderer* renderer, bool on) {
+  auto* gl = vtkOpenGLRenderer::SafeDownCast(renderer);
+  if (!gl) return;
+  if (on) {
+    vtkNew<vtkRenderStepsPass> steps;
+    vtkNew<vtkEDLShading> edl;
+    edl->SetDelegatePass(steps);
+    gl->SetPass(edl);
+  } else {
+    gl->SetPass(nullptr);
+  }
+}
+
+void savePng(vtkRenderWindow* window, const std::string& path) {
+  vtkNew<vtkWindowToImageFilter> grab;
+  grab->SetInput(window);
+  grab->SetInputBufferTypeToRGB();
+  grab->ReadFrontBufferOff();
+  grab->Update();
+  const std::string tmp = path + ".tmp.png";
+  vtkNew<vtkPNGWriter> writer;
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputConnection(grab->GetOutputPort());
+  writer->Write();
+  if (writer->GetErrorCode() != 0) {
+    std::remove(tmp.c_str());
+    throwFileError(path, "cannot write PNG");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throwFileError(path, "cannot rename the PNG into place");
+  }
+}
+
+void renderSnapshot(const ColorInputs& inputs, const SnapshotOptions& o, const std::string& pngPath) {
+  if (!inputs.cloud || inputs.cloud->empty()) throw Error("render: the cloud has no points");
+  const PointCloud& cloud = *inputs.cloud;
+  PointScene scene(cloud, inputs.displayIndex ? *inputs.displayIndex : std::vector<std::uint32_t>{});
+  ColorScale scale;
+  std::vector<std::uint8_t> colors = computeColors(o.mode, inputs, &scale);
+
+  std::vector<std::uint8_t> mask;
+  if (o.cluster >= 0) {
+    std::vector<std::int32_t> fromAttr;
+    const std::vector<std::int32_t>* ids = inputs.clusterOfPoint;
+    if (!ids || ids->size() != cloud.size()) {
+      if (!cloud.has(attr::ClusterId)) throw Error("render: --cluster needs a cloud with a cluster_id attribute");
+      const AttributeChannel& a = cloud.attribute(attr::ClusterId);
+      fromAttr.resize(cloud.size());
+      for (std::size_t i = 0; i < cloud.size(); ++i) fromAttr[i] = std::int32_t(a.value(i));
+      ids = &fromAttr;
+    }
+    mask.assign(scene.displayedCount(), 0);
+    std::size_t hits = 0;
+    for (std::size_t j = 0; j < mask.size(); ++j)
+      if ((*ids)[scene.cloudIndex(j)] == o.cluster) mask[j] = 1, ++hits;
+    if (hits == 0) throw Error("render: cluster " + std::to_string(o.cluster) + " has no points");
+    std::vector<std::uint8_t> lit;
+    applyHighlight(colors, mask, 0.75f, lit);
+    colors.swap(lit);
+  }
+  scene.setColors(colors);
+  scene.setPointSize(o.pointSize);
+
+  vtkNew<vtkRenderer> renderer;
+  renderer->SetBackground(0.09, 0.10, 0.12);
+  renderer->SetBackground2(0.20, 0.22, 0.26);
+  renderer->GradientBackgroundOn();
+  renderer->AddActor(scene.actor());
+  if (o.legend)
+    if (auto legend = makeLegend(scale)) renderer->AddActor2D(legend);
+  if (!o.title.empty()) {
+    vtkNew<vtkTextActor> title;
+    title->SetInput(o.title.c_str());
+    title->GetTextProperty()->SetFontSize(18);
+    title->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
+    title->SetDisplayPosition(12, o.height - 32);
+    renderer->AddActor2D(title);
+  }
+  vtkNew<vtkRenderWindow> window;
+  window->SetOffScreenRendering(1);
+  window->SetSize(o.width, o.height);
+  window->SetMultiSamples(0);
+  window->AddRenderer(renderer);
+  setEyeDomeLighting(renderer, o.eyeDomeLighting);
+
+  vtkCamera* cam = renderer->GetActiveCamera();
+  if (o.fixedCamera) {
+    cam->SetPosition(o.position.data());
+    cam->SetFocalPoint(o.focalPoint.data());
+    cam->SetViewUp(o.viewUp.data());
+    cam->SetViewAngle(o.viewAngle);
+  } else {
+    double b[6];
+    scene.polyData()->GetBounds(b);
+    setObliqueView(cam, b);
+    if (!mask.empty() && scene.maskBounds(mask, b)) frameBounds(cam, b);
+  }
+  renderer->ResetCameraClippingRange();
+  window->Render();
+  savePng(window, pngPath);
+}
+
+}  // namespace dc3dcd::render

@@ -1,0 +1,97 @@
+// One epoch as VTK draws it: a vtkPolyData of vertices (float offsets from the pair's shared
+// origin, so both epochs line up in one scene) with an RGB point-data array, and its actor.
+// Recolouring (colour mode, highlight of the current cluster) writes into that array and marks it
+// modified — the geometry is built once. Shared by the studio's views and `dc3dcd render`.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <vtkSmartPointer.h>
+
+#include "cloud/point_cloud.h"
+#include "render/point_colors.h"
+
+class vtkActor;
+class vtkPolyData;
+class vtkUnsignedCharArray;
+class vtkRenderer;
+class vtkRenderWindow;
+class vtkScalarBarActor;
+class vtkCamera;
+
+namespace dc3dcd::render {
+
+// Display decimation: above this many points a view draws an even subset (never drops points
+// from labelling or export).
+inline constexpr std::size_t kDefaultDisplayBudget = 6'000'000;
+
+// Every `step`-th point when the cloud exceeds `budget`; empty: all points.
+std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget);
+
+class PointScene {
+ public:
+  // `displayIndex`: the points drawn (empty: all).
+  explicit PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {});
+  ~PointScene();
+
+  vtkActor* actor() const;
+  vtkPolyData* polyData() const;
+  const std::vector<std::uint32_t>& displayIndex() const { return displayIndex_; }
+  std::size_t displayedCount() const { return count_; }
+  // Index in the cloud of displayed point j.
+  std::uint32_t cloudIndex(std::size_t j) const { return displayIndex_.empty() ? std::uint32_t(j) : displayIndex_[j]; }
+
+  // 3 bytes per displayed point.
+  void setColors(const std::vector<std::uint8_t>& rgb);
+  void setPointSize(float size);
+  // Bounds (in scene coordinates) of the displayed points with mask 1; false if none.
+  bool maskBounds(const std::vector<std::uint8_t>& mask, double bounds[6]) const;
+
+ private:
+  vtkSmartPointer<vtkPolyData> poly_;
+  vtkSmartPointer<vtkUnsignedCharArray> colors_;
+  vtkSmartPointer<vtkActor> actor_;
+  std::vector<std::uint32_t> displayIndex_;
+  std::size_t count_ = 0;
+};
+
+// A legend for a colour scale: a scalar bar for continuous ramps, swatches with labels for
+// categories (at most `maxEntries`); nullptr when there is nothing to show (RGB, cluster ids).
+vtkSmartPointer<vtkScalarBarActor> makeLegend(const ColorScale& scale, std::size_t maxEntries = 16);
+
+// Frames `bounds` (scene coordinates) from the camera's current direction, with a margin, so a
+// small cluster fills the view and a large one fits; keeps the view-up. A degenerate box is
+// grown to `minSize` metres.
+void frameBounds(vtkCamera* camera, const double bounds[6], double minSize = 8.0);
+// A readable default view of a box: from the south, looking down at ~50 degrees.
+void setObliqueView(vtkCamera* camera, const double bounds[6]);
+
+// Enables or disables eye-dome lighting on a renderer (vtkEDLShading render pass).
+void setEyeDomeLighting(vtkRenderer* renderer, bool on);
+
+// Writes the window's current image as PNG (atomically: temporary file + rename). Throws Error.
+void savePng(vtkRenderWindow* window, const std::string& path);
+
+struct SnapshotOptions {
+  int width = 1200, height = 900;
+  ColorMode mode = ColorMode::Elevation;
+  std::int64_t cluster = -1;      // >= 0: highlight this cluster, dim the rest, frame it
+  float pointSize = 2.0f;
+  bool eyeDomeLighting = false;
+  bool legend = true;
+  std::string title;              // drawn in the upper-left corner
+  // Fixed camera (scene coordinates = offsets from the cloud's origin); unset: oblique view of
+  // the cloud (or the cluster).
+  bool fixedCamera = false;
+  std::array<double, 3> position{0, 0, 0}, focalPoint{0, 0, 0}, viewUp{0, 0, 1};
+  double viewAngle = 30.0;
+};
+
+// Offscreen snapshot of one cloud (`dc3dcd render`, report pictures, rendering tests). Needs an
+// X server with Debian's VTK (xvfb-run). Throws Error on a bad option (no such cluster).
+void renderSnapshot(const ColorInputs& inputs, const SnapshotOptions& options, const std::string& pngPath);
+
+}  // namespace dc3dcd::render
