@@ -35,13 +35,19 @@ dc3dcd_area(compute DEPS ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 dc3dcd_area(cluster TORCH DEPS dc3dcd_common dc3dcd_compute OpenMP::OpenMP_CXX)
 dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_cluster)
 dc3dcd_area(data DEPS dc3dcd_geometry)
+# The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
+dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 dc3dcd_area(nn TORCH DEPS dc3dcd_data dc3dcd_compute nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+# Whole-cloud inference over grid cylinders (prediction, and the trainer's feature passes).
+dc3dcd_area(predict DEPS dc3dcd_data dc3dcd_nn)
+# The DC3DCD deep-clustering trainer and its checkpoints.
+dc3dcd_area(train TORCH DEPS dc3dcd_predict dc3dcd_cluster dc3dcd_eval dc3dcd_nn dc3dcd_compute nlohmann_json::nlohmann_json)
 # Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs).
 dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster
-  dc3dcd_baselines dc3dcd_data dc3dcd_nn nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  dc3dcd_baselines dc3dcd_data dc3dcd_nn dc3dcd_predict dc3dcd_train dc3dcd_review nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 add_library(dc3dcd_core INTERFACE)
 target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim
   dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_nn
-  dc3dcd_workflow)
+  dc3dcd_predict dc3dcd_train dc3dcd_review dc3dcd_workflow)
 target_compile_definitions(dc3dcd_core INTERFACE DC3DCD_VERSION="${PROJECT_VERSION}")

@@ -1,9 +1,11 @@
 #include "eval/class_schema.h"
 
+#include <cctype>
 #include <fstream>
 #include <set>
 #include <sstream>
 
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
@@ -11,12 +13,56 @@
 namespace dc3dcd {
 
 namespace {
-ClassSchema make(std::string name, std::vector<std::string> names) {
+ClassSchema make(std::string name, std::vector<std::string> names, std::vector<std::string> colours) {
   ClassSchema s;
   s.name = std::move(name);
   s.names = std::move(names);
+  s.colours = std::move(colours);
   for (std::size_t i = 0; i < s.names.size(); ++i) s.ids.push_back(int(i));
   return s;
+}
+
+// Colours of classes that give none (qualitative, distinguishable on a dark 3-D view); the
+// no-change class is grey so that changes stand out.
+const char* const kPalette[] = {"#a0a0a0", "#e41a1c", "#ff7f00", "#4daf4a", "#a6d854", "#984ea3",
+                                "#377eb8", "#ffd92f", "#f781bf", "#66c2a5", "#8da0cb", "#e5c494"};
+
+bool isColour(const std::string& c) {
+  if (c.size() != 7 || c[0] != '#') return false;
+  for (std::size_t i = 1; i < 7; ++i)
+    if (!std::isxdigit(static_cast<unsigned char>(c[i]))) return false;
+  return true;
+}
+
+// Reads the optional presentation keys of classes[i] into the schema's per-class vectors.
+void readPresentation(const nlohmann::json& c, const std::string& where, ClassSchema& s,
+                      const std::function<void(const std::string&)>& fail) {
+  std::string colour;
+  if (c.contains("colour") || c.contains("color")) {
+    const nlohmann::json& v = c.contains("colour") ? c["colour"] : c["color"];
+    if (!v.is_string() || !isColour(v.get<std::string>()))
+      fail(where + ".colour: expected \"#rrggbb\", found " + v.dump());
+    colour = v.get<std::string>();
+  }
+  char hotkey = '\0';
+  if (c.contains("hotkey")) {
+    const nlohmann::json& v = c["hotkey"];
+    const std::string key = v.is_string() ? v.get<std::string>()
+                            : v.is_number_integer() ? std::to_string(v.get<long long>()) : std::string();
+    if (key.size() != 1 || !std::isgraph(static_cast<unsigned char>(key[0])))
+      fail(where + ".hotkey: expected one printable character, found " + v.dump());
+    hotkey = key[0];
+  }
+  int code = -1;
+  if (c.contains("las_code")) {
+    const nlohmann::json& v = c["las_code"];
+    if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() > 255)
+      fail(where + ".las_code: expected an integer in 0..255, found " + v.dump());
+    code = v.get<int>();
+  }
+  s.colours.push_back(colour);
+  s.hotkeys.push_back(hotkey);
+  s.lasCodes.push_back(code);
 }
 }  // namespace
 
@@ -38,13 +84,42 @@ std::string ClassSchema::idList() const {
   return s.str();
 }
 
+std::string ClassSchema::nameOf(int id) const {
+  const int c = indexOf(id);
+  return c >= 0 ? names[std::size_t(c)] : "class " + std::to_string(id);
+}
+
+std::string ClassSchema::colour(int c) const {
+  if (std::size_t(c) < colours.size() && !colours[std::size_t(c)].empty()) return colours[std::size_t(c)];
+  return kPalette[std::size_t(c) % (sizeof kPalette / sizeof kPalette[0])];
+}
+
+char ClassSchema::hotkey(int c) const {
+  if (std::size_t(c) < hotkeys.size() && hotkeys[std::size_t(c)] != '\0') return hotkeys[std::size_t(c)];
+  return c >= 0 && c < 10 ? char('0' + c) : '\0';
+}
+
+int ClassSchema::lasCode(int c) const {
+  if (std::size_t(c) < lasCodes.size() && lasCodes[std::size_t(c)] >= 0) return lasCodes[std::size_t(c)];
+  return c == 0 ? 1 : 64 + c;
+}
+
+int ClassSchema::indexOfHotkey(char key) const {
+  for (int c = 0; c < size(); ++c)
+    if (key != '\0' && hotkey(c) == key) return c;
+  return -1;
+}
+
 ClassSchema ClassSchema::urb3dcd() {
-  return make("urb3dcd", {"Unchanged", "New building", "Demolition", "New vegetation",
-                          "Vegetation growth", "Missing vegetation", "Mobile objects"});
+  return make("urb3dcd",
+              {"Unchanged", "New building", "Demolition", "New vegetation", "Vegetation growth",
+               "Missing vegetation", "Mobile objects"},
+              {"#a0a0a0", "#e41a1c", "#ff7f00", "#4daf4a", "#a6d854", "#984ea3", "#377eb8"});
 }
 
 ClassSchema ClassSchema::ahn() {
-  return make("ahn", {"Unchanged", "New building", "Demolition", "New clutter"});
+  return make("ahn", {"Unchanged", "New building", "Demolition", "New clutter"},
+              {"#a0a0a0", "#e41a1c", "#ff7f00", "#377eb8"});
 }
 
 ClassSchema ClassSchema::builtin(const std::string& name) {
@@ -73,6 +148,19 @@ ClassSchema ClassSchema::fromJson(const nlohmann::json& j, const std::string& so
     if (!seen.insert(id).second) fail(where + ".id: " + std::to_string(id) + " appears twice");
     s.ids.push_back(id);
     s.names.push_back(c["name"].get<std::string>());
+    readPresentation(c, where, s, fail);
+  }
+  // Defaults applied, a hotkey or LAS code used twice would make a key or a code ambiguous.
+  std::set<char> keys;
+  std::set<int> codes;
+  for (int c = 0; c < s.size(); ++c) {
+    const std::string where = "classes[" + std::to_string(c) + "]";
+    if (s.hotkey(c) != '\0' && !keys.insert(s.hotkey(c)).second)
+      fail(where + ".hotkey: '" + std::string(1, s.hotkey(c)) + "' is used by another class");
+    if (s.lasCode(c) > 255)
+      fail(where + ".las_code: the default 64 + index is above 255; give \"las_code\"");
+    if (!codes.insert(s.lasCode(c)).second)
+      fail(where + ".las_code: " + std::to_string(s.lasCode(c)) + " is used by another class");
   }
   return s;
 }
@@ -98,7 +186,12 @@ ClassSchema ClassSchema::load(const std::string& nameOrPath) {
 
 nlohmann::json ClassSchema::toJson() const {
   nlohmann::json classes = nlohmann::json::array();
-  for (std::size_t i = 0; i < ids.size(); ++i) classes.push_back({{"id", ids[i]}, {"name", names[i]}});
+  for (int c = 0; c < size(); ++c) {
+    nlohmann::json j = {{"id", ids[std::size_t(c)]}, {"name", names[std::size_t(c)]}, {"colour", colour(c)},
+                        {"las_code", lasCode(c)}};
+    if (hotkey(c) != '\0') j["hotkey"] = std::string(1, hotkey(c));
+    classes.push_back(j);
+  }
   return {{"name", name}, {"classes", classes}};
 }
 

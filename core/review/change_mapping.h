@@ -30,7 +30,7 @@ struct ChangeMapping {
   nlohmann::json toJson() const;
 };
 
-// {"<id>": code, ...} of a mapping (ids in increasing order).
+// {"<id>": code, ...} of a mapping.
 nlohmann::json mappingToJson(const std::map<std::int32_t, int>& classOfCluster);
 // Reads "mapping"'s object; every key a non-negative integer, every value a class code of
 // `schema`. Throws Error "<source>: mapping."<key>": <problem>".

@@ -1,0 +1,274 @@
+#include "review/cluster_statistics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <tuple>
+#include <unordered_map>
+
+#include "common/error.h"
+#include "features/hand_crafted.h"
+#include "geometry/kd_tree.h"
+
+namespace dc3dcd {
+
+namespace {
+
+// Row of each point (index into the sorted list of cluster ids present), -1 for no cluster.
+struct RowIndex {
+  std::vector<std::int32_t> ids;         // present cluster ids, increasing
+  std::vector<std::int32_t> rowOfPoint;  // per point
+};
+
+RowIndex indexRows(const std::vector<std::int32_t>& clusterOf) {
+  RowIndex r;
+  r.rowOfPoint.assign(clusterOf.size(), -1);
+  std::int32_t maxId = -1;
+  for (std::int32_t c : clusterOf) maxId = std::max(maxId, c);
+  if (maxId < 0) return r;
+  // Dense lookup for the usual ids (k-means: 0..K-1); a hash map for sparse huge ids.
+  if (maxId <= (1 << 24)) {
+    std::vector<std::int32_t> row(std::size_t(maxId) + 1, -1);
+    for (std::int32_t c : clusterOf)
+      if (c >= 0) row[std::size_t(c)] = 0;
+    for (std::int32_t id = 0; id <= maxId; ++id)
+      if (row[std::size_t(id)] == 0) {
+        row[std::size_t(id)] = std::int32_t(r.ids.size());
+        r.ids.push_back(id);
+      }
+    for (std::size_t i = 0; i < clusterOf.size(); ++i)
+      if (clusterOf[i] >= 0) r.rowOfPoint[i] = row[std::size_t(clusterOf[i])];
+  } else {
+    for (std::int32_t c : clusterOf)
+      if (c >= 0) r.ids.push_back(c);
+    std::sort(r.ids.begin(), r.ids.end());
+    r.ids.erase(std::unique(r.ids.begin(), r.ids.end()), r.ids.end());
+    std::unordered_map<std::int32_t, std::int32_t> row;
+    for (std::size_t k = 0; k < r.ids.size(); ++k) row[r.ids[k]] = std::int32_t(k);
+    for (std::size_t i = 0; i < clusterOf.size(); ++i)
+      if (clusterOf[i] >= 0) r.rowOfPoint[i] = row[clusterOf[i]];
+  }
+  return r;
+}
+
+nlohmann::json vec3(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+[[noreturn]] void fieldError(const std::string& source, const std::string& field, const std::string& what) {
+  throw Error(source + ": " + field + ": " + what);
+}
+
+double number(const nlohmann::json& j, const char* key, const std::string& source, const std::string& where) {
+  if (!j.contains(key) || !j[key].is_number()) fieldError(source, where + "." + key, "expected a number");
+  return j[key].get<double>();
+}
+
+Eigen::Vector3d readVec3(const nlohmann::json& j, const char* key, const std::string& source,
+                         const std::string& where) {
+  if (!j.contains(key) || !j[key].is_array() || j[key].size() != 3)
+    fieldError(source, where + "." + key, "expected [x, y, z]");
+  Eigen::Vector3d v;
+  for (int d = 0; d < 3; ++d) {
+    if (!j[key][d].is_number()) fieldError(source, where + "." + key, "expected [x, y, z] numbers");
+    v[d] = j[key][d].get<double>();
+  }
+  return v;
+}
+
+}  // namespace
+
+const ClusterStats* ClusterStatsTable::find(std::int32_t id) const {
+  auto it = std::lower_bound(clusters.begin(), clusters.end(), id,
+                             [](const ClusterStats& s, std::int32_t v) { return s.id < v; });
+  return it != clusters.end() && it->id == id ? &*it : nullptr;
+}
+
+nlohmann::json ClusterStatsTable::toJson() const {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const ClusterStats& s : clusters) {
+    nlohmann::json row = {{"id", s.id},
+                          {"points", s.points},
+                          {"plan_area_m2", s.planArea},
+                          {"mean_height_change_m", s.meanHeightChange},
+                          {"share_without_epoch1", s.shareWithoutEpoch1},
+                          {"bounds", {{"min", vec3(s.bounds.min)}, {"max", vec3(s.bounds.max)}}},
+                          {"centroid", vec3(s.centroid)}};
+    if (!s.meanFeatures.empty()) {
+      nlohmann::json f = nlohmann::json::object();
+      for (std::size_t k = 0; k < s.meanFeatures.size(); ++k) f[featureName(int(k))] = s.meanFeatures[k];
+      row["mean_features"] = f;
+    }
+    rows.push_back(std::move(row));
+  }
+  return {{"points", points},
+          {"unclustered_points", unclusteredPoints},
+          {"has_features", hasFeatures},
+          {"options", {{"new_point_radius_m", options.newPointRadius}, {"cell_size_m", options.cellSize}}},
+          {"clusters", rows}};
+}
+
+ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std::string& source) {
+  if (!j.is_object()) fieldError(source, "clusters", "expected an object");
+  ClusterStatsTable t;
+  t.points = std::int64_t(number(j, "points", source, "clusters"));
+  t.unclusteredPoints = j.contains("unclustered_points") ? std::int64_t(number(j, "unclustered_points", source, "clusters")) : 0;
+  t.hasFeatures = j.value("has_features", false);
+  if (j.contains("options") && j["options"].is_object()) {
+    t.options.newPointRadius = j["options"].value("new_point_radius_m", t.options.newPointRadius);
+    t.options.cellSize = j["options"].value("cell_size_m", t.options.cellSize);
+  }
+  if (!j.contains("clusters") || !j["clusters"].is_array())
+    fieldError(source, "clusters.clusters", "expected an array of cluster rows");
+  for (std::size_t k = 0; k < j["clusters"].size(); ++k) {
+    const nlohmann::json& r = j["clusters"][k];
+    const std::string where = "clusters.clusters[" + std::to_string(k) + "]";
+    if (!r.is_object()) fieldError(source, where, "expected an object");
+    ClusterStats s;
+    if (!r.contains("id") || !r["id"].is_number_integer() || r["id"].get<long long>() < 0 ||
+        r["id"].get<long long>() > std::numeric_limits<std::int32_t>::max())
+      fieldError(source, where + ".id", "expected a non-negative integer");
+    s.id = r["id"].get<std::int32_t>();
+    if (!r.contains("points") || !r["points"].is_number_integer() || r["points"].get<long long>() < 1)
+      fieldError(source, where + ".points", "expected a positive integer");
+    s.points = r["points"].get<std::int64_t>();
+    s.planArea = number(r, "plan_area_m2", source, where);
+    s.meanHeightChange = number(r, "mean_height_change_m", source, where);
+    s.shareWithoutEpoch1 = number(r, "share_without_epoch1", source, where);
+    if (!r.contains("bounds") || !r["bounds"].is_object()) fieldError(source, where + ".bounds", "expected {min, max}");
+    s.bounds.min = readVec3(r["bounds"], "min", source, where + ".bounds");
+    s.bounds.max = readVec3(r["bounds"], "max", source, where + ".bounds");
+    s.centroid = readVec3(r, "centroid", source, where);
+    if (r.contains("mean_features")) {
+      const nlohmann::json& f = r["mean_features"];
+      for (int q = 0; q < kHandCraftedFeatures; ++q) {
+        if (!f.is_object() || !f.contains(featureName(q)) || !f[featureName(q)].is_number())
+          fieldError(source, where + ".mean_features." + featureName(q), "expected a number");
+        s.meanFeatures.push_back(f[featureName(q)].get<double>());
+      }
+    }
+    if (!t.clusters.empty() && s.id <= t.clusters.back().id)
+      fieldError(source, where + ".id", "cluster ids must be increasing (" + std::to_string(s.id) + " after " +
+                                            std::to_string(t.clusters.back().id) + ")");
+    t.clusters.push_back(std::move(s));
+  }
+  return t;
+}
+
+std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
+                                    std::int32_t groups, double cellSize) {
+  if (groupOfPoint.size() != cloud.size())
+    throw Error("plan area: " + std::to_string(groupOfPoint.size()) + " group ids for " +
+                std::to_string(cloud.size()) + " points");
+  if (!(cellSize > 0)) throw Error("plan area: the cell size must be positive");
+  std::vector<double> area(std::size_t(std::max(groups, 0)), 0.0);
+  // (group, cell x, cell y) of every grouped point, sorted: distinct triples are occupied cells.
+  std::vector<std::tuple<std::int32_t, std::int64_t, std::int64_t>> cells;
+  cells.reserve(cloud.size());
+  const float* p = cloud.positions();
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const std::int32_t g = groupOfPoint[i];
+    if (g < 0 || g >= groups) continue;
+    cells.emplace_back(g, std::int64_t(std::floor(double(p[3 * i]) / cellSize)),
+                       std::int64_t(std::floor(double(p[3 * i + 1]) / cellSize)));
+  }
+  std::sort(cells.begin(), cells.end());
+  const double cellArea = cellSize * cellSize;
+  for (std::size_t k = 0; k < cells.size(); ++k)
+    if (k == 0 || cells[k] != cells[k - 1]) area[std::size_t(std::get<0>(cells[k]))] += cellArea;
+  return area;
+}
+
+std::vector<std::int32_t> clusterIdsOf(const PointCloud& cloud, const std::string& sourceName) {
+  const AttributeChannel* c = cloud.find(attr::ClusterId);
+  if (!c) throw Error(sourceName + ": no 'cluster_id' attribute (run dc3dcd baseline or predict first)");
+  std::vector<std::int32_t> ids(cloud.size());
+  const std::optional<double> noData = c->info().noData;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const double raw = c->raw(i);
+    const double v = c->value(i);
+    ids[i] = (noData && raw == *noData) || v < 0 || !std::isfinite(v) ? -1 : std::int32_t(v);
+  }
+  return ids;
+}
+
+ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
+                                           const ClusterStatisticsOptions& options, Progress& progress) {
+  const PointCloud& e1 = pair.epoch1();
+  const PointCloud& e2 = pair.epoch2();
+  if (clusterOfPoint2.size() != e2.size())
+    throw Error(pair.name2() + ": " + std::to_string(clusterOfPoint2.size()) + " cluster ids for " +
+                std::to_string(e2.size()) + " points");
+  if (!(options.newPointRadius > 0) || !(options.cellSize > 0))
+    throw Error("cluster statistics: the radius and the cell size must be positive");
+  ClusterStatsTable t;
+  t.options = options;
+  t.points = std::int64_t(e2.size());
+  const RowIndex rows = indexRows(clusterOfPoint2);
+
+  progress.report(0.0, "cluster statistics: neighbours in epoch 1");
+  // Both epochs share the pair's origin, so epoch-2 offsets query epoch-1 trees directly.
+  std::vector<float> planarSq, spatialSq;
+  std::vector<std::uint32_t> below;
+  {
+    const KdTree planar(e1, 2);
+    below = planar.nearestBatch(e2.positions(), e2.size(), &planarSq);
+  }
+  progress.checkCancel();
+  progress.report(0.4, "cluster statistics: new points");
+  {
+    const KdTree spatial(e1, 3);
+    spatial.nearestBatch(e2.positions(), e2.size(), &spatialSq);
+  }
+  progress.checkCancel();
+  progress.report(0.7, "cluster statistics: per cluster");
+
+  t.hasFeatures = hasFeatureChannels(e2);
+  const std::size_t K = rows.ids.size();
+  std::vector<double> dz(K, 0.0), sum(3 * K, 0.0), feat(t.hasFeatures ? K * kHandCraftedFeatures : 0, 0.0);
+  std::vector<std::int64_t> count(K, 0), isolated(K, 0);
+  std::vector<Box3d> box(K);
+  const double r2 = options.newPointRadius * options.newPointRadius;
+  const float* p1 = e1.positions();
+  for (std::size_t i = 0; i < e2.size(); ++i) {
+    const std::int32_t r = rows.rowOfPoint[i];
+    if (r < 0) {
+      ++t.unclusteredPoints;
+      continue;
+    }
+    const Eigen::Vector3d off = e2.offsetAt(i).cast<double>();
+    ++count[r];
+    dz[r] += off.z() - double(p1[3 * std::size_t(below[i]) + 2]);
+    isolated[r] += double(spatialSq[i]) > r2;
+    for (int d = 0; d < 3; ++d) sum[3 * r + d] += off[d];
+    box[r].extend(off);
+  }
+  // Feature sums channel by channel, in point order (no copy of the N × 10 matrix).
+  for (int f = 0; t.hasFeatures && f < kHandCraftedFeatures; ++f) {
+    const AttributeChannel& ch = e2.attribute(featureName(f));
+    for (std::size_t i = 0; i < e2.size(); ++i) {
+      const std::int32_t r = rows.rowOfPoint[i];
+      if (r >= 0) feat[std::size_t(r) * kHandCraftedFeatures + f] += ch.value(i);
+    }
+  }
+  const std::vector<double> area = planAreaByGroup(e2, rows.rowOfPoint, std::int32_t(K), options.cellSize);
+
+  t.clusters.resize(K);
+  const Eigen::Vector3d& origin = e2.origin();
+  for (std::size_t r = 0; r < K; ++r) {
+    ClusterStats& s = t.clusters[r];
+    const double n = double(count[r]);
+    s.id = rows.ids[r];
+    s.points = count[r];
+    s.planArea = area[r];
+    s.meanHeightChange = dz[r] / n;
+    s.shareWithoutEpoch1 = double(isolated[r]) / n;
+    s.centroid = origin + Eigen::Vector3d(sum[3 * r], sum[3 * r + 1], sum[3 * r + 2]) / n;
+    s.bounds.min = origin + box[r].min;
+    s.bounds.max = origin + box[r].max;
+    if (t.hasFeatures)
+      for (int f = 0; f < kHandCraftedFeatures; ++f) s.meanFeatures.push_back(feat[r * kHandCraftedFeatures + f] / n);
+  }
+  progress.report(1.0, "cluster statistics: done");
+  return t;
+}
+
+}  // namespace dc3dcd
