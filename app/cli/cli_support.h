@@ -11,6 +11,7 @@
 
 #include "common/progress.h"
 #include "sim/city_simulator.h"
+#include "workflow/dc3dcd_job.h"
 
 namespace dc3dcd::cli {
 
@@ -53,6 +54,22 @@ void registerFeatures(CLI::App& app);
 void registerBaseline(CLI::App& app);
 void registerEval(CLI::App& app);
 void registerDistance(CLI::App& app);
+void registerApplyMapping(CLI::App& app);
+void registerTrain(CLI::App& app);
+void registerPredict(CLI::App& app);
+void registerRun(CLI::App& app);
+// Options of train, shared by run: the raw words, and the job they resolve to.
+struct TrainCommandOptions {
+  std::vector<std::string> inputs;
+  std::string backbone;
+  bool withFeatures = false, withoutFeatures = false;
+  int clusters = 0, epochs = 0;
+  dc3dcd::TrainJobOptions job;
+};
+void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
+void applyTrainOverrides(TrainCommandOptions& o);
+// One line per finished epoch on stderr (unless --quiet).
+void printEpoch(const std::vector<dc3dcd::EpochRecord>& log);
 // Options of the city simulator, shared by simulate and demo.
 void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
 

@@ -85,7 +85,7 @@ void CylinderDataset::addTile(const EpochPair& pair, const std::string& name, Pr
 
 void CylinderDataset::addGridCylinders(std::uint32_t t) {
   const DatasetTile& tile = *tiles_[t];
-  const std::vector<CylinderCentre> all = gridCentres(tile.dl0Second, options_.cylinderRadius, options_.gridMode);
+  const std::vector<CylinderCentre> all = gridCentres(tile.dl0Second, options_.cylinderRadius, options_.gridMode, options_.gridSpacing);
   std::size_t skipped = 0;
   for (const CylinderCentre& c : nonEmptyCentres(*tile.sampler, all, options_.cylinderRadius, &skipped))
     grid_.push_back({t, c});

@@ -43,6 +43,7 @@ struct DatasetOptions {
   // labels until setPseudoLabels() (training candidates then all carry label 0).
   std::string labelAttribute = "label_ch";
   GridCentreMode gridMode = GridCentreMode::PerVoxel3D;
+  float gridSpacing = 0;  // m between grid centres; 0 = r/2 (the reference)
   bool referenceCentreIndexing = false;  // BalancedCentreDraw's floor(u·(n_k − 1)) quirk
   // Training draws whose cylinder lacks one epoch are redrawn (the reference has no guard there)
   // up to this many times per slot before giving up with an Error.

@@ -1,6 +1,7 @@
 #include "data/prediction_accumulator.h"
 
 #include <algorithm>
+#include <limits>
 #include <string>
 
 #include "common/error.h"
@@ -23,6 +24,7 @@ PredictionAccumulator::PredictionAccumulator(std::size_t points, int clusters, s
   rowOf_.assign(points, -1);
   result_.cluster.assign(points, -1);
   result_.covered.assign(points, 0);
+  result_.margin.assign(points, std::numeric_limits<float>::quiet_NaN());
 }
 
 PredictionAccumulator::~PredictionAccumulator() = default;
@@ -52,7 +54,12 @@ void PredictionAccumulator::finalise(std::uint32_t point) {
   const std::int32_t row = rowOf_[point];
   const float* sums = blocks_[std::size_t(row) / kBlockRows].get() + (std::size_t(row) % kBlockRows) * std::size_t(clusters_);
   // First maximum: ties to the smallest cluster id.
-  result_.cluster[point] = std::int32_t(std::max_element(sums, sums + clusters_) - sums);
+  const int best = int(std::max_element(sums, sums + clusters_) - sums);
+  float second = -std::numeric_limits<float>::infinity();
+  for (int k = 0; k < clusters_; ++k)
+    if (k != best) second = std::max(second, sums[k]);
+  result_.cluster[point] = best;
+  result_.margin[point] = clusters_ == 1 ? 0.0f : (sums[best] - second) / float(result_.covered[point]);
   rowOf_[point] = -1;
   freeRows_.push_back(row);
   --liveRows_;

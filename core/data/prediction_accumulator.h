@@ -21,6 +21,10 @@ namespace dc3dcd {
 struct CloudPrediction {
   std::vector<std::int32_t> cluster;   // per dl0 point: argmax cluster, −1 when never covered
   std::vector<std::uint32_t> covered;  // per dl0 point: number of cylinders that contained it
+  // Per dl0 point: (largest − second largest summed log-probability) / covered, i.e. the mean
+  // per-cylinder log-probability margin of the winner — a confidence the studio sorts by. 0 when
+  // K = 1, NaN when never covered.
+  std::vector<float> margin;
 };
 
 class PredictionAccumulator {

@@ -118,15 +118,16 @@ std::vector<CylinderCentre> columnCentres(const float* xyz, std::size_t n, const
 }  // namespace
 
 std::vector<CylinderCentre> gridCentres(const float* xyz2, std::size_t n2, const Eigen::Vector3d& origin,
-                                        float radius, GridCentreMode mode) {
+                                        float radius, GridCentreMode mode, float spacing) {
   checkRadius(radius);
-  const double voxel = double(radius) / 2.0;
+  if (!(spacing >= 0) || !std::isfinite(spacing)) throw Error("grid spacing must be >= 0");
+  const double voxel = spacing > 0 ? double(spacing) : double(radius) / 2.0;
   if (mode == GridCentreMode::PerColumn2D) return columnCentres(xyz2, n2, origin, voxel);
   return centresFromXyz(gridSubsamplePositions(xyz2, n2, voxel, origin));
 }
 
-std::vector<CylinderCentre> gridCentres(const PointCloud& epoch2, float radius, GridCentreMode mode) {
-  return gridCentres(epoch2.positions(), epoch2.size(), epoch2.origin(), radius, mode);
+std::vector<CylinderCentre> gridCentres(const PointCloud& epoch2, float radius, GridCentreMode mode, float spacing) {
+  return gridCentres(epoch2.positions(), epoch2.size(), epoch2.origin(), radius, mode, spacing);
 }
 
 std::vector<CylinderCentre> nonEmptyCentres(const CylinderSampler& sampler,

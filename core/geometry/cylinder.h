@@ -94,12 +94,13 @@ enum class GridCentreMode {
 };
 
 // Regular-grid centres over epoch 2 (`xyz2`, offsets from `origin`; the grid is aligned on
-// absolute coordinates, key = round(p / (r/2))). Centres are in the offset frame, ordered by
-// voxel key, label -1.
+// absolute coordinates, key = round(p / spacing), spacing 0 = the reference's r/2). Centres are
+// in the offset frame, ordered by voxel key, label -1.
 std::vector<CylinderCentre> gridCentres(const float* xyz2, std::size_t n2, const Eigen::Vector3d& origin,
-                                        float radius, GridCentreMode mode = GridCentreMode::PerVoxel3D);
+                                        float radius, GridCentreMode mode = GridCentreMode::PerVoxel3D,
+                                        float spacing = 0);
 std::vector<CylinderCentre> gridCentres(const PointCloud& epoch2, float radius,
-                                        GridCentreMode mode = GridCentreMode::PerVoxel3D);
+                                        GridCentreMode mode = GridCentreMode::PerVoxel3D, float spacing = 0);
 
 // The centres whose cylinder has points of both epochs, in order; `skipped` (if given) receives
 // how many were dropped. Grid mode of the reference substitutes the next centre instead; here

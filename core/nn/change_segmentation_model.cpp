@@ -98,6 +98,9 @@ nn::HeadOutput ChangeSegmentationModel::Impl::run(const nn::BatchTensors& batch,
 ChangeSegmentationModel::ChangeSegmentationModel(const ModelConfig& config, std::uint64_t seed, ComputeDevice device)
     : impl_(makeImpl(config, seed, device)) {}
 ChangeSegmentationModel::ChangeSegmentationModel(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ChangeSegmentationModel ChangeSegmentationModel::fromImpl(std::unique_ptr<Impl> impl) {
+  return ChangeSegmentationModel(std::move(impl));
+}
 ChangeSegmentationModel::~ChangeSegmentationModel() = default;
 ChangeSegmentationModel::ChangeSegmentationModel(ChangeSegmentationModel&&) noexcept = default;
 ChangeSegmentationModel& ChangeSegmentationModel::operator=(ChangeSegmentationModel&&) noexcept = default;
@@ -112,16 +115,16 @@ std::int64_t ChangeSegmentationModel::parameterCount() const {
   return n;
 }
 
-ModelOutput ChangeSegmentationModel::forward(const NetworkBatch& batch, bool training) {
+ModelOutput ChangeSegmentationModel::forward(const NetworkBatch& batch, bool training, bool withLogProbs) {
   torch::NoGradGuard noGrad;
   const nn::BatchTensors t = nn::toTensors(batch, impl_->config.network, impl_->device);
-  const nn::HeadOutput out = impl_->run(t, training);
+  const nn::HeadOutput out = impl_->run(t, training, withLogProbs);
   ModelOutput m;
   m.points = out.features.size(0);
   m.featureDim = int(out.features.size(1));
-  m.clusters = int(out.logProbs.size(1));
+  m.clusters = impl_->config.network.clusters;
   m.features = toVector(out.features);
-  m.logProbs = toVector(out.logProbs);
+  if (withLogProbs) m.logProbs = toVector(out.logProbs);
   return m;
 }
 
@@ -135,6 +138,12 @@ void ChangeSegmentationModel::setPrototypes(const float* centroids, int clusters
 }
 
 std::vector<float> ChangeSegmentationModel::prototypes() const { return toVector(impl_->net->head->prototypes); }
+
+torch::optim::SGD& optimiserOf(ChangeSegmentationModel::Impl& m, double learningRate) {
+  if (!m.optimiser)
+    m.optimiser = std::make_unique<torch::optim::SGD>(m.net->parameters(), torch::optim::SGDOptions(learningRate));
+  return *m.optimiser;
+}
 
 TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
                                                    const std::vector<std::int32_t>& pseudoLabels,
@@ -161,9 +170,7 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   for (std::int64_t y : target) targetWeight += classWeights[std::size_t(y)];
   if (!(targetWeight > 0)) throw Error("trainStep: every point of the batch has class weight 0 (the loss is undefined)");
 
-  if (!m.optimiser)
-    m.optimiser = std::make_unique<torch::optim::SGD>(m.net->parameters(), torch::optim::SGDOptions(sgd.learningRate));
-  for (auto& group : m.optimiser->param_groups()) {
+  for (auto& group : optimiserOf(m, sgd.learningRate).param_groups()) {
     auto& o = static_cast<torch::optim::SGDOptions&>(group.options());
     o.lr(sgd.learningRate).momentum(sgd.momentum).weight_decay(sgd.weightDecay).dampening(0).nesterov(false);
   }
@@ -192,8 +199,8 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
 // tensor, then every parameter ("param/<name>") and buffer ("buffer/<name>": BN statistics,
 // kernel points, prototypes).
 
-void ChangeSegmentationModel::save(const std::string& path) const {
-  const Impl& m = *impl_;
+void writeModelArchive(const ChangeSegmentationModel& model, torch::serialize::OutputArchive& archive) {
+  const ChangeSegmentationModel::Impl& m = const_cast<ChangeSegmentationModel&>(model).impl();
   nlohmann::json header{{"format", kFormat}, {"version", kFormatVersion}, {"seed", m.seed},
                         {"config", nlohmann::json::parse(m.config.toJson())}};
   nlohmann::json sums = nlohmann::json::object();
@@ -201,10 +208,14 @@ void ChangeSegmentationModel::save(const std::string& path) const {
   for (const auto& b : m.net->named_buffers(true)) sums["buffer/" + b.key()] = checksum(b.value());
   header["checksums"] = sums;
   const std::string text = header.dump();
-  torch::serialize::OutputArchive archive;
   archive.write(kHeaderKey, torch::from_blob(const_cast<char*>(text.data()), {std::int64_t(text.size())}, torch::kUInt8).clone());
   for (const auto& p : m.net->named_parameters(true)) archive.write("param/" + p.key(), p.value().detach().cpu());
   for (const auto& b : m.net->named_buffers(true)) archive.write("buffer/" + b.key(), b.value().cpu(), true);
+}
+
+void ChangeSegmentationModel::save(const std::string& path) const {
+  torch::serialize::OutputArchive archive;
+  writeModelArchive(*this, archive);
   AtomicFile file(path);
   archive.save_to(file.stream());
   file.commit();
@@ -221,6 +232,11 @@ ChangeSegmentationModel ChangeSegmentationModel::load(const std::string& path, C
     why = why.substr(0, why.find('\n'));
     throwFileError(path, "not a dc3dcd model, or the file is truncated/corrupt (" + why + ")");
   }
+  return readModelArchive(archive, path, device, expected);
+}
+
+ChangeSegmentationModel readModelArchive(torch::serialize::InputArchive& archive, const std::string& path,
+                                         ComputeDevice device, const ModelConfig* expected) {
   torch::Tensor headerTensor;
   if (!archive.try_read(kHeaderKey, headerTensor) || headerTensor.scalar_type() != torch::kUInt8)
     throwFileError(path, "not a dc3dcd model (no dc3dcd header)");
@@ -247,7 +263,8 @@ ChangeSegmentationModel ChangeSegmentationModel::load(const std::string& path, C
       throwFileError(path, "the model was built with preset '" + config.name + "', which differs from the requested '" +
                                expected->name + "' in " + diff);
   }
-  ChangeSegmentationModel model(makeImpl(config, header["seed"].get<std::uint64_t>(), ComputeDevice::Cpu));
+  ChangeSegmentationModel model = ChangeSegmentationModel::fromImpl(
+      makeImpl(config, header["seed"].get<std::uint64_t>(), ComputeDevice::Cpu));
   torch::NoGradGuard noGrad;
   auto restore = [&](const std::string& key, torch::Tensor& target, bool isBuffer) {
     torch::Tensor stored;
@@ -258,11 +275,11 @@ ChangeSegmentationModel ChangeSegmentationModel::load(const std::string& path, C
       throwFileError(path, "corrupt model: checksum mismatch in tensor '" + key + "'");
     target.copy_(stored);
   };
-  for (auto& p : model.impl_->net->named_parameters(true)) restore("param/" + p.key(), p.value(), false);
-  for (auto& b : model.impl_->net->named_buffers(true)) restore("buffer/" + b.key(), b.value(), true);
-  model.impl_->computeDevice = device;
-  model.impl_->device = torchDevice(device);
-  model.impl_->net->to(model.impl_->device);
+  for (auto& p : model.impl().net->named_parameters(true)) restore("param/" + p.key(), p.value(), false);
+  for (auto& b : model.impl().net->named_buffers(true)) restore("buffer/" + b.key(), b.value(), true);
+  model.impl().computeDevice = device;
+  model.impl().device = torchDevice(device);
+  model.impl().net->to(model.impl().device);
   return model;
 }
 

@@ -56,7 +56,9 @@ class ChangeSegmentationModel {
 
   // training = true: batch-norm batch statistics (and running-stat updates) and dropout;
   // false: eval mode (the clustering features). No gradients are kept either way.
-  ModelOutput forward(const NetworkBatch& batch, bool training = false);
+  // withLogProbs = false skips the prototype layer (the k-means pass wants only the features;
+  // n2 × K floats per batch is the larger output at K = 1000): logProbs stays empty.
+  ModelOutput forward(const NetworkBatch& batch, bool training = false, bool withLogProbs = true);
 
   // K × dim centroids (dim = headWidth); rows are L2-normalised into the frozen prototype layer.
   void setPrototypes(const float* centroids, int clusters, int dim);
@@ -77,6 +79,7 @@ class ChangeSegmentationModel {
 
   struct Impl;
   Impl& impl() { return *impl_; }  // for core/nn/model_internal.h users (train, predict)
+  static ChangeSegmentationModel fromImpl(std::unique_ptr<Impl> impl);
 
  private:
   explicit ChangeSegmentationModel(std::unique_ptr<Impl> impl);

@@ -76,6 +76,22 @@ Field intList(std::vector<int>& target, int lo, int hi) {
           [&target] { return json(target); }};
 }
 
+Field choice(std::string& target, std::vector<std::string> words) {
+  return {[&target, words](const json& v) {
+            const std::string w = as<std::string>(v);
+            std::string known;
+            for (const std::string& x : words) {
+              if (w == x) {
+                target = w;
+                return;
+              }
+              known += (known.empty() ? "\"" : ", \"") + x + "\"";
+            }
+            throw "expected one of " + known + ", found \"" + w + "\"";
+          },
+          [&target] { return json(target); }};
+}
+
 Field backboneField(Backbone& target) {
   return {[&target](const json& v) {
             const std::string w = as<std::string>(v);
@@ -118,6 +134,8 @@ Schema schemaOf(ModelConfig& c) {
   s.data["cylinderRadius"] = number(d.cylinderRadius, 1e-2f, 1e5f);
   s.data["batchSize"] = number(d.batchSize, 1, 1 << 12);
   s.data["samplesPerEpoch"] = number(d.samplesPerEpoch, 1, 1 << 30);
+  s.data["gridCentres"] = choice(d.gridCentres, {"voxel3d", "column2d"});
+  s.data["gridSpacing"] = number(d.gridSpacing, 0.f, 1e5f);
   TrainingConfig& t = c.training;
   s.training["epochs"] = number(t.epochs, 0, 1 << 20);
   s.training["learningRate"] = number(t.learningRate, 0.0, 10.0);

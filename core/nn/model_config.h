@@ -44,6 +44,13 @@ struct DataConfig {
   float cylinderRadius = 50.0f;         // m
   int batchSize = 10;                   // cylinder pairs per batch
   int samplesPerEpoch = 3000;           // cylinders drawn per training epoch
+  // The regular grid of the k-means, pseudo-label and prediction passes (§1.4 mode 2): the
+  // reference puts a centre in every occupied 3-D voxel of size r/2 ("voxel3d", ~12.6 cylinders
+  // over every place × the vertical layers); "column2d" keeps one centre per planar cell.
+  // gridSpacing 0 = r/2. A wider spacing (the cpu preset: 25 m for r = 20 m, ~2 covers) makes
+  // each pass ~6x cheaper; every point is still covered (cell half-diagonal < r).
+  std::string gridCentres = "voxel3d";
+  float gridSpacing = 0;                // m; 0 = cylinderRadius / 2
 };
 
 struct TrainingConfig {

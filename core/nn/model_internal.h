@@ -25,4 +25,16 @@ struct ChangeSegmentationModel::Impl {
   nn::HeadOutput run(const nn::BatchTensors& batch, bool training, bool withLogProbs = true);
 };
 
+// The model as entries of a Torch archive (what save()/load() put in a file of its own), so a
+// training checkpoint can hold the model beside the optimiser state in one atomic file.
+// `path` names the file in errors.
+void writeModelArchive(const ChangeSegmentationModel& model, torch::serialize::OutputArchive& archive);
+ChangeSegmentationModel readModelArchive(torch::serialize::InputArchive& archive, const std::string& path,
+                                         ComputeDevice device = ComputeDevice::Cpu,
+                                         const ModelConfig* expected = nullptr);
+
+// The SGD optimiser of trainStep(), created on first use (a checkpoint restores its momentum
+// buffers into it before the first step of a resumed run).
+torch::optim::SGD& optimiserOf(ChangeSegmentationModel::Impl& m, double learningRate);
+
 }  // namespace dc3dcd

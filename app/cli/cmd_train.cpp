@@ -1,0 +1,83 @@
+// dc3dcd train (E1 E2 | DIR): DC3DCD deep-clustering training, a checkpoint after every epoch,
+// --resume; the options are shared with `run`.
+#include <cmath>
+#include <cstdio>
+
+#include "cli_support.h"
+#include "common/log.h"
+#include "workflow/dc3dcd_job.h"
+
+namespace dc3dcd::cli {
+
+void addFeatureOptions(CLI::App* cmd, FeatureOptions& o);
+
+void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
+  cmd->add_option("inputs", o.inputs, "Epoch 1 and epoch 2 files, or one directory of pairs (tiles)")
+      ->required()->expected(1, 2)->check(CLI::ExistingPath);
+  cmd->add_option("--preset", o.job.settings.preset, "cpu (laptop-sized network) or paper, or a preset JSON file")
+      ->capture_default_str();
+  cmd->add_option("--backbone", o.backbone, "efskpconv (encoder fusion) or siamkpconv (default: the preset's)")
+      ->check(CLI::IsMember({"efskpconv", "siamkpconv"}));
+  cmd->add_flag("--input-features", o.withFeatures, "Feed the 10 hand-crafted features [1, f0..f9] (default: the preset's)");
+  cmd->add_flag("--no-input-features", o.withoutFeatures, "Feed only the constant 1 channel")->excludes("--input-features");
+  cmd->add_option("--k", o.clusters, "Number of pseudo-clusters K (default: the preset's, 1000)")->check(CLI::Range(2, 65534));
+  cmd->add_option("--epochs", o.epochs, "Training epochs (default: the preset's)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--seed", o.job.settings.seed, "Random seed (weights, k-means, sampling, augmentation, dropout)")
+      ->capture_default_str();
+  cmd->add_option("--truth", o.job.truth,
+                  "Ground truth for monitoring only (a labels file, or an epoch-2 attribute such as label_ch)");
+  cmd->add_option("--classes", o.job.truthSchema, "Class schema of --truth: urb3dcd, ahn or a JSON file")->capture_default_str();
+  cmd->add_flag("--resume", o.job.resume, "Continue from MODEL.checkpoint (same seed and options)");
+  addFeatureOptions(cmd, o.job.settings.features);
+}
+
+void applyTrainOverrides(TrainCommandOptions& o) {
+  if (!o.backbone.empty()) o.job.settings.backbone = parseBackbone(o.backbone);
+  if (o.withFeatures) o.job.settings.inputFeatures = true;
+  if (o.withoutFeatures) o.job.settings.inputFeatures = false;
+  if (o.clusters) o.job.settings.clusters = o.clusters;
+  if (o.epochs) o.job.settings.epochs = o.epochs;
+}
+
+void printEpoch(const std::vector<EpochRecord>& log) {
+  const EpochRecord& r = log.back();
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "epoch %d: loss %.4f, lr %.3g, NMI(t, t-1) %s, size entropy %.3f, empty %d, largest %lld; "
+                "features %.1f s, k-means %.1f s, labels %.1f s, training %.1f s%s",
+                r.epoch, r.loss, r.learningRate,
+                std::isfinite(r.nmiPrevious) ? std::to_string(r.nmiPrevious).substr(0, 5).c_str() : "-",
+                r.sizeEntropyRatio, r.emptyClusters, (long long)r.largestCluster, r.featureSeconds, r.kmeansSeconds,
+                r.assignSeconds, r.trainSeconds,
+                std::isfinite(r.miouChange)
+                    ? (", monitor mIoU_ch " + std::to_string(100 * r.miouChange).substr(0, 5) + " mAcc " +
+                       std::to_string(100 * r.meanAccuracy).substr(0, 5))
+                          .c_str()
+                    : "");
+  logInfo(line);
+}
+
+void registerTrain(CLI::App& app) {
+  auto* cmd = app.add_subcommand("train", "DC3DCD: train the change-segmentation network by deep clustering");
+  auto o = std::make_shared<TrainCommandOptions>();
+  addTrainOptions(cmd, *o);
+  cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")
+      ->required();
+  cmd->callback([o] {
+    exitCode() = runGuarded([&] {
+      applyTrainOverrides(*o);
+      const ModelConfig config = o->job.settings.resolve();
+      ProgressBar bar("train");
+      SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
+      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare);
+      const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
+      std::printf("trained %s (%s, %s input features, K = %d, %d epochs, seed %llu) in %.1f s; wrote %s\n",
+                  config.name.c_str(), backboneName(config.network.backbone).c_str(),
+                  config.network.inputFeatures ? "with" : "without", config.network.clusters,
+                  config.training.epochs, (unsigned long long)o->job.settings.seed, r.trainSeconds,
+                  o->job.modelPath.c_str());
+    });
+  });
+}
+
+}  // namespace dc3dcd::cli

@@ -1,0 +1,339 @@
+#include "train/deep_cluster_trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+#include "cluster/cluster_weights.h"
+#include "cluster/streaming_kmeans.h"
+#include "common/error.h"
+#include "common/log.h"
+#include "data/batch_queue.h"
+#include "data/prediction_accumulator.h"
+#include "eval/clustering_metrics.h"
+#include "eval/eval_report.h"
+#include "predict/grid_pass.h"
+#include "train/pseudo_label_votes.h"
+
+namespace dc3dcd {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Independent random streams of one training run, each further split per epoch.
+enum Stream : std::uint64_t { kOrderStream = 0x0D0E, kAssignOrderStream = 0xA551, kKMeansStream = 0x4B4D,
+                              kTrainStream = 0x7241 };
+std::uint64_t epochSeed(std::uint64_t seed, Stream stream, int epoch) {
+  return deriveSeed(deriveSeed(seed, stream), std::uint64_t(epoch));
+}
+
+std::vector<std::size_t> shuffledOrder(std::size_t n, std::uint64_t seed) {
+  std::vector<std::size_t> order = identityOrder(n);
+  Rng rng(seed);
+  for (std::size_t i = n; i > 1; --i) std::swap(order[i - 1], order[std::size_t(uniformIndex(rng, i))]);
+  return order;
+}
+
+std::uint64_t rowId(std::uint32_t tile, std::uint32_t point) { return std::uint64_t(tile) << 32 | point; }
+
+// Maps [0, 1] of one epoch's phase onto the whole run and adds the ETA to the message.
+class RunProgress final : public Progress {
+ public:
+  RunProgress(Progress& parent, int firstEpoch, int epochs) : parent_(parent), first_(firstEpoch), epochs_(epochs) {}
+  void setPhase(int epoch, double begin, double end, std::string label) {
+    epoch_ = epoch;
+    begin_ = begin;
+    end_ = end;
+    label_ = std::move(label);
+  }
+  void report(double fraction, const std::string& message) override {
+    const double inEpoch = begin_ + (end_ - begin_) * std::clamp(fraction, 0.0, 1.0);
+    const double total = (double(epoch_ - 1) + inEpoch) / double(epochs_);
+    const double doneHere = (double(epoch_ - first_) + inEpoch) / double(epochs_ - first_ + 1);
+    std::string eta;
+    const double elapsed = secondsSince(start_);
+    if (doneHere > 0.02) {
+      const int left = int(std::lround(elapsed * (1.0 - doneHere) / doneHere));
+      char buf[48];
+      std::snprintf(buf, sizeof buf, ", ETA %d:%02d", left / 60, left % 60);
+      eta = buf;
+    }
+    parent_.report(total, "epoch " + std::to_string(epoch_) + "/" + std::to_string(epochs_) + " " + label_ + ": " +
+                              message + eta);
+  }
+  bool cancelRequested() const override { return parent_.cancelRequested(); }
+
+ private:
+  Progress& parent_;
+  int first_, epochs_, epoch_ = 1;
+  double begin_ = 0, end_ = 1;
+  std::string label_;
+  Clock::time_point start_ = Clock::now();
+};
+
+std::vector<std::int32_t> concatenate(const std::vector<std::vector<std::int32_t>>& perTile) {
+  std::vector<std::int32_t> all;
+  for (const auto& v : perTile) all.insert(all.end(), v.begin(), v.end());
+  return all;
+}
+
+}  // namespace
+
+DatasetOptions datasetOptionsFor(const ModelConfig& config) {
+  DatasetOptions o;
+  o.firstGridSize = config.data.firstGridSize;
+  o.cylinderRadius = config.data.cylinderRadius;
+  o.handCraftedFeatures = config.network.inputFeatures;
+  o.gridMode = config.data.gridCentres == "column2d" ? GridCentreMode::PerColumn2D : GridCentreMode::PerVoxel3D;
+  o.gridSpacing = config.data.gridSpacing;
+  return o;
+}
+
+double learningRateOfEpoch(const TrainingConfig& t, int epoch) { return t.learningRate * std::pow(t.lrDecay, epoch); }
+
+DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions options)
+    : data_(data), options_(std::move(options)), model_(options_.config, options_.seed) {
+  const DatasetOptions expected = datasetOptionsFor(options_.config);
+  const DatasetOptions& got = data_.options();
+  if (got.firstGridSize != expected.firstGridSize || got.cylinderRadius != expected.cylinderRadius ||
+      got.handCraftedFeatures != expected.handCraftedFeatures || got.gridMode != expected.gridMode ||
+      got.gridSpacing != expected.gridSpacing)
+    throw Error("training: the dataset was built with other options than the preset '" + options_.config.name +
+                "' (dl0, cylinder radius, grid or input features)");
+  if (data_.tileCount() == 0) throw Error("training: the dataset has no tile");
+  if (data_.gridCylinders().empty())
+    throw Error("training: no grid cylinder holds points of both epochs (do the epochs overlap?)");
+  if (!options_.truthPerTile.empty()) {
+    if (options_.truthPerTile.size() != data_.tileCount())
+      throw Error("training: ground truth for " + std::to_string(options_.truthPerTile.size()) + " tiles, the dataset has " +
+                  std::to_string(data_.tileCount()));
+    for (std::size_t t = 0; t < data_.tileCount(); ++t)
+      if (options_.truthPerTile[t].size() != data_.tile(t).voxelOfRaw2.size())
+        throw Error("training: tile " + data_.tile(t).name + ": " + std::to_string(options_.truthPerTile[t].size()) +
+                    " ground-truth labels for " + std::to_string(data_.tile(t).voxelOfRaw2.size()) + " epoch-2 points");
+  }
+}
+
+DeepClusterTrainer::~DeepClusterTrainer() = default;
+
+TrainingResult DeepClusterTrainer::train(bool resume, Progress& progress) {
+  TrainingResult result;
+  int done = 0;
+  if (resume) {
+    if (options_.checkpointPath.empty()) throw UsageError("--resume needs a checkpoint path");
+    done = loadCheckpoint();
+    result.resumedFromEpoch = done;
+    logInfo("resumed from " + options_.checkpointPath + " after epoch " + std::to_string(done));
+  }
+  const int epochs = options_.config.training.epochs;
+  RunProgress run(progress, done + 1, std::max(epochs, 1));
+  for (int e = done + 1; e <= epochs; ++e) {
+    EpochRecord record = runEpoch(e, run);
+    log_.push_back(record);
+    if (!options_.checkpointPath.empty()) saveCheckpoint(e);
+    if (options_.onEpoch) options_.onEpoch(log_);
+  }
+  result.log = log_;
+  result.pseudoLabels = labels_;
+  return result;
+}
+
+EpochRecord DeepClusterTrainer::runEpoch(int epoch, Progress& progress) {
+  RunProgress& run = static_cast<RunProgress&>(progress);
+  const auto t0 = Clock::now();
+  EpochRecord record;
+  record.epoch = epoch;
+  run.setPhase(epoch, 0.0, 0.3, "clustering");
+  clusterAndLabel(epoch, record, run);
+  monitor(record);
+  run.setPhase(epoch, 0.3, 1.0, "training");
+  trainOneEpoch(epoch, record, run);
+  record.totalSeconds = secondsSince(t0);
+  return record;
+}
+
+void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progress& progress) {
+  const ModelConfig& c = options_.config;
+  const int K = c.network.clusters, dim = c.network.headWidth;
+  const std::size_t rowBytes = sizeof(float) * std::size_t(dim) + sizeof(std::uint64_t);
+  KMeansOptions km;
+  km.k = K;
+  km.iterations = c.training.kmeansIterations;
+  km.init = KMeansInit::Random;
+  km.seed = epochSeed(options_.seed, kKMeansStream, epoch);
+  StreamingKMeans kmeans(km);
+
+  std::vector<float> chunk, cache;
+  std::vector<std::uint64_t> chunkIds, cacheIds;
+  bool caching = true;
+  int batchesInChunk = 0;
+  double kmeansSeconds = 0;
+  auto flush = [&] {
+    const auto t0 = Clock::now();
+    const std::int64_t n = std::int64_t(chunkIds.size());
+    if (!kmeans.initialised()) {
+      kmeans.init(chunk.data(), n, dim);
+      record.kmeansInitRows = n;
+    } else {
+      kmeans.update(chunk.data(), n, dim);
+    }
+    kmeansSeconds += secondsSince(t0);
+    if (caching && (cacheIds.size() + chunkIds.size()) * rowBytes <= options_.maxCachedFeatureBytes) {
+      cache.insert(cache.end(), chunk.begin(), chunk.end());
+      cacheIds.insert(cacheIds.end(), chunkIds.begin(), chunkIds.end());
+    } else if (caching) {
+      caching = false;
+      std::vector<float>().swap(cache);
+      std::vector<std::uint64_t>().swap(cacheIds);
+    }
+    chunk.clear();
+    chunkIds.clear();
+    batchesInChunk = 0;
+  };
+
+  GridPassOptions pass;
+  pass.batchSize = c.data.batchSize;
+  pass.logProbs = false;
+  pass.workers = options_.batchWorkers;
+  const auto t0 = Clock::now();
+  SubProgress featureProgress(progress, 0.0, 0.75);
+  runGridPass(model_, data_, shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kOrderStream, epoch)),
+              pass,
+              [&](const NetworkBatch& batch, const ModelOutput& out) {
+                const std::vector<std::uint32_t> tile = tileOfRows(batch);
+                chunk.insert(chunk.end(), out.features.begin(), out.features.end());
+                for (std::size_t r = 0; r < tile.size(); ++r) chunkIds.push_back(rowId(tile[r], batch.sourceIndex2[r]));
+                record.featureRows += std::int64_t(tile.size());
+                const int limit = kmeans.initialised() ? c.training.kmeansChunkBatches : c.training.kmeansInitBatches;
+                // The first chunk must hold at least K rows for a full k-means.
+                if (++batchesInChunk >= limit && (kmeans.initialised() || std::int64_t(chunkIds.size()) >= K)) flush();
+              },
+              featureProgress);
+  if (!chunkIds.empty()) {
+    if (!kmeans.initialised() && std::int64_t(chunkIds.size()) < K)
+      throw Error("training: the k-means pass has only " + std::to_string(chunkIds.size()) +
+                  " epoch-2 point features (dl0 points × covering cylinders) for K = " + std::to_string(K) +
+                  " clusters; use a smaller --k, a finer dl0 or more data");
+    flush();
+  }
+  record.kmeansSeconds = kmeansSeconds;
+  record.featureSeconds = secondsSince(t0) - kmeansSeconds;
+
+  // Pseudo-labels by votes (§4.4).
+  const auto t1 = Clock::now();
+  std::vector<PseudoLabelVotes> votes;
+  for (std::size_t t = 0; t < data_.tileCount(); ++t) votes.emplace_back(data_.tile(t).dl0Second.size());
+  auto vote = [&](const float* rows, const std::uint64_t* ids, std::size_t n) {
+    const std::vector<std::int32_t> nearest = kmeans.assign(rows, std::int64_t(n), dim);
+    for (std::size_t r = 0; r < n; ++r) votes[ids[r] >> 32].add(std::uint32_t(ids[r]), nearest[r]);
+  };
+  if (caching) {
+    vote(cache.data(), cacheIds.data(), cacheIds.size());
+  } else {
+    record.secondPass = true;
+    SubProgress assignProgress(progress, 0.75, 1.0);
+    runGridPass(model_, data_,
+                shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch)), pass,
+                [&](const NetworkBatch& batch, const ModelOutput& out) {
+                  const std::vector<std::uint32_t> tile = tileOfRows(batch);
+                  std::vector<std::uint64_t> ids(tile.size());
+                  for (std::size_t r = 0; r < tile.size(); ++r) ids[r] = rowId(tile[r], batch.sourceIndex2[r]);
+                  vote(out.features.data(), ids.data(), ids.size());
+                },
+                assignProgress);
+  }
+  previousLabels_ = std::move(labels_);
+  labels_.assign(data_.tileCount(), {});
+  std::vector<std::int64_t> counts(std::size_t(K), 0);
+  for (std::size_t t = 0; t < data_.tileCount(); ++t) {
+    const DatasetTile& tile = data_.tile(t);
+    CloudPrediction voted;
+    voted.cluster = votes[t].labels();
+    for (std::int32_t l : voted.cluster) record.unvotedPoints += l < 0;
+    // Unvoted points: the label of the nearest voted dl0 point (transfer onto the dl0 points themselves).
+    std::vector<std::uint32_t> self(voted.cluster.size());
+    for (std::uint32_t i = 0; i < self.size(); ++i) self[i] = i;
+    labels_[t] = transferToRawPoints(voted, tile.dl0Second.positions(), tile.dl0Second.positions(), self);
+    for (std::int32_t& l : labels_[t]) {
+      if (l < 0) l = 0;  // a tile without any covered point (its grid was empty): nothing to learn there
+      ++counts[std::size_t(l)];
+    }
+  }
+  std::int64_t empty = 0;
+  const std::vector<double> w = inverseSqrtFrequencyWeights(counts, &empty);
+  weights_.assign(w.begin(), w.end());
+  record.emptyClusters = int(empty);
+  const double total = double(std::accumulate(counts.begin(), counts.end(), std::int64_t(0)));
+  for (std::int64_t n : counts) {
+    if (n == 0) continue;
+    const double p = double(n) / total;
+    record.sizeEntropy -= p * std::log(p);
+    record.largestCluster = std::max(record.largestCluster, n);
+  }
+  record.sizeEntropyRatio = K > 1 ? record.sizeEntropy / std::log(double(K)) : 1.0;
+  if (!previousLabels_.empty()) record.nmiPrevious = nmi(concatenate(labels_), concatenate(previousLabels_));
+  if (empty) logInfo("epoch " + std::to_string(epoch) + ": " + std::to_string(empty) + " of " + std::to_string(K) +
+                     " clusters are empty (loss weight 0)");
+
+  model_.setPrototypes(kmeans.centroids().data(), K, dim);
+  data_.setPseudoLabels(labels_);
+  record.assignSeconds = secondsSince(t1);
+}
+
+void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress& progress) {
+  const ModelConfig& c = options_.config;
+  const int batchSize = c.data.batchSize;
+  const std::uint64_t steps = CylinderDataset::batchCount(std::size_t(c.data.samplesPerEpoch), batchSize);
+  SgdSettings sgd = SgdSettings::from(c.training);
+  sgd.learningRate = learningRateOfEpoch(c.training, epoch);
+  record.learningRate = sgd.learningRate;
+  const std::uint64_t seed = epochSeed(options_.seed, kTrainStream, epoch);
+  BatchQueueOptions queueOptions;
+  queueOptions.workers = std::max(1, options_.batchWorkers);
+  const auto t0 = Clock::now();
+  BatchQueue queue([&](std::uint64_t i) { return data_.trainingBatch(seed, i, batchSize); }, steps, queueOptions);
+  double loss = 0, nll = 0;
+  while (std::optional<NetworkBatch> batch = queue.next()) {
+    progress.checkCancel();
+    const TrainStepResult r = model_.trainStep(*batch, {}, weights_, sgd);
+    if (!std::isfinite(r.loss))
+      throw Error("training diverged at epoch " + std::to_string(epoch) + ", step " + std::to_string(record.steps + 1) +
+                  " (loss is not finite)");
+    loss += r.loss;
+    nll += r.nll;
+    ++record.steps;
+    char msg[96];
+    std::snprintf(msg, sizeof msg, "step %d/%llu, loss %.3f", record.steps, (unsigned long long)steps,
+                  loss / record.steps);
+    progress.report(double(record.steps) / double(steps), msg);
+  }
+  if (record.steps) {
+    record.loss = loss / record.steps;
+    record.nll = nll / record.steps;
+  }
+  record.trainSeconds = secondsSince(t0);
+}
+
+void DeepClusterTrainer::monitor(EpochRecord& record) const {
+  if (options_.truthPerTile.empty()) return;
+  std::vector<std::int32_t> clusters, truth;
+  for (std::size_t t = 0; t < data_.tileCount(); ++t) {
+    const DatasetTile& tile = data_.tile(t);
+    for (std::uint32_t v : tile.voxelOfRaw2) clusters.push_back(labels_[t][v]);
+    truth.insert(truth.end(), options_.truthPerTile[t].begin(), options_.truthPerTile[t].end());
+  }
+  EvalOptions eo;
+  eo.clusters = options_.config.network.clusters;
+  eo.seed = options_.seed;
+  const EvalReport r = evaluateClustering(clusters, truth, options_.truthSchema, eo);
+  record.miouChange = r.metrics.mIoUChange;
+  record.meanAccuracy = r.metrics.mAcc;
+  record.overallAccuracy = r.metrics.overallAccuracy;
+  record.nmiTruth = r.nmi;
+}
+
+}  // namespace dc3dcd

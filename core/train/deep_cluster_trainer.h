@@ -1,0 +1,97 @@
+// The DC3DCD deep-clustering loop (reference-method.md §4), on a CylinderDataset of one or several
+// tiles. Every epoch:
+//   1. eval-mode pass over the grid cylinders (shuffled) → the 64-d head feature of every epoch-2
+//      dl0 point occurrence; mini-batch k-means on them (full k-means on the first chunk, then
+//      count-weighted running means per chunk, a fresh k-means seed per epoch);
+//   2. pseudo-label per dl0 point by integer votes over the cylinders that cover it (the features
+//      of pass 1 are kept for this while they fit `maxCachedFeatureBytes`, else a second pass);
+//   3. loss weights sqrt(mean/n_k), normalised; empty clusters weight 0 (counted);
+//   4. prototype layer ← the L2-normalised centroids (frozen);
+//   5. one training epoch: pseudo-label-balanced, augmented cylinders, weighted NLL + L2, SGD,
+//      learning rate lr · γ^e in epoch e (1-based: the reference's scheduler steps after the
+//      first iteration of epoch 1 already).
+// A checkpoint is written atomically after every epoch; resume() continues from it and gives
+// exactly the result of an uninterrupted run with the same seed and thread count. Cancelling
+// (Progress) between steps throws Cancelled and leaves the last complete checkpoint intact.
+//
+// Departures from the reference, and why:
+// * All randomness derives from one seed (k-means seeds, cylinder order, training draws,
+//   augmentation, dropout, kernel rotations); the reference seeds nothing (§4.10).
+// * When the first k-means chunk holds fewer rows than K, further chunks are added to it until it
+//   has K (faiss would fail); a pass with fewer than K rows in all is an Error that says so.
+// * Points no grid cylinder covers take the pseudo-label of the nearest covered point instead of
+//   cluster 0 (which would teach cluster 0 arbitrary points); they are counted in the log.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "common/progress.h"
+#include "common/rng.h"
+#include "data/cylinder_dataset.h"
+#include "eval/class_schema.h"
+#include "nn/change_segmentation_model.h"
+#include "nn/model_config.h"
+#include "train/epoch_record.h"
+
+namespace dc3dcd {
+
+struct TrainerOptions {
+  ModelConfig config;                 // network, data geometry and schedule (preset + overrides)
+  std::uint64_t seed = kDefaultSeed;
+  std::string checkpointPath;         // written after every epoch; empty = no checkpoint
+  // Ground truth for monitoring only: per tile, one label id per RAW epoch-2 point (the cloud the
+  // tile was built from), ids of `truthSchema`. Empty = no monitoring.
+  std::vector<std::vector<std::int32_t>> truthPerTile;
+  ClassSchema truthSchema = ClassSchema::urb3dcd();
+  int batchWorkers = 1;               // threads building batches beside the network
+  std::size_t maxCachedFeatureBytes = std::size_t(1) << 30;
+  // Called after every completed (and checkpointed) epoch with the whole log so far (resumed
+  // epochs included): the CLI prints the last line and rewrites its log files, the studio plots.
+  std::function<void(const std::vector<EpochRecord>&)> onEpoch;
+};
+
+struct TrainingResult {
+  std::vector<EpochRecord> log;                      // every epoch, resumed ones included
+  std::vector<std::vector<std::int32_t>> pseudoLabels;  // last epoch's, per tile and dl0 point
+  int resumedFromEpoch = 0;                          // epochs taken from the checkpoint
+};
+
+class DeepClusterTrainer {
+ public:
+  // The dataset must have been built with the options of `options.config` (dl0, radius, grid,
+  // input features); its tiles must outlive the trainer. Throws Error on a mismatch.
+  DeepClusterTrainer(CylinderDataset& data, TrainerOptions options);
+  ~DeepClusterTrainer();
+
+  // Fresh network from the seed (or, with resume, the state of the checkpoint), then epochs until
+  // config.training.epochs. Throws Cancelled when asked, Error on bad data.
+  TrainingResult train(bool resume, Progress& progress = noProgress());
+
+  ChangeSegmentationModel& model() { return model_; }
+
+ private:
+  EpochRecord runEpoch(int epoch, Progress& progress);
+  void clusterAndLabel(int epoch, EpochRecord& record, Progress& progress);
+  void trainOneEpoch(int epoch, EpochRecord& record, Progress& progress);
+  void monitor(EpochRecord& record) const;
+  void saveCheckpoint(int epochsDone) const;
+  int loadCheckpoint();
+
+  CylinderDataset& data_;
+  TrainerOptions options_;
+  ChangeSegmentationModel model_;
+  std::vector<EpochRecord> log_;
+  std::vector<std::vector<std::int32_t>> labels_, previousLabels_;  // per tile, per dl0 point
+  std::vector<float> weights_;  // K loss weights of the current epoch
+};
+
+// Builds the dataset options of a preset (dl0, radius, grid centres, input features).
+DatasetOptions datasetOptionsFor(const ModelConfig& config);
+
+// The learning rate of epoch `epoch` (1-based): lr · γ^epoch.
+double learningRateOfEpoch(const TrainingConfig& t, int epoch);
+
+}  // namespace dc3dcd

@@ -1,0 +1,227 @@
+#include "workflow/dc3dcd_job.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "common/error.h"
+#include "common/atomic_file.h"
+#include "common/log.h"
+#include "io/cloud_io.h"
+#include "review/cluster_statistics.h"
+#include "workflow/baseline_job.h"
+#include "workflow/epoch_files.h"
+#include "workflow/run_record.h"
+
+namespace dc3dcd {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+bool contains(const std::string& s, const char* word) { return s.find(word) != std::string::npos; }
+
+// Two files of one folder in epoch order, by the names the datasets use; else sorted order.
+std::pair<std::string, std::string> orderPair(std::string a, std::string b) {
+  const std::string na = fs::path(a).filename().string(), nb = fs::path(b).filename().string();
+  for (auto [first, second] : {std::pair{"pointCloud0", "pointCloud1"}, std::pair{"AHN3", "AHN4"},
+                               std::pair{"epoch1", "epoch2"}}) {
+    if (contains(na, first) && contains(nb, second)) return {a, b};
+    if (contains(nb, first) && contains(na, second)) return {b, a};
+  }
+  return a < b ? std::pair{a, b} : std::pair{b, a};
+}
+
+// The pair of a folder: of its point-cloud files, the first format (LAS/LAZ, then PLY, then
+// text) that has exactly two. Empty when none.
+std::optional<PairFiles> pairInFolder(const fs::path& dir) {
+  std::vector<std::string> byFormat[3];
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const FileFormat f = formatFromExtension(e.path().string());
+    const int slot = f == FileFormat::Las || f == FileFormat::Laz ? 0 : f == FileFormat::Ply ? 1 : f == FileFormat::Xyz ? 2 : -1;
+    if (slot >= 0) byFormat[slot].push_back(e.path().string());
+  }
+  for (auto& files : byFormat) {
+    if (files.size() != 2) continue;
+    auto [e1, e2] = orderPair(files[0], files[1]);
+    return PairFiles{e1, e2, dir.filename().string()};
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::vector<PairFiles> findEpochPairs(const std::string& dir) {
+  if (!fs::is_directory(dir)) throwFileError(dir, "not a directory of epoch pairs");
+  std::vector<fs::path> subdirs;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_directory()) subdirs.push_back(e.path());
+  std::sort(subdirs.begin(), subdirs.end());
+  std::vector<PairFiles> pairs;
+  for (const fs::path& d : subdirs)
+    if (auto p = pairInFolder(d)) pairs.push_back(*p);
+  if (pairs.empty())
+    if (auto p = pairInFolder(dir)) pairs.push_back(*p);
+  if (pairs.empty())
+    throwFileError(dir, "no epoch pair found (expected sub-folders holding two point-cloud files each, e.g. "
+                        "pointCloud0.ply and pointCloud1.ply)");
+  return pairs;
+}
+
+std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& inputs) {
+  if (inputs.size() == 1) return findEpochPairs(inputs[0]);
+  if (inputs.size() == 2) return {PairFiles{inputs[0], inputs[1], fs::path(inputs[1]).stem().string()}};
+  throw UsageError("give two epoch files (E1 E2) or one directory of pairs");
+}
+
+TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
+                                 const FeatureOptions& features, Progress& progress) {
+  TrainingData data;
+  data.files = files;
+  data.dataset = std::make_unique<CylinderDataset>(datasetOptionsFor(config), config.pyramidSpec());
+  const double share = 1.0 / double(files.size());
+  for (std::size_t t = 0; t < files.size(); ++t) {
+    const double base = share * double(t);
+    auto t0 = std::chrono::steady_clock::now();
+    SubProgress load(progress, base, base + 0.2 * share);
+    data.pairs.push_back(loadEpochPair(files[t].epoch1, files[t].epoch2, load));
+    data.loadSeconds += secondsSince(t0);
+    EpochPair& pair = data.pairs.back();
+    t0 = std::chrono::steady_clock::now();
+    if (config.network.inputFeatures) {
+      SubProgress step(progress, base + 0.2 * share, base + 0.8 * share);
+      ensureFeatureChannels(pair, features, step);
+    }
+    data.featureSeconds += secondsSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    SubProgress index(progress, base + 0.8 * share, base + share);
+    data.dataset->addTile(pair, files[t].name, index);
+    data.indexSeconds += secondsSince(t0);
+  }
+  return data;
+}
+
+ModelConfig TrainSettings::resolve() const {
+  ModelConfig c = ModelConfig::preset(preset);
+  if (backbone) c.network.backbone = *backbone;
+  if (inputFeatures) c.network.inputFeatures = *inputFeatures;
+  if (clusters) {
+    if (*clusters < 2 || *clusters > 65534) throw UsageError("--k must be in 2..65534");
+    c.network.clusters = *clusters;
+  }
+  if (epochs) {
+    if (*epochs < 1) throw UsageError("--epochs must be >= 1");
+    c.training.epochs = *epochs;
+  }
+  return c;
+}
+
+std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data, const std::string& truth) {
+  std::vector<std::vector<std::int32_t>> out;
+  if (truth.empty()) return out;
+  if (fs::is_regular_file(truth)) {
+    if (data.pairs.size() != 1)
+      throw UsageError("--truth FILE is for one pair; with a directory of pairs give an attribute name (e.g. label_ch)");
+    out.push_back(readPerPointValues(truth));
+    if (out[0].size() != data.pairs[0].epoch2().size())
+      throwFileError(truth, std::to_string(out[0].size()) + " labels for " +
+                                std::to_string(data.pairs[0].epoch2().size()) + " epoch-2 points of " +
+                                data.files[0].epoch2);
+    return out;
+  }
+  for (std::size_t t = 0; t < data.pairs.size(); ++t) {
+    if (!data.pairs[t].epoch2().find(truth))
+      throwFileError(data.files[t].epoch2, "--truth: no file named '" + truth + "' and no such attribute in epoch 2");
+    out.push_back(integerValues(data.pairs[t].epoch2(), truth));
+  }
+  return out;
+}
+
+TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, Progress& progress,
+                           const std::function<void(const std::vector<EpochRecord>&)>& onEpoch) {
+  if (options.modelPath.empty()) throw UsageError("train: give -o MODEL");
+  TrainJobResult result;
+  result.config = options.settings.resolve();
+  result.checkpointPath = options.modelPath + ".checkpoint";
+  result.logCsvPath = options.modelPath + ".log.csv";
+  result.logJsonPath = options.modelPath + ".log.jsonl";
+  TrainerOptions to;
+  to.config = result.config;
+  to.seed = options.settings.seed;
+  to.checkpointPath = result.checkpointPath;
+  to.truthPerTile = readTruthPerTile(data, options.truth);
+  if (!to.truthPerTile.empty()) to.truthSchema = ClassSchema::load(options.truthSchema);
+  to.batchWorkers = options.batchWorkers;
+  to.onEpoch = [&](const std::vector<EpochRecord>& log) {
+    writeTextFileAtomically(result.logCsvPath, epochLogCsv(log));
+    writeTextFileAtomically(result.logJsonPath, epochLogJsonLines(log));
+    if (onEpoch) onEpoch(log);
+  };
+  nlohmann::json config = nlohmann::json::parse(result.config.toJson());
+  nlohmann::json inputs = nlohmann::json::array();
+  for (const PairFiles& f : data.files) inputs.push_back({{"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"name", f.name}});
+  config["inputs"] = inputs;
+  config["features"] = {{"knn", options.settings.features.knn}, {"radius_m", options.settings.features.radius}};
+  config["resume"] = options.resume;
+  config["monitoring_truth"] = options.truth;
+  result.record = makeRunRecord("train", options.settings.seed, config);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  DeepClusterTrainer trainer(*data.dataset, to);
+  result.training = trainer.train(options.resume, progress);
+  result.trainSeconds = secondsSince(t0);
+  trainer.model().save(options.modelPath);
+  nlohmann::json record = result.record;
+  nlohmann::json log = nlohmann::json::array();
+  for (const EpochRecord& r : result.training.log) log.push_back(r.toJson());
+  record["log"] = log;
+  record["train_seconds"] = result.trainSeconds;
+  writeJsonFile(options.modelPath + ".json", record);
+  return result;
+}
+
+PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
+                               const nlohmann::json& record, Progress& progress) {
+  PredictJobResult result;
+  auto t0 = std::chrono::steady_clock::now();
+  SubProgress predictStep(progress, 0.0, 0.8);
+  const std::vector<CloudPrediction> dl0 = predictDl0Clusters(model, *data.dataset, 0, predictStep);
+  for (std::size_t t = 0; t < dl0.size(); ++t) {
+    result.tiles.push_back(toRawPoints(dl0[t], data.dataset->tile(t), data.pairs[t].epoch2()));
+    if (result.tiles.back().uncoveredPoints)
+      logWarning(data.files[t].name + ": " + std::to_string(result.tiles.back().uncoveredPoints) +
+                 " epoch-2 points lie in no grid cylinder; they take the cluster of the nearest covered point "
+                 "(flagged covered = 0)");
+  }
+  result.predictSeconds = secondsSince(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  EpochPair& pair = data.pairs[0];
+  const RawPrediction& p = result.tiles[0];
+  SubProgress statsStep(progress, 0.8, 0.9);
+  result.stats = computeClusterStatistics(pair, p.cluster, {}, statsStep).toJson();
+  result.stats["clusters_k"] = model.config().network.clusters;
+  result.stats["uncovered_points"] = p.uncoveredPoints;
+  result.statsSeconds = secondsSince(t0);
+
+  PointCloud& e2 = pair.epoch2();
+  addClusterChannel(e2, p.cluster);
+  e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
+  e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
+  attachRunRecord(e2, record);
+  SubProgress writeStep(progress, 0.9, 1.0);
+  writeEpochResult(e2, p.cluster, {outputs.cloudPath, outputs.textPath}, writeStep);
+  if (!outputs.statsPath.empty()) {
+    nlohmann::json stats = result.stats;
+    stats["run"] = record;
+    writeJsonFile(outputs.statsPath, stats);
+  }
+  return result;
+}
+
+}  // namespace dc3dcd

@@ -1,0 +1,102 @@
+// The DC3DCD commands as jobs the CLI and the studio share: `train` (pairs → model, checkpoint
+// and per-epoch log), `predict` (model + pair → a cluster per epoch-2 point, its confidence and
+// the per-cluster statistics) and `run` (both on the same data in memory). Inputs are one pair of
+// files or a directory of pairs (tiles).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cloud/epoch_pair.h"
+#include "common/progress.h"
+#include "data/cylinder_dataset.h"
+#include "features/hand_crafted.h"
+#include "nn/model_config.h"
+#include "predict/cloud_prediction.h"
+#include "train/deep_cluster_trainer.h"
+
+namespace dc3dcd {
+
+struct PairFiles {
+  std::string epoch1, epoch2, name;
+};
+
+// A directory of pairs: every sub-directory (sorted by name) holding exactly two point-cloud
+// files — Urb3DCD's pointCloud0* / pointCloud1*, AHN's *AHN3* / *AHN4*, else the two names in
+// sorted order — or the directory itself when it holds exactly two. Throws Error naming the
+// directory when nothing pairs up.
+std::vector<PairFiles> findEpochPairs(const std::string& dir);
+
+// The command-line form: `E1 E2` (two files) or `DIR` (one directory of pairs).
+std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& inputs);
+
+// Pairs loaded (with the 10 features when the preset uses them) and indexed as cylinders.
+struct TrainingData {
+  std::vector<EpochPair> pairs;
+  std::vector<PairFiles> files;
+  std::unique_ptr<CylinderDataset> dataset;
+  double loadSeconds = 0, featureSeconds = 0, indexSeconds = 0;
+};
+TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
+                                 const FeatureOptions& features = {}, Progress& progress = noProgress());
+
+// A preset with the command-line overrides applied.
+struct TrainSettings {
+  std::string preset = "cpu";
+  std::optional<Backbone> backbone;
+  std::optional<bool> inputFeatures;
+  std::optional<int> clusters, epochs;
+  std::uint64_t seed = kDefaultSeed;
+  FeatureOptions features;
+  ModelConfig resolve() const;  // throws UsageError on a bad override
+};
+
+struct TrainJobOptions {
+  TrainSettings settings;
+  std::string modelPath;          // the trained model (written at the end, atomically)
+  bool resume = false;            // continue from modelPath + ".checkpoint"
+  // Ground truth for monitoring: a file of per-point labels (one pair) or an attribute name
+  // of every epoch-2 file (e.g. label_ch); empty = none. Never used for training.
+  std::string truth;
+  std::string truthSchema = "urb3dcd";
+  int batchWorkers = 1;
+};
+
+struct TrainJobResult {
+  ModelConfig config;
+  TrainingResult training;
+  nlohmann::json record;          // run record (version, command, seed, configuration)
+  std::string checkpointPath, logCsvPath, logJsonPath;
+  double trainSeconds = 0;
+};
+
+// Trains on `data` (prepared with the same config), writes the model, its checkpoint after every
+// epoch, the log (MODEL.log.csv, MODEL.log.jsonl) rewritten after every epoch and the run record
+// (MODEL.json).
+TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, Progress& progress = noProgress(),
+                           const std::function<void(const std::vector<EpochRecord>&)>& onEpoch = {});
+
+struct PredictOutputs {
+  std::string cloudPath, textPath, statsPath;
+};
+
+struct PredictJobResult {
+  std::vector<RawPrediction> tiles;  // per tile of the data, per raw epoch-2 point
+  nlohmann::json stats;              // per-cluster statistics of tile 0 (what --stats writes)
+  double predictSeconds = 0, statsSeconds = 0;
+};
+
+// Predicts every epoch-2 point of every tile; for the first tile writes the outputs (a copy of
+// epoch 2 with cluster_id, cluster_margin and covered; the text column; the statistics JSON).
+PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
+                               const nlohmann::json& record, Progress& progress = noProgress());
+
+// Ground-truth label ids per tile and raw epoch-2 point (see TrainJobOptions::truth).
+std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data, const std::string& truth);
+
+}  // namespace dc3dcd
