@@ -32,6 +32,7 @@ struct ChangeMapExportOptions {
   // Per-point ground-truth label ids (schema ids), or empty; named `truthName` in messages.
   std::vector<std::int32_t> truth;
   std::string truthName = "ground truth";
+  std::string mappingName = "mapping";    // the mapping's file (or "session"), in messages
   std::string command = "apply-mapping";  // recorded in the run record
   nlohmann::json config = nlohmann::json::object();  // recorded in the run record
   double cellSize = 1.0;                  // plan-area cells of the report, m
