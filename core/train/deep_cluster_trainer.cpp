@@ -216,7 +216,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   if (!chunkIds.empty()) {
     if (!kmeans.initialised() && std::int64_t(chunkIds.size()) < K)
       throw Error("training: the k-means pass has only " + std::to_string(chunkIds.size()) +
-                  " epoch-2 point features (dl0 points × covering cylinders) for K = " + std::to_string(K) +
+                  " epoch-2 point features (dl0 points × covering cylinders), fewer than K = " + std::to_string(K) +
                   " clusters; use a smaller --k, a finer dl0 or more data");
     flush();
   }

@@ -1,0 +1,111 @@
+// End-to-end: DC3DCD through the command line — train (2 epochs, a small preset file), predict,
+// run with --truth; --resume; clear one-line errors for bad models and options.
+#include <filesystem>
+#include <set>
+
+#include "cli_runner.h"
+
+using namespace dc3dcd::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string simDir() {
+  static const std::string dir = [] {
+    const std::string d = tempDir() + "/sim";
+    const CliResult r = runCli("--quiet simulate --seed 2 --size 60 -o " + d);
+    if (r.code != 0) recordFailure(__FILE__, __LINE__, "simulate failed: " + r.err);
+    return d;
+  }();
+  return dir;
+}
+
+// The cpu preset shrunk to seconds: fewer levels and widths, 2 epochs of 3 steps.
+std::string tinyPreset() {
+  const std::string path = tempDir() + "/tiny.json";
+  std::ofstream(path) << R"({"name": "tiny",
+    "network": {"levels": 2, "encoderWidths": [8, 16], "simpleWidth": 8, "decoderWidths": [8], "headWidth": 16,
+                "clusters": 40, "kernelPoints": 15, "maxNeighbours": [16, 16]},
+    "data": {"cylinderRadius": 10, "batchSize": 2, "samplesPerEpoch": 6, "gridCentres": "column2d", "gridSpacing": 12},
+    "training": {"epochs": 2, "kmeansInitBatches": 4, "kmeansChunkBatches": 4, "kmeansIterations": 5}})";
+  return path;
+}
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream s(text);
+  for (std::string l; std::getline(s, l);) if (!l.empty()) out.push_back(l);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("train then predict: every epoch-2 point gets a cluster, the log has both epochs") {
+  const std::string d = simDir(), t = tempDir(), pair = d + "/epoch1.las " + d + "/epoch2.las";
+  const CliResult tr = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --seed 3 -o " + t + "/m.dc3dcd");
+  REQUIRE(tr.code == 0);
+  CHECK(tr.out.find("trained tiny") != std::string::npos);
+  for (const char* f : {"m.dc3dcd", "m.dc3dcd.checkpoint", "m.dc3dcd.log.csv", "m.dc3dcd.log.jsonl", "m.dc3dcd.json"})
+    CHECK(fs::exists(t + "/" + f));
+  const std::vector<std::string> csv = lines(slurp(t + "/m.dc3dcd.log.csv"));
+  REQUIRE(csv.size() == 3);
+  CHECK(csv[1].rfind("1,", 0) == 0);
+  CHECK(csv[2].rfind("2,", 0) == 0);
+  CHECK(slurp(t + "/m.dc3dcd.json").find("\"seed\": 3") != std::string::npos);
+
+  const CliResult pr = runCli("--quiet predict " + t + "/m.dc3dcd " + pair + " -o " + t + "/c.las --txt " + t +
+                              "/c.txt --stats " + t + "/s.json");
+  REQUIRE(pr.code == 0);
+  const std::vector<std::string> clusters = lines(slurp(t + "/c.txt"));
+  CHECK_EQ(clusters.size(), lines(slurp(d + "/truth_epoch2.txt")).size());
+  std::set<int> ids;
+  for (const std::string& c : clusters) ids.insert(std::stoi(c));
+  CHECK(*ids.begin() >= 0);
+  CHECK(*ids.rbegin() < 40);
+  CHECK(ids.size() > 1);
+  const CliResult info = runCli("info " + t + "/c.las");
+  for (const char* name : {"cluster_id", "cluster_margin", "covered"}) CHECK(info.out.find(name) != std::string::npos);
+  CHECK(slurp(t + "/s.json").find("\"mean_height_change_m\"") != std::string::npos);
+  // Same model, same data: the same clusters.
+  REQUIRE(runCli("--quiet predict " + t + "/m.dc3dcd " + pair + " --txt " + t + "/c2.txt").code == 0);
+  CHECK(slurp(t + "/c.txt") == slurp(t + "/c2.txt"));
+
+  // --resume to more epochs continues from the checkpoint; another seed is refused.
+  const CliResult more = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --seed 3 --epochs 3 --resume -o " +
+                                t + "/m.dc3dcd");
+  REQUIRE(more.code == 0);
+  CHECK_EQ(lines(slurp(t + "/m.dc3dcd.log.csv")).size(), std::size_t(4));
+  const CliResult seed = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --seed 4 --resume -o " + t + "/m.dc3dcd");
+  CHECK_EQ(seed.code, 1);
+  CHECK_EQ(seed.errLines(), 1);
+  CHECK(seed.err.find("seed") != std::string::npos);
+}
+
+TEST_CASE("run: train, predict and score with --truth in one folder") {
+  const std::string d = simDir(), t = tempDir() + "/run";
+  const CliResult r = runCli("--quiet run " + d + "/epoch1.las " + d + "/epoch2.las --preset " + tinyPreset() +
+                             " --truth " + d + "/truth_epoch2.txt -o " + t + " --txt " + t + "/clusters.txt");
+  REQUIRE(r.code == 0);
+  for (const char* f : {"model.dc3dcd", "model.dc3dcd.log.csv", "clusters.las", "clusters_stats.json", "report.json", "clusters.txt"})
+    CHECK(fs::exists(t + "/" + f));
+  CHECK(r.out.find("mIoU_ch") != std::string::npos);
+  CHECK(slurp(t + "/model.dc3dcd.log.csv").find("miou_ch") != std::string::npos);
+}
+
+TEST_CASE("bad input: one line naming the file, usage errors exit 2") {
+  const std::string d = simDir(), t = tempDir(), pair = d + "/epoch1.las " + d + "/epoch2.las";
+  const CliResult notModel = runCli("predict " + d + "/truth_epoch2.txt " + pair + " --txt " + t + "/x.txt");
+  CHECK_EQ(notModel.code, 1);
+  CHECK_EQ(notModel.errLines(), 1);
+  CHECK(notModel.err.find("truth_epoch2.txt") != std::string::npos);
+  CHECK(!fs::exists(t + "/x.txt"));
+  CHECK_EQ(runCli("train " + pair + " --k 1 -o " + t + "/m").code, 2);
+  CHECK_EQ(runCli("train " + pair + " --backbone unet -o " + t + "/m").code, 2);
+  CHECK_EQ(runCli("train " + pair + " --input-features --no-input-features -o " + t + "/m").code, 2);
+  const CliResult preset = runCli("train " + pair + " --preset " + t + "/nope.json -o " + t + "/m");
+  CHECK_EQ(preset.code, 1);
+  CHECK(preset.err.find("nope.json") != std::string::npos);
+  const CliResult manyK = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --k 60000 -o " + t + "/m");
+  CHECK_EQ(manyK.code, 1);
+  CHECK(manyK.err.find("fewer than K") != std::string::npos);
+}

@@ -1,0 +1,223 @@
+// The DC3DCD trainer on a tiny synthetic pair with a tiny network: votes, the per-epoch log,
+// learning-rate decay, checkpoint → resume equal to the uninterrupted run, cancel mid-epoch,
+// clear errors for bad set-ups.
+#include <filesystem>
+#include <set>
+
+#include "../data/synthetic_scene.h"
+#include "common/error.h"
+#include "eval/clustering_metrics.h"
+#include "testing.h"
+#include "train/deep_cluster_trainer.h"
+#include "train/pseudo_label_votes.h"
+
+using namespace dc3dcd;
+
+namespace {
+
+// A network of a few thousand weights: 2 levels, 15 kernel points, K = 12, 3 short epochs.
+ModelConfig tinyConfig() {
+  ModelConfig c = ModelConfig::preset("cpu");
+  c.name = "tiny";
+  NetworkConfig& n = c.network;
+  n.inputFeatures = false;
+  n.levels = 2;
+  n.encoderWidths = {8, 16};
+  n.simpleWidth = 8;
+  n.decoderWidths = {8};
+  n.headWidth = 8;
+  n.clusters = 12;
+  n.maxNeighbours = {12, 12};
+  c.data.cylinderRadius = 8;
+  c.data.gridCentres = "column2d";
+  c.data.gridSpacing = 10;
+  c.data.batchSize = 2;
+  c.data.samplesPerEpoch = 6;
+  c.training.epochs = 3;
+  c.training.kmeansInitBatches = 2;  // several chunks: exercises the running-mean updates
+  c.training.kmeansChunkBatches = 2;
+  c.training.kmeansIterations = 5;
+  return c;
+}
+
+EpochPair tinyPair() {
+  test::SceneOptions o;
+  o.size = 40;
+  o.density = 2;
+  o.buildings = 6;
+  return test::syntheticCity(o);
+}
+
+struct Run {
+  TrainingResult result;
+  std::vector<float> prototypes;
+  std::vector<float> features;  // eval-mode head features of the first grid batch
+};
+
+Run train(const EpochPair& pair, TrainerOptions options, bool resume = false, Progress& progress = noProgress()) {
+  CylinderDataset data(datasetOptionsFor(options.config), options.config.pyramidSpec());
+  data.addTile(pair, "tiny");
+  DeepClusterTrainer trainer(data, options);
+  Run r;
+  r.result = trainer.train(resume, progress);
+  r.prototypes = trainer.model().prototypes();
+  r.features = trainer.model().forward(data.gridBatch({0, 1}, 0, 2), false, false).features;
+  return r;
+}
+
+// Cancels as soon as a progress message mentions `marker`.
+class CancelAt final : public Progress {
+ public:
+  explicit CancelAt(std::string marker) : marker_(std::move(marker)) {}
+  void report(double, const std::string& message) override {
+    if (message.find(marker_) != std::string::npos) cancel_ = true;
+  }
+  bool cancelRequested() const override { return cancel_; }
+
+ private:
+  std::string marker_;
+  bool cancel_ = false;
+};
+
+}  // namespace
+
+TEST_CASE("votes: majority per point, ties to the smallest cluster, unvoted points -1") {
+  PseudoLabelVotes v(4);
+  for (int c : {5, 3, 5, 3}) v.add(0, c);  // tie 2-2 between 3 and 5 → 3
+  for (int c : {7, 2, 7}) v.add(1, c);     // 7 wins
+  v.add(3, 9);
+  CHECK_EQ(v.votes(), std::size_t(8));
+  const std::vector<std::int32_t> l = v.labels();
+  CHECK_EQ(l[0], 3);
+  CHECK_EQ(l[1], 7);
+  CHECK_EQ(l[2], -1);
+  CHECK_EQ(l[3], 9);
+  CHECK_THROWS_WITH(v.add(4, 0), "out of range");
+  CHECK_THROWS_WITH(v.add(0, -1), "out of range");
+}
+
+TEST_CASE("learning rate: lr * gamma^epoch, 1-based") {
+  TrainingConfig t;
+  CHECK_NEAR(learningRateOfEpoch(t, 1), 1e-3 * 0.9885, 1e-15);
+  CHECK_NEAR(learningRateOfEpoch(t, 55), 1e-3 * std::pow(0.9885, 55), 1e-15);
+}
+
+TEST_CASE("epoch record: JSON and CSV carry every field, NaN as null / empty cell") {
+  EpochRecord r;
+  r.epoch = 4;
+  r.loss = 2.5;
+  r.emptyClusters = 3;
+  r.secondPass = true;
+  const EpochRecord back = EpochRecord::fromJson(r.toJson());
+  CHECK_EQ(back.epoch, 4);
+  CHECK_EQ(back.loss, 2.5);
+  CHECK_EQ(back.emptyClusters, 3);
+  CHECK(back.secondPass);
+  CHECK(std::isnan(back.nmiPrevious));
+  CHECK(r.toJson()["nmi_previous"].is_null());
+  const std::string csv = epochLogCsv({r});
+  CHECK(csv.find("epoch,learning_rate,loss") == 0);
+  CHECK(csv.find("\n4,") != std::string::npos);
+}
+
+TEST_CASE("trainer: pseudo-labels cover every point, the log has each epoch, LR decays") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.seed = 5;
+  o.truthPerTile = {std::vector<std::int32_t>()};
+  for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
+    o.truthPerTile[0].push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
+  int calls = 0;
+  o.onEpoch = [&](const std::vector<EpochRecord>& log) { CHECK_EQ(int(log.size()), ++calls); };
+  const Run r = train(pair, o);
+  REQUIRE(r.result.log.size() == 3);
+  CHECK_EQ(calls, 3);
+  std::int64_t points = 0;
+  for (const auto& labels : r.result.pseudoLabels) {
+    std::set<std::int32_t> used(labels.begin(), labels.end());
+    CHECK(*used.begin() >= 0);
+    CHECK(*used.rbegin() < 12);
+    CHECK_EQ(12 - int(used.size()), r.result.log.back().emptyClusters);  // empties counted
+    points += std::int64_t(labels.size());
+  }
+  CHECK(points > 100);
+  for (const EpochRecord& e : r.result.log) {
+    CHECK_NEAR(e.learningRate, learningRateOfEpoch(o.config.training, e.epoch), 1e-15);
+    CHECK_EQ(e.steps, 3);  // 6 samples / batches of 2
+    CHECK(std::isfinite(e.loss) && e.loss > 0);
+    CHECK(e.featureRows >= points);  // every point at least once (25 m grid keeps them covered)
+    CHECK(e.kmeansInitRows >= 12);
+    CHECK(e.miouChange >= 0 && e.miouChange <= 1);  // monitoring ran
+    CHECK(e.sizeEntropyRatio > 0 && e.sizeEntropyRatio <= 1.0 + 1e-9);
+  }
+  CHECK(std::isnan(r.result.log[0].nmiPrevious));
+  CHECK(r.result.log[1].nmiPrevious > 0 && r.result.log[1].nmiPrevious <= 1.0 + 1e-9);
+  CHECK(r.result.log[2].learningRate < r.result.log[0].learningRate);
+}
+
+TEST_CASE("trainer: same seed, same result; another seed, another") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.config.training.epochs = 2;
+  o.seed = 11;
+  const Run a = train(pair, o), b = train(pair, o);
+  CHECK(a.result.pseudoLabels == b.result.pseudoLabels);
+  CHECK(a.prototypes == b.prototypes);
+  CHECK(a.features == b.features);
+  o.seed = 12;
+  const Run c = train(pair, o);
+  CHECK(a.prototypes != c.prototypes);
+}
+
+TEST_CASE("checkpoint: cancel mid-epoch keeps the last checkpoint; resume equals the uninterrupted run") {
+  const EpochPair pair = tinyPair();
+  const std::string dir = test::tempDir();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.seed = 3;
+  o.checkpointPath = dir + "/straight.checkpoint";
+  const Run straight = train(pair, o);
+
+  o.checkpointPath = dir + "/resumed.checkpoint";
+  CancelAt cancel("epoch 3/3 training: step 2");
+  bool cancelled = false;
+  try {
+    train(pair, o, false, cancel);
+  } catch (const Cancelled&) {
+    cancelled = true;
+  }
+  CHECK(cancelled);
+  REQUIRE(std::filesystem::exists(o.checkpointPath));
+  for (const auto& e : std::filesystem::directory_iterator(dir))  // no temporary left behind
+    CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+  const Run resumed = train(pair, o, true);
+  CHECK_EQ(resumed.result.resumedFromEpoch, 2);
+  REQUIRE(resumed.result.log.size() == 3);
+  CHECK(resumed.result.log[0].loss == straight.result.log[0].loss);  // epochs 1-2 from the checkpoint's log
+  CHECK(resumed.result.log[2].loss == straight.result.log[2].loss);
+  CHECK(resumed.result.log[2].nmiPrevious == straight.result.log[2].nmiPrevious);
+  CHECK(resumed.result.pseudoLabels == straight.result.pseudoLabels);
+  CHECK(resumed.prototypes == straight.prototypes);
+  CHECK(resumed.features == straight.features);  // weights, BN statistics and momentum all restored
+
+  // A checkpoint does not resume another configuration or seed.
+  TrainerOptions other = o;
+  other.seed = 4;
+  CHECK_THROWS_WITH(train(pair, other, true), "seed");
+  other = o;
+  other.config.network.clusters = 10;
+  CHECK_THROWS_WITH(train(pair, other, true), "another configuration");
+  other = o;
+  other.checkpointPath = dir + "/missing.checkpoint";
+  CHECK_THROWS_WITH(train(pair, other, true), "cannot resume");
+}
+
+TEST_CASE("trainer: fewer features than K is a clear error") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.config.network.clusters = 60000;
+  CHECK_THROWS_WITH(train(pair, o), "fewer than");
+}
