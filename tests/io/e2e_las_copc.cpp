@@ -1,6 +1,6 @@
 // Our LAS files as an independent reader sees them: copc.js (PDAL authors, npm "copc") via
-// tests/io/js/read_las.mjs. Install once with `npm ci --prefix tests/io/js`. Without node or
-// node_modules the cases print "skipped" and pass, unless CI=true, where they fail.
+// tests/io/js/read_las.mjs (support/copc_reader.h). Without node or node_modules the cases print
+// "skipped" and pass, unless CI=true, where they fail.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/log.h"
+#include "copc_reader.h"
 #include "io/las.h"
 #include "test_las_util.h"
 
@@ -17,39 +18,8 @@ using namespace lastest;
 
 namespace {
 
-const std::string kJsDir = std::string(DC3DCD_SOURCE_DIR) + "/tests/io/js";
-
-bool onCi() {
-  const char* ci = std::getenv("CI");
-  return ci && std::string(ci) == "true";
-}
-
-// True when node and the installed package are there; otherwise fails on CI, skips elsewhere.
-bool haveCopc() {
-  const bool modules = std::filesystem::exists(kJsDir + "/node_modules/copc/package.json");
-  const bool node = std::system("node --version > /dev/null 2>&1") == 0;
-  if (modules && node) return true;
-  const std::string why = !node ? "node not found" : "tests/io/js/node_modules missing (run: npm ci --prefix tests/io/js)";
-  if (onCi())
-    test::recordFailure(__FILE__, __LINE__, "copc check required on CI: " + why);
-  else
-    std::printf("skipped: %s\n", why.c_str());
-  return false;
-}
-
-nlohmann::json copcView(const std::string& file, int points) {
-  const std::string cmd = "node '" + kJsDir + "/read_las.mjs' '" + file + "' " + std::to_string(points);
-  std::FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string out;
-  char buf[4096];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, got);
-  const int rc = pclose(p);
-  if (rc != 0) test::recordFailure(__FILE__, __LINE__, "node failed on " + file + ": " + out);
-  REQUIRE(rc == 0);
-  return nlohmann::json::parse(out);
-}
+using test::copcView;
+using test::haveCopc;
 
 // Count, scale/offset, header bounds and the first points' coordinates and classes.
 void checkAgainstCopc(const PointCloud& ours, const std::string& file, int minor, int pf) {

@@ -1,0 +1,178 @@
+// Per-cluster statistics against hand-computed values on a tiny scene (a new building, a
+// demolished one) and against a brute-force reference on every cluster; deterministic whatever
+// the thread count; the JSON round trip; clusterIdsOf's no-data handling.
+#include <cmath>
+#include <omp.h>
+#include <set>
+
+#include "features/hand_crafted.h"
+#include "review/cluster_statistics.h"
+#include "testing.h"
+
+using namespace dc3dcd;
+
+namespace {
+
+const Eigen::Vector3d kCorner(842000.0, 6519000.0, 0.0);
+
+// A reproducible jitter in [-a, a] (no std::rand: same values everywhere).
+double jitter(std::uint64_t& state, double a) {
+  state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+  return a * (double(state >> 11) / double(1ULL << 53) * 2 - 1);
+}
+
+struct Scene {
+  EpochPair pair;
+  std::vector<std::int32_t> clusters;
+};
+
+// 20 m x 20 m at 0.5 m spacing. Epoch 1: ground at 100 m, and a roof at 108 m over [12, 16)^2.
+// Epoch 2 (jittered by 0.1 m in plan): a roof at 110 m over [5, 9)^2 (cluster 1, new building),
+// ground where the old roof was (cluster 2, demolition), the rest ground in clusters 0 and 3 (by
+// x), a strip of unclustered points (-1) along y < 1.
+Scene makeScene() {
+  PointCloud e1, e2;
+  e1.setOrigin(kCorner);
+  e2.setOrigin(kCorner);
+  std::vector<std::int32_t> clusters;
+  std::uint64_t rng = 7;
+  for (int ix = 0; ix < 40; ++ix)
+    for (int iy = 0; iy < 40; ++iy) {
+      const double x = 0.25 + 0.5 * ix, y = 0.25 + 0.5 * iy;
+      const bool oldRoof = x > 12 && x < 16 && y > 12 && y < 16;
+      const bool newRoof = x > 5 && x < 9 && y > 5 && y < 9;
+      e1.appendPoint(kCorner + Eigen::Vector3d(x, y, oldRoof ? 108 : 100));
+      const double jx = jitter(rng, 0.1), jy = jitter(rng, 0.1);
+      e2.appendPoint(kCorner + Eigen::Vector3d(x + jx, y + jy, newRoof ? 110 : 100));
+      clusters.push_back(y < 1 ? -1 : newRoof ? 1 : oldRoof ? 2 : x < 10 ? 0 : 3);
+    }
+  return {EpochPair(std::move(e1), std::move(e2)), clusters};
+}
+
+// The definitions of cluster_statistics.h, computed the slow way.
+struct Reference {
+  std::int64_t points = 0, isolated = 0;
+  double dz = 0;
+  std::set<std::pair<long, long>> cells;
+};
+
+std::map<std::int32_t, Reference> bruteForce(const Scene& s) {
+  const PointCloud& e1 = s.pair.epoch1();
+  const PointCloud& e2 = s.pair.epoch2();
+  std::map<std::int32_t, Reference> ref;
+  for (std::size_t i = 0; i < e2.size(); ++i) {
+    if (s.clusters[i] < 0) continue;
+    const Eigen::Vector3d p = e2.position(i);
+    double best2 = 1e300, best3 = 1e300, zBelow = 0;
+    for (std::size_t j = 0; j < e1.size(); ++j) {
+      const Eigen::Vector3d q = e1.position(j);
+      const double d2 = (p - q).head<2>().squaredNorm(), d3 = (p - q).squaredNorm();
+      if (d2 < best2) {
+        best2 = d2;
+        zBelow = q.z();
+      }
+      best3 = std::min(best3, d3);
+    }
+    Reference& r = ref[s.clusters[i]];
+    ++r.points;
+    r.dz += p.z() - zBelow;
+    r.isolated += best3 > 1.0;
+    const Eigen::Vector3d off = p - s.pair.origin();
+    r.cells.insert({long(std::floor(off.x())), long(std::floor(off.y()))});
+  }
+  return ref;
+}
+
+}  // namespace
+
+TEST_CASE("a new building and a demolition: hand-computed statistics") {
+  const Scene s = makeScene();
+  const ClusterStatsTable t = computeClusterStatistics(s.pair, s.clusters);
+  REQUIRE(t.clusters.size() == 4);
+  CHECK_EQ(t.points, std::int64_t(1600));
+  CHECK_EQ(t.unclusteredPoints, std::int64_t(80));  // two rows of 40 with y < 1
+  const ClusterStats* roof = t.find(1);
+  REQUIRE(roof != nullptr);
+  CHECK_EQ(roof->points, std::int64_t(64));
+  CHECK_NEAR(roof->meanHeightChange, 10.0, 1e-4);   // roof 110 over ground 100
+  CHECK_NEAR(roof->shareWithoutEpoch1, 1.0, 0);     // 10 m above everything of epoch 1
+  CHECK_NEAR(roof->planArea, 16.0, 0);              // 4 x 4 cells of 1 m
+  CHECK_NEAR(roof->centroid.z(), 110.0, 1e-4);
+  CHECK_NEAR(roof->centroid.x(), kCorner.x() + 7.0, 0.05);  // absolute coordinates
+  CHECK_NEAR(roof->bounds.min.z(), 110.0, 1e-4);
+  CHECK(roof->bounds.min.x() > kCorner.x() + 5.0 && roof->bounds.max.x() < kCorner.x() + 9.0);
+  const ClusterStats* gone = t.find(2);
+  REQUIRE(gone != nullptr);
+  CHECK_NEAR(gone->meanHeightChange, -8.0, 1e-4);  // ground 100 under a vanished roof at 108
+  // Its inner points have no epoch-1 point within 1 m (the roof is 8 m up), the rim has ground.
+  CHECK(gone->shareWithoutEpoch1 > 0.2 && gone->shareWithoutEpoch1 < 0.8);
+  const ClusterStats* ground = t.find(0);
+  CHECK_NEAR(ground->meanHeightChange, 0.0, 1e-4);
+  CHECK_NEAR(ground->shareWithoutEpoch1, 0.0, 0);
+  CHECK(t.find(5) == nullptr);
+  CHECK(!t.hasFeatures);
+  CHECK(roof->meanFeatures.empty());
+}
+
+TEST_CASE("every cluster matches a brute-force reference") {
+  const Scene s = makeScene();
+  const ClusterStatsTable t = computeClusterStatistics(s.pair, s.clusters);
+  const auto ref = bruteForce(s);
+  REQUIRE(ref.size() == t.clusters.size());
+  for (const ClusterStats& c : t.clusters) {
+    const Reference& r = ref.at(c.id);
+    CHECK_EQ(c.points, r.points);
+    CHECK_NEAR(c.meanHeightChange, r.dz / double(r.points), 1e-4);
+    CHECK_NEAR(c.shareWithoutEpoch1, double(r.isolated) / double(r.points), 1e-12);
+    CHECK_NEAR(c.planArea, double(r.cells.size()), 0);
+  }
+  // Coarser cells, larger radius: the options are honoured.
+  ClusterStatisticsOptions o;
+  o.cellSize = 2.0;
+  o.newPointRadius = 20.0;
+  const ClusterStatsTable coarse = computeClusterStatistics(s.pair, s.clusters, o);
+  CHECK_NEAR(coarse.find(1)->planArea, 36.0, 0);  // (5.15, 8.85) spans 2 m cells 2, 3, 4
+  CHECK_NEAR(coarse.find(1)->shareWithoutEpoch1, 0.0, 0);
+}
+
+TEST_CASE("deterministic whatever the number of threads; features averaged; errors") {
+  Scene s = makeScene();
+  // f_k = k + cluster id: the mean of f_k over a cluster is k + id.
+  for (int f = 0; f < kHandCraftedFeatures; ++f) {
+    std::vector<float> v(s.clusters.size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = float(f + std::max(0, s.clusters[i]));
+    s.pair.epoch2().add(featureName(f), v);
+  }
+  omp_set_num_threads(1);
+  const nlohmann::json one = computeClusterStatistics(s.pair, s.clusters).toJson();
+  omp_set_num_threads(2);
+  const ClusterStatsTable t = computeClusterStatistics(s.pair, s.clusters);
+  CHECK(t.toJson() == one);
+  CHECK(t.hasFeatures);
+  REQUIRE(t.find(3)->meanFeatures.size() == std::size_t(kHandCraftedFeatures));
+  CHECK_NEAR(t.find(3)->meanFeatures[9], 12.0, 1e-9);
+  CHECK_NEAR(t.find(1)->meanFeatures[0], 1.0, 1e-9);
+  // JSON round trip (what a session stores).
+  const ClusterStatsTable back = ClusterStatsTable::fromJson(t.toJson(), "s.json");
+  CHECK(back.toJson() == t.toJson());
+  CHECK_THROWS_WITH(ClusterStatsTable::fromJson(nlohmann::json::object(), "s.json"), "s.json: clusters.points");
+  std::vector<std::int32_t> shorter(s.clusters.begin(), s.clusters.end() - 1);
+  CHECK_THROWS_WITH(computeClusterStatistics(s.pair, shorter), "1599 cluster ids for 1600 points");
+}
+
+TEST_CASE("plan area by group and cluster ids with no data") {
+  PointCloud c;
+  for (double x : {0.1, 0.9, 1.1, 5.5}) c.appendPoint({x, 0.5, 0});
+  const std::vector<double> a = planAreaByGroup(c, {0, 0, 0, 1}, 2, 1.0);
+  CHECK_NEAR(a[0], 2.0, 0);  // cells 0 and 1
+  CHECK_NEAR(a[1], 1.0, 0);
+  CHECK_NEAR(planAreaByGroup(c, {0, 0, 0, 1}, 2, 0.5)[0], 0.75, 0);  // three 0.5 m cells
+  std::uint16_t* id = c.addAttribute({attr::ClusterId, ScalarType::UInt16, "", 1.0, 0.0, 65535.0}).data<std::uint16_t>();
+  id[0] = 3;
+  id[1] = 65535;
+  id[2] = 0;
+  id[3] = 65534;
+  CHECK(clusterIdsOf(c) == std::vector<std::int32_t>({3, -1, 0, 65534}));
+  c.removeAttribute(attr::ClusterId);
+  CHECK_THROWS_WITH(clusterIdsOf(c, "km.las"), "km.las: no 'cluster_id' attribute");
+}

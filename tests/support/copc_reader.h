@@ -1,0 +1,55 @@
+// Our LAS files as an independent reader sees them: copc.js (PDAL authors, npm "copc") via
+// tests/io/js/read_las.mjs. Install once with `npm ci --prefix tests/io/js`. Without node or
+// node_modules a check prints "skipped" and passes, unless CI=true, where it fails.
+#pragma once
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "testing.h"
+
+namespace dc3dcd::test {
+
+inline const std::string& copcJsDir() {
+  static const std::string dir = std::string(DC3DCD_SOURCE_DIR) + "/tests/io/js";
+  return dir;
+}
+
+inline bool onCi() {
+  const char* ci = std::getenv("CI");
+  return ci && std::string(ci) == "true";
+}
+
+// True when node and the installed package are there; otherwise fails on CI, skips elsewhere.
+inline bool haveCopc() {
+  const bool modules = std::filesystem::exists(copcJsDir() + "/node_modules/copc/package.json");
+  const bool node = std::system("node --version > /dev/null 2>&1") == 0;
+  if (modules && node) return true;
+  const std::string why = !node ? "node not found" : "tests/io/js/node_modules missing (run: npm ci --prefix tests/io/js)";
+  if (onCi())
+    recordFailure(__FILE__, __LINE__, "copc check required on CI: " + why);
+  else
+    std::printf("skipped: %s\n", why.c_str());
+  return false;
+}
+
+// Header, VLRs, extra-bytes descriptors and the first `points` points of `file` as copc.js reads them.
+inline nlohmann::json copcView(const std::string& file, int points) {
+  const std::string cmd = "node '" + copcJsDir() + "/read_las.mjs' '" + file + "' " + std::to_string(points);
+  std::FILE* p = popen(cmd.c_str(), "r");
+  REQUIRE(p != nullptr);
+  std::string out;
+  char buf[4096];
+  std::size_t got;
+  while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, got);
+  const int rc = pclose(p);
+  if (rc != 0) recordFailure(__FILE__, __LINE__, "node failed on " + file + ": " + out);
+  REQUIRE(rc == 0);
+  return nlohmann::json::parse(out);
+}
+
+}  // namespace dc3dcd::test
