@@ -1,0 +1,114 @@
+#include "jobs/studio_jobs.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "common/error.h"
+#include "geometry/kd_tree.h"
+#include "workflow/baseline_job.h"
+#include "workflow/epoch_files.h"
+
+namespace dc3dcd::ui {
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  LoadedPair out;
+  out.path1 = path1;
+  out.path2 = path2;
+  SubProgress readP(progress, 0.0, 0.8);
+  auto pair = std::make_shared<EpochPair>(loadEpochPair(path1, path2, readP));
+  progress.checkCancel();
+  const PointCloud& e1 = pair->epoch1();
+  const PointCloud& e2 = pair->epoch2();
+
+  progress.report(0.82, "height change: planar neighbours in epoch 1");
+  {
+    KdTree tree1(e1, 2);
+    std::vector<float> sq;
+    const auto nn = tree1.nearestBatch(e2.positions(), e2.size(), &sq);
+    out.heightChange2.resize(e2.size());
+    for (std::size_t i = 0; i < e2.size(); ++i)
+      out.heightChange2[i] = nn[i] != kNoNeighbour && sq[i] <= 4.0f
+                                 ? e2.positions()[3 * i + 2] - e1.positions()[3 * std::size_t(nn[i]) + 2]
+                                 : std::nanf("");
+  }
+  progress.checkCancel();
+  progress.report(0.91, "height change: planar neighbours in epoch 2");
+  {
+    KdTree tree2(e2, 2);
+    std::vector<float> sq;
+    const auto nn = tree2.nearestBatch(e1.positions(), e1.size(), &sq);
+    out.heightChange1.resize(e1.size());
+    out.epoch2Under1.resize(e1.size());
+    for (std::size_t i = 0; i < e1.size(); ++i) {
+      const bool ok = nn[i] != kNoNeighbour;
+      out.heightChange1[i] = ok && sq[i] <= 4.0f ? e2.positions()[3 * std::size_t(nn[i]) + 2] - e1.positions()[3 * i + 2]
+                                                 : std::nanf("");
+      out.epoch2Under1[i] = ok && sq[i] <= 2.25f ? std::int32_t(nn[i]) : -1;
+    }
+  }
+  out.pair = std::move(pair);
+  out.seconds = since(t0);
+  progress.report(1.0, "loaded");
+  return out;
+}
+
+LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t> ids, std::string source,
+                               Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t n = pair.pair->epoch2().size();
+  if (ids.size() != n)
+    throwFileError(source, std::to_string(ids.size()) + " cluster ids for the " + std::to_string(n) +
+                               " points of epoch 2 (" + pair.path2 + ")");
+  for (auto& v : ids)
+    if (v < 0 || v == 65535) v = -1;
+  LoadedClusters out;
+  out.stats = computeClusterStatistics(*pair.pair, ids, {}, progress);
+  if (out.stats.clusters.empty()) throwFileError(source, "no point has a cluster id");
+  out.clusterOfPoint = std::move(ids);
+  out.source = std::move(source);
+  out.seconds = since(t0);
+  return out;
+}
+
+LoadedClusters loadClustersJob(const LoadedPair& pair, const std::string& path, Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  progress.report(0.0, "reading clusters");
+  std::vector<std::int32_t> ids;
+  try {
+    ids = readPerPointValues(path, attr::ClusterId);
+  } catch (const Cancelled&) {
+    throw;
+  } catch (const Error&) {
+    ids = readPerPointValues(path);  // a cloud without cluster_id: the first integer column found
+  }
+  progress.checkCancel();
+  SubProgress statsP(progress, 0.3, 1.0);
+  LoadedClusters out = clustersFromIds(pair, std::move(ids), path, statsP);
+  out.seconds = since(t0);
+  return out;
+}
+
+LoadedClusters kmeansJob(const LoadedPair& pair, int k, std::uint64_t seed, Progress& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  EpochPair copy = *pair.pair;
+  BaselineOptions options;
+  options.k = k;
+  options.seed = seed;
+  SubProgress kmP(progress, 0.0, 0.85);
+  BaselineResult r = runKMeansBaseline(copy, options, kmP);
+  progress.checkCancel();
+  SubProgress statsP(progress, 0.85, 1.0);
+  LoadedClusters out = clustersFromIds(pair, std::move(r.clusterOfPoint),
+                                       "k-means K=" + std::to_string(k) + " seed=" + std::to_string(seed), statsP);
+  out.seconds = since(t0);
+  return out;
+}
+
+}  // namespace dc3dcd::ui

@@ -1,0 +1,52 @@
+// The studio's long operations, each a plain function run in a worker thread (QtConcurrent) with a
+// core Progress: loading an epoch pair (plus what the views need beyond the clouds: per-point
+// height change and the epoch-2 point under each epoch-1 point), reading clusters from a file, and
+// running the k-means baseline. They throw dc3dcd::Error (one line for a dialog) or Cancelled.
+// Results are handed to the GUI thread whole; the GUI never reads a cloud a worker is writing.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cloud/epoch_pair.h"
+#include "common/progress.h"
+#include "review/cluster_statistics.h"
+
+namespace dc3dcd::ui {
+
+struct LoadedPair {
+  std::shared_ptr<const EpochPair> pair;
+  std::string path1, path2;
+  // Epoch 2: z minus the z of the planar-nearest epoch-1 point (NaN: none within 2 m in plan).
+  std::vector<float> heightChange2;
+  // Epoch 1: z of the planar-nearest epoch-2 point minus z (NaN: none within 2 m).
+  std::vector<float> heightChange1;
+  // Epoch 1 point -> the planar-nearest epoch-2 point within 1.5 m (-1: none): the epoch-1 view
+  // highlights what lay where the current cluster is (a demolished roof above its ground).
+  std::vector<std::int32_t> epoch2Under1;
+  double seconds = 0;
+};
+
+struct LoadedClusters {
+  std::vector<std::int32_t> clusterOfPoint;  // per epoch-2 point; -1: none
+  ClusterStatsTable stats;
+  std::string source;                        // a file path, or "k-means K=50 seed=1"
+  double seconds = 0;
+};
+
+LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progress& progress);
+
+// Cluster ids from a cloud with `cluster_id` (or the first integer attribute readPerPointValues
+// finds) or a text column; one per epoch-2 point, else Error naming the file and both counts.
+LoadedClusters loadClustersJob(const LoadedPair& pair, const std::string& path, Progress& progress);
+
+// The k-means baseline on a private copy of the pair (the GUI keeps drawing the original).
+LoadedClusters kmeansJob(const LoadedPair& pair, int k, std::uint64_t seed, Progress& progress);
+
+// Statistics of given cluster ids (the session resumes with ids from its own clusters file).
+LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t> ids, std::string source,
+                               Progress& progress);
+
+}  // namespace dc3dcd::ui

@@ -1,0 +1,1062 @@
+#include "studio/studio_window.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QCheckBox>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDockWidget>
+#include <QDoubleSpinBox>
+#include <QDragEnterEvent>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QGridLayout>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QMenu>
+#include <QMenuBar>
+#include <QMessageBox>
+#include <QMimeData>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QSettings>
+#include <QSortFilterProxyModel>
+#include <QSpinBox>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QTableView>
+#include <QToolBar>
+#include <QToolButton>
+#include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrentRun>
+
+#include <vtkCamera.h>
+#include <vtkPolyData.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkRenderer.h>
+
+#include <filesystem>
+
+#include "common/error.h"
+#include "studio/cluster_table_model.h"
+#include "studio/export_dialog.h"
+#include "views/cloud_view.h"
+#include "workflow/change_map_export.h"
+#include "workflow/epoch_files.h"
+
+namespace dc3dcd::ui {
+
+namespace fs = std::filesystem;
+
+// ---- The '?' overlay: every shortcut on one translucent card over the views ---------------------
+class ShortcutOverlay : public QWidget {
+ public:
+  explicit ShortcutOverlay(QWidget* parent) : QWidget(parent) {
+    setAttribute(Qt::WA_StyledBackground, true);
+    setStyleSheet("background-color: rgba(15, 17, 22, 225); color: #eee; border-radius: 10px;");
+    auto* l = new QVBoxLayout(this);
+    label_ = new QLabel(this);
+    label_->setTextFormat(Qt::RichText);
+    label_->setStyleSheet("background: transparent; font-size: 14px;");
+    l->addWidget(label_);
+    hide();
+  }
+  void setSchema(const ClassSchema& schema) {
+    QString classes;
+    for (int c = 0; c < schema.size(); ++c) {
+      const char h = schema.hotkey(c);
+      classes += QString("<tr><td><b>%1</b></td><td><span style='color:%2'>■</span> %3</td></tr>")
+                     .arg(h ? QString(QChar(h)) : QString("—"), QString::fromStdString(schema.colour(c)),
+                          QString::fromStdString(schema.names[std::size_t(c)]).toHtmlEscaped());
+    }
+    label_->setText(
+        "<h3>Keyboard (works wherever the focus is)</h3><table cellspacing=6>"
+        "<tr><td colspan=2><i>Name the current cluster, then go to the next one:</i></td></tr>" + classes +
+        "<tr><td><b>N</b>, <b>Space</b></td><td>next cluster</td></tr>"
+        "<tr><td><b>P</b>, <b>Backspace</b></td><td>previous cluster</td></tr>"
+        "<tr><td><b>Shift+N</b></td><td>next unnamed cluster</td></tr>"
+        "<tr><td><b>U</b></td><td>unassign the current cluster</td></tr>"
+        "<tr><td><b>Ctrl+Z</b> / <b>Ctrl+Shift+Z</b></td><td>undo / redo (every label action)</td></tr>"
+        "<tr><td><b>F</b></td><td>frame the current cluster</td></tr>"
+        "<tr><td><b>C</b></td><td>next colour mode</td></tr>"
+        "<tr><td><b>Ctrl+S</b></td><td>save the session (it also saves after every action)</td></tr>"
+        "<tr><td><b>Ctrl+E</b></td><td>export the change map</td></tr>"
+        "<tr><td><b>Ctrl+O</b></td><td>open two epochs</td></tr>"
+        "<tr><td><b>?</b>, <b>F1</b>, <b>Esc</b></td><td>show / hide this card</td></tr>"
+        "<tr><td colspan=2><i>Mouse: left drag orbit (Z up), middle / Shift+left pan, wheel / right drag zoom.<br>"
+        "Both views share one camera.</i></td></tr></table>");
+    adjustSize();
+  }
+
+ private:
+  QLabel* label_;
+};
+
+namespace {
+
+QString baseOf(const QString& path) {
+  const QFileInfo fi(path);
+  return fi.dir().filePath(fi.completeBaseName());
+}
+
+QString keyText(const QKeySequence& k) { return k.toString(QKeySequence::NativeText); }
+
+// Sets the action's shortcuts (application-wide) and puts them in its tooltip.
+void bindKeys(QAction* a, const QList<QKeySequence>& keys) {
+  a->setShortcuts(keys);
+  a->setShortcutContext(Qt::ApplicationShortcut);
+  QStringList names;
+  for (const auto& k : keys) names << keyText(k);
+  a->setToolTip(QString("%1  (%2)").arg(a->text().remove('&'), names.join(", ")));
+}
+
+std::vector<render::ClassStyle> stylesOf(const ClassSchema& schema) {
+  std::vector<render::ClassStyle> out;
+  for (int c = 0; c < schema.size(); ++c) {
+    const QColor col(QString::fromStdString(schema.colour(c)));
+    out.push_back({schema.ids[std::size_t(c)], schema.names[std::size_t(c)],
+                   {std::uint8_t(col.red()), std::uint8_t(col.green()), std::uint8_t(col.blue())}});
+  }
+  return out;
+}
+
+// The session path for a pair and clusters: the explicit one; else the default beside epoch 2 when
+// it is absent or reviews these clusters; else one named after the clusters file. Returns the
+// loaded session when the chosen file exists (a bad file throws: it is never overwritten).
+std::string chooseSessionPath(const std::string& explicitPath, const std::string& epoch2, const std::string& clusters,
+                              std::unique_ptr<ReviewSession>& existing) {
+  auto tryLoad = [&](const std::string& p) {
+    if (fs::exists(p)) existing = std::make_unique<ReviewSession>(ReviewSession::load(p));
+  };
+  if (!explicitPath.empty()) {
+    tryLoad(explicitPath);
+    return explicitPath;
+  }
+  const std::string def = ReviewSession::defaultPath(epoch2);
+  tryLoad(def);
+  if (!existing) return def;
+  std::error_code ec;
+  if (existing->inputs().clusters == clusters ||
+      (fs::exists(existing->inputs().clusters) && fs::exists(clusters) &&
+       fs::equivalent(existing->inputs().clusters, clusters, ec)))
+    return def;
+  existing.reset();
+  const std::string alt = (fs::path(epoch2).parent_path() /
+                           (fs::path(epoch2).stem().string() + "." + fs::path(clusters).stem().string() + ".session.json"))
+                              .string();
+  tryLoad(alt);
+  return alt;
+}
+
+}  // namespace
+
+// ---- Construction ------------------------------------------------------------------------------
+
+StudioWindow::StudioWindow(QWidget* parent) : QMainWindow(parent) {
+  setWindowTitle("dc3dcd studio");
+  setAcceptDrops(true);
+  progress_ = new QtProgress(this);
+  watcher_ = new QFutureWatcher<JobResult>(this);
+  connect(watcher_, &QFutureWatcher<JobResult>::finished, this, &StudioWindow::jobDone);
+  buildUi();
+  buildActions();
+  updateActions();
+  updateStatus();
+  resize(1500, 900);
+}
+
+StudioWindow::~StudioWindow() {
+  if (watcher_->isRunning()) {
+    progress_->cancel();
+    watcher_->waitForFinished();
+  }
+  model_->setSession(nullptr);
+  if (session_ && sessionToken_) session_->removeListener(sessionToken_);
+}
+
+void StudioWindow::buildUi() {
+  view1_ = new CloudView("Epoch 1");
+  view2_ = new CloudView("Epoch 2");
+  view2_->setCamera(view1_->renderer()->GetActiveCamera());  // one camera, two views
+  connect(view1_, &CloudView::cameraInteracted, view2_, &CloudView::renderNow);
+  connect(view2_, &CloudView::cameraInteracted, view1_, &CloudView::renderNow);
+  auto* views = new QSplitter(Qt::Horizontal);
+  views->addWidget(view1_);
+  views->addWidget(view2_);
+  views->setChildrenCollapsible(false);
+  setCentralWidget(views);
+  overlay_ = new ShortcutOverlay(views);
+
+  // Right: cluster table + class buttons.
+  auto* dock = new QDockWidget("Clusters", this);
+  dock->setObjectName("clusters");
+  dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
+  auto* side = new QWidget;
+  auto* sl = new QVBoxLayout(side);
+  sl->setContentsMargins(4, 4, 4, 4);
+  clusterLabel_ = new QLabel("Open two epochs (Ctrl+O) or drop them here.");
+  clusterLabel_->setWordWrap(true);
+  clusterLabel_->setStyleSheet("font-size: 13px; padding: 4px;");
+  sl->addWidget(clusterLabel_);
+  model_ = new ClusterTableModel(this);
+  proxy_ = new QSortFilterProxyModel(this);
+  proxy_->setSourceModel(model_);
+  proxy_->setSortRole(ClusterTableModel::SortRole);
+  table_ = new QTableView;
+  table_->setModel(proxy_);
+  table_->setSortingEnabled(true);
+  table_->sortByColumn(ClusterTableModel::Position, Qt::AscendingOrder);
+  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  table_->setSelectionMode(QAbstractItemView::SingleSelection);
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->verticalHeader()->hide();
+  table_->verticalHeader()->setDefaultSectionSize(22);
+  table_->horizontalHeader()->setStretchLastSection(true);
+  table_->setAlternatingRowColors(true);
+  table_->setToolTip("Click a row to review that cluster; click a header to sort");
+  sl->addWidget(table_, 1);
+  connect(table_->selectionModel(), &QItemSelectionModel::currentRowChanged, this, [this](const QModelIndex& idx) {
+    if (!session_ || !idx.isValid()) return;
+    const int id = proxy_->data(idx, ClusterTableModel::ClusterIdRole).toInt();
+    if (session_->current() && *session_->current() == id) return;
+    act([&] { session_->setCurrent(id); });
+  });
+  connect(model_, &ClusterTableModel::currentClusterChanged, this, [this](int id) {
+    const QModelIndex src = model_->index(model_->rowOf(id), 0);
+    const QModelIndex idx = proxy_->mapFromSource(src);
+    if (!idx.isValid()) return;
+    QSignalBlocker block(table_->selectionModel());
+    table_->selectionModel()->setCurrentIndex(idx, QItemSelectionModel::ClearAndSelect | QItemSelectionModel::Rows);
+    table_->scrollTo(idx);
+  });
+  classPanel_ = new QWidget;
+  classLayout_ = new QVBoxLayout(classPanel_);
+  classLayout_->setContentsMargins(0, 0, 0, 0);
+  classLayout_->setSpacing(2);
+  sl->addWidget(classPanel_);
+  dock->setWidget(side);
+  dock->setMinimumWidth(430);
+  addDockWidget(Qt::RightDockWidgetArea, dock);
+
+  // Status bar: progress line, job progress, cancel.
+  progressLabel_ = new QLabel;
+  progressLabel_->setStyleSheet("font-weight: bold; padding: 0 8px;");
+  jobLabel_ = new QLabel;
+  jobBar_ = new QProgressBar;
+  jobBar_->setRange(0, 1000);
+  jobBar_->setMaximumWidth(260);
+  jobBar_->setTextVisible(true);
+  cancelButton_ = new QPushButton("Cancel");
+  cancelButton_->setToolTip("Stop the running job (nothing is half-written)");
+  connect(cancelButton_, &QPushButton::clicked, this, &StudioWindow::cancelJob);
+  statusBar()->addWidget(progressLabel_, 1);
+  statusBar()->addPermanentWidget(jobLabel_);
+  statusBar()->addPermanentWidget(jobBar_);
+  statusBar()->addPermanentWidget(cancelButton_);
+  jobBar_->hide();
+  cancelButton_->hide();
+  connect(progress_, &QtProgress::progressed, this, [this](double f, const QString& m) {
+    jobBar_->setValue(int(1000 * std::clamp(f, 0.0, 1.0)));
+    jobBar_->setFormat(QString("%1 %p%").arg(jobTitle_));
+    jobLabel_->setText(m);
+  });
+}
+
+void StudioWindow::buildActions() {
+  auto make = [this](const QString& text, const QList<QKeySequence>& keys, auto slot) {
+    auto* a = new QAction(text, this);
+    bindKeys(a, keys);
+    connect(a, &QAction::triggered, this, slot);
+    addAction(a);  // active even when no menu or toolbar shows it
+    return a;
+  };
+  openAct_ = make("&Open epochs…", {QKeySequence::Open}, [this] {
+    const QString filter = "Point clouds (*.las *.ply *.xyz *.txt *.csv *.pts *.asc);;All files (*)";
+    const QString e1 = QFileDialog::getOpenFileName(this, "Epoch 1", {}, filter);
+    if (e1.isEmpty()) return;
+    const QString e2 = QFileDialog::getOpenFileName(this, "Epoch 2", QFileInfo(e1).path(), filter);
+    if (e2.isEmpty()) return;
+    const QString cl = QFileDialog::getOpenFileName(this, "Clusters (cancel: run k-means later)", QFileInfo(e2).path(),
+                                                    "Clusters (*.las *.ply *.txt *.xyz);;All files (*)");
+    open(e1, e2, cl);
+  });
+  openClustersAct_ = make("Open &clusters…", {QKeySequence("Ctrl+Shift+O")}, [this] {
+    const QString cl = QFileDialog::getOpenFileName(this, "Clusters: a cloud with cluster_id or one id per line",
+                                                    pair_ ? QFileInfo(QString::fromStdString(pair_->path2)).path() : QString(),
+                                                    "Clusters (*.las *.ply *.txt *.xyz);;All files (*)");
+    if (!cl.isEmpty()) openClusters(cl);
+  });
+  openSessionAct_ = make("Open &session…", {}, [this] {
+    const QString s = QFileDialog::getOpenFileName(this, "Review session", {}, "Sessions (*.json)");
+    if (!s.isEmpty()) openSession(s);
+  });
+  kmeansAct_ = make("Run &k-means", {QKeySequence("Ctrl+K")}, [this] { runKMeans(kSpin_->value(), quint64(seedSpin_->value())); });
+  saveAct_ = make("&Save session", {QKeySequence::Save}, [this] {
+    if (!session_) return;
+    try {
+      session_->save();
+      statusBar()->showMessage("saved " + QString::fromStdString(session_->path()), 3000);
+    } catch (const std::exception& e) {
+      showError("Save failed", e.what());
+    }
+  });
+  exportAct_ = make("&Export change map…", {QKeySequence("Ctrl+E")}, [this] {
+    if (!session_ || !pair_) return;
+    int unnamed = 0;
+    for (auto id : session_->reviewOrder()) unnamed += session_->classOf(id) == kUnassigned;
+    const QString def = baseOf(QString::fromStdString(pair_->path2)) + ".change_map.las";
+    ExportDialog dlg(def, unnamed, pair_->pair->epoch2().has(attr::ChangeLabel), this);
+    if (dlg.exec() == QDialog::Accepted) startExport(dlg.request());
+  });
+  undoAct_ = make("&Undo", {QKeySequence("Ctrl+Z")}, [this] { act([&] { session_->undo(); }); });
+  redoAct_ = make("&Redo", {QKeySequence("Ctrl+Shift+Z"), QKeySequence("Ctrl+Y")}, [this] { act([&] { session_->redo(); }); });
+  nextAct_ = make("&Next cluster", {QKeySequence(Qt::Key_N), QKeySequence(Qt::Key_Space)}, [this] { act([&] { session_->next(); }); });
+  prevAct_ = make("&Previous cluster", {QKeySequence(Qt::Key_P), QKeySequence(Qt::Key_Backspace)},
+                  [this] { act([&] { session_->previous(); }); });
+  nextUnnamedAct_ = make("Next &unnamed cluster", {QKeySequence("Shift+N")}, [this] { act([&] { session_->nextUnnamed(); }); });
+  unassignAct_ = make("Unassi&gn", {QKeySequence(Qt::Key_U)}, [this] {
+    act([&] {
+      if (session_->current()) session_->unassign(*session_->current());
+    });
+  });
+  frameAct_ = make("&Frame cluster", {QKeySequence(Qt::Key_F)}, [this] {
+    frameCurrent();
+    renderViews();
+  });
+  colorAct_ = make("Next &colour mode", {QKeySequence(Qt::Key_C)}, [this] {
+    const int n = colorCombo_->count();
+    if (n > 0) colorCombo_->setCurrentIndex((colorCombo_->currentIndex() + 1) % n);
+  });
+  helpAct_ = make("&Keyboard shortcuts", {QKeySequence(Qt::Key_Question), QKeySequence(Qt::Key_F1)}, [this] {
+    overlay_->setVisible(!overlay_->isVisible());
+    if (overlay_->isVisible()) {
+      overlay_->adjustSize();
+      overlay_->move((overlay_->parentWidget()->width() - overlay_->width()) / 2,
+                     (overlay_->parentWidget()->height() - overlay_->height()) / 2);
+      overlay_->raise();
+    }
+  });
+  auto* escAct = make("Close overlay", {QKeySequence(Qt::Key_Escape)}, [this] { overlay_->hide(); });
+  Q_UNUSED(escAct);
+
+  // Menus.
+  QMenu* file = menuBar()->addMenu("&File");
+  file->addAction(openAct_);
+  file->addAction(openClustersAct_);
+  file->addAction(openSessionAct_);
+  recentMenu_ = file->addMenu("Open &recent");
+  file->addSeparator();
+  file->addAction(saveAct_);
+  file->addAction(exportAct_);
+  file->addSeparator();
+  file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
+  QMenu* review = menuBar()->addMenu("&Review");
+  for (QAction* a : {undoAct_, redoAct_, nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_}) review->addAction(a);
+  QMenu* view = menuBar()->addMenu("&View");
+  view->addAction(colorAct_);
+  view->addAction(helpAct_);
+  menuBar()->addMenu("&Help")->addAction(helpAct_);
+  rebuildRecentMenu();
+
+  // Toolbar.
+  QToolBar* tb = addToolBar("Main");
+  tb->setObjectName("main");
+  tb->setMovable(false);
+  tb->addAction(openAct_);
+  tb->addAction(openClustersAct_);
+  tb->addSeparator();
+  tb->addWidget(new QLabel(" K "));
+  kSpin_ = new QSpinBox;
+  kSpin_->setRange(2, 5000);
+  kSpin_->setValue(50);
+  kSpin_->setToolTip("Number of k-means clusters");
+  tb->addWidget(kSpin_);
+  tb->addWidget(new QLabel(" seed "));
+  seedSpin_ = new QSpinBox;
+  seedSpin_->setRange(0, 1 << 30);
+  seedSpin_->setValue(1);
+  seedSpin_->setToolTip("k-means seed (same seed, same clusters)");
+  tb->addWidget(seedSpin_);
+  tb->addAction(kmeansAct_);
+  tb->addSeparator();
+  tb->addAction(undoAct_);
+  tb->addAction(redoAct_);
+  tb->addAction(saveAct_);
+  tb->addAction(exportAct_);
+  tb->addSeparator();
+  tb->addWidget(new QLabel(" Colour "));
+  colorCombo_ = new QComboBox;
+  colorCombo_->setToolTip("Colour mode  (C: next)");
+  for (render::ColorMode m : render::allColorModes())
+    colorCombo_->addItem(render::colorModeLabel(m), int(m));
+  connect(colorCombo_, QOverload<int>::of(&QComboBox::currentIndexChanged), this, [this](int i) {
+    if (i < 0) return;
+    const auto m = render::ColorMode(colorCombo_->itemData(i).toInt());
+    if (m != mode_) setColorMode(m);
+  });
+  tb->addWidget(colorCombo_);
+  tb->addWidget(new QLabel(" Point size "));
+  pointSizeSpin_ = new QDoubleSpinBox;
+  pointSizeSpin_->setRange(1, 12);
+  pointSizeSpin_->setSingleStep(0.5);
+  pointSizeSpin_->setValue(pointSize_);
+  pointSizeSpin_->setToolTip("Point size in pixels");
+  connect(pointSizeSpin_, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this, [this](double v) {
+    pointSize_ = float(v);
+    view1_->setPointSize(pointSize_);
+    view2_->setPointSize(pointSize_);
+    renderViews();
+    saveViewToSession();
+  });
+  tb->addWidget(pointSizeSpin_);
+  edlCheck_ = new QCheckBox("Eye-dome lighting");
+  edlCheck_->setToolTip("Shade points by depth (EDL): shapes read better without normals");
+  connect(edlCheck_, &QCheckBox::toggled, this, [this](bool on) {
+    view1_->setEyeDomeLighting(on);
+    view2_->setEyeDomeLighting(on);
+    renderViews();
+    saveViewToSession();
+  });
+  tb->addWidget(edlCheck_);
+  tb->addAction(frameAct_);
+  tb->addAction(helpAct_);
+}
+
+void StudioWindow::buildClassButtons() {
+  for (QAction* a : classActions_) {
+    removeAction(a);
+    delete a;
+  }
+  classActions_.clear();
+  while (QLayoutItem* it = classLayout_->takeAt(0)) {
+    delete it->widget();
+    delete it;
+  }
+  if (!session_) return;
+  const ClassSchema& s = session_->schema();
+  auto* title = new QLabel("<b>Name the current cluster</b> (key, then the next cluster comes):");
+  classLayout_->addWidget(title);
+  auto* grid = new QWidget;
+  auto* gl = new QGridLayout(grid);
+  gl->setContentsMargins(0, 0, 0, 0);
+  gl->setSpacing(3);
+  for (int c = 0; c < s.size(); ++c) {
+    const int code = s.ids[std::size_t(c)];
+    const char h = s.hotkey(c);
+    auto* a = new QAction(QString::fromStdString(s.names[std::size_t(c)]), this);
+    if (h) bindKeys(a, {QKeySequence(QString(QChar(h)))});
+    connect(a, &QAction::triggered, this, [this, code] { assignHotkey(code); });
+    addAction(a);
+    classActions_ << a;
+    auto* b = new QToolButton;
+    b->setDefaultAction(a);
+    b->setText(QString("%1   %2").arg(h ? QString(QChar(h)) : QString(" "), a->text()));
+    b->setToolButtonStyle(Qt::ToolButtonTextOnly);
+    b->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Fixed);
+    const QColor col(QString::fromStdString(s.colour(c)));
+    b->setStyleSheet(QString("QToolButton { text-align: left; padding: 4px 6px; border-left: 10px solid %1; }").arg(col.name()));
+    gl->addWidget(b, c / 2, c % 2);
+  }
+  classLayout_->addWidget(grid);
+  overlay_->setSchema(s);
+}
+
+// ---- Jobs --------------------------------------------------------------------------------------
+
+bool StudioWindow::busy() const { return watcher_->isRunning(); }
+
+void StudioWindow::startJob(const QString& title, std::function<Apply(Progress&)> work) {
+  if (busy()) {
+    showError("Busy", "Wait for \"" + jobTitle_ + "\" to finish or cancel it.");
+    return;
+  }
+  jobTitle_ = title;
+  progress_->reset();
+  jobBar_->setValue(0);
+  jobBar_->setFormat(title + " %p%");
+  jobLabel_->setText(title + "…");
+  jobBar_->show();
+  cancelButton_->show();
+  jobClock_.start();
+  QtProgress* progress = progress_;
+  watcher_->setFuture(QtConcurrent::run([work = std::move(work), progress]() -> JobResult {
+    JobResult r;
+    try {
+      r.apply = work(*progress);
+    } catch (const Cancelled&) {
+      r.cancelled = true;
+    } catch (const std::bad_alloc&) {
+      r.error = "out of memory";
+    } catch (const std::exception& e) {
+      r.error = QString::fromUtf8(e.what());
+    } catch (...) {
+      r.error = "unexpected error";
+    }
+    return r;
+  }));
+  updateActions();
+}
+
+void StudioWindow::jobDone() {
+  JobResult r = watcher_->result();
+  jobBar_->hide();
+  cancelButton_->hide();
+  const double s = jobClock_.elapsed() / 1000.0;
+  bool ok = false;
+  QString message;
+  if (r.cancelled) {
+    message = jobTitle_ + ": cancelled";
+    jobLabel_->setText(message);
+  } else if (!r.error.isEmpty()) {
+    message = r.error;
+    jobLabel_->setText(jobTitle_ + ": failed");
+    showError(jobTitle_ + " failed", r.error);
+  } else {
+    try {
+      if (r.apply) r.apply();
+      ok = true;
+      message = QString("%1: done in %2 s").arg(jobTitle_).arg(s, 0, 'f', 1);
+      jobLabel_->setText(message);
+    } catch (const std::exception& e) {
+      message = e.what();
+      showError(jobTitle_ + " failed", message);
+    }
+  }
+  updateActions();
+  updateStatus();
+  emit jobFinished(ok, message);
+}
+
+void StudioWindow::cancelJob() { progress_->cancel(); }
+
+void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QString& clusters, const QString& session) {
+  const std::string e1 = epoch1.toStdString(), e2 = epoch2.toStdString(), cl = clusters.toStdString(),
+                    sp = session.toStdString();
+  const ClassSchema schema = schema_;
+  startJob("Loading", [this, e1, e2, cl, sp, schema](Progress& p) -> Apply {
+    std::unique_ptr<ReviewSession> s;
+    std::string sessionPath;
+    if (!cl.empty()) sessionPath = chooseSessionPath(sp, e2, cl, s);
+    SubProgress pairP(p, 0.0, cl.empty() ? 1.0 : 0.7);
+    auto pair = std::make_shared<LoadedPair>(loadPairJob(e1, e2, pairP));
+    std::shared_ptr<LoadedClusters> clusters;
+    if (!cl.empty()) {
+      SubProgress clP(p, 0.7, 1.0);
+      if (s) {  // resume: the ids again, the table from the session
+        auto c = std::make_shared<LoadedClusters>();
+        c->clusterOfPoint = readPerPointValues(s->inputs().clusters, s->inputs().clustersAttribute);
+        const std::size_t n = pair->pair->epoch2().size();
+        if (c->clusterOfPoint.size() != n)
+          throwFileError(s->inputs().clusters, std::to_string(c->clusterOfPoint.size()) + " cluster ids for " +
+                                                   std::to_string(n) + " epoch-2 points");
+        for (auto& v : c->clusterOfPoint)
+          if (v < 0 || v == 65535) v = -1;
+        c->stats = s->clusters();
+        c->source = s->inputs().clusters;
+        clusters = c;
+      } else {
+        clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, clP));
+        ReviewInputs in{e1, e2, cl, "cluster_id"};
+        s = std::make_unique<ReviewSession>(ReviewSession::create(in, schema, clusters->stats, sessionPath));
+      }
+    }
+    auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
+    return [this, pair, clusters, shared] {
+      installData(*pair, clusters ? std::optional<LoadedClusters>(*clusters) : std::nullopt, std::move(*shared));
+    };
+  });
+}
+
+void StudioWindow::openSession(const QString& sessionPath) {
+  const std::string sp = sessionPath.toStdString();
+  startJob("Resuming", [this, sp](Progress& p) -> Apply {
+    auto s = std::make_shared<std::unique_ptr<ReviewSession>>(std::make_unique<ReviewSession>(ReviewSession::load(sp)));
+    const ReviewInputs in = (*s)->inputs();
+    SubProgress pairP(p, 0.0, 0.9);
+    auto pair = std::make_shared<LoadedPair>(loadPairJob(in.epoch1, in.epoch2, pairP));
+    auto c = std::make_shared<LoadedClusters>();
+    c->clusterOfPoint = readPerPointValues(in.clusters, in.clustersAttribute);
+    if (c->clusterOfPoint.size() != pair->pair->epoch2().size())
+      throwFileError(in.clusters, std::to_string(c->clusterOfPoint.size()) + " cluster ids for " +
+                                      std::to_string(pair->pair->epoch2().size()) + " epoch-2 points");
+    for (auto& v : c->clusterOfPoint)
+      if (v < 0 || v == 65535) v = -1;
+    c->stats = (*s)->clusters();
+    c->source = in.clusters;
+    return [this, pair, c, s] { installData(*pair, *c, std::move(*s)); };
+  });
+}
+
+void StudioWindow::openClusters(const QString& clustersPath) {
+  if (!pair_) {
+    showError("No epochs", "Open two epochs first (Ctrl+O).");
+    return;
+  }
+  const std::string cl = clustersPath.toStdString();
+  auto pair = std::make_shared<LoadedPair>(*pair_);  // shares the clouds (const), copies small vectors
+  const ClassSchema schema = schema_;
+  startJob("Clusters", [this, pair, cl, schema](Progress& p) -> Apply {
+    std::unique_ptr<ReviewSession> s;
+    const std::string sessionPath = chooseSessionPath("", pair->path2, cl, s);
+    auto clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, p));
+    if (!s)
+      s = std::make_unique<ReviewSession>(
+          ReviewSession::create({pair->path1, pair->path2, cl, "cluster_id"}, schema, clusters->stats, sessionPath));
+    else
+      clusters->stats = s->clusters();
+    auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
+    return [this, clusters, shared] { installData(std::nullopt, *clusters, std::move(*shared)); };
+  });
+}
+
+void StudioWindow::runKMeans(int k, quint64 seed) {
+  if (!pair_) {
+    showError("No epochs", "Open two epochs first (Ctrl+O).");
+    return;
+  }
+  auto pair = std::make_shared<LoadedPair>(*pair_);
+  const ClassSchema schema = schema_;
+  startJob(QString("k-means K=%1").arg(k), [this, pair, k, seed, schema](Progress& p) -> Apply {
+    auto clusters = std::make_shared<LoadedClusters>(kmeansJob(*pair, k, seed, p));
+    // The ids go to a file beside epoch 2, so the session can be resumed later.
+    const fs::path e2(pair->path2);
+    const std::string tag = e2.stem().string() + ".kmeans-k" + std::to_string(k) + "-s" + std::to_string(seed);
+    const std::string idsPath = (e2.parent_path() / (tag + ".txt")).string();
+    const std::string sessionPath = (e2.parent_path() / (tag + ".session.json")).string();
+    writePerPointValues(idsPath, clusters->clusterOfPoint);
+    clusters->source = idsPath;
+    std::unique_ptr<ReviewSession> s;
+    if (fs::exists(sessionPath)) {
+      s = std::make_unique<ReviewSession>(ReviewSession::load(sessionPath));  // same seed, same clusters
+      clusters->stats = s->clusters();
+    } else {
+      s = std::make_unique<ReviewSession>(
+          ReviewSession::create({pair->path1, pair->path2, idsPath, "cluster_id"}, schema, clusters->stats, sessionPath));
+    }
+    auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
+    return [this, clusters, shared] { installData(std::nullopt, *clusters, std::move(*shared)); };
+  });
+}
+
+void StudioWindow::startExport(const ExportRequest& req) {
+  if (!session_ || !pair_ || !clusters_) return;
+  const QString base = baseOf(req.lasPath);
+  if (req.snapshots) {
+    try {
+      saveSnapshots(base + ".epoch1.png", base + ".epoch2.png");
+    } catch (const std::exception& e) {
+      showError("Snapshot failed", e.what());
+    }
+  }
+  auto pair = pair_->pair;
+  auto ids = std::make_shared<std::vector<std::int32_t>>(clusters_->clusterOfPoint);
+  const ChangeMapping mapping = session_->changeMapping();
+  ChangeMapExportOptions o;
+  o.lasPath = req.lasPath.toStdString();
+  if (req.writeMapping) o.mappingPath = (base + ".mapping.json").toStdString();
+  if (req.writeReport) o.reportPath = (base + ".report.json").toStdString();
+  o.rewriteClassification = req.rewriteClassification;
+  o.allowUnassigned = req.allowUnassigned;
+  o.command = "studio export";
+  o.config = {{"session", session_->path()}};
+  const bool truth = req.scoreAgainstTruth && pair->epoch2().has(attr::ChangeLabel);
+  startJob("Export", [this, pair, ids, mapping, o, truth](Progress& p) mutable -> Apply {
+    if (truth) {
+      o.truth = integerValues(pair->epoch2(), attr::ChangeLabel);
+      o.truthName = "label_ch of epoch 2";
+    }
+    const ChangeMapExportResult r = exportChangeMap(pair->epoch2(), *ids, mapping, o, p);
+    const QString summary = QString("Wrote %1 (%2 points unassigned)").arg(QString::fromStdString(o.lasPath)).arg(qlonglong(r.unassignedPoints));
+    return [this, summary] { statusBar()->showMessage(summary, 8000); };
+  });
+}
+
+// ---- Data and drawing ---------------------------------------------------------------------------
+
+void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<LoadedClusters> clusters,
+                               std::unique_ptr<ReviewSession> session) {
+  const bool newPair = pair.has_value();
+  if (newPair) {
+    pair_ = std::move(pair);
+    const PointCloud& e1 = pair_->pair->epoch1();
+    const PointCloud& e2 = pair_->pair->epoch2();
+    view1_->setCloud(e1, render::decimationIndex(e1.size(), render::kDefaultDisplayBudget));
+    view2_->setCloud(e2, render::decimationIndex(e2.size(), render::kDefaultDisplayBudget));
+    view1_->setTitle(QString("Epoch 1 — %1 (%L2 points)").arg(QFileInfo(QString::fromStdString(pair_->path1)).fileName()).arg(qlonglong(e1.size())));
+    view2_->setTitle(QString("Epoch 2 — %1 (%L2 points)").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()).arg(qlonglong(e2.size())));
+    double b[6];
+    view2_->scene()->polyData()->GetBounds(b);
+    render::setObliqueView(view1_->renderer()->GetActiveCamera(), b);
+    setWindowTitle(QString("dc3dcd studio — %1").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()));
+    clusters_.reset();
+  }
+  // The model goes first: the table stops observing the old session before it dies.
+  model_->setSession(nullptr);
+  if (session_ && sessionToken_) session_->removeListener(sessionToken_);
+  sessionToken_ = 0;
+  if (clusters) clusters_ = std::move(clusters);
+  session_ = std::move(session);
+  clusterOf1_.clear();
+  if (clusters_ && pair_) {
+    const auto& under = pair_->epoch2Under1;
+    clusterOf1_.resize(under.size());
+    for (std::size_t i = 0; i < under.size(); ++i) clusterOf1_[i] = under[i] >= 0 ? clusters_->clusterOfPoint[std::size_t(under[i])] : -1;
+  }
+  if (session_) {
+    sessionToken_ = session_->addListener([this](const ReviewChange& c) { onSessionChange(c); });
+    model_->setSession(session_.get());
+    table_->resizeColumnsToContents();
+    buildClassButtons();
+    restoreViewFromSession();
+    if (mode_ == render::ColorMode::Elevation && !session_->view().contains("color")) {
+      // Default for review: keep elevation (shape reads best); the analyst switches with C.
+    }
+    if (session_->current()) emit model_->currentClusterChanged(*session_->current());
+    rememberRecent();
+  } else if (newPair) {
+    buildClassButtons();
+  }
+  recolor();
+  highlight(true);
+  updateActions();
+  updateStatus();
+  if (session_) emit sessionStarted();
+}
+
+void StudioWindow::onSessionChange(const ReviewChange& change) {
+  if (change.has(ReviewChange::SaveFailed))
+    statusBar()->showMessage("autosave failed: " + QString::fromStdString(session_->saveError()), 10000);
+  bool redraw = false;
+  if (change.has(ReviewChange::Mapping) &&
+      (mode_ == render::ColorMode::ChangeClass)) {
+    recolor();
+    redraw = true;
+  }
+  if (change.has(ReviewChange::Cursor) || redraw) highlight(change.has(ReviewChange::Cursor) && autoFrame_);
+  updateActions();
+  updateStatus();
+}
+
+void StudioWindow::setColorMode(render::ColorMode mode) {
+  mode_ = mode;
+  const int i = colorCombo_->findData(int(mode));
+  if (i >= 0 && colorCombo_->currentIndex() != i) {
+    QSignalBlocker b(colorCombo_);
+    colorCombo_->setCurrentIndex(i);
+  }
+  recolor();
+  highlight(false);
+  saveViewToSession();
+}
+
+void StudioWindow::recolor() {
+  if (!pair_ || !view1_->scene()) return;
+  const EpochPair& pair = *pair_->pair;
+  const std::vector<render::ClassStyle> styles = stylesOf(session_ ? session_->schema() : schema_);
+  classOf2_.clear();
+  classOf1_.clear();
+  if (clusters_ && session_) {
+    const auto& ids = clusters_->clusterOfPoint;
+    classOf2_.resize(ids.size());
+    // The mapping is small (K entries): a dense table by cluster id.
+    std::int32_t maxId = 0;
+    for (const auto& st : clusters_->stats.clusters) maxId = std::max(maxId, st.id);
+    std::vector<std::int32_t> cls(std::size_t(maxId) + 1, -1);
+    for (const auto& [id, code] : session_->mapping())
+      if (id >= 0 && id <= maxId) cls[std::size_t(id)] = code;
+    auto classOfId = [&](std::int32_t id) { return id >= 0 && id <= maxId ? cls[std::size_t(id)] : -1; };
+    for (std::size_t i = 0; i < ids.size(); ++i) classOf2_[i] = classOfId(ids[i]);
+    classOf1_.resize(clusterOf1_.size());
+    for (std::size_t i = 0; i < clusterOf1_.size(); ++i) classOf1_[i] = classOfId(clusterOf1_[i]);
+  }
+  render::ColorInputs in2;
+  in2.cloud = &pair.epoch2();
+  in2.clusterOfPoint = clusters_ ? &clusters_->clusterOfPoint : nullptr;
+  in2.classOfPoint = classOf2_.empty() ? nullptr : &classOf2_;
+  in2.heightChange = &pair_->heightChange2;
+  in2.classes = styles;
+  in2.displayIndex = &view2_->scene()->displayIndex();
+  render::ColorInputs in1 = in2;
+  in1.cloud = &pair.epoch1();
+  in1.clusterOfPoint = clusterOf1_.empty() ? nullptr : &clusterOf1_;
+  in1.classOfPoint = classOf1_.empty() ? nullptr : &classOf1_;
+  in1.heightChange = &pair_->heightChange1;
+  in1.displayIndex = &view1_->scene()->displayIndex();
+  render::ColorScale scale1;
+  base2_ = render::computeColors(mode_, in2, &scale2_);
+  base1_ = render::computeColors(mode_, in1, &scale1);
+  // Elevation shares one range in both views (the same colour is the same height).
+  if (mode_ == render::ColorMode::Elevation || mode_ == render::ColorMode::Intensity) {
+    // recompute epoch 1 against epoch 2's range: simplest through the ramp itself
+    const auto& e1 = pair.epoch1();
+    const auto* idx = in1.displayIndex;
+    const std::size_t n = idx->empty() ? e1.size() : idx->size();
+    const AttributeChannel* inten = mode_ == render::ColorMode::Intensity ? e1.find(attr::Intensity) : nullptr;
+    if (mode_ == render::ColorMode::Elevation || inten) {
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t i = idx->empty() ? j : (*idx)[j];
+        const double v = inten ? inten->value(i) : e1.position(i).z();
+        double t = (v - scale2_.min) / (scale2_.max - scale2_.min);
+        t = std::clamp(t, 0.0, 1.0);
+        const auto& c = scale2_.ramp[std::min(scale2_.ramp.size() - 1, std::size_t(t * double(scale2_.ramp.size() - 1) + 0.5))];
+        base1_[3 * j] = c[0];
+        base1_[3 * j + 1] = c[1];
+        base1_[3 * j + 2] = c[2];
+      }
+    }
+  }
+  view2_->setLegend(scale2_);
+  view1_->setLegend(render::ColorScale{});
+}
+
+void StudioWindow::highlight(bool frame) {
+  if (!pair_ || !view1_->scene()) return;
+  const auto cur = session_ ? session_->current() : std::nullopt;
+  mask1_.clear();
+  mask2_.clear();
+  if (cur && clusters_) {
+    const auto& ids = clusters_->clusterOfPoint;
+    render::PointScene* s2 = view2_->scene();
+    mask2_.resize(s2->displayedCount());
+    for (std::size_t j = 0; j < mask2_.size(); ++j) mask2_[j] = ids[s2->cloudIndex(j)] == *cur;
+    render::PointScene* s1 = view1_->scene();
+    mask1_.resize(s1->displayedCount());
+    for (std::size_t j = 0; j < mask1_.size(); ++j) mask1_[j] = clusterOf1_[s1->cloudIndex(j)] == *cur;
+  }
+  render::applyHighlight(base2_, mask2_, 0.72f, lit_);
+  view2_->setColors(lit_);
+  render::applyHighlight(base1_, mask1_, 0.72f, lit_);
+  view1_->setColors(lit_);
+  if (frame) frameCurrent();
+  // Info lines.
+  if (cur && session_) {
+    const ClusterStats* st = session_->cluster(*cur);
+    const int code = session_->classOf(*cur);
+    const QString cls = code == kUnassigned ? QString("unnamed") : QString::fromStdString(session_->schema().nameOf(code));
+    if (st) {
+      view2_->setInfo(QString("cluster %1  (%2 / %3)   %L4 points   %5 m²   Δz %6 m   → %7")
+                          .arg(*cur).arg(session_->currentPosition() + 1).arg(session_->reviewOrder().size())
+                          .arg(qlonglong(st->points)).arg(st->planArea, 0, 'f', 0).arg(st->meanHeightChange, 0, 'f', 2).arg(cls));
+      view1_->setInfo(QString("epoch-1 points under cluster %1").arg(*cur));
+    }
+  } else {
+    view1_->setInfo({});
+    view2_->setInfo(clusters_ ? QString() : QString("no clusters yet: open a clusters file or run k-means (toolbar)"));
+  }
+  renderViews();
+}
+
+void StudioWindow::frameCurrent() {
+  if (!pair_ || !session_ || !session_->current()) return;
+  const ClusterStats* st = session_->cluster(*session_->current());
+  if (!st || st->bounds.empty()) return;
+  const Eigen::Vector3d o = pair_->pair->origin();
+  const double b[6] = {st->bounds.min.x() - o.x(), st->bounds.max.x() - o.x(), st->bounds.min.y() - o.y(),
+                       st->bounds.max.y() - o.y(), st->bounds.min.z() - o.z(), st->bounds.max.z() - o.z()};
+  render::frameBounds(view1_->renderer()->GetActiveCamera(), b);
+}
+
+void StudioWindow::renderViews() {
+  if (!view1_->scene()) return;
+  // One clipping range for both views (they share the camera): the union of what they draw.
+  double b1[6], b2[6];
+  view1_->scene()->polyData()->GetBounds(b1);
+  view2_->scene()->polyData()->GetBounds(b2);
+  const double u[6] = {std::min(b1[0], b2[0]), std::max(b1[1], b2[1]), std::min(b1[2], b2[2]),
+                       std::max(b1[3], b2[3]), std::min(b1[4], b2[4]), std::max(b1[5], b2[5])};
+  view1_->renderer()->ResetCameraClippingRange(const_cast<double*>(u));
+  view1_->renderNow();
+  view2_->renderNow();
+  if (timing_) {
+    timing_ = false;
+    lastRedrawMs_ = actionClock_.nsecsElapsed() / 1e6;
+    emit redrawn(lastRedrawMs_);
+  }
+}
+
+template <class F>
+void StudioWindow::act(F&& f) {
+  if (!session_) return;
+  actionClock_.start();
+  timing_ = true;
+  try {
+    f();
+  } catch (const std::exception& e) {
+    statusBar()->showMessage(e.what(), 6000);
+    lastError_ = e.what();
+  }
+  timing_ = false;
+}
+
+void StudioWindow::assignHotkey(int classCode) {
+  act([&] { session_->assignCurrentAndAdvance(classCode); });
+}
+
+void StudioWindow::saveSnapshots(const QString& path1, const QString& path2) {
+  render::savePng(view1_->window(), path1.toStdString());
+  render::savePng(view2_->window(), path2.toStdString());
+}
+
+bool StudioWindow::overlayVisible() const { return overlay_->isVisible(); }
+
+QString StudioWindow::progressLine() const {
+  return session_ ? QString::fromStdString(session_->progressText()) : QString();
+}
+
+void StudioWindow::updateStatus() {
+  if (session_) {
+    QString line = progressLine();
+    if (!session_->saveError().empty()) line += "   ⚠ autosave failed";
+    progressLabel_->setText(line);
+    const auto cur = session_->current();
+    QString text = QString("<b>%1</b><br>clusters: %2<br>session: %3")
+                       .arg(QString::fromStdString(session_->progressText()).toHtmlEscaped(),
+                            QString::fromStdString(clusters_ ? clusters_->source : std::string()).toHtmlEscaped(),
+                            QString::fromStdString(session_->path()).toHtmlEscaped());
+    if (cur) {
+      const int code = session_->classOf(*cur);
+      text += QString("<br>current: cluster <b>%1</b> → <b>%2</b>")
+                  .arg(*cur)
+                  .arg(code == kUnassigned ? QString("unnamed") : QString::fromStdString(session_->schema().nameOf(code)).toHtmlEscaped());
+    }
+    clusterLabel_->setText(text);
+  } else if (pair_) {
+    progressLabel_->setText("no clusters: open a clusters file (Ctrl+Shift+O) or run k-means (Ctrl+K)");
+    clusterLabel_->setText(progressLabel_->text());
+  } else {
+    progressLabel_->setText("Open two epochs (Ctrl+O) or drop them on the window.  ? shows the keys.");
+  }
+}
+
+void StudioWindow::updateActions() {
+  const bool s = session_ != nullptr, b = busy();
+  for (QAction* a : {nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_, saveAct_}) a->setEnabled(s);
+  for (QAction* a : classActions_) a->setEnabled(s);
+  exportAct_->setEnabled(s && !b);
+  undoAct_->setEnabled(s && session_->canUndo());
+  redoAct_->setEnabled(s && session_->canRedo());
+  if (s) {
+    undoAct_->setStatusTip(QString::fromStdString(session_->undoText()));
+    redoAct_->setStatusTip(QString::fromStdString(session_->redoText()));
+    undoAct_->setToolTip(QString("Undo %1  (Ctrl+Z)").arg(QString::fromStdString(session_->undoText())));
+    redoAct_->setToolTip(QString("Redo %1  (Ctrl+Shift+Z)").arg(QString::fromStdString(session_->redoText())));
+  }
+  openAct_->setEnabled(!b);
+  openSessionAct_->setEnabled(!b);
+  openClustersAct_->setEnabled(!b && pair_.has_value());
+  kmeansAct_->setEnabled(!b && pair_.has_value());
+}
+
+void StudioWindow::showError(const QString& title, const QString& message) {
+  lastError_ = message;
+  statusBar()->showMessage(title + ": " + message, 10000);
+  if (!dialogs_) return;
+  auto* box = new QMessageBox(QMessageBox::Warning, title, message, QMessageBox::Ok, this);
+  box->setAttribute(Qt::WA_DeleteOnClose);
+  box->open();  // window-modal, does not block the event loop
+}
+
+void StudioWindow::saveViewToSession() {
+  if (!session_) return;
+  nlohmann::json v = session_->view();
+  v["color"] = render::colorModeName(mode_);
+  v["point_size"] = pointSize_;
+  v["eye_dome_lighting"] = edlCheck_->isChecked();
+  if (v != session_->view()) {
+    try {
+      session_->setView(v);
+    } catch (const std::exception& e) {
+      statusBar()->showMessage(e.what(), 6000);
+    }
+  }
+}
+
+void StudioWindow::restoreViewFromSession() {
+  const nlohmann::json& v = session_->view();
+  if (v.contains("color") && v["color"].is_string())
+    if (auto m = render::colorModeFromName(v["color"].get<std::string>())) {
+      mode_ = *m;
+      QSignalBlocker b(colorCombo_);
+      colorCombo_->setCurrentIndex(colorCombo_->findData(int(*m)));
+    }
+  if (v.contains("point_size") && v["point_size"].is_number()) {
+    QSignalBlocker b(pointSizeSpin_);
+    pointSize_ = v["point_size"].get<float>();
+    pointSizeSpin_->setValue(pointSize_);
+    view1_->setPointSize(pointSize_);
+    view2_->setPointSize(pointSize_);
+  }
+  if (v.contains("eye_dome_lighting") && v["eye_dome_lighting"].is_boolean()) {
+    QSignalBlocker b(edlCheck_);
+    const bool on = v["eye_dome_lighting"].get<bool>();
+    edlCheck_->setChecked(on);
+    view1_->setEyeDomeLighting(on);
+    view2_->setEyeDomeLighting(on);
+  }
+}
+
+// ---- Recent files, drag and drop, closing ------------------------------------------------------
+
+void StudioWindow::rememberRecent() {
+  if (!session_ || session_->path().empty()) return;
+  QSettings settings("dc3dcd", "studio");
+  QStringList recent = settings.value("recentSessions").toStringList();
+  const QString p = QFileInfo(QString::fromStdString(session_->path())).absoluteFilePath();
+  recent.removeAll(p);
+  recent.prepend(p);
+  while (recent.size() > 10) recent.removeLast();
+  settings.setValue("recentSessions", recent);
+  rebuildRecentMenu();
+}
+
+void StudioWindow::rebuildRecentMenu() {
+  recentMenu_->clear();
+  const QStringList recent = QSettings("dc3dcd", "studio").value("recentSessions").toStringList();
+  for (const QString& p : recent) recentMenu_->addAction(p, this, [this, p] { openSession(p); });
+  recentMenu_->setEnabled(!recent.isEmpty());
+}
+
+void StudioWindow::dragEnterEvent(QDragEnterEvent* event) {
+  if (event->mimeData()->hasUrls()) event->acceptProposedAction();
+}
+
+void StudioWindow::dropEvent(QDropEvent* event) {
+  QStringList files;
+  for (const QUrl& u : event->mimeData()->urls())
+    if (u.isLocalFile()) files << u.toLocalFile();
+  if (files.size() == 1 && files[0].endsWith(".json", Qt::CaseInsensitive)) openSession(files[0]);
+  else if (files.size() == 1 && pair_) openClusters(files[0]);
+  else if (files.size() == 2) open(files[0], files[1]);
+  else if (files.size() == 3) open(files[0], files[1], files[2]);
+  else showError("Drop", "Drop two epochs (and optionally a clusters file), a clusters file, or a session (.json).");
+  event->acceptProposedAction();
+}
+
+void StudioWindow::closeEvent(QCloseEvent* event) {
+  if (busy()) {
+    progress_->cancel();
+    watcher_->waitForFinished();
+  }
+  if (session_ && !session_->path().empty()) {
+    try {
+      session_->save();
+    } catch (const std::exception& e) {
+      if (dialogs_ && QMessageBox::question(this, "Save failed",
+                                            QString("%1\nQuit anyway?").arg(e.what())) != QMessageBox::Yes) {
+        event->ignore();
+        return;
+      }
+    }
+  }
+  event->accept();
+}
+
+void StudioWindow::resizeEvent(QResizeEvent* event) {
+  QMainWindow::resizeEvent(event);
+  if (overlay_ && overlay_->isVisible())
+    overlay_->move((overlay_->parentWidget()->width() - overlay_->width()) / 2,
+                   (overlay_->parentWidget()->height() - overlay_->height()) / 2);
+}
+
+}  // namespace dc3dcd::ui

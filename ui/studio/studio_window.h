@@ -1,0 +1,185 @@
+// The studio's main window: two linked 3-D views (epoch 1 | epoch 2, one shared vtkCamera), the
+// cluster table, the class buttons, the toolbar and the status line. It owns the loaded data and
+// the core ReviewSession, OBSERVES the session (table, highlight, progress line) and sends it the
+// analyst's commands (keys, buttons, table clicks). Every long operation — loading, clusters,
+// k-means, export — runs in a worker thread with a progress bar and Cancel; an error is a dialog
+// with the reader's one-line message (or, with dialogs off, lastError()), never a crash.
+//
+// Keys (application-wide: they win wherever the focus is, VTK's own key bindings are off):
+// digit = class with that hotkey + next, N/Space next, P/Backspace previous, Shift+N next unnamed,
+// U unassign, Ctrl+Z / Ctrl+Shift+Z undo / redo, F frame, C next colour mode, Ctrl+S save,
+// Ctrl+E export, Ctrl+O open, ? / F1 shortcut overlay.
+#pragma once
+
+#include <QElapsedTimer>
+#include <QFutureWatcher>
+#include <QMainWindow>
+#include <functional>
+#include <memory>
+#include <optional>
+
+#include "eval/class_schema.h"
+#include "jobs/qt_progress.h"
+#include "jobs/studio_jobs.h"
+#include "render/point_colors.h"
+#include "review/review_session.h"
+
+class QAction;
+class QComboBox;
+class QDoubleSpinBox;
+class QCheckBox;
+class QLabel;
+class QProgressBar;
+class QPushButton;
+class QSpinBox;
+class QTableView;
+class QSortFilterProxyModel;
+class QVBoxLayout;
+class QMenu;
+
+namespace dc3dcd::ui {
+
+class CloudView;
+class ClusterTableModel;
+class ShortcutOverlay;
+
+struct ExportRequest {
+  QString lasPath;
+  bool writeMapping = true, writeReport = true, snapshots = true;
+  bool rewriteClassification = false;
+  bool allowUnassigned = false;   // false: unnamed clusters block the export
+  bool scoreAgainstTruth = false; // epoch 2's label_ch, when present
+};
+
+class StudioWindow : public QMainWindow {
+  Q_OBJECT
+ public:
+  explicit StudioWindow(QWidget* parent = nullptr);
+  ~StudioWindow() override;
+
+  // Dialogs for errors and confirmations (off in tests: errors go to lastError() only).
+  void setDialogsEnabled(bool on) { dialogs_ = on; }
+  // The schema of new sessions (a loaded session keeps its own).
+  void setSchema(const ClassSchema& schema) { schema_ = schema; }
+
+  // Each starts a worker job and returns at once; jobFinished() tells the end.
+  // Opens a pair (and clusters, and the session: explicit, else the default beside epoch 2, which
+  // is resumed when it exists and reviews the same clusters).
+  void open(const QString& epoch1, const QString& epoch2, const QString& clusters = {}, const QString& session = {});
+  // Resumes a session file: its inputs say which pair and clusters.
+  void openSession(const QString& sessionPath);
+  void openClusters(const QString& clusters);
+  void runKMeans(int k, quint64 seed);
+  void startExport(const ExportRequest& request);
+  void cancelJob();
+
+  bool busy() const;
+  ReviewSession* session() const { return session_.get(); }
+  const LoadedPair* pair() const { return pair_ ? &*pair_ : nullptr; }
+  const LoadedClusters* clusters() const { return clusters_ ? &*clusters_ : nullptr; }
+  CloudView* view1() const { return view1_; }
+  CloudView* view2() const { return view2_; }
+  QTableView* table() const { return table_; }
+  QString lastError() const { return lastError_; }
+  QString progressLine() const;
+  render::ColorMode colorMode() const { return mode_; }
+  void setColorMode(render::ColorMode mode);
+  double lastRedrawMs() const { return lastRedrawMs_; }
+  // The highlight masks currently drawn (1 per displayed point): what tests check.
+  const std::vector<std::uint8_t>& highlightMask2() const { return mask2_; }
+  const std::vector<std::uint8_t>& highlightMask1() const { return mask1_; }
+  bool overlayVisible() const;
+  // Writes both views as PNG (the report's pictures).
+  void saveSnapshots(const QString& path1, const QString& path2);
+
+ signals:
+  void jobFinished(bool ok, const QString& message);
+  void sessionStarted();
+  void redrawn(double milliseconds);
+
+ protected:
+  void dragEnterEvent(QDragEnterEvent* event) override;
+  void dropEvent(QDropEvent* event) override;
+  void closeEvent(QCloseEvent* event) override;
+  void resizeEvent(QResizeEvent* event) override;
+
+ private:
+  using Apply = std::function<void()>;
+  struct JobResult {
+    Apply apply;
+    QString error;
+    bool cancelled = false;
+  };
+  void startJob(const QString& title, std::function<Apply(Progress&)> work);
+  void jobDone();
+
+  void buildUi();
+  void buildActions();
+  void buildClassButtons();
+  void installData(std::optional<LoadedPair> pair, std::optional<LoadedClusters> clusters,
+                   std::unique_ptr<ReviewSession> session);
+  void onSessionChange(const ReviewChange& change);
+  void recolor();
+  void highlight(bool frame);
+  void frameCurrent();
+  void renderViews();
+  void updateStatus();
+  void updateActions();
+  void showError(const QString& title, const QString& message);
+  void rememberRecent();
+  void rebuildRecentMenu();
+  void saveViewToSession();
+  void restoreViewFromSession();
+  void assignHotkey(int classCode);
+  template <class F>
+  void act(F&& f);  // runs a session command, times the redraw, reports errors
+
+  // Data (GUI thread only).
+  std::optional<LoadedPair> pair_;
+  std::optional<LoadedClusters> clusters_;
+  std::unique_ptr<ReviewSession> session_;
+  int sessionToken_ = 0;
+  ClassSchema schema_ = ClassSchema::urb3dcd();
+  std::vector<std::int32_t> clusterOf1_, classOf2_, classOf1_;
+  std::vector<std::uint8_t> base1_, base2_, mask1_, mask2_, lit_;
+  render::ColorMode mode_ = render::ColorMode::Elevation;
+  render::ColorScale scale2_;
+  float pointSize_ = 2.0f;
+  bool autoFrame_ = true;
+
+  // Jobs.
+  QtProgress* progress_ = nullptr;
+  QFutureWatcher<JobResult>* watcher_ = nullptr;
+  QString jobTitle_;
+  QElapsedTimer jobClock_;
+
+  // Widgets.
+  CloudView *view1_ = nullptr, *view2_ = nullptr;
+  QTableView* table_ = nullptr;
+  ClusterTableModel* model_ = nullptr;
+  QSortFilterProxyModel* proxy_ = nullptr;
+  QWidget* classPanel_ = nullptr;
+  QVBoxLayout* classLayout_ = nullptr;
+  QLabel *progressLabel_ = nullptr, *clusterLabel_ = nullptr, *jobLabel_ = nullptr;
+  QProgressBar* jobBar_ = nullptr;
+  QPushButton* cancelButton_ = nullptr;
+  QComboBox* colorCombo_ = nullptr;
+  QDoubleSpinBox* pointSizeSpin_ = nullptr;
+  QCheckBox* edlCheck_ = nullptr;
+  QSpinBox *kSpin_ = nullptr, *seedSpin_ = nullptr;
+  ShortcutOverlay* overlay_ = nullptr;
+  QMenu* recentMenu_ = nullptr;
+  QList<QAction*> classActions_;
+  QAction *openAct_ = nullptr, *openClustersAct_ = nullptr, *openSessionAct_ = nullptr, *kmeansAct_ = nullptr,
+          *saveAct_ = nullptr, *exportAct_ = nullptr, *undoAct_ = nullptr, *redoAct_ = nullptr,
+          *nextAct_ = nullptr, *prevAct_ = nullptr, *nextUnnamedAct_ = nullptr, *unassignAct_ = nullptr,
+          *frameAct_ = nullptr, *helpAct_ = nullptr, *colorAct_ = nullptr;
+
+  bool dialogs_ = true;
+  QString lastError_;
+  QElapsedTimer actionClock_;
+  bool timing_ = false;
+  double lastRedrawMs_ = 0;
+};
+
+}  // namespace dc3dcd::ui

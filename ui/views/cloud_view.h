@@ -1,0 +1,58 @@
+// One epoch in a 3-D view: a QVTKOpenGLNativeWidget drawing a PointScene, with a title, a legend
+// and the studio's mouse style (TerrainStyle: no VTK key bindings). Two of them share one
+// vtkCamera (LinkedViews). The view owns no data: the window hands it the colours to draw.
+#pragma once
+
+#include <QVTKOpenGLNativeWidget.h>
+#include <memory>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+
+#include "render/point_colors.h"
+#include "render/point_scene.h"
+
+class vtkTextActor;
+class vtkScalarBarActor;
+class vtkCamera;
+
+namespace dc3dcd::ui {
+
+class CloudView : public QVTKOpenGLNativeWidget {
+  Q_OBJECT
+ public:
+  explicit CloudView(const QString& title, QWidget* parent = nullptr);
+  ~CloudView() override;
+
+  // Replaces the drawn cloud (builds the geometry once per cloud).
+  void setCloud(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {});
+  void clearCloud();
+  render::PointScene* scene() const { return scene_.get(); }
+  vtkRenderer* renderer() const { return renderer_; }
+  vtkGenericOpenGLRenderWindow* window() const { return window_; }
+
+  void setTitle(const QString& title);
+  void setInfo(const QString& text);      // lower-left line (current cluster, counts)
+  void setColors(const std::vector<std::uint8_t>& rgb);
+  void setLegend(const render::ColorScale& scale);
+  void setPointSize(float size);
+  void setEyeDomeLighting(bool on);
+  bool eyeDomeLighting() const { return edl_; }
+  void setCamera(vtkCamera* camera);
+  void renderNow();
+
+ signals:
+  // The user moved the camera with the mouse (the linked view re-renders).
+  void cameraInteracted();
+
+ private:
+  vtkSmartPointer<vtkGenericOpenGLRenderWindow> window_;
+  vtkSmartPointer<vtkRenderer> renderer_;
+  vtkSmartPointer<vtkTextActor> title_, info_;
+  vtkSmartPointer<vtkScalarBarActor> legend_;
+  std::unique_ptr<render::PointScene> scene_;
+  bool edl_ = false;
+  float pointSize_ = 2.0f;
+};
+
+}  // namespace dc3dcd::ui
