@@ -81,20 +81,33 @@ std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& i
 
 TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
                                  const FeatureOptions& features, Progress& progress) {
+  std::vector<EpochPair> pairs;
+  const auto t0 = std::chrono::steady_clock::now();
+  SubProgress load(progress, 0.0, 0.2);
+  for (std::size_t t = 0; t < files.size(); ++t) {
+    SubProgress one(load, double(t) / double(files.size()), double(t + 1) / double(files.size()));
+    pairs.push_back(loadEpochPair(files[t].epoch1, files[t].epoch2, one));
+  }
+  SubProgress rest(progress, 0.2, 1.0);
+  TrainingData data = trainingDataFromPairs(std::move(pairs), files, config, features, rest);
+  data.loadSeconds = secondsSince(t0) - data.featureSeconds - data.indexSeconds;
+  return data;
+}
+
+TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vector<PairFiles>& files,
+                                   const ModelConfig& config, const FeatureOptions& features, Progress& progress) {
+  if (pairs.size() != files.size() || pairs.empty()) throw Error("training data: one name per pair expected");
   TrainingData data;
   data.files = files;
+  data.pairs = std::move(pairs);
   data.dataset = std::make_unique<CylinderDataset>(datasetOptionsFor(config), config.pyramidSpec());
   const double share = 1.0 / double(files.size());
   for (std::size_t t = 0; t < files.size(); ++t) {
     const double base = share * double(t);
+    EpochPair& pair = data.pairs[t];
     auto t0 = std::chrono::steady_clock::now();
-    SubProgress load(progress, base, base + 0.2 * share);
-    data.pairs.push_back(loadEpochPair(files[t].epoch1, files[t].epoch2, load));
-    data.loadSeconds += secondsSince(t0);
-    EpochPair& pair = data.pairs.back();
-    t0 = std::chrono::steady_clock::now();
     if (config.network.inputFeatures) {
-      SubProgress step(progress, base + 0.2 * share, base + 0.8 * share);
+      SubProgress step(progress, base, base + 0.8 * share);
       ensureFeatureChannels(pair, features, step);
     }
     data.featureSeconds += secondsSince(t0);

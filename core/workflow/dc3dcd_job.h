@@ -44,6 +44,10 @@ struct TrainingData {
 };
 TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
                                  const FeatureOptions& features = {}, Progress& progress = noProgress());
+// The same for pairs already in memory (the demo, the studio); `files` names them.
+TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vector<PairFiles>& files,
+                                   const ModelConfig& config, const FeatureOptions& features = {},
+                                   Progress& progress = noProgress());
 
 // A preset with the command-line overrides applied.
 struct TrainSettings {

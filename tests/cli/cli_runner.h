@@ -47,4 +47,16 @@ inline CliResult runCli(const std::string& args) {
   return r;
 }
 
+// The cpu preset shrunk to seconds (2 levels, narrow layers, K = 40, 2 epochs of 3 steps), as a
+// preset file for --preset: DC3DCD end to end through the binary without minutes of training.
+inline std::string tinyPresetFile() {
+  const std::string path = tempDir() + "/tiny.json";
+  std::ofstream(path) << R"({"name": "tiny",
+    "network": {"levels": 2, "encoderWidths": [8, 16], "simpleWidth": 8, "decoderWidths": [8], "headWidth": 16,
+                "clusters": 40, "kernelPoints": 15, "maxNeighbours": [16, 16]},
+    "data": {"cylinderRadius": 10, "batchSize": 2, "samplesPerEpoch": 6, "gridCentres": "column2d", "gridSpacing": 12},
+    "training": {"epochs": 2, "kmeansInitBatches": 4, "kmeansChunkBatches": 4, "kmeansIterations": 5}})";
+  return path;
+}
+
 }  // namespace dc3dcd::test

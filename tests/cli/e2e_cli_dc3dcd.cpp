@@ -20,17 +20,6 @@ std::string simDir() {
   return dir;
 }
 
-// The cpu preset shrunk to seconds: fewer levels and widths, 2 epochs of 3 steps.
-std::string tinyPreset() {
-  const std::string path = tempDir() + "/tiny.json";
-  std::ofstream(path) << R"({"name": "tiny",
-    "network": {"levels": 2, "encoderWidths": [8, 16], "simpleWidth": 8, "decoderWidths": [8], "headWidth": 16,
-                "clusters": 40, "kernelPoints": 15, "maxNeighbours": [16, 16]},
-    "data": {"cylinderRadius": 10, "batchSize": 2, "samplesPerEpoch": 6, "gridCentres": "column2d", "gridSpacing": 12},
-    "training": {"epochs": 2, "kmeansInitBatches": 4, "kmeansChunkBatches": 4, "kmeansIterations": 5}})";
-  return path;
-}
-
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;
   std::istringstream s(text);
@@ -42,7 +31,7 @@ std::vector<std::string> lines(const std::string& text) {
 
 TEST_CASE("train then predict: every epoch-2 point gets a cluster, the log has both epochs") {
   const std::string d = simDir(), t = tempDir(), pair = d + "/epoch1.las " + d + "/epoch2.las";
-  const CliResult tr = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --seed 3 -o " + t + "/m.dc3dcd");
+  const CliResult tr = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --seed 3 -o " + t + "/m.dc3dcd");
   REQUIRE(tr.code == 0);
   CHECK(tr.out.find("trained tiny") != std::string::npos);
   for (const char* f : {"m.dc3dcd", "m.dc3dcd.checkpoint", "m.dc3dcd.log.csv", "m.dc3dcd.log.jsonl", "m.dc3dcd.json"})
@@ -71,11 +60,11 @@ TEST_CASE("train then predict: every epoch-2 point gets a cluster, the log has b
   CHECK(slurp(t + "/c.txt") == slurp(t + "/c2.txt"));
 
   // --resume to more epochs continues from the checkpoint; another seed is refused.
-  const CliResult more = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --seed 3 --epochs 3 --resume -o " +
+  const CliResult more = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --seed 3 --epochs 3 --resume -o " +
                                 t + "/m.dc3dcd");
   REQUIRE(more.code == 0);
   CHECK_EQ(lines(slurp(t + "/m.dc3dcd.log.csv")).size(), std::size_t(4));
-  const CliResult seed = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --seed 4 --resume -o " + t + "/m.dc3dcd");
+  const CliResult seed = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --seed 4 --resume -o " + t + "/m.dc3dcd");
   CHECK_EQ(seed.code, 1);
   CHECK_EQ(seed.errLines(), 1);
   CHECK(seed.err.find("seed") != std::string::npos);
@@ -83,7 +72,7 @@ TEST_CASE("train then predict: every epoch-2 point gets a cluster, the log has b
 
 TEST_CASE("run: train, predict and score with --truth in one folder") {
   const std::string d = simDir(), t = tempDir() + "/run";
-  const CliResult r = runCli("--quiet run " + d + "/epoch1.las " + d + "/epoch2.las --preset " + tinyPreset() +
+  const CliResult r = runCli("--quiet run " + d + "/epoch1.las " + d + "/epoch2.las --preset " + tinyPresetFile() +
                              " --truth " + d + "/truth_epoch2.txt -o " + t + " --txt " + t + "/clusters.txt");
   REQUIRE(r.code == 0);
   for (const char* f : {"model.dc3dcd", "model.dc3dcd.log.csv", "clusters.las", "clusters_stats.json", "report.json", "clusters.txt"})
@@ -105,7 +94,7 @@ TEST_CASE("bad input: one line naming the file, usage errors exit 2") {
   const CliResult preset = runCli("train " + pair + " --preset " + t + "/nope.json -o " + t + "/m");
   CHECK_EQ(preset.code, 1);
   CHECK(preset.err.find("nope.json") != std::string::npos);
-  const CliResult manyK = runCli("--quiet train " + pair + " --preset " + tinyPreset() + " --k 60000 -o " + t + "/m");
+  const CliResult manyK = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --k 60000 -o " + t + "/m");
   CHECK_EQ(manyK.code, 1);
   CHECK(manyK.err.find("fewer than K") != std::string::npos);
 }

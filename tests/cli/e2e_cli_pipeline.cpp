@@ -82,9 +82,14 @@ TEST_CASE("distances: c2c with Otsu, m3c2 at subsampled core points") {
 
 TEST_CASE("demo runs the main job on a small tile") {
   const std::string t = tempDir() + "/demo";
-  CliResult r = runCli("--quiet demo --size 100 --k 20 -o " + t);
+  CliResult r = runCli("--quiet demo --size 100 --k 20 --preset " + tinyPresetFile() + " -o " + t);
   REQUIRE(r.code == 0);
-  CHECK(r.out.find("mIoU") != std::string::npos);
-  CHECK(fs::exists(t + "/baseline_k20.las"));
-  CHECK(fs::exists(t + "/baseline_k20_eval.json"));
+  CHECK(r.out.find("mIoU_ch") != std::string::npos);
+  CHECK(r.out.find("DC3DCD") != std::string::npos);
+  for (const char* f : {"baseline_k20.las", "baseline_k20_eval.json", "model.dc3dcd", "clusters.las", "clusters_stats.json",
+                        "dc3dcd_eval.json", "change_map.las", "mapping.json", "change_report.json"})
+    CHECK(fs::exists(t + "/" + f));
+  // The change map carries a change class on every point, read back by our reader.
+  const CliResult info = runCli("info " + t + "/change_map.las");
+  CHECK(info.out.find("change_class") != std::string::npos);
 }
