@@ -10,6 +10,7 @@
 #include "cluster/kmeans_seeding.h"
 #include "cluster/nearest_centroid.h"
 #include "cluster/streaming_kmeans.h"
+#include "cluster/ward_merge.h"
 #include "common/error.h"
 #include "common/rng.h"
 #include "testing.h"
@@ -357,4 +358,32 @@ TEST_CASE("sqrt-inverse-frequency weights, empty bins guarded") {
   const std::vector<double> equal = clusterLossWeights({5, 5, 5, 5});
   for (double v : equal) CHECK_NEAR(v, 0.25, 1e-15);
   CHECK_THROWS_WITH(clusterLossWeights({0, 0}), "every one of the 2 bins is empty");
+}
+
+TEST_CASE("Ward merge: well-separated blobs become their groups, weights and empties respected") {
+  // Three blobs of 4 centres in 2-D, far apart; sizes 1..12; one empty cluster near blob 2.
+  std::vector<float> c;
+  std::vector<std::int64_t> sizes;
+  const float blob[3][2] = {{0, 0}, {100, 0}, {0, 100}};
+  for (int b = 0; b < 3; ++b)
+    for (int i = 0; i < 4; ++i) {
+      c.push_back(blob[b][0] + float(i % 2));
+      c.push_back(blob[b][1] + float(i / 2));
+      sizes.push_back(1 + b * 4 + i);
+    }
+  c.push_back(1);
+  c.push_back(99);
+  sizes.push_back(0);
+  const WardMerge m = wardMerge(c.data(), sizes, 13, 2, 3);
+  CHECK_EQ(m.groups, 3);
+  CHECK_EQ(m.merges.size(), std::size_t(9));
+  for (int i = 0; i < 12; ++i) CHECK_EQ(m.group[std::size_t(i)], i / 4);  // numbered by smallest member
+  CHECK_EQ(m.group[12], 2);                                               // the empty one joins its neighbours
+  for (std::size_t s = 1; s < m.cost.size(); ++s) CHECK(m.cost[s] >= m.cost[s - 1] - 1e-9);  // Ward is monotone
+  // Two points of a blob: merging the heavy pair costs n_a n_b/(n_a+n_b) ‖Δ‖² exactly.
+  const std::vector<float> two{0, 0, 3, 4};
+  const WardMerge p = wardMerge(two.data(), {2, 6}, 2, 2, 1);
+  CHECK_NEAR(p.cost[0], 2.0 * 6.0 / 8.0 * 25.0, 1e-9);
+  CHECK_THROWS_WITH(wardMerge(two.data(), {0, 0}, 2, 2, 1), "every cluster is empty");
+  CHECK_THROWS_WITH(wardMerge(two.data(), {1, 1}, 2, 2, 0), ">= 1");
 }
