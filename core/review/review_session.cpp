@@ -54,6 +54,20 @@ std::string ReviewSession::defaultPath(const std::string& epoch2Path) {
   return std::filesystem::path(epoch2Path).replace_extension(".session.json").string();
 }
 
+void ReviewSession::checkSameClusters(const ClusterStatsTable& fresh) const {
+  const std::string where = (path_.empty() ? std::string("review session") : path_) + ": ";
+  if (fresh.clusters.size() != table_.clusters.size())
+    throw Error(where + "made on " + std::to_string(table_.clusters.size()) + " clusters, the clusters file has " +
+                std::to_string(fresh.clusters.size()) + " (clustered again?)");
+  for (std::size_t k = 0; k < fresh.clusters.size(); ++k) {
+    const ClusterStats &a = table_.clusters[k], &b = fresh.clusters[k];
+    if (a.id != b.id || a.points != b.points)
+      throw Error(where + "cluster " + std::to_string(a.id) + " had " + std::to_string(a.points) +
+                  " points, the clusters file has cluster " + std::to_string(b.id) + " with " +
+                  std::to_string(b.points) + " (clustered again?)");
+  }
+}
+
 void ReviewSession::buildOrder() {
   std::vector<const ClusterStats*> rows;
   for (const ClusterStats& c : table_.clusters) rows.push_back(&c);
@@ -258,7 +272,13 @@ void ReviewSession::setView(nlohmann::json view) {
 
 void ReviewSession::save() {
   if (path_.empty()) throw Error("review session: no session file to save to");
-  writeTextFileAtomically(path_, toJson().dump(1) + "\n");
+  // Every key saves the whole session; the cluster table (most of its bytes with K = 1000) is
+  // serialised once and spliced in, so a save costs what the mapping and history cost.
+  if (tableText_.empty()) tableText_ = table_.toJson().dump();
+  std::string text = stateJson().dump(1);
+  text.pop_back();  // the closing brace
+  text += ",\n \"clusters\": " + tableText_ + "\n}\n";
+  writeTextFileAtomically(path_, text);
 }
 
 void ReviewSession::setPath(const std::string& path) {

@@ -111,6 +111,10 @@ class ReviewSession {
                                     ClusterStatsTable table);
   // Where the studio keeps the session of a pair by default: "<epoch 2 without extension>.session.json".
   static std::string defaultPath(const std::string& epoch2Path);
+  // After load(), with the table recomputed from the clusters file: throws Error naming the
+  // session file when the clusters are not those the session was made on (other ids or sizes),
+  // so that a mapping is never applied to a re-run clustering by mistake.
+  void checkSameClusters(const ClusterStatsTable& fresh) const;
 
   // ---- State ------------------------------------------------------------------------------------
   const ReviewInputs& inputs() const { return inputs_; }
@@ -183,6 +187,7 @@ class ReviewSession {
   void checkCode(int classCode) const;
   void buildOrder();
   void changed(ReviewChange change);  // autosave + notify
+  nlohmann::json stateJson() const;   // toJson() without the cluster table
 
   ReviewInputs inputs_;
   ClassSchema schema_;
@@ -193,6 +198,7 @@ class ReviewSession {
   std::vector<LabelCommand> undo_, redo_;
   nlohmann::json view_ = nlohmann::json::object();
   std::string path_, saveError_;
+  std::string tableText_;  // the cluster table's JSON, made once: it never changes in a session
   std::vector<std::pair<int, Listener>> listeners_;
   int nextToken_ = 1;
 };

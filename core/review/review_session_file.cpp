@@ -116,6 +116,12 @@ std::string inputString(const nlohmann::json& inputs, const char* key, const std
 }  // namespace
 
 nlohmann::json ReviewSession::toJson() const {
+  nlohmann::json j = stateJson();
+  j["clusters"] = table_.toJson();
+  return j;
+}
+
+nlohmann::json ReviewSession::stateJson() const {
   nlohmann::json undo = nlohmann::json::array(), redo = nlohmann::json::array();
   for (const LabelCommand& c : undo_) undo.push_back(commandToJson(c));
   for (const LabelCommand& c : redo_) redo.push_back(commandToJson(c));
@@ -130,8 +136,7 @@ nlohmann::json ReviewSession::toJson() const {
           {"mapping", mappingToJson(mapping_)},
           {"review", {{"cursor", idOrNull(cursor_)}, {"progress", progressText()}}},
           {"history", {{"undo", undo}, {"redo", redo}}},
-          {"view", view_},
-          {"clusters", table_.toJson()}};
+          {"view", view_}};
 }
 
 ReviewSession ReviewSession::load(const std::string& path) {

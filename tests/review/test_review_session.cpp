@@ -209,6 +209,11 @@ TEST_CASE("autosave after every action; load resumes exactly") {
   CHECK_EQ(ReviewSession::load(path).classOf(0), kUnassigned);
   CHECK(back.undo());  // the first assign
   CHECK_EQ(ReviewSession::load(path).classOf(4), kUnassigned);
+  // The clusters the session was made on, and others.
+  back.checkSameClusters(tableOf({10, 50, 50, 5, 70}));
+  CHECK_THROWS_WITH(back.checkSameClusters(tableOf({10, 50, 50, 5})), "made on 5 clusters, the clusters file has 4");
+  CHECK_THROWS_WITH(back.checkSameClusters(tableOf({10, 50, 51, 5, 70})),
+                    "autosave.session.json: cluster 2 had 50 points, the clusters file has cluster 2 with 51");
   // The clusters table travels in the session.
   CHECK_EQ(back.cluster(4)->points, std::int64_t(70));
   CHECK_NEAR(back.cluster(3)->meanHeightChange, 1.5, 1e-12);
@@ -242,7 +247,19 @@ TEST_CASE("kill -9 at any moment loses at most the action in flight") {
       }
       _exit(3);  // never back into the test runner
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(60 + 40 * round));
+    // Read the file while the child writes it: every read sees a whole session (atomic rename).
+    // Kill once it holds a few actions, a little later each round.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    std::size_t seen = 0;
+    while (seen < std::size_t(1 + 5 * round) && std::chrono::steady_clock::now() < deadline) {
+      try {
+        seen = ReviewSession::load(path).undoStack().size();
+      } catch (const std::exception& e) {
+        test::recordFailure(__FILE__, __LINE__, std::string("a reader saw a broken session: ") + e.what());
+        break;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(7 * round));
     kill(child, SIGKILL);
     int status = 0;
     waitpid(child, &status, 0);
