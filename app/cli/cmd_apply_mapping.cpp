@@ -1,6 +1,7 @@
 // dc3dcd apply-mapping MAP.json CLUSTERS -o FINAL.las: the studio's export, headless. MAP is a
 // mapping file ({"schema", "mapping"}) or a review session (which has both, and its inputs).
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -44,11 +45,19 @@ SessionInputs sessionInputs(const std::string& mapPath) {
   std::ifstream in(mapPath);
   const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
   SessionInputs s;
-  if (j.is_object() && j.contains("inputs") && j["inputs"].is_object()) {
-    s.epoch2 = j["inputs"].value("epoch2", std::string());
-    s.clusters = j["inputs"].value("clusters", std::string());
-    s.attribute = j["inputs"].value("clusters_attribute", std::string());
-  }
+  if (!j.is_object() || !j.contains("inputs") || !j["inputs"].is_object()) return s;
+  // A relative input is taken from where we run, else from beside the session file.
+  auto locate = [&](const char* key) {
+    const nlohmann::json& v = j["inputs"].contains(key) ? j["inputs"][key] : nlohmann::json();
+    if (!v.is_string() || v.get<std::string>().empty()) return std::string();
+    const std::filesystem::path p(v.get<std::string>());
+    const std::filesystem::path beside = std::filesystem::path(mapPath).parent_path() / p;
+    return p.is_relative() && !std::filesystem::exists(p) && std::filesystem::exists(beside) ? beside.string() : p.string();
+  };
+  s.epoch2 = locate("epoch2");
+  s.clusters = locate("clusters");
+  if (j["inputs"].contains("clusters_attribute") && j["inputs"]["clusters_attribute"].is_string())
+    s.attribute = j["inputs"]["clusters_attribute"].get<std::string>();
   return s;
 }
 
@@ -80,6 +89,7 @@ void registerApplyMapping(CLI::App& app) {
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       ProgressBar bar("apply-mapping");
+      SubProgress reading(bar, 0.0, 0.4), writing(bar, 0.4, 1.0);
       std::optional<ClassSchema> schema;
       if (!o->schema.empty()) schema = ClassSchema::load(o->schema);
       const ChangeMapping mapping = readChangeMapping(o->map, schema);
@@ -94,18 +104,18 @@ void registerApplyMapping(CLI::App& app) {
         const std::string e2 = !o->epoch2.empty() ? o->epoch2 : session.epoch2;
         if (e2.empty()) throw UsageError(clustersPath + ": a column of cluster ids: give the epoch-2 cloud with --epoch2");
         clusters = readPerPointValues(clustersPath);
-        epoch2 = readCloud(e2, bar);
+        epoch2 = readCloud(e2, reading);
         if (clusters.size() != epoch2.size())
           throwFileError(clustersPath, std::to_string(clusters.size()) + " cluster ids, but " + e2 + " has " +
                                            std::to_string(epoch2.size()) + " points");
       } else if (!o->epoch2.empty()) {
         clusters = clusterIds(readCloud(clustersPath), clustersPath, o->attribute);
-        epoch2 = readCloud(o->epoch2, bar);
+        epoch2 = readCloud(o->epoch2, reading);
         if (clusters.size() != epoch2.size())
           throwFileError(clustersPath, std::to_string(clusters.size()) + " points, but " + o->epoch2 + " has " +
                                            std::to_string(epoch2.size()));
       } else {
-        epoch2 = readCloud(clustersPath, bar);
+        epoch2 = readCloud(clustersPath, reading);
         clusters = clusterIds(epoch2, clustersPath, o->attribute);
       }
 
@@ -122,7 +132,7 @@ void registerApplyMapping(CLI::App& app) {
         x.truthName = o->truth;
         x.config["truth"] = o->truth;
       }
-      const ChangeMapExportResult r = exportChangeMap(std::move(epoch2), clusters, mapping, x, bar);
+      const ChangeMapExportResult r = exportChangeMap(std::move(epoch2), clusters, mapping, x, writing);
       if (o->json) {
         std::printf("%s\n", r.report.dump().c_str());
         return;

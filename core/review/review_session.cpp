@@ -270,6 +270,25 @@ void ReviewSession::setView(nlohmann::json view) {
   changed(std::move(change));
 }
 
+void ReviewSession::setSchema(ClassSchema schema) {
+  if (schema.size() == 0) throw Error("review session: the class schema has no class");
+  auto check = [&](int code, const std::string& where) {
+    if (code != kUnassigned && schema.indexOf(code) < 0)
+      throw Error("review session: class " + std::to_string(code) + " (" + schema_.nameOf(code) + ") is used by " +
+                  where + " but is not in schema '" + schema.name + "' (codes " + schema.idList() + ")");
+  };
+  for (const auto& [cluster, code] : mapping_) check(code, "cluster " + std::to_string(cluster));
+  for (const auto* stack : {&undo_, &redo_})
+    for (const LabelCommand& c : *stack) {
+      check(c.after, "the undo history");
+      for (int b : c.before) check(b, "the undo history");
+    }
+  schema_ = std::move(schema);
+  ReviewChange change;
+  change.flags = ReviewChange::Schema;
+  changed(std::move(change));
+}
+
 void ReviewSession::save() {
   if (path_.empty()) throw Error("review session: no session file to save to");
   // Every key saves the whole session; the cluster table (most of its bytes with K = 1000) is

@@ -77,6 +77,7 @@ struct ReviewChange {
     View = 1u << 3,        // view() replaced
     Saved = 1u << 4,       // the session file now holds this state
     SaveFailed = 1u << 5,  // the write failed: see saveError()
+    Schema = 1u << 6,      // schema() replaced (names, colours, hotkeys, LAS codes)
   };
   unsigned flags = 0;
   std::vector<std::int32_t> clusters;
@@ -168,6 +169,9 @@ class ReviewSession {
 
   // ---- View and file -----------------------------------------------------------------------------
   void setView(nlohmann::json view);
+  // The schema dialog's result (saved, not undoable). Throws Error, changing nothing, when a class
+  // code in use by the mapping or the history is not in `schema`.
+  void setSchema(ClassSchema schema);
   // Writes the session now (to path()); throws Error naming the file on failure.
   void save();
   // Starts autosaving to `path` (written at once); empty stops autosaving.

@@ -131,6 +131,22 @@ TEST_CASE("batch assign names a group as one undoable command") {
   CHECK(s.undoStack().back().clusters == std::vector<std::int32_t>({2}));
 }
 
+TEST_CASE("a schema edited in the dialog replaces the schema when it keeps the codes in use") {
+  const std::string path = freshPath("schema.session.json");
+  ReviewSession s = ReviewSession::create(someInputs(), ClassSchema::urb3dcd(), tableOf({3, 2, 1}), path);
+  s.assign(0, 1);
+  s.assign(1, 5);
+  s.undo();  // 5 is still in the redo stack
+  ClassSchema edited = ClassSchema::urb3dcd();
+  edited.names[1] = "Building";
+  edited.colours[1] = "#00ff00";
+  s.setSchema(edited);
+  CHECK_EQ(ReviewSession::load(path).schema().names[1], std::string("Building"));
+  CHECK_EQ(ReviewSession::load(path).schema().colour(1), std::string("#00ff00"));
+  CHECK_THROWS_WITH(s.setSchema(ClassSchema::ahn()), "class 5 (Missing vegetation) is used by the undo history");
+  CHECK_EQ(s.schema().names[1], std::string("Building"));
+}
+
 TEST_CASE("progress text counts clusters and points, rounded down") {
   ReviewSession s = ReviewSession::create(someInputs(), ClassSchema::urb3dcd(), tableOf({10, 50, 50, 5, 70}));
   CHECK_EQ(s.progressText(), std::string("0 / 5 clusters named, 0 % of points"));
