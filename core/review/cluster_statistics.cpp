@@ -51,6 +51,25 @@ RowIndex indexRows(const std::vector<std::int32_t>& clusterOf) {
   return r;
 }
 
+// tree.nearestBatch over the points of `cloud`, in chunks so that a long run reports and cancels.
+std::vector<std::uint32_t> nearestInChunks(const KdTree& tree, const PointCloud& cloud, std::vector<float>* sq,
+                                           Progress& progress, const char* message) {
+  constexpr std::size_t kChunk = std::size_t(1) << 18;
+  const std::size_t n = cloud.size();
+  std::vector<std::uint32_t> index(n);
+  if (sq) sq->resize(n);
+  std::vector<float> chunkSq;
+  for (std::size_t first = 0; first < n; first += kChunk) {
+    progress.checkCancel();
+    progress.report(double(first) / double(n), message);
+    const std::size_t count = std::min(kChunk, n - first);
+    const std::vector<std::uint32_t> got = tree.nearestBatch(cloud.positions() + 3 * first, count, sq ? &chunkSq : nullptr);
+    std::copy(got.begin(), got.end(), index.begin() + std::ptrdiff_t(first));
+    if (sq) std::copy(chunkSq.begin(), chunkSq.end(), sq->begin() + std::ptrdiff_t(first));
+  }
+  return index;
+}
+
 nlohmann::json vec3(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 
 [[noreturn]] void fieldError(const std::string& source, const std::string& field, const std::string& what) {
@@ -204,22 +223,20 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
   t.points = std::int64_t(e2.size());
   const RowIndex rows = indexRows(clusterOfPoint2);
 
-  progress.report(0.0, "cluster statistics: neighbours in epoch 1");
   // Both epochs share the pair's origin, so epoch-2 offsets query epoch-1 trees directly.
-  std::vector<float> planarSq, spatialSq;
   std::vector<std::uint32_t> below;
+  std::vector<float> spatialSq;
   {
+    SubProgress step(progress, 0.0, 0.4);
     const KdTree planar(e1, 2);
-    below = planar.nearestBatch(e2.positions(), e2.size(), &planarSq);
+    below = nearestInChunks(planar, e2, nullptr, step, "cluster statistics: epoch-1 point below each point");
   }
-  progress.checkCancel();
-  progress.report(0.4, "cluster statistics: new points");
   {
+    SubProgress step(progress, 0.4, 0.8);
     const KdTree spatial(e1, 3);
-    spatial.nearestBatch(e2.positions(), e2.size(), &spatialSq);
+    nearestInChunks(spatial, e2, &spatialSq, step, "cluster statistics: nearest epoch-1 point");
   }
-  progress.checkCancel();
-  progress.report(0.7, "cluster statistics: per cluster");
+  progress.report(0.8, "cluster statistics: per cluster");
 
   t.hasFeatures = hasFeatureChannels(e2);
   const std::size_t K = rows.ids.size();

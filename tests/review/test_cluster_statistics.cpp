@@ -5,6 +5,7 @@
 #include <omp.h>
 #include <set>
 
+#include "common/error.h"
 #include "features/hand_crafted.h"
 #include "review/cluster_statistics.h"
 #include "testing.h"
@@ -175,4 +176,19 @@ TEST_CASE("plan area by group and cluster ids with no data") {
   CHECK(clusterIdsOf(c) == std::vector<std::int32_t>({3, -1, 0, 65534}));
   c.removeAttribute(attr::ClusterId);
   CHECK_THROWS_WITH(clusterIdsOf(c, "km.las"), "km.las: no 'cluster_id' attribute");
+}
+
+TEST_CASE("a cancelled computation stops with Cancelled") {
+  struct CancelAtOnce : Progress {
+    void report(double, const std::string&) override {}
+    bool cancelRequested() const override { return true; }
+  } cancel;
+  const Scene s = makeScene();
+  bool cancelled = false;
+  try {
+    computeClusterStatistics(s.pair, s.clusters, {}, cancel);
+  } catch (const Cancelled&) {
+    cancelled = true;
+  }
+  CHECK(cancelled);
 }
