@@ -23,6 +23,7 @@ void registerPredict(CLI::App& app) {
   struct Opts {
     std::string model, e1, e2;
     PredictOutputs out;
+    float gridSpacing = 0;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("model", o->model, "A model written by dc3dcd train")->required()->check(CLI::ExistingFile);
@@ -31,6 +32,9 @@ void registerPredict(CLI::App& app) {
   cmd->add_option("-o,--out", o->out.cloudPath, "Copy of epoch 2 with cluster_id, cluster_margin, covered: .las .ply .txt");
   cmd->add_option("--txt", o->out.textPath, "cluster_id, one per line in epoch-2 file order");
   cmd->add_option("--stats", o->out.statsPath, "Per-cluster statistics (JSON)");
+  cmd->add_option("--grid-spacing", o->gridSpacing,
+                  "Spacing of the prediction cylinders, m (default: the model's; smaller = more votes per point)")
+      ->check(CLI::PositiveNumber);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       if (o->out.cloudPath.empty() && o->out.textPath.empty() && o->out.statsPath.empty())
@@ -38,10 +42,12 @@ void registerPredict(CLI::App& app) {
       ProgressBar bar("predict");
       ChangeSegmentationModel model = ChangeSegmentationModel::load(o->model);
       SubProgress prepare(bar, 0.0, 0.3), predict(bar, 0.3, 1.0);
-      TrainingData data = prepareTrainingData({PairFiles{o->e1, o->e2, "epoch pair"}}, model.config(), {}, prepare);
+      ModelConfig grid = model.config();  // the weights do not depend on the grid of the passes
+      if (o->gridSpacing > 0) grid.data.gridSpacing = o->gridSpacing;
+      TrainingData data = prepareTrainingData({PairFiles{o->e1, o->e2, "epoch pair"}}, grid, {}, prepare);
       const nlohmann::json record =
           makeRunRecord("predict", model.seed(), {{"model", o->model}, {"epoch1", o->e1}, {"epoch2", o->e2},
-                                                  {"config", nlohmann::json::parse(model.config().toJson())}});
+                                                  {"grid_spacing_m", grid.data.gridSpacing}, {"config", nlohmann::json::parse(model.config().toJson())}});
       printPrediction(runPredictJob(model, data, o->out, record, predict), o->out);
     });
   });
