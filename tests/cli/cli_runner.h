@@ -47,6 +47,15 @@ inline CliResult runCli(const std::string& args) {
   return r;
 }
 
+// `dc3dcd simulate --seed S --size M` into a folder of this test process, once per (seed, size).
+inline std::string simulatedPairDir(int seed, int size) {
+  const std::string d = tempDir() + "/sim_" + std::to_string(seed) + "_" + std::to_string(size);
+  if (std::ifstream(d + "/truth_epoch2.txt").good()) return d;
+  const CliResult r = runCli("--quiet simulate --seed " + std::to_string(seed) + " --size " + std::to_string(size) + " -o " + d);
+  if (r.code != 0) recordFailure(__FILE__, __LINE__, "simulate failed: " + r.err);
+  return d;
+}
+
 // The cpu preset shrunk to seconds (2 levels, narrow layers, K = 40, 2 epochs of 3 steps), as a
 // preset file for --preset: DC3DCD end to end through the binary without minutes of training.
 inline std::string tinyPresetFile() {

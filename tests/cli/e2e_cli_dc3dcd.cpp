@@ -10,15 +10,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string simDir() {
-  static const std::string dir = [] {
-    const std::string d = tempDir() + "/sim";
-    const CliResult r = runCli("--quiet simulate --seed 2 --size 60 -o " + d);
-    if (r.code != 0) recordFailure(__FILE__, __LINE__, "simulate failed: " + r.err);
-    return d;
-  }();
-  return dir;
-}
+std::string simDir() { return simulatedPairDir(2, 60); }
 
 std::vector<std::string> lines(const std::string& text) {
   std::vector<std::string> out;

@@ -8,15 +8,7 @@ using namespace dc3dcd::test;
 namespace fs = std::filesystem;
 
 namespace {
-std::string simDir() {
-  static const std::string dir = [] {
-    const std::string d = tempDir() + "/sim";
-    const CliResult r = runCli("--quiet simulate --seed 5 --size 120 -o " + d);
-    if (r.code != 0) recordFailure(__FILE__, __LINE__, "simulate failed: " + r.err);
-    return d;
-  }();
-  return dir;
-}
+std::string simDir() { return simulatedPairDir(5, 120); }
 }  // namespace
 
 TEST_CASE("simulate writes LAS, Urb3DCD PLY and the truth, deterministically") {
