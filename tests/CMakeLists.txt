@@ -39,3 +39,25 @@ if(DC3DCD_BUILD_BENCH)
     dc3dcd_add_test(${t} bench)
   endforeach()
 endif()
+
+# The studio's tests (label ui): QtTest executables tests/ui/ui_*.cpp on dc3dcd_ui (+ the shared
+# tests/ui/ui_support.cpp). They open windows and render, so packaging/test.sh runs them under
+# xvfb-run; nothing else needs a display.
+if(DC3DCD_BUILD_TESTS AND TARGET dc3dcd_ui)
+  file(GLOB ui_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ui/ui_*.cpp)
+  list(FILTER ui_tests EXCLUDE REGEX "ui_support\\.cpp$")
+  foreach(t ${ui_tests})
+    get_filename_component(name ${t} NAME_WE)
+    add_executable(${name} ${t} ${CMAKE_CURRENT_SOURCE_DIR}/ui/ui_support.cpp)
+    set_target_properties(${name} PROPERTIES AUTOMOC ON)
+    target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/ui)
+    target_link_libraries(${name} PRIVATE dc3dcd_ui Qt5::Test)
+    target_compile_definitions(${name} PRIVATE DC3DCD_SHARED_DIR="${DC3DCD_SHARED_DIR}"
+      DC3DCD_BINARY_DIR="${PROJECT_BINARY_DIR}" DC3DCD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    vtk_module_autoinit(TARGETS ${name} MODULES VTK::RenderingOpenGL2 VTK::RenderingFreeType
+      VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS ui TIMEOUT 900
+      ENVIRONMENT "DC3DCD_SHARED_DIR=${DC3DCD_SHARED_DIR};DC3DCD_CLI=$<TARGET_FILE:dc3dcd>;QT_QPA_PLATFORM=xcb")
+  endforeach()
+endif()

@@ -11,7 +11,7 @@ target_compile_options(dc3dcd_render PRIVATE -Wall -Wextra -Wno-unused-parameter
 target_link_libraries(dc3dcd_render PUBLIC dc3dcd_cloud VTK::RenderingOpenGL2 VTK::RenderingCore
   VTK::RenderingAnnotation VTK::RenderingFreeType VTK::IOImage VTK::CommonCore)
 vtk_module_autoinit(TARGETS dc3dcd_render MODULES VTK::RenderingOpenGL2 VTK::RenderingFreeType
-  VTK::RenderingCore VTK::InteractionStyle)
+  VTK::RenderingCore)
 
 set(CMAKE_AUTOMOC ON)
 file(GLOB DC3DCD_UI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/views/*.cpp

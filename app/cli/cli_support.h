@@ -58,6 +58,7 @@ void registerApplyMapping(CLI::App& app);
 void registerTrain(CLI::App& app);
 void registerPredict(CLI::App& app);
 void registerRun(CLI::App& app);
+void registerRender(CLI::App& app);
 // Options of train, shared by run: the raw words, and the job they resolve to.
 struct TrainCommandOptions {
   std::vector<std::string> inputs;

@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", g.threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   for (cli::Registrar r : {cli::registerInfo, cli::registerConvert, cli::registerSimulate, cli::registerFeatures,
                             cli::registerBaseline, cli::registerEval, cli::registerDistance, cli::registerTrain, cli::registerPredict,
-                            cli::registerRun, cli::registerApplyMapping, cli::registerDemo}) r(app);
+                            cli::registerRun, cli::registerApplyMapping, cli::registerRender, cli::registerDemo}) r(app);
 
   app.parse_complete_callback([&] {
     if (g.quiet) setLogLevel(LogLevel::Warning);

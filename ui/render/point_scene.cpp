@@ -150,8 +150,8 @@ vtkSmartPointer<vtkScalarBarActor> makeLegend(const ColorScale& scale, std::size
   lut->Build();
   bar->SetLookupTable(lut);
   bar->SetTitle(scale.title.c_str());
-  bar->SetPosition(0.86, 0.08);
-  bar->SetWidth(0.12);
+  bar->SetPosition(0.05, 0.08);
+  bar->SetWidth(0.14);
   bar->SetHeight(0.55);
   bar->SetMaximumHeightInPixels(420);
   bar->GetTitleTextProperty()->SetFontSize(14);
@@ -164,12 +164,12 @@ vtkSmartPointer<vtkScalarBarActor> makeLegend(const ColorScale& scale, std::size
 }
 
 void frameBounds(vtkCamera* camera, const double b[6], double minSize) {
-  double c[3], half = 0;
+  double c[3], sq = 0;
   for (int k = 0; k < 3; ++k) {
     c[k] = 0.5 * (b[2 * k] + b[2 * k + 1]);
-    half = std::max(half, 0.5 * (b[2 * k + 1] - b[2 * k]));
+    sq += 0.25 * (b[2 * k + 1] - b[2 * k]) * (b[2 * k + 1] - b[2 * k]);
   }
-  const double radius = std::max(std::sqrt(3.0) * half, 0.5 * minSize);
+  const double radius = std::max(0.8 * std::sqrt(sq), 0.5 * minSize);
   double pos[3], fp[3];
   camera->GetPosition(pos);
   camera->GetFocalPoint(fp);
@@ -290,6 +290,13 @@ void renderSnapshot(const ColorInputs& inputs, const SnapshotOptions& o, const s
     double b[6];
     scene.polyData()->GetBounds(b);
     setObliqueView(cam, b);
+    if (o.topView) {
+      const double c[3] = {0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])};
+      cam->SetFocalPoint(c);
+      cam->SetPosition(c[0], c[1], c[2] + 1.0);
+      cam->SetViewUp(0, 1, 0);
+      frameBounds(cam, b);
+    }
     if (!mask.empty() && scene.maskBounds(mask, b)) frameBounds(cam, b);
   }
   renderer->ResetCameraClippingRange();

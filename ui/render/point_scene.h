@@ -86,6 +86,7 @@ struct SnapshotOptions {
   // Fixed camera (scene coordinates = offsets from the cloud's origin); unset: oblique view of
   // the cloud (or the cluster).
   bool fixedCamera = false;
+  bool topView = false;           // straight down, north up (else oblique from the south)
   std::array<double, 3> position{0, 0, 0}, focalPoint{0, 0, 0}, viewUp{0, 0, 1};
   double viewAngle = 30.0;
 };

@@ -37,6 +37,11 @@
 #include <vtkRenderer.h>
 
 #include <filesystem>
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 #include "common/error.h"
 #include "studio/cluster_table_model.h"
@@ -94,6 +99,14 @@ class ShortcutOverlay : public QWidget {
 };
 
 namespace {
+
+// The worker and the OpenMP threads it starts run at a lower priority (nice 10; Linux threads
+// inherit it), so a busy machine starves the job, not the event loop.
+void lowerWorkerPriority() {
+#ifdef __linux__
+  setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 10);
+#endif
+}
 
 QString baseOf(const QString& path) {
   const QFileInfo fi(path);
@@ -481,6 +494,7 @@ void StudioWindow::startJob(const QString& title, std::function<Apply(Progress&)
   jobClock_.start();
   QtProgress* progress = progress_;
   watcher_->setFuture(QtConcurrent::run([work = std::move(work), progress]() -> JobResult {
+    lowerWorkerPriority();
     JobResult r;
     try {
       r.apply = work(*progress);
@@ -499,6 +513,7 @@ void StudioWindow::startJob(const QString& title, std::function<Apply(Progress&)
 }
 
 void StudioWindow::jobDone() {
+  emit jobResultArrived();
   JobResult r = watcher_->result();
   jobBar_->hide();
   cancelButton_->hide();
@@ -514,7 +529,10 @@ void StudioWindow::jobDone() {
     showError(jobTitle_ + " failed", r.error);
   } else {
     try {
+      QElapsedTimer applyClock;
+      applyClock.start();
       if (r.apply) r.apply();
+      lastApplyMs_ = applyClock.nsecsElapsed() / 1e6;
       ok = true;
       message = QString("%1: done in %2 s").arg(jobTitle_).arg(s, 0, 'f', 1);
       jobLabel_->setText(message);

@@ -85,6 +85,8 @@ class StudioWindow : public QMainWindow {
   render::ColorMode colorMode() const { return mode_; }
   void setColorMode(render::ColorMode mode);
   double lastRedrawMs() const { return lastRedrawMs_; }
+  // GUI-thread time spent installing the last job's result (views, table), ms.
+  double lastApplyMs() const { return lastApplyMs_; }
   // The highlight masks currently drawn (1 per displayed point): what tests check.
   const std::vector<std::uint8_t>& highlightMask2() const { return mask2_; }
   const std::vector<std::uint8_t>& highlightMask1() const { return mask1_; }
@@ -93,6 +95,8 @@ class StudioWindow : public QMainWindow {
   void saveSnapshots(const QString& path1, const QString& path2);
 
  signals:
+  // A worker's result reached the GUI thread (it is installed next, then jobFinished()).
+  void jobResultArrived();
   void jobFinished(bool ok, const QString& message);
   void sessionStarted();
   void redrawn(double milliseconds);
@@ -180,6 +184,7 @@ class StudioWindow : public QMainWindow {
   QElapsedTimer actionClock_;
   bool timing_ = false;
   double lastRedrawMs_ = 0;
+  double lastApplyMs_ = 0;
 };
 
 }  // namespace dc3dcd::ui

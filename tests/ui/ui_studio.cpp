@@ -1,0 +1,299 @@
+// The studio driven as an analyst drives it (QtTest, under xvfb-run): open a simulated pair with
+// k-means clusters, name clusters with the keyboard (also with the focus inside a VTK view, where
+// VTK's own key bindings must not fire), undo / redo, the overlay, export and read the LAS back,
+// resume the session after the window is gone, a bad file, and the event loop's longest stall
+// while k-means runs in the worker.
+#include <QApplication>
+#include <QFile>
+#include <QSurfaceFormat>
+#include <QTableView>
+#include <QTimer>
+#include <QVTKOpenGLNativeWidget.h>
+#include <algorithm>
+#include <map>
+
+#include <vtkActor.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+
+#include "io/cloud_io.h"
+#include "studio/cluster_table_model.h"
+#include "ui_support.h"
+#include "views/cloud_view.h"
+#include "workflow/epoch_files.h"
+
+using namespace dc3dcd;
+using dc3dcd::ui::StudioWindow;
+
+class StudioTest : public QObject {
+  Q_OBJECT
+  uitest::SimPair sim_;
+
+  // Application shortcuts need an active window (Xvfb has no window manager to give it one).
+  static void activate(QWidget& w) {
+    w.activateWindow();
+    QApplication::setActiveWindow(&w);
+    QVERIFY(QTest::qWaitForWindowActive(&w));
+  }
+
+  std::unique_ptr<StudioWindow> openWindow(const QString& session) {
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->resize(1200, 700);
+    w->show();
+    activate(*w);
+    QElapsedTimer t;
+    t.start();
+    w->open(sim_.epoch1, sim_.epoch2, sim_.clusters, session);
+    if (!uitest::waitJob(*w)) {
+      qWarning() << "open failed:" << w->lastError();
+      return nullptr;
+    }
+    qInfo("open (load pair + clusters + statistics, %zu epoch-2 points): %lld ms", sim_.points2, (long long)t.elapsed());
+    return w;
+  }
+
+ private slots:
+  void initTestCase() { sim_ = uitest::makeSimPair(60, 12); }
+
+  void keyboardReview() {
+    const QString sessionPath = sim_.dir + "/review.session.json";
+    QFile::remove(sessionPath);
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    ReviewSession* s = w->session();
+    QVERIFY(s);
+    QCOMPARE(int(s->reviewOrder().size()), sim_.k);
+    QCOMPARE(w->table()->model()->rowCount(), sim_.k);
+    const auto order = s->reviewOrder();
+    QCOMPARE(*s->current(), order[0]);
+    // The highlight is exactly the current cluster's points (epoch 2).
+    const auto& ids = w->clusters()->clusterOfPoint;
+    std::size_t lit = 0, want = 0;
+    for (std::size_t i = 0; i < ids.size(); ++i) want += ids[i] == order[0];
+    for (auto m : w->highlightMask2()) lit += m;
+    QCOMPARE(lit, want);
+
+    // Digit: class with that hotkey, then the next cluster.
+    const int code1 = s->schema().ids[std::size_t(s->schema().indexOfHotkey('1'))];
+    QTest::keyClick(w.get(), Qt::Key_1);
+    QVERIFY2(w->lastError().isEmpty(), qPrintable(w->lastError()));
+    QCOMPARE(s->classOf(order[0]), code1);
+    QCOMPARE(*s->current(), order[1]);
+    qInfo("key -> next cluster drawn: %.1f ms", w->lastRedrawMs());
+    QVERIFY(w->lastRedrawMs() > 0);
+    QTest::keyClick(w.get(), Qt::Key_N);
+    QCOMPARE(*s->current(), order[2]);
+    QTest::keyClick(w.get(), Qt::Key_Space);
+    QCOMPARE(*s->current(), order[3]);
+    QTest::keyClick(w.get(), Qt::Key_P);
+    QCOMPARE(*s->current(), order[2]);
+    QTest::keyClick(w.get(), Qt::Key_Backspace);
+    QCOMPARE(*s->current(), order[1]);
+    QTest::keyClick(w.get(), Qt::Key_2);
+    QCOMPARE(s->classOf(order[1]), 2);
+    QCOMPARE(*s->current(), order[2]);
+    QVERIFY(w->progressLine().startsWith("2 / 12 clusters named"));
+    // Undo restores class and cursor; redo re-applies.
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(s->classOf(order[1]), kUnassigned);
+    QCOMPARE(*s->current(), order[1]);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+    QCOMPARE(s->classOf(order[1]), 2);
+    // U unassigns the current cluster.
+    QTest::keyClick(w.get(), Qt::Key_P);
+    QCOMPARE(*s->current(), order[1]);
+    QTest::keyClick(w.get(), Qt::Key_U);
+    QCOMPARE(s->classOf(order[1]), kUnassigned);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(s->classOf(order[1]), 2);
+
+    // Every action was saved: the file on disk has the mapping now.
+    const ChangeMapping onDisk = readChangeMapping(sessionPath.toStdString());
+    QCOMPARE(onDisk.classOf(order[0]), code1);
+    QCOMPARE(onDisk.classOf(order[1]), 2);
+
+    // The overlay.
+    QVERIFY(!w->overlayVisible());
+    QTest::keyClick(w.get(), Qt::Key_Question);
+    QVERIFY(w->overlayVisible());
+    QTest::keyClick(w.get(), Qt::Key_Escape);
+    QVERIFY(!w->overlayVisible());
+
+    // A click in the table reviews that cluster.
+    QTableView* table = w->table();
+    const QModelIndex row5 = table->model()->index(5, 1);
+    table->setCurrentIndex(row5);
+    QCOMPARE(*s->current(), table->model()->data(row5, ui::ClusterTableModel::ClusterIdRole).toInt());
+  }
+
+  void vtkKeysDoNothingInsideTheViews() {
+    const QString sessionPath = sim_.dir + "/vtkkeys.session.json";
+    QFile::remove(sessionPath);
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    ReviewSession* s = w->session();
+    ui::CloudView* v = w->view2();
+    v->setFocus();
+    QApplication::processEvents();
+    vtkActor* actor = v->scene()->actor();
+    const int rep = actor->GetProperty()->GetRepresentation();
+    const auto before = *s->current();
+    // VTK's defaults: e/q exit, w/s wireframe/surface, 3 stereo, p pick, r reset, j/t styles.
+    for (char c : {'e', 'q', 'w', 's', 'j', 't', 'r', 'l'}) {
+      QTest::keyClick(v, c);
+      QApplication::processEvents();
+    }
+    QVERIFY(w->isVisible());
+    QCOMPARE(actor->GetProperty()->GetRepresentation(), rep);
+    QCOMPARE(actor->GetProperty()->GetRepresentation(), VTK_POINTS);
+    QVERIFY(!v->renderWindow()->GetStereoRender());
+    QCOMPARE(*s->current(), before);  // none of these is a studio key
+    // Studio keys win inside the view: '3' names the cluster (and is not stereo), N / P move.
+    QTest::keyClick(v, '3');
+    QCOMPARE(s->classOf(before), 3);
+    QVERIFY(!v->renderWindow()->GetStereoRender());
+    QVERIFY(*s->current() != before);
+    QTest::keyClick(v, 'p');
+    QCOMPARE(*s->current(), before);
+    QTest::keyClick(v, Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(s->classOf(before), kUnassigned);
+    QVERIFY(w->isVisible());
+    QCOMPARE(actor->GetProperty()->GetRepresentation(), VTK_POINTS);
+  }
+
+  void exportReadBackAndResume() {
+    const QString sessionPath = sim_.dir + "/export.session.json";
+    QFile::remove(sessionPath);
+    std::map<std::int32_t, int> named;
+    {
+      auto w = openWindow(sessionPath);
+      QVERIFY(w);
+      ReviewSession* s = w->session();
+      // Unnamed clusters block the export: nothing is written.
+      const QString las = sim_.dir + "/export.change_map.las";
+      ui::ExportRequest r;
+      r.lasPath = las;
+      r.snapshots = true;
+      r.allowUnassigned = false;
+      w->startExport(r);
+      QVERIFY(!uitest::waitJob(*w));
+      QVERIFY(!QFile::exists(las));
+      QVERIFY(!w->lastError().isEmpty());
+      // Name every cluster from the keyboard: cycle through the digits 0..6.
+      const auto order = s->reviewOrder();
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        const int key = Qt::Key_0 + int(i % 7);
+        QTest::keyClick(w.get(), Qt::Key(key));
+        named[order[i]] = int(i % 7);
+      }
+      QVERIFY(w->progressLine().startsWith("12 / 12 clusters named, 100 % of points"));
+      w->startExport(r);
+      QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
+      QVERIFY(QFile::exists(las));
+      QVERIFY(QFile::exists(sim_.dir + "/export.change_map.epoch1.png"));
+      QVERIFY(QFile::exists(sim_.dir + "/export.change_map.epoch2.png"));
+      QVERIFY(QFile::exists(sim_.dir + "/export.change_map.mapping.json"));
+      // Read the LAS back: every point's change_class is its cluster's class.
+      const PointCloud out = readCloud(las.toStdString());
+      QCOMPARE(out.size(), sim_.points2);
+      const auto cls = integerValues(out, "change_class");
+      const auto ids = w->clusters()->clusterOfPoint;
+      std::size_t wrong = 0;
+      for (std::size_t i = 0; i < out.size(); ++i) wrong += cls[i] != named[ids[i]];
+      QCOMPARE(wrong, std::size_t(0));
+      // Go back one cluster before the window dies: the cursor is part of the session.
+      QTest::keyClick(w.get(), Qt::Key_P);
+    }
+    // Resume: a new window on the same session finds every decision and the cursor.
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    ReviewSession* s = w->session();
+    for (const auto& [id, code] : named) QCOMPARE(s->classOf(id), code);
+    QCOMPARE(*s->current(), s->reviewOrder()[s->reviewOrder().size() - 2]);
+    QVERIFY(s->canUndo());
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);  // the undo history came back too
+    QCOMPARE(s->classOf(s->reviewOrder().back()), kUnassigned);
+  }
+
+  void badFileIsAMessageNotACrash() {
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->show();
+    const QString bad = sim_.dir + "/broken.las";
+    QFile f(bad);
+    QVERIFY(f.open(QIODevice::WriteOnly));
+    f.write("LASF this is not a LAS file at all");
+    f.close();
+    w->open(bad, sim_.epoch2, sim_.clusters, sim_.dir + "/bad.session.json");
+    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(w->lastError().contains("broken.las"));
+    QVERIFY(!w->session());
+    QVERIFY(w->isVisible());
+    // Clusters of the wrong length: a message naming the file.
+    const QString shortIds = sim_.dir + "/short.txt";
+    QFile g(shortIds);
+    QVERIFY(g.open(QIODevice::WriteOnly));
+    g.write("1\n2\n3\n");
+    g.close();
+    w->open(sim_.epoch1, sim_.epoch2, shortIds, sim_.dir + "/short.session.json");
+    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(w->lastError().contains("short.txt"));
+  }
+
+  void kmeansInTheWorkerKeepsTheGuiResponsive() {
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->show();
+    w->open(sim_.epoch1, sim_.epoch2);
+    QVERIFY(uitest::waitJob(*w));
+    QVERIFY(!w->session());
+    // Heartbeat: the longest gap between two 5 ms ticks while k-means runs in the worker (until
+    // its result reaches the GUI thread), and apart the GUI-thread time to install the result.
+    QElapsedTimer clock;
+    qint64 last = 0, worst = 0, arrived = -1;
+    int ticks = 0;
+    QTimer heart;
+    heart.setInterval(5);
+    QObject::connect(&heart, &QTimer::timeout, [&] {
+      const qint64 now = clock.elapsed();
+      if (arrived < 0) worst = std::max(worst, now - last);
+      last = now;
+      ++ticks;
+    });
+    QObject::connect(w.get(), &StudioWindow::jobResultArrived, [&] {
+      arrived = clock.elapsed();
+      worst = std::max(worst, arrived - last);
+    });
+    clock.start();
+    heart.start();
+    w->runKMeans(10, 3);
+    QVERIFY(w->busy());
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
+    heart.stop();
+    qInfo("k-means K=10 in the worker: %lld ms, %d heartbeats, longest event-loop stall while it ran %lld ms; "
+          "installing the result on the GUI thread (table, colours, both views drawn) %.0f ms",
+          (long long)arrived, ticks, (long long)worst, w->lastApplyMs());
+    QVERIFY(w->session());
+    QCOMPARE(int(w->session()->reviewOrder().size()), 10);
+    QVERIFY(ticks > 5);
+    QVERIFY2(worst < 250, qPrintable(QString("event loop stalled %1 ms while the worker ran").arg(worst)));
+    QVERIFY2(w->lastApplyMs() < 1000, qPrintable(QString("installing the result took %1 ms").arg(w->lastApplyMs())));
+    // Cancel: a second run stopped at once leaves the first session in place.
+    ReviewSession* before = w->session();
+    w->runKMeans(11, 4);
+    w->cancelJob();
+    QVERIFY(!uitest::waitJob(*w));
+    QCOMPARE(w->session(), before);
+  }
+};
+
+int main(int argc, char** argv) {
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("dc3dcd-tests");
+  StudioTest t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "ui_studio.moc"
