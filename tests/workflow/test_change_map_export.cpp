@@ -196,4 +196,9 @@ TEST_CASE("export errors: lengths, truth labels, codes that do not fit change_cl
   big.classOfCluster = {{0, 300}};
   CHECK_THROWS_WITH(exportChangeMap(f.epoch2, f.clusters, big, o), "class 300 (b) does not fit change_class");
   CHECK(!fs::exists(o.lasPath));
+  // An output that cannot be written: the error names it, and no report claims it was.
+  o.lasPath = out("missing-dir/final.las");
+  o.reportPath = out("orphan-report.json");
+  CHECK_THROWS_WITH(exportChangeMap(f.epoch2, f.clusters, f.mapping, o), "missing-dir/final.las: cannot open for writing");
+  CHECK(!fs::exists(o.reportPath));
 }
