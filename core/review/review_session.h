@@ -10,7 +10,8 @@
 // - Open: ReviewSession::load(path) when the session file exists, else ReviewSession::create(...)
 //   with the cluster table computed by computeClusterStatistics (in a worker thread).
 //   openOrCreate() does exactly that choice. A bad file throws one Error naming file and field;
-//   a bad file is never overwritten (create() refuses an existing path).
+//   a bad file is never overwritten (create() refuses an existing path). After load(), once the
+//   clusters file is read again, checkSameClusters(fresh table) refuses a re-run clustering.
 // - Observe: addListener(f) → f(const ReviewChange&) after every change, on the thread that made
 //   it (the UI calls the model on its GUI thread). ReviewChange says what changed (flags) and
 //   which clusters; the table refreshes those rows, the views re-highlight when Cursor is set,
@@ -27,7 +28,9 @@
 //   holds the message, listeners get ReviewChange::SaveFailed, and the next action retries.
 //   save() (Ctrl+S) writes again; setView(json) stores the UI's view and saves — call it on
 //   meaningful changes (camera released, colour mode), not on every mouse move.
-// - Export: exportChangeMap (workflow/change_map_export.h) with changeMapping().
+// - Schema dialog: setSchema(edited) (refused when it drops a code in use).
+// - Export: exportChangeMap (workflow/change_map_export.h) with changeMapping(), in a worker
+//   thread on a copy of epoch 2; the session itself is only touched on the GUI thread.
 //
 // Session file (JSON): {"format": "dc3dcd-session", "version": 1, "inputs": {...}, "schema":
 // {...}, "mapping": {"<cluster id>": <class code>}, "review": {"cursor": <cluster id>},
