@@ -25,11 +25,9 @@ struct Inputs {
 const Inputs& inputs() {
   static const Inputs in = [] {
     setLogLevel(LogLevel::Error);
-    const std::string d = tempDir() + "/sim";
+    const std::string d = simulatedPairDir(5, 60);
     Inputs x{d + "/epoch1.las", d + "/epoch2.las", tempDir() + "/km.las", tempDir() + "/km.txt", d + "/truth_epoch2.txt", {}};
-    CliResult r = runCli("--quiet simulate --seed 5 --size 60 -o " + d);
-    if (r.code != 0) recordFailure(__FILE__, __LINE__, "simulate failed: " + r.err);
-    r = runCli("--quiet baseline " + x.e1 + " " + x.e2 + " --k 12 --seed 1 -o " + x.km + " --txt " + x.kmTxt);
+    const CliResult r = runCli("--quiet baseline " + x.e1 + " " + x.e2 + " --k 12 --seed 1 -o " + x.km + " --txt " + x.kmTxt);
     if (r.code != 0) recordFailure(__FILE__, __LINE__, "baseline failed: " + r.err);
     x.clusters = readPerPointValues(x.kmTxt);
     return x;
