@@ -95,6 +95,7 @@ int main(int argc, char** argv) {
   dc3dcd::ui::StudioWindow window;
   window.setSchema(schema);
   window.show();
+  window.activateWindow();
   QTimer::singleShot(0, &window, [&] {
     if (positional.size() == 2) window.open(positional[0], positional[1], clusters, session);
     else if (!session.isEmpty()) window.openSession(session);

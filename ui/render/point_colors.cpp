@@ -40,7 +40,7 @@ Rgb sampleRamp(const std::vector<Rgb>& stops, double t) {
 // A perceptually ordered ramp for elevation (dark blue - teal - green - yellow - light orange):
 // readable both on dark backgrounds and when dimmed.
 const std::vector<Rgb>& elevationStops() {
-  static const std::vector<Rgb> s{{48, 18, 120}, {40, 100, 190}, {30, 170, 170}, {90, 200, 90},
+  static const std::vector<Rgb> s{{70, 60, 190}, {40, 120, 220}, {30, 180, 180}, {90, 205, 90},
                                   {230, 220, 60}, {250, 150, 60}, {245, 235, 220}};
   return s;
 }
@@ -346,17 +346,16 @@ void applyHighlight(const std::vector<std::uint8_t>& base, const std::vector<std
     return;
   }
   const float keep = 1.0f - std::clamp(dim, 0.0f, 1.0f);
-  const float grey = 70.0f * (1.0f - keep);
+  const float grey = 60.0f * (1.0f - keep);
   for (std::size_t j = 0; j < n; ++j) {
     if (mask[j]) {
-      out[3 * j] = base[3 * j];
-      out[3 * j + 1] = base[3 * j + 1];
-      out[3 * j + 2] = base[3 * j + 2];
+      // Lifted a little towards white: the cluster reads even where its colour is dark.
+      for (int k = 0; k < 3; ++k) out[3 * j + k] = std::uint8_t(255 - (255 - base[3 * j + k]) * 3 / 4);
     } else {
-      // Desaturate, then darken towards the background.
+      // Desaturated, then darkened towards the background: context, not content.
       const float l = 0.3f * base[3 * j] + 0.59f * base[3 * j + 1] + 0.11f * base[3 * j + 2];
       for (int k = 0; k < 3; ++k) {
-        const float desat = 0.35f * base[3 * j + k] + 0.65f * l;
+        const float desat = 0.3f * base[3 * j + k] + 0.7f * l;
         out[3 * j + k] = std::uint8_t(std::clamp(desat * keep + grey, 0.0f, 255.0f));
       }
     }

@@ -144,16 +144,17 @@ vtkSmartPointer<vtkScalarBarActor> makeLegend(const ColorScale& scale, std::size
       lut->SetTableValue(vtkIdType(i), scale.ramp[i][0] / 255.0, scale.ramp[i][1] / 255.0, scale.ramp[i][2] / 255.0, 1.0);
     lut->SetRange(scale.min, scale.max);
     bar->SetNumberOfLabels(5);
+    bar->SetPosition(0.855, 0.08);  // continuous ramps on the right, categories on the left
     bar->SetLabelFormat("%-#6.1f");
     bar->SetMaximumWidthInPixels(110);
   }
   lut->Build();
   bar->SetLookupTable(lut);
   bar->SetTitle(scale.title.c_str());
-  bar->SetPosition(0.05, 0.08);
-  bar->SetWidth(0.14);
-  bar->SetHeight(0.55);
-  bar->SetMaximumHeightInPixels(420);
+  if (scale.categorical) bar->SetPosition(0.05, 0.08);
+  bar->SetWidth(0.11);
+  bar->SetHeight(0.4);
+  bar->SetMaximumHeightInPixels(320);
   bar->GetTitleTextProperty()->SetFontSize(14);
   bar->GetTitleTextProperty()->SetBold(true);
   bar->GetLabelTextProperty()->SetFontSize(12);

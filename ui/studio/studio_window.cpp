@@ -20,6 +20,7 @@
 #include <QMimeData>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QScreen>
 #include <QSettings>
 #include <QSortFilterProxyModel>
 #include <QSpinBox>
@@ -32,6 +33,7 @@
 #include <QtConcurrent/QtConcurrentRun>
 
 #include <vtkCamera.h>
+#include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkRenderer.h>
@@ -176,7 +178,13 @@ StudioWindow::StudioWindow(QWidget* parent) : QMainWindow(parent) {
   buildActions();
   updateActions();
   updateStatus();
-  resize(1500, 900);
+  // Most of the screen: two 3-D views and a table want room.
+  if (const QScreen* screen = QGuiApplication::primaryScreen()) {
+    const QRect a = screen->availableGeometry();
+    resize(std::max(900, int(a.width() * 0.96)), std::max(600, int(a.height() * 0.94)));
+  } else {
+    resize(1500, 900);
+  }
 }
 
 StudioWindow::~StudioWindow() {
@@ -226,6 +234,9 @@ void StudioWindow::buildUi() {
   table_->verticalHeader()->hide();
   table_->verticalHeader()->setDefaultSectionSize(22);
   table_->horizontalHeader()->setStretchLastSection(true);
+  table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  table_->horizontalHeader()->setSectionResizeMode(ClusterTableModel::Class, QHeaderView::Stretch);
+  table_->horizontalHeader()->setHighlightSections(false);
   table_->setAlternatingRowColors(true);
   table_->setToolTip("Click a row to review that cluster; click a header to sort");
   sl->addWidget(table_, 1);
@@ -249,7 +260,7 @@ void StudioWindow::buildUi() {
   classLayout_->setSpacing(2);
   sl->addWidget(classPanel_);
   dock->setWidget(side);
-  dock->setMinimumWidth(430);
+  dock->setMinimumWidth(520);
   addDockWidget(Qt::RightDockWidgetArea, dock);
 
   // Status bar: progress line, job progress, cancel.
@@ -353,6 +364,14 @@ void StudioWindow::buildActions() {
   auto* escAct = make("Close overlay", {QKeySequence(Qt::Key_Escape)}, [this] { overlay_->hide(); });
   Q_UNUSED(escAct);
 
+  // Short toolbar labels (menus keep the long ones).
+  openAct_->setIconText("Open…");
+  openClustersAct_->setIconText("Clusters…");
+  kmeansAct_->setIconText("k-means");
+  saveAct_->setIconText("Save");
+  exportAct_->setIconText("Export…");
+  frameAct_->setIconText("Frame");
+  helpAct_->setIconText("Keys ?");
   // Menus.
   QMenu* file = menuBar()->addMenu("&File");
   file->addAction(openAct_);
@@ -409,7 +428,7 @@ void StudioWindow::buildActions() {
     if (m != mode_) setColorMode(m);
   });
   tb->addWidget(colorCombo_);
-  tb->addWidget(new QLabel(" Point size "));
+  tb->addWidget(new QLabel(" Size "));
   pointSizeSpin_ = new QDoubleSpinBox;
   pointSizeSpin_->setRange(1, 12);
   pointSizeSpin_->setSingleStep(0.5);
@@ -423,7 +442,7 @@ void StudioWindow::buildActions() {
     saveViewToSession();
   });
   tb->addWidget(pointSizeSpin_);
-  edlCheck_ = new QCheckBox("Eye-dome lighting");
+  edlCheck_ = new QCheckBox("EDL");
   edlCheck_->setToolTip("Shade points by depth (EDL): shapes read better without normals");
   connect(edlCheck_, &QCheckBox::toggled, this, [this](bool on) {
     view1_->setEyeDomeLighting(on);
@@ -706,6 +725,22 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
     double b[6];
     view2_->scene()->polyData()->GetBounds(b);
     render::setObliqueView(view1_->renderer()->GetActiveCamera(), b);
+    // Sparse clouds (airborne at < 2 points / m^2) read better with bigger points.
+    const double area = std::max(1.0, (b[1] - b[0]) * (b[3] - b[2]));
+    const double density = double(e2.size()) / area;
+    if (!session || !session->view().contains("point_size")) {
+      QSignalBlocker block(pointSizeSpin_);
+      pointSize_ = density < 2.0 ? 3.0f : 2.0f;
+      pointSizeSpin_->setValue(pointSize_);
+      view1_->setPointSize(pointSize_);
+      view2_->setPointSize(pointSize_);
+    }
+    // Reviewing changes: the height change tells most at a glance (the analyst switches with C).
+    if (!session || !session->view().contains("color")) {
+      mode_ = render::ColorMode::HeightChange;
+      QSignalBlocker block(colorCombo_);
+      colorCombo_->setCurrentIndex(colorCombo_->findData(int(mode_)));
+    }
     setWindowTitle(QString("dc3dcd studio — %1").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()));
     clusters_.reset();
   }
@@ -724,7 +759,6 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
   if (session_) {
     sessionToken_ = session_->addListener([this](const ReviewChange& c) { onSessionChange(c); });
     model_->setSession(session_.get());
-    table_->resizeColumnsToContents();
     buildClassButtons();
     restoreViewFromSession();
     if (mode_ == render::ColorMode::Elevation && !session_->view().contains("color")) {
@@ -842,9 +876,9 @@ void StudioWindow::highlight(bool frame) {
     mask1_.resize(s1->displayedCount());
     for (std::size_t j = 0; j < mask1_.size(); ++j) mask1_[j] = clusterOf1_[s1->cloudIndex(j)] == *cur;
   }
-  render::applyHighlight(base2_, mask2_, 0.72f, lit_);
+  render::applyHighlight(base2_, mask2_, 0.8f, lit_);
   view2_->setColors(lit_);
-  render::applyHighlight(base1_, mask1_, 0.72f, lit_);
+  render::applyHighlight(base1_, mask1_, 0.8f, lit_);
   view1_->setColors(lit_);
   if (frame) frameCurrent();
   // Info lines.
@@ -866,12 +900,25 @@ void StudioWindow::highlight(bool frame) {
 }
 
 void StudioWindow::frameCurrent() {
-  if (!pair_ || !session_ || !session_->current()) return;
-  const ClusterStats* st = session_->cluster(*session_->current());
-  if (!st || st->bounds.empty()) return;
-  const Eigen::Vector3d o = pair_->pair->origin();
-  const double b[6] = {st->bounds.min.x() - o.x(), st->bounds.max.x() - o.x(), st->bounds.min.y() - o.y(),
-                       st->bounds.max.y() - o.y(), st->bounds.min.z() - o.z(), st->bounds.max.z() - o.z()};
+  if (!pair_ || !session_ || !session_->current() || !view2_->scene()) return;
+  // The 2nd..98th percentile box of the cluster's drawn points: a few stray points far away (a
+  // k-means cluster is not spatially compact) must not zoom the camera out to the whole tile.
+  render::PointScene* scene = view2_->scene();
+  const float* p = static_cast<const float*>(scene->polyData()->GetPoints()->GetVoidPointer(0));
+  std::vector<float> c[3];
+  for (std::size_t j = 0; j < mask2_.size(); ++j)
+    if (mask2_[j])
+      for (int k = 0; k < 3; ++k) c[k].push_back(p[3 * j + k]);
+  if (c[0].empty()) return;
+  double b[6];
+  for (int k = 0; k < 3; ++k) {
+    auto& v = c[k];
+    const std::size_t lo = v.size() * 5 / 100, hi = std::min(v.size() - 1, v.size() * 95 / 100);
+    std::nth_element(v.begin(), v.begin() + long(lo), v.end());
+    b[2 * k] = v[lo];
+    std::nth_element(v.begin(), v.begin() + long(hi), v.end());
+    b[2 * k + 1] = v[hi];
+  }
   render::frameBounds(view1_->renderer()->GetActiveCamera(), b);
 }
 
