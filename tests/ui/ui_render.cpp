@@ -97,7 +97,7 @@ class RenderTest : public QObject {
     if (diff > 0.02) {
       QFile::remove(kept);
       QFile::copy(out, kept);
-      QFAIL(qPrintable(QString("%1 differs from its baseline on %2 %% of pixels (> 2 %): see %3")
+      QFAIL(qPrintable(QString("%1 differs from its baseline on %2 % of pixels (> 2 %): see %3")
                            .arg(name).arg(100 * diff, 0, 'f', 2).arg(kept)));
     }
   }

@@ -13,6 +13,8 @@
 #include <map>
 
 #include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkRenderer.h>
 #include <vtkProperty.h>
 #include <vtkRenderWindow.h>
 
@@ -285,6 +287,59 @@ class StudioTest : public QObject {
     w->cancelJob();
     QVERIFY(!uitest::waitJob(*w));
     QCOMPARE(w->session(), before);
+  }
+
+  // Figures for a bigger pair, only when asked: DC3DCD_UI_BENCH_SIZE=700 (metres of simulated
+  // tile; 1000 m is ~5-6 M points per epoch). Load time, key -> next cluster drawn, frames per
+  // second while the shared camera orbits (both views drawn per frame).
+  void benchmarkBigPair() {
+    const QByteArray size = qgetenv("DC3DCD_UI_BENCH_SIZE");
+    if (size.isEmpty()) QSKIP("set DC3DCD_UI_BENCH_SIZE=<metres> to measure a bigger pair");
+    QElapsedTimer t;
+    t.start();
+    const uitest::SimPair big = uitest::makeSimPair(size.toDouble(), 50);
+    qInfo("simulated %s m tile + k-means K=50: %.1f s, %zu epoch-2 points", size.constData(), t.elapsed() / 1000.0, big.points2);
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->resize(1500, 900);
+    w->show();
+    activate(*w);
+    t.restart();
+    w->open(big.epoch1, big.epoch2, big.clusters, big.dir + "/bench.session.json");
+    QVERIFY2(uitest::waitJob(*w, 600000), qPrintable(w->lastError()));
+    qInfo("open (read both LAS, height change, cluster statistics, views): %.2f s (GUI-thread part %.0f ms)",
+          t.elapsed() / 1000.0, w->lastApplyMs());
+    double sum = 0, worst = 0;
+    for (int i = 0; i < 10; ++i) {
+      QTest::keyClick(w.get(), i % 2 ? Qt::Key_N : Qt::Key_1);
+      sum += w->lastRedrawMs();
+      worst = std::max(worst, w->lastRedrawMs());
+    }
+    qInfo("key -> next cluster drawn (both views, previews of <= 150 k points): mean %.0f ms, worst %.0f ms over 10 keys",
+          sum / 10, worst);
+    QTest::qWait(400);  // the full clouds follow once the keys pause
+    t.restart();
+    w->view1()->renderNow();
+    w->view2()->renderNow();
+    qInfo("one full redraw of both views: %lld ms", (long long)t.elapsed());
+    vtkCamera* cam = w->view1()->renderer()->GetActiveCamera();
+    t.restart();
+    const int frames = 10;
+    for (int i = 0; i < frames; ++i) {
+      cam->Azimuth(3);
+      w->view1()->renderNow();
+      w->view2()->renderNow();
+    }
+    qInfo("orbiting, full clouds: %.2f frames per second (both views per frame)", frames / (t.elapsed() / 1000.0));
+    w->view1()->setPreview(true);
+    w->view2()->setPreview(true);
+    t.restart();
+    for (int i = 0; i < frames; ++i) {
+      cam->Azimuth(3);
+      w->view1()->renderNow();
+      w->view2()->renderNow();
+    }
+    qInfo("orbiting, previews (what a mouse drag draws): %.1f frames per second", frames / (t.elapsed() / 1000.0));
   }
 };
 

@@ -41,7 +41,7 @@ std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget
   return idx;
 }
 
-PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex)
+PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex, std::size_t previewBudget)
     : displayIndex_(std::move(displayIndex)) {
   count_ = displayIndex_.empty() ? cloud.size() : displayIndex_.size();
   vtkNew<vtkFloatArray> xyz;
@@ -89,6 +89,58 @@ PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displ
   actor_->GetProperty()->SetPointSize(2.0f);
   actor_->GetProperty()->SetRepresentationToPoints();
   actor_->GetProperty()->LightingOff();
+
+  if (previewBudget > 0 && count_ > previewBudget) {
+    // Its own small copy of every k-th drawn point and of their colours: a colour update uploads
+    // only those to the GPU while the full set waits hidden.
+    previewPick_ = decimationIndex(count_, previewBudget);
+    const std::size_t m = previewPick_.size();
+    vtkNew<vtkFloatArray> pxyz;
+    pxyz->SetNumberOfComponents(3);
+    pxyz->SetNumberOfTuples(vtkIdType(m));
+    float* pd = pxyz->GetPointer(0);
+    for (std::size_t j = 0; j < m; ++j)
+      for (int k = 0; k < 3; ++k) pd[3 * j + k] = dst[3 * std::size_t(previewPick_[j]) + k];
+    vtkNew<vtkPoints> ppoints;
+    ppoints->SetData(pxyz);
+    vtkNew<vtkTypeInt32Array> pOffsets, pConnectivity;
+    pOffsets->SetNumberOfValues(2);
+    pOffsets->SetValue(0, 0);
+    pOffsets->SetValue(1, std::int32_t(m));
+    pConnectivity->SetNumberOfValues(vtkIdType(m));
+    for (std::size_t j = 0; j < m; ++j) pConnectivity->SetValue(vtkIdType(j), std::int32_t(j));
+    vtkNew<vtkCellArray> pVerts;
+    pVerts->SetData(pOffsets, pConnectivity);
+    previewColors_ = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    previewColors_->SetName("colors");
+    previewColors_->SetNumberOfComponents(3);
+    previewColors_->SetNumberOfTuples(vtkIdType(m));
+    previewColors_->Fill(200);
+    previewPoly_ = vtkSmartPointer<vtkPolyData>::New();
+    previewPoly_->SetPoints(ppoints);
+    previewPoly_->SetVerts(pVerts);
+    previewPoly_->GetPointData()->SetScalars(previewColors_);
+    vtkNew<vtkPolyDataMapper> pMapper;
+    pMapper->SetInputData(previewPoly_);
+    pMapper->SetColorModeToDirectScalars();
+    pMapper->ScalarVisibilityOn();
+    pMapper->SetScalarModeToUsePointData();
+    previewActor_ = vtkSmartPointer<vtkActor>::New();
+    previewActor_->SetMapper(pMapper);
+    previewActor_->GetProperty()->SetPointSize(3.0f);
+    previewActor_->GetProperty()->SetRepresentationToPoints();
+    previewActor_->GetProperty()->LightingOff();
+    previewActor_->VisibilityOff();
+  }
+}
+
+vtkActor* PointScene::previewActor() const { return previewActor_; }
+
+void PointScene::setPreview(bool on) {
+  if (!previewActor_) return;
+  previewOn_ = on;
+  previewActor_->SetVisibility(on);
+  actor_->SetVisibility(!on);
 }
 
 PointScene::~PointScene() = default;
@@ -101,9 +153,20 @@ void PointScene::setColors(const std::vector<std::uint8_t>& rgb) {
   std::copy(rgb.begin(), rgb.end(), colors_->GetPointer(0));
   colors_->Modified();
   poly_->Modified();
+  if (previewPoly_) {
+    unsigned char* p = previewColors_->GetPointer(0);
+    for (std::size_t j = 0; j < previewPick_.size(); ++j)
+      for (int k = 0; k < 3; ++k) p[3 * j + k] = rgb[3 * std::size_t(previewPick_[j]) + k];
+    previewColors_->Modified();
+    previewPoly_->Modified();
+  }
 }
 
-void PointScene::setPointSize(float size) { actor_->GetProperty()->SetPointSize(size); }
+void PointScene::setPointSize(float size) {
+  actor_->GetProperty()->SetPointSize(size);
+  // The preview has fewer points: slightly bigger ones keep surfaces closed.
+  if (previewActor_) previewActor_->GetProperty()->SetPointSize(size + 1.0f);
+}
 
 bool PointScene::maskBounds(const std::vector<std::uint8_t>& mask, double b[6]) const {
   if (mask.size() != count_) return false;

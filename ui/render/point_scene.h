@@ -27,6 +27,9 @@ namespace dc3dcd::render {
 // Display decimation: above this many points a view draws an even subset (never drops points
 // from labelling or export).
 inline constexpr std::size_t kDefaultDisplayBudget = 6'000'000;
+// While the camera moves or right after a key, a view draws at most this many points (a preview
+// sharing the same points and colours), then the full set once it settles.
+inline constexpr std::size_t kDefaultPreviewBudget = 150'000;
 
 // Every `step`-th point when the cloud exceeds `budget`; empty: all points.
 std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget);
@@ -34,10 +37,17 @@ std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget
 class PointScene {
  public:
   // `displayIndex`: the points drawn (empty: all).
-  explicit PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {});
+  explicit PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {},
+                      std::size_t previewBudget = kDefaultPreviewBudget);
   ~PointScene();
 
   vtkActor* actor() const;
+  // The preview actor (every k-th drawn point, same points and colour array); nullptr when the
+  // scene is small enough to draw whole at interactive rates.
+  vtkActor* previewActor() const;
+  // Shows the preview instead of the full set (no-op without a preview).
+  void setPreview(bool on);
+  bool preview() const { return previewOn_; }
   vtkPolyData* polyData() const;
   const std::vector<std::uint32_t>& displayIndex() const { return displayIndex_; }
   std::size_t displayedCount() const { return count_; }
@@ -54,6 +64,11 @@ class PointScene {
   vtkSmartPointer<vtkPolyData> poly_;
   vtkSmartPointer<vtkUnsignedCharArray> colors_;
   vtkSmartPointer<vtkActor> actor_;
+  vtkSmartPointer<vtkPolyData> previewPoly_;
+  vtkSmartPointer<vtkUnsignedCharArray> previewColors_;
+  std::vector<std::uint32_t> previewPick_;
+  vtkSmartPointer<vtkActor> previewActor_;
+  bool previewOn_ = false;
   std::vector<std::uint32_t> displayIndex_;
   std::size_t count_ = 0;
 };

@@ -17,11 +17,14 @@
 #include <QMenu>
 #include <QMenuBar>
 #include <QMessageBox>
+#include <QIcon>
+#include <QPixmap>
 #include <QMimeData>
 #include <QProgressBar>
 #include <QPushButton>
 #include <QScreen>
 #include <QSettings>
+#include <QTimer>
 #include <QSortFilterProxyModel>
 #include <QSpinBox>
 #include <QSplitter>
@@ -202,6 +205,21 @@ void StudioWindow::buildUi() {
   view2_->setCamera(view1_->renderer()->GetActiveCamera());  // one camera, two views
   connect(view1_, &CloudView::cameraInteracted, view2_, &CloudView::renderNow);
   connect(view2_, &CloudView::cameraInteracted, view1_, &CloudView::renderNow);
+  // Big clouds: both views draw their previews while the mouse moves the shared camera.
+  for (CloudView* v : {view1_, view2_}) {
+    connect(v, &CloudView::interactionStarted, this, [this] { setPreview(true); });
+    connect(v, &CloudView::interactionEnded, this, [this] {
+      setPreview(false);
+      renderViews();
+    });
+  }
+  settleTimer_ = new QTimer(this);
+  settleTimer_->setSingleShot(true);
+  settleTimer_->setInterval(300);
+  connect(settleTimer_, &QTimer::timeout, this, [this] {
+    setPreview(false);
+    renderViews();
+  });
   auto* views = new QSplitter(Qt::Horizontal);
   views->addWidget(view1_);
   views->addWidget(view2_);
@@ -484,10 +502,12 @@ void StudioWindow::buildClassButtons() {
     auto* b = new QToolButton;
     b->setDefaultAction(a);
     b->setText(QString("%1   %2").arg(h ? QString(QChar(h)) : QString(" "), a->text()));
-    b->setToolButtonStyle(Qt::ToolButtonTextOnly);
-    b->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Fixed);
     const QColor col(QString::fromStdString(s.colour(c)));
-    b->setStyleSheet(QString("QToolButton { text-align: left; padding: 4px 6px; border-left: 10px solid %1; }").arg(col.name()));
+    QPixmap swatch(14, 14);
+    swatch.fill(col);
+    a->setIcon(QIcon(swatch));
+    b->setToolButtonStyle(Qt::ToolButtonTextBesideIcon);
+    b->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Fixed);
     gl->addWidget(b, c / 2, c % 2);
   }
   classLayout_->addWidget(grid);
@@ -922,8 +942,19 @@ void StudioWindow::frameCurrent() {
   render::frameBounds(view1_->renderer()->GetActiveCamera(), b);
 }
 
+void StudioWindow::setPreview(bool on) {
+  view1_->setPreview(on);
+  view2_->setPreview(on);
+}
+
 void StudioWindow::renderViews() {
   if (!view1_->scene()) return;
+  const bool quick = quickRender_ && (view1_->scene()->previewActor() || view2_->scene()->previewActor());
+  quickRender_ = false;
+  if (quick) {
+    setPreview(true);
+    settleTimer_->start();  // restarted by every key: full clouds once the keys pause
+  }
   // One clipping range for both views (they share the camera): the union of what they draw.
   double b1[6], b2[6];
   view1_->scene()->polyData()->GetBounds(b1);
@@ -945,6 +976,7 @@ void StudioWindow::act(F&& f) {
   if (!session_) return;
   actionClock_.start();
   timing_ = true;
+  quickRender_ = true;
   try {
     f();
   } catch (const std::exception& e) {
@@ -952,6 +984,7 @@ void StudioWindow::act(F&& f) {
     lastError_ = e.what();
   }
   timing_ = false;
+  quickRender_ = false;
 }
 
 void StudioWindow::assignHotkey(int classCode) {

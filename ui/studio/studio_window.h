@@ -127,6 +127,7 @@ class StudioWindow : public QMainWindow {
   void highlight(bool frame);
   void frameCurrent();
   void renderViews();
+  void setPreview(bool on);
   void updateStatus();
   void updateActions();
   void showError(const QString& title, const QString& message);
@@ -184,6 +185,9 @@ class StudioWindow : public QMainWindow {
   QElapsedTimer actionClock_;
   bool timing_ = false;
   double lastRedrawMs_ = 0;
+  // After a key: draw the previews at once, the full clouds when the keys pause.
+  bool quickRender_ = false;
+  class QTimer* settleTimer_ = nullptr;
   double lastApplyMs_ = 0;
 };
 

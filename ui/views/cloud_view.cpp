@@ -49,6 +49,13 @@ CloudView::CloudView(const QString& title, QWidget* parent) : QVTKOpenGLNativeWi
     emit static_cast<CloudView*>(self)->cameraInteracted();
   });
   style->AddObserver(vtkCommand::InteractionEvent, cb);
+  vtkNew<vtkCallbackCommand> start, end;
+  start->SetClientData(this);
+  start->SetCallback([](vtkObject*, unsigned long, void* self, void*) { emit static_cast<CloudView*>(self)->interactionStarted(); });
+  end->SetClientData(this);
+  end->SetCallback([](vtkObject*, unsigned long, void* self, void*) { emit static_cast<CloudView*>(self)->interactionEnded(); });
+  style->AddObserver(vtkCommand::StartInteractionEvent, start);
+  style->AddObserver(vtkCommand::EndInteractionEvent, end);
   setFocusPolicy(Qt::StrongFocus);
 }
 
@@ -59,10 +66,14 @@ void CloudView::setCloud(const PointCloud& cloud, std::vector<std::uint32_t> dis
   scene_ = std::make_unique<render::PointScene>(cloud, std::move(displayIndex));
   scene_->setPointSize(pointSize_);
   renderer_->AddActor(scene_->actor());
+  if (scene_->previewActor()) renderer_->AddActor(scene_->previewActor());
 }
 
 void CloudView::clearCloud() {
-  if (scene_) renderer_->RemoveActor(scene_->actor());
+  if (scene_) {
+    renderer_->RemoveActor(scene_->actor());
+    if (scene_->previewActor()) renderer_->RemoveActor(scene_->previewActor());
+  }
   scene_.reset();
 }
 
@@ -92,5 +103,9 @@ void CloudView::setEyeDomeLighting(bool on) {
 void CloudView::setCamera(vtkCamera* camera) { renderer_->SetActiveCamera(camera); }
 
 void CloudView::renderNow() { window_->Render(); }
+
+void CloudView::setPreview(bool on) {
+  if (scene_) scene_->setPreview(on);
+}
 
 }  // namespace dc3dcd::ui

@@ -40,10 +40,16 @@ class CloudView : public QVTKOpenGLNativeWidget {
   bool eyeDomeLighting() const { return edl_; }
   void setCamera(vtkCamera* camera);
   void renderNow();
+  // Draws the preview (a sparser subset) instead of the full set; see PointScene.
+  void setPreview(bool on);
+
 
  signals:
   // The user moved the camera with the mouse (the linked view re-renders).
   void cameraInteracted();
+  // A mouse drag started / ended (the window switches both views to the preview meanwhile).
+  void interactionStarted();
+  void interactionEnded();
 
  private:
   vtkSmartPointer<vtkGenericOpenGLRenderWindow> window_;
