@@ -27,6 +27,9 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
   cmd->add_option("--truth", o.job.truth,
                   "Ground truth for monitoring only (a labels file, or an epoch-2 attribute such as label_ch)");
   cmd->add_option("--classes", o.job.truthSchema, "Class schema of --truth: urb3dcd, ahn or a JSON file")->capture_default_str();
+  cmd->add_option("--contrastive", o.job.contrastive,
+                  "DC3DCD-V2 (efskpconv): unchanged-similarity term from c2c-otsu, m3c2 or truth (default: off)")
+      ->check(CLI::IsMember({"c2c-otsu", "m3c2", "truth"}));
   cmd->add_flag("--resume", o.job.resume, "Continue from MODEL.checkpoint (same seed and options)");
   addFeatureOptions(cmd, o.job.settings.features);
 }

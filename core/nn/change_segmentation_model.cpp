@@ -147,7 +147,8 @@ torch::optim::SGD& optimiserOf(ChangeSegmentationModel::Impl& m, double learning
 
 TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
                                                    const std::vector<std::int32_t>& pseudoLabels,
-                                                   const std::vector<float>& classWeights, const SgdSettings& sgd) {
+                                                   const std::vector<float>& classWeights, const SgdSettings& sgd,
+                                                   const std::vector<float>* similarity) {
   Impl& m = *impl_;
   const int k = m.config.network.clusters;
   const std::vector<std::int32_t>& labels = pseudoLabels.empty() ? batch.labels2 : pseudoLabels;
@@ -184,14 +185,24 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   // nll_loss (mean reduction = the same formula) elsewhere.
   const torch::Tensor nll = cpu ? nn::prototypeWeightedNll(out.features, m.net->head->prototypes, y, w)
                                 : torch::nll_loss(out.logProbs, y, w);
-  torch::Tensor l2 = torch::zeros({}, out.features.options());
-  for (const torch::Tensor& p : nn::l2PenaltyParameters(*m.net)) l2 = l2 + p.pow(2).sum();
-  const torch::Tensor loss = nll + sgd.l2Penalty * l2;
+  torch::Tensor loss, contrastive;
+  if (similarity) {
+    if (std::int64_t(similarity->size()) != n2)
+      throw Error("trainStep: expected " + std::to_string(n2) + " similarity values, got " + std::to_string(similarity->size()));
+    const torch::Tensor ySim =
+        torch::from_blob(const_cast<float*>(similarity->data()), {n2}, torch::kFloat).to(m.device);
+    contrastive = (0.5 * ySim * out.features.pow(2).sum(1)).mean();
+    loss = 0.5 * nll + 0.5 * contrastive;
+  } else {
+    torch::Tensor l2 = torch::zeros({}, out.features.options());
+    for (const torch::Tensor& p : nn::l2PenaltyParameters(*m.net)) l2 = l2 + p.pow(2).sum();
+    loss = nll + sgd.l2Penalty * l2;
+  }
   m.optimiser->zero_grad();
   loss.backward();
   torch::nn::utils::clip_grad_value_(m.net->parameters(), sgd.gradClipValue);
   m.optimiser->step();
-  return {loss.item<double>(), nll.item<double>()};
+  return {loss.item<double>(), nll.item<double>(), similarity ? contrastive.item<double>() : 0.0};
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -36,8 +36,9 @@ struct SgdSettings {
 };
 
 struct TrainStepResult {
-  double loss = 0;  // nll + λ·Σw²
+  double loss = 0;  // nll + λ·Σw² (V2: 0.5·nll + 0.5·contrastive)
   double nll = 0;   // Σ W_y (−log p_y) / Σ W_y
+  double contrastive = 0;  // V2 only: mean(0.5 · y_sim · ‖F‖²)
 };
 
 class ChangeSegmentationModel {
@@ -67,8 +68,13 @@ class ChangeSegmentationModel {
   // One SGD step on L = Σ W_y (−log p_y) / Σ W_y + λ Σ w² with y = pseudoLabels (one per epoch-2
   // dl0 point; empty → batch.labels2) and W = classWeights (K entries). Momentum buffers persist
   // across calls; the prototype layer never changes.
+  //
+  // DC3DCD-V2 (reference-method.md §4.7, EFS only): with `similarity` (one y_sim in [0, 1] per
+  // epoch-2 dl0 point, 1 = unchanged) the loss is 0.5 · NLL_W + 0.5 · mean(0.5 · y_sim · ‖F‖²),
+  // F the head features, and — as in the reference — without the L2 penalty.
   TrainStepResult trainStep(const NetworkBatch& batch, const std::vector<std::int32_t>& pseudoLabels,
-                            const std::vector<float>& classWeights, const SgdSettings& sgd);
+                            const std::vector<float>& classWeights, const SgdSettings& sgd,
+                            const std::vector<float>* similarity = nullptr);
 
   // One file (weights, BN statistics, kernel points, prototypes, the preset, the seed), written
   // atomically. load() throws Error naming the file when it is not a dc3dcd model, is truncated or

@@ -47,7 +47,8 @@ void DeepClusterTrainer::saveCheckpoint(int epochsDone) const {
   auto& m = const_cast<ChangeSegmentationModel&>(model_).impl();
   nlohmann::json header{{"format", kCheckpointFormat}, {"version", kCheckpointVersion},
                         {"epochs_done", epochsDone}, {"seed", options_.seed}, {"threads", computeThreads()},
-                        {"config", stateRelevantConfig(options_.config)}};
+                        {"config", stateRelevantConfig(options_.config)},
+                        {"contrastive", !options_.similarityPerTile.empty()}};
   std::ostringstream rng;
   rng << m.dropoutRng;
   header["dropout_rng"] = rng.str();
@@ -100,6 +101,10 @@ int DeepClusterTrainer::loadCheckpoint() {
   if (header.value("config", nlohmann::json()) != stateRelevantConfig(options_.config))
     throwFileError(path, "cannot resume: the checkpoint was trained with another configuration (preset, backbone, "
                          "input features or K differ; only --epochs may change)");
+  if (header.value("contrastive", false) != !options_.similarityPerTile.empty())
+    throwFileError(path, std::string("cannot resume: the checkpoint was trained ") +
+                             (header.value("contrastive", false) ? "with" : "without") +
+                             " the DC3DCD-V2 contrastive term (give the same --contrastive)");
   const nlohmann::json& tiles = header["tiles"];
   if (!tiles.is_array() || tiles.size() != data_.tileCount())
     throwFileError(path, "cannot resume: the checkpoint was trained on other data (tile count differs)");

@@ -107,6 +107,17 @@ DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions opt
   if (data_.tileCount() == 0) throw Error("training: the dataset has no tile");
   if (data_.gridCylinders().empty())
     throw Error("training: no grid cylinder holds points of both epochs (do the epochs overlap?)");
+  if (!options_.similarityPerTile.empty()) {
+    if (options_.config.network.backbone != Backbone::EncoderFusion)
+      throw UsageError("the DC3DCD-V2 contrastive term is defined for the efskpconv backbone only");
+    if (options_.similarityPerTile.size() != data_.tileCount())
+      throw Error("training: similarity for " + std::to_string(options_.similarityPerTile.size()) + " tiles, the dataset has " +
+                  std::to_string(data_.tileCount()));
+    for (std::size_t t = 0; t < data_.tileCount(); ++t)
+      if (options_.similarityPerTile[t].size() != data_.tile(t).dl0Second.size())
+        throw Error("training: tile " + data_.tile(t).name + ": " + std::to_string(options_.similarityPerTile[t].size()) +
+                    " similarity values for " + std::to_string(data_.tile(t).dl0Second.size()) + " epoch-2 dl0 points");
+  }
   if (!options_.truthPerTile.empty()) {
     if (options_.truthPerTile.size() != data_.tileCount())
       throw Error("training: ground truth for " + std::to_string(options_.truthPerTile.size()) + " tiles, the dataset has " +
@@ -296,10 +307,19 @@ void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress&
   queueOptions.workers = std::max(1, options_.batchWorkers);
   const auto t0 = Clock::now();
   BatchQueue queue([&](std::uint64_t i) { return data_.trainingBatch(seed, i, batchSize); }, steps, queueOptions);
-  double loss = 0, nll = 0;
+  double loss = 0, nll = 0, contrastive = 0;
+  const bool v2 = !options_.similarityPerTile.empty();
+  std::vector<float> similarity;
   while (std::optional<NetworkBatch> batch = queue.next()) {
     progress.checkCancel();
-    const TrainStepResult r = model_.trainStep(*batch, {}, weights_, sgd);
+    if (v2) {
+      const std::vector<std::uint32_t> tile = tileOfRows(*batch);
+      similarity.resize(tile.size());
+      for (std::size_t r = 0; r < tile.size(); ++r)
+        similarity[r] = options_.similarityPerTile[tile[r]][batch->sourceIndex2[r]];
+    }
+    const TrainStepResult r = model_.trainStep(*batch, {}, weights_, sgd, v2 ? &similarity : nullptr);
+    contrastive += r.contrastive;
     if (!std::isfinite(r.loss))
       throw Error("training diverged at epoch " + std::to_string(epoch) + ", step " + std::to_string(record.steps + 1) +
                   " (loss is not finite)");
@@ -314,6 +334,7 @@ void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress&
   if (record.steps) {
     record.loss = loss / record.steps;
     record.nll = nll / record.steps;
+    if (v2) record.contrastive = contrastive / record.steps;
   }
   record.trainSeconds = secondsSince(t0);
 }

@@ -46,6 +46,10 @@ struct TrainerOptions {
   // tile was built from), ids of `truthSchema`. Empty = no monitoring.
   std::vector<std::vector<std::int32_t>> truthPerTile;
   ClassSchema truthSchema = ClassSchema::urb3dcd();
+  // DC3DCD-V2 (EFS only): per tile, y_sim in [0, 1] per epoch-2 DL0 point (1 = unchanged, e.g.
+  // the share of a voxel's raw points that C2C + Otsu call unchanged). Empty = plain DC3DCD.
+  // The loss becomes 0.5 · NLL_W + 0.5 · mean(0.5 · y_sim · ‖F‖²) (trainStep).
+  std::vector<std::vector<float>> similarityPerTile;
   int batchWorkers = 1;               // threads building batches beside the network
   std::size_t maxCachedFeatureBytes = std::size_t(1) << 30;
   // Called after every completed (and checkpointed) epoch with the whole log so far (resumed

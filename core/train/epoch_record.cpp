@@ -20,6 +20,7 @@ void forEachField(Record& r, const std::function<void(const char*, double&)>& re
   real("learning_rate", r.learningRate);
   real("loss", r.loss);
   real("nll", r.nll);
+  real("contrastive", r.contrastive);
   integer("steps", steps);
   real("nmi_previous", r.nmiPrevious);
   real("size_entropy", r.sizeEntropy);

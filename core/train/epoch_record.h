@@ -20,6 +20,7 @@ struct EpochRecord {
   int epoch = 0;                   // 1-based
   double learningRate = 0;
   double loss = kNone, nll = kNone;  // means over the epoch's training steps
+  double contrastive = kNone;      // DC3DCD-V2's mean(0.5 · y_sim · ‖F‖²); none without it
   int steps = 0;
   double nmiPrevious = kNone;      // NMI(pseudo-labels of epoch e, of epoch e − 1); none at epoch 1
   double sizeEntropy = 0;          // Shannon entropy (natural log) of the pseudo-label sizes

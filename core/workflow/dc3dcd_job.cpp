@@ -8,6 +8,9 @@
 #include "common/atomic_file.h"
 #include "common/log.h"
 #include "io/cloud_io.h"
+#include "baselines/c2c.h"
+#include "baselines/m3c2.h"
+#include "baselines/otsu.h"
 #include "review/cluster_statistics.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
@@ -155,6 +158,51 @@ std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data
   return out;
 }
 
+std::vector<std::vector<float>> similarityPerTile(TrainingData& data, const std::string& source,
+                                                  const std::vector<std::vector<std::int32_t>>& truthPerTile,
+                                                  const ClassSchema& schema, Progress& progress) {
+  std::vector<std::vector<float>> out;
+  if (source.empty()) return out;
+  if (source != "truth" && source != "c2c-otsu" && source != "m3c2")
+    throw UsageError("--contrastive: expected c2c-otsu, m3c2 or truth, found '" + source + "'");
+  if (source == "truth" && truthPerTile.empty()) throw UsageError("--contrastive truth needs --truth");
+  for (std::size_t t = 0; t < data.pairs.size(); ++t) {
+    SubProgress step(progress, double(t) / double(data.pairs.size()), double(t + 1) / double(data.pairs.size()));
+    const EpochPair& pair = data.pairs[t];
+    std::vector<std::uint8_t> unchanged(pair.epoch2().size());
+    if (source == "truth") {
+      for (std::size_t i = 0; i < unchanged.size(); ++i) unchanged[i] = truthPerTile[t][i] == schema.ids[0];
+    } else if (source == "c2c-otsu") {
+      const C2CResult c2c = computeC2C(pair, {}, step);
+      const std::vector<std::uint8_t> changed = changedAbove(c2c.distance, otsuThreshold(c2c.distance));
+      for (std::size_t i = 0; i < unchanged.size(); ++i) unchanged[i] = !changed[i];
+    } else {
+      // Radii of 1.5 m / 5 m half-length: a few metres of context at 1 m dl0, as M3C2 is used on ALS.
+      M3C2Options m;
+      m.normalRadius = 1.5;
+      m.cylinderRadius = 1.5;
+      m.cylinderHalfLength = 5.0;
+      std::vector<std::uint32_t> all(pair.epoch2().size());
+      for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+      const M3C2Result r = computeM3C2(pair, all, m, step);
+      for (std::size_t i = 0; i < unchanged.size(); ++i) unchanged[i] = !r.significant[i];
+    }
+    const DatasetTile& tile = data.dataset->tile(t);
+    std::vector<double> sum(tile.dl0Second.size(), 0.0), count(tile.dl0Second.size(), 0.0);
+    for (std::size_t i = 0; i < unchanged.size(); ++i) {
+      sum[tile.voxelOfRaw2[i]] += unchanged[i];
+      count[tile.voxelOfRaw2[i]] += 1;
+    }
+    std::vector<float> y(sum.size());
+    for (std::size_t v = 0; v < y.size(); ++v) y[v] = count[v] > 0 ? float(sum[v] / count[v]) : 0.0f;
+    out.push_back(std::move(y));
+  }
+  if (source == "truth")
+    logWarning("--contrastive truth: the ground truth's unchanged class steers training (supervision; the reference's "
+               "AHN feature dataset does this silently) — scores are then not unsupervised");
+  return out;
+}
+
 TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, Progress& progress,
                            const std::function<void(const std::vector<EpochRecord>&)>& onEpoch) {
   if (options.modelPath.empty()) throw UsageError("train: give -o MODEL");
@@ -169,6 +217,7 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   to.checkpointPath = result.checkpointPath;
   to.truthPerTile = readTruthPerTile(data, options.truth);
   if (!to.truthPerTile.empty()) to.truthSchema = ClassSchema::load(options.truthSchema);
+  to.similarityPerTile = similarityPerTile(data, options.contrastive, to.truthPerTile, to.truthSchema, progress);
   to.batchWorkers = options.batchWorkers;
   to.onEpoch = [&](const std::vector<EpochRecord>& log) {
     writeTextFileAtomically(result.logCsvPath, epochLogCsv(log));
@@ -182,6 +231,7 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   config["features"] = {{"knn", options.settings.features.knn}, {"radius_m", options.settings.features.radius}};
   config["resume"] = options.resume;
   config["monitoring_truth"] = options.truth;
+  config["contrastive"] = options.contrastive.empty() ? "off" : options.contrastive;
   result.record = makeRunRecord("train", options.settings.seed, config);
 
   const auto t0 = std::chrono::steady_clock::now();

@@ -68,6 +68,10 @@ struct TrainJobOptions {
   // of every epoch-2 file (e.g. label_ch); empty = none. Never used for training.
   std::string truth;
   std::string truthSchema = "urb3dcd";
+  // DC3DCD-V2's y_sim (efskpconv only): "" off, "c2c-otsu" (C2C distance below its Otsu
+  // threshold = unchanged), "m3c2" (M3C2 change not significant = unchanged), "truth" (the
+  // --truth labels' unchanged class: supervision, for experiments only).
+  std::string contrastive;
   int batchWorkers = 1;
 };
 
@@ -99,6 +103,13 @@ struct PredictJobResult {
 // epoch 2 with cluster_id, cluster_margin and covered; the text column; the statistics JSON).
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());
+
+// DC3DCD-V2's y_sim per tile and epoch-2 dl0 point: the share of the voxel's raw points that the
+// source calls unchanged (the reference averages inside the voxels too). `truthPerTile` is needed
+// for "truth" only.
+std::vector<std::vector<float>> similarityPerTile(TrainingData& data, const std::string& source,
+                                                  const std::vector<std::vector<std::int32_t>>& truthPerTile,
+                                                  const ClassSchema& schema, Progress& progress = noProgress());
 
 // Ground-truth label ids per tile and raw epoch-2 point (see TrainJobOptions::truth).
 std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data, const std::string& truth);

@@ -73,6 +73,19 @@ TEST_CASE("run: train, predict and score with --truth in one folder") {
   CHECK(slurp(t + "/model.dc3dcd.log.csv").find("miou_ch") != std::string::npos);
 }
 
+TEST_CASE("train --contrastive c2c-otsu: DC3DCD-V2 logs its term; recorded in the run record") {
+  const std::string d = simDir(), t = tempDir();
+  const CliResult r = runCli("--quiet train " + d + "/epoch1.las " + d + "/epoch2.las --preset " + tinyPresetFile() +
+                             " --contrastive c2c-otsu -o " + t + "/v2.dc3dcd");
+  REQUIRE(r.code == 0);
+  const std::vector<std::string> csv = lines(slurp(t + "/v2.dc3dcd.log.csv"));
+  REQUIRE(csv.size() == 3);
+  CHECK(csv[0].find(",contrastive,") != std::string::npos);
+  CHECK(slurp(t + "/v2.dc3dcd.json").find("\"contrastive\": \"c2c-otsu\"") != std::string::npos);
+  CHECK_EQ(runCli("train " + d + "/epoch1.las " + d + "/epoch2.las --contrastive truth -o " + t + "/x").code, 2);
+  CHECK_EQ(runCli("train " + d + "/epoch1.las " + d + "/epoch2.las --backbone siamkpconv --contrastive m3c2 -o " + t + "/x").code, 2);
+}
+
 TEST_CASE("bad input: one line naming the file, usage errors exit 2") {
   const std::string d = simDir(), t = tempDir(), pair = d + "/epoch1.las " + d + "/epoch2.las";
   const CliResult notModel = runCli("predict " + d + "/truth_epoch2.txt " + pair + " --txt " + t + "/x.txt");

@@ -221,3 +221,34 @@ TEST_CASE("trainer: fewer features than K is a clear error") {
   o.config.network.clusters = 60000;
   CHECK_THROWS_WITH(train(pair, o), "fewer than");
 }
+
+TEST_CASE("DC3DCD-V2: the contrastive term on unchanged points enters the loss; EFS only") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.config.training.epochs = 1;
+  o.seed = 9;
+  const Run plain = train(pair, o);
+  CylinderDataset data(datasetOptionsFor(o.config), o.config.pyramidSpec());
+  data.addTile(pair, "tiny");
+  o.similarityPerTile = {std::vector<float>(data.tile(0).dl0Second.size(), 1.0f)};  // everything unchanged
+  const Run v2 = train(pair, o);
+  const EpochRecord& e = v2.result.log[0];
+  REQUIRE(std::isfinite(e.contrastive));
+  CHECK(e.contrastive > 0);
+  CHECK(std::isnan(plain.result.log[0].contrastive));
+  CHECK(v2.prototypes == plain.prototypes);  // the first clustering comes before any training step
+  CHECK(v2.features != plain.features);      // the training step differs
+  // Per step loss = 0.5 nll + 0.5 contrastive (no L2 penalty), so the means obey it too.
+  CHECK_NEAR(e.loss, 0.5 * e.nll + 0.5 * e.contrastive, 1e-6 * std::max(1.0, e.loss));  // float32 sums
+  // With y_sim = 0 everywhere the term vanishes: loss = nll / 2.
+  o.similarityPerTile[0].assign(o.similarityPerTile[0].size(), 0.0f);
+  const EpochRecord z = train(pair, o).result.log[0];
+  CHECK_NEAR(z.contrastive, 0.0, 1e-12);
+  CHECK_NEAR(z.loss, 0.5 * z.nll, 1e-6 * std::max(1.0, z.loss));
+  o.config.network.backbone = Backbone::Siamese;
+  CHECK_THROWS_WITH(train(pair, o), "efskpconv");
+  o.config.network.backbone = Backbone::EncoderFusion;
+  o.similarityPerTile[0].pop_back();
+  CHECK_THROWS_WITH(train(pair, o), "similarity values");
+}
