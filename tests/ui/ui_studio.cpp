@@ -207,9 +207,14 @@ class StudioTest : public QObject {
       // Go back one cluster before the window dies: the cursor is part of the session.
       QTest::keyClick(w.get(), Qt::Key_P);
     }
-    // Resume: a new window on the same session finds every decision and the cursor.
-    auto w = openWindow(sessionPath);
-    QVERIFY(w);
+    // Resume from the session file alone (dc3dcd-studio --session FILE): it names the pair and the
+    // clusters; every decision, the cursor and the undo history come back.
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->show();
+    activate(*w);
+    w->openSession(sessionPath);
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
     ReviewSession* s = w->session();
     for (const auto& [id, code] : named) QCOMPARE(s->classOf(id), code);
     QCOMPARE(*s->current(), s->reviewOrder()[s->reviewOrder().size() - 2]);

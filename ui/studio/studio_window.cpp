@@ -24,6 +24,7 @@
 #include <QPushButton>
 #include <QScreen>
 #include <QSettings>
+#include <QStandardItemModel>
 #include <QTimer>
 #include <QSortFilterProxyModel>
 #include <QSpinBox>
@@ -347,7 +348,7 @@ void StudioWindow::buildActions() {
     if (!session_ || !pair_) return;
     int unnamed = 0;
     for (auto id : session_->reviewOrder()) unnamed += session_->classOf(id) == kUnassigned;
-    const QString def = baseOf(QString::fromStdString(pair_->path2)) + ".change_map.las";
+    const QString def = baseOf(QFileInfo(QString::fromStdString(pair_->path2)).absoluteFilePath()) + ".change_map.las";
     ExportDialog dlg(def, unnamed, pair_->pair->epoch2().has(attr::ChangeLabel), this);
     if (dlg.exec() == QDialog::Accepted) startExport(dlg.request());
   });
@@ -368,7 +369,14 @@ void StudioWindow::buildActions() {
   });
   colorAct_ = make("Next &colour mode", {QKeySequence(Qt::Key_C)}, [this] {
     const int n = colorCombo_->count();
-    if (n > 0) colorCombo_->setCurrentIndex((colorCombo_->currentIndex() + 1) % n);
+    auto* items = qobject_cast<QStandardItemModel*>(colorCombo_->model());
+    for (int step = 1; step <= n; ++step) {
+      const int i = (colorCombo_->currentIndex() + step) % n;
+      if (!items || items->item(i)->isEnabled()) {
+        colorCombo_->setCurrentIndex(i);
+        return;
+      }
+    }
   });
   helpAct_ = make("&Keyboard shortcuts", {QKeySequence(Qt::Key_Question), QKeySequence(Qt::Key_F1)}, [this] {
     overlay_->setVisible(!overlay_->isVisible());
@@ -698,6 +706,16 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
 
 void StudioWindow::startExport(const ExportRequest& req) {
   if (!session_ || !pair_ || !clusters_) return;
+  int unnamed = 0;
+  for (auto id : session_->reviewOrder()) unnamed += session_->classOf(id) == kUnassigned;
+  if (unnamed > 0 && !req.allowUnassigned) {
+    showError("Export blocked", QString("%1 of %2 clusters are not named yet: name them (Shift+N goes to the next "
+                                        "unnamed one), or export with \"Write their points as unassigned (255)\".")
+                                    .arg(unnamed).arg(session_->reviewOrder().size()));
+    // Reported like a job's end (after the caller returns), so callers handle one path.
+    QTimer::singleShot(0, this, [this] { emit jobFinished(false, lastError_); });
+    return;
+  }
   const QString base = baseOf(req.lasPath);
   if (req.snapshots) {
     try {
@@ -855,6 +873,18 @@ void StudioWindow::recolor() {
   in1.classOfPoint = classOf1_.empty() ? nullptr : &classOf1_;
   in1.heightChange = &pair_->heightChange1;
   in1.displayIndex = &view1_->scene()->displayIndex();
+  // Only the modes this pair has data for can be chosen (RGB, intensity... depend on the files).
+  const auto avail = render::availableModes(in2);
+  if (auto* items = qobject_cast<QStandardItemModel*>(colorCombo_->model()))
+    for (int i = 0; i < colorCombo_->count(); ++i) {
+      const auto m = render::ColorMode(colorCombo_->itemData(i).toInt());
+      items->item(i)->setEnabled(std::find(avail.begin(), avail.end(), m) != avail.end());
+    }
+  if (std::find(avail.begin(), avail.end(), mode_) == avail.end()) {
+    mode_ = render::ColorMode::Elevation;
+    QSignalBlocker block(colorCombo_);
+    colorCombo_->setCurrentIndex(colorCombo_->findData(int(mode_)));
+  }
   render::ColorScale scale1;
   base2_ = render::computeColors(mode_, in2, &scale2_);
   base1_ = render::computeColors(mode_, in1, &scale1);
