@@ -122,6 +122,23 @@ class StudioTest : public QObject {
     QTest::keyClick(w.get(), Qt::Key_Escape);
     QVERIFY(!w->overlayVisible());
 
+    // Display keys: + / - point size, L eye-dome lighting, C colour mode; none touches the labels.
+    const auto mappingBefore = s->mapping();
+    const float size0 = w->view2()->scene()->actor()->GetProperty()->GetPointSize();
+    QTest::keyClick(w.get(), Qt::Key_Plus);
+    QCOMPARE(w->view2()->scene()->actor()->GetProperty()->GetPointSize(), size0 + 1);
+    QTest::keyClick(w.get(), Qt::Key_Minus);
+    QCOMPARE(w->view2()->scene()->actor()->GetProperty()->GetPointSize(), size0);
+    QVERIFY(!w->view2()->eyeDomeLighting());
+    QTest::keyClick(w.get(), Qt::Key_L);
+    QVERIFY(w->view1()->eyeDomeLighting() && w->view2()->eyeDomeLighting());
+    QTest::keyClick(w.get(), Qt::Key_L);
+    QVERIFY(!w->view2()->eyeDomeLighting());
+    const auto mode0 = w->colorMode();
+    QTest::keyClick(w.get(), Qt::Key_C);
+    QVERIFY(w->colorMode() != mode0);
+    QCOMPARE(s->mapping(), mappingBefore);
+
     // A click in the table reviews that cluster.
     QTableView* table = w->table();
     const QModelIndex row5 = table->model()->index(5, 1);

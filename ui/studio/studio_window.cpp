@@ -91,6 +91,8 @@ class ShortcutOverlay : public QWidget {
         "<tr><td><b>Ctrl+Z</b> / <b>Ctrl+Shift+Z</b></td><td>undo / redo (every label action)</td></tr>"
         "<tr><td><b>F</b></td><td>frame the current cluster</td></tr>"
         "<tr><td><b>C</b></td><td>next colour mode</td></tr>"
+        "<tr><td><b>+</b> / <b>-</b></td><td>bigger / smaller points</td></tr>"
+        "<tr><td><b>L</b></td><td>eye-dome lighting on / off</td></tr>"
         "<tr><td><b>Ctrl+S</b></td><td>save the session (it also saves after every action)</td></tr>"
         "<tr><td><b>Ctrl+E</b></td><td>export the change map</td></tr>"
         "<tr><td><b>Ctrl+O</b></td><td>open two epochs</td></tr>"
@@ -387,6 +389,10 @@ void StudioWindow::buildActions() {
       overlay_->raise();
     }
   });
+  make("Bigger points", {QKeySequence(Qt::Key_Plus), QKeySequence(Qt::Key_Equal)},
+       [this] { pointSizeSpin_->setValue(pointSizeSpin_->value() + 1); });
+  make("Smaller points", {QKeySequence(Qt::Key_Minus)}, [this] { pointSizeSpin_->setValue(pointSizeSpin_->value() - 1); });
+  make("Eye-dome lighting", {QKeySequence(Qt::Key_L)}, [this] { edlCheck_->toggle(); });
   auto* escAct = make("Close overlay", {QKeySequence(Qt::Key_Escape)}, [this] { overlay_->hide(); });
   Q_UNUSED(escAct);
 
@@ -459,7 +465,7 @@ void StudioWindow::buildActions() {
   pointSizeSpin_->setRange(1, 12);
   pointSizeSpin_->setSingleStep(0.5);
   pointSizeSpin_->setValue(pointSize_);
-  pointSizeSpin_->setToolTip("Point size in pixels");
+  pointSizeSpin_->setToolTip("Point size in pixels  (+ / -)");
   connect(pointSizeSpin_, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this, [this](double v) {
     pointSize_ = float(v);
     view1_->setPointSize(pointSize_);
@@ -469,7 +475,7 @@ void StudioWindow::buildActions() {
   });
   tb->addWidget(pointSizeSpin_);
   edlCheck_ = new QCheckBox("EDL");
-  edlCheck_->setToolTip("Shade points by depth (EDL): shapes read better without normals");
+  edlCheck_->setToolTip("Eye-dome lighting: shade points by depth, shapes read better  (L)");
   connect(edlCheck_, &QCheckBox::toggled, this, [this](bool on) {
     view1_->setEyeDomeLighting(on);
     view2_->setEyeDomeLighting(on);
