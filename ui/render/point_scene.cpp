@@ -327,21 +327,27 @@ void renderSnapshot(const ColorInputs& inputs, const SnapshotOptions& o, const s
   renderer->SetBackground2(0.20, 0.22, 0.26);
   renderer->GradientBackgroundOn();
   renderer->AddActor(scene.actor());
+  // Texts and legend on a layer above the points, outside the eye-dome-lighting pass.
+  vtkNew<vtkRenderer> overlay;
+  overlay->SetLayer(1);
+  overlay->InteractiveOff();
   if (o.legend)
-    if (auto legend = makeLegend(scale)) renderer->AddActor2D(legend);
+    if (auto legend = makeLegend(scale)) overlay->AddActor2D(legend);
   if (!o.title.empty()) {
     vtkNew<vtkTextActor> title;
     title->SetInput(o.title.c_str());
     title->GetTextProperty()->SetFontSize(18);
     title->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
     title->SetDisplayPosition(12, o.height - 32);
-    renderer->AddActor2D(title);
+    overlay->AddActor2D(title);
   }
   vtkNew<vtkRenderWindow> window;
   window->SetOffScreenRendering(1);
   window->SetSize(o.width, o.height);
   window->SetMultiSamples(0);
+  window->SetNumberOfLayers(2);
   window->AddRenderer(renderer);
+  window->AddRenderer(overlay);
   setEyeDomeLighting(renderer, o.eyeDomeLighting);
 
   vtkCamera* cam = renderer->GetActiveCamera();

@@ -915,7 +915,9 @@ void StudioWindow::recolor() {
     }
   }
   view2_->setLegend(scale2_);
-  view1_->setLegend(render::ColorScale{});
+  // Categories may differ between the epochs (epoch 1 had vegetation codes epoch 2 lacks): each
+  // view lists its own; ramps share epoch 2's range, drawn once.
+  view1_->setLegend(scale1.categorical ? scale1 : render::ColorScale{});
 }
 
 void StudioWindow::highlight(bool frame) {

@@ -23,6 +23,11 @@ CloudView::CloudView(const QString& title, QWidget* parent) : QVTKOpenGLNativeWi
   renderer_->SetBackground2(0.20, 0.22, 0.26);
   renderer_->GradientBackgroundOn();
   window_->AddRenderer(renderer_);
+  overlay_ = vtkSmartPointer<vtkRenderer>::New();
+  overlay_->SetLayer(1);
+  overlay_->InteractiveOff();
+  window_->SetNumberOfLayers(2);
+  window_->AddRenderer(overlay_);
 
   title_ = vtkSmartPointer<vtkTextActor>::New();
   title_->GetTextProperty()->SetFontSize(16);
@@ -30,12 +35,12 @@ CloudView::CloudView(const QString& title, QWidget* parent) : QVTKOpenGLNativeWi
   title_->GetTextProperty()->SetColor(0.95, 0.95, 0.95);
   title_->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
   title_->GetPositionCoordinate()->SetValue(0.015, 0.95);
-  renderer_->AddActor2D(title_);
+  overlay_->AddActor2D(title_);
   info_ = vtkSmartPointer<vtkTextActor>::New();
   info_->GetTextProperty()->SetFontSize(13);
   info_->GetTextProperty()->SetColor(0.85, 0.85, 0.85);
   info_->SetDisplayPosition(10, 8);
-  renderer_->AddActor2D(info_);
+  overlay_->AddActor2D(info_);
   setTitle(title);
 
   vtkNew<TerrainStyle> style;
@@ -85,9 +90,9 @@ void CloudView::setColors(const std::vector<std::uint8_t>& rgb) {
 }
 
 void CloudView::setLegend(const render::ColorScale& scale) {
-  if (legend_) renderer_->RemoveActor2D(legend_);
+  if (legend_) overlay_->RemoveActor2D(legend_);
   legend_ = render::makeLegend(scale);
-  if (legend_) renderer_->AddActor2D(legend_);
+  if (legend_) overlay_->AddActor2D(legend_);
 }
 
 void CloudView::setPointSize(float size) {

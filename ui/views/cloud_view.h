@@ -54,6 +54,8 @@ class CloudView : public QVTKOpenGLNativeWidget {
  private:
   vtkSmartPointer<vtkGenericOpenGLRenderWindow> window_;
   vtkSmartPointer<vtkRenderer> renderer_;
+  // Texts and legend on a layer above, outside the eye-dome-lighting pass.
+  vtkSmartPointer<vtkRenderer> overlay_;
   vtkSmartPointer<vtkTextActor> title_, info_;
   vtkSmartPointer<vtkScalarBarActor> legend_;
   std::unique_ptr<render::PointScene> scene_;
