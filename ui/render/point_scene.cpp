@@ -164,8 +164,8 @@ void PointScene::setColors(const std::vector<std::uint8_t>& rgb) {
 
 void PointScene::setPointSize(float size) {
   actor_->GetProperty()->SetPointSize(size);
-  // The preview has fewer points: slightly bigger ones keep surfaces closed.
-  if (previewActor_) previewActor_->GetProperty()->SetPointSize(size + 1.0f);
+  // Same size: a software rasteriser (llvmpipe) pays per fragment, and the preview is for speed.
+  if (previewActor_) previewActor_->GetProperty()->SetPointSize(size);
 }
 
 bool PointScene::maskBounds(const std::vector<std::uint8_t>& mask, double b[6]) const {
