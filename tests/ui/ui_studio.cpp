@@ -144,6 +144,15 @@ class StudioTest : public QObject {
     const QModelIndex row5 = table->model()->index(5, 1);
     table->setCurrentIndex(row5);
     QCOMPARE(*s->current(), table->model()->data(row5, ui::ClusterTableModel::ClusterIdRole).toInt());
+    // With the focus in the table, the studio's keys still win (Space, digits, Backspace).
+    table->setFocus();
+    const auto atRow5 = *s->current();
+    QTest::keyClick(table, Qt::Key_Space);
+    QVERIFY(*s->current() != atRow5);
+    QTest::keyClick(table, Qt::Key_Backspace);
+    QCOMPARE(*s->current(), atRow5);
+    QTest::keyClick(table, Qt::Key_5);
+    QCOMPARE(s->classOf(atRow5), 5);
   }
 
   void vtkKeysDoNothingInsideTheViews() {
