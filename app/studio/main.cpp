@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
 
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
   QApplication app(argc, argv);
-  QApplication::setApplicationName("dc3dcd studio");
+  QApplication::setApplicationName("studio");
   QApplication::setOrganizationName("dc3dcd");
   QApplication::setApplicationVersion(DC3DCD_VERSION);
   dc3dcd::ui::StudioWindow window;

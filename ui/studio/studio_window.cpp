@@ -1136,7 +1136,7 @@ void StudioWindow::restoreViewFromSession() {
 
 void StudioWindow::rememberRecent() {
   if (!session_ || session_->path().empty()) return;
-  QSettings settings("dc3dcd", "studio");
+  QSettings settings;  // organisation and application names from main() (tests use their own)
   QStringList recent = settings.value("recentSessions").toStringList();
   const QString p = QFileInfo(QString::fromStdString(session_->path())).absoluteFilePath();
   recent.removeAll(p);
@@ -1148,7 +1148,7 @@ void StudioWindow::rememberRecent() {
 
 void StudioWindow::rebuildRecentMenu() {
   recentMenu_->clear();
-  const QStringList recent = QSettings("dc3dcd", "studio").value("recentSessions").toStringList();
+  const QStringList recent = QSettings().value("recentSessions").toStringList();
   for (const QString& p : recent) recentMenu_->addAction(p, this, [this, p] { openSession(p); });
   recentMenu_->setEnabled(!recent.isEmpty());
 }
