@@ -10,6 +10,7 @@
 #include <QTimer>
 #include <QVTKOpenGLNativeWidget.h>
 #include <algorithm>
+#include <nlohmann/json.hpp>
 #include <map>
 
 #include <vtkActor.h>
@@ -204,6 +205,7 @@ class StudioTest : public QObject {
       r.lasPath = las;
       r.snapshots = true;
       r.allowUnassigned = false;
+      r.scoreAgainstTruth = true;
       w->startExport(r);
       QVERIFY(!uitest::waitJob(*w));
       QVERIFY(!QFile::exists(las));
@@ -222,6 +224,11 @@ class StudioTest : public QObject {
       QVERIFY(QFile::exists(sim_.dir + "/export.change_map.epoch1.png"));
       QVERIFY(QFile::exists(sim_.dir + "/export.change_map.epoch2.png"));
       QVERIFY(QFile::exists(sim_.dir + "/export.change_map.mapping.json"));
+      // The report scores the analyst's mapping against the simulated truth (label_ch).
+      QFile report(sim_.dir + "/export.change_map.report.json");
+      QVERIFY(report.open(QIODevice::ReadOnly));
+      const nlohmann::json rep = nlohmann::json::parse(report.readAll().toStdString());
+      QVERIFY(rep.contains("evaluation"));
       // Read the LAS back: every point's change_class is its cluster's class.
       const PointCloud out = readCloud(las.toStdString());
       QCOMPARE(out.size(), sim_.points2);

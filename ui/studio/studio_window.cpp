@@ -723,9 +723,11 @@ void StudioWindow::startExport(const ExportRequest& req) {
     return;
   }
   const QString base = baseOf(req.lasPath);
+  nlohmann::json snapshots = nlohmann::json::array();
   if (req.snapshots) {
     try {
       saveSnapshots(base + ".epoch1.png", base + ".epoch2.png");
+      snapshots = {(base + ".epoch1.png").toStdString(), (base + ".epoch2.png").toStdString()};
     } catch (const std::exception& e) {
       showError("Snapshot failed", e.what());
     }
@@ -740,7 +742,7 @@ void StudioWindow::startExport(const ExportRequest& req) {
   o.rewriteClassification = req.rewriteClassification;
   o.allowUnassigned = req.allowUnassigned;
   o.command = "studio export";
-  o.config = {{"session", session_->path()}};
+  o.config = {{"session", session_->path()}, {"snapshots", snapshots}};  // in the report's run record
   const bool truth = req.scoreAgainstTruth && pair->epoch2().has(attr::ChangeLabel);
   startJob("Export", [this, pair, ids, mapping, o, truth](Progress& p) mutable -> Apply {
     if (truth) {
