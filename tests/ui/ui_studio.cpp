@@ -5,6 +5,7 @@
 // while k-means runs in the worker.
 #include <QApplication>
 #include <QFile>
+#include <QByteArray>
 #include <QSurfaceFormat>
 #include <QTableView>
 #include <QTimer>
@@ -342,9 +343,20 @@ class StudioTest : public QObject {
     w->resize(1500, 900);
     w->show();
     activate(*w);
+    auto rssMb = [] {
+      QFile f("/proc/self/status");
+      if (!f.open(QIODevice::ReadOnly)) return 0.0;
+      for (const QByteArray& line : f.readAll().split('\n'))
+        if (line.startsWith("VmRSS:")) return line.mid(6).trimmed().split(' ').at(0).toDouble() / 1024.0;
+      return 0.0;
+    };
+    const double rss0 = rssMb();
     t.restart();
     w->open(big.epoch1, big.epoch2, big.clusters, big.dir + "/bench.session.json");
     QVERIFY2(uitest::waitJob(*w, 600000), qPrintable(w->lastError()));
+    const std::size_t both = w->pair()->pair->epoch1().size() + w->pair()->pair->epoch2().size();
+    qInfo("memory: +%.0f MB resident for %zu points of both epochs: %.0f bytes per point (clouds, VTK arrays, GPU copies in llvmpipe)",
+          rssMb() - rss0, both, (rssMb() - rss0) * 1024 * 1024 / double(both));
     qInfo("open (read both LAS, height change, cluster statistics, views): %.2f s (GUI-thread part %.0f ms)",
           t.elapsed() / 1000.0, w->lastApplyMs());
     double sum = 0, worst = 0;
@@ -353,7 +365,7 @@ class StudioTest : public QObject {
       sum += w->lastRedrawMs();
       worst = std::max(worst, w->lastRedrawMs());
     }
-    qInfo("key -> next cluster drawn (both views, previews of <= 150 k points): mean %.0f ms, worst %.0f ms over 10 keys",
+    qInfo("key -> next cluster drawn (both views, previews of <= 100 k points): mean %.0f ms, worst %.0f ms over 10 keys",
           sum / 10, worst);
     QTest::qWait(400);  // the full clouds follow once the keys pause
     t.restart();

@@ -29,7 +29,7 @@ namespace dc3dcd::render {
 inline constexpr std::size_t kDefaultDisplayBudget = 6'000'000;
 // While the camera moves or right after a key, a view draws at most this many points (a preview
 // sharing the same points and colours), then the full set once it settles.
-inline constexpr std::size_t kDefaultPreviewBudget = 150'000;
+inline constexpr std::size_t kDefaultPreviewBudget = 100'000;
 
 // Every `step`-th point when the cloud exceeds `budget`; empty: all points.
 std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget);
