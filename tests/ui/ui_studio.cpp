@@ -255,6 +255,27 @@ class StudioTest : public QObject {
     QVERIFY(s->canUndo());
     QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);  // the undo history came back too
     QCOMPARE(s->classOf(s->reviewOrder().back()), kUnassigned);
+
+    // The same session on clusters that changed (clustered again): refused, the file untouched.
+    const QString other = sim_.dir + "/km_other.txt";
+    {
+      auto ids = w->clusters()->clusterOfPoint;
+      for (std::size_t i = 0; i < ids.size(); i += 10) ids[i] = ids[(i + 1) % ids.size()];
+      writePerPointValues(other.toStdString(), ids);
+    }
+    QFile sessionFile(sessionPath);
+    QVERIFY(sessionFile.open(QIODevice::ReadOnly));
+    const QByteArray before = sessionFile.readAll();
+    sessionFile.close();
+    auto w2 = std::make_unique<StudioWindow>();
+    w2->setDialogsEnabled(false);
+    w2->show();
+    w2->open(sim_.epoch1, sim_.epoch2, other, sessionPath);
+    QVERIFY(!uitest::waitJob(*w2));
+    QVERIFY2(w2->lastError().contains("clustered again"), qPrintable(w2->lastError()));
+    QVERIFY(!w2->session());
+    QVERIFY(sessionFile.open(QIODevice::ReadOnly));
+    QCOMPARE(sessionFile.readAll(), before);
   }
 
   void badFileIsAMessageNotACrash() {

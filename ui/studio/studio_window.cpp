@@ -43,6 +43,7 @@
 #include <vtkRenderer.h>
 
 #include <filesystem>
+#include <map>
 #ifdef __linux__
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -140,6 +141,33 @@ std::vector<render::ClassStyle> stylesOf(const ClassSchema& schema) {
                    {std::uint8_t(col.red()), std::uint8_t(col.green()), std::uint8_t(col.blue())}});
   }
   return out;
+}
+
+// The cluster ids of a resumed session, read again from its clusters file and checked against the
+// session's table (same ids, same sizes), so a mapping never lands on a re-run clustering.
+std::shared_ptr<LoadedClusters> resumedClusters(const ReviewSession& s, std::vector<std::int32_t> ids,
+                                                std::size_t epoch2Points, std::string path = {}) {
+  if (path.empty()) path = s.inputs().clusters;
+  if (ids.size() != epoch2Points)
+    throwFileError(path, std::to_string(ids.size()) + " cluster ids for " + std::to_string(epoch2Points) + " epoch-2 points");
+  std::map<std::int32_t, std::int64_t> counts;
+  for (auto& v : ids) {
+    if (v < 0 || v == 65535) v = -1;
+    else ++counts[v];
+  }
+  ClusterStatsTable fresh;
+  for (const auto& [id, n] : counts) {
+    ClusterStats c;
+    c.id = id;
+    c.points = n;
+    fresh.clusters.push_back(c);
+  }
+  s.checkSameClusters(fresh);
+  auto c = std::make_shared<LoadedClusters>();
+  c->clusterOfPoint = std::move(ids);
+  c->stats = s.clusters();
+  c->source = path;
+  return c;
 }
 
 // The session path for a pair and clusters: the explicit one; else the default beside epoch 2 when
@@ -614,18 +642,11 @@ void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QStr
     std::shared_ptr<LoadedClusters> clusters;
     if (!cl.empty()) {
       SubProgress clP(p, 0.7, 1.0);
-      if (s) {  // resume: the ids again, the table from the session
-        auto c = std::make_shared<LoadedClusters>();
-        c->clusterOfPoint = readPerPointValues(s->inputs().clusters, s->inputs().clustersAttribute);
-        const std::size_t n = pair->pair->epoch2().size();
-        if (c->clusterOfPoint.size() != n)
-          throwFileError(s->inputs().clusters, std::to_string(c->clusterOfPoint.size()) + " cluster ids for " +
-                                                   std::to_string(n) + " epoch-2 points");
-        for (auto& v : c->clusterOfPoint)
-          if (v < 0 || v == 65535) v = -1;
-        c->stats = s->clusters();
-        c->source = s->inputs().clusters;
-        clusters = c;
+      if (s) {  // resume: the ids again (checked), the table from the session
+        // The clusters asked for (they must be those the session was made on), else the session's.
+        const std::string path = cl.empty() ? s->inputs().clusters : cl;
+        clusters = resumedClusters(*s, readPerPointValues(path, s->inputs().clustersAttribute),
+                                   pair->pair->epoch2().size(), path);
       } else {
         clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, clP));
         ReviewInputs in{e1, e2, cl, "cluster_id"};
@@ -646,15 +667,7 @@ void StudioWindow::openSession(const QString& sessionPath) {
     const ReviewInputs in = (*s)->inputs();
     SubProgress pairP(p, 0.0, 0.9);
     auto pair = std::make_shared<LoadedPair>(loadPairJob(in.epoch1, in.epoch2, pairP));
-    auto c = std::make_shared<LoadedClusters>();
-    c->clusterOfPoint = readPerPointValues(in.clusters, in.clustersAttribute);
-    if (c->clusterOfPoint.size() != pair->pair->epoch2().size())
-      throwFileError(in.clusters, std::to_string(c->clusterOfPoint.size()) + " cluster ids for " +
-                                      std::to_string(pair->pair->epoch2().size()) + " epoch-2 points");
-    for (auto& v : c->clusterOfPoint)
-      if (v < 0 || v == 65535) v = -1;
-    c->stats = (*s)->clusters();
-    c->source = in.clusters;
+    auto c = resumedClusters(**s, readPerPointValues(in.clusters, in.clustersAttribute), pair->pair->epoch2().size());
     return [this, pair, c, s] { installData(*pair, *c, std::move(*s)); };
   });
 }
@@ -675,7 +688,7 @@ void StudioWindow::openClusters(const QString& clustersPath) {
       s = std::make_unique<ReviewSession>(
           ReviewSession::create({pair->path1, pair->path2, cl, "cluster_id"}, schema, clusters->stats, sessionPath));
     else
-      clusters->stats = s->clusters();
+      clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size());
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, clusters, shared] { installData(std::nullopt, *clusters, std::move(*shared)); };
   });
@@ -700,7 +713,7 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
     std::unique_ptr<ReviewSession> s;
     if (fs::exists(sessionPath)) {
       s = std::make_unique<ReviewSession>(ReviewSession::load(sessionPath));  // same seed, same clusters
-      clusters->stats = s->clusters();
+      clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size());
     } else {
       s = std::make_unique<ReviewSession>(
           ReviewSession::create({pair->path1, pair->path2, idsPath, "cluster_id"}, schema, clusters->stats, sessionPath));
