@@ -22,6 +22,8 @@
 
 #include "io/cloud_io.h"
 #include "studio/cluster_table_model.h"
+#include "studio/schema_dialog.h"
+#include <QPushButton>
 #include "ui_support.h"
 #include "views/cloud_view.h"
 #include "workflow/epoch_files.h"
@@ -155,6 +157,31 @@ class StudioTest : public QObject {
     QCOMPARE(*s->current(), atRow5);
     QTest::keyClick(table, Qt::Key_5);
     QCOMPARE(s->classOf(atRow5), 5);
+  }
+
+  void schemaDialogAddsAClassWithItsKey() {
+    const QString sessionPath = sim_.dir + "/schema.session.json";
+    QFile::remove(sessionPath);
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    ReviewSession* s = w->session();
+    ui::SchemaDialog dlg(s->schema());
+    QPushButton* add = nullptr;
+    for (auto* b : dlg.findChildren<QPushButton*>())
+      if (b->text() == "Add class") add = b;
+    QVERIFY(add);
+    add->click();
+    const ClassSchema edited = dlg.schema();
+    QCOMPARE(edited.size(), 8);
+    QCOMPARE(edited.hotkey(7), '7');
+    QVERIFY(w->applySchema(edited));
+    const auto cur = *s->current();
+    QTest::keyClick(w.get(), Qt::Key_7);  // the new class's key works at once
+    QCOMPARE(s->classOf(cur), 7);
+    // Dropping a class in use is refused, the session keeps its classes.
+    QVERIFY(!w->applySchema(ClassSchema::urb3dcd()));
+    QCOMPARE(s->schema().size(), 8);
+    QVERIFY(!w->lastError().isEmpty());
   }
 
   void vtkKeysDoNothingInsideTheViews() {

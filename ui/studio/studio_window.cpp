@@ -53,6 +53,7 @@
 #include "common/error.h"
 #include "studio/cluster_table_model.h"
 #include "studio/export_dialog.h"
+#include "studio/schema_dialog.h"
 #include "views/cloud_view.h"
 #include "workflow/change_map_export.h"
 #include "workflow/epoch_files.h"
@@ -445,6 +446,17 @@ void StudioWindow::buildActions() {
   file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
   QMenu* review = menuBar()->addMenu("&Review");
   for (QAction* a : {undoAct_, redoAct_, nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_}) review->addAction(a);
+  review->addSeparator();
+  schemaAct_ = review->addAction("Edit &classes…", this, [this] {
+    if (!session_) return;
+    SchemaDialog dlg(session_->schema(), this);
+    if (dlg.exec() != QDialog::Accepted) return;
+    try {
+      applySchema(dlg.schema());
+    } catch (const std::exception& e) {
+      showError("Classes not changed", e.what());
+    }
+  });
   QMenu* view = menuBar()->addMenu("&View");
   view->addAction(colorAct_);
   view->addAction(helpAct_);
@@ -554,6 +566,23 @@ void StudioWindow::buildClassButtons() {
   }
   classLayout_->addWidget(grid);
   overlay_->setSchema(s);
+}
+
+bool StudioWindow::applySchema(const ClassSchema& schema) {
+  if (!session_) return false;
+  try {
+    session_->setSchema(schema);
+  } catch (const std::exception& e) {
+    showError("Classes not changed", e.what());
+    return false;
+  }
+  schema_ = session_->schema();
+  buildClassButtons();
+  recolor();
+  highlight(false);
+  updateActions();
+  updateStatus();
+  return true;
 }
 
 // ---- Jobs --------------------------------------------------------------------------------------
@@ -1082,7 +1111,7 @@ void StudioWindow::updateStatus() {
 
 void StudioWindow::updateActions() {
   const bool s = session_ != nullptr, b = busy();
-  for (QAction* a : {nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_, saveAct_}) a->setEnabled(s);
+  for (QAction* a : {nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_, saveAct_, schemaAct_}) a->setEnabled(s);
   for (QAction* a : classActions_) a->setEnabled(s);
   exportAct_->setEnabled(s && !b);
   undoAct_->setEnabled(s && session_->canUndo());

@@ -61,6 +61,9 @@ class StudioWindow : public QMainWindow {
   void setDialogsEnabled(bool on) { dialogs_ = on; }
   // The schema of new sessions (a loaded session keeps its own).
   void setSchema(const ClassSchema& schema) { schema_ = schema; }
+  // The schema dialog's result for the current session (ReviewSession::setSchema: refused, with a
+  // message, when it drops a code in use); rebuilds the class keys and buttons.
+  bool applySchema(const ClassSchema& schema);
 
   // Each starts a worker job and returns at once; jobFinished() tells the end.
   // Opens a pair (and clusters, and the session: explicit, else the default beside epoch 2, which
@@ -178,7 +181,7 @@ class StudioWindow : public QMainWindow {
   QAction *openAct_ = nullptr, *openClustersAct_ = nullptr, *openSessionAct_ = nullptr, *kmeansAct_ = nullptr,
           *saveAct_ = nullptr, *exportAct_ = nullptr, *undoAct_ = nullptr, *redoAct_ = nullptr,
           *nextAct_ = nullptr, *prevAct_ = nullptr, *nextUnnamedAct_ = nullptr, *unassignAct_ = nullptr,
-          *frameAct_ = nullptr, *helpAct_ = nullptr, *colorAct_ = nullptr;
+          *frameAct_ = nullptr, *helpAct_ = nullptr, *colorAct_ = nullptr, *schemaAct_ = nullptr;
 
   bool dialogs_ = true;
   QString lastError_;
