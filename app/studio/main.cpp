@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "compute/compute_threads.h"
 #include "eval/class_schema.h"
 #include "studio/studio_window.h"
 
@@ -87,6 +88,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  dc3dcd::setComputeThreads(0);  // every core, single-threaded BLAS inside (k-means, statistics)
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
   QApplication app(argc, argv);
   QApplication::setApplicationName("studio");

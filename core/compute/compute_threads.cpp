@@ -27,7 +27,9 @@ BlasState& blas() {
 }  // namespace
 
 void setComputeThreads(int n) {
-  if (n <= 0) return;
+  // 0 = every core, with the same single-threaded BLAS: left at the libraries' defaults, the
+  // pthread OpenBLAS spins beside OpenMP and a DC3DCD training step takes ~1.7x longer.
+  if (n <= 0) n = std::max(1, omp_get_num_procs());
   omp_set_num_threads(n);
   at::set_num_threads(n);
   useSingleThreadedBlas();

@@ -10,7 +10,8 @@
 
 namespace dc3dcd {
 
-// n > 0: n threads for OpenMP and LibTorch, BLAS single-threaded; n = 0: keep the defaults.
+// n threads for OpenMP and LibTorch (n <= 0: every core), BLAS single-threaded. Call it once at
+// start-up (the CLI with --threads, the studio with 0).
 void setComputeThreads(int n);
 int computeThreads();
 
