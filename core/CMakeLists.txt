@@ -36,7 +36,7 @@ dc3dcd_area(cluster TORCH DEPS dc3dcd_common dc3dcd_compute OpenMP::OpenMP_CXX)
 dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_cluster)
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
-dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 dc3dcd_area(nn TORCH DEPS dc3dcd_data dc3dcd_compute nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 # Whole-cloud inference over grid cylinders (prediction, and the trainer's feature passes).
 dc3dcd_area(predict DEPS dc3dcd_data dc3dcd_nn)

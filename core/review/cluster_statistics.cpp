@@ -111,6 +111,7 @@ nlohmann::json ClusterStatsTable::toJson() const {
                           {"share_without_epoch1", s.shareWithoutEpoch1},
                           {"bounds", {{"min", vec3(s.bounds.min)}, {"max", vec3(s.bounds.max)}}},
                           {"centroid", vec3(s.centroid)}};
+    if (std::isfinite(s.meanMargin)) row["mean_margin"] = s.meanMargin;
     if (!s.meanFeatures.empty()) {
       nlohmann::json f = nlohmann::json::object();
       for (std::size_t k = 0; k < s.meanFeatures.size(); ++k) f[featureName(int(k))] = s.meanFeatures[k];
@@ -156,6 +157,7 @@ ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std
     s.bounds.min = readVec3(r["bounds"], "min", source, where + ".bounds");
     s.bounds.max = readVec3(r["bounds"], "max", source, where + ".bounds");
     s.centroid = readVec3(r, "centroid", source, where);
+    if (r.contains("mean_margin")) s.meanMargin = number(r, "mean_margin", source, where);
     if (r.contains("mean_features")) {
       const nlohmann::json& f = r["mean_features"];
       for (int q = 0; q < kHandCraftedFeatures; ++q) {
@@ -209,6 +211,48 @@ std::vector<std::int32_t> clusterIdsOf(const PointCloud& cloud, const std::strin
   return ids;
 }
 
+std::vector<double> changeDescriptor(const ClusterStats& s, bool withFeatures) {
+  std::vector<double> d{s.meanHeightChange, s.shareWithoutEpoch1};
+  if (withFeatures)
+    for (int f = 0; f < kHandCraftedFeatures; ++f)
+      d.push_back(std::size_t(f) < s.meanFeatures.size() ? s.meanFeatures[std::size_t(f)] : 0.0);
+  return d;
+}
+
+PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,
+                          const ClusterStatisticsOptions& options) {
+  const PointCloud& e1 = pair.epoch1();
+  const PointCloud& e2 = pair.epoch2();
+  PointChange out;
+  if (points2.empty()) return out;
+  // Epoch 1 cropped to the points' plan box grown by a margin: the planar-nearest epoch-1 point
+  // of a point inside is the global one unless epoch 1 has a hole wider than the margin there.
+  Box3d box;
+  for (std::uint32_t i : points2) box.extend(e2.offsetAt(i).cast<double>());
+  const double margin = std::max(25.0, 2 * options.newPointRadius);
+  std::vector<std::uint32_t> crop;
+  for (std::size_t j = 0; j < e1.size(); ++j) {
+    const auto q = e1.offsetAt(j);
+    if (q.x() >= box.min.x() - margin && q.x() <= box.max.x() + margin && q.y() >= box.min.y() - margin &&
+        q.y() <= box.max.y() + margin)
+      crop.push_back(std::uint32_t(j));
+  }
+  const PointCloud near1 = crop.empty() ? e1 : e1.subset(crop);
+  const PointCloud mine = e2.subset(points2);
+  const KdTree planar(near1, 2), spatial(near1, 3);
+  const std::vector<std::uint32_t> below = planar.nearestBatch(mine.positions(), mine.size(), nullptr);
+  std::vector<float> sq;
+  spatial.nearestBatch(mine.positions(), mine.size(), &sq);
+  const double r2 = options.newPointRadius * options.newPointRadius;
+  out.heightChange.resize(points2.size());
+  out.withoutEpoch1.resize(points2.size());
+  for (std::size_t k = 0; k < points2.size(); ++k) {
+    out.heightChange[k] = mine.offsetAt(k).z() - near1.offsetAt(below[k]).z();
+    out.withoutEpoch1[k] = double(sq[k]) > r2;
+  }
+  return out;
+}
+
 ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
                                            const ClusterStatisticsOptions& options, Progress& progress) {
   const PointCloud& e1 = pair.epoch1();
@@ -218,10 +262,6 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
                 std::to_string(e2.size()) + " points");
   if (!(options.newPointRadius > 0) || !(options.cellSize > 0))
     throw Error("cluster statistics: the radius and the cell size must be positive");
-  ClusterStatsTable t;
-  t.options = options;
-  t.points = std::int64_t(e2.size());
-  const RowIndex rows = indexRows(clusterOfPoint2);
 
   // Both epochs share the pair's origin, so epoch-2 offsets query epoch-1 trees directly.
   std::vector<std::uint32_t> below;
@@ -237,14 +277,33 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
     nearestInChunks(spatial, e2, &spatialSq, step, "cluster statistics: nearest epoch-1 point");
   }
   progress.report(0.8, "cluster statistics: per cluster");
-
-  t.hasFeatures = hasFeatureChannels(e2);
-  const std::size_t K = rows.ids.size();
-  std::vector<double> dz(K, 0.0), sum(3 * K, 0.0), feat(t.hasFeatures ? K * kHandCraftedFeatures : 0, 0.0);
-  std::vector<std::int64_t> count(K, 0), isolated(K, 0);
-  std::vector<Box3d> box(K);
+  PointChange change;
+  change.heightChange.resize(e2.size());
+  change.withoutEpoch1.resize(e2.size());
   const double r2 = options.newPointRadius * options.newPointRadius;
   const float* p1 = e1.positions();
+  for (std::size_t i = 0; i < e2.size(); ++i) {
+    change.heightChange[i] = e2.offsetAt(i).z() - p1[3 * std::size_t(below[i]) + 2];
+    change.withoutEpoch1[i] = double(spatialSq[i]) > r2;
+  }
+  ClusterStatsTable t = statisticsFromPointChange(e2, clusterOfPoint2, change, options);
+  progress.report(1.0, "cluster statistics: done");
+  return t;
+}
+
+ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
+                                            const PointChange& change, const ClusterStatisticsOptions& options) {
+  ClusterStatsTable t;
+  t.options = options;
+  t.points = std::int64_t(e2.size());
+  const RowIndex rows = indexRows(clusterOfPoint2);
+  t.hasFeatures = hasFeatureChannels(e2);
+  const AttributeChannel* margin = e2.find("cluster_margin");
+  const std::size_t K = rows.ids.size();
+  std::vector<double> dz(K, 0.0), sum(3 * K, 0.0), feat(t.hasFeatures ? K * kHandCraftedFeatures : 0, 0.0),
+      marginSum(K, 0.0);
+  std::vector<std::int64_t> count(K, 0), isolated(K, 0);
+  std::vector<Box3d> box(K);
   for (std::size_t i = 0; i < e2.size(); ++i) {
     const std::int32_t r = rows.rowOfPoint[i];
     if (r < 0) {
@@ -253,10 +312,11 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
     }
     const Eigen::Vector3d off = e2.offsetAt(i).cast<double>();
     ++count[r];
-    dz[r] += off.z() - double(p1[3 * std::size_t(below[i]) + 2]);
-    isolated[r] += double(spatialSq[i]) > r2;
+    dz[r] += double(change.heightChange[i]);
+    isolated[r] += change.withoutEpoch1[i];
     for (int d = 0; d < 3; ++d) sum[3 * r + d] += off[d];
     box[r].extend(off);
+    if (margin) marginSum[r] += margin->value(i);
   }
   // Feature sums channel by channel, in point order (no copy of the N × 10 matrix).
   for (int f = 0; t.hasFeatures && f < kHandCraftedFeatures; ++f) {
@@ -281,10 +341,10 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
     s.centroid = origin + Eigen::Vector3d(sum[3 * r], sum[3 * r + 1], sum[3 * r + 2]) / n;
     s.bounds.min = origin + box[r].min;
     s.bounds.max = origin + box[r].max;
+    if (margin) s.meanMargin = marginSum[r] / n;
     if (t.hasFeatures)
       for (int f = 0; f < kHandCraftedFeatures; ++f) s.meanFeatures.push_back(feat[r * kHandCraftedFeatures + f] / n);
   }
-  progress.report(1.0, "cluster statistics: done");
   return t;
 }
 

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -44,7 +45,14 @@ struct ClusterStats {
   Box3d bounds;                        // absolute
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // absolute
   std::vector<double> meanFeatures;    // f0..f9 when epoch 2 carries them, else empty
+  // Mean `cluster_margin` (predict's per-point confidence) when epoch 2 carries it, else NaN.
+  double meanMargin = std::numeric_limits<double>::quiet_NaN();
 };
+
+// What kind of change a cluster is, as numbers (the space the tree and the suggestions compare
+// clusters in, before standardisation): mean height change, share without epoch 1, then the 10
+// mean features when `withFeatures` (zeros when the row has none).
+std::vector<double> changeDescriptor(const ClusterStats& s, bool withFeatures);
 
 struct ClusterStatsTable {
   std::vector<ClusterStats> clusters;  // clusters with at least one point, by increasing id
@@ -57,7 +65,7 @@ struct ClusterStatsTable {
   const ClusterStats* find(std::int32_t id) const;
   // {"points", "unclustered_points", "options", "clusters": [{"id", "points", "plan_area_m2",
   //  "mean_height_change_m", "share_without_epoch1", "bounds": {"min", "max"}, "centroid",
-  //  "mean_features": {"f0": ...} (when present)}]}
+  //  "mean_features": {"f0": ...} (when present), "mean_margin" (when known)}]}
   nlohmann::json toJson() const;
   // Reads toJson()'s form back; throws Error naming `source` and the field.
   static ClusterStatsTable fromJson(const nlohmann::json& j, const std::string& source);
@@ -68,6 +76,20 @@ struct ClusterStatsTable {
 ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
                                            const ClusterStatisticsOptions& options = {},
                                            Progress& progress = noProgress());
+
+// Per epoch-2 point: height change (as above) and whether no epoch-1 point lies within the radius.
+struct PointChange {
+  std::vector<float> heightChange;
+  std::vector<std::uint8_t> withoutEpoch1;
+};
+// The same two measures for the listed epoch-2 points only, against epoch 1 cropped around them
+// (a split's points: no tree over the whole of epoch 1).
+PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,
+                          const ClusterStatisticsOptions& options = {});
+// The table of `e2`'s clusters from per-point measures (computeClusterStatistics' second half;
+// `e2` may be a subset of epoch 2 with `change` of its points).
+ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
+                                            const PointChange& change, const ClusterStatisticsOptions& options);
 
 // Plan area per group: occupied cellSize² cells of the points of each group id in [0, groups)
 // (points with another id are skipped), on a grid anchored at the cloud's origin. Used for the

@@ -32,10 +32,30 @@
 // - Export: exportChangeMap (workflow/change_map_export.h) with changeMapping(), in a worker
 //   thread on a copy of epoch 2; the session itself is only touched on the GUI thread.
 //
-// Session file (JSON): {"format": "dc3dcd-session", "version": 1, "inputs": {...}, "schema":
+// Coarse-to-fine review (a tree over the clusters, see cluster_tree.h):
+// - buildTree(centroids, 50) once (worker-thread cheap: well under a second at K = 1000); the
+//   session then holds groups(): a partition of the clusters under review, first the tree cut into
+//   50. setGroupCount(n) cuts again (undoable). A group's id is its smallest member's cluster id.
+// - nameGroup(id, code) names every member in ONE undoable command; mergeGroups(a, b) (undoable);
+//   split(planSplit(...)) replaces clusters by sub-clusters (new ids from nextClusterId(), each
+//   in a group of its own; undoable; planSplit in a worker thread, split() on the GUI thread).
+//   setGroupOpen(id, open) is UI state (saved, not undoable): the tree view shows the members.
+// - The export needs the per-point ids with the splits applied: refinedClusterIds(pair, ids)
+//   (applySplits), then exportChangeMap with changeMapping() as before.
+// - Suggestions: suggestion(cluster), groupSuggestion(group) (suggestions.h), recomputed as the
+//   analyst names clusters (after every Mapping change). acceptSuggestion(...) is one undoable
+//   command; acceptCurrentSuggestionAndAdvance() is the Enter key.
+// - Review orders: setReviewOrder(ReviewOrder::...) re-sorts reviewOrder() and groupOrder().
+// Listeners get ReviewChange::Groups when groups() changed, Clusters when clusters() changed
+// (split or its undo), Order when the review orders changed.
+//
+// Session file (JSON): {"format": "dc3dcd-session", "version": 2 (1 still loads: no tree), "inputs": {...}, "schema":
 // {...}, "mapping": {"<cluster id>": <class code>}, "review": {"cursor": <cluster id>},
 // "history": {"undo": [command...], "redo": [command...]}, "view": {...}, "clusters": {cluster
-// table}}. It is also a mapping file for `dc3dcd apply-mapping`.
+// table}} and, from version 2, "tree" (ClusterTree::toJson), "groups": [[member ids]...],
+// "review": {"order", "open_groups"}; split commands carry their ClusterSplit records (the
+// sub-clusters' statistics too). It is also a mapping file for `dc3dcd apply-mapping` (which
+// must apply the splits: applySplits).
 #pragma once
 
 #include <cstdint>
@@ -43,12 +63,16 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "eval/class_schema.h"
 #include "review/change_mapping.h"
+#include "review/cluster_split.h"
 #include "review/cluster_statistics.h"
+#include "review/cluster_tree.h"
+#include "review/suggestions.h"
 
 namespace dc3dcd {
 
@@ -58,14 +82,31 @@ struct ReviewInputs {
   std::string clustersAttribute = "cluster_id";
 };
 
-// One undoable label action: every listed cluster goes from its `before` class to `after`.
+// One undoable action. Label kinds: every listed cluster goes from its `before` class to
+// `after`. Structure kinds (Regroup, MergeGroups, Split) change groups() / clusters(): they keep
+// the partition they found (groupsBefore) for undo and redo by doing the action again.
 struct LabelCommand {
-  enum class Kind { Assign, Unassign, AssignBatch };
+  enum class Kind {
+    Assign, Unassign, AssignBatch,  // version 1
+    AssignGroup,       // nameGroup: `group`'s members (in `clusters`) → after
+    AcceptSuggestion,  // the suggested class of `group` (or of the single cluster) → after
+    Regroup,           // setGroupCount(groupCount)
+    MergeGroups,       // group ∪ otherGroup
+    Split,             // split: split->sources replaced by split->ids
+  };
   Kind kind = Kind::Assign;
   std::vector<std::int32_t> clusters;
   std::vector<int> before;      // per cluster, kUnassigned when it had none
   int after = kUnassigned;      // kUnassigned for Unassign
   std::optional<std::int32_t> cursorBefore, cursorAfter;
+  // Group and structure payloads.
+  std::int32_t group = -1, otherGroup = -1;
+  int groupCount = 0;
+  double confidence = 0;  // AcceptSuggestion: the suggestion's confidence (journal only)
+  std::vector<std::vector<std::int32_t>> groupsBefore;
+  std::optional<ClusterSplit> split;
+
+  bool changesLabels() const { return !clusters.empty(); }
 
   // "assign cluster 12 → New building", "unassign cluster 12", "assign 5 clusters → Demolition"
   std::string describe(const ClassSchema& schema) const;
@@ -81,11 +122,29 @@ struct ReviewChange {
     Saved = 1u << 4,       // the session file now holds this state
     SaveFailed = 1u << 5,  // the write failed: see saveError()
     Schema = 1u << 6,      // schema() replaced (names, colours, hotkeys, LAS codes)
+    Groups = 1u << 7,      // groups() changed (tree built, cut, merge, split) or a group opened
+    Clusters = 1u << 8,    // clusters() changed (split or its undo): rows added or removed
+    Order = 1u << 9,       // reviewOrder() / groupOrder() re-sorted
   };
   unsigned flags = 0;
   std::vector<std::int32_t> clusters;
   bool has(Flag f) const { return (flags & f) != 0; }
 };
+
+// A group of clusters reviewed together. id = its smallest member.
+struct ReviewGroup {
+  std::int32_t id = 0;
+  std::vector<std::int32_t> members;  // increasing
+  std::int64_t points = 0;
+};
+
+enum class ReviewOrder {
+  BiggestFirst,          // most points first (default)
+  LeastConfidentFirst,   // lowest mean cluster_margin first when the clusters have it, else
+                         // lowest suggestion confidence first
+  MostUnexplainedFirst,  // most unnamed points first (groups by their unnamed members' points)
+};
+const char* reviewOrderName(ReviewOrder order);  // "biggest", "least_confident", "most_unexplained"
 
 struct ReviewProgress {
   int namedClusters = 0, clusters = 0;
@@ -123,7 +182,10 @@ class ReviewSession {
   // ---- State ------------------------------------------------------------------------------------
   const ReviewInputs& inputs() const { return inputs_; }
   const ClassSchema& schema() const { return schema_; }
+  // The clusters under review: the clusters file's, minus those split, plus the sub-clusters.
   const ClusterStatsTable& clusters() const { return table_; }
+  // The clusters file's table, as created (what checkSameClusters compares).
+  const ClusterStatsTable& baseClusters() const { return baseTable_; }
   const ClusterStats* cluster(std::int32_t id) const { return table_.find(id); }
   const std::map<std::int32_t, int>& mapping() const { return mapping_; }
   int classOf(std::int32_t cluster) const;  // kUnassigned when unnamed
@@ -170,6 +232,58 @@ class ReviewSession {
   bool nextUnnamed();  // the next cluster after current() (wrapping) with no class; false if none
   void setCurrent(std::int32_t cluster);  // throws Error for an unknown cluster
 
+  // ---- Coarse-to-fine: tree and groups -----------------------------------------------------------
+  // Builds the tree over clusters() (Ward on `centroids` when given, else on the standardised
+  // statistics) and cuts it into `groups` groups. Saved, not undoable (the tree is part of the
+  // session from then on); again later: replaces tree and groups, keeps the history.
+  void buildTree(const ClusterCentroids* centroids = nullptr, int groups = 50);
+  bool hasTree() const { return hasTree_; }
+  const ClusterTree& tree() const { return tree_; }
+  // Current groups, by increasing id (without a tree: one group per cluster).
+  const std::vector<ReviewGroup>& groups() const { return groups_; }
+  const ReviewGroup* group(std::int32_t id) const;
+  std::int32_t groupOf(std::int32_t cluster) const;  // throws Error for an unknown cluster
+  // The class all members share, or kUnassigned when some member is unnamed or they differ.
+  int groupClass(std::int32_t group) const;
+  std::int64_t unnamedPoints(std::int32_t group) const;
+  // Group ids in the review order.
+  const std::vector<std::int32_t>& groupOrder() const { return groupOrder_; }
+  // The group of current() (-1 when none).
+  std::int32_t currentGroup() const;
+
+  // Undoable (each one command), each saves. Throws Error for unknown groups / bad codes.
+  void setGroupCount(int groups);  // cut the tree again (clusters made by splits stay apart)
+  // All members → classCode; with `advance`, the cursor moves to the biggest member of the next
+  // group in groupOrder() that still has unnamed members (one command: undo moves it back).
+  void nameGroup(std::int32_t group, int classCode, bool advance = true);
+  void mergeGroups(std::int32_t a, std::int32_t b);
+  // Replaces plan.sources (active clusters, any groups) by plan.ids (from planSplit with
+  // firstNewId = nextClusterId()); throws Error when a source is not under review or an id is taken.
+  void split(ClusterSplit plan);
+  std::int32_t nextClusterId() const;
+  // The splits in force, in the order they were made.
+  std::vector<const ClusterSplit*> splits() const;
+  // Per-point cluster ids of the clusters file with the splits applied (what the export needs).
+  std::vector<std::int32_t> refinedClusterIds(const EpochPair& pair, std::vector<std::int32_t> clusterOfPoint2) const;
+
+  // UI state (saved, not undoable).
+  void setGroupOpen(std::int32_t group, bool open);
+  bool isGroupOpen(std::int32_t group) const { return openGroups_.count(group) != 0; }
+
+  // ---- Suggestions ---------------------------------------------------------------------------------
+  Suggestion suggestion(std::int32_t cluster) const;
+  Suggestion groupSuggestion(std::int32_t group) const;
+  // One undoable command each; nothing when there is no suggestion or it is the class already.
+  void acceptSuggestion(std::int32_t cluster);
+  void acceptGroupSuggestion(std::int32_t group, bool advance = true);
+  // Enter: on a closed group of several clusters, its suggestion and on to the next group;
+  // otherwise the current cluster's suggestion and on to the next cluster.
+  void acceptCurrentSuggestionAndAdvance();
+
+  // ---- Review order (saved, not undoable) ----------------------------------------------------------
+  void setReviewOrder(ReviewOrder order);
+  ReviewOrder reviewOrderKind() const { return orderKind_; }
+
   // ---- View and file -----------------------------------------------------------------------------
   void setView(nlohmann::json view);
   // The schema dialog's result (saved, not undoable). Throws Error, changing nothing, when a class
@@ -195,10 +309,28 @@ class ReviewSession {
   void buildOrder();
   void changed(ReviewChange change);  // autosave + notify
   nlohmann::json stateJson() const;   // toJson() without the cluster table
+  // Coarse-to-fine internals (review_session_groups.cpp).
+  void doStructure(LabelCommand& c);   // (re)applies a Regroup / MergeGroups / Split
+  void undoStructure(const LabelCommand& c);
+  void setGroups(std::vector<std::vector<std::int32_t>> partition);
+  std::vector<std::vector<std::int32_t>> partition() const;
+  void rebuildTable();                 // table_ from baseTable_ and the splits in the undo stack
+  void refreshDerived();               // suggester, orders, group index
+  void nameMembers(LabelCommand c, std::int32_t group, bool advance);
+  std::optional<std::int32_t> nextGroupStart(std::int32_t after) const;
 
   ReviewInputs inputs_;
   ClassSchema schema_;
-  ClusterStatsTable table_;
+  ClusterStatsTable baseTable_, table_;
+  bool hasTree_ = false;
+  ClusterTree tree_;
+  std::string treeText_;  // tree_'s JSON, made once per buildTree
+  std::vector<ReviewGroup> groups_;
+  std::map<std::int32_t, std::int32_t> groupOfCluster_;
+  std::vector<std::int32_t> groupOrder_;
+  std::set<std::int32_t> openGroups_;
+  ReviewOrder orderKind_ = ReviewOrder::BiggestFirst;
+  Suggester suggester_;
   std::map<std::int32_t, int> mapping_;
   std::vector<std::int32_t> order_;
   std::optional<std::int32_t> cursor_;
