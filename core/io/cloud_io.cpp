@@ -103,6 +103,7 @@ CloudInfo inspectPly(const std::string& path) {
   info.version = ply::storageName(h.storage);
   info.plyElement = h.points().name;
   info.pointCount = h.points().count;
+  info.warnings = h.warnings;
   if (h.storage != ply::Storage::Ascii && !h.points().hasLists())
     info.pointRecordLength = int(h.points().minRecordBytes());
   info.bounds = displayBounds(cloud);

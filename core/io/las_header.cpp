@@ -381,6 +381,12 @@ std::vector<ExtraField> parseExtras(const Vlr* eb, int formatSize, int recordLen
   return extras;
 }
 
+const Vlr* findVlr(const SourceHeader& s, const char* userId, std::uint16_t recordId) {
+  for (const Vlr& v : s.vlrs)
+    if (v.userId == userId && v.recordId == recordId) return &v;
+  return nullptr;
+}
+
 std::string crsOf(const SourceHeader& s) {
   std::string wkt, geo;
   bool geoKeys = false;
@@ -413,7 +419,17 @@ void readBounds(const std::uint8_t* b, Header& h) {
     h.warnings.push_back("header bounds have min > max");
 }
 
-std::uint64_t choosePointCount(const std::uint8_t* b, int minor, std::vector<std::string>& warnings) {
+// What the file itself says about the point count: how many whole records fit between the
+// offset to point data and the end of the file, and whether they fill it exactly (no EVLRs, no
+// trailing bytes), in which case that number is the file's own count.
+struct RecordRoom {
+  std::uint64_t records = 0;
+  bool exact = false;
+  bool fits(std::uint64_t n) const { return exact ? n == records : n <= records; }
+};
+
+std::uint64_t choosePointCount(const std::uint8_t* b, int minor, const RecordRoom& room,
+                               std::vector<std::string>& warnings) {
   const std::uint64_t legacy = load<std::uint32_t>(b + at::LegacyCount);
   if (minor < 4) return legacy;
   const std::uint64_t count = load<std::uint64_t>(b + at::Count);
@@ -423,11 +439,35 @@ std::uint64_t choosePointCount(const std::uint8_t* b, int minor, std::vector<std
     return legacy;
   }
   // Legacy 0 with a 64-bit count is what LAS 1.4 prescribes for formats 6–10.
-  if (legacy != 0 && legacy != count)
+  if (legacy != 0 && legacy != count) {
+    // The file size arbitrates: a count it contradicts is the one that lies.
+    if (room.fits(legacy) && !room.fits(count)) {
+      warnings.push_back("64-bit point count " + std::to_string(count) + " (byte 247) does not " +
+                         "match the file, the legacy count " + std::to_string(legacy) +
+                         " (byte 107) does; using the legacy count");
+      return legacy;
+    }
     warnings.push_back("legacy point count " + std::to_string(legacy) + " (byte 107) differs " +
                        "from the 64-bit count " + std::to_string(count) + " (byte 247); using " +
                        "the 64-bit count");
+  }
   return count;
+}
+
+// Points by return are informative only (the records' return numbers are what is read), but a
+// sum above the point count says the header was not updated with the points (a sum below it is
+// honest: return numbers 0 or above 5 (15) have no slot).
+void checkCountsByReturn(const std::uint8_t* b, int minor, std::uint64_t pointCount,
+                         std::vector<std::string>& warnings) {
+  std::uint64_t sum = 0;
+  if (minor >= 4)
+    for (int k = 0; k < 15; ++k) sum += load<std::uint64_t>(b + at::CountByReturn + 8 * k);
+  if (sum == 0)
+    for (int k = 0; k < 5; ++k) sum += load<std::uint32_t>(b + at::LegacyByReturn + 4 * k);
+  if (sum > pointCount)
+    warnings.push_back("points by return add up to " + std::to_string(sum) + ", not the " +
+                       std::to_string(pointCount) + " points read; ignored (the records' return "
+                       "numbers are used)");
 }
 
 }  // namespace
@@ -528,6 +568,13 @@ Header readHeader(const std::string& path, InputFile& file, bool allowCompressed
     if (!std::isfinite(s.scale[d]) || s.scale[d] == 0)
       throwFieldError(path, "invalid scale factor", std::string(axes[d]) + " scale factor",
                       at::Scale + 8 * d, "a finite non-zero number", formatDouble(s.scale[d]));
+    // The formula X * scale + offset still defines the coordinates; the bounds check on reading
+    // tells whether the writer meant it.
+    if (s.scale[d] < 0)
+      h.warnings.push_back(std::string(axes[d]) + " scale factor (byte " +
+                           std::to_string(at::Scale + 8 * d) + ") is negative (" +
+                           formatDouble(s.scale[d]) + "): coordinates read as record value × " +
+                           formatDouble(s.scale[d]) + " + offset, as the header says");
     if (!std::isfinite(s.offset[d]))
       throwFieldError(path, "invalid offset", std::string(axes[d]) + " offset", at::Offset + 8 * d,
                       "a finite number", formatDouble(s.offset[d]));
@@ -544,18 +591,27 @@ Header readHeader(const std::string& path, InputFile& file, bool allowCompressed
   readVlrs(path, file, h, load<std::uint32_t>(b + at::NumVlrs));
 
   const bool lazByName = !h.compressed && hasLazExtension(path);
-  h.pointCount = choosePointCount(b, minor, h.warnings);
   const int countAt = minor >= 4 ? at::Count : at::LegacyCount;
   const std::uint64_t room = fileSize - h.offsetToPoints;
   const std::uint64_t length = std::uint64_t(s.pointRecordLength);
+  const std::uint32_t evlrCount = minor >= 4 ? load<std::uint32_t>(b + at::NumEvlrs) : 0;
+  const RecordRoom records{room / length, room % length == 0 && evlrCount == 0};
+  h.pointCount = choosePointCount(b, minor, records, h.warnings);
   std::uint64_t pointsEnd = h.offsetToPoints;
   if (h.compressed) {
-    h.warnings.push_back("LAZ (compressed LAS): the header is shown, the points are not readable "
-                         "yet; decompress with laszip/PDAL");
-  } else if (h.pointCount > room / length) {
+    // LAZ: the chunks are located and checked by laz::planChunks (core/io/laz_read.cpp).
+  } else if (h.pointCount > records.records && lazByName && !allowCompressed) {
+    throwLaz(path, "the file name ends in .laz and the points do not fit uncompressed");
+  } else if (h.pointCount > records.records && records.exact) {
+    // Whole records up to the end of the file and nothing else: the file's own count.
+    h.warnings.push_back("point count ('number of point records', byte " + std::to_string(countAt) +
+                         ") says " + std::to_string(h.pointCount) + " but the file holds " +
+                         std::to_string(records.records) + " records of " + std::to_string(length) +
+                         " bytes: reading " + std::to_string(records.records));
+    h.pointCount = records.records;
+    pointsEnd = fileSize;
+  } else if (h.pointCount > records.records) {
     // Checked before any allocation: a lying count must never turn into a huge buffer.
-    if (lazByName && !allowCompressed)
-      throwLaz(path, "the file name ends in .laz and the points do not fit uncompressed");
     const double need = double(h.offsetToPoints) + double(h.pointCount) * double(length);
     char needText[32];
     std::snprintf(needText, sizeof needText, "%.0f", need);
@@ -565,12 +621,21 @@ Header readHeader(const std::string& path, InputFile& file, bool allowCompressed
                               std::to_string(h.offsetToPoints) + " ('offset to point data'), which "
                               "needs a file of " + needText + " bytes, found " +
                               std::to_string(fileSize) + " bytes",
-                    "number of point records", countAt, "at most " + std::to_string(room / length),
+                    "number of point records", countAt, "at most " + std::to_string(records.records),
                     std::to_string(h.pointCount));
   } else {
     pointsEnd = h.offsetToPoints + h.pointCount * length;
     if (lazByName) h.warnings.push_back("file name ends in .laz but the data is uncompressed LAS");
+    // More whole records than counted and no EVLRs to explain them: which count is right cannot
+    // be known, so the header's is read and the rest named.
+    if (evlrCount == 0 && records.records > h.pointCount)
+      h.warnings.push_back("the file holds " + std::to_string(fileSize - pointsEnd) +
+                           " bytes (" + std::to_string(records.records - h.pointCount) +
+                           " records) after the " + std::to_string(h.pointCount) +
+                           " points the header counts ('number of point records', byte " +
+                           std::to_string(countAt) + "); they are ignored");
   }
+  if (!h.compressed) checkCountsByReturn(b, minor, h.pointCount, h.warnings);
 
   if (layout.waveform) h.warnings.push_back("waveform packet fields of point format " +
                                             std::to_string(pf) + " ignored");
@@ -579,10 +644,7 @@ Header readHeader(const std::string& path, InputFile& file, bool allowCompressed
     if (start > fileSize)
       h.warnings.push_back("start of waveform data (byte 227) points past the end of the file");
   }
-  if (minor >= 4) {
-    const std::uint32_t evlrs = load<std::uint32_t>(b + at::NumEvlrs);
-    if (evlrs > 0) readEvlrs(path, file, h, load<std::uint64_t>(b + at::EvlrStart), evlrs, pointsEnd);
-  }
+  if (evlrCount > 0) readEvlrs(path, file, h, load<std::uint64_t>(b + at::EvlrStart), evlrCount, pointsEnd);
   readBounds(b, h);
 
   // The EB VLR becomes typed channels; writers regenerate it, so it is not kept as a VLR.
@@ -599,6 +661,11 @@ Header readHeader(const std::string& path, InputFile& file, bool allowCompressed
       break;
     }
   s.crs = crsOf(s);
+  if (minor >= 4 && (s.globalEncoding & kGlobalEncodingWkt) &&
+      !findVlr(s, kProjectionUserId, kWktRecordId))
+    h.warnings.push_back("global encoding (byte 6) sets the WKT bit but there is no WKT VLR (" +
+                         std::string(kProjectionUserId) + ":" + std::to_string(kWktRecordId) +
+                         ")" + (s.crs.empty() ? "" : "; using the GeoTIFF keys"));
   return h;
 }
 

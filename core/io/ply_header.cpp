@@ -1,5 +1,6 @@
 #include "io/ply_header.h"
 
+#include <cctype>
 #include <optional>
 
 #include "common/error.h"
@@ -101,6 +102,12 @@ class HeaderParser {
       } else if (key == "end_header") {
         sawEnd = true;
         break;
+      } else if (isBareText(line)) {
+        // Old writers (Blender 2.4x) put a free text line in the header without "comment".
+        h_.comments.emplace_back(trimmed(line));
+        h_.warnings.push_back("PLY header line " + std::to_string(lines_.lineNumber()) +
+                              " is text without a keyword ('" + textio::quoteForMessage(line) +
+                              "'): read as a comment");
       } else {
         fail("expected a header line (format, element, property, comment, obj_info, end_header), "
              "found '" + textio::quoteForMessage(line) + "' (header without end_header?)");
@@ -120,6 +127,18 @@ class HeaderParser {
     while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
     while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
     return s;
+  }
+
+  // A line of words, not data: starts with a letter, printable throughout. A body reached
+  // without end_header starts with a number or a binary byte and still fails below.
+  static bool isBareText(std::string_view line) {
+    line = trimmed(line);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.empty() || !std::isalpha(static_cast<unsigned char>(line.front()))) return false;
+    for (char c : line)
+      if (static_cast<unsigned char>(c) < 32 && c != '\t') return false;
+      else if (static_cast<unsigned char>(c) >= 127) return false;
+    return true;
   }
 
   [[noreturn]] void fail(const std::string& what) const {

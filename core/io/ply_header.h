@@ -36,6 +36,7 @@ struct Header {
   std::string version;
   std::vector<Element> elements;
   std::vector<std::string> comments;  // comment and obj_info lines, as written
+  std::vector<std::string> warnings;  // header oddities accepted (bare text lines), to log
   std::uint64_t bodyOffset = 0;       // first byte after "end_header\n"
   std::uint64_t headerLines = 0;      // number of the end_header line
   std::uint64_t fileSize = 0;

@@ -466,6 +466,7 @@ class AsciiBodyReader {
 
 PointCloud readPly(const std::string& path, Progress& progress) {
   const Header h = ply::readHeader(path);
+  for (const std::string& w : h.warnings) logWarning(path + ": " + w);
   PointCloud cloud;
   PointSink sink(cloud, h, path);
   if (h.storage == Storage::Ascii) AsciiBodyReader(path, h, progress).read(sink);

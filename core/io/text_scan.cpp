@@ -80,6 +80,25 @@ void splitFields(std::string_view line, char separator, std::vector<std::string_
   const char* p = line.data();
   const char* end = p + line.size();
   auto blank = [](char c) { return c == ' ' || c == '\t'; };
+  if (separator == kMixedSeparator) {
+    while (p < end && blank(*p)) ++p;
+    if (p == end) return;
+    for (;;) {
+      const char* s = p;
+      while (p < end && !blank(*p) && *p != ',') ++p;
+      fields.emplace_back(s, std::size_t(p - s));
+      while (p < end && blank(*p)) ++p;
+      if (p == end) return;
+      if (*p == ',') {  // one comma (with the blanks after it) ends this field
+        ++p;
+        while (p < end && blank(*p)) ++p;
+        if (p == end) {  // a trailing comma delimits an empty last field, as with ','
+          fields.emplace_back(p, 0);
+          return;
+        }
+      }
+    }
+  }
   if (separator == ' ' || separator == '\t') {
     while (p < end) {
       while (p < end && blank(*p)) ++p;
@@ -104,8 +123,12 @@ void splitFields(std::string_view line, char separator, std::vector<std::string_
 
 char detectSeparator(std::string_view line) {
   if (line.find(';') != std::string_view::npos) return ';';
-  if (line.find(',') != std::string_view::npos) return ',';
-  return ' ';
+  if (line.find(',') == std::string_view::npos) return ' ';
+  std::vector<std::string_view> f;
+  splitFields(line, ',', f);
+  for (std::string_view t : f)
+    if (t.find_first_of(" \t") != std::string_view::npos) return kMixedSeparator;
+  return ',';
 }
 
 bool parseDouble(std::string_view t, double& value) {

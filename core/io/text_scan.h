@@ -45,10 +45,17 @@ class LineReader {
 // Byte size of a file; throws Error naming it when it cannot be read.
 std::uint64_t fileSizeOf(const std::string& path);
 
+// Commas and runs of spaces/tabs alike separate fields ("1.5, 2.5 3.5\t4"): hand-edited files
+// and some exporters mix them. A comma with blanks around it is one separator; ",," still
+// delimits an empty field.
+inline constexpr char kMixedSeparator = '\x1f';
+
 // Splits `line` into fields. separator ' ' means runs of spaces and tabs (leading and trailing
-// ones ignored); ',' ';' split at each separator, fields trimmed of spaces and tabs.
+// ones ignored); ',' ';' split at each separator, fields trimmed of spaces and tabs;
+// kMixedSeparator splits at commas and at blank runs.
 void splitFields(std::string_view line, char separator, std::vector<std::string_view>& fields);
-// The separator a line uses: ';' if it has one, else ',' if it has one, else ' ' (whitespace).
+// The separator a line uses: ';' if it has one, else ',' if it has one (kMixedSeparator when
+// blanks also separate values there), else ' ' (whitespace).
 char detectSeparator(std::string_view line);
 
 // Whole-token parses (a leading '+' is accepted); false when the token is not entirely a number.

@@ -8,6 +8,7 @@
 //   (CloudCompare writes "//X,Y,Z,R,G,B");
 // - a first line holding a single integer followed by rows of 3+ columns is a point count (PTS);
 // - the separator is ';' if the first row has one, else ',' if it has one, else spaces/tabs;
+//   commas and blanks may mix, in a row and from row to row (one layout, not an error);
 // - x y z are the columns the header names x, y, z (any case), else the first three columns;
 // - other columns keep their header name, mapped to the dc3dcd::attr name where it stands for a
 //   standard field (readers::standardFieldName); without a header they are "scalar_<column>",
@@ -185,6 +186,9 @@ class XyzReader {
 
   void storeRow(std::string_view line, std::size_t i, std::uint64_t lineNo) {
     textio::splitFields(line, separator_, fields_);
+    // Rows that mix commas and blanks keep the layout of the first row.
+    if (fields_.size() != columns_ && separator_ != ';')
+      textio::splitFields(line, textio::kMixedSeparator, fields_);
     if (fields_.size() != columns_)
       throwFileError(path_, "line " + std::to_string(lineNo) + ": expected " + std::to_string(columns_) +
                                 " columns, found " + std::to_string(fields_.size()));

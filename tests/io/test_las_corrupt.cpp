@@ -110,9 +110,11 @@ TEST_CASE("truncated at several offsets: expected vs actual size") {
 TEST_CASE("lying counts are refused before any allocation") {
   auto b = legacy();
   put<std::uint32_t>(b, 107, 0xFFFFFFFFu);
+  b.resize(b.size() + 5);  // a torn record: the count cannot be recovered from the file size
   EXPECT_ERROR(variant("count-huge", b), "number of point records", "at byte 107", "4294967295");
   b = legacy();
   put<std::uint32_t>(b, 107, 1066);  // one more than there is
+  b.resize(b.size() + 5);  // likewise (test_lying_headers: whole records alone are recovered)
   EXPECT_ERROR(variant("count-plus-one", b), "number of point records", "expected at most 1065");
   auto e = withEvlr();
   put<std::uint64_t>(e, 247, std::uint64_t(1) << 60);

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "common/error.h"
+#include "common/log.h"
 #include "common/progress.h"
 #include "io/ply.h"
 #include "io/reader_support.h"
@@ -452,4 +453,23 @@ TEST_CASE("every prefix of a binary PLY and random byte damage: an Error or a cl
     }
   }
   CHECK(errors > 0);
+}
+
+TEST_CASE("a bare text line in the header (Blender 2.4x) is read as a comment, with a warning") {
+  const std::string cube = plytest::readBytes(plytest::ioDir() + "jply__cube.ply");
+  const std::string path = tmp("bare_text.ply");
+  plytest::writeBytes(path, replaced(cube, "comment made by Greg Turk\n",
+                                     "Created by Blender3D 249 - www.blender.org, source file: ''\n"));
+  std::vector<std::string> warnings;
+  setLogSink([&](LogLevel, const std::string& m) { warnings.push_back(m); });
+  const PointCloud c = readPly(path);
+  setLogSink(nullptr);
+  CHECK_EQ(c.size(), std::size_t(8));
+  CHECK_EQ(plytest::maxPositionDifference(c, readPly(plytest::ioDir() + "jply__cube.ply")), 0.0);
+  REQUIRE(warnings.size() == 1);
+  CHECK(warnings[0].find(path + ": PLY header line 3 is text without a keyword ('Created by Blender3D") == 0);
+  CHECK(warnings[0].find("read as a comment") != std::string::npos);
+  // A data row where the header should go is still the "no end_header" error, not a comment.
+  plytest::writeBytes(tmp("bare_number.ply"), replaced(cube, "comment made by Greg Turk\n", "0.5 0.5 0.5\n"));
+  CHECK_THROWS_WITH(readPly(tmp("bare_number.ply")), "expected a header line");
 }

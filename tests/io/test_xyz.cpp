@@ -256,3 +256,25 @@ TEST_CASE("a large text file is streamed in blocks, with progress and cancel") {
   }
   CHECK(cancelled);
 }
+
+TEST_CASE("separators that mix spaces, tabs and commas are one layout, not an error") {
+  const char* variants[][2] = {
+      {"mixed_in_row.xyz", "1, 2 3\n4 ,5\t6\n"},
+      {"comma_then_blank.txt", "1,2,3\n4 5 6\n"},
+      {"blank_then_comma.txt", "1 2 3\n4,5,6\n"},
+      {"header_mixed.csv", "x, y z\n1,\t2 3\n4, 5, 6\n"},
+  };
+  for (const auto& v : variants) {
+    const PointCloud c = readText(v[0], v[1]);
+    if (c.size() != 2) {
+      dc3dcd::test::recordFailure(__FILE__, __LINE__, std::string(v[0]) + ": " + std::to_string(c.size()) + " points");
+      continue;
+    }
+    CHECK_EQ(c.position(0), Eigen::Vector3d(1, 2, 3));
+    CHECK_EQ(c.position(1), Eigen::Vector3d(4, 5, 6));
+    CHECK(c.attributes().empty());
+  }
+  // An empty field between two commas is still a missing value, and a short row still short.
+  CHECK_THROWS_WITH(readText("double_comma.csv", "1,2,3\n4,,6\n"), "line 2");
+  CHECK_THROWS_WITH(readText("short_mixed.csv", "1,2,3\n4 5\n"), "line 2: expected 3 columns, found 2");
+}
