@@ -25,7 +25,7 @@ endfunction()
 
 dc3dcd_area(common DEPS Eigen3::Eigen Threads::Threads)
 dc3dcd_area(cloud DEPS dc3dcd_common)
-dc3dcd_area(io DEPS dc3dcd_cloud nlohmann_json::nlohmann_json)
+dc3dcd_area(io DEPS dc3dcd_cloud nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 dc3dcd_area(sim DEPS dc3dcd_cloud OpenMP::OpenMP_CXX)
 dc3dcd_area(geometry DEPS dc3dcd_cloud nanoflann::nanoflann OpenMP::OpenMP_CXX)
 dc3dcd_area(features DEPS dc3dcd_geometry)

@@ -1,14 +1,18 @@
 // readLas: point records decoded chunk by chunk (a few MiB at a time, never the whole file in
 // memory besides the cloud) straight into typed channel pointers, one tight loop per format family.
+#include <omp.h>
 #include <sys/mman.h>
 
 #include <algorithm>
 #include <climits>
 #include <cmath>
 
+#include "common/error.h"
 #include "common/log.h"
 #include "io/las.h"
 #include "io/las_format.h"
+#include "io/laz_coder.h"
+#include "io/laz_read.h"
 
 namespace dc3dcd {
 namespace {
@@ -233,11 +237,158 @@ void checkHeaderBounds(const std::string& path, const las::Header& h, const RawB
                points.toString());
 }
 
+// Record bytes -> channels for points [first, first + n): the typed fields, then the extra bytes.
+struct RecordSink {
+  DecodeFn decodeChunk;
+  Targets targets;
+  Transform transform;
+  std::vector<std::pair<std::byte*, const las::ExtraField*>> extras;
+  std::size_t stride;
+
+  void operator()(const std::uint8_t* rec, std::size_t n, std::size_t first, RawBox& raw) const {
+    decodeChunk(rec, n, stride, first, targets, transform, raw);
+    for (auto& [dst, e] : extras) {
+      const std::size_t size = scalarSize(e->info.type);
+      decodeExtra(rec, n, stride, e->byteOffset, size, dst + first * size);
+    }
+  }
+};
+
+void mergeBox(RawBox& into, const RawBox& b) {
+  for (int d = 0; d < 3; ++d) {
+    into.lo[d] = std::min(into.lo[d], b.lo[d]);
+    into.hi[d] = std::max(into.hi[d], b.hi[d]);
+  }
+}
+
+std::string chunkWhere(const laz::Chunk& c, std::size_t i) {
+  return "LAZ chunk " + std::to_string(i) + " (points " + std::to_string(c.first) + " to " +
+         std::to_string(c.first + c.points - 1) + ", from byte " + std::to_string(c.offset) + ")";
+}
+
+// A chunk table gives every chunk's place: chunks are read in order (one FILE*) and decoded in
+// parallel, a batch at a time so that memory stays a few chunks per thread and cancelling works.
+void readChunksByTable(const std::string& path, las::InputFile& file, const laz::ChunkPlan& plan,
+                       const RecordSink& sink, RawBox& raw, Progress& progress) {
+  const std::size_t count = plan.chunks.size();
+  const std::size_t threads = std::size_t(std::max(1, omp_get_max_threads()));
+  const std::size_t batch = 2 * threads;
+  const std::uint64_t total = plan.chunks.back().first + plan.chunks.back().points;
+  for (std::size_t b0 = 0; b0 < count; b0 += batch) {
+    progress.checkCancel();
+    const std::size_t b1 = std::min(count, b0 + batch);
+    std::vector<std::string> errors(b1 - b0);
+    std::vector<RawBox> boxes(b1 - b0);
+#pragma omp parallel
+    {
+      std::unique_ptr<laz::ChunkDecoder> dec;
+      std::vector<std::uint8_t> in, out;
+#pragma omp for schedule(dynamic, 1)
+      for (std::size_t i = b0; i < b1; ++i) {
+        const laz::Chunk& c = plan.chunks[i];
+        try {
+          if (!dec) dec = laz::makeDecoder(plan.vlr, int(sink.stride));
+          in.resize(std::size_t(c.bytes));
+#pragma omp critical(dc3dcd_laz_file)
+          file.readAt(c.offset, in.data(), in.size());
+          out.resize(std::size_t(c.points) * sink.stride);
+          const std::size_t used = dec->decode(in.data(), in.size(), std::size_t(c.points), out.data());
+          if (used != in.size())
+            throw laz::CorruptData("the chunk table gives " + std::to_string(in.size()) +
+                                   " bytes, its compressed points end after " + std::to_string(used));
+          sink(out.data(), std::size_t(c.points), std::size_t(c.first), boxes[i - b0]);
+        } catch (const std::exception& e) {
+          errors[i - b0] = e.what();
+        }
+      }
+    }
+    for (std::size_t i = b0; i < b1; ++i) {
+      if (!errors[i - b0].empty())
+        throwFileError(path, chunkWhere(plan.chunks[i], i) + ": " + errors[i - b0] +
+                                 " (corrupt LAZ data)");
+      mergeBox(raw, boxes[i - b0]);
+    }
+    const laz::Chunk& last = plan.chunks[b1 - 1];
+    progress.report(double(last.first + last.points) / double(total), "reading " + path);
+  }
+}
+
+// Without a chunk table each chunk starts where the previous one's stream ended. Reads as far as
+// the data is valid; returns the number of points decoded.
+std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
+                                 const laz::ChunkPlan& plan, const RecordSink& sink, RawBox& raw,
+                                 Progress& progress) {
+  auto dec = laz::makeDecoder(plan.vlr, int(sink.stride));
+  std::vector<std::uint8_t> in, out;
+  std::uint64_t offset = plan.chunks.front().offset;
+  for (std::size_t i = 0; i < plan.chunks.size(); ++i) {
+    progress.checkCancel();
+    laz::Chunk c = plan.chunks[i];
+    c.offset = offset;
+    const std::uint64_t window = std::min(laz::maxChunkBytes(c.points, int(sink.stride)),
+                                          plan.dataEnd > offset ? plan.dataEnd - offset : 0);
+    in.resize(std::size_t(window));
+    if (window) file.readAt(offset, in.data(), in.size());
+    out.resize(std::size_t(c.points) * sink.stride);
+    try {
+      const std::size_t used = dec->decode(in.data(), in.size(), std::size_t(c.points), out.data());
+      if (used > in.size()) throw laz::CorruptData("the file ends inside the chunk");
+      offset += used;
+    } catch (const laz::CorruptData& e) {
+      logWarning(path + ": " + chunkWhere(c, i) + ": " + e.what() + "; kept the " +
+                 std::to_string(c.first) + " points before it");
+      return std::size_t(c.first);
+    }
+    sink(out.data(), std::size_t(c.points), std::size_t(c.first), raw);
+    progress.report(double(i + 1) / double(plan.chunks.size()), "reading " + path);
+  }
+  return plan.chunks.empty() ? 0 : std::size_t(plan.chunks.back().first + plan.chunks.back().points);
+}
+
+}  // namespace
+
+namespace {
+
+PointCloud readLazPoints(const std::string& path, las::InputFile& file, const las::Header& h,
+                         const laz::ChunkPlan& plan, PointCloud cloud, Progress& progress) {
+  const std::size_t n = std::size_t(h.pointCount);
+  if (n == 0 || plan.chunks.empty()) {
+    cloud.setOrigin(chooseOrigin(h, nullptr));
+    return cloud;
+  }
+  RecordSink sink;
+  sink.stride = std::size_t(h.source.pointRecordLength);
+  sink.decodeChunk = decoderFor(las::layoutOf(h.source.pointFormat));
+  sink.targets = targetsOf(cloud);
+  for (const las::ExtraField& e : h.extras)
+    sink.extras.push_back({cloud.attribute(e.info.name).bytes(), &e});
+  std::vector<std::uint8_t> first(sink.stride);  // every chunk starts with its first point raw
+  if (plan.chunks.front().offset + sink.stride > file.size())
+    throwFileError(path, "LAZ point data truncated inside the first point");
+  file.readAt(plan.chunks.front().offset, first.data(), first.size());
+  cloud.setOrigin(chooseOrigin(h, first.data()));
+  for (int d = 0; d < 3; ++d) {
+    sink.transform.scale[d] = h.source.scale[d];
+    sink.transform.shift[d] = h.source.offset[d] - cloud.origin()[d];
+  }
+  RawBox raw;
+  if (plan.sequential) {
+    const std::size_t got = readChunksInSequence(path, file, plan, sink, raw, progress);
+    if (got < n) cloud.resize(got);
+  } else {
+    readChunksByTable(path, file, plan, sink, raw, progress);
+  }
+  if (cloud.size() > 0) checkHeaderBounds(path, h, raw);
+  return cloud;
+}
+
 }  // namespace
 
 PointCloud readLas(const std::string& path, Progress& progress) {
   las::InputFile file(path);
-  las::Header h = las::readHeader(path, file, false);
+  las::Header h = las::readHeader(path, file, true);
+  laz::ChunkPlan plan;
+  if (h.compressed) plan = laz::planChunks(path, file, h);
   for (const std::string& w : h.warnings) logWarning(path + ": " + w);
   const las::FormatLayout layout = las::layoutOf(h.source.pointFormat);
   const std::size_t n = std::size_t(h.pointCount);
@@ -253,6 +404,7 @@ PointCloud readLas(const std::string& path, Progress& progress) {
   for (const las::ExtraField& e : h.extras)
     extras.push_back({cloud.attribute(e.info.name).bytes(), &e});
   const DecodeFn decodeChunk = decoderFor(layout);
+  if (h.compressed) return readLazPoints(path, file, h, plan, std::move(cloud), progress);
 
   const std::size_t perChunk = std::max<std::size_t>(1, kChunkBytes / stride);
   std::vector<std::uint8_t> buffer(std::min(n, perChunk) * stride);

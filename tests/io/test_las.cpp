@@ -213,14 +213,12 @@ TEST_CASE("Toronto ttp_2015.las: 89,815 PF1 points, EPSG:26917, same as its .txt
   CHECK_EQ(bad, std::size_t(0));
 }
 
-TEST_CASE("LAZ: a clear error, never garbage; inspect still shows the header") {
+TEST_CASE("LAZ: readLas decodes it (tests/io/test_laz*.cpp check the values); inspect says LAZ") {
   const std::string laz = test::sharedDir() + "/data/real/toronto-ttp/fmt/TTP_2019.laz";
-  CHECK_THROWS_WITH(readLas(laz), "LAZ (compressed LAS) is not readable yet; decompress it with laszip/PDAL first");
-  CHECK_THROWS_WITH(readLas(laz), laz);
   const CloudInfo info = inspectLas(laz);
   CHECK(info.format == FileFormat::Laz);
   CHECK_EQ(info.pointCount, std::uint64_t(367068));
-  CHECK(!info.warnings.empty());
+  CHECK_EQ(readLas(laz).size(), std::size_t(367068));
 }
 
 TEST_CASE("classes 32, 64, 200 go to LAS 1.4 PF 6 and come back (PDAL#4278)") {

@@ -146,10 +146,10 @@ TEST_CASE("offset to point data, record length, header size, version, point form
   EXPECT_ERROR(variant("pf11", v), "unknown point data format", "point data format");
   v = legacy();
   v[104] = std::uint8_t(3 | 0x80);
-  CHECK_THROWS_WITH(readLas(variant("laz-bit", v)), "LAZ (compressed LAS) is not readable yet");
+  CHECK_THROWS_WITH(readLas(variant("laz-bit", v)), "compressed point format bit set but no laszip VLR");
   v[104] = std::uint8_t(3 | 0x40);
   const std::string laz6 = variant("laz-bit6", v);
-  CHECK_THROWS_WITH(readLas(laz6), "LAZ (compressed LAS)");
+  CHECK_THROWS_WITH(readLas(laz6), "no laszip VLR");
   CHECK(inspectLas(laz6).format == FileFormat::Laz);
 }
 

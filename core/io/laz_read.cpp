@@ -1,0 +1,122 @@
+// Chunk planning of LAZ files (see laz_read.h).
+#include "io/laz_read.h"
+
+#include <algorithm>
+
+#include "common/error.h"
+#include "io/laz_coder.h"
+
+namespace dc3dcd::laz {
+namespace {
+
+// The EVLRs of LAS 1.4 follow the point data (readHeader has validated them).
+std::uint64_t dataEndOf(const las::Header& h, las::InputFile& file) {
+  if (h.source.versionMinor < 4) return file.size();
+  std::uint8_t b[12];
+  file.readAt(las::at::EvlrStart, b, 12);
+  const auto start = las::load<std::uint64_t>(b);
+  const auto count = las::load<std::uint32_t>(b + 8);
+  return count > 0 && start >= h.offsetToPoints && start <= file.size() ? start : file.size();
+}
+
+// Chunks of `size` points (the last one shorter), found one after another.
+ChunkPlan sequentialPlan(ChunkPlan plan, std::uint64_t start, std::uint64_t count, std::uint64_t size) {
+  plan.sequential = true;
+  plan.chunks.clear();
+  for (std::uint64_t first = 0; first < count; first += size)
+    plan.chunks.push_back({first == 0 ? start : 0, 0, first, std::min(size, count - first)});
+  return plan;
+}
+
+}  // namespace
+
+std::uint64_t maxChunkBytes(std::uint64_t points, int recordLength) {
+  // Incompressible data costs at most a little over its raw size (models start uniform).
+  return points * std::uint64_t(recordLength) * 2 + 4096;
+}
+
+ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header& h) {
+  ChunkPlan plan;
+  auto& vlrs = h.source.vlrs;
+  auto it = std::find_if(vlrs.begin(), vlrs.end(), [](const Vlr& v) {
+    return v.userId == kVlrUserId && v.recordId == kVlrRecordId && !v.extended;
+  });
+  if (it == vlrs.end())
+    throwFileError(path, "compressed point format bit set but no laszip VLR (\"laszip encoded\" "
+                         "22204): not a LAZ file LASzip could write");
+  try {
+    plan.vlr = parseVlr(it->data);
+    checkItems(plan.vlr, h.source.pointFormat, h.source.pointRecordLength);
+    makeDecoder(plan.vlr, h.source.pointRecordLength);  // refuses what we cannot decode, up front
+  } catch (const FormatError& e) {
+    throwFileError(path, e.what());
+  }
+  vlrs.erase(it);
+
+  const std::uint64_t n = h.pointCount, fileSize = file.size();
+  plan.dataEnd = dataEndOf(h, file);
+  const int length = h.source.pointRecordLength;
+  const std::uint32_t chunkSize = plan.vlr.chunkSize;
+  const bool variable = chunkSize == kVariableChunkSize;
+  if (n == 0) return plan;
+  if (plan.vlr.compressor == std::uint16_t(Compressor::Pointwise))
+    return sequentialPlan(plan, h.offsetToPoints, n, n);  // one stream, no chunk table
+  if (chunkSize == 0) throwFileError(path, "laszip VLR: chunk size 0");
+
+  const std::uint64_t start = h.offsetToPoints + 8;  // after the chunk table's offset
+  if (start > plan.dataEnd)
+    throwFileError(path, "LAZ point data truncated: no room for the chunk table offset at byte " +
+                             std::to_string(h.offsetToPoints));
+  std::int64_t tableAt = 0;
+  file.readAt(h.offsetToPoints, &tableAt, 8);
+  if (tableAt == -1 && fileSize >= start + 8)  // a writer that could not seek back puts it last
+    file.readAt(fileSize - 8, &tableAt, 8);
+  const auto fallBack = [&](const std::string& why) {
+    if (variable)
+      throwFileError(path, "LAZ chunk table " + why + ", and with variable chunk sizes the chunks "
+                           "cannot be found without it");
+    h.warnings.push_back("LAZ chunk table " + why + "; reading the chunks one after another");
+    return sequentialPlan(plan, start, n, chunkSize);
+  };
+  if (tableAt < std::int64_t(start) || std::uint64_t(tableAt) + 8 > fileSize)
+    return fallBack("missing (its offset " + std::to_string(tableAt) + " lies outside the file)");
+  std::uint32_t head[2];
+  file.readAt(std::uint64_t(tableAt), head, 8);
+  if (head[0] != 0)
+    return fallBack("unreadable (version " + std::to_string(head[0]) + ", expected 0)");
+  const std::uint64_t chunks = head[1];
+  const std::uint64_t room = std::uint64_t(tableAt) - start;
+  // Every chunk holds at least one raw point: a count beyond that is a lie, caught before any
+  // allocation of its size.
+  if (chunks > room / std::uint64_t(length) || chunks > n || chunks == 0)
+    throwFileError(path, "LAZ chunk table lies: " + std::to_string(chunks) + " chunks for " +
+                             std::to_string(n) + " points in " + std::to_string(room) + " bytes");
+  std::vector<std::uint8_t> table(std::size_t(std::min<std::uint64_t>(fileSize - std::uint64_t(tableAt) - 8, chunks * 16 + 64)));
+  file.readAt(std::uint64_t(tableAt) + 8, table.data(), table.size());
+  ChunkTable t;
+  try {
+    t = decodeChunkTable(table.data(), table.size(), std::uint32_t(chunks), variable, chunkSize);
+  } catch (const CorruptData& e) {
+    return fallBack(std::string("truncated (") + e.what() + ")");
+  }
+  std::uint64_t offset = start, first = 0;
+  for (std::uint64_t i = 0; i < chunks; ++i) {
+    const std::uint64_t points = variable ? t.points[i] : std::min<std::uint64_t>(chunkSize, n - first);
+    const std::uint64_t bytes = t.bytes[i];
+    if (offset + bytes > std::uint64_t(tableAt) || points == 0 || first + points > n)
+      throwFileError(path, "LAZ chunk table lies about chunk " + std::to_string(i) + ": " +
+                               std::to_string(points) + " points in " + std::to_string(bytes) +
+                               " bytes from byte " + std::to_string(offset) +
+                               " (the chunk table starts at byte " + std::to_string(tableAt) +
+                               ", " + std::to_string(n - first) + " points remain)");
+    plan.chunks.push_back({offset, bytes, first, points});
+    offset += bytes;
+    first += points;
+  }
+  if (first != n)
+    throwFileError(path, "LAZ chunk table lies: its " + std::to_string(chunks) + " chunks hold " +
+                             std::to_string(first) + " points, the header says " + std::to_string(n));
+  return plan;
+}
+
+}  // namespace dc3dcd::laz

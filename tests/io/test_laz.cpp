@@ -1,0 +1,56 @@
+// LAZ reading: every LAZ file of the test set decodes to the exact record bytes of its .las twin
+// (laz-perf's set), the others to their header counts and bounds; readLas gives the same clouds
+// as for the twins.
+#include "io/las.h"
+#include "test_laz_util.h"
+
+using namespace dc3dcd;
+using namespace laztest;
+
+TEST_CASE("LAZ: every file with a .las twin decodes to the twin's point records, byte for byte") {
+  int twins = 0;
+  for (const LazFile& f : lazFiles()) {
+    if (f.twin.empty()) continue;
+    ++twins;
+    const auto mine = lazRecords(f.laz);
+    const auto theirs = lasRecords(f.twin);
+    CHECK_EQ(mine.size(), theirs.size());
+    if (mine.size() != theirs.size()) continue;
+    const std::size_t stride = inspectLas(f.laz).pointRecordLength;
+    std::size_t firstBad = mine.size();
+    for (std::size_t i = 0; i < mine.size() && firstBad == mine.size(); ++i)
+      if (mine[i] != theirs[i]) firstBad = i;
+    if (firstBad != mine.size())
+      test::recordFailure(__FILE__, __LINE__, f.laz + ": point " + std::to_string(firstBad / stride) +
+                                                  " differs at record byte " + std::to_string(firstBad % stride));
+  }
+  CHECK(twins >= 8);
+}
+
+TEST_CASE("LAZ: readLas gives the twin's cloud, channel for channel") {
+  for (const LazFile& f : lazFiles()) {
+    if (f.twin.empty()) continue;
+    const PointCloud a = readLas(f.twin), b = readLas(f.laz);
+    lastest::checkSameCloud(a, b, lastest::positionTolerance(a, 0.001), f.laz);
+    CHECK(b.header().pointFormat == a.header().pointFormat);
+  }
+}
+
+TEST_CASE("LAZ: files without a twin read with the header's count, inside the header's bounds") {
+  for (const LazFile& f : lazFiles()) {
+    const CloudInfo info = inspectLas(f.laz);
+    CHECK(info.format == FileFormat::Laz);
+    if (info.pointFormat >= 6) continue;  // layered point14: not decoded yet
+    const PointCloud c = readLas(f.laz);
+    CHECK_EQ(std::uint64_t(c.size()), info.pointCount);
+    if (c.size() == 0) continue;
+    const Box3d b = lastest::pointBounds(c);
+    for (int d = 0; d < 3; ++d) {
+      const double tol = std::fabs(info.scale[d]) + 1e-6 * std::fabs(info.bounds.max[d]);
+      CHECK(std::fabs(b.min[d] - info.bounds.min[d]) <= tol);
+      CHECK(std::fabs(b.max[d] - info.bounds.max[d]) <= tol);
+    }
+    // The laszip VLR describes the file's encoding, not the data: it is not kept.
+    for (const Vlr& v : c.header().vlrs) CHECK(v.userId != "laszip encoded");
+  }
+}
