@@ -214,8 +214,11 @@ inline std::int32_t mul(std::int32_t a, std::int32_t b) {
 inline bool fits32(std::int64_t d) { return d == std::int64_t(std::int32_t(d)); }
 }  // namespace
 
-GpsTime11v2::GpsTime11v2(bool forDecoding)
-    : forDecoding_(forDecoding), multi_(kMultiTotal, forDecoding), zeroDiff_(6, forDecoding),
+GpsTime11v2::GpsTime11v2(bool forDecoding, bool layered)
+    : forDecoding_(forDecoding),
+      layered_(layered),
+      multi_(kMultiTotal - layered, forDecoding),
+      zeroDiff_(6 - layered, forDecoding),
       ic_(32, 9) {}
 
 void GpsTime11v2::init(const std::uint8_t* item) {
@@ -230,7 +233,7 @@ void GpsTime11v2::init(const std::uint8_t* item) {
 void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
   for (;;) {  // a sequence switch re-reads the point in the other sequence
     if (lastDiff_[last_] == 0) {
-      const std::uint32_t multi = dec.decodeSymbol(zeroDiff_);
+      const std::uint32_t multi = dec.decodeSymbol(zeroDiff_) + layered_;
       if (multi == 1) {
         lastDiff_[last_] = ic_.decode(dec, 0, 0);
         lastTime_[last_] += lastDiff_[last_];
@@ -249,6 +252,7 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
       }
     } else {
       int multi = int(dec.decodeSymbol(multi_));
+      if (layered_ && multi >= kMultiUnchanged) ++multi;  // v3 has no "unchanged" code
       if (multi == 1) {
         lastTime_[last_] += ic_.decode(dec, lastDiff_[last_], 1);
         extremeCounter_[last_] = 0;
@@ -297,15 +301,19 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
 
 void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
   const std::int64_t t = get<std::int64_t>(item);
+  const auto zeroDiffCode = [&](std::uint32_t s) { enc.encodeSymbol(zeroDiff_, s - layered_); };
+  const auto multiCode = [&](std::uint32_t s) {
+    enc.encodeSymbol(multi_, layered_ && s > std::uint32_t(kMultiUnchanged) ? s - 1 : s);
+  };
   for (;;) {
     if (lastDiff_[last_] == 0) {
       if (t == lastTime_[last_]) {
-        enc.encodeSymbol(zeroDiff_, 0);
+        zeroDiffCode(0);
         return;
       }
       const std::int64_t d64 = std::int64_t(std::uint64_t(t) - std::uint64_t(lastTime_[last_]));
       if (fits32(d64)) {
-        enc.encodeSymbol(zeroDiff_, 1);
+        zeroDiffCode(1);
         ic_.encode(enc, 0, std::int32_t(d64), 0);
         lastDiff_[last_] = std::int32_t(d64);
         extremeCounter_[last_] = 0;
@@ -315,15 +323,15 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
       bool switched = false;
       for (std::uint32_t i = 1; i < 4 && !switched; ++i)
         if (fits32(std::int64_t(std::uint64_t(t) - std::uint64_t(lastTime_[(last_ + i) & 3])))) {
-          enc.encodeSymbol(zeroDiff_, i + 2);
+          zeroDiffCode(i + 2);
           last_ = (last_ + i) & 3;
           switched = true;
         }
       if (switched) continue;
-      enc.encodeSymbol(zeroDiff_, 2);
+      zeroDiffCode(2);
     } else {
       if (t == lastTime_[last_]) {
-        enc.encodeSymbol(multi_, kMultiUnchanged);
+        multiCode(kMultiUnchanged);
         return;
       }
       const std::int64_t d64 = std::int64_t(std::uint64_t(t) - std::uint64_t(lastTime_[last_]));
@@ -334,25 +342,25 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
             ratio >= 0 ? std::int32_t(ratio + 0.5f) : std::int32_t(ratio - 0.5f);
         bool extreme = false;
         if (multi == 1) {
-          enc.encodeSymbol(multi_, 1);
+          multiCode(1);
           ic_.encode(enc, lastDiff_[last_], diff, 1);
           extremeCounter_[last_] = 0;
         } else if (multi > 0 && multi < kMulti) {
-          enc.encodeSymbol(multi_, std::uint32_t(multi));
+          multiCode(std::uint32_t(multi));
           ic_.encode(enc, mul(multi, lastDiff_[last_]), diff, multi < 10 ? 2 : 3);
         } else if (multi >= kMulti) {
-          enc.encodeSymbol(multi_, kMulti);
+          multiCode(kMulti);
           ic_.encode(enc, mul(kMulti, lastDiff_[last_]), diff, 4);
           extreme = true;
         } else if (multi < 0 && multi > kMultiMinus) {
-          enc.encodeSymbol(multi_, std::uint32_t(kMulti - multi));
+          multiCode(std::uint32_t(kMulti - multi));
           ic_.encode(enc, mul(multi, lastDiff_[last_]), diff, 5);
         } else if (multi < 0) {
-          enc.encodeSymbol(multi_, std::uint32_t(kMulti - kMultiMinus));
+          multiCode(std::uint32_t(kMulti - kMultiMinus));
           ic_.encode(enc, mul(kMultiMinus, lastDiff_[last_]), diff, 6);
           extreme = true;
         } else {
-          enc.encodeSymbol(multi_, 0);
+          multiCode(0);
           ic_.encode(enc, 0, diff, 7);
           extreme = true;
         }
@@ -366,12 +374,12 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
       bool switched = false;
       for (std::uint32_t i = 1; i < 4 && !switched; ++i)
         if (fits32(std::int64_t(std::uint64_t(t) - std::uint64_t(lastTime_[(last_ + i) & 3])))) {
-          enc.encodeSymbol(multi_, kMultiCodeFull + i);
+          multiCode(kMultiCodeFull + i);
           last_ = (last_ + i) & 3;
           switched = true;
         }
       if (switched) continue;
-      enc.encodeSymbol(multi_, kMultiCodeFull);
+      multiCode(kMultiCodeFull);
     }
     // A new sequence: the high 32 bits predicted from the current sequence, the low 32 raw.
     ic_.encode(enc, std::int32_t(std::uint64_t(lastTime_[last_]) >> 32),
@@ -399,7 +407,7 @@ void Rgb12v2::init(const std::uint8_t* item) {
   std::memcpy(last_, item, 6);
 }
 
-void Rgb12v2::decode(Decoder& dec, std::uint8_t* item) {
+void Rgb12v2::decodeFrom(Decoder& dec, const std::uint16_t* last_, std::uint8_t* item) {
   std::uint16_t c[3];
   const std::uint32_t sym = dec.decodeSymbol(used_);
   const auto lo = [](std::uint16_t v) { return int(v & 0xFF); };
@@ -432,11 +440,10 @@ void Rgb12v2::decode(Decoder& dec, std::uint8_t* item) {
   } else {
     c[1] = c[2] = c[0];
   }
-  std::memcpy(last_, c, 6);
   std::memcpy(item, c, 6);
 }
 
-void Rgb12v2::encode(Encoder& enc, const std::uint8_t* item) {
+void Rgb12v2::encodeFrom(Encoder& enc, const std::uint16_t* last_, const std::uint8_t* item) {
   std::uint16_t c[3];
   std::memcpy(c, item, 6);
   const auto lo = [](std::uint16_t v) { return int(v & 0xFF); };
@@ -466,7 +473,6 @@ void Rgb12v2::encode(Encoder& enc, const std::uint8_t* item) {
       enc.encodeSymbol(diff_[5], std::uint8_t(hi(c[2]) - clampByte(diff + hi(last_[2]))));
     }
   }
-  std::memcpy(last_, c, 6);
 }
 
 // --- BYTE ----------------------------------------------------------------------------------------

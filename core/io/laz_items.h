@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstring>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -52,15 +53,17 @@ class Point10v2 {
   IntegerCodec intensity_, pointSource_, dx_, dy_, z_;
 };
 
+// Also the GPS time layer of point14 v3 (`layered`): the same coder without the "unchanged"
+// symbols (a layered point says whether its time changed), so its codes sit one lower.
 class GpsTime11v2 {
  public:
-  explicit GpsTime11v2(bool forDecoding);
+  explicit GpsTime11v2(bool forDecoding, bool layered = false);
   void init(const std::uint8_t* item);
   void decode(Decoder& dec, std::uint8_t* item);
   void encode(Encoder& enc, const std::uint8_t* item);
 
  private:
-  bool forDecoding_;
+  bool forDecoding_, layered_;
   SymbolModel multi_, zeroDiff_;
   IntegerCodec ic_;
   std::uint32_t last_ = 0, next_ = 0;
@@ -73,8 +76,18 @@ class Rgb12v2 {
  public:
   explicit Rgb12v2(bool forDecoding);
   void init(const std::uint8_t* item);
-  void decode(Decoder& dec, std::uint8_t* item);
-  void encode(Encoder& enc, const std::uint8_t* item);
+  void decode(Decoder& dec, std::uint8_t* item) {
+    decodeFrom(dec, last_, item);
+    std::memcpy(last_, item, 6);
+  }
+  void encode(Encoder& enc, const std::uint8_t* item) {
+    encodeFrom(enc, last_, item);
+    std::memcpy(last_, item, 6);
+  }
+  // With the previous colour given (point14 v3 predicts from another channel's colour at times).
+  void decodeFrom(Decoder& dec, const std::uint16_t* last, std::uint8_t* item);
+  void encodeFrom(Encoder& enc, const std::uint16_t* last, const std::uint8_t* item);
+  const std::uint16_t* last() const { return last_; }
 
  private:
   SymbolModel used_;

@@ -40,7 +40,6 @@ TEST_CASE("LAZ: files without a twin read with the header's count, inside the he
   for (const LazFile& f : lazFiles()) {
     const CloudInfo info = inspectLas(f.laz);
     CHECK(info.format == FileFormat::Laz);
-    if (info.pointFormat >= 6) continue;  // layered point14: not decoded yet
     const PointCloud c = readLas(f.laz);
     CHECK_EQ(std::uint64_t(c.size()), info.pointCount);
     if (c.size() == 0) continue;
