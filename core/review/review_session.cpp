@@ -12,6 +12,19 @@ namespace dc3dcd {
 // ---- Commands --------------------------------------------------------------------------------------
 
 std::string LabelCommand::describe(const ClassSchema& schema) const {
+  const std::string g = std::to_string(group);
+  switch (kind) {
+    case Kind::Regroup: return "cut the tree into " + std::to_string(groupCount) + " groups";
+    case Kind::MergeGroups: return "merge group " + g + " with group " + std::to_string(otherGroup);
+    case Kind::Split:
+      return "split " + (split && split->sources.size() == 1 ? "cluster " + std::to_string(split->sources[0])
+                                                              : "group " + g) +
+             " into " + std::to_string(split ? split->parts() : 0);
+    case Kind::AssignGroup: return "name group " + g + " → " + schema.nameOf(after);
+    case Kind::AcceptSuggestion:
+      return "accept " + schema.nameOf(after) + " for " + (group >= 0 ? "group " + g : "cluster " + std::to_string(clusters.empty() ? -1 : clusters[0]));
+    default: break;
+  }
   const std::string target = after == kUnassigned ? std::string() : " → " + schema.nameOf(after);
   if (clusters.size() == 1) {
     if (after == kUnassigned) return "unassign cluster " + std::to_string(clusters[0]);
@@ -34,8 +47,14 @@ ReviewSession ReviewSession::create(ReviewInputs inputs, ClassSchema schema, Clu
   ReviewSession s;
   s.inputs_ = std::move(inputs);
   s.schema_ = std::move(schema);
-  s.table_ = std::move(table);
-  s.buildOrder();
+  s.baseTable_ = std::move(table);
+  s.table_ = s.baseTable_;
+  for (const ClusterStats& c : s.table_.clusters) {
+    s.allRows_[c.id] = c;
+    s.groups_.push_back({c.id, {c.id}, c.points});
+  }
+  s.suggester_ = Suggester(s.table_, s.schema_);
+  s.refreshDerived();
   s.cursor_ = s.order_.front();
   if (!sessionPath.empty()) {
     s.path_ = sessionPath;
@@ -56,26 +75,16 @@ std::string ReviewSession::defaultPath(const std::string& epoch2Path) {
 
 void ReviewSession::checkSameClusters(const ClusterStatsTable& fresh) const {
   const std::string where = (path_.empty() ? std::string("review session") : path_) + ": ";
-  if (fresh.clusters.size() != table_.clusters.size())
-    throw Error(where + "made on " + std::to_string(table_.clusters.size()) + " clusters, the clusters file has " +
+  if (fresh.clusters.size() != baseTable_.clusters.size())
+    throw Error(where + "made on " + std::to_string(baseTable_.clusters.size()) + " clusters, the clusters file has " +
                 std::to_string(fresh.clusters.size()) + " (clustered again?)");
   for (std::size_t k = 0; k < fresh.clusters.size(); ++k) {
-    const ClusterStats &a = table_.clusters[k], &b = fresh.clusters[k];
+    const ClusterStats &a = baseTable_.clusters[k], &b = fresh.clusters[k];
     if (a.id != b.id || a.points != b.points)
       throw Error(where + "cluster " + std::to_string(a.id) + " had " + std::to_string(a.points) +
                   " points, the clusters file has cluster " + std::to_string(b.id) + " with " +
                   std::to_string(b.points) + " (clustered again?)");
   }
-}
-
-void ReviewSession::buildOrder() {
-  std::vector<const ClusterStats*> rows;
-  for (const ClusterStats& c : table_.clusters) rows.push_back(&c);
-  std::stable_sort(rows.begin(), rows.end(), [](const ClusterStats* a, const ClusterStats* b) {
-    return a->points != b->points ? a->points > b->points : a->id < b->id;
-  });
-  order_.clear();
-  for (const ClusterStats* r : rows) order_.push_back(r->id);
 }
 
 // ---- State ------------------------------------------------------------------------------------------
@@ -135,11 +144,15 @@ void ReviewSession::setClasses(const std::vector<std::int32_t>& clusters, const 
 }
 
 void ReviewSession::apply(LabelCommand command) {
-  setClasses(command.clusters, std::vector<int>(command.clusters.size(), command.after));
-  const bool moved = command.cursorAfter != cursor_;
+  const bool structure = !command.changesLabels();
+  if (structure) doStructure(command);
+  else setClasses(command.clusters, std::vector<int>(command.clusters.size(), command.after));
+  const bool moved = command.cursorAfter && command.cursorAfter != cursor_;
   if (command.cursorAfter) cursor_ = command.cursorAfter;
+  refreshDerived();
   ReviewChange change;
-  change.flags = ReviewChange::Mapping | ReviewChange::History | (moved ? ReviewChange::Cursor : 0u);
+  change.flags = (structure ? ReviewChange::Groups | ReviewChange::Clusters | ReviewChange::Order : ReviewChange::Mapping) |
+                 ReviewChange::History | (moved ? ReviewChange::Cursor : 0u);
   change.clusters = command.clusters;
   undo_.push_back(std::move(command));
   redo_.clear();
@@ -193,11 +206,15 @@ bool ReviewSession::undo() {
   if (undo_.empty()) return false;
   LabelCommand c = std::move(undo_.back());
   undo_.pop_back();
-  setClasses(c.clusters, c.before);
+  const bool structure = !c.changesLabels();
+  if (structure) undoStructure(c);
+  else setClasses(c.clusters, c.before);
   const bool moved = c.cursorBefore && c.cursorBefore != cursor_;
   if (moved) cursor_ = c.cursorBefore;
+  refreshDerived();
   ReviewChange change;
-  change.flags = ReviewChange::Mapping | ReviewChange::History | (moved ? ReviewChange::Cursor : 0u);
+  change.flags = (structure ? ReviewChange::Groups | ReviewChange::Clusters | ReviewChange::Order : ReviewChange::Mapping) |
+                 ReviewChange::History | (moved ? ReviewChange::Cursor : 0u);
   change.clusters = c.clusters;
   redo_.push_back(std::move(c));
   changed(std::move(change));
@@ -208,11 +225,15 @@ bool ReviewSession::redo() {
   if (redo_.empty()) return false;
   LabelCommand c = std::move(redo_.back());
   redo_.pop_back();
-  setClasses(c.clusters, std::vector<int>(c.clusters.size(), c.after));
+  const bool structure = !c.changesLabels();
+  if (structure) doStructure(c);
+  else setClasses(c.clusters, std::vector<int>(c.clusters.size(), c.after));
   const bool moved = c.cursorAfter && c.cursorAfter != cursor_;
   if (moved) cursor_ = c.cursorAfter;
+  refreshDerived();
   ReviewChange change;
-  change.flags = ReviewChange::Mapping | ReviewChange::History | (moved ? ReviewChange::Cursor : 0u);
+  change.flags = (structure ? ReviewChange::Groups | ReviewChange::Clusters | ReviewChange::Order : ReviewChange::Mapping) |
+                 ReviewChange::History | (moved ? ReviewChange::Cursor : 0u);
   change.clusters = c.clusters;
   undo_.push_back(std::move(c));
   changed(std::move(change));
@@ -284,6 +305,8 @@ void ReviewSession::setSchema(ClassSchema schema) {
       for (int b : c.before) check(b, "the undo history");
     }
   schema_ = std::move(schema);
+  suggester_ = Suggester(table_, schema_);
+  refreshDerived();
   ReviewChange change;
   change.flags = ReviewChange::Schema;
   changed(std::move(change));
@@ -293,10 +316,12 @@ void ReviewSession::save() {
   if (path_.empty()) throw Error("review session: no session file to save to");
   // Every key saves the whole session; the cluster table (most of its bytes with K = 1000) is
   // serialised once and spliced in, so a save costs what the mapping and history cost.
-  if (tableText_.empty()) tableText_ = table_.toJson().dump();
   std::string text = stateJson().dump(1);
   text.pop_back();  // the closing brace
-  text += ",\n \"clusters\": " + tableText_ + "\n}\n";
+  if (tableText_.empty()) tableText_ = baseTable_.toJson().dump();
+  text += ",\n \"clusters\": " + tableText_;
+  if (hasTree_) text += ",\n \"tree\": " + treeText_;
+  text += "\n}\n";
   writeTextFileAtomically(path_, text);
 }
 
@@ -306,6 +331,7 @@ void ReviewSession::setPath(const std::string& path) {
 }
 
 void ReviewSession::changed(ReviewChange change) {
+  if (change.has(ReviewChange::Mapping) || change.has(ReviewChange::Clusters)) suggestionCache_.clear();
   if (!path_.empty()) {
     try {
       save();

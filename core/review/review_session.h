@@ -331,6 +331,8 @@ class ReviewSession {
   std::set<std::int32_t> openGroups_;
   ReviewOrder orderKind_ = ReviewOrder::BiggestFirst;
   Suggester suggester_;
+  std::map<std::int32_t, ClusterStats> allRows_;  // every cluster ever reviewed: base and split-born
+  mutable std::map<std::int32_t, Suggestion> suggestionCache_;  // cleared on every Mapping change
   std::map<std::int32_t, int> mapping_;
   std::vector<std::int32_t> order_;
   std::optional<std::int32_t> cursor_;

@@ -14,13 +14,18 @@ namespace dc3dcd {
 namespace {
 
 constexpr const char* kFormat = "dc3dcd-session";
-constexpr int kVersion = 1;
+constexpr int kVersion = 2;  // 2: tree, groups, split / merge / regroup commands; 1 still loads
 
 const char* kindName(LabelCommand::Kind k) {
   switch (k) {
     case LabelCommand::Kind::Assign: return "assign";
     case LabelCommand::Kind::Unassign: return "unassign";
     case LabelCommand::Kind::AssignBatch: return "assign_batch";
+    case LabelCommand::Kind::AssignGroup: return "assign_group";
+    case LabelCommand::Kind::AcceptSuggestion: return "accept_suggestion";
+    case LabelCommand::Kind::Regroup: return "regroup";
+    case LabelCommand::Kind::MergeGroups: return "merge_groups";
+    case LabelCommand::Kind::Split: return "split";
   }
   return "assign";
 }
@@ -31,9 +36,20 @@ nlohmann::json idOrNull(const std::optional<std::int32_t>& id) { return id ? nlo
 nlohmann::json commandToJson(const LabelCommand& c) {
   nlohmann::json before = nlohmann::json::array();
   for (int b : c.before) before.push_back(codeOrNull(b));
-  return {{"action", kindName(c.kind)},       {"clusters", c.clusters},
-          {"before", before},                 {"class", codeOrNull(c.after)},
-          {"cursor_before", idOrNull(c.cursorBefore)}, {"cursor_after", idOrNull(c.cursorAfter)}};
+  nlohmann::json j = {{"action", kindName(c.kind)},       {"clusters", c.clusters},
+                      {"before", before},                 {"class", codeOrNull(c.after)},
+                      {"cursor_before", idOrNull(c.cursorBefore)}, {"cursor_after", idOrNull(c.cursorAfter)}};
+  if (c.group >= 0) j["group"] = c.group;
+  if (c.otherGroup >= 0) j["other_group"] = c.otherGroup;
+  if (c.kind == LabelCommand::Kind::Regroup) j["groups"] = c.groupCount;
+  if (c.kind == LabelCommand::Kind::AcceptSuggestion) j["confidence"] = c.confidence;
+  if (!c.changesLabels()) j["groups_before"] = c.groupsBefore;
+  if (c.split) j["split"] = c.split->toJson();
+  return j;
+}
+
+bool isStructure(const std::string& action) {
+  return action == "regroup" || action == "merge_groups" || action == "split";
 }
 
 // Reads and checks one session file: every problem is "<path>: <field>: <what>".
@@ -76,7 +92,36 @@ class SessionReader {
     if (action == "assign") c.kind = LabelCommand::Kind::Assign;
     else if (action == "unassign") c.kind = LabelCommand::Kind::Unassign;
     else if (action == "assign_batch") c.kind = LabelCommand::Kind::AssignBatch;
-    else fail(field + ".action", "expected \"assign\", \"unassign\" or \"assign_batch\", found \"" + action + "\"");
+    else if (action == "assign_group") c.kind = LabelCommand::Kind::AssignGroup;
+    else if (action == "accept_suggestion") c.kind = LabelCommand::Kind::AcceptSuggestion;
+    else if (action == "regroup") c.kind = LabelCommand::Kind::Regroup;
+    else if (action == "merge_groups") c.kind = LabelCommand::Kind::MergeGroups;
+    else if (action == "split") c.kind = LabelCommand::Kind::Split;
+    else fail(field + ".action", "expected \"assign\", \"unassign\", \"assign_batch\", \"assign_group\", "
+                                 "\"accept_suggestion\", \"regroup\", \"merge_groups\" or \"split\", found \"" + action + "\"");
+    auto integer = [&](const char* key, long long lo) {
+      if (!j.contains(key) || !j[key].is_number_integer() || j[key].get<long long>() < lo)
+        fail(field + "." + key, "expected an integer >= " + std::to_string(lo));
+      return j[key].get<long long>();
+    };
+    if (j.contains("group")) c.group = std::int32_t(integer("group", 0));
+    if (j.contains("other_group")) c.otherGroup = std::int32_t(integer("other_group", 0));
+    if (j.contains("confidence") && j["confidence"].is_number()) c.confidence = j["confidence"].get<double>();
+    if (isStructure(action)) {
+      if (c.kind == LabelCommand::Kind::Regroup) c.groupCount = int(integer("groups", 1));
+      if (c.kind == LabelCommand::Kind::MergeGroups && (c.group < 0 || c.otherGroup < 0))
+        fail(field, "a merge needs \"group\" and \"other_group\"");
+      if (c.kind == LabelCommand::Kind::Split) {
+        if (!j.contains("split")) fail(field + ".split", "missing");
+        c.split = ClusterSplit::fromJson(j["split"], path_, field + ".split");
+      }
+      if (!j.contains("groups_before") || !j["groups_before"].is_array())
+        fail(field + ".groups_before", "expected the partition the command found");
+      c.groupsBefore = groups(j["groups_before"], field + ".groups_before");
+      c.cursorBefore = optionalCluster(j, "cursor_before", field);
+      c.cursorAfter = optionalCluster(j, "cursor_after", field);
+      return c;
+    }
     if (!j.contains("clusters") || !j["clusters"].is_array() || j["clusters"].empty())
       fail(field + ".clusters", "expected a non-empty array of cluster ids");
     if (!j.contains("before") || !j["before"].is_array() || j["before"].size() != j["clusters"].size())
@@ -89,6 +134,18 @@ class SessionReader {
     c.cursorBefore = optionalCluster(j, "cursor_before", field);
     c.cursorAfter = optionalCluster(j, "cursor_after", field);
     return c;
+  }
+
+  std::vector<std::vector<std::int32_t>> groups(const nlohmann::json& j, const std::string& field) const {
+    std::vector<std::vector<std::int32_t>> out;
+    for (std::size_t g = 0; g < j.size(); ++g) {
+      const std::string f = field + "[" + std::to_string(g) + "]";
+      if (!j[g].is_array() || j[g].empty()) fail(f, "expected a non-empty array of cluster ids");
+      std::vector<std::int32_t> members;
+      for (std::size_t m = 0; m < j[g].size(); ++m) members.push_back(cluster(j[g][m], f + "[" + std::to_string(m) + "]"));
+      out.push_back(std::move(members));
+    }
+    return out;
   }
 
   std::vector<LabelCommand> stack(const nlohmann::json& history, const char* key) const {
@@ -117,7 +174,8 @@ std::string inputString(const nlohmann::json& inputs, const char* key, const std
 
 nlohmann::json ReviewSession::toJson() const {
   nlohmann::json j = stateJson();
-  j["clusters"] = table_.toJson();
+  j["clusters"] = baseTable_.toJson();
+  if (hasTree_) j["tree"] = tree_.toJson();
   return j;
 }
 
@@ -134,7 +192,12 @@ nlohmann::json ReviewSession::stateJson() const {
             {"clusters_attribute", inputs_.clustersAttribute}}},
           {"schema", schema_.toJson()},
           {"mapping", mappingToJson(mapping_)},
-          {"review", {{"cursor", idOrNull(cursor_)}, {"progress", progressText()}}},
+          {"review",
+           {{"cursor", idOrNull(cursor_)},
+            {"progress", progressText()},
+            {"order", reviewOrderName(orderKind_)},
+            {"open_groups", openGroups_}}},
+          {"groups", partition()},
           {"history", {{"undo", undo}, {"redo", redo}}},
           {"view", view_}};
 }
@@ -149,9 +212,12 @@ ReviewSession ReviewSession::load(const std::string& path) {
     throwFileError(path, "not valid JSON (truncated or damaged?); the file was left as it is");
   if (!j.is_object() || j.value("format", std::string()) != kFormat)
     throwFileError(path, std::string("format: expected \"") + kFormat + "\" (not a dc3dcd session file)");
-  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() != kVersion)
-    throwFileError(path, "version: expected " + std::to_string(kVersion) + ", found " +
-                             (j.contains("version") ? j["version"].dump() : std::string("nothing")));
+  if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() < 1 ||
+      j["version"].get<int>() > kVersion)
+    throwFileError(path, "version: expected 1 to " + std::to_string(kVersion) + ", found " +
+                             (j.contains("version") ? j["version"].dump() : std::string("nothing")) +
+                             (j.contains("version") && j["version"].is_number_integer() && j["version"].get<int>() > kVersion
+                                  ? " (written by a newer dc3dcd)" : ""));
   for (const char* key : {"inputs", "schema", "mapping", "clusters"})
     if (!j.contains(key)) throwFileError(path, std::string(key) + ": missing");
 
@@ -164,26 +230,79 @@ ReviewSession ReviewSession::load(const std::string& path) {
   if (inputs.contains("clusters_attribute")) s.inputs_.clustersAttribute = inputString(inputs, "clusters_attribute", path);
 
   s.schema_ = schemaFromJson(j["schema"], path, std::filesystem::path(path).parent_path().string());
-  s.table_ = ClusterStatsTable::fromJson(j["clusters"], path);
-  if (s.table_.clusters.empty()) throwFileError(path, "clusters.clusters: the cluster table is empty");
-  s.buildOrder();
+  s.baseTable_ = ClusterStatsTable::fromJson(j["clusters"], path);
+  if (s.baseTable_.clusters.empty()) throwFileError(path, "clusters.clusters: the cluster table is empty");
+  for (const ClusterStats& c : s.baseTable_.clusters) s.allRows_[c.id] = c;
 
-  const SessionReader reader(path, s.schema_, s.table_);
+  // Every cluster the history may name: the file's and those its splits made (read first).
+  if (j.contains("history") && j["history"].is_object())
+    for (const char* key : {"undo", "redo"})
+      if (j["history"].contains(key) && j["history"][key].is_array())
+        for (std::size_t k = 0; k < j["history"][key].size(); ++k) {
+          const nlohmann::json& c = j["history"][key][k];
+          if (!c.is_object() || c.value("action", std::string()) != "split" || !c.contains("split")) continue;
+          const ClusterSplit split = ClusterSplit::fromJson(c["split"], path, std::string("history.") + key + "[" +
+                                                                                 std::to_string(k) + "].split");
+          for (const ClusterStats& row : split.stats)
+            if (!s.allRows_.emplace(row.id, row).second)
+              throwFileError(path, std::string("history.") + key + "[" + std::to_string(k) +
+                                       "].split.ids: cluster " + std::to_string(row.id) + " made twice");
+        }
+  ClusterStatsTable known = s.baseTable_;
+  known.clusters.clear();
+  for (const auto& [id, row] : s.allRows_) known.clusters.push_back(row);
+
+  const SessionReader reader(path, s.schema_, known);
   s.mapping_ = mappingFromJson(j["mapping"], s.schema_, path);
   for (const auto& [cluster, code] : s.mapping_)
-    if (!s.table_.find(cluster))
+    if (!known.find(cluster))
       reader.fail("mapping.\"" + std::to_string(cluster) + "\"", "cluster " + std::to_string(cluster) +
                                                                        " is not in the cluster table");
-  s.cursor_ = s.order_.front();
-  if (j.contains("review")) {
-    if (!j["review"].is_object()) reader.fail("review", "expected an object");
-    if (auto c = reader.optionalCluster(j["review"], "cursor", "review")) s.cursor_ = c;
-  }
   if (j.contains("history")) {
     if (!j["history"].is_object()) reader.fail("history", "expected {\"undo\": [...], \"redo\": [...]}");
     s.undo_ = reader.stack(j["history"], "undo");
     s.redo_ = reader.stack(j["history"], "redo");
   }
+  s.table_ = s.baseTable_;
+  s.rebuildTable();  // the splits in force: those on the undo stack
+  if (j.contains("tree")) {
+    s.tree_ = ClusterTree::fromJson(j["tree"], path, s.baseTable_);
+    s.treeText_ = s.tree_.toJson().dump();
+    s.hasTree_ = true;
+  }
+  if (j.contains("groups")) {
+    if (!j["groups"].is_array()) reader.fail("groups", "expected an array of groups");
+    s.setGroups(reader.groups(j["groups"], "groups"));
+    std::set<std::int32_t> seen;
+    for (const ReviewGroup& g : s.groups_)
+      for (std::int32_t m : g.members)
+        if (!s.table_.find(m) || !seen.insert(m).second)
+          reader.fail("groups", "cluster " + std::to_string(m) + " is split away or in two groups");
+    if (seen.size() != s.table_.clusters.size()) reader.fail("groups", "some clusters under review are in no group");
+  } else {
+    for (const ClusterStats& c : s.table_.clusters) s.groups_.push_back({c.id, {c.id}, c.points});
+  }
+  s.refreshDerived();
+  s.cursor_ = s.order_.front();
+  if (j.contains("review")) {
+    const nlohmann::json& review = j["review"];
+    if (!review.is_object()) reader.fail("review", "expected an object");
+    if (auto c = reader.optionalCluster(review, "cursor", "review"); c && s.table_.find(*c)) s.cursor_ = c;
+    if (review.contains("order")) {
+      const std::string order = review["order"].is_string() ? review["order"].get<std::string>() : "";
+      bool found = false;
+      for (ReviewOrder o : {ReviewOrder::BiggestFirst, ReviewOrder::LeastConfidentFirst, ReviewOrder::MostUnexplainedFirst})
+        if (order == reviewOrderName(o)) {
+          s.orderKind_ = o;
+          found = true;
+        }
+      if (!found) reader.fail("review.order", "expected \"biggest\", \"least_confident\" or \"most_unexplained\"");
+    }
+    if (review.contains("open_groups") && review["open_groups"].is_array())
+      for (const auto& g : review["open_groups"])
+        if (g.is_number_integer() && s.group(g.get<std::int32_t>())) s.openGroups_.insert(g.get<std::int32_t>());
+  }
+  s.buildOrder();
   if (j.contains("view")) s.view_ = j["view"];
   s.path_ = path;
   return s;

@@ -51,6 +51,7 @@ class Suggester {
   std::vector<float> space_;  // standardised rows, ids_ order
   std::vector<double> mean_, scale_;
   int dims_ = 0;
+  bool hasFeatures_ = false;
   double spacing_ = 1;  // median nearest-neighbour distance among the table's rows
 };
 

@@ -343,7 +343,7 @@ TEST_CASE("bad session files: one clear error naming the file and the field") {
   CHECK_THROWS_WITH(ReviewSession::load(truncated), truncated + ": not valid JSON");
   CHECK_THROWS_WITH(ReviewSession::load(test::tempDir() + "/none.json"), "none.json: cannot open the session file");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["format"] = "x"; })), "format: expected \"dc3dcd-session\"");
-  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["version"] = 9; })), "version: expected 1, found 9");
+  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["version"] = 9; })), "version: expected 1 to 2, found 9");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j.erase("mapping"); })), "mapping: missing");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["mapping"]["0"] = 9; })),
                     "mapping.\"0\": class 9 is not in schema 'urb3dcd'");
