@@ -9,7 +9,9 @@ if [ -f "$root/tests/io/js/package.json" ] && [ ! -d "$root/tests/io/js/node_mod
 fi
 build=${DC3DCD_BUILD_DIR:-$root/build}
 jobs=$(nproc)
-env -u DISPLAY ctest --test-dir "$build" --output-on-failure -j "$jobs" -LE 'bench|ui'
+# One CTest entry per test case (tests/CMakeLists.txt); JUnit XML for CI in the build folder.
+env -u DISPLAY ctest --test-dir "$build" --output-on-failure -j "$jobs" -LE 'bench|ui' \
+  --output-junit "$build/junit.xml"
 if ctest --test-dir "$build" -N -L ui | grep -q 'Total Tests: [1-9]'; then
-  xvfb-run -a ctest --test-dir "$build" --output-on-failure -L ui
+  xvfb-run -a ctest --test-dir "$build" --output-on-failure -L ui --output-junit "$build/junit-ui.xml"
 fi

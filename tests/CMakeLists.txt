@@ -2,9 +2,16 @@
 # tests/bench/bench_*.cpp (label bench, only with DC3DCD_BUILD_BENCH). Each is a plain executable on
 # tests/support/testing.h (so they build without Qt) linked to dc3dcd_<area> when that library
 # exists, else to the whole engine. The default test command runs all but bench.
+# CTest gets one entry per TEST_CASE, `<exe>/<case>`, found after each link by `<exe> --list`
+# (support/discover_cases.cmake), so a crash or a failure names its case. The executables in
+# DC3DCD_ONE_PROCESS_TESTS (and the benchmarks) stay one entry: their cases share an expensive set-up (a training, a
+# simulated city) that one process per case would pay again for every case.
+# No absolute path is compiled in (ccache then hits in another clone): the tests get the source,
+# build and shared folders from the environment CTest sets (testing.h: sourceDir() & co).
+option(DC3DCD_TEST_PER_CASE "One CTest entry per test case (OFF: one per executable)" ON)
+set(DC3DCD_ONE_PROCESS_TESTS e2e_apply_mapping test_change_map_export test_city_simulator)
 add_library(dc3dcd_testing STATIC support/testing_main.cpp)
 target_include_directories(dc3dcd_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
-target_compile_definitions(dc3dcd_testing PRIVATE DC3DCD_SHARED_DIR="${DC3DCD_SHARED_DIR}")
 
 function(dc3dcd_add_test file label)
   get_filename_component(name ${file} NAME_WE)
@@ -16,11 +23,24 @@ function(dc3dcd_add_test file label)
   else()
     target_link_libraries(${name} PRIVATE dc3dcd_core dc3dcd_testing)
   endif()
-  target_compile_definitions(${name} PRIVATE DC3DCD_SHARED_DIR="${DC3DCD_SHARED_DIR}"
-    DC3DCD_BINARY_DIR="${PROJECT_BINARY_DIR}" DC3DCD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 900
-    ENVIRONMENT "DC3DCD_SHARED_DIR=${DC3DCD_SHARED_DIR};DC3DCD_CLI=$<TARGET_FILE:dc3dcd>")
+  set(env "DC3DCD_SHARED_DIR=${DC3DCD_SHARED_DIR};DC3DCD_SOURCE_DIR=${PROJECT_SOURCE_DIR};DC3DCD_BINARY_DIR=${PROJECT_BINARY_DIR};DC3DCD_CLI=$<TARGET_FILE:dc3dcd>")
+  if(NOT DC3DCD_TEST_PER_CASE OR label STREQUAL "bench" OR name IN_LIST DC3DCD_ONE_PROCESS_TESTS)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 900 ENVIRONMENT "${env}")
+    return()
+  endif()
+  set(cases ${CMAKE_CURRENT_BINARY_DIR}/${name}_cases.cmake)
+  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/${name}_props.txt
+    CONTENT "LABELS ${label} TIMEOUT 900 ENVIRONMENT [==[${env}]==]")
+  add_custom_command(TARGET ${name} POST_BUILD BYPRODUCTS ${cases}
+    COMMAND ${CMAKE_COMMAND} -D EXE=$<TARGET_FILE:${name}> -D NAME=${name}
+      -D PROPS=${CMAKE_CURRENT_BINARY_DIR}/${name}_props.txt -D OUT=${cases}
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/support/discover_cases.cmake
+    VERBATIM)
+  # Until the executable is built, one entry says so (as gtest_discover_tests does).
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake
+    "if(EXISTS [==[${cases}]==])\n  include([==[${cases}]==])\nelse()\n  add_test(${name}_NOT_BUILT ${name}_NOT_BUILT)\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/${name}_include.cmake)
 endfunction()
 
 if(DC3DCD_BUILD_TESTS)
@@ -60,4 +80,14 @@ if(DC3DCD_BUILD_TESTS AND TARGET dc3dcd_ui)
     set_tests_properties(${name} PROPERTIES LABELS ui TIMEOUT 900
       ENVIRONMENT "DC3DCD_SHARED_DIR=${DC3DCD_SHARED_DIR};DC3DCD_CLI=$<TARGET_FILE:dc3dcd>;QT_QPA_PLATFORM=xcb")
   endforeach()
+endif()
+
+# The studio's benchmark (tests/bench/bench_studio.cpp) drives the window: with the studio built it
+# links dc3dcd_ui and runs under xvfb-run like the ui tests; without it, it prints "skipped".
+if(DC3DCD_BUILD_BENCH AND TARGET dc3dcd_ui AND TARGET bench_studio)
+  target_link_libraries(bench_studio PRIVATE dc3dcd_ui Qt5::Test)
+  target_include_directories(bench_studio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/ui)
+  vtk_module_autoinit(TARGETS bench_studio MODULES VTK::RenderingOpenGL2 VTK::RenderingFreeType
+    VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt)
+  set_property(TEST bench_studio APPEND PROPERTY ENVIRONMENT "QT_QPA_PLATFORM=xcb")
 endif()

@@ -69,7 +69,7 @@ void writeNpy(const std::string& path, const std::vector<float>& x, std::int64_t
 
 nlohmann::json runFaiss(const std::string& npy, int k, int iterations, int threads) {
   const std::string python = std::ifstream("/usr/bin/python3").good() ? "/usr/bin/python3" : "python3";
-  const std::string cmd = python + " " DC3DCD_SOURCE_DIR "/tests/bench/faiss_kmeans.py " + npy + " " +
+  const std::string cmd = python + " " + dc3dcd::test::sourceDir() + "/tests/bench/faiss_kmeans.py " + npy + " " +
                           std::to_string(k) + " " + std::to_string(iterations) + " " +
                           std::to_string(threads);
   FILE* pipe = popen(cmd.c_str(), "r");

@@ -31,7 +31,7 @@ inline std::string slurp(const std::string& path) {
 
 inline std::string cliPath() {
   const char* p = std::getenv("DC3DCD_CLI");
-  return p ? p : DC3DCD_BINARY_DIR "/app/dc3dcd";
+  return p ? p : binaryDir() + "/app/dc3dcd";
 }
 
 // `args` is appended to the command line as is (quote paths yourself if needed).

@@ -423,7 +423,7 @@ TEST_CASE("class schemas: presentation defaults, resources files equal the built
   CHECK_EQ(u.colour(1), std::string("#e41a1c"));
   CHECK_EQ(u.nameOf(6), std::string("Mobile objects"));
   for (const char* name : {"urb3dcd", "ahn"}) {
-    const ClassSchema file = ClassSchema::fromJsonFile(std::string(DC3DCD_SOURCE_DIR) + "/resources/schemas/" + name + ".json");
+    const ClassSchema file = ClassSchema::fromJsonFile(dc3dcd::test::sourceDir() + "/resources/schemas/" + name + ".json");
     CHECK(file.toJson() == ClassSchema::builtin(name).toJson());
   }
   CHECK(ClassSchema::fromJson(u.toJson()).toJson() == u.toJson());

@@ -15,7 +15,7 @@
 namespace dc3dcd::test {
 
 inline const std::string& copcJsDir() {
-  static const std::string dir = std::string(DC3DCD_SOURCE_DIR) + "/tests/io/js";
+  static const std::string dir = sourceDir() + "/tests/io/js";
   return dir;
 }
 

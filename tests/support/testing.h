@@ -1,7 +1,8 @@
 // A small test harness for plain CTest executables (they must build with -DDC3DCD_BUILD_UI=OFF,
 // where QtTest is absent). Each TEST_CASE runs in order; a failed CHECK records and continues, a
 // failed REQUIRE ends that case. main() prints "N passed, N failed" and returns non-zero on failure.
-// `./test_x NAME` runs only the cases whose name contains NAME.
+// `./test_x NAME` runs only the cases whose name contains NAME; `--case "NAME"` only the case named
+// exactly NAME; `--list` prints the case names, one a line (CTest registers one entry per case).
 #pragma once
 
 #include <cmath>
@@ -25,6 +26,10 @@ void recordFailure(const char* file, int line, const std::string& what);
 
 // The shared/ folder beside the clone (env DC3DCD_SHARED_DIR overrides the configured path).
 std::string sharedDir();
+// The source tree and the build folder (env DC3DCD_SOURCE_DIR / DC3DCD_BINARY_DIR, set by CTest;
+// else found from this executable's build folder). Not compiled in: ccache then hits across clones.
+std::string sourceDir();
+std::string binaryDir();
 // A fresh, empty temporary directory for this test process (removed at exit).
 std::string tempDir();
 

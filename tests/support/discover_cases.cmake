@@ -1,0 +1,40 @@
+# Build-time test discovery (like gtest_discover_tests): runs `EXE --list` after each link and
+# writes OUT, a CTest include file with one entry `NAME/<case>` per case, running `EXE --case <case>`
+# with the properties in PROPS (a file holding the text after PROPERTIES, written at configure time).
+#   cmake -D EXE=... -D NAME=... -D PROPS=... -D OUT=... -P discover_cases.cmake
+cmake_minimum_required(VERSION 3.18)
+set(ENV{ASAN_OPTIONS} "detect_leaks=0")  # listing is not the test; a sanitizer build must still list
+execute_process(COMMAND "${EXE}" --list OUTPUT_VARIABLE listing ERROR_VARIABLE err RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "${NAME} --list failed (${rc}): ${err}")
+endif()
+file(READ "${PROPS}" props)
+# One list element per line: ';', '[' and ']' (list syntax) travel as control characters meanwhile.
+string(ASCII 1 semicolon)
+string(ASCII 2 open)
+string(ASCII 3 close)
+string(REPLACE ";" "${semicolon}" listing "${listing}")
+string(REPLACE "[" "${open}" listing "${listing}")
+string(REPLACE "]" "${close}" listing "${listing}")
+string(REPLACE "\n" ";" cases "${listing}")
+set(script "")
+set(seen "")
+foreach(case IN LISTS cases)
+  if(case STREQUAL "")
+    continue()
+  endif()
+  if(case MATCHES "${close}==${close}" OR case IN_LIST seen)
+    message(FATAL_ERROR "${NAME}: case name \"${case}\" is repeated or contains ]==]")
+  endif()
+  list(APPEND seen "${case}")
+  string(REPLACE "${semicolon}" ";" case "${case}")
+  string(REPLACE "${open}" "[" case "${case}")
+  string(REPLACE "${close}" "]" case "${case}")
+  string(APPEND script "add_test([==[${NAME}/${case}]==] \"${EXE}\" --case [==[${case}]==])\n"
+                       "set_tests_properties([==[${NAME}/${case}]==] PROPERTIES ${props})\n")
+endforeach()
+if(script STREQUAL "")
+  message(FATAL_ERROR "${NAME} lists no test case")
+endif()
+file(WRITE "${OUT}.tmp" "${script}")
+file(RENAME "${OUT}.tmp" "${OUT}")
