@@ -23,7 +23,7 @@ namespace dc3dcd {
 
 namespace {
 
-constexpr const char* kSupportedExtensions = ".las, .ply, .xyz, .txt, .csv, .asc, .pts";
+constexpr const char* kSupportedExtensions = ".las, .ply, .xyz, .txt, .csv, .asc, .pts, .laz";
 
 std::string lowerExtension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -213,8 +213,7 @@ void writeCloud(const PointCloud& cloud, const std::string& path, const WriteOpt
     case FileFormat::Las: return writeLas(cloud, path, options, progress);
     case FileFormat::Ply: return writePly(cloud, path, options, progress);
     case FileFormat::Xyz: return writeXyz(cloud, path, options, progress);
-    case FileFormat::Laz:
-      throwFileError(path, "writing LAZ (compressed LAS) is not supported: write a .las file instead");
+    case FileFormat::Laz: return writeLas(cloud, path, options, progress);
     case FileFormat::Unknown: break;
   }
   const std::string ext = lowerExtension(path);

@@ -10,8 +10,11 @@
 
 #include "common/atomic_file.h"
 #include "common/log.h"
+#include "io/crs.h"
 #include "io/las.h"
 #include "io/las_format.h"
+#include "io/laz_write.h"
+#include "io/laz_write.h"
 
 namespace dc3dcd {
 namespace {
@@ -350,6 +353,21 @@ bool isProjection(const Vlr& v, std::uint16_t id) {
   return v.userId == las::kProjectionUserId && v.recordId == id;
 }
 
+// LAS 1.4 formats 6-10 must state their CRS as WKT: a source with only GeoTIFF keys naming an
+// EPSG code gets the WKT PROJ gives for it (the keys are kept for older readers).
+bool addWktOfGeoKeys(const std::string& crs, Plan& plan) {
+  const std::string wkt = wktOfCrs(crs);
+  if (wkt.empty()) return false;
+  Vlr w;
+  w.userId = las::kProjectionUserId;
+  w.recordId = las::kWktRecordId;
+  w.description = "OGC WKT (from " + crs + ")";
+  w.data.assign(wkt.begin(), wkt.end());
+  w.data.push_back(0);
+  plan.vlrs.insert(plan.vlrs.end() - (plan.extras.empty() ? 0 : 1), std::move(w));
+  return true;
+}
+
 // Source VLRs and EVLRs verbatim, except the extra-bytes VLR (regenerated) and waveform data
 // (never written). A VLR too long for a 16-bit length becomes an EVLR in 1.4; EVLRs become VLRs
 // below 1.4 when they fit.
@@ -405,12 +423,14 @@ void chooseVlrs(const PointCloud& cloud, const std::string& path, Plan& plan) {
   if (plan.minor == 4) {
     const bool wkt = any(las::kWktRecordId), geo = any(las::kGeoKeyDirectoryRecordId);
     if (plan.pf >= 6) {
-      if (wkt || !geo) {
+      if (wkt || !geo || addWktOfGeoKeys(src.crs, plan)) {
         ge |= las::kGlobalEncodingWkt;
       } else {
         ge &= ~las::kGlobalEncodingWkt;
         logWarning(path + ": point format " + std::to_string(plan.pf) + " written with the "
-                   "source's GeoTIFF CRS keys and the WKT bit clear (no WKT to convert them to)");
+                   "source's GeoTIFF CRS keys and the WKT bit clear (" +
+                   (projAvailable() ? "PROJ has no WKT for '" + src.crs + "'"
+                                    : std::string("no PROJ to convert them to WKT")) + ")");
       }
     } else if (wkt && (!geo || (ge & las::kGlobalEncodingWkt))) {
       ge |= las::kGlobalEncodingWkt;
@@ -644,9 +664,7 @@ bool hasLazExtension(const std::string& path) {
 
 void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptions& options,
               Progress& progress) {
-  if ((options.format && *options.format == FileFormat::Laz) || hasLazExtension(path))
-    throwFileError(path, "writing LAZ (compressed LAS) is not supported; write .las and compress "
-                         "it with laszip/PDAL if needed");
+  const bool laz = (options.format && *options.format == FileFormat::Laz) || hasLazExtension(path);
   cloud.checkFinite(path);
   const Box3d box = cloud.bounds();
   Plan plan;
@@ -655,6 +673,17 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
   chooseScaleOffset(cloud, options, path, box, plan);
   chooseExtras(cloud, path, plan);
   chooseVlrs(cloud, path, plan);
+  if (laz) {  // LAZ: the laszip VLR goes last; a stale one from the source is dropped
+    plan.vlrs.erase(std::remove_if(plan.vlrs.begin(), plan.vlrs.end(), [](const Vlr& v) {
+                      return v.userId == laz::kVlrUserId && v.recordId == laz::kVlrRecordId;
+                    }), plan.vlrs.end());
+    Vlr v;
+    v.userId = laz::kVlrUserId;
+    v.recordId = laz::kVlrRecordId;
+    v.description = "by dc3dcd (LASzip format)";
+    v.data = laz::serializeVlr(laz::writerVlr(plan.pf, plan.recordLength));
+    plan.vlrs.push_back(std::move(v));
+  }
 
   std::uint64_t offsetToPoints = std::uint64_t(plan.headerSize) + (plan.minor == 0 ? 2 : 0);
   for (const Vlr& v : plan.vlrs) offsetToPoints += las::kVlrHeaderSize + v.data.size();
@@ -678,6 +707,8 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
     tr.inverse[d] = 1.0 / plan.scale[d];
   }
   Accumulator acc;
+  std::unique_ptr<laz::ChunkWriter> lazChunks;
+  if (laz) lazChunks = std::make_unique<laz::ChunkWriter>(out, laz::parseVlr(plan.vlrs.back().data), plan.recordLength);
   std::vector<std::uint8_t> buffer(std::min(n, kChunkPoints) * stride);
   for (std::size_t first = 0; first < n; first += kChunkPoints) {
     progress.checkCancel();
@@ -693,12 +724,18 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
       const std::byte* src = e.channel->bytes() + first * e.size;
       for (std::size_t i = 0; i < m; ++i) std::memcpy(buffer.data() + i * stride + e.at, src + i * e.size, e.size);
     }
-    out.write(reinterpret_cast<const char*>(buffer.data()), std::streamsize(m * stride));
+    if (lazChunks)
+      lazChunks->write(buffer.data(), m);
+    else
+      out.write(reinterpret_cast<const char*>(buffer.data()), std::streamsize(m * stride));
     progress.report(double(first + m) / double(n), "writing " + path);
   }
-  const std::uint64_t evlrStart = offsetToPoints + std::uint64_t(n) * stride;
+  if (lazChunks) lazChunks->finish();
+  const std::uint64_t evlrStart =
+      lazChunks ? std::uint64_t(out.tellp()) : offsetToPoints + std::uint64_t(n) * stride;
   for (const Vlr& v : plan.evlrs) writeVlr(out, v, true, plan.minor);
-  const std::vector<std::uint8_t> header = encodeHeader(cloud, plan, offsetToPoints, evlrStart, acc);
+  std::vector<std::uint8_t> header = encodeHeader(cloud, plan, offsetToPoints, evlrStart, acc);
+  if (laz) header[las::at::PointFormat] |= 0x80;  // LASzip's compressed-points bit
   out.seekp(0);
   out.write(reinterpret_cast<const char*>(header.data()), std::streamsize(header.size()));
   file.commit();

@@ -107,7 +107,7 @@ TEST_CASE("dispatch round trip PLY -> XYZ -> PLY keeps points and attributes") {
   CHECK_EQ(txt.attribute(attr::Classification).raw(7), las.attribute(attr::Classification).raw(7));
 }
 
-TEST_CASE("writeCloud: unknown extension lists the supported ones, LAZ is refused") {
+TEST_CASE("writeCloud: unknown extension lists the supported ones, .laz writes LAZ") {
   PointCloud c;
   c.appendPoint({1, 2, 3});
   bool usage = false;
@@ -118,7 +118,8 @@ TEST_CASE("writeCloud: unknown extension lists the supported ones, LAZ is refuse
             std::string(e.what()).find("'.e57'") != std::string::npos;
   }
   CHECK(usage);
-  CHECK_THROWS_WITH(writeCloud(c, tmp("out.laz")), "LAZ");
+  writeCloud(c, tmp("out.laz"));
+  CHECK(inspectCloud(tmp("out.laz")).format == FileFormat::Laz);
   CHECK_THROWS_WITH(writeCloud(c, tmp("noext")), "supported");
   WriteOptions o;
   o.format = FileFormat::Ply;

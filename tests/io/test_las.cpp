@@ -326,7 +326,8 @@ TEST_CASE("writer picks the point format from the content") {
   CHECK_EQ(fb.attribute(attr::Intensity).data<std::uint16_t>()[2], 1234);
   f.attribute(attr::Intensity).setRaw(3, 70000.0);
   CHECK_THROWS_WITH(writeLas(f, fo), "intensity");
-  CHECK_THROWS_WITH(writeLas(base(), test::tempDir() + "/x.laz"), "LAZ");
+  writeLas(base(), test::tempDir() + "/x.laz");  // LAZ (tests/io/test_laz_write.cpp)
+  CHECK_EQ(readLas(test::tempDir() + "/x.laz").size(), base().size());
 }
 
 TEST_CASE("offset near the data: no int32 overflow at UTM northings (CC#2371)") {

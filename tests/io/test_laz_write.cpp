@@ -1,0 +1,87 @@
+// LAZ writing: a cloud written as .laz decodes to exactly the records the same cloud gets as
+// .las (point formats 0-3 point10 v2, 6-8 layered point14 v3, extra bytes), through readLas and
+// straight through the chunk decoder; chunks of 50,000 points with a chunk table.
+#include "common/log.h"
+#include "common/rng.h"
+#include "io/cloud_io.h"
+#include "io/las.h"
+#include "test_laz_util.h"
+
+using namespace dc3dcd;
+using namespace laztest;
+
+namespace {
+
+std::string tmp(const std::string& name) { return test::tempDir() + "/" + name; }
+
+// Writes `c` as LAS and LAZ; the LAZ records must equal the LAS ones byte for byte, and readLas
+// of both must give the same cloud.
+void checkRoundTrip(const PointCloud& c, const std::string& name, int line) {
+  const std::string las = tmp(name + ".las"), laz = tmp(name + ".laz");
+  writeLas(c, las);
+  writeCloud(c, laz);
+  const CloudInfo info = inspectLas(laz);
+  if (info.format != FileFormat::Laz) test::recordFailure(__FILE__, line, name + ": not written as LAZ");
+  const auto a = lasRecords(las), b = lazRecords(laz);
+  if (a != b) {
+    std::size_t i = 0;
+    while (i < std::min(a.size(), b.size()) && a[i] == b[i]) ++i;
+    test::recordFailure(__FILE__, line, name + ": LAZ records differ from LAS records at byte " +
+                                            std::to_string(i) + " of " + std::to_string(a.size()));
+    return;
+  }
+  const PointCloud x = readLas(las), y = readLas(laz);
+  lastest::checkSameCloud(x, y, 0.0, name);
+  CHECK_EQ(y.header().pointFormat, x.header().pointFormat);
+}
+#define CHECK_ROUND_TRIP(cloud, name) checkRoundTrip(cloud, name, __LINE__)
+
+}  // namespace
+
+TEST_CASE("LAZ write: every file of the LAZ test set and TTP_2019 round-trips record for record") {
+  setLogLevel(LogLevel::Error);
+  int k = 0;
+  for (const LazFile& f : lazFiles()) CHECK_ROUND_TRIP(readLas(f.laz), "set" + std::to_string(k++));
+  CHECK_ROUND_TRIP(readLas(ttpLaz()), "ttp");
+}
+
+TEST_CASE("LAZ write: scanner channels switching, RGB and NIR (PF7, PF8) in layered chunks") {
+  setLogLevel(LogLevel::Error);
+  const PointCloud copc = readLas(lazDir() + "pdal__lone-star.copc.laz");  // PF6
+  std::vector<std::uint32_t> keep(120000);  // three chunks keep the test short
+  for (std::uint32_t i = 0; i < keep.size(); ++i) keep[i] = i;
+  PointCloud c = copc.subset(keep);
+  Rng rng(7);
+  std::uint8_t* chan = c.attribute(attr::ScannerChannel).data<std::uint8_t>();
+  for (std::size_t i = 0; i < c.size(); ++i)
+    chan[i] = std::uint8_t(uniform01(rng) < 0.9 ? (i / 1000) % 4 : uniformIndex(rng, 4));
+  CHECK_ROUND_TRIP(c, "channels-pf6");
+  auto* r = c.add<std::uint16_t>(attr::Red);
+  auto* g = c.add<std::uint16_t>(attr::Green);
+  auto* b = c.add<std::uint16_t>(attr::Blue);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    r[i] = std::uint16_t(uniformIndex(rng, 65536));
+    g[i] = std::uint16_t(i % 7 ? r[i] : uniformIndex(rng, 256));
+    b[i] = std::uint16_t(r[i] / 2);
+  }
+  CHECK_ROUND_TRIP(c, "channels-pf7");
+  auto* nir = c.add<std::uint16_t>(attr::Nir);
+  for (std::size_t i = 0; i < c.size(); ++i) nir[i] = std::uint16_t(i % 3 ? uniformIndex(rng, 65536) : 0);
+  CHECK_ROUND_TRIP(c, "channels-pf8");
+}
+
+TEST_CASE("LAZ write: 50,000-point chunks listed in the chunk table; 0 and 1 points") {
+  setLogLevel(LogLevel::Error);
+  const PointCloud c = readLas(ttpLaz());
+  writeCloud(c, tmp("chunks.laz"));
+  las::InputFile file(tmp("chunks.laz"));
+  las::Header h = las::readHeader(tmp("chunks.laz"), file, true);
+  const laz::ChunkPlan plan = laz::planChunks(tmp("chunks.laz"), file, h);
+  CHECK(!plan.sequential);
+  CHECK_EQ(plan.chunks.size(), std::size_t((c.size() + 49999) / 50000));
+  CHECK_EQ(plan.chunks.front().points, std::uint64_t(50000));
+  CHECK_EQ(plan.vlr.chunkSize, std::uint32_t(50000));
+  CHECK_ROUND_TRIP(c.subset({}), "empty");
+  CHECK_ROUND_TRIP(c.subset({5}), "one");
+  CHECK_ROUND_TRIP(c.subset({5, 9}), "two");
+}
