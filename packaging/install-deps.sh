@@ -5,7 +5,7 @@
 #   --bench        also the yardsticks the benchmarks compare against (faiss, CloudCompare)
 set -euo pipefail
 
-engine=(g++ cmake ninja-build ccache pkg-config libeigen3-dev libnanoflann-dev nlohmann-json3-dev
+engine=(g++ cmake ninja-build ccache pkg-config libeigen3-dev libnanoflann-dev nlohmann-json3-dev libproj-dev
         libcli11-dev libtorch-dev libopenblas0-pthread)
 ui=(qtbase5-dev libvtk9-qt-dev libpcl-dev xvfb xauth imagemagick)
 bench=(libfaiss-dev python3-faiss python3-numpy cloudcompare)

@@ -7,6 +7,7 @@
 #include "baselines/otsu.h"
 #include "cli_support.h"
 #include "common/log.h"
+#include "geometry/grid_subsampling.h"
 #include "io/cloud_io.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
@@ -17,6 +18,7 @@ namespace {
 
 struct PairArgs {
   std::string e1, e2, out, txt;
+  bool reproject = false;
 };
 
 void addPairArgs(CLI::App* cmd, PairArgs& a) {
@@ -24,6 +26,7 @@ void addPairArgs(CLI::App* cmd, PairArgs& a) {
   cmd->add_option("epoch2", a.e2, "Second epoch (distances computed for its points)")->required()->check(CLI::ExistingFile);
   cmd->add_option("-o,--out", a.out, "Copy of epoch 2 (or of the core points) with the distances as extra dimensions");
   cmd->add_option("--txt", a.txt, "The distance, one per line (nan = no data)");
+  cmd->add_flag("--reproject", a.reproject, "When the epochs' CRSs differ, transform epoch 2 into epoch 1's CRS (PROJ) instead of refusing");
 }
 
 void requireOutput(const PairArgs& a) {
@@ -50,7 +53,7 @@ void registerC2C(CLI::App* parent) {
       requireOutput(o->pair);
       o->c2c.model = o->model == "nn" ? C2CModel::NearestNeighbour : C2CModel::LeastSquaresPlane;
       ProgressBar bar("c2c");
-      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar);
+      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar, o->pair.reproject);
       const C2CResult r = computeC2C(pair, o->c2c, bar);
       PointCloud& e2 = pair.epoch2();
       addC2CChannels(e2, r);
@@ -72,7 +75,7 @@ void registerM3C2(CLI::App* parent) {
       "(its normal scale D = 2 x --normal-radius, projection scale d = 2 x --cylinder-radius)");
   struct Opts {
     PairArgs pair;
-    std::string core, normalSource = "epoch1";
+    std::string core, normalSource = "epoch1", convention = "dc3dcd";
     double coreSpacing = 0;
     bool median = false, vertical = false;
     M3C2Options m3c2;
@@ -91,6 +94,10 @@ void registerM3C2(CLI::App* parent) {
   cmd->add_flag("--median", o->median, "Median and interquartile range instead of mean and std dev");
   cmd->add_option("--registration-error", o->m3c2.registrationError, "Registration error added to the LoD, m")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--convention", o->convention,
+                  "dc3dcd (as CloudCompare's qM3C2) or pdal (PDAL's filters.m3c2: a LoD from 1 point per cylinder, "
+                  "core points from epoch 1, PDAL's dimension names; README 'M3C2 conventions')")
+      ->check(CLI::IsMember({"dc3dcd", "pdal"}))->capture_default_str();
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       requireOutput(o->pair);
@@ -100,20 +107,25 @@ void registerM3C2(CLI::App* parent) {
                        : o->normalSource == "epoch2" ? M3C2NormalSource::Epoch2 : M3C2NormalSource::Both;
       if (o->vertical) m.orientation = M3C2Orientation::Vertical;
       if (o->median) m.statistic = M3C2Statistic::Median;
+      const M3C2Convention convention = o->convention == "pdal" ? M3C2Convention::Pdal : M3C2Convention::Dc3dcd;
+      applyM3C2Convention(m, convention);
       checkM3C2Options(m);
       ProgressBar bar("m3c2");
-      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar);
+      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar, o->pair.reproject);
+      // PDAL's core points are a subset of the reference cloud, ours of epoch 2.
+      const PointCloud& coreSource = convention == M3C2Convention::Pdal ? pair.epoch1() : pair.epoch2();
       PointCloud core = !o->core.empty()      ? readCloud(o->core)
-                        : o->coreSpacing > 0 ? m3c2CorePointsBySubsampling(pair, o->coreSpacing)
-                                             : pair.epoch2();
+                        : o->coreSpacing > 0 ? gridSubsample(coreSource, o->coreSpacing).cloud
+                                             : coreSource;
       const M3C2Result r = computeM3C2(pair, core, m, bar);
-      addM3C2Channels(core, r);
+      addM3C2Channels(core, r, convention);
       logInfo("M3C2: " + std::to_string(r.size()) + " core points, " + std::to_string(r.significantCount) +
               " significant, " + std::to_string(r.emptyCylinderCount) + " without data");
       attachRunRecord(core, makeRunRecord("distance m3c2", 0,
                                           {{"normal_radius_m", m.normalRadius}, {"cylinder_radius_m", m.cylinderRadius},
                                            {"cylinder_half_length_m", m.cylinderHalfLength}, {"normal_source", o->normalSource},
-                                           {"registration_error_m", m.registrationError}, {"median", o->median}}));
+                                           {"registration_error_m", m.registrationError}, {"median", o->median},
+                                           {"convention", o->convention}}));
       if (!o->pair.out.empty()) writeCloud(core, o->pair.out, {}, bar);
       if (!o->pair.txt.empty()) writePerPointValues(o->pair.txt, r.distance);
     });

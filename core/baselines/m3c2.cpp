@@ -245,10 +245,31 @@ PointCloud m3c2CorePointsBySubsampling(const EpochPair& pair, double spacing) {
   return gridSubsample(pair.epoch2(), spacing).cloud;
 }
 
-void addM3C2Channels(PointCloud& cloud, const M3C2Result& r) {
+void applyM3C2Convention(M3C2Options& o, M3C2Convention convention) {
+  if (convention == M3C2Convention::Dc3dcd) return;
+  auto refuse = [](const std::string& what) {
+    throw UsageError("M3C2 --convention pdal: PDAL's filters.m3c2 has no " + what);
+  };
+  if (o.normalSource != M3C2NormalSource::Epoch1) refuse("normals from epoch 2 (only the reference)");
+  if (o.statistic != M3C2Statistic::Mean) refuse("median mode (the mean only)");
+  if (o.orientation != M3C2Orientation::PlusZ) refuse("orientation but \"up\" (+z)");
+  o.minPointsForLoD = 1;  // its min_points default
+}
+
+void addM3C2Channels(PointCloud& cloud, const M3C2Result& r, M3C2Convention convention) {
   if (cloud.size() != r.size())
     throw Error("M3C2 channels: the cloud has " + std::to_string(cloud.size()) + " points but there are " +
                 std::to_string(r.size()) + " core points");
+  if (convention == M3C2Convention::Pdal) {
+    cloud.add("m3c2_distance", r.distance, "M3C2 distance (m), NaN: no data");
+    cloud.add("m3c2_uncertainty", r.lod, "M3C2 LoD95 (m), NaN: no data");
+    cloud.add("m3c2_significant", r.significant, "M3C2 |distance| > LoD95");
+    cloud.add("m3c2_std_dev1", r.std1, "M3C2 epoch-1 standard deviation (m)");
+    cloud.add("m3c2_std_dev2", r.std2, "M3C2 epoch-2 standard deviation (m)");
+    cloud.add("m3c2_count1", r.n1, "M3C2 epoch-1 cylinder points");
+    cloud.add("m3c2_count2", r.n2, "M3C2 epoch-2 cylinder points");
+    return;
+  }
   cloud.add(attr::M3C2Distance, r.distance, "M3C2 distance (m), NaN: no data");
   cloud.add(attr::M3C2Lod, r.lod, "M3C2 LoD95 (m), NaN: no data");
   cloud.add(attr::M3C2Significant, r.significant, "M3C2 |distance| > LoD95");

@@ -69,6 +69,25 @@ struct M3C2Options {
   std::size_t minPointsForLoD = 3;  // qM3C2's "min points for statistics" default
 };
 
+// Which definition to follow where M3C2 implementations differ (`distance m3c2 --convention`).
+// PDAL's filters.m3c2 (PDAL/PDAL filters/M3C2Filter.cpp, 2025–2026) agrees with ours on the
+// cylinder (radius and half-length, boundary inclusive), the normal (PCA of the reference epoch
+// within normal_radius, flipped to +z: "up"), the mean, the population spread and the LoD
+// 1.96 · (sqrt(σ1²/n1 + σ2²/n2) + reg_error) with |d| > LoD significant. It differs in:
+//   - min_points = 1: a LoD (and a significance) from one or two points per cylinder, where ours
+//     needs minPointsForLoD = 3 (qM3C2) and gives NaN;
+//   - its core points are a subset of the reference (epoch 1), ours of epoch 2 (the CLI follows);
+//   - its dimension names: m3c2_uncertainty, m3c2_std_dev1/2, m3c2_count1/2 (no normals).
+// Not followed, as they would be silent wrong outputs: fewer than 3 normal neighbours give PDAL
+// a zero normal (the cylinder degenerates to a sphere, distance 0) and cores without data keep
+// 0 in every field (NaN here); its one-pass variance sum2/n − mean² can go negative; it drops
+// the first neighbour whenever the core coincides with the view's point 0.
+enum class M3C2Convention { Dc3dcd, Pdal };
+
+// Sets the options `convention` fixes (PDAL: minPointsForLoD = 1) and refuses the ones it has
+// no equivalent for (PDAL: normals only from epoch 1, +z orientation, mean): UsageError.
+void applyM3C2Convention(M3C2Options& options, M3C2Convention convention);
+
 // One entry per core point.
 struct M3C2Result {
   std::vector<float> distance;              // i2 − i1 along the normal (m); NaN = no data
@@ -100,7 +119,10 @@ PointCloud m3c2CorePointsBySubsampling(const EpochPair& pair, double spacing);
 
 // Adds the m3c2_* channels to `cloud` (one point per core point: the core points cloud, or a
 // copy of epoch 2 when every epoch-2 point was a core point). Throws Error on a size mismatch.
-void addM3C2Channels(PointCloud& cloud, const M3C2Result& result);
+// With M3C2Convention::Pdal, PDAL's dimension names (m3c2_distance, m3c2_uncertainty,
+// m3c2_significant, m3c2_std_dev1, m3c2_std_dev2, m3c2_count1, m3c2_count2).
+void addM3C2Channels(PointCloud& cloud, const M3C2Result& result,
+                     M3C2Convention convention = M3C2Convention::Dc3dcd);
 
 // Validates options; throws UsageError naming the option and the convention (radii).
 void checkM3C2Options(const M3C2Options& options);

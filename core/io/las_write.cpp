@@ -10,6 +10,7 @@
 
 #include "common/atomic_file.h"
 #include "common/log.h"
+#include "io/crs.h"
 #include "io/las.h"
 #include "io/las_format.h"
 #include "io/laz_write.h"
@@ -351,6 +352,21 @@ bool isProjection(const Vlr& v, std::uint16_t id) {
   return v.userId == las::kProjectionUserId && v.recordId == id;
 }
 
+// LAS 1.4 formats 6-10 must state their CRS as WKT: a source with only GeoTIFF keys naming an
+// EPSG code gets the WKT PROJ gives for it (the keys are kept for older readers).
+bool addWktOfGeoKeys(const std::string& crs, Plan& plan) {
+  const std::string wkt = wktOfCrs(crs);
+  if (wkt.empty()) return false;
+  Vlr w;
+  w.userId = las::kProjectionUserId;
+  w.recordId = las::kWktRecordId;
+  w.description = "OGC WKT (from " + crs + ")";
+  w.data.assign(wkt.begin(), wkt.end());
+  w.data.push_back(0);
+  plan.vlrs.insert(plan.vlrs.end() - (plan.extras.empty() ? 0 : 1), std::move(w));
+  return true;
+}
+
 // Source VLRs and EVLRs verbatim, except the extra-bytes VLR (regenerated) and waveform data
 // (never written). A VLR too long for a 16-bit length becomes an EVLR in 1.4; EVLRs become VLRs
 // below 1.4 when they fit.
@@ -406,12 +422,14 @@ void chooseVlrs(const PointCloud& cloud, const std::string& path, Plan& plan) {
   if (plan.minor == 4) {
     const bool wkt = any(las::kWktRecordId), geo = any(las::kGeoKeyDirectoryRecordId);
     if (plan.pf >= 6) {
-      if (wkt || !geo) {
+      if (wkt || !geo || addWktOfGeoKeys(src.crs, plan)) {
         ge |= las::kGlobalEncodingWkt;
       } else {
         ge &= ~las::kGlobalEncodingWkt;
         logWarning(path + ": point format " + std::to_string(plan.pf) + " written with the "
-                   "source's GeoTIFF CRS keys and the WKT bit clear (no WKT to convert them to)");
+                   "source's GeoTIFF CRS keys and the WKT bit clear (" +
+                   (projAvailable() ? "PROJ has no WKT for '" + src.crs + "'"
+                                    : std::string("no PROJ to convert them to WKT")) + ")");
       }
     } else if (wkt && (!geo || (ge & las::kGlobalEncodingWkt))) {
       ge |= las::kGlobalEncodingWkt;

@@ -8,15 +8,18 @@
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "io/cloud_io.h"
+#include "io/crs.h"
 
 namespace dc3dcd {
 
-EpochPair loadEpochPair(const std::string& path1, const std::string& path2, Progress& progress) {
+EpochPair loadEpochPair(const std::string& path1, const std::string& path2, Progress& progress,
+                        bool reprojectEpoch2) {
   SubProgress p1(progress, 0.0, 0.5), p2(progress, 0.5, 1.0);
   PointCloud e1 = readCloud(path1, p1);
   e1.checkFinite(path1);
   PointCloud e2 = readCloud(path2, p2);
   e2.checkFinite(path2);
+  reconcileEpochCrs(e1, e2, path1, path2, reprojectEpoch2);
   return EpochPair(std::move(e1), std::move(e2), path1, path2);
 }
 

@@ -13,9 +13,11 @@
 
 namespace dc3dcd {
 
-// Reads both files, checks that every coordinate is finite and that the epochs overlap.
+// Reads both files, checks that every coordinate is finite, that the epochs share one CRS (or,
+// with `reprojectEpoch2`, transforms epoch 2 into epoch 1's: io/crs.h reconcileEpochCrs) and
+// that they overlap.
 EpochPair loadEpochPair(const std::string& path1, const std::string& path2,
-                        Progress& progress = noProgress());
+                        Progress& progress = noProgress(), bool reprojectEpoch2 = false);
 
 // Per-point integer values from `path`: a text file with one integer per line (blank lines and
 // '#' comments skipped), or any point cloud file, taking its attribute `attribute` (default
