@@ -19,6 +19,17 @@ std::uint64_t dataEndOf(const las::Header& h, las::InputFile& file) {
   return count > 0 && start >= h.offsetToPoints && start <= file.size() ? start : file.size();
 }
 
+// Real LAZ compresses 5-15:1; more than 100:1 means a lying point count (checked before the
+// cloud is allocated: a few lying bytes must not become a huge allocation).
+void checkPlausible(const std::string& path, std::uint64_t points, int length, std::uint64_t bytes,
+                    const std::string& who) {
+  const double need = double(points) * double(length);
+  if (need > 100.0 * double(bytes) + double(64 << 20))
+    throwFileError(path, who + " lies: " + std::to_string(points) + " points of " +
+                             std::to_string(length) + " bytes cannot come from " +
+                             std::to_string(bytes) + " compressed bytes (more than 100:1)");
+}
+
 // Chunks of `size` points (the last one shorter), found one after another.
 ChunkPlan sequentialPlan(ChunkPlan plan, std::uint64_t start, std::uint64_t count, std::uint64_t size) {
   plan.sequential = true;
@@ -59,8 +70,10 @@ ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header&
   const std::uint32_t chunkSize = plan.vlr.chunkSize;
   const bool variable = chunkSize == kVariableChunkSize;
   if (n == 0) return plan;
-  if (plan.vlr.compressor == std::uint16_t(Compressor::Pointwise))
-    return sequentialPlan(plan, h.offsetToPoints, n, n);  // one stream, no chunk table
+  if (plan.vlr.compressor == std::uint16_t(Compressor::Pointwise)) {  // one stream, no table
+    checkPlausible(path, n, length, plan.dataEnd - h.offsetToPoints, "the header's point count");
+    return sequentialPlan(plan, h.offsetToPoints, n, n);
+  }
   if (chunkSize == 0) throwFileError(path, "laszip VLR: chunk size 0");
 
   const std::uint64_t start = h.offsetToPoints + 8;  // after the chunk table's offset
@@ -69,13 +82,18 @@ ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header&
                              std::to_string(h.offsetToPoints));
   std::int64_t tableAt = 0;
   file.readAt(h.offsetToPoints, &tableAt, 8);
-  if (tableAt == -1 && fileSize >= start + 8)  // a writer that could not seek back puts it last
+  if ((tableAt == -1 || tableAt == 0) && fileSize >= start + 8)  // a writer that could not seek back puts it last
     file.readAt(fileSize - 8, &tableAt, 8);
   const auto fallBack = [&](const std::string& why) {
     if (variable)
       throwFileError(path, "LAZ chunk table " + why + ", and with variable chunk sizes the chunks "
                            "cannot be found without it");
     h.warnings.push_back("LAZ chunk table " + why + "; reading the chunks one after another");
+    const std::uint64_t room = plan.dataEnd - start;
+    checkPlausible(path, n, length, room, "the header's point count");
+    if ((n + chunkSize - 1) / chunkSize > room / std::uint64_t(length) + 1)
+      throwFileError(path, "laszip VLR: chunk size " + std::to_string(chunkSize) + " gives more "
+                           "chunks than the " + std::to_string(room) + " bytes of point data hold");
     return sequentialPlan(plan, start, n, chunkSize);
   };
   if (tableAt < std::int64_t(start) || std::uint64_t(tableAt) + 8 > fileSize)
@@ -91,6 +109,10 @@ ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header&
   if (chunks > room / std::uint64_t(length) || chunks > n || chunks == 0)
     throwFileError(path, "LAZ chunk table lies: " + std::to_string(chunks) + " chunks for " +
                              std::to_string(n) + " points in " + std::to_string(room) + " bytes");
+  if (!variable && chunks != (n + chunkSize - 1) / chunkSize)
+    throwFileError(path, "LAZ chunk table lies: " + std::to_string(chunks) + " chunks of " +
+                             std::to_string(chunkSize) + " points for the header's " +
+                             std::to_string(n) + " points");
   std::vector<std::uint8_t> table(std::size_t(std::min<std::uint64_t>(fileSize - std::uint64_t(tableAt) - 8, chunks * 16 + 64)));
   file.readAt(std::uint64_t(tableAt) + 8, table.data(), table.size());
   ChunkTable t;
@@ -116,6 +138,7 @@ ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header&
   if (first != n)
     throwFileError(path, "LAZ chunk table lies: its " + std::to_string(chunks) + " chunks hold " +
                              std::to_string(first) + " points, the header says " + std::to_string(n));
+  checkPlausible(path, n, length, std::uint64_t(tableAt) - start, "the LAZ chunk table");
   return plan;
 }
 

@@ -1,0 +1,211 @@
+// Corrupt LAZ files made from valid ones: a flipped byte in a chunk, a truncated file, a lying
+// chunk table, layer sizes or point count, unknown compressors and items. Each gives one
+// dc3dcd::Error line naming the file (and the chunk where one is to blame), or, for a missing
+// chunk table, a warning and the points that are valid; never a crash, a hang or a huge
+// allocation (the address space is capped at 2 GiB here, as in test_las_corrupt.cpp).
+#include <sys/resource.h>
+
+#include "common/log.h"
+#include "io/las.h"
+#include "test_laz_util.h"
+
+using namespace dc3dcd;
+using namespace laztest;
+using lastest::get;
+using lastest::put;
+
+namespace {
+
+struct AddressSpaceCap {
+  AddressSpaceCap() {
+#if !defined(__SANITIZE_ADDRESS__)
+    rlimit r{};
+    getrlimit(RLIMIT_AS, &r);
+    const rlim_t cap = rlim_t(2) << 30;
+    if (r.rlim_cur == RLIM_INFINITY || r.rlim_cur > cap) {
+      r.rlim_cur = cap;
+      setrlimit(RLIMIT_AS, &r);
+    }
+#endif
+  }
+} g_cap;
+
+const std::string kPointwise = "lazperf__autzen_trim.laz";  // PF3, 110,000 points, 3 chunks
+const std::string kLayered = "pdal__lone-star.copc.laz";   // PF6, variable chunks
+
+std::vector<std::uint8_t> bytesOf(const std::string& name) { return lastest::readBytes(lazDir() + name); }
+
+std::string variant(const std::string& name, const std::vector<std::uint8_t>& bytes) {
+  const std::string path = test::tempDir() + "/" + name + ".laz";
+  lastest::writeBytes(path, bytes);
+  return path;
+}
+
+// readLas throws an Error of one line naming the path and every needle.
+void expectError(const std::string& path, std::initializer_list<std::string> needles, int line) {
+  try {
+    readLas(path);
+    test::recordFailure(__FILE__, line, path + ": no error");
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    bool ok = m.rfind(path + ": ", 0) == 0 && m.find('\n') == std::string::npos;
+    for (const std::string& n : needles) ok = ok && m.find(n) != std::string::npos;
+    if (!ok) test::recordFailure(__FILE__, line, "message \"" + m + "\" lacks the path or an expected word");
+  } catch (const std::exception& e) {
+    test::recordFailure(__FILE__, line, path + ": not a dc3dcd::Error: " + e.what());
+  }
+}
+#define EXPECT_ERROR(path, ...) expectError(path, {__VA_ARGS__}, __LINE__)
+
+// Where the laszip VLR's payload starts.
+std::size_t laszipVlrAt(const std::vector<std::uint8_t>& b) {
+  std::size_t at = get<std::uint16_t>(b, 94);
+  const std::uint32_t count = get<std::uint32_t>(b, 100);
+  for (std::uint32_t i = 0; i < count; ++i) {
+    const std::string user(reinterpret_cast<const char*>(&b[at + 2]));
+    if (user == laz::kVlrUserId) return at + 54;
+    at += 54 + get<std::uint16_t>(b, at + 20);
+  }
+  return 0;
+}
+
+laz::ChunkPlan planOf(const std::string& path) {
+  las::InputFile file(path);
+  las::Header h = las::readHeader(path, file, true);
+  return laz::planChunks(path, file, h);
+}
+
+// Warnings logged while `f` runs.
+template <class F>
+std::vector<std::string> warningsOf(F&& f) {
+  std::vector<std::string> w;
+  setLogSink([&](LogLevel level, const std::string& m) {
+    if (level == LogLevel::Warning) w.push_back(m);
+  });
+  f();
+  setLogSink(nullptr);
+  return w;
+}
+
+}  // namespace
+
+TEST_CASE("LAZ corrupt: a flipped byte inside a chunk names the file and the chunk") {
+  const std::string good = lazDir() + kPointwise;
+  const laz::ChunkPlan plan = planOf(good);
+  REQUIRE(plan.chunks.size() == 3);
+  for (std::size_t chunk = 0; chunk < 3; ++chunk) {
+    const laz::Chunk& c = plan.chunks[chunk];
+    for (const double where : {0.3, 0.7}) {
+      auto b = bytesOf(kPointwise);
+      const std::size_t at = std::size_t(c.offset + 40 + (c.bytes - 60) * where);  // past the raw point
+      b[at] ^= 0x5A;
+      EXPECT_ERROR(variant("flip" + std::to_string(at), b), "LAZ chunk " + std::to_string(chunk), "corrupt");
+    }
+  }
+  // Layered: each layer's stream must end at its size.
+  const laz::ChunkPlan layered = planOf(lazDir() + kLayered);
+  auto b = bytesOf(kLayered);
+  const laz::Chunk& c = layered.chunks[2];
+  b[std::size_t(c.offset + c.bytes / 2)] ^= 0x01;
+  EXPECT_ERROR(variant("flip-layered", b), "LAZ chunk 2", "corrupt");
+}
+
+TEST_CASE("LAZ corrupt: a lying layer size or chunk table") {
+  {
+    const laz::ChunkPlan layered = planOf(lazDir() + kLayered);
+    auto b = bytesOf(kLayered);
+    const laz::Chunk& c = layered.chunks[1];
+    const std::size_t sizes = std::size_t(c.offset) + 30 + 4;  // raw PF6 point, point count
+    put<std::uint32_t>(b, sizes + 4, 0x7FFFFFFF);               // the Z layer
+    EXPECT_ERROR(variant("layer-size", b), "LAZ chunk 1", "layers need");
+  }
+  const auto good = bytesOf(kPointwise);
+  const std::size_t points = get<std::uint32_t>(good, 96);
+  const auto tableAt = std::size_t(get<std::int64_t>(good, points));
+  {
+    auto b = good;
+    put<std::uint32_t>(b, tableAt + 4, 0xFFFFFFFFu);  // chunk count
+    EXPECT_ERROR(variant("chunks-huge", b), "chunk table lies", "4294967295 chunks");
+  }
+  {
+    auto b = good;
+    put<std::uint32_t>(b, tableAt + 4, 2);  // one chunk short of the header's count
+    EXPECT_ERROR(variant("chunks-short", b), "chunk table lies", "2 chunks of 50000 points");
+  }
+  {
+    auto b = good;
+    put<std::uint32_t>(b, 107, 110001);  // header count: the last chunk cannot hold one more
+    EXPECT_ERROR(variant("count-plus-one", b), "LAZ chunk 2", "corrupt");
+    put<std::uint32_t>(b, 107, 160001);
+    EXPECT_ERROR(variant("count-chunk-more", b), "chunk table lies", "3 chunks of 50000 points");
+    put<std::uint32_t>(b, 107, 0xFFFFFFFFu);
+    EXPECT_ERROR(variant("count-huge", b), "lies");
+  }
+}
+
+TEST_CASE("LAZ corrupt: missing or truncated chunk table: sequential reading with a warning") {
+  setLogLevel(LogLevel::Warning);
+  const auto good = bytesOf(kPointwise);
+  const PointCloud ref = readLas(lazDir() + kPointwise);
+  const std::size_t points = get<std::uint32_t>(good, 96);
+  const auto tableAt = std::size_t(get<std::int64_t>(good, points));
+  {
+    auto b = good;
+    put<std::int64_t>(b, points, std::int64_t(good.size()) + 1000);  // offset outside the file
+    const std::string p = variant("table-missing", b);
+    PointCloud c;
+    const auto w = warningsOf([&] { c = readLas(p); });
+    CHECK(!w.empty() && w.front().find("chunk table missing") != std::string::npos);
+    lastest::checkSameCloud(ref, c, 0.0, "table-missing");
+  }
+  {
+    std::vector<std::uint8_t> b(good.begin(), good.begin() + long(tableAt) + 9);  // table cut
+    const std::string p = variant("table-cut", b);
+    PointCloud c;
+    const auto w = warningsOf([&] { c = readLas(p); });
+    CHECK(!w.empty());
+    CHECK_EQ(c.size(), ref.size());
+  }
+  {
+    // Cut inside chunk 2: chunks 0 and 1 are kept, with a warning naming chunk 2.
+    const laz::ChunkPlan plan = planOf(lazDir() + kPointwise);
+    std::vector<std::uint8_t> b(good.begin(), good.begin() + long(plan.chunks[2].offset + 500));
+    const std::string p = variant("cut-chunk2", b);
+    PointCloud c;
+    const auto w = warningsOf([&] { c = readLas(p); });
+    CHECK_EQ(c.size(), std::size_t(100000));
+    bool named = false;
+    for (const std::string& m : w) named = named || m.find("LAZ chunk 2") != std::string::npos;
+    CHECK(named);
+    const std::vector<std::uint32_t> first = [] {
+      std::vector<std::uint32_t> v(100000);
+      for (std::uint32_t i = 0; i < v.size(); ++i) v[i] = i;
+      return v;
+    }();
+    lastest::checkSameCloud(ref.subset(first), c, 1e-6, "cut-chunk2");
+  }
+}
+
+TEST_CASE("LAZ corrupt: unknown compressor, coder, item type or version; no laszip VLR") {
+  const auto good = bytesOf(kPointwise);
+  const std::size_t vlr = laszipVlrAt(good);
+  REQUIRE(vlr != 0);
+  auto b = good;
+  put<std::uint16_t>(b, vlr, 7);
+  EXPECT_ERROR(variant("compressor", b), "unknown compressor 7");
+  b = good;
+  put<std::uint16_t>(b, vlr + 2, 1);
+  EXPECT_ERROR(variant("coder", b), "unknown coder 1");
+  b = good;
+  put<std::uint16_t>(b, vlr + 34 + 4, 1);  // POINT10 version 1
+  EXPECT_ERROR(variant("item-version", b), "unsupported LAZ item POINT10 version 1");
+  b = good;
+  put<std::uint16_t>(b, vlr + 34 + 6, 9);  // the second item becomes WAVEPACKET13
+  EXPECT_ERROR(variant("item-type", b), "unsupported LAZ item WAVEPACKET13");
+  b = good;
+  put<std::uint16_t>(b, vlr + 34 + 8, 7);  // GPSTIME11 of 7 bytes: items no longer add up
+  EXPECT_ERROR(variant("item-size", b), "unsupported LAZ item GPSTIME11");
+  b = good;
+  b[vlr - 54 + 2] = 'X';  // the VLR's user id
+  EXPECT_ERROR(variant("no-vlr", b), "no laszip VLR");
+}
