@@ -219,6 +219,31 @@ std::vector<double> changeDescriptor(const ClusterStats& s, bool withFeatures) {
   return d;
 }
 
+DescriptorScaling DescriptorScaling::fit(const ClusterStatsTable& table) {
+  DescriptorScaling z;
+  z.withFeatures = table.hasFeatures;
+  std::vector<std::vector<double>> rows;
+  for (const ClusterStats& s : table.clusters) rows.push_back(changeDescriptor(s, z.withFeatures));
+  const std::size_t d = changeDescriptor(ClusterStats{}, z.withFeatures).size();
+  const double n = double(rows.size());
+  z.mean.assign(d, 0.0);
+  z.scale.assign(d, 1.0);
+  for (std::size_t c = 0; c < d; ++c) {
+    double var = 0;
+    for (const auto& r : rows) z.mean[c] += r[c] / n;
+    for (const auto& r : rows) var += (r[c] - z.mean[c]) * (r[c] - z.mean[c]) / n;
+    if (var > 0) z.scale[c] = std::sqrt(var);
+  }
+  return z;
+}
+
+std::vector<float> DescriptorScaling::apply(const ClusterStats& row) const {
+  const std::vector<double> raw = changeDescriptor(row, withFeatures);
+  std::vector<float> out(raw.size());
+  for (std::size_t c = 0; c < raw.size(); ++c) out[c] = float((raw[c] - mean[c]) / scale[c]);
+  return out;
+}
+
 PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,
                           const ClusterStatisticsOptions& options) {
   const PointCloud& e1 = pair.epoch1();

@@ -49,10 +49,6 @@ struct ClusterStats {
   double meanMargin = std::numeric_limits<double>::quiet_NaN();
 };
 
-// What kind of change a cluster is, as numbers (the space the tree and the suggestions compare
-// clusters in, before standardisation): mean height change, share without epoch 1, then the 10
-// mean features when `withFeatures` (zeros when the row has none).
-std::vector<double> changeDescriptor(const ClusterStats& s, bool withFeatures);
 
 struct ClusterStatsTable {
   std::vector<ClusterStats> clusters;  // clusters with at least one point, by increasing id
@@ -69,6 +65,22 @@ struct ClusterStatsTable {
   nlohmann::json toJson() const;
   // Reads toJson()'s form back; throws Error naming `source` and the field.
   static ClusterStatsTable fromJson(const nlohmann::json& j, const std::string& source);
+};
+
+// What kind of change a cluster is, as numbers (the space the tree and the suggestions compare
+// clusters in, before standardisation): mean height change, share without epoch 1, then the 10
+// mean features when `withFeatures` (zeros when the row has none).
+std::vector<double> changeDescriptor(const ClusterStats& s, bool withFeatures);
+
+// The descriptor standardised over a table (z-score per column; a constant column gets scale 1):
+// fitted once on the clusters under review, then applied to any row (a group's, a sub-cluster's).
+struct DescriptorScaling {
+  bool withFeatures = false;
+  std::vector<double> mean, scale;
+
+  static DescriptorScaling fit(const ClusterStatsTable& table);
+  int dims() const { return int(mean.size()); }
+  std::vector<float> apply(const ClusterStats& row) const;
 };
 
 // clusterOfPoint2[i]: cluster id of epoch-2 point i (< 0: none). Throws Error on a length

@@ -10,17 +10,12 @@
 namespace dc3dcd {
 
 std::vector<float> ClusterTree::statisticsSpace(const ClusterStatsTable& table, int& dims) {
-  const std::size_t n = table.clusters.size();
-  std::vector<std::vector<double>> rows;
-  for (const ClusterStats& s : table.clusters) rows.push_back(changeDescriptor(s, table.hasFeatures));
-  dims = rows.empty() ? 0 : int(rows[0].size());
-  std::vector<float> out(n * std::size_t(dims));
-  for (int d = 0; d < dims; ++d) {
-    double mean = 0, var = 0;
-    for (const auto& r : rows) mean += r[std::size_t(d)] / double(n);
-    for (const auto& r : rows) var += (r[std::size_t(d)] - mean) * (r[std::size_t(d)] - mean) / double(n);
-    const double scale = var > 0 ? std::sqrt(var) : 1.0;  // a constant column stays 0
-    for (std::size_t k = 0; k < n; ++k) out[k * std::size_t(dims) + std::size_t(d)] = float((rows[k][std::size_t(d)] - mean) / scale);
+  const DescriptorScaling z = DescriptorScaling::fit(table);
+  dims = z.dims();
+  std::vector<float> out;
+  for (const ClusterStats& s : table.clusters) {
+    const std::vector<float> row = z.apply(s);
+    out.insert(out.end(), row.begin(), row.end());
   }
   return out;
 }

@@ -34,22 +34,11 @@ Suggester::Suggester(const ClusterStatsTable& table, const ClassSchema& schema) 
     ids_.push_back(s.id);
     points_.push_back(s.points);
   }
-  hasFeatures_ = table.hasFeatures;
-  // Standardisation of the table (the tree's statistics space), kept to place any other row.
+  scaling_ = DescriptorScaling::fit(table);
+  dims_ = scaling_.dims();
   const std::size_t n = table.clusters.size();
-  std::vector<std::vector<double>> rows;
-  for (const ClusterStats& s : table.clusters) rows.push_back(changeDescriptor(s, hasFeatures_));
-  dims_ = rows.empty() ? 0 : int(rows[0].size());
-  mean_.assign(std::size_t(dims_), 0.0);
-  scale_.assign(std::size_t(dims_), 1.0);
-  for (int d = 0; d < dims_; ++d) {
-    double var = 0;
-    for (const auto& r : rows) mean_[std::size_t(d)] += r[std::size_t(d)] / double(n);
-    for (const auto& r : rows) var += std::pow(r[std::size_t(d)] - mean_[std::size_t(d)], 2) / double(n);
-    if (var > 0) scale_[std::size_t(d)] = std::sqrt(var);
-  }
   for (const ClusterStats& s : table.clusters) {
-    const std::vector<float> z = standardise(s);
+    const std::vector<float> z = scaling_.apply(s);
     space_.insert(space_.end(), z.begin(), z.end());
   }
   // Median nearest-neighbour distance: the scale on which "close to a named cluster" is judged.
@@ -64,13 +53,6 @@ Suggester::Suggester(const ClusterStatsTable& table, const ClassSchema& schema) 
     std::nth_element(nearest.begin(), nearest.begin() + std::ptrdiff_t(nearest.size() / 2), nearest.end());
     spacing_ = std::max(nearest[nearest.size() / 2], 1e-6);
   }
-}
-
-std::vector<float> Suggester::standardise(const ClusterStats& row) const {
-  const std::vector<double> raw = changeDescriptor(row, hasFeatures_);
-  std::vector<float> z(static_cast<std::size_t>(dims_));
-  for (int d = 0; d < dims_; ++d) z[std::size_t(d)] = float((raw[std::size_t(d)] - mean_[std::size_t(d)]) / scale_[std::size_t(d)]);
-  return z;
 }
 
 Suggestion Suggester::rule(const ClusterStats& s) const {
@@ -103,7 +85,7 @@ Suggestion Suggester::suggest(const ClusterStats& row, const std::map<std::int32
   const Suggestion prior = rule(row);
   if (named.empty() || dims_ == 0) return prior;
   // k nearest named clusters.
-  const std::vector<float> z = standardise(row);
+  const std::vector<float> z = scaling_.apply(row);
   std::vector<std::pair<double, int>> near;  // (distance, class code)
   for (std::size_t r = 0; r < ids_.size(); ++r) {
     auto it = named.find(ids_[r]);

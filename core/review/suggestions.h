@@ -6,11 +6,12 @@
 //   a schema without them gets no rule suggestion): mean height change, share without an epoch-1
 //   neighbour, planarity / verticality / normalised height from the mean features when present.
 //   Confidence of a rule is modest (<= 0.6): it is a guess from a handful of numbers.
-// - Named clusters (as soon as some are named): k nearest named clusters in the tree's
-//   standardised statistics space (ClusterTree::statisticsSpace), each vote weighted by its
-//   points / (distance + eps); confidence = the winner's share of the votes times how close the
-//   nearest named cluster is (1 / (1 + d / median spacing)). The rule's vote joins with a small
-//   weight, so that a class nobody has named yet can still be suggested.
+// - Named clusters (as soon as some are named): the 5 nearest named clusters in the standardised
+//   statistics space (DescriptorScaling, the tree's space), each vote weighted by
+//   1 / (distance + 0.1 · spacing), spacing = the median nearest-neighbour distance between the
+//   table's clusters; a class's score = its share of the votes × closeness, closeness =
+//   1 / (1 + d_nearest / spacing). The rule's vote joins with weight (1 − closeness): far from
+//   every named cluster the prior still speaks, and a class nobody named yet can be suggested.
 // Pure functions of (table, schema, mapping): same state → same suggestions.
 #pragma once
 
@@ -43,15 +44,12 @@ class Suggester {
   Suggestion rule(const ClusterStats& row) const;
 
  private:
-  std::vector<float> standardise(const ClusterStats& row) const;
-
   ClassSchema schema_;
   std::vector<std::int32_t> ids_;
   std::vector<std::int64_t> points_;
+  DescriptorScaling scaling_;
   std::vector<float> space_;  // standardised rows, ids_ order
-  std::vector<double> mean_, scale_;
   int dims_ = 0;
-  bool hasFeatures_ = false;
   double spacing_ = 1;  // median nearest-neighbour distance among the table's rows
 };
 
