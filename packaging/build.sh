@@ -14,6 +14,11 @@ for a in "$@"; do
   esac
 done
 bash "$root/packaging/install-deps.sh" "${deps[@]}"
+# ccache (CMakeLists picks it up when installed) hits across clones in other folders: paths are
+# taken relative to the clone, the build folder is not hashed, and the Torch PCH is accepted.
+export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$root}
+export CCACHE_NOHASHDIR=${CCACHE_NOHASHDIR:-true}
+export CCACHE_SLOPPINESS=${CCACHE_SLOPPINESS:-pch_defines,time_macros,include_file_mtime,include_file_ctime}
 build=${DC3DCD_BUILD_DIR:-$root/build}
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${cmake_args[@]}" >/dev/null
 ninja -C "$build" ${DC3DCD_NINJA_FLAGS:-}

@@ -4,12 +4,13 @@
 # exists, else to the whole engine. The default test command runs all but bench.
 # CTest gets one entry per TEST_CASE, `<exe>/<case>`, found after each link by `<exe> --list`
 # (support/discover_cases.cmake), so a crash or a failure names its case. The executables in
-# DC3DCD_ONE_PROCESS_TESTS (and the benchmarks) stay one entry: their cases share an expensive set-up (a training, a
-# simulated city) that one process per case would pay again for every case.
+# DC3DCD_ONE_PROCESS_TESTS (and the benchmarks) stay one entry: their cases share an expensive
+# set-up (a simulated pair or city, a clustering) that one process per case would pay again for
+# every case (e2e_cli_pipeline: 225 s in one process, 393 s as one process per case, contended).
 # No absolute path is compiled in (ccache then hits in another clone): the tests get the source,
 # build and shared folders from the environment CTest sets (testing.h: sourceDir() & co).
 option(DC3DCD_TEST_PER_CASE "One CTest entry per test case (OFF: one per executable)" ON)
-set(DC3DCD_ONE_PROCESS_TESTS e2e_apply_mapping test_change_map_export test_city_simulator)
+set(DC3DCD_ONE_PROCESS_TESTS e2e_apply_mapping e2e_cli_pipeline test_change_map_export test_city_simulator)
 add_library(dc3dcd_testing STATIC support/testing_main.cpp)
 target_include_directories(dc3dcd_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
