@@ -91,6 +91,13 @@ ChangeMapping readChangeMapping(const std::string& path, const std::optional<Cla
   else if (j.contains("schema")) m.schema = schemaFromJson(j["schema"], path, baseDir);
   else m.schema = fallbackSchema;
   m.classOfCluster = mappingFromJson(j["mapping"], m.schema, path);
+  // A review session whose clusters were split names sub-clusters that exist only once the
+  // split is applied to the points: a mapping read alone would leave the split clusters unnamed.
+  if (j.contains("history") && j["history"].is_object() && j["history"].contains("undo") && j["history"]["undo"].is_array())
+    for (const auto& c : j["history"]["undo"])
+      if (c.is_object() && c.value("action", std::string()) == "split")
+        throwFileError(path, "the session splits clusters into sub-clusters; export the change map from the studio "
+                             "(Ctrl+E applies the splits), or undo the splits to use this file as a mapping");
   return m;
 }
 

@@ -255,24 +255,25 @@ PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t
   Box3d box;
   for (std::uint32_t i : points2) box.extend(e2.offsetAt(i).cast<double>());
   const double margin = std::max(25.0, 2 * options.newPointRadius);
-  std::vector<std::uint32_t> crop;
+  // Positions only (no attribute copies): the trees and queries need nothing else.
+  std::vector<float> near1, mine;
   for (std::size_t j = 0; j < e1.size(); ++j) {
     const auto q = e1.offsetAt(j);
     if (q.x() >= box.min.x() - margin && q.x() <= box.max.x() + margin && q.y() >= box.min.y() - margin &&
         q.y() <= box.max.y() + margin)
-      crop.push_back(std::uint32_t(j));
+      near1.insert(near1.end(), {q.x(), q.y(), q.z()});
   }
-  const PointCloud near1 = crop.empty() ? e1 : e1.subset(crop);
-  const PointCloud mine = e2.subset(points2);
-  const KdTree planar(near1, 2), spatial(near1, 3);
-  const std::vector<std::uint32_t> below = planar.nearestBatch(mine.positions(), mine.size(), nullptr);
+  if (near1.empty()) near1 = e1.positionVector();
+  for (std::uint32_t i : points2) mine.insert(mine.end(), e2.positions() + 3 * std::size_t(i), e2.positions() + 3 * std::size_t(i) + 3);
+  const KdTree planar(near1.data(), near1.size() / 3, 2), spatial(near1.data(), near1.size() / 3, 3);
+  const std::vector<std::uint32_t> below = planar.nearestBatch(mine.data(), points2.size(), nullptr);
   std::vector<float> sq;
-  spatial.nearestBatch(mine.positions(), mine.size(), &sq);
+  spatial.nearestBatch(mine.data(), points2.size(), &sq);
   const double r2 = options.newPointRadius * options.newPointRadius;
   out.heightChange.resize(points2.size());
   out.withoutEpoch1.resize(points2.size());
   for (std::size_t k = 0; k < points2.size(); ++k) {
-    out.heightChange[k] = mine.offsetAt(k).z() - near1.offsetAt(below[k]).z();
+    out.heightChange[k] = mine[3 * k + 2] - near1[3 * std::size_t(below[k]) + 2];
     out.withoutEpoch1[k] = double(sq[k]) > r2;
   }
   return out;

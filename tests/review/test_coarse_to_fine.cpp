@@ -344,6 +344,16 @@ TEST_CASE("session file: the tree, groups, split and merge journal round-trip; v
   CHECK(r.redo());
   CHECK_EQ(r.clusters().clusters.size(), 4u);
 
+  // As a mapping file (apply-mapping), a session with splits in force is refused, not half-applied.
+  const std::string copy = freshPath("c2f-copy.session.json");
+  fs::copy_file(path, copy);
+  CHECK_THROWS_WITH(readChangeMapping(copy), "c2f-copy.session.json: the session splits clusters into sub-clusters");
+  {
+    ReviewSession undone = ReviewSession::load(copy);  // its undo stack: the naming, the split
+    CHECK(undone.undo());
+    CHECK_EQ(readChangeMapping(copy).classOf(1), 0);
+  }
+
   // A version-1 file (the studio's first sessions): no tree, one group per cluster.
   nlohmann::json v1 = nlohmann::json::parse(std::ifstream(path));
   v1["version"] = 1;
