@@ -331,7 +331,6 @@ void ReviewSession::setPath(const std::string& path) {
 }
 
 void ReviewSession::changed(ReviewChange change) {
-  if (change.has(ReviewChange::Mapping) || change.has(ReviewChange::Clusters)) suggestionCache_.clear();
   if (!path_.empty()) {
     try {
       save();

@@ -237,6 +237,9 @@ class ReviewSession {
   // statistics) and cuts it into `groups` groups. Saved, not undoable (the tree is part of the
   // session from then on); again later: replaces tree and groups, keeps the history.
   void buildTree(const ClusterCentroids* centroids = nullptr, int groups = 50);
+  // The same with a tree built elsewhere (ClusterTree::build on baseClusters() in a worker
+  // thread: about 0.45 s of CPU at K = 1000). Throws Error when its leaves are not baseClusters().
+  void setTree(ClusterTree tree, int groups = 50);
   bool hasTree() const { return hasTree_; }
   const ClusterTree& tree() const { return tree_; }
   // Current groups, by increasing id (without a tree: one group per cluster).

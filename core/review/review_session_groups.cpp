@@ -149,7 +149,16 @@ void ReviewSession::setGroups(std::vector<std::vector<std::int32_t>> partition) 
 
 void ReviewSession::buildTree(const ClusterCentroids* centroids, int groups) {
   if (groups < 1) throw Error("review session: the number of groups must be >= 1");
-  tree_ = ClusterTree::build(baseTable_, centroids);
+  setTree(ClusterTree::build(baseTable_, centroids), groups);
+}
+
+void ReviewSession::setTree(ClusterTree tree, int groups) {
+  if (groups < 1) throw Error("review session: the number of groups must be >= 1");
+  bool same = tree.leaves() == int(baseTable_.clusters.size());
+  for (int i = 0; same && i < tree.leaves(); ++i)
+    same = tree.nodes()[std::size_t(i)].cluster == baseTable_.clusters[std::size_t(i)].id;
+  if (!same) throw Error("review session: the tree was not built on this session's clusters");
+  tree_ = std::move(tree);
   treeText_ = tree_.toJson().dump();
   hasTree_ = true;
   LabelCommand cut;

@@ -15,13 +15,15 @@
 //   their current suggestion (the suggestion column the analyst would accept wholesale).
 // Prints one JSON line per (pair, strategy, budget):
 //   {"bench":"simulated_analyst","strategy":"tree+suggest","decisions":50,"miou_ch":..,"oracle_miou_ch":..}
-// and one per pair with the set-up timings (tree build, suggestions: contended when others run).
+// and one per pair with the set-up timings (tree build, suggestions, split: wall seconds, contended
+// when others run; tree_build_cpu_s is the building thread's CPU time).
 // Environment: DC3DCD_ANALYST_PAIRS (1), DC3DCD_ANALYST_SIZE (200 m), DC3DCD_ANALYST_K (1000),
 // DC3DCD_ANALYST_GROUPS (20,50: one run of each tree strategy per count), DC3DCD_ANALYST_BUDGETS
 // (10,25,50,100).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <sstream>
 
@@ -52,6 +54,13 @@ std::vector<T> envList(const char* name, std::vector<T> fallback) {
     out.push_back(x);
   }
   return out;
+}
+
+// CPU seconds of the calling thread: what a single-threaded step costs whatever else runs.
+double threadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
 
 double seconds(std::chrono::steady_clock::time_point t0) {
@@ -201,7 +210,9 @@ TEST_CASE("simulated analyst: decisions to reach the K-cluster oracle's mIoU_ch"
 
     // The GUI-thread budget: the tree at K clusters, and a full round of suggestions.
     t0 = std::chrono::steady_clock::now();
+    const double cpu0 = threadCpuSeconds();
     const ClusterTree tree = ClusterTree::build(table);
+    const double treeCpu = threadCpuSeconds() - cpu0;
     const double treeSeconds = seconds(t0);
     ReviewSession probe = ReviewSession::create({"e1", "e2", "c", "cluster_id"}, schema, table);
     for (int m = 0; m < 20; ++m) probe.assign(probe.reviewOrder()[std::size_t(m)], oracle[probe.reviewOrder()[std::size_t(m)]]);
@@ -223,9 +234,9 @@ TEST_CASE("simulated analyst: decisions to reach the K-cluster oracle's mIoU_ch"
     const ClusterSplit split = planSplit(pair, clusters.clusterOfPoint, {biggest, 4, 1, probe.nextClusterId()});
     const double splitSeconds = seconds(t0);
     std::printf("{\"bench\":\"simulated_analyst_setup\",\"pair_seed\":%llu,\"points\":%zu,\"k\":%zu,\"kmeans_s\":%.2f,"
-                "\"stats_s\":%.2f,\"tree_build_s\":%.3f,\"suggest_all_s\":%.3f,\"split_points\":%lld,\"split_s\":%.3f}\n",
+                "\"stats_s\":%.2f,\"tree_build_s\":%.3f,\"tree_build_cpu_s\":%.3f,\"suggest_all_s\":%.3f,\"split_points\":%lld,\"split_s\":%.3f}\n",
                 (unsigned long long)seed, truthIds.size(), table.clusters.size(), clusterSeconds, statsSeconds,
-                treeSeconds, suggestSeconds, (long long)splitPoints, splitSeconds);
+                treeSeconds, treeCpu, suggestSeconds, (long long)splitPoints, splitSeconds);
     CHECK_EQ(split.parts(), 4);
 
     for (const std::string strategy : {"flat", "tree", "tree+suggest"})

@@ -157,6 +157,13 @@ TEST_CASE("groups: named in one command, undo and redo; the cursor goes to the n
   CHECK_EQ(s.groupClass(2), kUnassigned);
   CHECK_THROWS_WITH(s.nameGroup(3, 1), "no group 3");
   CHECK_THROWS_WITH(s.nameGroup(1, 42), "class 42 is not in schema");
+  // A tree built in a worker thread is handed over; one of other clusters is refused.
+  ReviewSession w = ReviewSession::create(inputs(), ClassSchema::urb3dcd(), families());
+  w.setTree(ClusterTree::build(families()), 3);
+  CHECK(w.groupOrder() == s.groupOrder());
+  ClusterStatsTable fewer = families();
+  fewer.clusters.pop_back();
+  CHECK_THROWS_WITH(w.setTree(ClusterTree::build(fewer), 3), "the tree was not built on this session's clusters");
   // Open is UI state: not on the undo stack.
   const std::size_t before = s.undoStack().size();
   s.setGroupOpen(1, true);
