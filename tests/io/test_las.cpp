@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "common/log.h"
+#include "io/crs.h"
 #include "io/las.h"
 #include "test_las_util.h"
 
@@ -238,9 +239,11 @@ TEST_CASE("classes 32, 64, 200 go to LAS 1.4 PF 6 and come back (PDAL#4278)") {
   CHECK_EQ(h.headerSize, 375);
   CHECK_EQ(h.legacyCount, 0u);
   CHECK_EQ(h.count64, std::uint64_t(c.size()));
-  CHECK((h.globalEncoding & 0x10) == 0);  // GeoTIFF keys only: the WKT bit would hide them
+  // GeoTIFF keys only: PF 6 must state its CRS as WKT, so the WKT PROJ gives for the EPSG code
+  // is added and the WKT bit set; without PROJ the bit stays clear (it would hide the keys).
+  CHECK_EQ((h.globalEncoding & 0x10) != 0, projAvailable());
   const PointCloud back = readLas(out);
-  CHECK_EQ(back.header().crs, c.header().crs);
+  CHECK(compareCrs(back.header().crs, c.header().crs).match == CrsMatch::Same);
   const auto* b = back.attribute(attr::Classification).data<std::uint8_t>();
   for (std::size_t i = 0; i < c.size(); ++i) CHECK_EQ(int(b[i]), int(codes[i % 5]));
   // Asking for a legacy format with such classes is an error, not a silent clamp.
