@@ -17,6 +17,8 @@
 //   {"bench":"simulated_analyst","strategy":"tree+suggest","decisions":50,"miou_ch":..,"oracle_miou_ch":..}
 // and one per pair with the set-up timings (tree build, suggestions, split: wall seconds, contended
 // when others run; tree_build_cpu_s is the building thread's CPU time).
+// DC3DCD's clusters instead: DC3DCD_ANALYST_CLUSTERS=run/clusters.las (a `dc3dcd run` output on a
+// simulated pair: cluster_id, cluster_margin, label_ch) with DC3DCD_ANALYST_EPOCH1=epoch1.las.
 // Environment: DC3DCD_ANALYST_PAIRS (1), DC3DCD_ANALYST_SIZE (200 m), DC3DCD_ANALYST_K (1000),
 // DC3DCD_ANALYST_GROUPS (20,50: one run of each tree strategy per count), DC3DCD_ANALYST_BUDGETS
 // (10,25,50,100).
@@ -25,6 +27,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -177,27 +180,43 @@ TEST_CASE("simulated analyst: decisions to reach the K-cluster oracle's mIoU_ch"
   const auto groupCounts = envList<int>("DC3DCD_ANALYST_GROUPS", {20, 50});
   const auto budgets = envList<int>("DC3DCD_ANALYST_BUDGETS", {10, 25, 50, 100});
   const ClassSchema schema = ClassSchema::urb3dcd();
-  for (std::uint64_t seed : pairs) {
-    CitySimOptions sim;
-    sim.seed = seed;
-    sim.size = size;
-    SimulatedPair sp = simulateCityPair(sim);
-    const std::vector<std::int32_t> truthIds = integerValues(sp.epoch2, attr::ChangeLabel);
-    EpochPair pair(std::move(sp.epoch1), std::move(sp.epoch2));
-    BaselineOptions o;
-    o.k = k;
-    o.seed = seed;
+  // DC3DCD clusters instead of k-means: a `dc3dcd run` / `predict` output (epoch 2 with cluster_id,
+  // cluster_margin and the simulated label_ch) and its epoch 1.
+  const char* dcClusters = std::getenv("DC3DCD_ANALYST_CLUSTERS");
+  const char* dcEpoch1 = std::getenv("DC3DCD_ANALYST_EPOCH1");
+  const bool dc3dcd = dcClusters && *dcClusters && dcEpoch1 && *dcEpoch1;
+  for (std::uint64_t seed : dc3dcd ? std::vector<std::uint64_t>{0} : pairs) {
+    std::optional<EpochPair> loaded;
+    std::vector<std::int32_t> truthIds, clusterOfPoint;
+    double clusterSeconds = 0;
     auto t0 = std::chrono::steady_clock::now();
-    const BaselineResult clusters = runKMeansBaseline(pair, o);
-    const double clusterSeconds = seconds(t0);
+    if (dc3dcd) {
+      loaded.emplace(loadEpochPair(dcEpoch1, dcClusters));
+      truthIds = integerValues(loaded->epoch2(), attr::ChangeLabel);
+      clusterOfPoint = clusterIdsOf(loaded->epoch2(), dcClusters);
+      ensureFeatureChannels(*loaded, {});  // the tree's statistics and the splits use f0..f9
+    } else {
+      CitySimOptions sim;
+      sim.seed = seed;
+      sim.size = size;
+      SimulatedPair sp = simulateCityPair(sim);
+      truthIds = integerValues(sp.epoch2, attr::ChangeLabel);
+      loaded.emplace(std::move(sp.epoch1), std::move(sp.epoch2));
+      BaselineOptions o;
+      o.k = k;
+      o.seed = seed;
+      clusterOfPoint = runKMeansBaseline(*loaded, o).clusterOfPoint;
+      clusterSeconds = seconds(t0);
+    }
+    const EpochPair& pair = *loaded;
     t0 = std::chrono::steady_clock::now();
-    const ClusterStatsTable table = computeClusterStatistics(pair, clusters.clusterOfPoint);
+    const ClusterStatsTable table = computeClusterStatistics(pair, clusterOfPoint);
     const double statsSeconds = seconds(t0);
 
     Truth truth;
     truth.classes = schema.size();
     for (std::size_t i = 0; i < truthIds.size(); ++i) {
-      const std::int32_t c = clusters.clusterOfPoint[i];
+      const std::int32_t c = clusterOfPoint[i];
       if (c < 0) continue;
       auto& row = truth.counts[c];
       row.resize(std::size_t(truth.classes), 0);
@@ -231,11 +250,11 @@ TEST_CASE("simulated analyst: decisions to reach the K-cluster oracle's mIoU_ch"
       }
     }
     t0 = std::chrono::steady_clock::now();
-    const ClusterSplit split = planSplit(pair, clusters.clusterOfPoint, {biggest, 4, 1, probe.nextClusterId()});
+    const ClusterSplit split = planSplit(pair, clusterOfPoint, {biggest, 4, 1, probe.nextClusterId()});
     const double splitSeconds = seconds(t0);
-    std::printf("{\"bench\":\"simulated_analyst_setup\",\"pair_seed\":%llu,\"points\":%zu,\"k\":%zu,\"kmeans_s\":%.2f,"
+    std::printf("{\"bench\":\"simulated_analyst_setup\",\"clusters\":\"%s\",\"pair_seed\":%llu,\"points\":%zu,\"k\":%zu,\"kmeans_s\":%.2f,"
                 "\"stats_s\":%.2f,\"tree_build_s\":%.3f,\"tree_build_cpu_s\":%.3f,\"suggest_all_s\":%.3f,\"split_points\":%lld,\"split_s\":%.3f}\n",
-                (unsigned long long)seed, truthIds.size(), table.clusters.size(), clusterSeconds, statsSeconds,
+                dc3dcd ? "dc3dcd" : "kmeans", (unsigned long long)seed, truthIds.size(), table.clusters.size(), clusterSeconds, statsSeconds,
                 treeSeconds, treeCpu, suggestSeconds, (long long)splitPoints, splitSeconds);
     CHECK_EQ(split.parts(), 4);
 
@@ -243,9 +262,9 @@ TEST_CASE("simulated analyst: decisions to reach the K-cluster oracle's mIoU_ch"
       for (int groups : strategy == "flat" ? std::vector<int>{0} : groupCounts) {
         const std::map<int, double> score = simulate(strategy, table, truth, groups, budgets);
         for (const auto& [decisions, miou] : score)
-          std::printf("{\"bench\":\"simulated_analyst\",\"pair_seed\":%llu,\"strategy\":\"%s\",\"groups\":%d,"
+          std::printf("{\"bench\":\"simulated_analyst\",\"clusters\":\"%s\",\"pair_seed\":%llu,\"strategy\":\"%s\",\"groups\":%d,"
                       "\"decisions\":%d,\"miou_ch\":%.2f,\"oracle_miou_ch\":%.2f,\"share_of_oracle\":%.3f}\n",
-                      (unsigned long long)seed, strategy.c_str(), groups, decisions, miou, oracleMiou, miou / oracleMiou);
+                      dc3dcd ? "dc3dcd" : "kmeans", (unsigned long long)seed, strategy.c_str(), groups, decisions, miou, oracleMiou, miou / oracleMiou);
         std::fflush(stdout);
       }
   }
