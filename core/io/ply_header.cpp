@@ -102,9 +102,12 @@ class HeaderParser {
       } else if (key == "end_header") {
         sawEnd = true;
         break;
-      } else if (isBareText(line)) {
-        // Old writers (Blender 2.4x) put a free text line in the header without "comment".
+      } else if (h_.elements.empty() && isBareText(line)) {
+        // Old writers (Blender 2.4x) put a free text line near the top without "comment". Only
+        // before the first element: later, a damaged element or property line taken for text
+        // would silently change the record layout.
         h_.comments.emplace_back(trimmed(line));
+        if (firstBareLine_ == 0) firstBareLine_ = lines_.lineNumber();
         h_.warnings.push_back("PLY header line " + std::to_string(lines_.lineNumber()) +
                               " is text without a keyword ('" + textio::quoteForMessage(line) +
                               "'): read as a comment");
@@ -113,7 +116,7 @@ class HeaderParser {
              "found '" + textio::quoteForMessage(line) + "' (header without end_header?)");
       }
     }
-    if (!sawEnd) throwFileError(path_, "the PLY header has no end_header line");
+    if (!sawEnd) throwFileError(path_, "the PLY header has no end_header line" + bareTextNote());
     if (!sawFormat) throwFileError(path_, "the PLY header has no format line");
     h_.bodyOffset = lines_.position();
     h_.headerLines = lines_.lineNumber();
@@ -141,8 +144,15 @@ class HeaderParser {
     return true;
   }
 
+  // A misspelt keyword ("end_headex") passes for a bare text line: say so when the header fails.
+  std::string bareTextNote() const {
+    if (firstBareLine_ == 0) return "";
+    return (std::string("; line ") + std::to_string(firstBareLine_) + " was read as a bare text line");
+  }
+
   [[noreturn]] void fail(const std::string& what) const {
-    throwFileError(path_, "PLY header line " + std::to_string(lines_.lineNumber()) + ": " + what);
+    throwFileError(path_, "PLY header line " + std::to_string(lines_.lineNumber()) + ": " + what +
+                              bareTextNote());
   }
 
   void parseFormat(const std::vector<std::string_view>& f) {
@@ -252,6 +262,7 @@ class HeaderParser {
   std::string path_;
   textio::LineReader lines_;
   Header h_;
+  std::uint64_t firstBareLine_ = 0;
 };
 
 }  // namespace

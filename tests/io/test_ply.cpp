@@ -472,4 +472,13 @@ TEST_CASE("a bare text line in the header (Blender 2.4x) is read as a comment, w
   // A data row where the header should go is still the "no end_header" error, not a comment.
   plytest::writeBytes(tmp("bare_number.ply"), replaced(cube, "comment made by Greg Turk\n", "0.5 0.5 0.5\n"));
   CHECK_THROWS_WITH(readPly(tmp("bare_number.ply")), "expected a header line");
+  // A misspelt end_header (after the elements) is an error, not text.
+  plytest::writeBytes(tmp("end_headex.ply"), replaced(cube, "end_header", "end_headex"));
+  CHECK_THROWS_WITH(readPly(tmp("end_headex.ply")), "expected a header line");
+  // After the first element a text line may be a damaged element or property line: an error.
+  plytest::writeBytes(tmp("damaged_element.ply"), replaced(cube, "element face 6", "elem!nt face 6"));
+  CHECK_THROWS_WITH(readPly(tmp("damaged_element.ply")), "found 'elem!nt face 6'");
+  // Before it, a misspelt keyword passes for text and the error says so.
+  plytest::writeBytes(tmp("damaged_vertex.ply"), replaced(cube, "element vertex 8", "elemen vertex 8"));
+  CHECK_THROWS_WITH(readPly(tmp("damaged_vertex.ply")), "line 5 was read as a bare text line");
 }
