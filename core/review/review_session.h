@@ -33,15 +33,17 @@
 //   thread on a copy of epoch 2; the session itself is only touched on the GUI thread.
 //
 // Coarse-to-fine review (a tree over the clusters, see cluster_tree.h):
-// - buildTree(centroids, 50) once (worker-thread cheap: well under a second at K = 1000); the
-//   session then holds groups(): a partition of the clusters under review, first the tree cut into
+// - buildTree(centroids, 50) once (Ward at K = 1000: 0.2-0.45 s of CPU, measured contended; or
+//   ClusterTree::build in a worker and setTree(tree, 50) on the GUI thread); the session then
+//   holds groups(): a partition of the clusters under review, first the tree cut into
 //   50. setGroupCount(n) cuts again (undoable). A group's id is its smallest member's cluster id.
 // - nameGroup(id, code) names every member in ONE undoable command; mergeGroups(a, b) (undoable);
 //   split(planSplit(...)) replaces clusters by sub-clusters (new ids from nextClusterId(), each
 //   in a group of its own; undoable; planSplit in a worker thread, split() on the GUI thread).
 //   setGroupOpen(id, open) is UI state (saved, not undoable): the tree view shows the members.
 // - The export needs the per-point ids with the splits applied: refinedClusterIds(pair, ids)
-//   (applySplits), then exportChangeMap with changeMapping() as before.
+//   (applySplits; in the export worker, on the pair it loaded), then exportChangeMap with
+//   changeMapping() as before. After load(), checkSameClusters compares baseClusters().
 // - Suggestions: suggestion(cluster), groupSuggestion(group) (suggestions.h), recomputed as the
 //   analyst names clusters (after every Mapping change). acceptSuggestion(...) is one undoable
 //   command; acceptCurrentSuggestionAndAdvance() is the Enter key.
@@ -54,8 +56,8 @@
 // "history": {"undo": [command...], "redo": [command...]}, "view": {...}, "clusters": {cluster
 // table}} and, from version 2, "tree" (ClusterTree::toJson), "groups": [[member ids]...],
 // "review": {"order", "open_groups"}; split commands carry their ClusterSplit records (the
-// sub-clusters' statistics too). It is also a mapping file for `dc3dcd apply-mapping` (which
-// must apply the splits: applySplits).
+// sub-clusters' statistics too). It is also a mapping file for `dc3dcd apply-mapping`, except
+// while splits are in force: readChangeMapping refuses it then (the points need applySplits).
 #pragma once
 
 #include <cstdint>
