@@ -42,7 +42,8 @@ std::vector<Corruption> corruptions() {
       {"truncated_header.las", realLas(), [](std::string& b) { b.resize(100); }, ""},
       {"truncated_vlrs.las", realLas(), [](std::string& b) { b.resize(260); }, ""},
       {"truncated_points.las", realLas(), [](std::string& b) { b.resize(b.size() / 2); }, ""},
-      {"count_lies.las", realLas(), [](std::string& b) { patch<std::uint32_t>(b, 107, 4000000000u); }, ""},
+      // (+ a torn record: a count above whole records that fill the file is read with a warning)
+      {"count_lies.las", realLas(), [](std::string& b) { patch<std::uint32_t>(b, 107, 4000000000u); b += 'x'; }, ""},
       {"offset_lies.las", realLas(), [](std::string& b) { patch<std::uint32_t>(b, 96, 0x7fffffffu); }, ""},
       {"record_too_short.las", realLas(), [](std::string& b) { patch<std::uint16_t>(b, 105, 12); }, ""},
       {"header_size_lies.las", realLas(), [](std::string& b) { patch<std::uint16_t>(b, 94, 100); }, ""},
