@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "io/crs.h"
 #include "io/las.h"
 #include "io/ply.h"
 #include "io/ply_header.h"
@@ -257,7 +258,7 @@ std::string toText(const CloudInfo& info) {
     s += line("Offset", shortest(info.offset[0]) + " " + shortest(info.offset[1]) + " " + shortest(info.offset[2]));
   }
   if (info.format == FileFormat::Las || info.format == FileFormat::Laz || !info.crs.empty())
-    s += line("CRS", info.crs.empty() ? "(none given)" : info.crs);
+    s += line("CRS", info.crs.empty() ? "(none given)" : crsDisplayName(info.crs));  // --json: the whole WKT
   if (!info.generatingSoftware.empty()) s += line("Generating software", info.generatingSoftware);
   if (!info.systemIdentifier.empty()) s += line("System identifier", info.systemIdentifier);
   if (!info.vlrs.empty()) {

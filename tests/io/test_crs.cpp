@@ -46,6 +46,11 @@ TEST_CASE("EPSG codes and names: from GeoTIFF keys and from a WKT's own AUTHORIT
   CHECK(code != 6269 && code != 9001 && code != 7019);
   CHECK(crsDisplayName(wkt.header().crs).find("(EPSG:" + std::to_string(code) + ")") != std::string::npos);
   CHECK_EQ(crsDisplayName(""), std::string("(none)"));
+  // `info` names a WKT CRS in one short line; --json keeps the whole WKT.
+  const CloudInfo info = inspectCloud(io("pdal__wontcompress3.las"));
+  const std::string text = toText(info);
+  CHECK(text.find("CRS                  'NAD83 / UTM zone 19N' (EPSG:26919)\n") != std::string::npos);
+  CHECK(toJson(info).find("PROJCS[") != std::string::npos);
 }
 
 TEST_CASE("compareCrs: same, one missing, different, vertical on one side only") {
