@@ -67,3 +67,6 @@ endif()
 if(DC3DCD_BUILD_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+
+# The .deb, the desktop entry and the install rules of the resources (packaging/cpack.cmake).
+include(packaging/cpack.cmake)

@@ -1,9 +1,20 @@
 # The engine: one static library per concept folder (dc3dcd_<area>), each built from the *.cpp of
 # its folder and linked to the areas it may use; dc3dcd_core is all of them. Never includes Qt or
 # VTK. Torch headers are expensive to compile: only the areas marked TORCH see them, through a
-# precompiled <torch/torch.h>.
+# precompiled <torch/torch.h>. PIC: the area also goes into a shared module (app/CMakeLists.txt).
+# BLAS with the CBLAS interface: OpenBLAS (Debian libopenblas-dev), the library Debian's LibTorch
+# runs its GEMMs on.
+if(NOT BLA_VENDOR)
+  set(BLA_VENDOR OpenBLAS)
+endif()
+find_package(BLAS REQUIRED)
+find_path(DC3DCD_CBLAS_INCLUDE_DIR cblas.h PATH_SUFFIXES openblas-pthread openblas)
+add_library(dc3dcd_blas INTERFACE)
+target_include_directories(dc3dcd_blas INTERFACE ${DC3DCD_CBLAS_INCLUDE_DIR})
+target_link_libraries(dc3dcd_blas INTERFACE BLAS::BLAS)
+
 function(dc3dcd_area name)
-  cmake_parse_arguments(A "TORCH" "" "DEPS" ${ARGN})
+  cmake_parse_arguments(A "TORCH;PIC" "" "DEPS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}/*.cpp)
   if(NOT srcs)
     add_library(dc3dcd_${name} INTERFACE)
@@ -21,7 +32,16 @@ function(dc3dcd_area name)
     target_link_libraries(dc3dcd_${name} PUBLIC ${TORCH_LIBRARIES})
     target_precompile_headers(dc3dcd_${name} PRIVATE <torch/torch.h>)
   endif()
+  if(A_PIC)
+    set_target_properties(dc3dcd_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
 endfunction()
+
+# The build tree looks like an install to common/resources.h: <build>/share/dc3dcd is the source
+# tree's resources/ (binaries find it as <exe>/../share/dc3dcd; tests live in <build>/tests/).
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/resources ${PROJECT_BINARY_DIR}/share/dc3dcd SYMBOLIC)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION share/dc3dcd COMPONENT cli)
 
 dc3dcd_area(common DEPS Eigen3::Eigen Threads::Threads)
 dc3dcd_area(cloud DEPS dc3dcd_common)
@@ -53,24 +73,38 @@ dc3dcd_area(sim DEPS dc3dcd_cloud OpenMP::OpenMP_CXX)
 dc3dcd_area(geometry DEPS dc3dcd_cloud nanoflann::nanoflann OpenMP::OpenMP_CXX)
 dc3dcd_area(features DEPS dc3dcd_geometry)
 dc3dcd_area(eval DEPS dc3dcd_common nlohmann_json::nlohmann_json)
-# The CPU thread policy (OpenMP, LibTorch's pool, OpenBLAS): a few ATen declarations, no PCH needed.
-dc3dcd_area(compute DEPS ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
-dc3dcd_area(cluster TORCH DEPS dc3dcd_common dc3dcd_compute OpenMP::OpenMP_CXX)
-dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_cluster)
+# The CPU thread policy (OpenMP, OpenBLAS, and the pools that register, e.g. LibTorch's): no Torch.
+dc3dcd_area(compute DEPS OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+# k-means on OpenBLAS's sgemm (the same GEMM LibTorch called), so the CLI's k-means needs no Torch.
+dc3dcd_area(cluster DEPS dc3dcd_common dc3dcd_compute dc3dcd_blas OpenMP::OpenMP_CXX)
+dc3dcd_area(baselines DEPS dc3dcd_geometry)
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
 dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
-dc3dcd_area(nn TORCH DEPS dc3dcd_data dc3dcd_compute nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
-# Whole-cloud inference over grid cylinders (prediction, and the trainer's feature passes).
-dc3dcd_area(predict DEPS dc3dcd_data dc3dcd_nn)
-# The DC3DCD deep-clustering trainer and its checkpoints.
-dc3dcd_area(train TORCH DEPS dc3dcd_predict dc3dcd_cluster dc3dcd_eval dc3dcd_nn dc3dcd_compute nlohmann_json::nlohmann_json)
-# Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs).
+# Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs)
+# that need no network: epoch files, run records, the k-means baseline, simulation, change maps.
 dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster
-  dc3dcd_baselines dc3dcd_data dc3dcd_nn dc3dcd_predict dc3dcd_train dc3dcd_review nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  dc3dcd_review nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+
+# --- the network side (LibTorch): what `dc3dcd` loads from its network module on first use ------
+# Position-independent: these archives also go into that shared module.
+dc3dcd_area(nn TORCH PIC DEPS dc3dcd_data dc3dcd_compute nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+# Whole-cloud inference over grid cylinders (prediction, and the trainer's feature passes).
+dc3dcd_area(predict PIC DEPS dc3dcd_data dc3dcd_nn)
+# The DC3DCD deep-clustering trainer and its checkpoints.
+dc3dcd_area(train TORCH PIC DEPS dc3dcd_predict dc3dcd_cluster dc3dcd_eval dc3dcd_nn dc3dcd_compute nlohmann_json::nlohmann_json)
+# The DC3DCD jobs (train, predict, run) shared by the CLI's network module and the studio.
+dc3dcd_area(dl_workflow TORCH PIC DEPS dc3dcd_workflow dc3dcd_baselines dc3dcd_data dc3dcd_nn dc3dcd_predict
+  dc3dcd_train dc3dcd_review nlohmann_json::nlohmann_json)
+
+# The areas without Torch (what the `dc3dcd` executable holds whole) and those with it.
+set(DC3DCD_LIGHT_AREAS dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim dc3dcd_geometry
+  dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_review dc3dcd_workflow
+  PARENT_SCOPE)
+set(DC3DCD_NETWORK_AREAS dc3dcd_dl_workflow dc3dcd_train dc3dcd_predict dc3dcd_nn PARENT_SCOPE)
 
 add_library(dc3dcd_core INTERFACE)
 target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim
   dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_nn
-  dc3dcd_predict dc3dcd_train dc3dcd_review dc3dcd_workflow)
+  dc3dcd_predict dc3dcd_train dc3dcd_review dc3dcd_workflow dc3dcd_dl_workflow)
 target_compile_definitions(dc3dcd_core INTERFACE DC3DCD_VERSION="${PROJECT_VERSION}")

@@ -6,7 +6,7 @@
 set -euo pipefail
 
 engine=(g++ cmake ninja-build ccache pkg-config libeigen3-dev libnanoflann-dev nlohmann-json3-dev libproj-dev
-        libcli11-dev libtorch-dev libopenblas0-pthread)
+        libcli11-dev libtorch-dev libopenblas-dev)
 ui=(qtbase5-dev libvtk9-qt-dev libpcl-dev xvfb xauth imagemagick)
 bench=(libfaiss-dev python3-faiss python3-numpy cloudcompare)
 

@@ -6,6 +6,7 @@
 message(STATUS "dc3dcd: Qt ${Qt5Widgets_VERSION}, VTK ${VTK_VERSION} found: building the studio")
 
 add_library(dc3dcd_render STATIC render/point_colors.cpp render/point_scene.cpp)
+set_target_properties(dc3dcd_render PROPERTIES POSITION_INDEPENDENT_CODE ON)  # also in dc3dcd-render.so
 target_include_directories(dc3dcd_render PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dc3dcd_render PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_link_libraries(dc3dcd_render PUBLIC dc3dcd_cloud VTK::RenderingOpenGL2 VTK::RenderingCore

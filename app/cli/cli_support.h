@@ -11,7 +11,7 @@
 
 #include "common/progress.h"
 #include "sim/city_simulator.h"
-#include "workflow/dc3dcd_job.h"
+#include "workflow/epoch_files.h"
 
 namespace dc3dcd::cli {
 
@@ -49,28 +49,14 @@ using Registrar = void (*)(CLI::App& app);
 void registerInfo(CLI::App& app);
 void registerConvert(CLI::App& app);
 void registerSimulate(CLI::App& app);
-void registerDemo(CLI::App& app);
 void registerFeatures(CLI::App& app);
 void registerBaseline(CLI::App& app);
 void registerEval(CLI::App& app);
 void registerDistance(CLI::App& app);
 void registerApplyMapping(CLI::App& app);
-void registerTrain(CLI::App& app);
-void registerPredict(CLI::App& app);
-void registerRun(CLI::App& app);
-void registerRender(CLI::App& app);
-// Options of train, shared by run: the raw words, and the job they resolve to.
-struct TrainCommandOptions {
-  std::vector<std::string> inputs;
-  std::string backbone;
-  bool withFeatures = false, withoutFeatures = false;
-  int clusters = 0, epochs = 0;
-  dc3dcd::TrainJobOptions job;
-};
-void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
-void applyTrainOverrides(TrainCommandOptions& o);
-// One line per finished epoch on stderr (unless --quiet).
-void printEpoch(const std::vector<dc3dcd::EpochRecord>& log);
+// train, predict, run, demo and render are registered by their modules (command_modules.h).
+// The one-line description of a module's subcommand (the same text with or without the module).
+const char* moduleCommandDescription(const std::string& name);
 // Options of the city simulator, shared by simulate and demo.
 void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
 

@@ -7,12 +7,12 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "cli_support.h"
+#include "network_commands.h"
 #include "eval/eval_report.h"
 #include "io/cloud_io.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
-#include "workflow/dc3dcd_job.h"
+#include "dl_workflow/dc3dcd_job.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
 #include "workflow/simulate_job.h"
@@ -52,8 +52,7 @@ ChangeMapping mappingOf(const EvalReport& report) {
 }  // namespace
 
 void registerDemo(CLI::App& app) {
-  auto* cmd = app.add_subcommand("demo", "The main job on the embedded default data: simulate, k-means baseline, "
-                                         "DC3DCD training and prediction, metrics side by side, change map");
+  auto* cmd = app.add_subcommand("demo", moduleCommandDescription("demo"));
   struct Opts {
     CitySimOptions sim;
     BaselineOptions baseline;

@@ -2,9 +2,8 @@
 // cylinders, summed log-probabilities), its confidence, and the per-cluster statistics.
 #include <cstdio>
 
-#include "cli_support.h"
+#include "network_commands.h"
 #include "nn/change_segmentation_model.h"
-#include "workflow/dc3dcd_job.h"
 #include "workflow/run_record.h"
 
 namespace dc3dcd::cli {
@@ -19,7 +18,7 @@ void printPrediction(const PredictJobResult& r, const PredictOutputs& out) {
 }
 
 void registerPredict(CLI::App& app) {
-  auto* cmd = app.add_subcommand("predict", "DC3DCD: a cluster per epoch-2 point from a trained model, with per-cluster statistics");
+  auto* cmd = app.add_subcommand("predict", moduleCommandDescription("predict"));
   struct Opts {
     std::string model, e1, e2;
     PredictOutputs out;

@@ -1,14 +1,14 @@
 // dc3dcd render CLOUD --color MODE [--cluster ID] -o PNG: an offscreen VTK snapshot of a cloud, a
 // cluster in it, or a change map — the same drawing code as the studio's views (ui/render). VTK
-// draws through X on Debian: run it under `xvfb-run -a` on a machine without a display. Built
-// without the UI (-DDC3DCD_BUILD_UI=OFF), the subcommand exists and says so (exit 1).
+// draws through X on Debian: run it under `xvfb-run -a` on a machine without a display. Built into
+// dc3dcd-render.so (render_module.cpp); without the UI (-DDC3DCD_BUILD_UI=OFF) there is no such
+// module and the subcommand says so (exit 1, command_modules.cpp).
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 
 #include "cli_support.h"
 
-#ifdef DC3DCD_HAVE_RENDER
 #include <vtkObject.h>
 
 #include "eval/class_schema.h"
@@ -16,12 +16,11 @@
 #include "render/point_colors.h"
 #include "render/point_scene.h"
 #include "workflow/epoch_files.h"
-#endif
 
 namespace dc3dcd::cli {
 
 void registerRender(CLI::App& app) {
-  auto* cmd = app.add_subcommand("render", "Offscreen snapshot (PNG) of a cloud, a cluster or a change map (needs X: xvfb-run)");
+  auto* cmd = app.add_subcommand("render", moduleCommandDescription("render"));
   struct Opts {
     std::string cloud, out, color = "elevation", clusters, schema = "urb3dcd", title, view = "oblique";
     long long cluster = -1;
@@ -47,9 +46,6 @@ void registerRender(CLI::App& app) {
   cmd->add_option("--title", o->title, "Text in the upper-left corner");
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
-#ifndef DC3DCD_HAVE_RENDER
-      throw Error("render: rendering is not built in this dc3dcd (configure with -DDC3DCD_BUILD_UI=ON: Qt 5.15 and VTK 9)");
-#else
       const auto mode = render::colorModeFromName(o->color);
       if (!mode) throw UsageError("render: unknown --color '" + o->color + "' (elevation, rgb, intensity, classification, cluster_id, change_class)");
       if (*mode == render::ColorMode::HeightChange)
@@ -95,7 +91,6 @@ void registerRender(CLI::App& app) {
       so.topView = o->view == "top";
       render::renderSnapshot(in, so, o->out);
       if (!globals().quiet) std::printf("wrote %s (%dx%d, %s)\n", o->out.c_str(), o->width, o->height, render::colorModeName(*mode));
-#endif
     });
   });
 }

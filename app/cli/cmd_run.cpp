@@ -2,9 +2,8 @@
 // method in one command on the same data in memory.
 #include <cstdio>
 
-#include "cli_support.h"
 #include "eval/eval_report.h"
-#include "workflow/dc3dcd_job.h"
+#include "network_commands.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
 
@@ -13,7 +12,7 @@ namespace dc3dcd::cli {
 void printPrediction(const PredictJobResult& r, const PredictOutputs& out);
 
 void registerRun(CLI::App& app) {
-  auto* cmd = app.add_subcommand("run", "DC3DCD end to end: train, predict, and with --truth the metrics table");
+  auto* cmd = app.add_subcommand("run", moduleCommandDescription("run"));
   struct Opts {
     TrainCommandOptions train;
     std::string dir, txt;

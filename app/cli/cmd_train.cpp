@@ -3,9 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "cli_support.h"
 #include "common/log.h"
-#include "workflow/dc3dcd_job.h"
+#include "network_commands.h"
 
 namespace dc3dcd::cli {
 
@@ -61,7 +60,7 @@ void printEpoch(const std::vector<EpochRecord>& log) {
 }
 
 void registerTrain(CLI::App& app) {
-  auto* cmd = app.add_subcommand("train", "DC3DCD: train the change-segmentation network by deep clustering");
+  auto* cmd = app.add_subcommand("train", moduleCommandDescription("train"));
   auto o = std::make_shared<TrainCommandOptions>();
   addTrainOptions(cmd, *o);
   cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")

@@ -1,6 +1,7 @@
 // dc3dcd: the headless command line. Every step the studio does is a subcommand here, on the same
 // engine code path; nothing needs a display.
 #include "cli_support.h"
+#include "command_modules.h"
 #include "compute/compute_threads.h"
 #include "common/log.h"
 
@@ -17,8 +18,15 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", g.verbose, "Debug messages");
   app.add_option("--threads", g.threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   for (cli::Registrar r : {cli::registerInfo, cli::registerConvert, cli::registerSimulate, cli::registerFeatures,
-                            cli::registerBaseline, cli::registerEval, cli::registerDistance, cli::registerTrain, cli::registerPredict,
-                            cli::registerRun, cli::registerApplyMapping, cli::registerRender, cli::registerDemo}) r(app);
+                            cli::registerBaseline, cli::registerEval, cli::registerDistance,
+                            cli::registerApplyMapping}) r(app);
+  // The network commands and render: their module is loaded only when one of them runs.
+  const std::string requested = cli::requestedSubcommand(argc, argv);
+  for (const cli::CommandModule& m : cli::commandModules()) {
+    bool wanted = false;
+    for (const cli::ModuleCommand& c : m.commands) wanted = wanted || requested == c.name;
+    cli::registerModuleCommands(app, m, wanted);
+  }
 
   app.parse_complete_callback([&] {
     if (g.quiet) setLogLevel(LogLevel::Warning);

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "baselines/parallel_chunks.h"
+#include "common/parallel_chunks.h"
 #include "baselines/spatial_order.h"
 #include "common/error.h"
 #include "geometry/local_shape.h"
@@ -54,8 +54,8 @@ C2CResult computeC2C(const KdTree& reference, const float* queries, std::size_t 
   std::vector<std::uint8_t> usedModel(localModel ? count : 0, 0);
   const float* ref = reference.points();
 
-  detail::parallelChunks<LocalModelScratch>(
-      count, 1 << 15, progress, "C2C distances", spatialOrder(queries, count),
+  parallelForIndices<LocalModelScratch>(
+      count, 64, progress, "C2C distances", spatialOrder(queries, count),
       [&](std::size_t i, LocalModelScratch& scratch) {
         const float* q = queries + 3 * i;
         float sq = 0;

@@ -5,7 +5,7 @@
 #include <limits>
 #include <memory>
 
-#include "baselines/parallel_chunks.h"
+#include "common/parallel_chunks.h"
 #include "baselines/spatial_order.h"
 #include "common/error.h"
 #include "geometry/grid_subsampling.h"
@@ -172,7 +172,7 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
 
   SubProgress cores(progress, 0.15, 1.0);
   const std::vector<std::uint32_t> order = spatialOrder(coreXyz, coreCount);
-  detail::parallelChunks<Scratch>(coreCount, 4096, cores, "M3C2 core points", order, [&](std::size_t i, Scratch& s) {
+  parallelForIndices<Scratch>(coreCount, 64, cores, "M3C2 core points", order, [&](std::size_t i, Scratch& s) {
     const Eigen::Vector3d core(coreXyz[3 * i], coreXyz[3 * i + 1], coreXyz[3 * i + 2]);
     Eigen::Vector3d n;
     if (!coreNormal(normalTree, core, origin, o, s, n)) {

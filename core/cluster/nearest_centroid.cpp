@@ -1,7 +1,6 @@
 #include "cluster/nearest_centroid.h"
 
-#include <ATen/ATen.h>
-#include <ATen/Parallel.h>
+#include <cblas.h>
 #include <omp.h>
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -16,6 +15,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/parallel_chunks.h"
 #include "compute/compute_threads.h"
 
 namespace dc3dcd {
@@ -133,7 +133,7 @@ ArgminFn chooseArgmin() {
 }  // namespace
 
 int resolveThreads(const TilingOptions& tiling) {
-  return std::max(1, tiling.threads > 0 ? tiling.threads : at::get_num_threads());
+  return std::max(1, tiling.threads > 0 ? tiling.threads : computeThreads());
 }
 
 void requireFinite(const float* data, std::int64_t n, int d, const char* what) {
@@ -162,53 +162,29 @@ double assignToNearestCentroid(const float* data, std::int64_t n, int d, const f
   for (int c = 0; c < k; ++c) cnorm[c] = squaredNorm(centroids + std::int64_t(c) * d, d);
 
   std::vector<double> tileInertia(tiles, 0.0);
-  std::atomic<bool> stop{false};
   std::atomic<std::int64_t> done{0};
-  std::exception_ptr failure;
-  std::mutex failureMutex;
   SingleThreadedBlas blasGuard;
-  const auto opts = at::TensorOptions().dtype(at::kFloat);
-  const at::Tensor centroidsT =
-      at::from_blob(const_cast<float*>(centroids), {k, d}, opts).t();  // read only
-
-#pragma omp parallel num_threads(resolveThreads(tiling))
-  {
-    c10::InferenceMode inference;
-    std::vector<float> dots(std::size_t(tileRows) * k);
-#pragma omp for schedule(dynamic, 1)
-    for (std::int64_t t = 0; t < tiles; ++t) {
-      if (stop.load(std::memory_order_relaxed)) continue;
-      try {
-        if (progress.cancelRequested()) {
-          stop = true;
-          continue;
-        }
-        const std::int64_t begin = t * tileRows;
-        const int rows = int(std::min<std::int64_t>(tileRows, n - begin));
-        const float* x = data + begin * d;
-        at::Tensor out = at::from_blob(dots.data(), {rows, k}, opts);
-        at::mm_out(out, at::from_blob(const_cast<float*>(x), {rows, d}, opts), centroidsT);
-        double sum = 0.0;
-        for (int r = 0; r < rows; ++r) {
-          float score;
-          argmin(dots.data() + std::size_t(r) * k, cnorm.data(), k, labels + begin + r, &score);
-          const float dist = std::max(0.f, squaredNorm(x + std::int64_t(r) * d, d) + score);
-          if (squaredDistances) squaredDistances[begin + r] = dist;
-          sum += dist;
-        }
-        tileInertia[t] = sum;
-        const std::int64_t finished = ++done;
-        if (finished % std::max<std::int64_t>(1, tiles / 64) == 0)
-          progress.report(double(finished) / double(tiles), "assigning to nearest centroids");
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failureMutex);
-        if (!failure) failure = std::current_exception();
-        stop = true;
-      }
+  parallelForChunks<std::vector<float>>(std::size_t(tiles), progress, [&](std::size_t t, std::vector<float>& dots) {
+    dots.resize(std::size_t(tileRows) * k);
+    const std::int64_t begin = std::int64_t(t) * tileRows;
+    const int rows = int(std::min<std::int64_t>(tileRows, n - begin));
+    const float* x = data + begin * d;
+    // dots (rows × k) = x (rows × d) · centroidsᵀ: the same column-major sgemm ('T', 'N') call
+    // LibTorch's mm made here before, so the products (and the k-means results) are unchanged.
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, rows, k, d, 1.f, x, d, centroids, d, 0.f, dots.data(), k);
+    double sum = 0.0;
+    for (int r = 0; r < rows; ++r) {
+      float score;
+      argmin(dots.data() + std::size_t(r) * k, cnorm.data(), k, labels + begin + r, &score);
+      const float dist = std::max(0.f, squaredNorm(x + std::int64_t(r) * d, d) + score);
+      if (squaredDistances) squaredDistances[begin + r] = dist;
+      sum += dist;
     }
-  }
-  if (failure) std::rethrow_exception(failure);
-  progress.checkCancel();
+    tileInertia[t] = sum;
+    const std::int64_t finished = ++done;
+    if (finished % std::max<std::int64_t>(1, tiles / 64) == 0)
+      progress.report(double(finished) / double(tiles), "assigning to nearest centroids");
+  }, resolveThreads(tiling));
   double total = 0.0;
   for (double v : tileInertia) total += v;
   return total;

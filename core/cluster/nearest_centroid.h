@@ -12,7 +12,7 @@
 
 namespace dc3dcd {
 
-// How the kernel is spread: `threads` 0 = the engine's thread count (at::get_num_threads());
+// How the kernel is spread: `threads` 0 = the engine's thread count (computeThreads());
 // `tileRows` 0 = chosen from K so one tile's products (tileRows × K floats) stay in cache. The
 // result does not depend on `threads`; it depends on `tileRows` only through GEMM rounding.
 struct TilingOptions {

@@ -1,11 +1,11 @@
 #include "compute/compute_threads.h"
 
-#include <ATen/Parallel.h>
 #include <dlfcn.h>
 #include <omp.h>
 
 #include <algorithm>
 #include <mutex>
+#include <vector>
 
 namespace dc3dcd {
 
@@ -24,6 +24,17 @@ BlasState& blas() {
   return s;
 }
 
+struct PoolState {
+  std::mutex mutex;
+  int threads = 0;  // 0: setComputeThreads not called yet
+  std::vector<ThreadPoolSetter> pools;
+};
+
+PoolState& pools() {
+  static PoolState s;
+  return s;
+}
+
 }  // namespace
 
 void setComputeThreads(int n) {
@@ -31,11 +42,25 @@ void setComputeThreads(int n) {
   // pthread OpenBLAS spins beside OpenMP and a DC3DCD training step takes ~1.7x longer.
   if (n <= 0) n = std::max(1, omp_get_num_procs());
   omp_set_num_threads(n);
-  at::set_num_threads(n);
   useSingleThreadedBlas();
+  PoolState& s = pools();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.threads = n;
+  for (ThreadPoolSetter apply : s.pools) apply(n);
 }
 
-int computeThreads() { return at::get_num_threads(); }
+int computeThreads() {
+  PoolState& s = pools();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  return s.threads > 0 ? s.threads : std::max(1, omp_get_max_threads());
+}
+
+void registerThreadPool(ThreadPoolSetter apply) {
+  PoolState& s = pools();
+  std::lock_guard<std::mutex> lock(s.mutex);
+  s.pools.push_back(apply);
+  if (s.threads > 0) apply(s.threads);
+}
 
 bool setBlasThreads(int threads) {
   BlasState& s = blas();

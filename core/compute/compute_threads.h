@@ -1,19 +1,27 @@
-// The engine's CPU thread policy, in one place. OpenMP loops (geometry, features, baselines) and
-// LibTorch's intra-op pool (k-means GEMMs, the network) follow `--threads`; inside them the BLAS
-// runs single-threaded. Debian's LibTorch uses a pthread OpenBLAS with a pool of its own that does
-// not notice it is called from an OpenMP region: with both pools active they compete for the same
-// cores (each spins while waiting), measured on 2 cores as 787 ms instead of 110 ms per training
-// step (bench_kpconv) and 130 instead of 190 GFLOP/s in k-means (one GEMM per thread, own tile).
-// OpenBLAS is found at run time (dlsym): a pip LibTorch brings MKL instead, which already runs
-// sequentially inside parallel regions, and then there is nothing to switch.
+// The engine's CPU thread policy, in one place. OpenMP loops (geometry, features, baselines,
+// k-means tiles) and every registered pool (LibTorch's intra-op pool, which the network side
+// registers when it loads: nn/torch_threads.h) follow `--threads`; inside them the BLAS runs
+// single-threaded. Debian's LibTorch and our k-means use a pthread OpenBLAS with a pool of its own
+// that does not notice it is called from an OpenMP region: with both pools active they compete
+// for the same cores (each spins while waiting), measured on 2 cores as 787 ms instead of 110 ms
+// per training step (bench_kpconv) and 130 instead of 190 GFLOP/s in k-means (one GEMM per
+// thread, own tile). OpenBLAS is found at run time (dlsym): a pip LibTorch brings MKL instead,
+// which already runs sequentially inside parallel regions, and then there is nothing to switch.
+// No Torch here: the `dc3dcd` executable links this without LibTorch.
 #pragma once
 
 namespace dc3dcd {
 
-// n threads for OpenMP and LibTorch (n <= 0: every core), BLAS single-threaded. Call it once at
-// start-up (the CLI with --threads, the studio with 0).
+// n threads for OpenMP and every registered pool (n <= 0: every core), BLAS single-threaded.
+// Call it once at start-up (the CLI with --threads, the studio with 0).
 void setComputeThreads(int n);
+// The count last set (before any call: OpenMP's default).
 int computeThreads();
+
+// A thread pool that follows setComputeThreads: `apply` is called at once with the current count
+// (when setComputeThreads was called already) and on every later call.
+using ThreadPoolSetter = void (*)(int threads);
+void registerThreadPool(ThreadPoolSetter apply);
 
 // OpenBLAS's own thread count; false when the process has no OpenBLAS.
 bool setBlasThreads(int threads);

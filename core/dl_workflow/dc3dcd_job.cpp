@@ -1,4 +1,4 @@
-#include "workflow/dc3dcd_job.h"
+#include "dl_workflow/dc3dcd_job.h"
 
 #include <algorithm>
 #include <chrono>
@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "common/atomic_file.h"
 #include "common/log.h"
+#include "common/stopwatch.h"
 #include "io/cloud_io.h"
 #include "baselines/c2c.h"
 #include "baselines/m3c2.h"
@@ -21,10 +22,6 @@ namespace dc3dcd {
 namespace fs = std::filesystem;
 
 namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 bool contains(const std::string& s, const char* word) { return s.find(word) != std::string::npos; }
 

@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "common/error.h"
+#include "common/parallel_chunks.h"
 #include "geometry/column_counter.h"
 #include "geometry/kd_tree.h"
 #include "geometry/local_shape.h"
@@ -139,36 +140,23 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
 
   auto t = std::chrono::steady_clock::now();
   const std::vector<std::uint32_t> order = spatialOrder(xyz, count, o.radius);
-  const std::size_t chunk = 4096, chunks = (count + chunk - 1) / chunk;
-  std::atomic<bool> cancelled{false};
-  std::atomic<std::size_t> done{0};
-#pragma omp parallel if (chunks > 1)
-  {
-    std::vector<std::uint32_t> idx(o.knn);
-    std::vector<float> dist(o.knn);
-#pragma omp for schedule(dynamic, 1)
-    for (std::ptrdiff_t c = 0; c < std::ptrdiff_t(chunks); ++c) {
-      if (cancelled.load(std::memory_order_relaxed)) continue;
-      if (progress.cancelRequested()) {
-        cancelled = true;
-        continue;
-      }
-      const std::size_t end = std::min(count, std::size_t(c + 1) * chunk);
-      for (std::size_t k = std::size_t(c) * chunk; k < end; ++k) {
-        const std::uint32_t i = order[k];
-        const float* p = xyz + 3 * std::size_t(i);
-        const std::size_t found = tree->knn(p, o.knn, idx.data(), dist.data());
-        const std::array<float, 8> f = neighbourhoodFeatures(xyz, i, idx.data(), found);
-        float* row = out.values.data() + kHandCraftedFeatures * std::size_t(i);
-        std::copy(f.begin(), f.end(), row);
-        const ColumnCounter::Counts n = other->count(p, o.radius);
-        row[9] = stability(n.ball, n.cylinder);
-      }
-      const std::size_t d = done.fetch_add(1) + 1;
-      if (d % 16 == 0) progress.report(0.2 + 0.8 * double(d) / double(chunks), "hand-crafted features");
-    }
-  }
-  if (cancelled) throw Cancelled();
+  struct Neighbours {
+    std::vector<std::uint32_t> idx;
+    std::vector<float> dist;
+  };
+  SubProgress neighbourhoods(progress, 0.2, 1.0);
+  parallelForIndices<Neighbours>(count, 4096, neighbourhoods, "hand-crafted features", order,
+                                 [&](std::size_t i, Neighbours& nb) {
+    nb.idx.resize(std::size_t(o.knn));
+    nb.dist.resize(std::size_t(o.knn));
+    const float* p = xyz + 3 * i;
+    const std::size_t found = tree->knn(p, o.knn, nb.idx.data(), nb.dist.data());
+    const std::array<float, 8> f = neighbourhoodFeatures(xyz, std::uint32_t(i), nb.idx.data(), found);
+    float* row = out.values.data() + kHandCraftedFeatures * i;
+    std::copy(f.begin(), f.end(), row);
+    const ColumnCounter::Counts n = other->count(p, o.radius);
+    row[9] = stability(n.ball, n.cylinder);
+  });
   out.timings.neighbourhood = seconds(t);
   out.timings.total = seconds(start);
   progress.report(1.0, "hand-crafted features: done");

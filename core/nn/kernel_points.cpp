@@ -11,6 +11,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/resources.h"
 
 namespace dc3dcd {
 namespace {
@@ -116,15 +117,7 @@ std::string kernelCacheBase(const std::string& directory, int kernelPoints) {
   return (std::filesystem::path(directory) / name).string();
 }
 
-std::string defaultKernelCacheDir() {
-  if (const char* env = std::getenv("DC3DCD_RESOURCES_DIR"); env && *env)
-    return (std::filesystem::path(env) / "kernels").string();
-#ifdef DC3DCD_RESOURCES_DIR
-  return (std::filesystem::path(DC3DCD_RESOURCES_DIR) / "kernels").string();
-#else
-  return "resources/kernels";
-#endif
-}
+std::string defaultKernelCacheDir() { return resourcePath("kernels"); }
 
 std::vector<double> readKernelDisposition(const std::string& txtPath, int kernelPoints) {
   std::ifstream in(txtPath);

@@ -29,7 +29,7 @@ std::vector<double> optimiseKernelDisposition(int kernelPoints, std::uint64_t se
 
 // "<dir>/k_015_center" for K = 15 (add ".txt" / ".ply").
 std::string kernelCacheBase(const std::string& directory, int kernelPoints);
-// The folder the cache is read from: $DC3DCD_RESOURCES_DIR/kernels, else the source tree's.
+// The folder the cache is read from: <resources>/kernels (common/resources.h).
 std::string defaultKernelCacheDir();
 
 // The unit disposition for K points: read from the cache (.txt) if present, otherwise generated

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
+#include "common/resources.h"
 
 namespace dc3dcd {
 namespace {
@@ -252,15 +253,7 @@ ModelConfig ModelConfig::fromFile(const std::string& path) {
   return fromJson(buffer.str(), path);
 }
 
-std::string defaultPresetDir() {
-  if (const char* env = std::getenv("DC3DCD_RESOURCES_DIR"); env && *env)
-    return (std::filesystem::path(env) / "presets").string();
-#ifdef DC3DCD_RESOURCES_DIR
-  return (std::filesystem::path(DC3DCD_RESOURCES_DIR) / "presets").string();
-#else
-  return "resources/presets";
-#endif
-}
+std::string defaultPresetDir() { return resourcePath("presets"); }
 
 ModelConfig ModelConfig::preset(const std::string& nameOrPath) {
   const bool isPath = nameOrPath.find('/') != std::string::npos ||

@@ -86,7 +86,7 @@ struct ModelConfig {
   std::string firstArchitectureDifference(const ModelConfig& other) const;
 };
 
-// resources/presets ($DC3DCD_RESOURCES_DIR/presets when set).
+// <resources>/presets (common/resources.h: $DC3DCD_RESOURCES_DIR, else <exe>/../share/dc3dcd).
 std::string defaultPresetDir();
 
 }  // namespace dc3dcd

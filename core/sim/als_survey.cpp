@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "common/error.h"
+#include "common/parallel_chunks.h"
 #include "common/rng.h"
 
 namespace dc3dcd::sim {
@@ -172,18 +173,11 @@ SurveyResult scanEpoch(const Scene& scene, const CityModel& model, const SurveyP
   // Blocks run in parallel, each on its own random stream, and are joined in flight order: the
   // result does not depend on the number of threads.
   std::vector<Columns> parts(blocks.size());
-  std::atomic<bool> cancelled{false};
   std::atomic<std::size_t> done{0};
-#pragma omp parallel for schedule(dynamic, 1)
-  for (std::ptrdiff_t b = 0; b < std::ptrdiff_t(blocks.size()); ++b) {
-    if (cancelled.load() || progress.cancelRequested()) {
-      cancelled = true;
-      continue;
-    }
+  parallelForChunks(blocks.size(), progress, [&](std::size_t b, NoChunkState&) {
     scanBlock(sv, blocks[b].line, blocks[b].i0, blocks[b].i1, parts[b]);
     progress.report(double(++done) / blocks.size(), "scanning flight line " + std::to_string(par.firstLineId + blocks[b].line));
-  }
-  if (cancelled) throw Cancelled();
+  });
 
   Columns col;
   std::size_t total = 0;

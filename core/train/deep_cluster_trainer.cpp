@@ -10,6 +10,7 @@
 #include "cluster/streaming_kmeans.h"
 #include "common/error.h"
 #include "common/log.h"
+#include "common/stopwatch.h"
 #include "data/batch_queue.h"
 #include "data/prediction_accumulator.h"
 #include "eval/clustering_metrics.h"
@@ -22,7 +23,6 @@ namespace dc3dcd {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Independent random streams of one training run, each further split per epoch.
 enum Stream : std::uint64_t { kOrderStream = 0x0D0E, kAssignOrderStream = 0xA551, kKMeansStream = 0x4B4D,

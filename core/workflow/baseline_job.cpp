@@ -4,15 +4,13 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/stopwatch.h"
 #include "geometry/grid_subsampling.h"
 
 namespace dc3dcd {
 
 namespace {
 
-double secondsSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Rows of f0..f9 (physical values) of a cloud that carries them.
 std::vector<float> featureMatrix(const PointCloud& cloud) {

@@ -23,7 +23,7 @@
 #include "sim/city_simulator.h"
 #include "testing.h"
 #include "workflow/baseline_job.h"
-#include "workflow/dc3dcd_job.h"
+#include "dl_workflow/dc3dcd_job.h"
 #include "workflow/epoch_files.h"
 
 using namespace dc3dcd;

@@ -1,0 +1,32 @@
+// The network commands (train, predict, run, demo): built into the dc3dcd-network module, which
+// `dc3dcd` loads only when one of them runs (command_modules.h), so that LibTorch is loaded only
+// then. Declarations shared by the module's files.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "cli_support.h"
+#include "dl_workflow/dc3dcd_job.h"
+
+namespace dc3dcd::cli {
+
+void registerTrain(CLI::App& app);
+void registerPredict(CLI::App& app);
+void registerRun(CLI::App& app);
+void registerDemo(CLI::App& app);
+
+// Options of train, shared by run: the raw words, and the job they resolve to.
+struct TrainCommandOptions {
+  std::vector<std::string> inputs;
+  std::string backbone;
+  bool withFeatures = false, withoutFeatures = false;
+  int clusters = 0, epochs = 0;
+  dc3dcd::TrainJobOptions job;
+};
+void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
+void applyTrainOverrides(TrainCommandOptions& o);
+// One line per finished epoch on stderr (unless --quiet).
+void printEpoch(const std::vector<dc3dcd::EpochRecord>& log);
+
+}  // namespace dc3dcd::cli

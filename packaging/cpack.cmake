@@ -1,0 +1,30 @@
+# The .deb (Debian 12): `cpack -G DEB` in a build folder gives dc3dcd_<version>_amd64.deb with
+# bin/dc3dcd, bin/dc3dcd-studio, lib/dc3dcd/*.so (the CLI's network and render modules),
+# share/dc3dcd/{presets,kernels,schemas}, the desktop entry, its icon and the AppStream metainfo.
+# Dependencies are Debian's runtime packages (no -dev), those of `ldd` on the installed binaries.
+if(DC3DCD_BUILD_UI)
+  install(FILES ${CMAKE_CURRENT_LIST_DIR}/desktop/dc3dcd-studio.desktop DESTINATION share/applications)
+  install(FILES ${CMAKE_CURRENT_LIST_DIR}/desktop/dc3dcd-studio.svg DESTINATION share/icons/hicolor/scalable/apps)
+  install(FILES ${CMAKE_CURRENT_LIST_DIR}/desktop/org.dc3dcd.studio.metainfo.xml DESTINATION share/metainfo)
+endif()
+
+set(CPACK_PACKAGE_NAME dc3dcd)
+set(CPACK_PACKAGE_VENDOR "dc3dcd")
+set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${PROJECT_DESCRIPTION}")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_GENERATOR DEB)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_MAINTAINER "dc3dcd maintainers <dc3dcd@localhost>")
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+set(CPACK_DEBIAN_PACKAGE_DESCRIPTION "Unsupervised multiclass 3D change detection (DC3DCD)
+ Finds and names changes between two airborne LiDAR epochs without labelled data: the dc3dcd
+ command line (LAS/PLY/XYZ tools, c2c/M3C2 distances, k-means baseline, DC3DCD training and
+ prediction, change maps) and, with the UI, the dc3dcd-studio desktop tool.")
+set(deps "libc6, libstdc++6, libgcc-s1, libgomp1, libopenblas0-pthread | libopenblas0, libtorch1.13")
+if(DC3DCD_BUILD_UI)
+  string(APPEND deps ", libqt5core5a, libqt5gui5, libqt5widgets5, libqt5concurrent5, libvtk9.1, libvtk9.1-qt")
+  set(CPACK_DEBIAN_PACKAGE_SUGGESTS "xvfb, xauth")  # dc3dcd render on a machine without a display
+endif()
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "${deps}")
+include(CPack)
