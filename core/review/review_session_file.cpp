@@ -272,13 +272,14 @@ ReviewSession ReviewSession::load(const std::string& path) {
   }
   if (j.contains("groups")) {
     if (!j["groups"].is_array()) reader.fail("groups", "expected an array of groups");
-    s.setGroups(reader.groups(j["groups"], "groups"));
+    const auto raw = reader.groups(j["groups"], "groups");
     std::set<std::int32_t> seen;
-    for (const ReviewGroup& g : s.groups_)
-      for (std::int32_t m : g.members)
+    for (const auto& members : raw)
+      for (std::int32_t m : members)
         if (!s.table_.find(m) || !seen.insert(m).second)
           reader.fail("groups", "cluster " + std::to_string(m) + " is split away or in two groups");
     if (seen.size() != s.table_.clusters.size()) reader.fail("groups", "some clusters under review are in no group");
+    s.setGroups(raw);
   } else {
     for (const ClusterStats& c : s.table_.clusters) s.groups_.push_back({c.id, {c.id}, c.points});
   }

@@ -31,6 +31,7 @@ void ReviewSession::refreshDerived() {
     }
   }
   buildOrder();
+  if (cursor_ && !table_.find(*cursor_)) cursor_ = order_.front();
 }
 
 void ReviewSession::buildOrder() {
@@ -136,12 +137,20 @@ std::vector<std::vector<std::int32_t>> ReviewSession::partition() const {
 }
 
 void ReviewSession::setGroups(std::vector<std::vector<std::int32_t>> partition) {
+  // Always a partition of clusters(): a cluster not under review or seen twice is dropped, one
+  // left out gets a group of its own (a hand-edited journal cannot break the invariant).
   groups_.clear();
+  std::set<std::int32_t> seen;
   for (auto& members : partition) {
+    members.erase(std::remove_if(members.begin(), members.end(),
+                                 [&](std::int32_t m) { return !table_.find(m) || !seen.insert(m).second; }),
+                  members.end());
     if (members.empty()) continue;
     std::sort(members.begin(), members.end());
     groups_.push_back({members.front(), std::move(members), 0});
   }
+  for (const ClusterStats& c : table_.clusters)
+    if (!seen.count(c.id)) groups_.push_back({c.id, {c.id}, 0});
   std::sort(groups_.begin(), groups_.end(), [](const ReviewGroup& a, const ReviewGroup& b) { return a.id < b.id; });
   for (auto it = openGroups_.begin(); it != openGroups_.end();)
     it = group(*it) ? std::next(it) : openGroups_.erase(it);

@@ -390,4 +390,17 @@ TEST_CASE("session file: the tree, groups, split and merge journal round-trip; v
   const std::string badPath = freshPath("bad.session.json");
   std::ofstream(badPath) << bad.dump();
   CHECK_THROWS_WITH(ReviewSession::load(badPath), "bad.session.json: history.undo[1].split.scale: expected positive scales");
+  nlohmann::json twice = nlohmann::json::parse(std::ifstream(path));
+  twice["groups"][0].push_back(twice["groups"][1][0]);
+  std::ofstream(badPath) << twice.dump();
+  CHECK_THROWS_WITH(ReviewSession::load(badPath), "bad.session.json: groups: cluster");
+  // A hand-edited journal whose partition is wrong still leaves every cluster in one group on undo.
+  nlohmann::json odd = nlohmann::json::parse(std::ifstream(path));
+  odd["history"]["undo"][1]["groups_before"] = nlohmann::json::array({nlohmann::json::array({1})});
+  std::ofstream(badPath) << odd.dump();
+  ReviewSession e = ReviewSession::load(badPath);
+  CHECK(e.undo());
+  std::size_t members = 0;
+  for (const ReviewGroup& g : e.groups()) members += g.members.size();
+  CHECK_EQ(members, e.clusters().clusters.size());
 }
