@@ -310,9 +310,12 @@ void ReviewSession::doStructure(LabelCommand& c) {
     }
     case LabelCommand::Kind::MergeGroups: {
       next = c.groupsBefore;
-      auto& a = *std::find_if(next.begin(), next.end(), [&](const auto& g) { return g.front() == c.group; });
-      auto b = std::find_if(next.begin(), next.end(), [&](const auto& g) { return g.front() == c.otherGroup; });
-      a.insert(a.end(), b->begin(), b->end());
+      auto byId = [&](std::int32_t id) {
+        return std::find_if(next.begin(), next.end(), [&](const auto& g) { return !g.empty() && g.front() == id; });
+      };
+      const auto a = byId(c.group), b = byId(c.otherGroup);
+      if (a == next.end() || b == next.end() || a == b) break;  // a journal naming groups that are gone: no-op
+      a->insert(a->end(), b->begin(), b->end());
       b->clear();
       break;
     }
