@@ -3,6 +3,7 @@
 
 #include <cstring>
 
+#include "io/las_format.h"
 #include "io/laz_coder.h"
 #include "io/laz_items.h"
 #include "io/laz_point14.h"
@@ -10,12 +11,9 @@
 namespace dc3dcd::laz {
 namespace {
 
-template <class T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
+using las::load;
+using las::store;
+
 template <class T>
 void append(std::vector<std::uint8_t>& out, T v) {
   const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
@@ -143,22 +141,22 @@ LaszipVlr parseVlr(const std::vector<std::uint8_t>& d) {
   if (d.size() < 34)
     throw FormatError("laszip VLR of " + std::to_string(d.size()) + " bytes, expected at least 34");
   LaszipVlr v;
-  v.compressor = get<std::uint16_t>(&d[0]);
-  v.coder = get<std::uint16_t>(&d[2]);
+  v.compressor = load<std::uint16_t>(&d[0]);
+  v.coder = load<std::uint16_t>(&d[2]);
   v.versionMajor = d[4];
   v.versionMinor = d[5];
-  v.versionRevision = get<std::uint16_t>(&d[6]);
-  v.options = get<std::uint32_t>(&d[8]);
-  v.chunkSize = get<std::uint32_t>(&d[12]);
-  v.specialEvlrCount = get<std::int64_t>(&d[16]);
-  v.specialEvlrOffset = get<std::int64_t>(&d[24]);
-  const std::uint16_t count = get<std::uint16_t>(&d[32]);
+  v.versionRevision = load<std::uint16_t>(&d[6]);
+  v.options = load<std::uint32_t>(&d[8]);
+  v.chunkSize = load<std::uint32_t>(&d[12]);
+  v.specialEvlrCount = load<std::int64_t>(&d[16]);
+  v.specialEvlrOffset = load<std::int64_t>(&d[24]);
+  const std::uint16_t count = load<std::uint16_t>(&d[32]);
   if (d.size() < 34 + 6 * std::size_t(count))
     throw FormatError("laszip VLR lists " + std::to_string(count) + " items but holds " +
                       std::to_string((d.size() - 34) / 6));
   for (std::size_t i = 0; i < count; ++i) {
     const std::uint8_t* p = &d[34 + 6 * i];
-    v.items.push_back({get<std::uint16_t>(p), get<std::uint16_t>(p + 2), get<std::uint16_t>(p + 4)});
+    v.items.push_back({load<std::uint16_t>(p), load<std::uint16_t>(p + 2), load<std::uint16_t>(p + 4)});
   }
   return v;
 }

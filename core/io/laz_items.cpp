@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "io/las_format.h"
+
 namespace dc3dcd::laz {
 
 const std::uint8_t kNumberReturnMap[8][8] = {
@@ -70,16 +72,8 @@ void Median5::add(std::int32_t v) {
 
 namespace {
 
-template <class T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <class T>
-void put(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
+using las::load;
+using las::store;
 
 inline std::uint8_t clampByte(int v) { return std::uint8_t(v < 0 ? 0 : v > 255 ? 255 : v); }
 // Contexts from the bit class k of an earlier correction: even values below a cap.
@@ -133,9 +127,9 @@ void Point10v2::decode(Decoder& dec, std::uint8_t* item) {
     if (changed & 16) {
       const auto v = std::uint16_t(intensity_.decode(dec, lastIntensity_[m], m < 3 ? m : 3));
       lastIntensity_[m] = v;
-      put<std::uint16_t>(last_ + 12, v);
+      store<std::uint16_t>(last_ + 12, v);
     } else {
-      put<std::uint16_t>(last_ + 12, lastIntensity_[m]);
+      store<std::uint16_t>(last_ + 12, lastIntensity_[m]);
     }
     if (changed & 8) last_[15] = std::uint8_t(dec.decodeSymbol(lazy(classification_, last_[15])));
     if (changed & 4) {
@@ -144,19 +138,19 @@ void Point10v2::decode(Decoder& dec, std::uint8_t* item) {
     }
     if (changed & 2) last_[17] = std::uint8_t(dec.decodeSymbol(lazy(userData_, last_[17])));
     if (changed & 1)
-      put<std::uint16_t>(last_ + 18,
-                         std::uint16_t(pointSource_.decode(dec, get<std::uint16_t>(last_ + 18))));
+      store<std::uint16_t>(last_ + 18,
+                         std::uint16_t(pointSource_.decode(dec, load<std::uint16_t>(last_ + 18))));
   }
   const std::int32_t dx = dx_.decode(dec, lastXDiff_[m].get(), n == 1);
-  put<std::int32_t>(last_, std::int32_t(std::uint32_t(get<std::int32_t>(last_)) + std::uint32_t(dx)));
+  store<std::int32_t>(last_, std::int32_t(std::uint32_t(load<std::int32_t>(last_)) + std::uint32_t(dx)));
   lastXDiff_[m].add(dx);
   const std::int32_t dy = dy_.decode(dec, lastYDiff_[m].get(), (n == 1) + kContext(dx_.k(), 20));
-  put<std::int32_t>(last_ + 4,
-                    std::int32_t(std::uint32_t(get<std::int32_t>(last_ + 4)) + std::uint32_t(dy)));
+  store<std::int32_t>(last_ + 4,
+                    std::int32_t(std::uint32_t(load<std::int32_t>(last_ + 4)) + std::uint32_t(dy)));
   lastYDiff_[m].add(dy);
   const std::uint32_t kz = (dx_.k() + dy_.k()) / 2;
   const std::int32_t z = z_.decode(dec, lastHeight_[l], (n == 1) + kContext(kz, 18));
-  put<std::int32_t>(last_ + 8, z);
+  store<std::int32_t>(last_ + 8, z);
   lastHeight_[l] = z;
   std::memcpy(item, last_, 20);
 }
@@ -164,14 +158,14 @@ void Point10v2::decode(Decoder& dec, std::uint8_t* item) {
 void Point10v2::encode(Encoder& enc, const std::uint8_t* item) {
   const std::uint32_t r = item[14] & 7, n = (item[14] >> 3) & 7;
   const std::uint32_t m = kNumberReturnMap[n][r], l = kNumberReturnLevel[n][r];
-  const std::uint16_t intensity = get<std::uint16_t>(item + 12);
-  const std::uint16_t psid = get<std::uint16_t>(item + 18);
+  const std::uint16_t intensity = load<std::uint16_t>(item + 12);
+  const std::uint16_t psid = load<std::uint16_t>(item + 18);
   const std::uint32_t changed = (std::uint32_t(last_[14] != item[14]) << 5) |
                                 (std::uint32_t(lastIntensity_[m] != intensity) << 4) |
                                 (std::uint32_t(last_[15] != item[15]) << 3) |
                                 (std::uint32_t(last_[16] != item[16]) << 2) |
                                 (std::uint32_t(last_[17] != item[17]) << 1) |
-                                std::uint32_t(get<std::uint16_t>(last_ + 18) != psid);
+                                std::uint32_t(load<std::uint16_t>(last_ + 18) != psid);
   enc.encodeSymbol(changed_, changed);
   if (changed & 32) enc.encodeSymbol(lazy(bitByte_, last_[14]), item[14]);
   if (changed & 16) {
@@ -182,17 +176,17 @@ void Point10v2::encode(Encoder& enc, const std::uint8_t* item) {
   if (changed & 4)
     enc.encodeSymbol(scanAngle_[(item[14] >> 6) & 1], std::uint8_t(item[16] - last_[16]));
   if (changed & 2) enc.encodeSymbol(lazy(userData_, last_[17]), item[17]);
-  if (changed & 1) pointSource_.encode(enc, get<std::uint16_t>(last_ + 18), psid);
+  if (changed & 1) pointSource_.encode(enc, load<std::uint16_t>(last_ + 18), psid);
   const std::int32_t dx =
-      std::int32_t(std::uint32_t(get<std::int32_t>(item)) - std::uint32_t(get<std::int32_t>(last_)));
+      std::int32_t(std::uint32_t(load<std::int32_t>(item)) - std::uint32_t(load<std::int32_t>(last_)));
   dx_.encode(enc, lastXDiff_[m].get(), dx, n == 1);
   lastXDiff_[m].add(dx);
-  const std::int32_t dy = std::int32_t(std::uint32_t(get<std::int32_t>(item + 4)) -
-                                       std::uint32_t(get<std::int32_t>(last_ + 4)));
+  const std::int32_t dy = std::int32_t(std::uint32_t(load<std::int32_t>(item + 4)) -
+                                       std::uint32_t(load<std::int32_t>(last_ + 4)));
   dy_.encode(enc, lastYDiff_[m].get(), dy, (n == 1) + kContext(dx_.k(), 20));
   lastYDiff_[m].add(dy);
   const std::uint32_t kz = (dx_.k() + dy_.k()) / 2;
-  const std::int32_t z = get<std::int32_t>(item + 8);
+  const std::int32_t z = load<std::int32_t>(item + 8);
   z_.encode(enc, lastHeight_[l], z, (n == 1) + kContext(kz, 18));
   lastHeight_[l] = z;
   std::memcpy(last_, item, 20);
@@ -227,7 +221,7 @@ void GpsTime11v2::init(const std::uint8_t* item) {
   multi_.reset();
   zeroDiff_.reset();
   forDecoding_ ? ic_.initDecoding() : ic_.initEncoding();
-  lastTime_[0] = get<std::int64_t>(item);
+  lastTime_[0] = load<std::int64_t>(item);
 }
 
 void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
@@ -296,11 +290,11 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
     }
     break;
   }
-  put<std::int64_t>(item, lastTime_[last_]);
+  store<std::int64_t>(item, lastTime_[last_]);
 }
 
 void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
-  const std::int64_t t = get<std::int64_t>(item);
+  const std::int64_t t = load<std::int64_t>(item);
   const auto zeroDiffCode = [&](std::uint32_t s) { enc.encodeSymbol(zeroDiff_, s - layered_); };
   const auto multiCode = [&](std::uint32_t s) {
     enc.encodeSymbol(multi_, layered_ && s > std::uint32_t(kMultiUnchanged) ? s - 1 : s);

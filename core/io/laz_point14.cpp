@@ -13,11 +13,15 @@
 #include <array>
 #include <cstring>
 
+#include "io/las_format.h"
 #include "io/laz_coder.h"
 #include "io/laz_items.h"
 
 namespace dc3dcd::laz {
 namespace {
+
+using las::load;
+using las::store;
 
 const std::uint8_t kReturnMap6[16][16] = {
     {0, 1, 2, 3, 4, 5, 3, 4, 4, 5, 5, 5, 5, 5, 5, 5}, {1, 0, 1, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3},
@@ -35,16 +39,6 @@ inline std::uint32_t returnLevel8(std::uint32_t n, std::uint32_t r) {
 }
 inline std::uint32_t kContext(std::uint32_t k, std::uint32_t cap) { return k < cap ? (k & ~1u) : cap; }
 
-template <class T>
-T get(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <class T>
-void put(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
 template <class T>
 void append(std::vector<std::uint8_t>& out, T v) {
   const auto* p = reinterpret_cast<const std::uint8_t*>(&v);
@@ -82,8 +76,8 @@ struct PointContext {
     lastGpsChange = false;
     for (int i = 0; i < 12; ++i) xDiff[i].init(), yDiff[i].init();
     for (int i = 0; i < 8; ++i) {
-      lastZ[i] = get<std::int32_t>(item + 8);
-      lastIntensity[i] = get<std::uint16_t>(item + 12);
+      lastZ[i] = load<std::int32_t>(item + 8);
+      lastIntensity[i] = load<std::uint16_t>(item + 12);
     }
     gps.init(item + 22);
   }
@@ -215,7 +209,7 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     sizes_.resize(layerCount_);
     std::uint64_t total = head;
     for (std::size_t i = 0; i < layerCount_; ++i) {
-      sizes_[i] = get<std::uint32_t>(data + length_ + 4 + 4 * i);
+      sizes_[i] = load<std::uint32_t>(data + length_ + 4 + 4 * i);
       total += sizes_[i];
     }
     if (total > size)
@@ -283,15 +277,15 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     const std::uint32_t mg = (m << 1) | std::uint32_t(gpsChange);
 
     const std::int32_t dx = c->dx.decode(d, c->xDiff[mg].get(), n == 1);
-    put<std::int32_t>(last, std::int32_t(std::uint32_t(get<std::int32_t>(last)) + std::uint32_t(dx)));
+    store<std::int32_t>(last, std::int32_t(std::uint32_t(load<std::int32_t>(last)) + std::uint32_t(dx)));
     c->xDiff[mg].add(dx);
     const std::int32_t dy = c->dy.decode(d, c->yDiff[mg].get(), (n == 1) + kContext(c->dx.k(), 20));
-    put<std::int32_t>(last + 4, std::int32_t(std::uint32_t(get<std::int32_t>(last + 4)) + std::uint32_t(dy)));
+    store<std::int32_t>(last + 4, std::int32_t(std::uint32_t(load<std::int32_t>(last + 4)) + std::uint32_t(dy)));
     c->yDiff[mg].add(dy);
     if (has(Z)) {
       const std::uint32_t k = (c->dx.k() + c->dy.k()) / 2;
       const std::int32_t z = c->z.decode(decs_[Z], c->lastZ[l], (n == 1) + kContext(k, 18));
-      put<std::int32_t>(last + 8, z);
+      store<std::int32_t>(last + 8, z);
       c->lastZ[l] = z;
     }
     if (has(Class)) {
@@ -303,14 +297,14 @@ class LayeredDecoder : public ChunkDecoder, Layered {
       const std::uint32_t at = (cpr << 1) | std::uint32_t(gpsChange);
       const auto v = std::uint16_t(c->intensity.decode(decs_[Intensity], c->lastIntensity[at], cpr));
       c->lastIntensity[at] = v;
-      put<std::uint16_t>(last + 12, v);
+      store<std::uint16_t>(last + 12, v);
     }
     if (has(Angle) && angleChange)
-      put<std::int16_t>(last + 18, std::int16_t(c->angle.decode(decs_[Angle], get<std::int16_t>(last + 18), gpsChange)));
+      store<std::int16_t>(last + 18, std::int16_t(c->angle.decode(decs_[Angle], load<std::int16_t>(last + 18), gpsChange)));
     if (has(User))
       last[17] = std::uint8_t(decs_[User].decodeSymbol(c->lazy(c->userData[last[17] / 4], 256)));
     if (has(Source) && sourceChange)
-      put<std::uint16_t>(last + 20, std::uint16_t(c->source.decode(decs_[Source], get<std::uint16_t>(last + 20))));
+      store<std::uint16_t>(last + 20, std::uint16_t(c->source.decode(decs_[Source], load<std::uint16_t>(last + 20))));
     if (has(Gps) && gpsChange) c->gps.decode(decs_[Gps], last + 22);
     std::memcpy(rec, last, 30);
     c->lastGpsChange = gpsChange;
@@ -338,7 +332,7 @@ class LayeredDecoder : public ChunkDecoder, Layered {
       std::memcpy(item, last, 6);
     }
     if (e.type != RgbNir14) return;
-    std::uint16_t nir = get<std::uint16_t>(last + 6);
+    std::uint16_t nir = load<std::uint16_t>(last + 6);
     if (has(layer + 1)) {
       Decoder& d = decs_[layer + 1];
       const std::uint32_t sym = d.decodeSymbol(*models->nirUsed);
@@ -346,9 +340,9 @@ class LayeredDecoder : public ChunkDecoder, Layered {
       if (sym & 1) lo = std::uint8_t(d.decodeSymbol(*models->nirLow) + lo);
       if (sym & 2) hi = std::uint8_t(d.decodeSymbol(*models->nirHigh) + hi);
       nir = std::uint16_t(lo | (hi << 8));
-      put<std::uint16_t>(last + 6, nir);
+      store<std::uint16_t>(last + 6, nir);
     }
-    put<std::uint16_t>(item + 6, nir);
+    store<std::uint16_t>(item + 6, nir);
   }
 
   std::vector<std::uint32_t> sizes_;
@@ -422,9 +416,9 @@ class LayeredEncoder : public ChunkEncoder, Layered {
     if (ch != current_) last[15] = std::uint8_t((last[15] & 0xCF) | (ch << 4));
     const std::uint32_t lastN = numberOfReturns(last), lastR = returnNumber(last);
     const std::uint32_t n = numberOfReturns(rec), r = returnNumber(rec);
-    const bool sourceChange = get<std::uint16_t>(rec + 20) != get<std::uint16_t>(last + 20);
-    const bool gpsChange = get<std::uint64_t>(rec + 22) != get<std::uint64_t>(last + 22);
-    const bool angleChange = get<std::int16_t>(rec + 18) != get<std::int16_t>(last + 18);
+    const bool sourceChange = load<std::uint16_t>(rec + 20) != load<std::uint16_t>(last + 20);
+    const bool gpsChange = load<std::uint64_t>(rec + 22) != load<std::uint64_t>(last + 22);
+    const bool angleChange = load<std::int16_t>(rec + 18) != load<std::int16_t>(last + 18);
     const std::uint32_t rflag = r == lastR ? 0 : r == (lastR + 1) % 16 ? 1 : r == (lastR + 15) % 16 ? 2 : 3;
     const std::uint32_t changed = (std::uint32_t(ch != current_) << 6) | (std::uint32_t(sourceChange) << 5) |
                                   (std::uint32_t(gpsChange) << 4) | (std::uint32_t(angleChange) << 3) |
@@ -446,26 +440,26 @@ class LayeredEncoder : public ChunkEncoder, Layered {
     const std::uint32_t cpr = (r == 1 ? 1 : 0) + (r >= n ? 2 : 0);
     const std::uint32_t mg = (m << 1) | std::uint32_t(gpsChange);
 
-    const std::int32_t dx = std::int32_t(std::uint32_t(get<std::int32_t>(rec)) - std::uint32_t(get<std::int32_t>(last)));
+    const std::int32_t dx = std::int32_t(std::uint32_t(load<std::int32_t>(rec)) - std::uint32_t(load<std::int32_t>(last)));
     c->dx.encode(e, c->xDiff[mg].get(), dx, n == 1);
     c->xDiff[mg].add(dx);
-    const std::int32_t dy = std::int32_t(std::uint32_t(get<std::int32_t>(rec + 4)) - std::uint32_t(get<std::int32_t>(last + 4)));
+    const std::int32_t dy = std::int32_t(std::uint32_t(load<std::int32_t>(rec + 4)) - std::uint32_t(load<std::int32_t>(last + 4)));
     c->dy.encode(e, c->yDiff[mg].get(), dy, (n == 1) + kContext(c->dx.k(), 20));
     c->yDiff[mg].add(dy);
     const std::uint32_t k = (c->dx.k() + c->dy.k()) / 2;
-    const std::int32_t z = get<std::int32_t>(rec + 8);
+    const std::int32_t z = load<std::int32_t>(rec + 8);
     c->z.encode(encs_[Z], c->lastZ[l], z, (n == 1) + kContext(k, 18));
     c->lastZ[l] = z;
     const std::uint32_t ccc = ((last[16] & 0x1Fu) << 1) + (cpr == 3 ? 1 : 0);
     encs_[Class].encodeSymbol(c->lazy(c->classification[ccc], 256), rec[16]);
     encs_[Flags].encodeSymbol(c->lazy(c->flags[flagsOf(last)], 64), flagsOf(rec));
     const std::uint32_t at = (cpr << 1) | std::uint32_t(gpsChange);
-    c->intensity.encode(encs_[Intensity], c->lastIntensity[at], get<std::uint16_t>(rec + 12), cpr);
-    c->lastIntensity[at] = get<std::uint16_t>(rec + 12);
+    c->intensity.encode(encs_[Intensity], c->lastIntensity[at], load<std::uint16_t>(rec + 12), cpr);
+    c->lastIntensity[at] = load<std::uint16_t>(rec + 12);
     if (angleChange)
-      c->angle.encode(encs_[Angle], get<std::int16_t>(last + 18), get<std::int16_t>(rec + 18), gpsChange);
+      c->angle.encode(encs_[Angle], load<std::int16_t>(last + 18), load<std::int16_t>(rec + 18), gpsChange);
     encs_[User].encodeSymbol(c->lazy(c->userData[last[17] / 4], 256), rec[17]);
-    if (sourceChange) c->source.encode(encs_[Source], get<std::uint16_t>(last + 20), get<std::uint16_t>(rec + 20));
+    if (sourceChange) c->source.encode(encs_[Source], load<std::uint16_t>(last + 20), load<std::uint16_t>(rec + 20));
     if (gpsChange) c->gps.encode(encs_[Gps], rec + 22);
     std::memcpy(last, rec, 30);
     c->lastGpsChange = gpsChange;
@@ -488,13 +482,13 @@ class LayeredEncoder : public ChunkEncoder, Layered {
     models->rgb->encodeFrom(encs_[layer], prev, item);
     std::memcpy(last, item, 6);
     if (e.type != RgbNir14) return;
-    const std::uint16_t was = get<std::uint16_t>(last + 6), nir = get<std::uint16_t>(item + 6);
+    const std::uint16_t was = load<std::uint16_t>(last + 6), nir = load<std::uint16_t>(item + 6);
     Encoder& enc = encs_[layer + 1];
     const std::uint32_t sym = std::uint32_t((was & 0xFF) != (nir & 0xFF)) | (std::uint32_t((was >> 8) != (nir >> 8)) << 1);
     enc.encodeSymbol(*models->nirUsed, sym);
     if (sym & 1) enc.encodeSymbol(*models->nirLow, std::uint8_t((nir & 0xFF) - (was & 0xFF)));
     if (sym & 2) enc.encodeSymbol(*models->nirHigh, std::uint8_t((nir >> 8) - (was >> 8)));
-    put<std::uint16_t>(last + 6, nir);
+    store<std::uint16_t>(last + 6, nir);
   }
 
   std::vector<Encoder> encs_;
