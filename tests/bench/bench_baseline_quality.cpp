@@ -68,7 +68,10 @@ TEST_CASE("k-means baseline quality on simulated scenes") {
                             {"macc_sd", a.sd}, {"feature_s", featureSeconds}, {"kmeans_s_mean", clusterSeconds / 5}};
         std::printf("%s\n", j.dump().c_str());
         std::fflush(stdout);
-        CHECK(m.mean >= 0);
+        // The figures themselves are pinned in tests/workflow/test_baseline_quality.cpp; here only
+        // what makes them meaningless (a NaN from an empty class, a score outside 0..100) fails.
+        CHECK(std::isfinite(m.mean) && m.min >= 0 && m.max <= 100);
+        CHECK(std::isfinite(a.mean) && a.min >= 0 && a.max <= 100);
       }
     }
   }

@@ -4,8 +4,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -360,18 +358,4 @@ TEST_CASE("options out of range are refused with the option's name; cancel stops
     bool cancelRequested() const override { return last > 0.3; }
   } cancel;
   CHECK_THROWS_WITH(simulateCityPair(CitySimOptions(), cancel), "cancelled");
-}
-
-TEST_CASE("report: seeds 1, 2, 3 at the default size") {
-  for (std::uint64_t seed : {1, 2, 3}) {
-    CitySimOptions o;
-    o.seed = seed;
-    const auto t0 = std::chrono::steady_clock::now();
-    const std::clock_t c0 = std::clock();
-    const SimulatedPair p = simulateCityPair(o);
-    const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("%s\n  generated in %.2f s wall, %.2f s CPU (%d threads)\n", p.description.c_str(), s, cpu,
-                omp_get_max_threads());
-  }
 }
