@@ -205,6 +205,10 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     if (size < head)
       throw CorruptData("chunk of " + std::to_string(size) + " bytes, shorter than its first point "
                         "and layer sizes (" + std::to_string(head) + " bytes)");
+    const std::uint32_t count = load<std::uint32_t>(data + length_);
+    if (count != n)
+      throw CorruptData("the chunk says it holds " + std::to_string(count) + " points, the chunk "
+                        "table " + std::to_string(n));
     std::memcpy(out, data, length_);
     sizes_.resize(layerCount_);
     std::uint64_t total = head;

@@ -118,6 +118,9 @@ TEST_CASE("LAZ corrupt: a lying layer size or chunk table") {
     const std::size_t sizes = std::size_t(c.offset) + 30 + 4;  // raw PF6 point, point count
     put<std::uint32_t>(b, sizes + 4, 0x7FFFFFFF);               // the Z layer
     EXPECT_ERROR(variant("layer-size", b), "LAZ chunk 1", "layers need");
+    b = bytesOf(kLayered);
+    put<std::uint32_t>(b, sizes - 4, 7);  // the chunk's own point count
+    EXPECT_ERROR(variant("layer-count", b), "LAZ chunk 1", "says it holds 7 points");
   }
   const auto good = bytesOf(kPointwise);
   const std::size_t points = get<std::uint32_t>(good, 96);
