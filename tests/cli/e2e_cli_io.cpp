@@ -108,18 +108,20 @@ TEST_CASE("info on the real epochs and on every shared test file succeeds") {
   CHECK(files > 60);
 }
 
-TEST_CASE("the LAZ epoch: info shows its header, reading its points gives the not-yet-readable message") {
+TEST_CASE("the LAZ epoch: info shows its header, convert decodes it to LAS and back to LAZ") {
   const std::string laz = sharedDir() + "/data/real/toronto-ttp/fmt/TTP_2019.laz";
   const CliResult i = runCli("info " + laz);
   CHECK_EQ(i.code, 0);
   CHECK(i.out.find("367068") != std::string::npos);
-  CHECK(i.out.find("not readable yet") != std::string::npos);
+  CHECK(i.out.find("LAZ") != std::string::npos);
   const CliResult r = runCli("convert " + laz + " " + tempDir() + "/laz.las");
-  CHECK_EQ(r.code, 1);
-  CHECK_EQ(r.errLines(), 1);
-  CHECK(r.err.find("LAZ") != std::string::npos);
-  CHECK(r.err.find(laz) != std::string::npos);
-  CHECK(!fs::exists(tempDir() + "/laz.las"));
+  CHECK_EQ(r.code, 0);
+  CHECK(runCli("info " + tempDir() + "/laz.las").out.find("367068") != std::string::npos);
+  const CliResult back = runCli("convert " + tempDir() + "/laz.las " + tempDir() + "/back.laz");
+  CHECK_EQ(back.code, 0);
+  const CliResult j = runCli("info " + tempDir() + "/back.laz");
+  CHECK(j.out.find("367068") != std::string::npos);
+  CHECK(j.out.find("LAZ") != std::string::npos);
 }
 
 TEST_CASE("usage errors exit 2") {
