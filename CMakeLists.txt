@@ -49,7 +49,8 @@ if(DC3DCD_BUILD_UI)
   find_package(MPI COMPONENTS C)  # before VTK, or its config fails on MPI::MPI_C
   find_package(Qt5 5.15 REQUIRED COMPONENTS Widgets Test Concurrent)
   find_package(VTK 9 REQUIRED COMPONENTS GUISupportQt RenderingOpenGL2 RenderingCore
-               InteractionStyle CommonCore IOImage RenderingAnnotation RenderingFreeType)
+               InteractionStyle CommonCore IOImage RenderingAnnotation RenderingFreeType
+               ChartsCore ViewsContext2D RenderingContext2D RenderingContextOpenGL2)
 endif()
 
 set(DC3DCD_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH

@@ -24,6 +24,7 @@ target_include_directories(dc3dcd_ui PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(dc3dcd_ui PRIVATE -Wall -Wextra -Wno-unused-parameter)
 target_compile_definitions(dc3dcd_ui PRIVATE DC3DCD_VERSION="${PROJECT_VERSION}")
 target_link_libraries(dc3dcd_ui PUBLIC dc3dcd_render dc3dcd_core Qt5::Widgets Qt5::Concurrent
-  VTK::GUISupportQt VTK::InteractionStyle VTK::RenderingOpenGL2)
+  VTK::GUISupportQt VTK::InteractionStyle VTK::RenderingOpenGL2 VTK::ChartsCore VTK::ViewsContext2D
+  VTK::RenderingContext2D VTK::RenderingContextOpenGL2)
 vtk_module_autoinit(TARGETS dc3dcd_ui MODULES VTK::RenderingOpenGL2 VTK::RenderingFreeType
-  VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt)
+  VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt VTK::RenderingContextOpenGL2)

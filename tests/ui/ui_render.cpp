@@ -1,7 +1,8 @@
 // Rendering tests in F3D's style: offscreen snapshots of a fixed simulated tile at a fixed camera,
-// compared with baseline PNGs (tests/ui/baselines/) under a threshold; a failing image is kept in
-// the build folder (Testing/Temporary/<name>.png) for inspection — commit it as the new baseline
-// when the change is intended. Plus `dc3dcd render` through the binary.
+// compared with baseline PNGs (tests/ui/baselines/) under a threshold (uitest::compareWithBaseline;
+// a failing image is kept in the build folder, Testing/Temporary/<name>.png, for inspection —
+// commit it as the new baseline when the change is intended). Plus `dc3dcd render` through the
+// binary, and the display subset that keeps every cluster.
 #include <QApplication>
 #include <QDir>
 #include <QFile>
@@ -10,7 +11,9 @@
 #include <QTemporaryDir>
 #include <QTest>
 #include <QVTKOpenGLNativeWidget.h>
+#include <algorithm>
 #include <cmath>
+#include <map>
 
 #include <vtkImageData.h>
 #include <vtkNew.h>
@@ -21,43 +24,9 @@
 #include "sim/city_simulator.h"
 #include "eval/class_schema.h"
 #include "io/cloud_io.h"
+#include "ui_support.h"
 
 using namespace dc3dcd;
-
-namespace {
-
-const QString kBaselines = QStringLiteral(DC3DCD_SOURCE_DIR "/tests/ui/baselines");
-const QString kTemporary = QStringLiteral(DC3DCD_BINARY_DIR "/Testing/Temporary");
-
-// Share of pixels whose colour differs by more than 24 (of 255) in any channel; 1 when the
-// images differ in size or cannot be read.
-double differingPixels(const QString& a, const QString& b) {
-  vtkNew<vtkPNGReader> ra, rb;
-  ra->SetFileName(a.toUtf8().constData());
-  rb->SetFileName(b.toUtf8().constData());
-  ra->Update();
-  rb->Update();
-  vtkImageData *ia = ra->GetOutput(), *ib = rb->GetOutput();
-  int da[3], db[3];
-  ia->GetDimensions(da);
-  ib->GetDimensions(db);
-  if (da[0] != db[0] || da[1] != db[1] || da[0] == 0 || ia->GetNumberOfScalarComponents() < 3 ||
-      ib->GetNumberOfScalarComponents() < 3)
-    return 1.0;
-  const int ca = ia->GetNumberOfScalarComponents(), cb = ib->GetNumberOfScalarComponents();
-  const auto* pa = static_cast<const unsigned char*>(ia->GetScalarPointer());
-  const auto* pb = static_cast<const unsigned char*>(ib->GetScalarPointer());
-  const long n = long(da[0]) * da[1];
-  long bad = 0;
-  for (long i = 0; i < n; ++i) {
-    int d = 0;
-    for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(int(pa[i * ca + k]) - int(pb[i * cb + k])));
-    bad += d > 24;
-  }
-  return double(bad) / double(n);
-}
-
-}  // namespace
 
 class RenderTest : public QObject {
   Q_OBJECT
@@ -84,22 +53,8 @@ class RenderTest : public QObject {
     const QString out = tmp_.path() + "/" + name + ".png";
     render::renderSnapshot(in, o, out.toStdString());
     QVERIFY(QFile::exists(out));
-    const QString baseline = kBaselines + "/" + name + ".png";
-    QDir().mkpath(kTemporary);
-    const QString kept = kTemporary + "/" + name + ".png";
-    if (!QFile::exists(baseline)) {
-      QFile::remove(kept);
-      QFile::copy(out, kept);
-      QFAIL(qPrintable("no baseline " + baseline + ": inspect " + kept + " and commit it"));
-    }
-    const double diff = differingPixels(out, baseline);
-    qInfo("%s: %.3f %% of pixels differ from the baseline", qPrintable(name), 100 * diff);
-    if (diff > 0.02) {
-      QFile::remove(kept);
-      QFile::copy(out, kept);
-      QFAIL(qPrintable(QString("%1 differs from its baseline on %2 % of pixels (> 2 %): see %3")
-                           .arg(name).arg(100 * diff, 0, 'f', 2).arg(kept)));
-    }
+    const QString failure = uitest::compareWithBaseline(out, name);
+    if (!failure.isEmpty()) QFAIL(qPrintable(failure));
   }
 
  private slots:
@@ -131,6 +86,27 @@ class RenderTest : public QObject {
     o.mode = render::ColorMode::ChangeClass;
     o.cluster = 0;  // the unchanged points highlighted, the changes dimmed
     check(in, o, "render_change_class_cluster0");
+  }
+
+  // Level of detail for display: the even subset plus what keeps every cluster on screen.
+  void displaySubsetKeepsEveryCluster() {
+    // 100 k points: cluster 0 everywhere, cluster 1 only 5 points at even indices the stride
+    // misses (1, 3, ..., 9), cluster 2 a run of 200.
+    std::vector<std::int32_t> g(100000, 0);
+    for (int i = 1; i <= 9; i += 2) g[std::size_t(i)] = 1;
+    for (int i = 50000; i < 50200; ++i) g[std::size_t(i)] = 2;
+    g[7] = -1;  // no cluster: never added for its own sake
+    QVERIFY(render::representativeIndex(g, 200000).empty());  // under budget: everything drawn
+    const auto idx = render::representativeIndex(g, 1000, 64);
+    QVERIFY(std::is_sorted(idx.begin(), idx.end()));
+    QVERIFY(std::adjacent_find(idx.begin(), idx.end()) == idx.end());
+    std::map<std::int32_t, int> per;
+    for (auto i : idx) ++per[g[i]];
+    QCOMPARE(per[1], 4);                 // all of its (non -1) points: fewer than 64
+    QVERIFY(per[2] >= 64 && per[2] < 70);  // topped up to 64 (the stride gave 2)
+    QVERIFY(per[0] >= 990);              // the even subset itself is kept
+    QVERIFY(idx.size() < 1100);
+    QCOMPARE(render::decimationIndex(100000, 1000).size(), std::size_t(1000));
   }
 
   void renderCommand() {

@@ -22,6 +22,9 @@
 
 #include "io/cloud_io.h"
 #include "studio/cluster_table_model.h"
+#include "studio/group_tree_model.h"
+#include <QComboBox>
+#include <QTreeView>
 #include "studio/schema_dialog.h"
 #include <QPushButton>
 #include "ui_support.h"
@@ -133,11 +136,11 @@ class StudioTest : public QObject {
     QCOMPARE(w->view2()->scene()->actor()->GetProperty()->GetPointSize(), size0 + 1);
     QTest::keyClick(w.get(), Qt::Key_Minus);
     QCOMPARE(w->view2()->scene()->actor()->GetProperty()->GetPointSize(), size0);
-    QVERIFY(!w->view2()->eyeDomeLighting());
+    QVERIFY(w->view1()->eyeDomeLighting() && w->view2()->eyeDomeLighting());  // on by default
     QTest::keyClick(w.get(), Qt::Key_L);
-    QVERIFY(w->view1()->eyeDomeLighting() && w->view2()->eyeDomeLighting());
+    QVERIFY(!w->view1()->eyeDomeLighting() && !w->view2()->eyeDomeLighting());
     QTest::keyClick(w.get(), Qt::Key_L);
-    QVERIFY(!w->view2()->eyeDomeLighting());
+    QVERIFY(w->view2()->eyeDomeLighting());
     const auto mode0 = w->colorMode();
     QTest::keyClick(w.get(), Qt::Key_C);
     QVERIFY(w->colorMode() != mode0);
@@ -157,6 +160,85 @@ class StudioTest : public QObject {
     QCOMPARE(*s->current(), atRow5);
     QTest::keyClick(table, Qt::Key_5);
     QCOMPARE(s->classOf(atRow5), 5);
+  }
+
+  // Coarse to fine in the Groups tab: cut into groups, Ctrl+key names a whole group (undoable),
+  // Enter accepts the suggestion, merge two selected groups, split a cluster in the worker (the
+  // views then draw the sub-clusters; undo brings the cluster back), the review order selector.
+  void groupsTreeNameMergeSplit() {
+    const QString sessionPath = sim_.dir + "/groups.session.json";
+    QFile::remove(sessionPath);
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    ReviewSession* s = w->session();
+    w->groupClusters(4);
+    QVERIFY(s->hasTree());
+    QCOMPARE(int(s->groups().size()), 4);
+    auto* model = w->groupModel();
+    QCOMPARE(model->rowCount(), 4);
+    int children = 0;
+    for (int r = 0; r < 4; ++r) children += std::max(1, model->rowCount(model->index(r, 0)));
+    QCOMPARE(children, sim_.k);  // every cluster once in the tree
+
+    // Ctrl+1: every member of the current group gets the class of hotkey 1, in one undoable step.
+    const int code = s->schema().ids[std::size_t(s->schema().indexOfHotkey('1'))];
+    const std::int32_t g = s->currentGroup();
+    const std::vector<std::int32_t> members = s->group(g)->members;
+    QTest::keyClick(w.get(), Qt::Key_1, Qt::ControlModifier);
+    for (auto m : members) QCOMPARE(s->classOf(m), code);
+    QCOMPARE(s->groupClass(g), code);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    for (auto m : members) QCOMPARE(s->classOf(m), kUnassigned);
+
+    // Enter: the suggestion shown in the tree is what gets assigned.
+    const std::int32_t cur = *s->current();
+    const Suggestion sug = s->suggestion(cur);
+    const bool groupWide = s->group(s->currentGroup())->members.size() > 1 && !s->isGroupOpen(s->currentGroup());
+    const Suggestion expected = groupWide ? s->groupSuggestion(s->currentGroup()) : sug;
+    QTest::keyClick(w.get(), Qt::Key_Return);
+    if (expected.classCode != kUnassigned) QCOMPARE(s->classOf(cur), expected.classCode);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+
+    // Merge the first two groups selected in the tree (M), undo.
+    w->groupTree()->selectionModel()->select(model->index(0, 0), QItemSelectionModel::Select | QItemSelectionModel::Rows);
+    w->groupTree()->selectionModel()->select(model->index(1, 0), QItemSelectionModel::Select | QItemSelectionModel::Rows);
+    QTest::keyClick(w.get(), Qt::Key_M);
+    QCOMPARE(int(s->groups().size()), 3);
+    QCOMPARE(model->rowCount(), 3);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(int(s->groups().size()), 4);
+
+    // Split the current cluster in two (S, a worker job): its points now carry the two new ids.
+    const std::int32_t big = s->reviewOrder()[0];
+    s->setCurrent(big);
+    const std::int64_t bigPoints = s->cluster(big)->points;
+    QTest::keyClick(w.get(), Qt::Key_S);
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
+    QVERIFY(!s->cluster(big));
+    QCOMPARE(int(s->clusters().clusters.size()), sim_.k + 1);
+    std::map<std::int32_t, std::int64_t> perId;
+    for (auto id : w->clusters()->clusterOfPoint) ++perId[id];
+    QCOMPARE(perId.count(big), std::size_t(0));
+    std::int64_t inParts = 0;
+    for (const auto& [id, n] : perId)
+      if (id >= sim_.k) inParts += n;
+    QCOMPARE(inParts, bigPoints);
+    QCOMPARE(w->table()->model()->rowCount(), sim_.k + 1);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    QVERIFY(s->cluster(big));
+    std::int64_t back = 0;
+    for (auto id : w->clusters()->clusterOfPoint) back += id == big;
+    QCOMPARE(back, bigPoints);
+
+    // The review order selector.
+    auto* combo = w->findChild<QComboBox*>();
+    QVERIFY(combo);
+    QList<QComboBox*> combos = w->findChildren<QComboBox*>();
+    for (QComboBox* c : combos) {
+      const int i = c->findText("most unexplained first");
+      if (i >= 0) c->setCurrentIndex(i);
+    }
+    QCOMPARE(int(s->reviewOrderKind()), int(ReviewOrder::MostUnexplainedFirst));
   }
 
   void schemaDialogAddsAClassWithItsKey() {

@@ -24,6 +24,17 @@ struct SimPair {
 // (one id per line) into a fresh temporary folder owned by the process.
 SimPair makeSimPair(double size = 60, int k = 12);
 
+// The cpu preset shrunk to seconds (2 levels, narrow layers, 3 epochs of 3 steps) as a preset file:
+// DC3DCD training in the studio's tests (the same shape as tests/cli/cli_runner.h's tiny preset).
+QString tinyPresetFile();
+
+// Rendering tests in F3D's style: the share of pixels whose colour differs by more than 24 (of 255)
+// in any channel (1 when the sizes differ or a file cannot be read), and the comparison of `png`
+// with tests/ui/baselines/<name>.png under 2 %: "" when it passes, else why; a failing (or
+// baseline-less) image is kept as <build>/Testing/Temporary/<name>.png to inspect and commit.
+double differingPixels(const QString& a, const QString& b);
+QString compareWithBaseline(const QString& png, const QString& name);
+
 // Waits for the window's next jobFinished(); returns its ok flag (false on timeout too).
 bool waitJob(ui::StudioWindow& w, int timeoutMs = 120000);
 

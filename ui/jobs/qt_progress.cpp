@@ -15,6 +15,16 @@ void QtProgress::reset() {
   lastMessage_.clear();
 }
 
+double QtProgress::lastFraction() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lastFraction_;
+}
+
+std::string QtProgress::lastMessage() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return lastMessage_;
+}
+
 void QtProgress::report(double fraction, const std::string& message) {
   const qint64 now = QDateTime::currentMSecsSinceEpoch();
   {

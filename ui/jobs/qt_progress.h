@@ -20,6 +20,9 @@ class QtProgress : public QObject, public Progress {
   void report(double fraction, const std::string& message) override;
   bool cancelRequested() const override { return cancelled_.load(); }
   void reset();
+  // The last reported fraction and message (any thread).
+  double lastFraction() const;
+  std::string lastMessage() const;
 
  public slots:
   void cancel() { cancelled_.store(true); }
@@ -29,7 +32,7 @@ class QtProgress : public QObject, public Progress {
 
  private:
   std::atomic<bool> cancelled_{false};
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   double lastFraction_ = -1;
   qint64 lastMs_ = 0;
   std::string lastMessage_;

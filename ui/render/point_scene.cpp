@@ -1,5 +1,6 @@
 #include "render/point_scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -41,7 +42,46 @@ std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget
   return idx;
 }
 
-PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex, std::size_t previewBudget)
+std::vector<std::uint32_t> representativeIndex(const std::vector<std::int32_t>& groupOfPoint, std::size_t budget,
+                                               std::size_t minPerGroup) {
+  std::vector<std::uint32_t> idx = decimationIndex(groupOfPoint.size(), budget);
+  if (idx.empty()) return idx;
+  std::int32_t maxId = -1;
+  for (std::int32_t g : groupOfPoint) maxId = std::max(maxId, g);
+  if (maxId < 0) return idx;
+  std::vector<std::size_t> size(std::size_t(maxId) + 1, 0), picked(size.size(), 0);
+  for (std::int32_t g : groupOfPoint)
+    if (g >= 0) ++size[std::size_t(g)];
+  for (std::uint32_t i : idx)
+    if (groupOfPoint[i] >= 0) ++picked[std::size_t(groupOfPoint[i])];
+  // Per short group: take every stride-th of its points (a running count per group).
+  std::vector<double> stride(size.size(), 0.0), next(size.size(), 0.0);
+  std::vector<std::size_t> seen(size.size(), 0);
+  bool any = false;
+  for (std::size_t g = 0; g < size.size(); ++g) {
+    const std::size_t want = std::min(size[g], minPerGroup);
+    if (size[g] > 0 && picked[g] < want) {
+      stride[g] = double(size[g]) / double(want);
+      any = true;
+    }
+  }
+  if (!any) return idx;
+  for (std::size_t i = 0; i < groupOfPoint.size(); ++i) {
+    const std::int32_t g = groupOfPoint[i];
+    if (g < 0 || stride[std::size_t(g)] == 0.0) continue;
+    const std::size_t k = seen[std::size_t(g)]++;
+    if (double(k) >= next[std::size_t(g)]) {
+      idx.push_back(std::uint32_t(i));
+      next[std::size_t(g)] += stride[std::size_t(g)];
+    }
+  }
+  std::sort(idx.begin(), idx.end());
+  idx.erase(std::unique(idx.begin(), idx.end()), idx.end());
+  return idx;
+}
+
+PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex, std::size_t previewBudget,
+                       const std::vector<std::int32_t>& groupOfPoint)
     : displayIndex_(std::move(displayIndex)) {
   count_ = displayIndex_.empty() ? cloud.size() : displayIndex_.size();
   vtkNew<vtkFloatArray> xyz;
@@ -93,7 +133,13 @@ PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displ
   if (previewBudget > 0 && count_ > previewBudget) {
     // Its own small copy of every k-th drawn point and of their colours: a colour update uploads
     // only those to the GPU while the full set waits hidden.
-    previewPick_ = decimationIndex(count_, previewBudget);
+    if (groupOfPoint.size() == cloud.size()) {
+      std::vector<std::int32_t> groupOfDrawn(count_);
+      for (std::size_t j = 0; j < count_; ++j) groupOfDrawn[j] = groupOfPoint[cloudIndex(j)];
+      previewPick_ = representativeIndex(groupOfDrawn, previewBudget, 16);
+    } else {
+      previewPick_ = decimationIndex(count_, previewBudget);
+    }
     const std::size_t m = previewPick_.size();
     vtkNew<vtkFloatArray> pxyz;
     pxyz->SetNumberOfComponents(3);

@@ -33,12 +33,19 @@ inline constexpr std::size_t kDefaultPreviewBudget = 100'000;
 
 // Every `step`-th point when the cloud exceeds `budget`; empty: all points.
 std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget);
+// The same even subset, plus for every group (cluster id >= 0) that it leaves with fewer than
+// min(its size, `minPerGroup`) points, that many of its points (evenly spread over the group), so
+// a small cluster is never missing from the display; sorted. Empty when count <= budget.
+std::vector<std::uint32_t> representativeIndex(const std::vector<std::int32_t>& groupOfPoint, std::size_t budget,
+                                               std::size_t minPerGroup = 64);
 
 class PointScene {
  public:
   // `displayIndex`: the points drawn (empty: all).
+  // `groupOfPoint` (per cloud point, optional): the preview keeps every group represented.
   explicit PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {},
-                      std::size_t previewBudget = kDefaultPreviewBudget);
+                      std::size_t previewBudget = kDefaultPreviewBudget,
+                      const std::vector<std::int32_t>& groupOfPoint = {});
   ~PointScene();
 
   vtkActor* actor() const;

@@ -18,11 +18,16 @@ void ClusterTableModel::setSession(ReviewSession* session) {
   token_ = 0;
   rowOfCluster_.clear();
   if (session_) {
-    const auto& order = session_->reviewOrder();
-    for (std::size_t r = 0; r < order.size(); ++r) rowOfCluster_[order[r]] = int(r);
+    indexRows();
     token_ = session_->addListener([this](const ReviewChange& c) { onChange(c); });
   }
   endResetModel();
+}
+
+void ClusterTableModel::indexRows() {
+  rowOfCluster_.clear();
+  const auto& order = session_->reviewOrder();
+  for (std::size_t r = 0; r < order.size(); ++r) rowOfCluster_[order[r]] = int(r);
 }
 
 int ClusterTableModel::rowOf(std::int32_t cluster) const {
@@ -115,6 +120,12 @@ QVariant ClusterTableModel::headerData(int section, Qt::Orientation orientation,
 
 void ClusterTableModel::onChange(const ReviewChange& change) {
   if (!session_) return;
+  if (change.has(ReviewChange::Clusters) || change.has(ReviewChange::Order)) {
+    // A split (or its undo) added or removed rows; a new review order moved them.
+    beginResetModel();
+    indexRows();
+    endResetModel();
+  }
   for (std::int32_t id : change.clusters) {
     const int r = rowOf(id);
     if (r >= 0) emit dataChanged(index(r, 0), index(r, ColumnCount - 1));

@@ -39,6 +39,7 @@ class ClusterTableModel : public QAbstractTableModel {
 
  private:
   void onChange(const ReviewChange& change);
+  void indexRows();
   ReviewSession* session_ = nullptr;
   int token_ = 0;
   std::unordered_map<std::int32_t, int> rowOfCluster_;

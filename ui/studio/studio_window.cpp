@@ -31,6 +31,8 @@
 #include <QSplitter>
 #include <QStatusBar>
 #include <QTableView>
+#include <QTabWidget>
+#include <QTreeView>
 #include <QToolBar>
 #include <QToolButton>
 #include <QVBoxLayout>
@@ -53,8 +55,11 @@
 #include "common/error.h"
 #include "studio/cluster_table_model.h"
 #include "studio/export_dialog.h"
+#include "studio/group_tree_model.h"
 #include "studio/schema_dialog.h"
+#include "studio/train_dialog.h"
 #include "views/cloud_view.h"
+#include "views/training_curves.h"
 #include "workflow/change_map_export.h"
 #include "workflow/epoch_files.h"
 
@@ -90,6 +95,9 @@ class ShortcutOverlay : public QWidget {
         "<tr><td><b>P</b>, <b>Backspace</b></td><td>previous cluster</td></tr>"
         "<tr><td><b>Shift+N</b></td><td>next unnamed cluster</td></tr>"
         "<tr><td><b>U</b></td><td>unassign the current cluster</td></tr>"
+        "<tr><td><b>Ctrl</b>+class key</td><td>name every cluster of the current group (Groups tab)</td></tr>"
+        "<tr><td><b>Enter</b></td><td>accept the suggestion (group or cluster), then the next</td></tr>"
+        "<tr><td><b>O</b> / <b>S</b> / <b>M</b></td><td>open the group / split the cluster in two / merge the selected groups</td></tr>"
         "<tr><td><b>Ctrl+Z</b> / <b>Ctrl+Shift+Z</b></td><td>undo / redo (every label action)</td></tr>"
         "<tr><td><b>F</b></td><td>frame the current cluster</td></tr>"
         "<tr><td><b>C</b></td><td>next colour mode</td></tr>"
@@ -289,7 +297,14 @@ void StudioWindow::buildUi() {
   table_->horizontalHeader()->setHighlightSections(false);
   table_->setAlternatingRowColors(true);
   table_->setToolTip("Click a row to review that cluster; click a header to sort");
-  sl->addWidget(table_, 1);
+  tabs_ = new QTabWidget;
+  tabs_->addTab(table_, "Clusters");
+  auto* groupsPage = new QWidget;
+  auto* gl = new QVBoxLayout(groupsPage);
+  gl->setContentsMargins(0, 4, 0, 0);
+  buildGroupsTab(gl);
+  tabs_->addTab(groupsPage, "Groups");
+  sl->addWidget(tabs_, 1);
   connect(table_->selectionModel(), &QItemSelectionModel::currentRowChanged, this, [this](const QModelIndex& idx) {
     if (!session_ || !idx.isValid()) return;
     const int id = proxy_->data(idx, ClusterTableModel::ClusterIdRole).toInt();
@@ -333,8 +348,183 @@ void StudioWindow::buildUi() {
   connect(progress_, &QtProgress::progressed, this, [this](double f, const QString& m) {
     jobBar_->setValue(int(1000 * std::clamp(f, 0.0, 1.0)));
     jobBar_->setFormat(QString("%1 %p%").arg(jobTitle_));
-    jobLabel_->setText(m);
+    jobLabel_->setText(jobText());
   });
+
+  // Bottom: the training curves, shown when a training starts.
+  trainDock_ = new QDockWidget("Training", this);
+  trainDock_->setObjectName("training");
+  trainDock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
+                          QDockWidget::DockWidgetClosable);
+  curves_ = new TrainingCurves;
+  curves_->setMinimumHeight(260);
+  trainDock_->setWidget(curves_);
+  addDockWidget(Qt::BottomDockWidgetArea, trainDock_);
+  trainDock_->hide();
+}
+
+void StudioWindow::buildGroupsTab(QVBoxLayout* layout) {
+  auto* row = new QHBoxLayout;
+  row->addWidget(new QLabel("Order"));
+  orderCombo_ = new QComboBox;
+  orderCombo_->addItem("biggest first", int(ReviewOrder::BiggestFirst));
+  orderCombo_->addItem("least confident first", int(ReviewOrder::LeastConfidentFirst));
+  orderCombo_->addItem("most unexplained first", int(ReviewOrder::MostUnexplainedFirst));
+  orderCombo_->setToolTip("Review order of the clusters and groups (saved in the session)");
+  connect(orderCombo_, QOverload<int>::of(&QComboBox::currentIndexChanged), this, [this](int i) {
+    if (!session_ || i < 0) return;
+    act([&] { session_->setReviewOrder(ReviewOrder(orderCombo_->itemData(i).toInt())); });
+  });
+  row->addWidget(orderCombo_, 1);
+  row->addWidget(new QLabel("Groups"));
+  groupSpin_ = new QSpinBox;
+  groupSpin_->setRange(1, 5000);
+  groupSpin_->setValue(50);
+  groupSpin_->setToolTip("Cut the tree of clusters (Ward on their statistics) into this many groups");
+  row->addWidget(groupSpin_);
+  auto* cut = new QPushButton("Group");
+  cut->setToolTip("Group similar clusters: name a whole group with one key (Ctrl+class key)");
+  connect(cut, &QPushButton::clicked, this, [this] { groupClusters(groupSpin_->value()); });
+  row->addWidget(cut);
+  layout->addLayout(row);
+  groupModel_ = new GroupTreeModel(this);
+  tree_ = new QTreeView;
+  tree_->setModel(groupModel_);
+  tree_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  tree_->setSelectionMode(QAbstractItemView::ExtendedSelection);
+  tree_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  tree_->setUniformRowHeights(true);
+  tree_->setAlternatingRowColors(true);
+  tree_->header()->setStretchLastSection(true);
+  tree_->header()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  tree_->setToolTip("Ctrl+class key names the whole group, Enter accepts the suggestion, O opens a group, "
+                    "S splits the current cluster, M merges the selected groups");
+  layout->addWidget(tree_, 1);
+  connect(tree_->selectionModel(), &QItemSelectionModel::currentRowChanged, this, [this](const QModelIndex& idx) {
+    if (!session_ || !idx.isValid()) return;
+    const int id = groupModel_->data(idx, GroupTreeModel::ClusterIdRole).toInt();
+    if (session_->current() && *session_->current() == id) return;
+    act([&] { session_->setCurrent(id); });
+  });
+  auto openState = [this](const QModelIndex& idx, bool open) {
+    if (!session_ || !idx.isValid() || idx.parent().isValid()) return;
+    const int g = groupModel_->data(idx, GroupTreeModel::GroupIdRole).toInt();
+    if (session_->isGroupOpen(g) != open) act([&] { session_->setGroupOpen(g, open); });
+  };
+  connect(tree_, &QTreeView::expanded, this, [openState](const QModelIndex& i) { openState(i, true); });
+  connect(tree_, &QTreeView::collapsed, this, [openState](const QModelIndex& i) { openState(i, false); });
+}
+
+void StudioWindow::refreshGroupTree(bool reset) {
+  if (!groupModel_) return;
+  QSignalBlocker block(tree_->selectionModel());
+  if (reset) groupModel_->refresh();
+  if (!session_) return;
+  if (reset) {
+    QSignalBlocker b(tree_);
+    for (const ReviewGroup& g : session_->groups())
+      if (session_->isGroupOpen(g.id)) tree_->expand(groupModel_->indexOfGroup(g.id));
+  }
+  if (session_->current()) {
+    const QModelIndex idx = groupModel_->indexOfCluster(*session_->current());
+    if (idx.isValid()) {
+      tree_->selectionModel()->setCurrentIndex(idx, QItemSelectionModel::ClearAndSelect | QItemSelectionModel::Rows);
+      tree_->scrollTo(idx);
+    }
+  }
+  const int i = orderCombo_->findData(int(session_->reviewOrderKind()));
+  QSignalBlocker b(orderCombo_);
+  if (i >= 0) orderCombo_->setCurrentIndex(i);
+}
+
+void StudioWindow::groupClusters(int groups) {
+  if (!session_) return;
+  act([&] {
+    if (session_->hasTree()) session_->setGroupCount(groups);
+    else session_->buildTree(nullptr, groups);
+  });
+  refreshGroupTree();
+  tabs_->setCurrentIndex(1);
+}
+
+void StudioWindow::nameCurrentGroup(int classCode) {
+  act([&] {
+    const std::int32_t g = session_->currentGroup();
+    if (g >= 0) session_->nameGroup(g, classCode);
+  });
+}
+
+void StudioWindow::mergeSelectedGroups() {
+  if (!session_) return;
+  std::vector<std::int32_t> groups;
+  for (const QModelIndex& idx : tree_->selectionModel()->selectedRows()) {
+    const int g = groupModel_->data(idx, GroupTreeModel::GroupIdRole).toInt();
+    if (std::find(groups.begin(), groups.end(), g) == groups.end()) groups.push_back(g);
+  }
+  if (groups.size() < 2) {
+    statusBar()->showMessage("Select two groups or more in the Groups tab (Ctrl+click), then M", 5000);
+    return;
+  }
+  // Each merge keeps the smaller id: merge into the running result.
+  act([&] {
+    std::int32_t into = groups[0];
+    for (std::size_t i = 1; i < groups.size(); ++i) {
+      session_->mergeGroups(into, groups[i]);
+      into = std::min(into, groups[i]);
+    }
+  });
+}
+
+void StudioWindow::splitCurrent(int parts) {
+  if (!session_ || !session_->current() || !pair_ || !clusters_) return;
+  SplitRequest request;
+  request.sources = {*session_->current()};
+  request.parts = parts;
+  request.seed = 1;
+  request.firstNewId = session_->nextClusterId();
+  auto pair = pair_->pair;
+  auto ids = std::make_shared<const std::vector<std::int32_t>>(clusters_->clusterOfPoint);
+  ReviewSession* expected = session_.get();
+  startJob(QString("Split cluster %1").arg(request.sources[0]), [this, pair, ids, request, expected](Progress& p) -> Apply {
+    auto plan = std::make_shared<ClusterSplit>(planSplit(*pair, *ids, request, {}, p));
+    return [this, plan, expected] {
+      if (session_.get() != expected) return;  // another session opened meanwhile
+      act([&] { session_->split(*plan); });
+    };
+  });
+}
+
+void StudioWindow::applySplitsToPoints() {
+  if (!session_ || !clusters_ || !pair_) return;
+  if (!baseIds_) {
+    if (session_->splits().empty()) return;
+    baseIds_ = std::make_shared<const std::vector<std::int32_t>>(clusters_->clusterOfPoint);
+  }
+  clusters_->clusterOfPoint = session_->refinedClusterIds(*pair_->pair, *baseIds_);
+  mapClustersToEpoch1();
+}
+
+void StudioWindow::mapClustersToEpoch1() {
+  clusterOf1_.clear();
+  if (!clusters_ || !pair_) return;
+  const auto& under = pair_->epoch2Under1;
+  clusterOf1_.resize(under.size());
+  for (std::size_t i = 0; i < under.size(); ++i)
+    clusterOf1_[i] = under[i] >= 0 ? clusters_->clusterOfPoint[std::size_t(under[i])] : -1;
+}
+
+QString StudioWindow::jobText() const {
+  if (!busy()) return jobLabel_->text();
+  const QString phase = QString::fromStdString(progress_->lastMessage());
+  const double f = progress_->lastFraction();
+  const double elapsed = jobClock_.elapsed() / 1000.0;
+  // The time left from the pace so far, once there is a pace to speak of.
+  if (f < 0.02 || elapsed < 3.0) return phase;
+  const int left = int(std::lround(elapsed * (1.0 - f) / f));
+  const QString eta = left >= 120 ? QString("%1 min left").arg((left + 30) / 60)
+                      : left >= 60 ? QString("1 min %1 s left").arg(left - 60)
+                                   : QString("%1 s left").arg(left);
+  return phase + " — " + eta;
 }
 
 void StudioWindow::buildActions() {
@@ -366,6 +556,14 @@ void StudioWindow::buildActions() {
     if (!s.isEmpty()) openSession(s);
   });
   kmeansAct_ = make("Run &k-means", {QKeySequence("Ctrl+K")}, [this] { runKMeans(kSpin_->value(), quint64(seedSpin_->value())); });
+  trainAct_ = make("&Train DC3DCD…", {QKeySequence("Ctrl+T")}, [this] {
+    if (!pair_) return;
+    TrainRequest initial = lastTrain_ ? *lastTrain_ : TrainRequest{};
+    if (!lastTrain_) initial.outDir = defaultTrainDir(pair_->path2);
+    initial.resume = hasTrainCheckpoint(initial.outDir);
+    TrainDialog dlg(initial, this);
+    if (dlg.exec() == QDialog::Accepted) train(dlg.request());
+  });
   saveAct_ = make("&Save session", {QKeySequence::Save}, [this] {
     if (!session_) return;
     try {
@@ -394,6 +592,18 @@ void StudioWindow::buildActions() {
       if (session_->current()) session_->unassign(*session_->current());
     });
   });
+  // Coarse to fine. Enter stays inside the main window (a dialog's Enter is its OK button).
+  acceptAct_ = make("&Accept the suggestion", {QKeySequence(Qt::Key_Return), QKeySequence(Qt::Key_Enter)},
+                    [this] { act([&] { session_->acceptCurrentSuggestionAndAdvance(); }); });
+  acceptAct_->setShortcutContext(Qt::WindowShortcut);
+  openGroupAct_ = make("&Open / close the group", {QKeySequence(Qt::Key_O)}, [this] {
+    act([&] {
+      const std::int32_t g = session_->currentGroup();
+      if (g >= 0) session_->setGroupOpen(g, !session_->isGroupOpen(g));
+    });
+  });
+  splitAct_ = make("&Split the cluster in two", {QKeySequence(Qt::Key_S)}, [this] { splitCurrent(2); });
+  mergeAct_ = make("&Merge the selected groups", {QKeySequence(Qt::Key_M)}, [this] { mergeSelectedGroups(); });
   frameAct_ = make("&Frame cluster", {QKeySequence(Qt::Key_F)}, [this] {
     frameCurrent();
     renderViews();
@@ -429,6 +639,7 @@ void StudioWindow::buildActions() {
   openAct_->setIconText("Open…");
   openClustersAct_->setIconText("Clusters…");
   kmeansAct_->setIconText("k-means");
+  trainAct_->setIconText("Train…");
   saveAct_->setIconText("Save");
   exportAct_->setIconText("Export…");
   frameAct_->setIconText("Frame");
@@ -438,6 +649,9 @@ void StudioWindow::buildActions() {
   file->addAction(openAct_);
   file->addAction(openClustersAct_);
   file->addAction(openSessionAct_);
+  file->addSeparator();
+  file->addAction(kmeansAct_);
+  file->addAction(trainAct_);
   recentMenu_ = file->addMenu("Open &recent");
   file->addSeparator();
   file->addAction(saveAct_);
@@ -446,6 +660,8 @@ void StudioWindow::buildActions() {
   file->addAction("&Quit", this, &QWidget::close, QKeySequence::Quit);
   QMenu* review = menuBar()->addMenu("&Review");
   for (QAction* a : {undoAct_, redoAct_, nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_}) review->addAction(a);
+  review->addSeparator();
+  for (QAction* a : {acceptAct_, openGroupAct_, splitAct_, mergeAct_}) review->addAction(a);
   review->addSeparator();
   schemaAct_ = review->addAction("Edit &classes…", this, [this] {
     if (!session_) return;
@@ -483,6 +699,7 @@ void StudioWindow::buildActions() {
   seedSpin_->setToolTip("k-means seed (same seed, same clusters)");
   tb->addWidget(seedSpin_);
   tb->addAction(kmeansAct_);
+  tb->addAction(trainAct_);
   tb->addSeparator();
   tb->addAction(undoAct_);
   tb->addAction(redoAct_);
@@ -523,16 +740,18 @@ void StudioWindow::buildActions() {
     saveViewToSession();
   });
   tb->addWidget(edlCheck_);
+  edlCheck_->setChecked(true);  // on by default: roofs and walls read at a glance (L toggles)
   tb->addAction(frameAct_);
   tb->addAction(helpAct_);
 }
 
 void StudioWindow::buildClassButtons() {
-  for (QAction* a : classActions_) {
+  for (QAction* a : classActions_ + groupActions_) {
     removeAction(a);
     delete a;
   }
   classActions_.clear();
+  groupActions_.clear();
   while (QLayoutItem* it = classLayout_->takeAt(0)) {
     delete it->widget();
     delete it;
@@ -553,6 +772,12 @@ void StudioWindow::buildClassButtons() {
     connect(a, &QAction::triggered, this, [this, code] { assignHotkey(code); });
     addAction(a);
     classActions_ << a;
+    // Ctrl + the class key: every member of the current group (one undoable command).
+    auto* g = new QAction(QString("Name the group: %1").arg(a->text()), this);
+    if (h) bindKeys(g, {QKeySequence(QString("Ctrl+%1").arg(QChar(h)))});
+    connect(g, &QAction::triggered, this, [this, code] { nameCurrentGroup(code); });
+    addAction(g);
+    groupActions_ << g;
     auto* b = new QToolButton;
     b->setDefaultAction(a);
     b->setText(QString("%1   %2").arg(h ? QString(QChar(h)) : QString(" "), a->text()));
@@ -752,6 +977,53 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
   });
 }
 
+void StudioWindow::train(const TrainRequest& request) {
+  if (!pair_) {
+    showError("No epochs", "Open two epochs first (Ctrl+O).");
+    return;
+  }
+  if (busy()) {
+    showError("Busy", "Wait for \"" + jobTitle_ + "\" to finish or cancel it.");
+    return;
+  }
+  lastTrain_ = request;
+  auto pair = std::make_shared<LoadedPair>(*pair_);
+  const ClassSchema schema = schema_;
+  curves_->clear();
+  trainDock_->show();
+  // Each epoch's log, from the worker to the GUI thread (queued; dropped if the window is gone).
+  auto onEpoch = [this](const std::vector<EpochRecord>& log) {
+    QMetaObject::invokeMethod(this, [this, log] {
+      curves_->setLog(log);
+      emit trainingEpoch(int(log.size()));
+    }, Qt::QueuedConnection);
+  };
+  startJob(request.resume ? "Training (resumed)" : "Training", [this, pair, request, schema, onEpoch](Progress& p) -> Apply {
+    auto trained = std::make_shared<TrainedClusters>(trainJob(*pair, request, p, onEpoch));
+    auto clusters = std::make_shared<LoadedClusters>(std::move(trained->clusters));
+    // The session beside the clusters; a session of an earlier run's clusters is kept aside.
+    const std::string sessionPath = (fs::path(request.outDir) / "clusters.session.json").string();
+    std::unique_ptr<ReviewSession> s;
+    if (fs::exists(sessionPath)) {
+      try {
+        s = std::make_unique<ReviewSession>(ReviewSession::load(sessionPath));
+        clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size(), clusters->source);
+      } catch (const Error&) {
+        s.reset();
+        fs::rename(sessionPath, sessionPath + ".earlier-run");
+      }
+    }
+    if (!s)
+      s = std::make_unique<ReviewSession>(ReviewSession::create(
+          {pair->path1, pair->path2, clusters->source, "cluster_id"}, schema, clusters->stats, sessionPath));
+    auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
+    return [this, clusters, shared, trained] {
+      curves_->setLog(trained->log);
+      installData(std::nullopt, *clusters, std::move(*shared));
+    };
+  });
+}
+
 void StudioWindow::startExport(const ExportRequest& req) {
   if (!session_ || !pair_ || !clusters_) return;
   int unnamed = 0;
@@ -834,19 +1106,33 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
   }
   // The model goes first: the table stops observing the old session before it dies.
   model_->setSession(nullptr);
+  groupModel_->setSession(nullptr);
   if (session_ && sessionToken_) session_->removeListener(sessionToken_);
   sessionToken_ = 0;
   if (clusters) clusters_ = std::move(clusters);
   session_ = std::move(session);
-  clusterOf1_.clear();
+  if (clusters) baseIds_.reset();
+  // A resumed session with splits: the views draw the sub-clusters.
+  if (session_ && !baseIds_) applySplitsToPoints();
+  mapClustersToEpoch1();
   if (clusters_ && pair_) {
-    const auto& under = pair_->epoch2Under1;
-    clusterOf1_.resize(under.size());
-    for (std::size_t i = 0; i < under.size(); ++i) clusterOf1_[i] = under[i] >= 0 ? clusters_->clusterOfPoint[std::size_t(under[i])] : -1;
+    // Big clouds: the decimated display and the drag preview keep every cluster represented (a
+    // geometry rebuild once per clustering; highlighting only rewrites colours).
+    if (clusters) {
+      const PointCloud& e1 = pair_->pair->epoch1();
+      const PointCloud& e2 = pair_->pair->epoch2();
+      if (view2_->scene() && view2_->scene()->previewActor())
+        view2_->setCloud(e2, render::representativeIndex(clusters_->clusterOfPoint, render::kDefaultDisplayBudget),
+                         clusters_->clusterOfPoint);
+      if (view1_->scene() && view1_->scene()->previewActor())
+        view1_->setCloud(e1, render::representativeIndex(clusterOf1_, render::kDefaultDisplayBudget), clusterOf1_);
+    }
   }
   if (session_) {
     sessionToken_ = session_->addListener([this](const ReviewChange& c) { onSessionChange(c); });
     model_->setSession(session_.get());
+    groupModel_->setSession(session_.get());
+    refreshGroupTree();
     buildClassButtons();
     restoreViewFromSession();
     if (mode_ == render::ColorMode::Elevation && !session_->view().contains("color")) {
@@ -868,11 +1154,20 @@ void StudioWindow::onSessionChange(const ReviewChange& change) {
   if (change.has(ReviewChange::SaveFailed))
     statusBar()->showMessage("autosave failed: " + QString::fromStdString(session_->saveError()), 10000);
   bool redraw = false;
-  if (change.has(ReviewChange::Mapping) &&
+  if (change.has(ReviewChange::Clusters)) {  // a split or its undo: new per-point ids
+    applySplitsToPoints();
+    recolor();
+    redraw = true;
+  } else if (change.has(ReviewChange::Mapping) &&
       (mode_ == render::ColorMode::ChangeClass)) {
     recolor();
     redraw = true;
   }
+  if (change.has(ReviewChange::Groups) || change.has(ReviewChange::Order) || change.has(ReviewChange::Clusters) ||
+      change.has(ReviewChange::Mapping))
+    refreshGroupTree();
+  else if (change.has(ReviewChange::Cursor))
+    refreshGroupTree(false);
   if (change.has(ReviewChange::Cursor) || redraw) highlight(change.has(ReviewChange::Cursor) && autoFrame_);
   updateActions();
   updateStatus();
@@ -901,7 +1196,7 @@ void StudioWindow::recolor() {
     classOf2_.resize(ids.size());
     // The mapping is small (K entries): a dense table by cluster id.
     std::int32_t maxId = 0;
-    for (const auto& st : clusters_->stats.clusters) maxId = std::max(maxId, st.id);
+    for (const auto& st : session_->clusters().clusters) maxId = std::max(maxId, st.id);
     std::vector<std::int32_t> cls(std::size_t(maxId) + 1, -1);
     for (const auto& [id, code] : session_->mapping())
       if (id >= 0 && id <= maxId) cls[std::size_t(id)] = code;
@@ -1112,7 +1407,9 @@ void StudioWindow::updateStatus() {
 void StudioWindow::updateActions() {
   const bool s = session_ != nullptr, b = busy();
   for (QAction* a : {nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_, saveAct_, schemaAct_}) a->setEnabled(s);
-  for (QAction* a : classActions_) a->setEnabled(s);
+  for (QAction* a : classActions_ + groupActions_) a->setEnabled(s);
+  for (QAction* a : {acceptAct_, openGroupAct_, mergeAct_}) a->setEnabled(s);
+  splitAct_->setEnabled(s && !b);
   exportAct_->setEnabled(s && !b);
   undoAct_->setEnabled(s && session_->canUndo());
   redoAct_->setEnabled(s && session_->canRedo());
@@ -1126,6 +1423,7 @@ void StudioWindow::updateActions() {
   openSessionAct_->setEnabled(!b);
   openClustersAct_->setEnabled(!b && pair_.has_value());
   kmeansAct_->setEnabled(!b && pair_.has_value());
+  trainAct_->setEnabled(!b && pair_.has_value());
 }
 
 void StudioWindow::showError(const QString& title, const QString& message) {

@@ -21,6 +21,7 @@
 #include "eval/class_schema.h"
 #include "jobs/qt_progress.h"
 #include "jobs/studio_jobs.h"
+#include "jobs/train_job.h"
 #include "render/point_colors.h"
 #include "review/review_session.h"
 
@@ -33,15 +34,20 @@ class QProgressBar;
 class QPushButton;
 class QSpinBox;
 class QTableView;
+class QTreeView;
+class QTabWidget;
 class QSortFilterProxyModel;
 class QVBoxLayout;
 class QMenu;
+class QDockWidget;
 
 namespace dc3dcd::ui {
 
 class CloudView;
 class ClusterTableModel;
+class GroupTreeModel;
 class ShortcutOverlay;
+class TrainingCurves;
 
 struct ExportRequest {
   QString lasPath;
@@ -73,6 +79,9 @@ class StudioWindow : public QMainWindow {
   void openSession(const QString& sessionPath);
   void openClusters(const QString& clusters);
   void runKMeans(int k, quint64 seed);
+  // DC3DCD on the loaded pair (trainJob: the CLI's `run`, same files), the curves dock updated
+  // after every epoch; when it ends, the predicted clusters open for review.
+  void train(const TrainRequest& request);
   void startExport(const ExportRequest& request);
   void cancelJob();
 
@@ -83,6 +92,19 @@ class StudioWindow : public QMainWindow {
   CloudView* view1() const { return view1_; }
   CloudView* view2() const { return view2_; }
   QTableView* table() const { return table_; }
+  TrainingCurves* curves() const { return curves_; }
+  // Coarse to fine (the Groups tab): the session's groups as a tree.
+  QTreeView* groupTree() const { return tree_; }
+  GroupTreeModel* groupModel() const { return groupModel_; }
+  // Cuts the clusters into `groups` groups (builds the session's tree the first time).
+  void groupClusters(int groups);
+  // Splits the current cluster into `parts` sub-clusters (planned in a worker thread, applied
+  // through the session: undoable).
+  void splitCurrent(int parts = 2);
+  // Merges the groups selected in the tree (two or more), one undoable command per merge.
+  void mergeSelectedGroups();
+  // The running job's phase and, once it can be estimated, the time left ("… — 1 min 20 s left").
+  QString jobText() const;
   QString lastError() const { return lastError_; }
   QString progressLine() const;
   render::ColorMode colorMode() const { return mode_; }
@@ -103,6 +125,8 @@ class StudioWindow : public QMainWindow {
   void jobFinished(bool ok, const QString& message);
   void sessionStarted();
   void redrawn(double milliseconds);
+  // A training epoch finished (the curves show `epochs` points).
+  void trainingEpoch(int epochs);
 
  protected:
   void dragEnterEvent(QDragEnterEvent* event) override;
@@ -126,6 +150,12 @@ class StudioWindow : public QMainWindow {
   void installData(std::optional<LoadedPair> pair, std::optional<LoadedClusters> clusters,
                    std::unique_ptr<ReviewSession> session);
   void onSessionChange(const ReviewChange& change);
+  void buildGroupsTab(class QVBoxLayout* layout);
+  void refreshGroupTree(bool reset = true);  // false: only the current row follows the cursor
+  void nameCurrentGroup(int classCode);
+  // The per-point cluster ids with the session's splits applied (from the clusters file's ids).
+  void applySplitsToPoints();
+  void mapClustersToEpoch1();
   void recolor();
   void highlight(bool frame);
   void frameCurrent();
@@ -178,6 +208,20 @@ class StudioWindow : public QMainWindow {
   ShortcutOverlay* overlay_ = nullptr;
   QMenu* recentMenu_ = nullptr;
   QList<QAction*> classActions_;
+  QAction* trainAct_ = nullptr;
+  QTabWidget* tabs_ = nullptr;
+  QTreeView* tree_ = nullptr;
+  GroupTreeModel* groupModel_ = nullptr;
+  QComboBox* orderCombo_ = nullptr;
+  QSpinBox* groupSpin_ = nullptr;
+  QList<QAction*> groupActions_;
+  QAction *acceptAct_ = nullptr, *splitAct_ = nullptr, *mergeAct_ = nullptr, *openGroupAct_ = nullptr;
+  // The clusters file's per-point ids, kept once the session has splits (clusters_ holds the
+  // refined ids the views draw).
+  std::shared_ptr<const std::vector<std::int32_t>> baseIds_;
+  QDockWidget* trainDock_ = nullptr;
+  TrainingCurves* curves_ = nullptr;
+  std::optional<TrainRequest> lastTrain_;
   QAction *openAct_ = nullptr, *openClustersAct_ = nullptr, *openSessionAct_ = nullptr, *kmeansAct_ = nullptr,
           *saveAct_ = nullptr, *exportAct_ = nullptr, *undoAct_ = nullptr, *redoAct_ = nullptr,
           *nextAct_ = nullptr, *prevAct_ = nullptr, *nextUnnamedAct_ = nullptr, *unassignAct_ = nullptr,

@@ -66,9 +66,10 @@ CloudView::CloudView(const QString& title, QWidget* parent) : QVTKOpenGLNativeWi
 
 CloudView::~CloudView() = default;
 
-void CloudView::setCloud(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex) {
+void CloudView::setCloud(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex,
+                         const std::vector<std::int32_t>& groupOfPoint) {
   clearCloud();
-  scene_ = std::make_unique<render::PointScene>(cloud, std::move(displayIndex));
+  scene_ = std::make_unique<render::PointScene>(cloud, std::move(displayIndex), render::kDefaultPreviewBudget, groupOfPoint);
   scene_->setPointSize(pointSize_);
   renderer_->AddActor(scene_->actor());
   if (scene_->previewActor()) renderer_->AddActor(scene_->previewActor());

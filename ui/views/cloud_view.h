@@ -25,7 +25,9 @@ class CloudView : public QVTKOpenGLNativeWidget {
   ~CloudView() override;
 
   // Replaces the drawn cloud (builds the geometry once per cloud).
-  void setCloud(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {});
+  // `groupOfPoint` (per cloud point, optional): the preview keeps every cluster represented.
+  void setCloud(const PointCloud& cloud, std::vector<std::uint32_t> displayIndex = {},
+                const std::vector<std::int32_t>& groupOfPoint = {});
   void clearCloud();
   render::PointScene* scene() const { return scene_.get(); }
   vtkRenderer* renderer() const { return renderer_; }

@@ -1,0 +1,215 @@
+// DC3DCD training from the studio (QtTest, under xvfb-run): a tiny preset on a small simulated
+// pair, cancelled after its first epoch, resumed from the checkpoint, the curves showing one point
+// per epoch (the values of the run's own log file), the predicted clusters opened for review, and
+// the event loop's longest stall while the worker trains.
+#include <QApplication>
+#include <QFile>
+#include <QSurfaceFormat>
+#include <QTimer>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <fstream>
+
+#include <vtkChartXY.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkPlot.h>
+#include <vtkTable.h>
+
+#include "jobs/train_job.h"
+#include "render/point_scene.h"
+#include "ui_support.h"
+#include "views/training_curves.h"
+
+using namespace dc3dcd;
+using dc3dcd::ui::StudioWindow;
+using dc3dcd::ui::TrainingCurves;
+
+class TrainTest : public QObject {
+  Q_OBJECT
+  uitest::SimPair sim_;
+  QTemporaryDir runs_;
+
+  ui::TrainRequest tinyRequest(const QString& dir) const {
+    ui::TrainRequest r;
+    r.preset = uitest::tinyPresetFile().toStdString();
+    r.backbone = "efskpconv";
+    r.clusters = 12;
+    r.epochs = 3;
+    r.inputFeatures = 0;
+    r.seed = 5;
+    r.outDir = dir.toStdString();
+    return r;
+  }
+
+  static std::vector<nlohmann::json> readLog(const std::string& path) {
+    std::vector<nlohmann::json> out;
+    std::ifstream in(path);
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) out.push_back(nlohmann::json::parse(line));
+    return out;
+  }
+
+ private slots:
+  void initTestCase() { sim_ = uitest::makeSimPair(60, 12); }
+
+  void trainCancelResumeAndReview() {
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->resize(1200, 800);
+    w->show();
+    w->open(sim_.epoch1, sim_.epoch2);
+    QVERIFY(uitest::waitJob(*w));
+    QVERIFY(!w->session());
+    const QString dir = runs_.path() + "/run";
+    ui::TrainRequest request = tinyRequest(dir);
+
+    // Heartbeat: the longest gap between two 10 ms ticks while the worker trains (until its result
+    // reaches the GUI thread); installing the result is measured apart (lastApplyMs).
+    QElapsedTimer clock;
+    qint64 last = 0, worst = 0;
+    bool running = false;
+    QTimer heart;
+    heart.setInterval(10);
+    QObject::connect(&heart, &QTimer::timeout, [&] {
+      const qint64 now = clock.elapsed();
+      if (running) worst = std::max(worst, now - last);
+      last = now;
+    });
+    QObject::connect(w.get(), &StudioWindow::jobResultArrived, [&] {
+      if (running) worst = std::max(worst, clock.elapsed() - last);
+      running = false;
+    });
+    std::vector<int> epochSignals;
+    QString phaseSeen;
+    QObject::connect(w.get(), &StudioWindow::trainingEpoch, [&](int epochs) {
+      epochSignals.push_back(epochs);
+      phaseSeen = w->jobText();
+      if (epochs == 1) w->cancelJob();  // first run: stop after its first epoch
+    });
+
+    // 1. Train, cancelled after epoch 1: the checkpoint stays, no session yet.
+    clock.start();
+    heart.start();
+    running = true;
+    w->train(request);
+    // Opening the Training panel (its OpenGL widget, once) is GUI work before the job: apart.
+    const qint64 panelMs = clock.elapsed();
+    last = panelMs;
+    QVERIFY(w->busy());
+    QVERIFY(!uitest::waitJob(*w, 300000));
+    const qint64 firstMs = clock.elapsed();
+    QVERIFY2(w->lastError().isEmpty(), qPrintable(w->lastError()));
+    QVERIFY(!w->session());
+    QVERIFY(ui::hasTrainCheckpoint(request.outDir));
+    QVERIFY(!epochSignals.empty());
+    QCOMPARE(epochSignals.front(), 1);
+    QVERIFY(!phaseSeen.isEmpty());
+    const int done = w->curves()->epochs();
+    QVERIFY2(done >= 1 && done < 3, qPrintable(QString("%1 epochs before the cancel took").arg(done)));
+
+    // 2. Resume: the first epoch reported continues the log (a fresh start would report 1).
+    epochSignals.clear();
+    request.resume = true;
+    running = true;
+    last = clock.elapsed();
+    w->train(request);
+    QVERIFY2(uitest::waitJob(*w, 300000), qPrintable(w->lastError()));
+    heart.stop();
+    QVERIFY(!epochSignals.empty());
+    QCOMPARE(epochSignals.front(), done + 1);
+    QCOMPARE(epochSignals.back(), 3);
+    qInfo("tiny DC3DCD in the studio: first run (cancelled after epoch %d) %lld ms, resumed to epoch 3 %lld ms; "
+          "longest event-loop stall while training %lld ms (10 ms heartbeat); opening the Training panel %lld ms; "
+          "installing the clusters %.0f ms",
+          done, (long long)firstMs, (long long)(clock.elapsed() - firstMs), (long long)worst, (long long)panelMs,
+          w->lastApplyMs());
+    // The target is 50 ms; the bound leaves room for a machine shared with other builds.
+    QVERIFY2(worst < 500, qPrintable(QString("event loop stalled %1 ms while the worker trained").arg(worst)));
+
+    // 3. The curves: one point per epoch, the values of the run's log (the CLI's files).
+    const std::string model = ui::trainModelPath(request.outDir);
+    const auto log = readLog(model + ".log.jsonl");
+    QCOMPARE(int(log.size()), 3);
+    TrainingCurves* c = w->curves();
+    QCOMPARE(c->epochs(), 3);
+    for (int i = 0; i < 3; ++i) {
+      QCOMPARE(log[std::size_t(i)].at("epoch").get<int>(), i + 1);
+      QVERIFY(std::fabs(c->value(TrainingCurves::Loss, i) - log[std::size_t(i)].at("loss").get<double>()) < 1e-6);
+      QCOMPARE(int(c->value(TrainingCurves::EmptyClusters, i)), log[std::size_t(i)].at("empty_clusters").get<int>());
+      const double ratio = c->value(TrainingCurves::SizeEntropy, i);
+      QVERIFY(ratio > 0 && ratio <= 1.0 + 1e-9);
+    }
+    QVERIFY(std::isnan(c->value(TrainingCurves::Nmi, 0)));  // no previous epoch
+    for (int i = 1; i < 3; ++i) {
+      const double nmi = c->value(TrainingCurves::Nmi, i);
+      QVERIFY(nmi >= 0 && nmi <= 1.0 + 1e-9);
+    }
+    for (int s = 0; s < TrainingCurves::SeriesCount; ++s)
+      QCOMPARE(int(c->chart(TrainingCurves::Series(s))->GetPlot(0)->GetInput()->GetNumberOfRows()), 3);
+
+    // 4. The predicted clusters are open for review, from the run folder's clusters.las.
+    QVERIFY(w->session());
+    QCOMPARE(QString::fromStdString(w->session()->inputs().clusters), QString::fromStdString(ui::trainClustersPath(request.outDir)));
+    QVERIFY(QFile::exists(QString::fromStdString(model)));
+    const int k = int(w->session()->reviewOrder().size());
+    QVERIFY(k >= 2 && k <= 12);
+    std::int64_t total = 0;
+    for (const auto& cs : w->session()->clusters().clusters) total += cs.points;
+    QCOMPARE(std::size_t(total), w->pair()->pair->epoch2().size());
+  }
+
+  // The four curves of a fixed 5-epoch log, drawn in the widget the Training panel shows.
+  void curvesMatchBaseline() {
+    TrainingCurves c;
+    c.resize(720, 420);
+    c.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&c));
+    std::vector<EpochRecord> log(5);
+    const double loss[] = {2.5, 1.9, 1.6, 1.45, 1.4}, nmi[] = {NAN, 0.55, 0.7, 0.8, 0.86},
+                 ratio[] = {0.82, 0.86, 0.9, 0.91, 0.93};
+    const int empty[] = {6, 3, 2, 1, 0};
+    for (int i = 0; i < 5; ++i) {
+      log[std::size_t(i)].epoch = i + 1;
+      log[std::size_t(i)].loss = loss[i];
+      log[std::size_t(i)].nmiPrevious = nmi[i];
+      log[std::size_t(i)].sizeEntropyRatio = ratio[i];
+      log[std::size_t(i)].emptyClusters = empty[i];
+    }
+    c.setLog(log);
+    QCOMPARE(c.epochs(), 5);
+    c.renderWindow()->Render();
+    const QString out = runs_.path() + "/curves.png";
+    render::savePng(c.window(), out.toStdString());
+    const QString failure = uitest::compareWithBaseline(out, "training_curves");
+    if (!failure.isEmpty()) QFAIL(qPrintable(failure));
+  }
+
+  void badPresetIsAMessage() {
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->show();
+    w->open(sim_.epoch1, sim_.epoch2);
+    QVERIFY(uitest::waitJob(*w));
+    ui::TrainRequest r = tinyRequest(runs_.path() + "/bad");
+    r.preset = (runs_.path() + "/missing.json").toStdString();
+    w->train(r);
+    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY2(w->lastError().contains("missing.json"), qPrintable(w->lastError()));
+    r = tinyRequest(runs_.path() + "/bad");
+    r.resume = true;  // nothing to resume from
+    w->train(r);
+    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY2(w->lastError().contains("checkpoint"), qPrintable(w->lastError()));
+    QVERIFY(!w->session());
+  }
+};
+
+int main(int argc, char** argv) {
+  QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+  QApplication app(argc, argv);
+  TrainTest t;
+  return QTest::qExec(&t, argc, argv);
+}
+
+#include "ui_train.moc"
