@@ -189,7 +189,9 @@ class PointSink {
 class ByteStream {
  public:
   ByteStream(const std::string& path, std::uint64_t start, std::uint64_t fileSize)
-      : path_(path), pos_(start), fileSize_(fileSize), buffer_(kBlockBytes) {
+      // No bigger than the body: a zeroed 4 MiB block per small file was most of its reading time.
+      : path_(path), pos_(start), fileSize_(fileSize),
+        buffer_(std::size_t(std::clamp<std::uint64_t>(fileSize > start ? fileSize - start : 0, 1, kBlockBytes))) {
     file_ = std::fopen(path.c_str(), "rb");
     if (!file_) throwFileError(path, std::string("cannot open: ") + std::strerror(errno));
     seek(start);

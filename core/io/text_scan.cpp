@@ -1,5 +1,6 @@
 #include "io/text_scan.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -18,9 +19,12 @@ std::uint64_t fileSizeOf(const std::string& path) {
 
 LineReader::LineReader(const std::string& path, std::uint64_t start, std::uint64_t firstLine,
                        std::size_t blockBytes, std::size_t maxLineBytes)
-    : path_(path), buffer_(blockBytes), maxLine_(maxLineBytes), line_(firstLine - 1),
-      consumed_(start) {
+    : path_(path), maxLine_(maxLineBytes), line_(firstLine - 1), consumed_(start) {
   fileSize_ = fileSizeOf(path);
+  // No bigger than the file (+1 to see its end): a zeroed 4 MiB block per file made every small
+  // file pay for it (the XYZ fuzzer ran 3 inputs/s); fill() still grows it for a longer line.
+  const std::uint64_t left = fileSize_ > start ? fileSize_ - start : 0;
+  buffer_.resize(std::size_t(std::min<std::uint64_t>(left + 1, std::max<std::size_t>(blockBytes, 1))));
   file_ = std::fopen(path.c_str(), "rb");
   if (!file_) throwFileError(path, std::string("cannot open: ") + std::strerror(errno));
   if (start > 0 && std::fseek(file_, long(start), SEEK_SET) != 0)
