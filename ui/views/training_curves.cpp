@@ -1,5 +1,7 @@
 #include "views/training_curves.h"
 
+#include <cmath>
+
 #include <vtkAxis.h>
 #include <vtkChartMatrix.h>
 #include <vtkChartXY.h>
@@ -89,6 +91,10 @@ void TrainingCurves::setLog(const std::vector<EpochRecord>& log) {
       c->GetAxis(vtkAxis::LEFT)->SetBehavior(vtkAxis::FIXED);
       c->GetAxis(vtkAxis::LEFT)->SetRange(0.0, 1.0);
     }
+    // A line needs two points (VTK complains otherwise): drawn from the second finite value on.
+    int finite = 0;
+    for (vtkIdType i = 0; i < table_->GetNumberOfRows(); ++i) finite += std::isfinite(value(Series(s), int(i)));
+    c->GetPlot(0)->SetVisible(finite >= 2);
     c->RecalculateBounds();
   }
   update();  // drawn at the next paint (once, however many epochs arrived meanwhile)
