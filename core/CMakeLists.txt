@@ -81,10 +81,25 @@ dc3dcd_area(baselines DEPS dc3dcd_geometry)
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
 dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+# Epoch registration (vertical shift; rigid ICP / GICP and outlier removal with PCL) and coverage.
+# PCL is optional (a GPU build with a pip LibTorch has none); its headers stay in rigid_icp.cpp.
+find_package(PCL 1.13 QUIET COMPONENTS common kdtree search registration filters)
+dc3dcd_area(registration DEPS dc3dcd_geometry nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+if(PCL_FOUND)
+  set_source_files_properties(registration/rigid_icp.cpp PROPERTIES
+    INCLUDE_DIRECTORIES "${PCL_COMMON_INCLUDE_DIR}" COMPILE_OPTIONS -Wno-array-bounds)
+  target_compile_definitions(dc3dcd_registration PRIVATE DC3DCD_HAVE_PCL=1)
+  # The library files, not PCL_LIBRARIES: that one brings VTK and Qt, and PCL's targets put
+  # /usr/include among the system include directories (breaking <cmath>'s include_next).
+  foreach(c common kdtree search octree sample_consensus features registration filters)
+    string(TOUPPER ${c} C)
+    target_link_libraries(dc3dcd_registration PUBLIC ${PCL_${C}_LIBRARY})
+  endforeach()
+endif()
 # Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs)
 # that need no network: epoch files, run records, the k-means baseline, simulation, change maps.
 dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster
-  dc3dcd_review nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+  dc3dcd_review dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # --- the network side (LibTorch): what `dc3dcd` loads from its network module on first use ------
 # Position-independent: these archives also go into that shared module.
@@ -99,12 +114,12 @@ dc3dcd_area(dl_workflow TORCH PIC DEPS dc3dcd_workflow dc3dcd_baselines dc3dcd_d
 
 # The areas without Torch (what the `dc3dcd` executable holds whole) and those with it.
 set(DC3DCD_LIGHT_AREAS dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim dc3dcd_geometry
-  dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_review dc3dcd_workflow
+  dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_review dc3dcd_registration dc3dcd_workflow
   PARENT_SCOPE)
 set(DC3DCD_NETWORK_AREAS dc3dcd_dl_workflow dc3dcd_train dc3dcd_predict dc3dcd_nn PARENT_SCOPE)
 
 add_library(dc3dcd_core INTERFACE)
 target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim
   dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_nn
-  dc3dcd_predict dc3dcd_train dc3dcd_review dc3dcd_workflow dc3dcd_dl_workflow)
+  dc3dcd_predict dc3dcd_train dc3dcd_review dc3dcd_registration dc3dcd_workflow dc3dcd_dl_workflow)
 target_compile_definitions(dc3dcd_core INTERFACE DC3DCD_VERSION="${PROJECT_VERSION}")

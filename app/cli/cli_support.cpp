@@ -78,4 +78,36 @@ int runGuarded(const std::function<void()>& body) {
   }
 }
 
+void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool registerCommand) {
+  auto& p = o.preparation;
+  auto& r = p.registration;
+  o.method = registrationMethodName(defaultRegistrationMethod());
+  const std::string methodHelp = "vertical (median ground dz), icp or gicp (rigid, on ground and planar surfaces; need PCL)";
+  if (registerCommand) {
+    p.registerEpochs = true;
+    cmd->add_option("--method", o.method, methodHelp)->check(CLI::IsMember({"vertical", "icp", "gicp"}))->capture_default_str();
+  } else {
+    cmd->add_flag("--register", p.registerEpochs, "Align epoch 2 on epoch 1 first (dc3dcd register); off: warn when the median ground dz exceeds --offset-warning");
+    cmd->add_option("--register-method", o.method, methodHelp)->check(CLI::IsMember({"vertical", "icp", "gicp"}))->capture_default_str();
+    cmd->add_option("--offset-warning", p.offsetWarning, "Warn above this median ground dz without --register, m (0: no check)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
+  }
+  cmd->add_option("--sample-spacing", r.sampleSpacing, "Grid subsampling of the stable points for ICP, m")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--max-correspondence", r.maxCorrespondence, "ICP correspondence distance of the last pass, m (passes at 4x, 2x, 1x)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_flag("--remove-outliers", p.removeOutliers, "Remove statistical outliers from both epochs first (PCL StatisticalOutlierRemoval)");
+  cmd->add_option("--outlier-mean-k", p.outlierMeanK, "Neighbours of the outliers' mean distance")->capture_default_str()->check(CLI::Range(2, 1000));
+  cmd->add_option("--outlier-std-mul", p.outlierStdMul, "Outlier above mean + this many standard deviations")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+}
+
+const PairPreparation& resolvePairPreparation(PairPreparationOptions& o) {
+  auto& p = o.preparation;
+  if (p.registerEpochs) p.registration.method = parseRegistrationMethod(o.method);
+  if (p.removeOutliers && !fullRegistrationAvailable())
+    throw UsageError("--remove-outliers needs a build with PCL 1.13 (libpcl-dev, StatisticalOutlierRemoval)");
+  return p;
+}
+
 }  // namespace dc3dcd::cli

@@ -53,10 +53,21 @@ void registerFeatures(CLI::App& app);
 void registerBaseline(CLI::App& app);
 void registerEval(CLI::App& app);
 void registerDistance(CLI::App& app);
+void registerRegister(CLI::App& app);
 void registerApplyMapping(CLI::App& app);
 // train, predict, run, demo and render are registered by their modules (command_modules.h).
 // The one-line description of a module's subcommand (the same text with or without the module).
 const char* moduleCommandDescription(const std::string& name);
+// --register, --register-method, --remove-outliers, --outlier-mean-k, --outlier-std-mul: the
+// preparation of the pair that train, baseline and distance share (workflow/epoch_files.h).
+// `registerCommand`: the options of `register` itself (--method, always registering).
+struct PairPreparationOptions {
+  std::string method;
+  dc3dcd::PairPreparation preparation;
+};
+void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool registerCommand = false);
+// The preparation with the method word resolved (UsageError for icp / gicp without PCL).
+const dc3dcd::PairPreparation& resolvePairPreparation(PairPreparationOptions& o);
 // Options of the city simulator, shared by simulate and demo.
 void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
 

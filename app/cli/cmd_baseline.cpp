@@ -32,6 +32,7 @@ void registerBaseline(CLI::App& app) {
     std::string e1, e2, out, txt, init = "random";
     BaselineOptions baseline;
     bool json = false;
+    PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("epoch1", o->e1, "First epoch")->required()->check(CLI::ExistingFile);
@@ -48,14 +49,18 @@ void registerBaseline(CLI::App& app) {
   cmd->add_option("--seed", o->baseline.seed, "Random seed")->capture_default_str();
   cmd->add_flag("--json", o->json, "Print the run summary as JSON");
   addFeatureOptions(cmd, o->baseline.features);
+  addPairPreparationOptions(cmd, o->prep);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       if (o->out.empty() && o->txt.empty()) throw UsageError("baseline: give -o FILE and/or --txt FILE");
       o->baseline.kmeans.init = o->init == "random" ? KMeansInit::Random : KMeansInit::PlusPlus;
       ProgressBar bar("baseline");
-      EpochPair pair = loadEpochPair(o->e1, o->e2, bar);
+      PreparedPair prepared = loadPreparedPair(o->e1, o->e2, resolvePairPreparation(o->prep), bar);
+      EpochPair& pair = prepared.pair;
       const BaselineResult r = runKMeansBaseline(pair, o->baseline, bar);
-      const nlohmann::json record = makeRunRecord("baseline", o->baseline.seed, r.config);
+      nlohmann::json config = r.config;
+      config["preparation"] = prepared.record;
+      const nlohmann::json record = makeRunRecord("baseline", o->baseline.seed, config);
       attachRunRecord(pair.epoch2(), record);
       writeEpochResult(pair.epoch2(), r.clusterOfPoint, {o->out, o->txt}, bar);
       nlohmann::json summary = record;

@@ -8,7 +8,9 @@
 #include "cli_support.h"
 #include "common/log.h"
 #include "geometry/grid_subsampling.h"
+#include "features/hand_crafted.h"
 #include "io/cloud_io.h"
+#include "registration/coverage.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
 
@@ -19,6 +21,7 @@ namespace {
 struct PairArgs {
   std::string e1, e2, out, txt;
   bool reproject = false;
+  PairPreparationOptions prep;
 };
 
 void addPairArgs(CLI::App* cmd, PairArgs& a) {
@@ -27,6 +30,13 @@ void addPairArgs(CLI::App* cmd, PairArgs& a) {
   cmd->add_option("-o,--out", a.out, "Copy of epoch 2 (or of the core points) with the distances as extra dimensions");
   cmd->add_option("--txt", a.txt, "The distance, one per line (nan = no data)");
   cmd->add_flag("--reproject", a.reproject, "When the epochs' CRSs differ, transform epoch 2 into epoch 1's CRS (PROJ) instead of refusing");
+  addPairPreparationOptions(cmd, a.prep);
+}
+
+// The pair, read, cleaned and registered as the options say (workflow/epoch_files.h).
+PreparedPair loadPair(PairArgs& a, Progress& progress) {
+  a.prep.preparation.reprojectEpoch2 = a.reproject;
+  return loadPreparedPair(a.e1, a.e2, resolvePairPreparation(a.prep), progress);
 }
 
 void requireOutput(const PairArgs& a) {
@@ -39,10 +49,15 @@ void registerC2C(CLI::App* parent) {
     PairArgs pair;
     std::string model = "nn";
     C2COptions c2c;
-    bool otsu = false;
+    bool otsu = false, includeUncovered = false;
+    float coverageRadius = FeatureOptions{}.radius;
   };
   auto o = std::make_shared<Opts>();
   addPairArgs(cmd, o->pair);
+  cmd->add_option("--coverage-radius", o->coverageRadius, "Covered: epoch 1 has a point this close in plan, m (the features' radius)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_flag("--include-uncovered", o->includeUncovered,
+                "Let the points without epoch-1 data within the coverage radius count in the Otsu threshold");
   cmd->add_option("--model", o->model, "nn: nearest point; plane: least-squares plane on the k nearest (CloudCompare's local model)")
       ->check(CLI::IsMember({"nn", "plane"}))->capture_default_str();
   cmd->add_option("--k", o->c2c.localModelNeighbours, "Neighbours of the local plane")->capture_default_str()->check(CLI::Range(3, 1000));
@@ -53,16 +68,29 @@ void registerC2C(CLI::App* parent) {
       requireOutput(o->pair);
       o->c2c.model = o->model == "nn" ? C2CModel::NearestNeighbour : C2CModel::LeastSquaresPlane;
       ProgressBar bar("c2c");
-      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar, o->pair.reproject);
+      PreparedPair prepared = loadPair(o->pair, bar);
+      EpochPair& pair = prepared.pair;
       const C2CResult r = computeC2C(pair, o->c2c, bar);
       PointCloud& e2 = pair.epoch2();
       addC2CChannels(e2, r);
+      // Uncovered points measure the distance to epoch 1's edge, not change: reported, flagged,
+      // and kept out of the threshold unless asked.
+      const std::vector<std::uint8_t> coverage = epoch2Coverage(pair, o->coverageRadius);
+      addCoverageChannel(e2, coverage);
+      const std::size_t uncovered = uncoveredCount(coverage);
+      logInfo(std::to_string(uncovered) + " of " + std::to_string(e2.size()) +
+              " epoch-2 points outside epoch 1's coverage (no epoch-1 point within " + std::to_string(o->coverageRadius) + " m in plan)");
+      nlohmann::json config = {{"model", o->model}, {"k", o->c2c.localModelNeighbours}, {"preparation", prepared.record},
+                               {"coverage", {{"radius_m", o->coverageRadius}, {"uncovered", uncovered}}}};
       if (o->otsu) {
-        const double t = otsuThreshold(r.distance);
-        addOtsuChangedChannel(e2, changedAbove(r.distance, t));
-        logInfo("Otsu threshold on C2C: " + std::to_string(t) + " m");
+        const std::vector<float> counted = o->includeUncovered ? r.distance : coveredOnly(r.distance, coverage);
+        const double t = otsuThreshold(counted);
+        addOtsuChangedChannel(e2, changedAbove(counted, t));
+        logInfo("Otsu threshold on C2C: " + std::to_string(t) + " m" +
+                (o->includeUncovered ? std::string(" (uncovered points included)") : std::string(" (covered points only)")));
+        config["otsu"] = {{"threshold_m", t}, {"include_uncovered", o->includeUncovered}};
       }
-      attachRunRecord(e2, makeRunRecord("distance c2c", 0, {{"model", o->model}, {"k", o->c2c.localModelNeighbours}}));
+      attachRunRecord(e2, makeRunRecord("distance c2c", 0, config));
       if (!o->pair.out.empty()) writeCloud(e2, o->pair.out, {}, bar);
       if (!o->pair.txt.empty()) writePerPointValues(o->pair.txt, r.distance);
     });
@@ -111,7 +139,8 @@ void registerM3C2(CLI::App* parent) {
       applyM3C2Convention(m, convention);
       checkM3C2Options(m);
       ProgressBar bar("m3c2");
-      EpochPair pair = loadEpochPair(o->pair.e1, o->pair.e2, bar, o->pair.reproject);
+      PreparedPair prepared = loadPair(o->pair, bar);
+      EpochPair& pair = prepared.pair;
       // PDAL's core points are a subset of the reference cloud, ours of epoch 2.
       const PointCloud& coreSource = convention == M3C2Convention::Pdal ? pair.epoch1() : pair.epoch2();
       PointCloud core = !o->core.empty()      ? readCloud(o->core)
@@ -125,7 +154,7 @@ void registerM3C2(CLI::App* parent) {
                                           {{"normal_radius_m", m.normalRadius}, {"cylinder_radius_m", m.cylinderRadius},
                                            {"cylinder_half_length_m", m.cylinderHalfLength}, {"normal_source", o->normalSource},
                                            {"registration_error_m", m.registrationError}, {"median", o->median},
-                                           {"convention", o->convention}}));
+                                           {"convention", o->convention}, {"preparation", prepared.record}}));
       if (!o->pair.out.empty()) writeCloud(core, o->pair.out, {}, bar);
       if (!o->pair.txt.empty()) writePerPointValues(o->pair.txt, r.distance);
     });

@@ -65,13 +65,16 @@ void registerTrain(CLI::App& app) {
   addTrainOptions(cmd, *o);
   cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")
       ->required();
-  cmd->callback([o] {
+  auto prep = std::make_shared<PairPreparationOptions>();
+  addPairPreparationOptions(cmd, *prep);
+  cmd->callback([o, prep] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
-      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare);
+      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare,
+                                              &resolvePairPreparation(*prep));
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
       std::printf("trained %s (%s, %s input features, K = %d, %d epochs, seed %llu) in %.1f s; wrote %s\n",
                   config.name.c_str(), backboneName(config.network.backbone).c_str(),

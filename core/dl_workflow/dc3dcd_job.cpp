@@ -14,6 +14,7 @@
 #include "baselines/otsu.h"
 #include "review/cluster_statistics.h"
 #include "workflow/baseline_job.h"
+#include "registration/coverage.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
 
@@ -80,13 +81,15 @@ std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& i
 }
 
 TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
-                                 const FeatureOptions& features, Progress& progress) {
+                                 const FeatureOptions& features, Progress& progress,
+                                 const PairPreparation* preparation) {
   std::vector<EpochPair> pairs;
   const auto t0 = std::chrono::steady_clock::now();
   SubProgress load(progress, 0.0, 0.2);
   for (std::size_t t = 0; t < files.size(); ++t) {
     SubProgress one(load, double(t) / double(files.size()), double(t + 1) / double(files.size()));
     pairs.push_back(loadEpochPair(files[t].epoch1, files[t].epoch2, one));
+    if (preparation) preparePair(pairs.back(), *preparation, one);
   }
   SubProgress rest(progress, 0.2, 1.0);
   TrainingData data = trainingDataFromPairs(std::move(pairs), files, config, features, rest);
@@ -171,7 +174,10 @@ std::vector<std::vector<float>> similarityPerTile(TrainingData& data, const std:
       for (std::size_t i = 0; i < unchanged.size(); ++i) unchanged[i] = truthPerTile[t][i] == schema.ids[0];
     } else if (source == "c2c-otsu") {
       const C2CResult c2c = computeC2C(pair, {}, step);
-      const std::vector<std::uint8_t> changed = changedAbove(c2c.distance, otsuThreshold(c2c.distance));
+      // The threshold from the points epoch 1 covers (registration/coverage.h); the others, far
+      // from any epoch-1 point, stay "not unchanged".
+      const double t = otsuThreshold(coveredOnly(c2c.distance, epoch2Coverage(pair, FeatureOptions{}.radius)));
+      const std::vector<std::uint8_t> changed = changedAbove(c2c.distance, t);
       for (std::size_t i = 0; i < unchanged.size(); ++i) unchanged[i] = !changed[i];
     } else {
       // Radii of 1.5 m / 5 m half-length: a few metres of context at 1 m dl0, as M3C2 is used on ALS.

@@ -42,8 +42,12 @@ struct TrainingData {
   std::unique_ptr<CylinderDataset> dataset;
   double loadSeconds = 0, featureSeconds = 0, indexSeconds = 0;
 };
+struct PairPreparation;
+// `preparation` (optional): outlier removal / registration of each pair (--register), or the
+// ground-offset warning (workflow/epoch_files.h).
 TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
-                                 const FeatureOptions& features = {}, Progress& progress = noProgress());
+                                 const FeatureOptions& features = {}, Progress& progress = noProgress(),
+                                 const PairPreparation* preparation = nullptr);
 // The same for pairs already in memory (the demo, the studio); `files` names them.
 TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vector<PairFiles>& files,
                                    const ModelConfig& config, const FeatureOptions& features = {},

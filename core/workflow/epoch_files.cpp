@@ -1,14 +1,18 @@
 #include "workflow/epoch_files.h"
 
 #include <charconv>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "common/log.h"
 #include "io/cloud_io.h"
 #include "io/crs.h"
+#include "registration/rigid_icp.h"
 
 namespace dc3dcd {
 
@@ -21,6 +25,64 @@ EpochPair loadEpochPair(const std::string& path1, const std::string& path2, Prog
   e2.checkFinite(path2);
   reconcileEpochCrs(e1, e2, path1, path2, reprojectEpoch2);
   return EpochPair(std::move(e1), std::move(e2), path1, path2);
+}
+
+namespace {
+
+std::size_t removeOutliers(PointCloud& cloud, const PairPreparation& p) {
+  const std::vector<std::uint8_t> outlier =
+      statisticalOutlierFlags(cloud.positions(), cloud.size(), p.outlierMeanK, p.outlierStdMul);
+  std::vector<std::uint32_t> kept;
+  for (std::size_t i = 0; i < outlier.size(); ++i)
+    if (!outlier[i]) kept.push_back(std::uint32_t(i));
+  const std::size_t removed = cloud.size() - kept.size();
+  if (removed) cloud = cloud.subset(kept);
+  return removed;
+}
+
+std::string metres(double v) {
+  char s[32];
+  std::snprintf(s, sizeof s, "%+.3f m", v);
+  return s;
+}
+
+}  // namespace
+
+nlohmann::json preparePair(EpochPair& pair, const PairPreparation& p, Progress& progress,
+                           std::optional<RegistrationResult>* registration) {
+  nlohmann::json record = nlohmann::json::object();
+  if (p.removeOutliers) {
+    PointCloud e1 = std::move(pair.epoch1()), e2 = std::move(pair.epoch2());
+    const std::size_t r1 = removeOutliers(e1, p), r2 = removeOutliers(e2, p);
+    pair = EpochPair(std::move(e1), std::move(e2), pair.name1(), pair.name2());
+    logInfo("outliers removed: " + std::to_string(r1) + " in " + pair.name1() + ", " + std::to_string(r2) + " in " + pair.name2());
+    record["outliers"] = {{"mean_k", p.outlierMeanK}, {"std_mul", p.outlierStdMul}, {"removed", {r1, r2}}};
+  }
+  if (p.registerEpochs) {
+    const RegistrationResult r = estimateRegistration(pair, p.registration, progress);
+    applyRegistration(pair, r);
+    const Eigen::Vector3d t = r.translation(), a = r.rotationDegrees();
+    logInfo(std::string("registration (") + registrationMethodName(r.method) + "): translation " + metres(t.x()) + ", " +
+            metres(t.y()) + ", " + metres(t.z()) + "; rotation about z " + std::to_string(a.z()) +
+            " deg; median ground dz " + metres(r.groundDzBefore.median) + " -> " + metres(r.groundDzAfter.median));
+    record["registration"] = toJson(r);
+    if (registration) *registration = r;
+  } else if (p.offsetWarning > 0) {
+    const ResidualStats dz = groundOffset(pair, p.registration, progress);
+    record["ground_dz_median_m"] = dz.median;
+    if (std::abs(dz.median) > p.offsetWarning)
+      logWarning("the median ground dz between the epochs is " + metres(dz.median) + " (" + pair.name2() + " − " +
+                 pair.name1() + "): a datum or registration shift that distances read as change; consider --register");
+  }
+  return record;
+}
+
+PreparedPair loadPreparedPair(const std::string& path1, const std::string& path2, const PairPreparation& p,
+                              Progress& progress) {
+  SubProgress load(progress, 0.0, 0.4), prepare(progress, 0.4, 1.0);
+  PreparedPair out{loadEpochPair(path1, path2, load, p.reprojectEpoch2), {}, {}};
+  out.record = preparePair(out.pair, p, prepare, &out.registration);
+  return out;
 }
 
 namespace {

@@ -5,11 +5,15 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cloud/epoch_pair.h"
 #include "common/progress.h"
+#include "registration/epoch_registration.h"
 
 namespace dc3dcd {
 
@@ -18,6 +22,32 @@ namespace dc3dcd {
 // that they overlap.
 EpochPair loadEpochPair(const std::string& path1, const std::string& path2,
                         Progress& progress = noProgress(), bool reprojectEpoch2 = false);
+
+// The optional clean-up and alignment of a pair before a step (train, baseline, distance,
+// register, and the studio's loading share it): statistical outlier removal on both epochs
+// (PCL), then registration of epoch 2 onto epoch 1; without registration, a warning when the
+// median ground dz between the epochs exceeds `offsetWarning` (a datum shift reads as change).
+struct PairPreparation {
+  bool removeOutliers = false;
+  int outlierMeanK = 8;         // neighbours of the mean distance (PCL's setMeanK)
+  double outlierStdMul = 3.0;   // standard deviations above the mean distance (setStddevMulThresh)
+  bool registerEpochs = false;
+  RegistrationOptions registration;
+  double offsetWarning = 0.15;  // m; 0 = no check
+  bool reprojectEpoch2 = false; // loadEpochPair's CRS reconciliation
+};
+struct PreparedPair {
+  EpochPair pair;
+  nlohmann::json record;        // what was done: outliers removed, the registration (for run records)
+  std::optional<RegistrationResult> registration;  // when registered
+};
+// loadEpochPair, then the preparation. Removed outliers are gone from both epochs: per-point
+// outputs then follow the cleaned epoch 2.
+PreparedPair loadPreparedPair(const std::string& path1, const std::string& path2,
+                              const PairPreparation& preparation, Progress& progress = noProgress());
+// The same on a pair already in memory.
+nlohmann::json preparePair(EpochPair& pair, const PairPreparation& preparation, Progress& progress = noProgress(),
+                           std::optional<RegistrationResult>* registration = nullptr);
 
 // Per-point integer values from `path`: a text file with one integer per line (blank lines and
 // '#' comments skipped), or any point cloud file, taking its attribute `attribute` (default
