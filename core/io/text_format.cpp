@@ -21,7 +21,7 @@ int decimalsOf(double v) {
 
 // The finest decimal not below the float32 step at `maxAbs`: digits past it would be float noise.
 int decimalsForFloatStep(double maxAbs) {
-  if (!(maxAbs > 0)) return 0;
+  if (!(maxAbs > 0) || !std::isfinite(maxAbs)) return 0;  // inf: log10(1 / inf) is -inf, no int
   const double step = std::ldexp(1.0, std::ilogb(maxAbs) - 23);
   return std::clamp(int(std::floor(std::log10(1.0 / step))), 0, 9);
 }
