@@ -28,7 +28,9 @@ if(DC3DCD_BUILD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "DC3DCD_BUILD_FUZZ needs clang (libFuzzer): CC=clang-14 CXX=clang++-14 cmake ...")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  # UB stops the fuzzer and keeps the input (by default UBSan reports and carries on).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
