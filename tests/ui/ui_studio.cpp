@@ -278,8 +278,9 @@ class StudioTest : public QObject {
     vtkActor* actor = v->scene()->actor();
     const int rep = actor->GetProperty()->GetRepresentation();
     const auto before = *s->current();
-    // VTK's defaults: e/q exit, w/s wireframe/surface, 3 stereo, p pick, r reset, j/t styles.
-    for (char c : {'e', 'q', 'w', 's', 'j', 't', 'r', 'l'}) {
+    // VTK's defaults: e/q exit, w wireframe, 3 stereo, p pick, r reset, j/t styles. Its s (surface)
+    // and l are studio keys now (S splits the cluster, L toggles eye-dome lighting): left out here.
+    for (char c : {'e', 'q', 'w', 'j', 't', 'r'}) {
       QTest::keyClick(v, c);
       QApplication::processEvents();
     }
