@@ -206,6 +206,11 @@ inline std::int32_t mul(std::int32_t a, std::int32_t b) {
   return std::int32_t(std::uint32_t(a) * std::uint32_t(b));
 }
 inline bool fits32(std::int64_t d) { return d == std::int64_t(std::int32_t(d)); }
+// GPS times travel as the bit patterns of doubles: their 64-bit sums wrap as in LASzip (a corrupt
+// stream must not become signed overflow).
+inline std::int64_t wrappingAdd(std::int64_t a, std::int64_t b) {
+  return std::int64_t(std::uint64_t(a) + std::uint64_t(b));
+}
 }  // namespace
 
 GpsTime11v2::GpsTime11v2(bool forDecoding, bool layered)
@@ -230,7 +235,7 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
       const std::uint32_t multi = dec.decodeSymbol(zeroDiff_) + layered_;
       if (multi == 1) {
         lastDiff_[last_] = ic_.decode(dec, 0, 0);
-        lastTime_[last_] += lastDiff_[last_];
+        lastTime_[last_] = wrappingAdd(lastTime_[last_], lastDiff_[last_]);
         extremeCounter_[last_] = 0;
       } else if (multi == 2) {
         next_ = (next_ + 1) & 3;
@@ -248,7 +253,7 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
       int multi = int(dec.decodeSymbol(multi_));
       if (layered_ && multi >= kMultiUnchanged) ++multi;  // v3 has no "unchanged" code
       if (multi == 1) {
-        lastTime_[last_] += ic_.decode(dec, lastDiff_[last_], 1);
+        lastTime_[last_] = wrappingAdd(lastTime_[last_], ic_.decode(dec, lastDiff_[last_], 1));
         extremeCounter_[last_] = 0;
       } else if (multi < kMultiUnchanged) {
         std::int32_t diff;
@@ -274,7 +279,7 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
           lastDiff_[last_] = diff;
           extremeCounter_[last_] = 0;
         }
-        lastTime_[last_] += diff;
+        lastTime_[last_] = wrappingAdd(lastTime_[last_], diff);
       } else if (multi == kMultiCodeFull) {
         next_ = (next_ + 1) & 3;
         const std::uint64_t hi = std::uint32_t(
