@@ -171,7 +171,7 @@ ClassSchema ClassSchema::fromJsonFile(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number too big
     throwFileError(path, std::string("not valid JSON (") + e.what() + ")");
   }
   return fromJson(j, path);

@@ -227,7 +227,7 @@ ModelConfig ModelConfig::fromJson(const std::string& textIn, const std::string& 
   json j;
   try {
     j = json::parse(textIn);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number too big
     throwFileError(source, std::string("invalid JSON: ") + e.what());
   }
   if (!j.is_object()) throwFileError(source, "expected a JSON object");

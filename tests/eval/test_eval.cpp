@@ -146,6 +146,11 @@ TEST_CASE("class schemas: built-ins, JSON, errors") {
   CHECK_THROWS_WITH(ClassSchema::fromJson(nlohmann::json::parse(R"({"classes": [{"id": 1}]})")),
                     "classes[0].name");
   CHECK_THROWS_WITH(ClassSchema::load("/nonexistent/schema.json"), "unknown class schema");
+  {  // a number too big for a double: JSON's out_of_range, one error naming the file
+    const std::string huge = test::tempDir() + "/huge-schema.json";
+    { std::ofstream(huge) << R"({"classes": [{"id": 6353e63033, "name": "a"}]})"; }
+    CHECK_THROWS_WITH(ClassSchema::fromJsonFile(huge), "huge-schema.json: not valid JSON");
+  }
   const std::string path = test::tempDir() + "/schema.json";
   { std::ofstream(path) << custom.toJson().dump(); }
   CHECK(ClassSchema::load(path).ids == custom.ids);

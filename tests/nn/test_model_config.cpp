@@ -80,6 +80,8 @@ TEST_CASE("strict parsing: errors name the file and the key") {
   CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("a.json", R"({"network": {"levls": 3}})")),
                     "a.json: unknown key 'network.levls'");
   CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("b.json", R"({"colour": 1})")), "b.json: unknown key 'colour'");
+  // A number too big for a double is JSON's out_of_range, not a parse_error (found by fuzz_json_preset).
+  CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("huge.json", R"({"epochs": 6353e63033})")), "huge.json: invalid JSON");
   CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("c.json", R"({"network": {"levels": "five"}})")),
                     "c.json: key 'network.levels': expected an integer");
   CHECK_THROWS_WITH(ModelConfig::fromFile(writeTemp("d.json", R"({"data": {"firstGridSize": -1}})")),
