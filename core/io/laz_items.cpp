@@ -229,6 +229,18 @@ void GpsTime11v2::init(const std::uint8_t* item) {
   lastTime_[0] = load<std::int64_t>(item);
 }
 
+// A time too far from every sequence starts the next of the four: its high 32 bits predicted
+// from the current time's, its low 32 bits raw.
+void GpsTime11v2::decodeNewSequence(Decoder& dec) {
+  next_ = (next_ + 1) & 3;
+  const std::uint64_t hi =
+      std::uint32_t(ic_.decode(dec, std::int32_t(std::uint64_t(lastTime_[last_]) >> 32), 8));
+  lastTime_[next_] = std::int64_t((hi << 32) | dec.readInt());
+  last_ = next_;
+  lastDiff_[last_] = 0;
+  extremeCounter_[last_] = 0;
+}
+
 void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
   for (;;) {  // a sequence switch re-reads the point in the other sequence
     if (lastDiff_[last_] == 0) {
@@ -238,13 +250,7 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
         lastTime_[last_] = wrappingAdd(lastTime_[last_], lastDiff_[last_]);
         extremeCounter_[last_] = 0;
       } else if (multi == 2) {
-        next_ = (next_ + 1) & 3;
-        const std::uint64_t hi = std::uint32_t(
-            ic_.decode(dec, std::int32_t(std::uint64_t(lastTime_[last_]) >> 32), 8));
-        lastTime_[next_] = std::int64_t((hi << 32) | dec.readInt());
-        last_ = next_;
-        lastDiff_[last_] = 0;
-        extremeCounter_[last_] = 0;
+        decodeNewSequence(dec);
       } else if (multi > 2) {
         last_ = (last_ + multi - 2) & 3;
         continue;
@@ -281,13 +287,7 @@ void GpsTime11v2::decode(Decoder& dec, std::uint8_t* item) {
         }
         lastTime_[last_] = wrappingAdd(lastTime_[last_], diff);
       } else if (multi == kMultiCodeFull) {
-        next_ = (next_ + 1) & 3;
-        const std::uint64_t hi = std::uint32_t(
-            ic_.decode(dec, std::int32_t(std::uint64_t(lastTime_[last_]) >> 32), 8));
-        lastTime_[next_] = std::int64_t((hi << 32) | dec.readInt());
-        last_ = next_;
-        lastDiff_[last_] = 0;
-        extremeCounter_[last_] = 0;
+        decodeNewSequence(dec);
       } else if (multi > kMultiCodeFull) {
         last_ = (last_ + std::uint32_t(multi - kMultiCodeFull)) & 3;
         continue;

@@ -63,6 +63,7 @@ class GpsTime11v2 {
   void encode(Encoder& enc, const std::uint8_t* item);
 
  private:
+  void decodeNewSequence(Decoder& dec);
   bool forDecoding_, layered_;
   SymbolModel multi_, zeroDiff_;
   IntegerCodec ic_;

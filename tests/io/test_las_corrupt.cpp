@@ -1,7 +1,6 @@
 // Corrupt LAS files made from valid ones: each lie in the header must give one dc3dcd::Error line
 // naming the file and the field, never a crash, a hang or a huge allocation (the address space is
 // capped at 2 GiB here, so an absurd allocation would surface as std::bad_alloc and fail).
-#include <sys/resource.h>
 
 #include <cmath>
 #include <limits>
@@ -16,19 +15,7 @@ using namespace lastest;
 
 namespace {
 
-struct AddressSpaceCap {
-  AddressSpaceCap() {
-#if !defined(__SANITIZE_ADDRESS__)
-    rlimit r{};
-    getrlimit(RLIMIT_AS, &r);
-    const rlim_t cap = rlim_t(2) << 30;
-    if (r.rlim_cur == RLIM_INFINITY || r.rlim_cur > cap) {
-      r.rlim_cur = cap;
-      setrlimit(RLIMIT_AS, &r);
-    }
-#endif
-  }
-} g_cap;
+const lastest::AddressSpaceCap g_cap;
 
 std::string variant(const std::string& name, const std::vector<std::uint8_t>& bytes) {
   const std::string path = test::tempDir() + "/" + name + ".las";

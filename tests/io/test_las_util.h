@@ -10,11 +10,29 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
+
 #include "cloud/point_cloud.h"
 #include "io_manifest.h"
 #include "testing.h"
 
 namespace lastest {
+
+// The corruption tests run under a 2 GiB address-space cap, so a reader that believes a lying
+// count and allocates for it gets std::bad_alloc and fails (ASan reserves far more: no cap there).
+struct AddressSpaceCap {
+  AddressSpaceCap() {
+#if !defined(__SANITIZE_ADDRESS__)
+    rlimit r{};
+    getrlimit(RLIMIT_AS, &r);
+    const rlim_t cap = rlim_t(2) << 30;
+    if (r.rlim_cur == RLIM_INFINITY || r.rlim_cur > cap) {
+      r.rlim_cur = cap;
+      setrlimit(RLIMIT_AS, &r);
+    }
+#endif
+  }
+};
 
 using Row = iotest::ManifestRow;
 using iotest::ioDir;

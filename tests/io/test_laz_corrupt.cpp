@@ -3,7 +3,6 @@
 // dc3dcd::Error line naming the file (and the chunk where one is to blame), or, for a missing
 // chunk table, a warning and the points that are valid; never a crash, a hang or a huge
 // allocation (the address space is capped at 2 GiB here, as in test_las_corrupt.cpp).
-#include <sys/resource.h>
 
 #include "common/log.h"
 #include "io/las.h"
@@ -16,19 +15,7 @@ using lastest::put;
 
 namespace {
 
-struct AddressSpaceCap {
-  AddressSpaceCap() {
-#if !defined(__SANITIZE_ADDRESS__)
-    rlimit r{};
-    getrlimit(RLIMIT_AS, &r);
-    const rlim_t cap = rlim_t(2) << 30;
-    if (r.rlim_cur == RLIM_INFINITY || r.rlim_cur > cap) {
-      r.rlim_cur = cap;
-      setrlimit(RLIMIT_AS, &r);
-    }
-#endif
-  }
-} g_cap;
+const lastest::AddressSpaceCap g_cap;
 
 const std::string kPointwise = "lazperf__autzen_trim.laz";  // PF3, 110,000 points, 3 chunks
 const std::string kLayered = "pdal__lone-star.copc.laz";   // PF6, variable chunks
