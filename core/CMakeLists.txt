@@ -25,8 +25,9 @@ function(dc3dcd_area name)
   add_library(dc3dcd_${name} STATIC ${srcs})
   target_include_directories(dc3dcd_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(dc3dcd_${name} PRIVATE -Wall -Wextra -Wno-unused-parameter)
-  target_compile_definitions(dc3dcd_${name} PRIVATE DC3DCD_VERSION="${PROJECT_VERSION}"
-    DC3DCD_RESOURCES_DIR="${PROJECT_SOURCE_DIR}/resources")
+  # No absolute source path in a definition: it would change every object's hash in another clone
+  # (no ccache hits). Resources are found at run time (common/resources.h).
+  target_compile_definitions(dc3dcd_${name} PRIVATE DC3DCD_VERSION="${PROJECT_VERSION}")
   target_link_libraries(dc3dcd_${name} PUBLIC ${A_DEPS})
   if(A_TORCH)
     target_link_libraries(dc3dcd_${name} PUBLIC ${TORCH_LIBRARIES})
