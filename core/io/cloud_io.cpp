@@ -3,12 +3,10 @@
 #include "io/cloud_io.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "common/error.h"
@@ -23,14 +21,6 @@
 namespace dc3dcd {
 
 namespace {
-
-constexpr const char* kSupportedExtensions = ".las, .ply, .xyz, .txt, .csv, .asc, .pts, .laz";
-
-std::string lowerExtension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext;
-}
 
 std::string firstBytes(const std::string& path, std::size_t n) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
@@ -156,26 +146,6 @@ std::string line(const std::string& label, const std::string& value) {
 }
 
 }  // namespace
-
-const char* formatName(FileFormat f) {
-  switch (f) {
-    case FileFormat::Las: return "LAS";
-    case FileFormat::Laz: return "LAZ";
-    case FileFormat::Ply: return "PLY";
-    case FileFormat::Xyz: return "XYZ";
-    case FileFormat::Unknown: break;
-  }
-  return "unknown";
-}
-
-FileFormat formatFromExtension(const std::string& path) {
-  const std::string ext = lowerExtension(path);
-  if (ext == ".las") return FileFormat::Las;
-  if (ext == ".laz") return FileFormat::Laz;
-  if (ext == ".ply") return FileFormat::Ply;
-  if (ext == ".xyz" || ext == ".txt" || ext == ".csv" || ext == ".asc" || ext == ".pts") return FileFormat::Xyz;
-  return FileFormat::Unknown;
-}
 
 FileFormat sniffFormat(const std::string& path) {
   constexpr std::size_t kProbe = 64 << 10;

@@ -10,15 +10,12 @@
 
 #include "cloud/point_cloud.h"
 #include "common/progress.h"
+#include "io/file_kind.h"
 
 namespace dc3dcd {
 
-enum class FileFormat { Unknown, Las, Laz, Ply, Xyz };
-
-const char* formatName(FileFormat f);  // "LAS", "LAZ", "PLY", "XYZ"
-// From the extension only (.las .laz .ply .xyz .txt .csv .asc .pts); Unknown otherwise.
-FileFormat formatFromExtension(const std::string& path);
-// From the content first, then the extension. Throws Error if the file cannot be opened.
+// From the content first, then the extension (file_kind.h). Throws Error if the file cannot be
+// opened.
 FileFormat sniffFormat(const std::string& path);
 
 // Reads the whole cloud. Positions are rebased on an origin near the data (LAS: the header's

@@ -149,12 +149,6 @@ std::string printable(const std::uint8_t* p, std::size_t n) {
   return s + "\"";
 }
 
-bool hasLazExtension(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".laz";
-}
-
 [[noreturn]] void throwLaz(const std::string& path, const std::string& why) {
   throwFileError(path, "LAZ (compressed LAS) is not readable yet; decompress it with laszip/PDAL "
                        "first (" + why + ")");
@@ -590,7 +584,7 @@ Header readHeader(const std::string& path, InputFile& file, bool allowCompressed
 
   readVlrs(path, file, h, load<std::uint32_t>(b + at::NumVlrs));
 
-  const bool lazByName = !h.compressed && hasLazExtension(path);
+  const bool lazByName = !h.compressed && formatFromExtension(path) == FileFormat::Laz;
   const int countAt = minor >= 4 ? at::Count : at::LegacyCount;
   const std::uint64_t room = fileSize - h.offsetToPoints;
   const std::uint64_t length = std::uint64_t(s.pointRecordLength);

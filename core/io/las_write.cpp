@@ -26,19 +26,7 @@ constexpr std::uint64_t kMaxVlrData = 65535;
 // Calls f(const T* data, n) with the channel's values in their own type.
 template <class F>
 void visit(const AttributeChannel& c, F&& f) {
-  const std::size_t n = c.size();
-  switch (c.type()) {
-    case ScalarType::UInt8: f(c.data<std::uint8_t>(), n); break;
-    case ScalarType::Int8: f(c.data<std::int8_t>(), n); break;
-    case ScalarType::UInt16: f(c.data<std::uint16_t>(), n); break;
-    case ScalarType::Int16: f(c.data<std::int16_t>(), n); break;
-    case ScalarType::UInt32: f(c.data<std::uint32_t>(), n); break;
-    case ScalarType::Int32: f(c.data<std::int32_t>(), n); break;
-    case ScalarType::UInt64: f(c.data<std::uint64_t>(), n); break;
-    case ScalarType::Int64: f(c.data<std::int64_t>(), n); break;
-    case ScalarType::Float32: f(c.data<float>(), n); break;
-    case ScalarType::Float64: f(c.data<double>(), n); break;
-  }
+  visitScalarType(c.type(), [&](auto zero) { f(c.data<decltype(zero)>(), c.size()); });
 }
 
 double channelMax(const PointCloud& cloud, const char* name) {
@@ -652,18 +640,11 @@ std::vector<std::uint8_t> encodeHeader(const PointCloud& cloud, const Plan& plan
   return b;
 }
 
-bool hasLazExtension(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string ext = path.substr(path.size() - 4);
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".laz";
-}
-
 }  // namespace
 
 void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptions& options,
               Progress& progress) {
-  const bool laz = (options.format && *options.format == FileFormat::Laz) || hasLazExtension(path);
+  const bool laz = (options.format && *options.format == FileFormat::Laz) || formatFromExtension(path) == FileFormat::Laz;
   cloud.checkFinite(path);
   const Box3d box = cloud.bounds();
   Plan plan;

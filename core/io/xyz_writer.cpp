@@ -3,9 +3,6 @@
 // Coordinates use textfmt::CoordinateFormat (readable decimals, exact for float32 data);
 // attributes their own type's digits. A ".csv" file with the default space separator gets commas:
 // that is what the extension promises.
-#include <algorithm>
-#include <cctype>
-
 #include "common/atomic_file.h"
 #include "common/error.h"
 #include "io/text_format.h"
@@ -13,23 +10,12 @@
 
 namespace dc3dcd {
 
-namespace {
-
-bool hasCsvExtension(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string ext = path.substr(path.size() - 4);
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext == ".csv";
-}
-
-}  // namespace
-
 void writeXyz(const PointCloud& cloud, const std::string& path, const WriteOptions& options,
               Progress& progress) {
   char sep = options.xyzSeparator;
   if (sep != ' ' && sep != '\t' && sep != ',' && sep != ';')
     throw UsageError(path + ": the XYZ column separator must be a space, a tab, ',' or ';'");
-  if (sep == ' ' && hasCsvExtension(path)) sep = ',';
+  if (sep == ' ' && lowerExtension(path) == ".csv") sep = ',';
   const textfmt::CoordinateFormat coords(cloud, /*shortestDoubles=*/false);
   AtomicFile file(path);
   std::ostream& out = file.stream();

@@ -127,6 +127,18 @@ TEST_CASE("writeCloud: unknown extension lists the supported ones, .laz writes L
   CHECK(sniffFormat(tmp("forced.bin")) == FileFormat::Ply);
 }
 
+// The writers ask file_kind.h too: an upper-case ".LAZ" compresses, ".CSV" gets commas.
+TEST_CASE("writeCloud: the extension's case does not change the output kind") {
+  PointCloud c;
+  c.appendPoint({1, 2, 3});
+  writeCloud(c, tmp("UPPER.LAZ"));
+  CHECK(inspectCloud(tmp("UPPER.LAZ")).format == FileFormat::Laz);
+  writeCloud(c, tmp("UPPER.CSV"));
+  CHECK_EQ(plytest::readBytes(tmp("UPPER.CSV")).substr(0, 6), std::string("x,y,z\n"));
+  CHECK_EQ(lowerExtension("dir.v2/Scan.LaZ"), std::string(".laz"));
+  CHECK_EQ(lowerExtension("dir.v2/noext"), std::string());
+}
+
 TEST_CASE("inspectCloud + toText + toJson: PLY") {
   const std::string path = plytest::ioDir() + "trimesh__reference.ply";
   const CloudInfo info = inspectCloud(path);
