@@ -6,13 +6,7 @@
 namespace dc3dcd {
 
 std::size_t scalarSize(ScalarType type) {
-  switch (type) {
-    case ScalarType::UInt8: case ScalarType::Int8: return 1;
-    case ScalarType::UInt16: case ScalarType::Int16: return 2;
-    case ScalarType::UInt32: case ScalarType::Int32: case ScalarType::Float32: return 4;
-    case ScalarType::UInt64: case ScalarType::Int64: case ScalarType::Float64: return 8;
-  }
-  return 1;
+  return visitScalarType(type, [](auto zero) { return sizeof zero; });
 }
 
 const char* scalarTypeName(ScalarType type) {
@@ -80,36 +74,11 @@ void storeRounded(std::byte* p, std::size_t i, double v) {
 }  // namespace
 
 double AttributeChannel::raw(std::size_t i) const {
-  const std::byte* p = data_.data();
-  switch (info_.type) {
-    case ScalarType::UInt8: return load<std::uint8_t>(p, i);
-    case ScalarType::Int8: return load<std::int8_t>(p, i);
-    case ScalarType::UInt16: return load<std::uint16_t>(p, i);
-    case ScalarType::Int16: return load<std::int16_t>(p, i);
-    case ScalarType::UInt32: return load<std::uint32_t>(p, i);
-    case ScalarType::Int32: return load<std::int32_t>(p, i);
-    case ScalarType::UInt64: return double(load<std::uint64_t>(p, i));
-    case ScalarType::Int64: return double(load<std::int64_t>(p, i));
-    case ScalarType::Float32: return load<float>(p, i);
-    case ScalarType::Float64: return load<double>(p, i);
-  }
-  return 0;
+  return visitScalarType(info_.type, [&](auto zero) { return double(load<decltype(zero)>(data_.data(), i)); });
 }
 
 void AttributeChannel::setRaw(std::size_t i, double v) {
-  std::byte* p = data_.data();
-  switch (info_.type) {
-    case ScalarType::UInt8: storeRounded<std::uint8_t>(p, i, v); break;
-    case ScalarType::Int8: storeRounded<std::int8_t>(p, i, v); break;
-    case ScalarType::UInt16: storeRounded<std::uint16_t>(p, i, v); break;
-    case ScalarType::Int16: storeRounded<std::int16_t>(p, i, v); break;
-    case ScalarType::UInt32: storeRounded<std::uint32_t>(p, i, v); break;
-    case ScalarType::Int32: storeRounded<std::int32_t>(p, i, v); break;
-    case ScalarType::UInt64: storeRounded<std::uint64_t>(p, i, v); break;
-    case ScalarType::Int64: storeRounded<std::int64_t>(p, i, v); break;
-    case ScalarType::Float32: storeRounded<float>(p, i, v); break;
-    case ScalarType::Float64: storeRounded<double>(p, i, v); break;
-  }
+  visitScalarType(info_.type, [&](auto zero) { storeRounded<decltype(zero)>(data_.data(), i, v); });
 }
 
 AttributeChannel AttributeChannel::gather(const std::vector<std::uint32_t>& indices) const {

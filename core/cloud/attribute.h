@@ -39,6 +39,25 @@ constexpr ScalarType scalarTypeOf() {
   }
 }
 
+// The one switch from a run-time ScalarType to its C++ type: returns f(T{}) for the type T that
+// `type` names (f takes `auto` and reads the type as decltype of its argument).
+template <class F>
+decltype(auto) visitScalarType(ScalarType type, F&& f) {
+  switch (type) {
+    case ScalarType::UInt8: return f(std::uint8_t{});
+    case ScalarType::Int8: return f(std::int8_t{});
+    case ScalarType::UInt16: return f(std::uint16_t{});
+    case ScalarType::Int16: return f(std::int16_t{});
+    case ScalarType::UInt32: return f(std::uint32_t{});
+    case ScalarType::Int32: return f(std::int32_t{});
+    case ScalarType::UInt64: return f(std::uint64_t{});
+    case ScalarType::Int64: return f(std::int64_t{});
+    case ScalarType::Float32: return f(float{});
+    case ScalarType::Float64: break;
+  }
+  return f(double{});
+}
+
 // Names of the standard channels (LAS point record fields). Readers and writers map to these.
 namespace attr {
 inline constexpr const char* Intensity = "intensity";

@@ -39,19 +39,7 @@ T load(const std::byte* p, bool swap) {
 }
 
 double loadAsDouble(ScalarType t, const std::byte* p, bool swap) {
-  switch (t) {
-    case ScalarType::Int8: return load<std::int8_t>(p, swap);
-    case ScalarType::UInt8: return load<std::uint8_t>(p, swap);
-    case ScalarType::Int16: return load<std::int16_t>(p, swap);
-    case ScalarType::UInt16: return load<std::uint16_t>(p, swap);
-    case ScalarType::Int32: return load<std::int32_t>(p, swap);
-    case ScalarType::UInt32: return load<std::uint32_t>(p, swap);
-    case ScalarType::Int64: return double(load<std::int64_t>(p, swap));
-    case ScalarType::UInt64: return double(load<std::uint64_t>(p, swap));
-    case ScalarType::Float32: return load<float>(p, swap);
-    case ScalarType::Float64: return load<double>(p, swap);
-  }
-  return 0;
+  return visitScalarType(t, [&](auto zero) { return double(load<decltype(zero)>(p, swap)); });
 }
 
 template <class T>
@@ -62,18 +50,7 @@ void loadColumn(const std::byte* src, std::size_t stride, std::size_t n, bool sw
 // Decodes one coordinate of n records into out[0], out[3], ... (types switched outside the loop).
 void loadAxis(ScalarType t, const std::byte* src, std::size_t stride, std::size_t n, bool swap,
               double* out) {
-  switch (t) {
-    case ScalarType::Int8: return loadColumn<std::int8_t>(src, stride, n, swap, out);
-    case ScalarType::UInt8: return loadColumn<std::uint8_t>(src, stride, n, swap, out);
-    case ScalarType::Int16: return loadColumn<std::int16_t>(src, stride, n, swap, out);
-    case ScalarType::UInt16: return loadColumn<std::uint16_t>(src, stride, n, swap, out);
-    case ScalarType::Int32: return loadColumn<std::int32_t>(src, stride, n, swap, out);
-    case ScalarType::UInt32: return loadColumn<std::uint32_t>(src, stride, n, swap, out);
-    case ScalarType::Int64: return loadColumn<std::int64_t>(src, stride, n, swap, out);
-    case ScalarType::UInt64: return loadColumn<std::uint64_t>(src, stride, n, swap, out);
-    case ScalarType::Float32: return loadColumn<float>(src, stride, n, swap, out);
-    case ScalarType::Float64: return loadColumn<double>(src, stride, n, swap, out);
-  }
+  visitScalarType(t, [&](auto zero) { loadColumn<decltype(zero)>(src, stride, n, swap, out); });
 }
 
 // Where the scalar properties of the point element go: x, y, z into positions, every other one

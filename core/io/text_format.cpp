@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 namespace dc3dcd::textfmt {
 
@@ -106,31 +107,12 @@ void appendFixed(std::string& out, double v, int decimals) {
 
 void appendValue(std::string& out, const AttributeChannel& c, std::size_t i) {
   if (!isUnscaled(c)) return appendNumber(out, c.value(i));
-  const std::byte* p = c.bytes();
-  switch (c.type()) {
-    case ScalarType::Float32: {
-      float v;
-      std::memcpy(&v, p + 4 * i, 4);
-      return appendNumber(out, v);
-    }
-    case ScalarType::Float64: {
-      double v;
-      std::memcpy(&v, p + 8 * i, 8);
-      return appendNumber(out, v);
-    }
-    case ScalarType::UInt64: {
-      std::uint64_t v;
-      std::memcpy(&v, p + 8 * i, 8);
-      return appendUnsigned(out, v);
-    }
-    case ScalarType::Int64: {
-      std::int64_t v;
-      std::memcpy(&v, p + 8 * i, 8);
-      return appendInteger(out, v);
-    }
-    default:
-      return appendInteger(out, std::int64_t(c.raw(i)));
-  }
+  visitScalarType(c.type(), [&](auto v) {  // the raw value in its own type: exact digits
+    std::memcpy(&v, c.bytes() + sizeof v * i, sizeof v);
+    if constexpr (std::is_floating_point_v<decltype(v)>) appendNumber(out, v);
+    else if constexpr (std::is_same_v<decltype(v), std::uint64_t>) appendUnsigned(out, v);
+    else appendInteger(out, std::int64_t(v));
+  });
 }
 
 std::string tokenName(const std::string& name) {
