@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <unordered_map>
 
 namespace dc3dcd {
 
@@ -82,6 +83,17 @@ AttributeChannel& PointCloud::addAttribute(const AttributeInfo& info) {
   }
   attributes_.emplace_back(info, size());
   return attributes_.back();
+}
+
+void PointCloud::addAttributes(const std::vector<AttributeInfo>& infos) {
+  std::unordered_map<std::string, std::size_t> at;
+  for (std::size_t k = 0; k < attributes_.size(); ++k) at.emplace(attributes_[k].name(), k);
+  attributes_.reserve(attributes_.size() + infos.size());
+  for (const AttributeInfo& info : infos) {
+    auto [it, added] = at.emplace(info.name, attributes_.size());
+    if (added) attributes_.emplace_back(info, size());
+    else if (attributes_[it->second].type() != info.type) attributes_[it->second] = AttributeChannel(info, size());
+  }
 }
 
 void PointCloud::removeAttribute(const std::string& name) {

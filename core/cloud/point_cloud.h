@@ -79,6 +79,9 @@ class PointCloud {
   // Adds a zero-filled channel; if one of that name exists with the same type it is returned,
   // with another type it is replaced.
   AttributeChannel& addAttribute(const AttributeInfo& info);
+  // addAttribute for each, in order, in linear time: a LAS record may carry up to 65 k
+  // undocumented extra bytes, one channel each (a quadratic name search took minutes).
+  void addAttributes(const std::vector<AttributeInfo>& infos);
   template <class T>
   T* add(const std::string& name, const std::string& description = {}) {
     AttributeInfo info;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <unordered_map>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -237,12 +238,24 @@ void checkHeaderBounds(const std::string& path, const las::Header& h, const RawB
                points.toString());
 }
 
+using ExtraTargets = std::vector<std::pair<std::byte*, const las::ExtraField*>>;
+
+// Each extra field's channel. A record may carry up to 65 k undocumented extra bytes, one channel
+// each: a name search per field would be quadratic (minutes; a fuzzer's timeout).
+ExtraTargets extraTargets(PointCloud& cloud, const las::Header& h) {
+  std::unordered_map<std::string, AttributeChannel*> byName;
+  for (AttributeChannel& a : cloud.attributes()) byName.emplace(a.name(), &a);
+  ExtraTargets out;
+  for (const las::ExtraField& e : h.extras) out.push_back({byName.at(e.info.name)->bytes(), &e});
+  return out;
+}
+
 // Record bytes -> channels for points [first, first + n): the typed fields, then the extra bytes.
 struct RecordSink {
   DecodeFn decodeChunk;
   Targets targets;
   Transform transform;
-  std::vector<std::pair<std::byte*, const las::ExtraField*>> extras;
+  ExtraTargets extras;
   std::size_t stride;
 
   void operator()(const std::uint8_t* rec, std::size_t n, std::size_t first, RawBox& raw) const {
@@ -360,8 +373,7 @@ PointCloud readLazPoints(const std::string& path, las::InputFile& file, const la
   sink.stride = std::size_t(h.source.pointRecordLength);
   sink.decodeChunk = decoderFor(las::layoutOf(h.source.pointFormat));
   sink.targets = targetsOf(cloud);
-  for (const las::ExtraField& e : h.extras)
-    sink.extras.push_back({cloud.attribute(e.info.name).bytes(), &e});
+  sink.extras = extraTargets(cloud, h);
   std::vector<std::uint8_t> first(sink.stride);  // every chunk starts with its first point raw
   if (plan.chunks.front().offset + sink.stride > file.size())
     throwFileError(path, "LAZ point data truncated inside the first point");
@@ -396,13 +408,12 @@ PointCloud readLas(const std::string& path, Progress& progress) {
 
   PointCloud cloud;
   cloud.header() = h.source;
-  for (const AttributeInfo& a : las::standardAttributes(layout)) cloud.addAttribute(a);
-  for (const las::ExtraField& e : h.extras) cloud.addAttribute(e.info);
+  std::vector<AttributeInfo> channels = las::standardAttributes(layout);
+  for (const las::ExtraField& e : h.extras) channels.push_back(e.info);
+  cloud.addAttributes(channels);
   allocate(cloud, n);
   const Targets targets = targetsOf(cloud);
-  std::vector<std::pair<std::byte*, const las::ExtraField*>> extras;
-  for (const las::ExtraField& e : h.extras)
-    extras.push_back({cloud.attribute(e.info.name).bytes(), &e});
+  const ExtraTargets extras = extraTargets(cloud, h);
   const DecodeFn decodeChunk = decoderFor(layout);
   if (h.compressed) return readLazPoints(path, file, h, plan, std::move(cloud), progress);
 

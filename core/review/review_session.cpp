@@ -6,6 +6,7 @@
 
 #include "common/atomic_file.h"
 #include "common/error.h"
+#include "review/work_folder.h"
 
 namespace dc3dcd {
 
@@ -70,7 +71,8 @@ ReviewSession ReviewSession::openOrCreate(const std::string& sessionPath, Review
 }
 
 std::string ReviewSession::defaultPath(const std::string& epoch2Path) {
-  return std::filesystem::path(epoch2Path).replace_extension(".session.json").string();
+  const std::filesystem::path e2(epoch2Path);
+  return (std::filesystem::path(workFolderFor(epoch2Path)) / (e2.stem().string() + ".session.json")).string();
 }
 
 void ReviewSession::checkSameClusters(const ClusterStatsTable& fresh) const {

@@ -39,6 +39,24 @@ TEST_CASE("attributes: typed access, rounding, gather, subset") {
   CHECK_THROWS_WITH(c.attribute("nope"), "nope");
 }
 
+TEST_CASE("addAttributes is addAttribute for each, in order, also for 65 k channels") {
+  PointCloud c;
+  c.resize(2);
+  c.add<std::uint8_t>("kept")[1] = 7;
+  c.add<std::uint8_t>("retyped")[1] = 9;
+  std::vector<AttributeInfo> infos{{"kept", ScalarType::UInt8, ""}, {"retyped", ScalarType::Float32, ""}};
+  for (int k = 0; k < 65000; ++k) infos.push_back({"extra_bytes_" + std::to_string(k), ScalarType::UInt8, ""});
+  infos.push_back({"extra_bytes_5", ScalarType::UInt8, ""});  // a repeat: one channel, as addAttribute
+  c.addAttributes(infos);
+  REQUIRE(c.attributes().size() == std::size_t(2 + 65000));
+  CHECK_EQ(c.attribute("kept").data<std::uint8_t>()[1], std::uint8_t(7));  // same type: kept
+  CHECK(c.attribute("retyped").type() == ScalarType::Float32);              // other type: replaced
+  CHECK_EQ(c.attribute("retyped").value(1), 0.0);
+  CHECK_EQ(c.attributes()[2].name(), std::string("extra_bytes_0"));
+  CHECK_EQ(c.attributes().back().name(), std::string("extra_bytes_64999"));
+  CHECK_EQ(c.attribute("extra_bytes_64999").size(), std::size_t(2));
+}
+
 TEST_CASE("epoch pair shares one origin and rejects disjoint epochs") {
   PointCloud a, b;
   a.setOrigin({500000, 5000000, 0});

@@ -6,6 +6,7 @@
 #include "common/error.h"
 #include "nn/model_config.h"
 #include "dl_workflow/dc3dcd_job.h"
+#include "review/work_folder.h"
 #include "workflow/epoch_files.h"
 
 namespace dc3dcd::ui {
@@ -14,7 +15,7 @@ namespace fs = std::filesystem;
 
 std::string defaultTrainDir(const std::string& epoch2Path) {
   const fs::path e2(epoch2Path);
-  return (e2.parent_path() / (e2.stem().string() + ".dc3dcd-run")).string();
+  return (fs::path(workFolderFor(epoch2Path)) / (e2.stem().string() + ".dc3dcd-run")).string();
 }
 
 std::string trainModelPath(const std::string& outDir) { return (fs::path(outDir) / "model.dc3dcd").string(); }
