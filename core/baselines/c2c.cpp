@@ -4,7 +4,7 @@
 #include <limits>
 
 #include "common/parallel_chunks.h"
-#include "baselines/spatial_order.h"
+#include "geometry/spatial_order.h"
 #include "common/error.h"
 #include "geometry/local_shape.h"
 
@@ -55,7 +55,7 @@ C2CResult computeC2C(const KdTree& reference, const float* queries, std::size_t 
   const float* ref = reference.points();
 
   parallelForIndices<LocalModelScratch>(
-      count, 64, progress, "C2C distances", spatialOrder(queries, count),
+      count, 64, progress, "C2C distances", spatialOrder(queries, count, MortonGrid::PerAxis),
       [&](std::size_t i, LocalModelScratch& scratch) {
         const float* q = queries + 3 * i;
         float sq = 0;
@@ -89,7 +89,7 @@ C2CResult computeC2C(const KdTree& reference, const float* queries, std::size_t 
 C2CResult computeC2C(const float* referenceXyz, std::size_t referenceCount, const float* queries,
                      std::size_t count, const C2COptions& options, Progress& progress) {
   progress.report(0.0, "C2C: reference k-d tree");
-  const SortedKdTree reference(referenceXyz, referenceCount);
+  const SortedKdTree reference(referenceXyz, referenceCount, MortonGrid::PerAxis);  // its ties: spatial_order.h
   SubProgress queryProgress(progress, 0.1, 1.0);
   C2CResult result = computeC2C(reference.tree(), queries, count, options, queryProgress);
   for (std::uint32_t& n : result.nearest) n = reference.original()[n];

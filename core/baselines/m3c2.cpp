@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "common/parallel_chunks.h"
-#include "baselines/spatial_order.h"
+#include "geometry/spatial_order.h"
 #include "common/error.h"
 #include "geometry/grid_subsampling.h"
 #include "geometry/kd_tree.h"
@@ -142,8 +142,10 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   progress.report(0.0, "M3C2: k-d trees");
   const PointCloud& e1 = pair.epoch1();
   const PointCloud& e2 = pair.epoch2();
-  // Trees over Z-ordered copies (spatial_order.h): only positions are read from them here.
-  const SortedKdTree sorted1(e1.positions(), e1.size()), sorted2(e2.positions(), e2.size());
+  // Trees over Z-ordered copies (spatial_order.h; PerAxis, the order their ties were pinned on):
+  // only positions are read from them here.
+  const SortedKdTree sorted1(e1.positions(), e1.size(), MortonGrid::PerAxis),
+      sorted2(e2.positions(), e2.size(), MortonGrid::PerAxis);
   const KdTree& tree1 = sorted1.tree();
   const KdTree& tree2 = sorted2.tree();
   std::unique_ptr<SortedKdTree> sortedBoth;
@@ -152,7 +154,7 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   if (o.normalSource == M3C2NormalSource::Both && o.orientation != M3C2Orientation::Vertical) {
     std::vector<float> both = e1.positionVector();
     both.insert(both.end(), e2.positionVector().begin(), e2.positionVector().end());
-    sortedBoth = std::make_unique<SortedKdTree>(both.data(), both.size() / 3);
+    sortedBoth = std::make_unique<SortedKdTree>(both.data(), both.size() / 3, MortonGrid::PerAxis);
     normalTree = &sortedBoth->tree();
   }
   progress.checkCancel();
@@ -171,7 +173,7 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   const Eigen::Vector3d origin = pair.origin();
 
   SubProgress cores(progress, 0.15, 1.0);
-  const std::vector<std::uint32_t> order = spatialOrder(coreXyz, coreCount);
+  const std::vector<std::uint32_t> order = spatialOrder(coreXyz, coreCount, MortonGrid::PerAxis);
   parallelForIndices<Scratch>(coreCount, 64, cores, "M3C2 core points", order, [&](std::size_t i, Scratch& s) {
     const Eigen::Vector3d core(coreXyz[3 * i], coreXyz[3 * i + 1], coreXyz[3 * i + 2]);
     Eigen::Vector3d n;

@@ -5,13 +5,13 @@
 #include <exception>
 #include <memory>
 #include <cmath>
-#include <numeric>
 
 #include "common/error.h"
 #include "common/parallel_chunks.h"
 #include "geometry/column_counter.h"
 #include "geometry/kd_tree.h"
 #include "geometry/local_shape.h"
+#include "geometry/spatial_order.h"
 
 namespace dc3dcd {
 
@@ -24,29 +24,6 @@ const char* const kDescriptions[kHandCraftedFeatures] = {
 
 double seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
-// Points in an order that walks the plane cell by cell (cells of `cell` metres, row-major):
-// consecutive queries then touch the same tree leaves and counter cells (cache locality).
-std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t n, float cell) {
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  if (n == 0) return order;
-  float lo[2] = {xyz[0], xyz[1]}, hi[2] = {xyz[0], xyz[1]};
-  for (std::size_t i = 0; i < n; ++i)
-    for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], xyz[3 * i + d]), hi[d] = std::max(hi[d], xyz[3 * i + d]);
-  const double nx = std::floor((double(hi[0]) - lo[0]) / cell) + 1, ny = std::floor((double(hi[1]) - lo[1]) / cell) + 1;
-  if (nx * ny > 16.0 * double(n) + 1e6) return order;  // absurdly sparse: not worth it
-  // Counting sort on the cell key (stable: input order within a cell).
-  std::vector<std::uint32_t> key(n), start(std::size_t(nx * ny) + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    key[i] = std::uint32_t(std::floor((double(xyz[3 * i + 1]) - lo[1]) / cell) * nx +
-                           std::floor((double(xyz[3 * i]) - lo[0]) / cell));
-    ++start[key[i] + 1];
-  }
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  for (std::size_t i = 0; i < n; ++i) order[start[key[i]]++] = std::uint32_t(i);
-  return order;
 }
 
 AttributeInfo featureInfo(int f) {
@@ -139,7 +116,8 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
   if (failure) std::rethrow_exception(failure);
 
   auto t = std::chrono::steady_clock::now();
-  const std::vector<std::uint32_t> order = spatialOrder(xyz, count, o.radius);
+  // Z-order: consecutive queries touch the same tree leaves and counter cells (cache locality).
+  const std::vector<std::uint32_t> order = spatialOrder(xyz, count);
   struct Neighbours {
     std::vector<std::uint32_t> idx;
     std::vector<float> dist;

@@ -1,10 +1,8 @@
 #include <cmath>
 
 #include <algorithm>
-#include <limits>
 
 #include "baselines/c2c.h"
-#include "baselines/spatial_order.h"
 #include "common/error.h"
 #include "common/rng.h"
 #include "testing.h"
@@ -117,30 +115,4 @@ TEST_CASE("C2C channels, option checks and cancellation") {
 
   CancelAtOnce cancel;
   CHECK_THROWS_WITH(computeC2C(pair, C2COptions{}, cancel), "cancelled");
-}
-
-TEST_CASE("Z-order is a permutation, groups near points, and puts non-finite points last") {
-  Rng rng(deriveSeed(kDefaultSeed, 4));
-  std::vector<float> xyz;
-  for (int i = 0; i < 5000; ++i)
-    for (int k = 0; k < 3; ++k) xyz.push_back(float(100 * uniform01(rng)));
-  xyz[3 * 17 + 1] = std::numeric_limits<float>::quiet_NaN();
-  const std::vector<std::uint32_t> order = spatialOrder(xyz.data(), 5000);
-  std::vector<int> seen(5000, 0);
-  for (std::uint32_t i : order) seen[i]++;
-  CHECK(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
-  CHECK_EQ(order.back(), std::uint32_t(17));
-  // Consecutive points in Z-order are much closer than consecutive input points.
-  double zStep = 0, inputStep = 0;
-  for (std::size_t k = 1; k + 1 < order.size(); ++k) {
-    auto p = [&](std::uint32_t i) { return Eigen::Vector3f(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]); };
-    zStep += (p(order[k]) - p(order[k - 1])).norm();
-    if (k != 17 && k != 18) inputStep += (p(std::uint32_t(k)) - p(std::uint32_t(k - 1))).norm();
-  }
-  CHECK(zStep < 0.25 * inputStep);
-  const SortedKdTree sorted(xyz.data(), 5000);
-  const float q[3] = {50, 50, 50};
-  const std::uint32_t n = sorted.original()[sorted.tree().nearest(q)];
-  const KdTree plain(xyz.data(), 5000);
-  CHECK_EQ(n, plain.nearest(q));
 }

@@ -20,7 +20,7 @@
 #include <unistd.h>
 
 #include "baselines/c2c.h"
-#include "baselines/spatial_order.h"
+#include "geometry/spatial_order.h"
 #include "common/rng.h"
 #include "geometry/kd_tree.h"
 
@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     best = std::min(best, now() - t0);
     // ... and its two parts, timed apart.
     t0 = now();
-    const SortedKdTree reference(e1.data(), nReference);
+    const SortedKdTree reference(e1.data(), nReference, MortonGrid::PerAxis);  // as computeC2C
     const double t1 = now();
     const C2CResult again = computeC2C(reference.tree(), e2.data(), nCompared);
     bestBuild = std::min(bestBuild, t1 - t0);

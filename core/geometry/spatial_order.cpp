@@ -1,4 +1,4 @@
-#include "baselines/spatial_order.h"
+#include "geometry/spatial_order.h"
 
 #include <algorithm>
 #include <cmath>
@@ -32,14 +32,19 @@ std::vector<float> gather(const float* xyz, const std::vector<std::uint32_t>& or
 
 }  // namespace
 
-std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t count) {
+std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t count, MortonGrid grid) {
   float lo[3], hi[3];
   for (int k = 0; k < 3; ++k) lo[k] = std::numeric_limits<float>::infinity(), hi[k] = -lo[k];
   for (std::size_t i = 0; i < count; ++i)
     for (int k = 0; k < 3; ++k)
       if (std::isfinite(xyz[3 * i + k])) lo[k] = std::min(lo[k], xyz[3 * i + k]), hi[k] = std::max(hi[k], xyz[3 * i + k]);
-  double scale[3];
+  double scale[3];  // cells per metre
   for (int k = 0; k < 3; ++k) scale[k] = hi[k] > lo[k] ? 1023.999 / (double(hi[k]) - lo[k]) : 0.0;
+  if (grid == MortonGrid::Cubic) {
+    double extent = 0;
+    for (int k = 0; k < 3; ++k) extent = std::max(extent, hi[k] > lo[k] ? double(hi[k]) - lo[k] : 0.0);
+    for (double& s : scale) s = extent > 0 ? 1023.999 / extent : 0.0;
+  }
   // Key = 30-bit Morton code above the 32-bit index: one integer sort, stable by index.
   std::vector<std::uint64_t> keys(count);
 #pragma omp parallel for schedule(static)
@@ -65,7 +70,7 @@ std::vector<std::uint32_t> spatialOrder(const float* xyz, std::size_t count) {
   return order;
 }
 
-SortedKdTree::SortedKdTree(const float* xyz, std::size_t count)
-    : original_(spatialOrder(xyz, count)), xyz_(gather(xyz, original_)), tree_(xyz_.data(), count) {}
+SortedKdTree::SortedKdTree(const float* xyz, std::size_t count, MortonGrid grid)
+    : original_(spatialOrder(xyz, count, grid)), xyz_(gather(xyz, original_)), tree_(xyz_.data(), count) {}
 
 }  // namespace dc3dcd
