@@ -96,6 +96,35 @@ std::vector<std::vector<std::int32_t>> ClusterTree::cut(int groups) const {
   return out;
 }
 
+int ClusterTree::homogeneousGroups(double maxWithin) const {
+  if (nodes_.empty()) return 1;
+  // Within sum of squares of every node: the Ward costs of the merges below it.
+  std::vector<double> within(nodes_.size(), 0.0);
+  for (std::size_t m = std::size_t(leaves_); m < nodes_.size(); ++m)
+    within[m] = within[std::size_t(nodes_[m].left)] + within[std::size_t(nodes_[m].right)] + nodes_[m].height;
+  const int merges = int(nodes_.size()) - leaves_;
+  // The sum over the roots (a tree holding empty clusters apart is a forest).
+  std::vector<char> isChild(nodes_.size(), 0);
+  for (int m = 0; m < merges; ++m) {
+    const Node& n = nodes_[std::size_t(leaves_ + m)];
+    isChild[std::size_t(n.left)] = isChild[std::size_t(n.right)] = 1;
+  }
+  double total = 0;
+  int groups = 0;
+  for (std::size_t node = 0; node < nodes_.size(); ++node)
+    if (!isChild[node]) {
+      total += within[node];
+      ++groups;
+    }
+  // Undo the merges from the last, each taking its cost out of the groups' sum of squares.
+  double left = total;
+  for (int m = merges - 1; m >= 0 && left > maxWithin * total; --m) {
+    left -= nodes_[std::size_t(leaves_ + m)].height;
+    ++groups;
+  }
+  return std::clamp(groups, 1, leaves_);
+}
+
 nlohmann::json ClusterTree::toJson() const {
   nlohmann::json leaves = nlohmann::json::array(), merges = nlohmann::json::array();
   for (int i = 0; i < leaves_; ++i) leaves.push_back(nodes_[std::size_t(i)].cluster);

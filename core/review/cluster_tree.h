@@ -58,6 +58,13 @@ class ClusterTree {
   // each a group: members increasing, groups ordered by their smallest member.
   std::vector<std::vector<std::int32_t>> cut(int groups) const;
 
+  // The number of groups chosen from the data: the coarsest cut whose groups are homogeneous,
+  // i.e. keep at most `maxWithin` of the clusters' (points-weighted) sum of squares in the tree's
+  // space within them, and so explain the rest (Ward's costs; scale-free: centroids or
+  // statistics). At least 1, at most leaves().
+  int homogeneousGroups(double maxWithin = kHomogeneousWithin) const;
+  static constexpr double kHomogeneousWithin = 0.2;
+
   // {"space": "centroids"|"statistics", "leaves": [cluster ids], "merges": [[left, right, height]...]}
   nlohmann::json toJson() const;
   // Throws Error "<source>: tree.<field>: <problem>", also for a leaf not in `table`.

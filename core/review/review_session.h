@@ -82,6 +82,9 @@ struct ReviewInputs {
   std::string epoch1, epoch2;   // the pair
   std::string clusters;         // a cloud with cluster_id, or a text column (may be epoch 2 itself)
   std::string clustersAttribute = "cluster_id";
+  // "" or the method epoch 2 was aligned on epoch 1 with when the clusters were reviewed
+  // ("vertical", "icp", "gicp"): resuming registers again, so the views show what was judged.
+  std::string registration;
 };
 
 // One undoable action. Label kinds: every listed cluster goes from its `before` class to
@@ -140,6 +143,10 @@ struct ReviewGroup {
   std::int64_t points = 0;
 };
 
+// A group count for buildTree / setTree / setGroupCount: let the tree choose it from the data
+// (ClusterTree::homogeneousGroups); the command records the count chosen.
+inline constexpr int kGroupsFromData = 0;
+
 enum class ReviewOrder {
   BiggestFirst,          // most points first (default)
   LeastConfidentFirst,   // lowest mean cluster_margin first when the clusters have it, else
@@ -174,7 +181,8 @@ class ReviewSession {
   // load() if `sessionPath` exists, else create().
   static ReviewSession openOrCreate(const std::string& sessionPath, ReviewInputs inputs, ClassSchema schema,
                                     ClusterStatsTable table);
-  // Where the studio keeps the session of a pair by default: "<epoch 2 without extension>.session.json".
+  // Where the studio keeps the session of a pair by default: "<epoch 2's stem>.session.json" in the
+  // pair's work folder (beside epoch 2 when writable, else per user: review/work_folder.h).
   static std::string defaultPath(const std::string& epoch2Path);
   // After load(), with the table recomputed from the clusters file: throws Error naming the
   // session file when the clusters are not those the session was made on (other ids or sizes),
@@ -238,6 +246,7 @@ class ReviewSession {
   // Builds the tree over clusters() (Ward on `centroids` when given, else on the standardised
   // statistics) and cuts it into `groups` groups. Saved, not undoable (the tree is part of the
   // session from then on); again later: replaces tree and groups, keeps the history.
+  // groups = kGroupsFromData: the tree's homogeneousGroups() (the studio's default).
   void buildTree(const ClusterCentroids* centroids = nullptr, int groups = 50);
   // The same with a tree built elsewhere (ClusterTree::build on baseClusters() in a worker
   // thread: about 0.45 s of CPU at K = 1000). Throws Error when its leaves are not baseClusters().
@@ -257,11 +266,15 @@ class ReviewSession {
   std::int32_t currentGroup() const;
 
   // Undoable (each one command), each saves. Throws Error for unknown groups / bad codes.
-  void setGroupCount(int groups);  // cut the tree again (clusters made by splits stay apart)
+  // Cut the tree again (clusters made by splits stay apart); kGroupsFromData as in buildTree.
+  void setGroupCount(int groups);
   // All members → classCode; with `advance`, the cursor moves to the biggest member of the next
   // group in groupOrder() that still has unnamed members (one command: undo moves it back).
   void nameGroup(std::int32_t group, int classCode, bool advance = true);
   void mergeGroups(std::int32_t a, std::int32_t b);
+  // Every cluster still unnamed → classCode, as ONE command (an AssignBatch): once the changes are
+  // named, "the rest is Unchanged" is one key, not one per group. Nothing when none is unnamed.
+  void nameUnnamed(int classCode);
   // Replaces plan.sources (active clusters, any groups) by plan.ids (from planSplit with
   // firstNewId = nextClusterId()); throws Error when a source is not under review or an id is taken.
   void split(ClusterSplit plan);

@@ -157,12 +157,12 @@ void ReviewSession::setGroups(std::vector<std::vector<std::int32_t>> partition) 
 }
 
 void ReviewSession::buildTree(const ClusterCentroids* centroids, int groups) {
-  if (groups < 1) throw Error("review session: the number of groups must be >= 1");
+  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
   setTree(ClusterTree::build(baseTable_, centroids), groups);
 }
 
 void ReviewSession::setTree(ClusterTree tree, int groups) {
-  if (groups < 1) throw Error("review session: the number of groups must be >= 1");
+  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
   bool same = tree.leaves() == int(baseTable_.clusters.size());
   for (int i = 0; same && i < tree.leaves(); ++i)
     same = tree.nodes()[std::size_t(i)].cluster == baseTable_.clusters[std::size_t(i)].id;
@@ -172,7 +172,7 @@ void ReviewSession::setTree(ClusterTree tree, int groups) {
   hasTree_ = true;
   LabelCommand cut;
   cut.kind = LabelCommand::Kind::Regroup;
-  cut.groupCount = groups;
+  cut.groupCount = groups == kGroupsFromData ? tree_.homogeneousGroups() : groups;
   doStructure(cut);  // the first cut is part of building, not a command
   refreshDerived();
   ReviewChange change;
@@ -225,12 +225,20 @@ void ReviewSession::nameGroup(std::int32_t groupId, int classCode, bool advance)
   nameMembers(std::move(c), groupId, advance);
 }
 
+void ReviewSession::nameUnnamed(int classCode) {
+  checkCode(classCode);
+  std::vector<std::int32_t> unnamed;
+  for (const ClusterStats& c : table_.clusters)
+    if (classOf(c.id) == kUnassigned) unnamed.push_back(c.id);
+  assignBatch(unnamed, classCode);
+}
+
 void ReviewSession::setGroupCount(int groups) {
   if (!hasTree_) throw Error("review session: no tree to cut (build it first)");
-  if (groups < 1) throw Error("review session: the number of groups must be >= 1");
+  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
   LabelCommand c;
   c.kind = LabelCommand::Kind::Regroup;
-  c.groupCount = groups;
+  c.groupCount = groups == kGroupsFromData ? tree_.homogeneousGroups() : groups;
   c.cursorBefore = c.cursorAfter = cursor_;
   apply(std::move(c));
 }

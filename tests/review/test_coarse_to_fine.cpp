@@ -171,6 +171,50 @@ TEST_CASE("groups: named in one command, undo and redo; the cursor goes to the n
   CHECK_EQ(s.undoStack().size(), before);
 }
 
+TEST_CASE("group count from the data: the coarsest cut whose groups explain most of the variance") {
+  const ClusterStatsTable t = families();
+  const ClusterTree tree = ClusterTree::build(t);
+  // The three families are far apart and tight: three groups keep almost nothing within them,
+  // two would keep a whole family's distance to another.
+  CHECK_EQ(tree.homogeneousGroups(), 3);
+  CHECK_EQ(tree.homogeneousGroups(1.0), 1);    // everything may stay within: one group
+  CHECK_EQ(tree.homogeneousGroups(0.0), 12);   // nothing may: every cluster apart
+  CHECK(tree.homogeneousGroups(1e-4) > 3);     // stricter: the families themselves split
+  // The session takes that count when asked to, and records it in the command (the journal
+  // replays the same cut whatever the rule becomes).
+  ReviewSession s = ReviewSession::create(inputs(), ClassSchema::urb3dcd(), families());
+  s.buildTree(nullptr, kGroupsFromData);
+  CHECK_EQ(s.groups().size(), 3u);
+  s.setGroupCount(6);
+  s.setGroupCount(kGroupsFromData);
+  CHECK_EQ(s.groups().size(), 3u);
+  CHECK_EQ(s.undoStack().back().groupCount, 3);
+  CHECK_THROWS_WITH(s.buildTree(nullptr, -1), "the number of groups must be >= 1");
+  CHECK_THROWS_WITH(s.setGroupCount(-2), "the number of groups must be >= 1");
+}
+
+TEST_CASE("the rest named at once: every unnamed cluster, one undoable command") {
+  ReviewSession s = ReviewSession::create(inputs(), ClassSchema::urb3dcd(), families());
+  s.buildTree(nullptr, 3);
+  s.nameGroup(0, 1, false);  // the risen family: new building
+  s.assign(4, 2);
+  const std::size_t before = s.undoStack().size();
+  s.nameUnnamed(0);  // the rest is unchanged
+  CHECK_EQ(s.undoStack().size(), before + 1);
+  CHECK(s.undoStack().back().kind == LabelCommand::Kind::AssignBatch);
+  for (std::int32_t m : family(0)) CHECK_EQ(s.classOf(m), 1);  // named ones keep their class
+  CHECK_EQ(s.classOf(4), 2);
+  for (std::int32_t m : {1, 2, 5, 7, 8, 10, 11}) CHECK_EQ(s.classOf(m), 0);
+  CHECK_EQ(s.progress().namedClusters, 12);
+  s.nameUnnamed(0);  // nothing left unnamed: no command
+  CHECK_EQ(s.undoStack().size(), before + 1);
+  CHECK(s.undo());
+  CHECK_EQ(s.classOf(7), kUnassigned);
+  CHECK_EQ(s.classOf(4), 2);
+  CHECK_EQ(s.progress().namedClusters, 5);
+  CHECK_THROWS_WITH(s.nameUnnamed(42), "class 42 is not in schema");
+}
+
 TEST_CASE("merge and regroup: undoable, the partition restored exactly") {
   ReviewSession s = ReviewSession::create(inputs(), ClassSchema::urb3dcd(), families());
   s.buildTree(nullptr, 3);
