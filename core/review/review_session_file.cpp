@@ -189,7 +189,8 @@ nlohmann::json ReviewSession::stateJson() const {
            {{"epoch1", inputs_.epoch1},
             {"epoch2", inputs_.epoch2},
             {"clusters", inputs_.clusters},
-            {"clusters_attribute", inputs_.clustersAttribute}}},
+            {"clusters_attribute", inputs_.clustersAttribute},
+            {"registration", inputs_.registration}}},
           {"schema", schema_.toJson()},
           {"mapping", mappingToJson(mapping_)},
           {"review",
@@ -228,6 +229,10 @@ ReviewSession ReviewSession::load(const std::string& path) {
   s.inputs_.epoch2 = inputString(inputs, "epoch2", path);
   s.inputs_.clusters = inputString(inputs, "clusters", path);
   if (inputs.contains("clusters_attribute")) s.inputs_.clustersAttribute = inputString(inputs, "clusters_attribute", path);
+  s.inputs_.registration = inputString(inputs, "registration", path);
+  if (!s.inputs_.registration.empty() && s.inputs_.registration != "vertical" && s.inputs_.registration != "icp" &&
+      s.inputs_.registration != "gicp")
+    throwFileError(path, "inputs.registration: '" + s.inputs_.registration + "' is not vertical, icp or gicp");
 
   s.schema_ = schemaFromJson(j["schema"], path, std::filesystem::path(path).parent_path().string());
   s.baseTable_ = ClusterStatsTable::fromJson(j["clusters"], path);

@@ -361,6 +361,13 @@ TEST_CASE("bad session files: one clear error naming the file and the field") {
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["schema"]["classes"][0]["colour"] = "red"; })),
                     "classes[0].colour: expected \"#rrggbb\"");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["inputs"]["epoch1"] = 3; })), "inputs.epoch1: expected a path");
+  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["inputs"]["registration"] = "lidar"; })),
+                    "inputs.registration: 'lidar' is not vertical, icp or gicp");
+  // The registration a session was reviewed with comes back; older files have none.
+  const std::string registered = edited([](auto& j) { j["inputs"]["registration"] = "vertical"; });
+  CHECK_EQ(ReviewSession::load(registered).inputs().registration, std::string("vertical"));
+  CHECK_EQ(ReviewSession::load(edited([](auto& j) { j["inputs"].erase("registration"); })).inputs().registration,
+           std::string(""));
   // Every message names the file.
   try {
     ReviewSession::load(edited([](auto& j) { j["mapping"]["0"] = -1; }));
