@@ -279,36 +279,56 @@ PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t
   return out;
 }
 
-ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
-                                           const ClusterStatisticsOptions& options, Progress& progress) {
-  const PointCloud& e1 = pair.epoch1();
-  const PointCloud& e2 = pair.epoch2();
-  if (clusterOfPoint2.size() != e2.size())
+namespace {
+
+void checkStatisticsInputs(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
+                           const ClusterStatisticsOptions& options) {
+  if (clusterOfPoint2.size() != pair.epoch2().size())
     throw Error(pair.name2() + ": " + std::to_string(clusterOfPoint2.size()) + " cluster ids for " +
-                std::to_string(e2.size()) + " points");
+                std::to_string(pair.epoch2().size()) + " points");
   if (!(options.newPointRadius > 0) || !(options.cellSize > 0))
     throw Error("cluster statistics: the radius and the cell size must be positive");
+}
 
+}  // namespace
+
+ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
+                                           const ClusterStatisticsOptions& options, Progress& progress) {
+  checkStatisticsInputs(pair, clusterOfPoint2, options);
   // Both epochs share the pair's origin, so epoch-2 offsets query epoch-1 trees directly.
   std::vector<std::uint32_t> below;
-  std::vector<float> spatialSq;
   {
     SubProgress step(progress, 0.0, 0.4);
-    const KdTree planar(e1, 2);
-    below = nearestInChunks(planar, e2, nullptr, step, "cluster statistics: epoch-1 point below each point");
+    const KdTree planar(pair.epoch1(), 2);
+    below = nearestInChunks(planar, pair.epoch2(), nullptr, step, "cluster statistics: epoch-1 point below each point");
   }
+  SubProgress rest(progress, 0.4, 1.0);
+  return computeClusterStatistics(pair, clusterOfPoint2, below, options, rest);
+}
+
+ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
+                                           const std::vector<std::uint32_t>& below,
+                                           const ClusterStatisticsOptions& options, Progress& progress) {
+  checkStatisticsInputs(pair, clusterOfPoint2, options);
+  const PointCloud& e1 = pair.epoch1();
+  const PointCloud& e2 = pair.epoch2();
+  if (below.size() != e2.size())
+    throw Error(pair.name2() + ": " + std::to_string(below.size()) + " epoch-1 neighbours for " +
+                std::to_string(e2.size()) + " points");
+  std::vector<float> spatialSq;
   {
-    SubProgress step(progress, 0.4, 0.8);
+    SubProgress step(progress, 0.0, 0.67);
     const KdTree spatial(e1, 3);
     nearestInChunks(spatial, e2, &spatialSq, step, "cluster statistics: nearest epoch-1 point");
   }
-  progress.report(0.8, "cluster statistics: per cluster");
+  progress.report(0.67, "cluster statistics: per cluster");
   PointChange change;
   change.heightChange.resize(e2.size());
   change.withoutEpoch1.resize(e2.size());
   const double r2 = options.newPointRadius * options.newPointRadius;
   const float* p1 = e1.positions();
   for (std::size_t i = 0; i < e2.size(); ++i) {
+    if (below[i] >= e1.size()) throw Error(pair.name2() + ": no epoch-1 neighbour for point " + std::to_string(i));
     change.heightChange[i] = e2.offsetAt(i).z() - p1[3 * std::size_t(below[i]) + 2];
     change.withoutEpoch1[i] = double(spatialSq[i]) > r2;
   }

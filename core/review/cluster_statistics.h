@@ -88,6 +88,12 @@ struct DescriptorScaling {
 ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
                                            const ClusterStatisticsOptions& options = {},
                                            Progress& progress = noProgress());
+// The same when the planar-nearest epoch-1 point of every epoch-2 point is already known
+// (`planarNearest1[i]`, as a 2-D KdTree of epoch 1 finds it; the studio has it from its height
+// change colours): one k-d tree and one search less. Throws Error on a length mismatch.
+ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
+                                           const std::vector<std::uint32_t>& planarNearest1,
+                                           const ClusterStatisticsOptions& options, Progress& progress);
 
 // Per epoch-2 point: height change (as above) and whether no epoch-1 point lies within the radius.
 struct PointChange {

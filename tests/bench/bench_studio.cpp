@@ -19,10 +19,15 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <algorithm>
 #include <cstdio>
+#include <vtkActor.h>
 #include <vtkCamera.h>
+#include <vtkDataSet.h>
+#include <vtkMapper.h>
+#include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 
 #include "cloud/attribute.h"
+#include "common/log.h"
 #include "io/cloud_io.h"
 #include "sim/city_simulator.h"
 #include "studio/studio_window.h"
@@ -59,11 +64,44 @@ double orbitFps(ui::StudioWindow& w, int frames) {
   return frames / std::max(1e-3, t.elapsed() / 1000.0);
 }
 
+// Where a frame goes, on one view (epoch 2): its points hidden (background, overlay, eye-dome
+// lighting passes, the widget's framebuffer), the preview, the full set.
+void frameBreakdown(ui::StudioWindow& w) {
+  ui::CloudView* v = w.view2();
+  render::PointScene* s = v->scene();
+  auto msPerFrame = [&](int n) {
+    QElapsedTimer c;
+    c.start();
+    for (int i = 0; i < n; ++i) {
+      w.view1()->renderer()->GetActiveCamera()->Azimuth(3);
+      v->renderNow();
+    }
+    return double(c.nsecsElapsed()) / 1e6 / n;
+  };
+  const bool wasPreview = s->preview();
+  s->setPreview(false);
+  s->actor()->VisibilityOff();
+  const double empty = msPerFrame(10);
+  s->setPreview(true);
+  const double preview = msPerFrame(10);
+  s->setPreview(false);
+  const double full = msPerFrame(3);
+  s->setPreview(wasPreview);
+  const std::size_t previewPoints =
+      s->previewActor() ? std::size_t(s->previewActor()->GetMapper()->GetInput()->GetNumberOfPoints()) : 0;
+  std::fprintf(stderr,
+               "one view %dx%d, %d multisamples, eye-dome lighting %s: %.1f ms without points, %.1f ms preview (%zu "
+               "points), %.1f ms full (%zu points)\n",
+               v->window()->GetSize()[0], v->window()->GetSize()[1], v->window()->GetMultiSamples(),
+               v->eyeDomeLighting() ? "on" : "off", empty, preview, previewPoints, full, s->displayedCount());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
   QApplication app(argc, argv);
+  setLogLevel(LogLevel::Debug);  // the load's steps, timed
   const QByteArray sizeEnv = qgetenv("DC3DCD_BENCH_STUDIO_SIZE");
   QTemporaryDir tmp;
   const QString e1 = tmp.path() + "/epoch1.las", e2 = tmp.path() + "/epoch2.las", cl = tmp.path() + "/clusters.txt";
@@ -120,6 +158,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "key N -> next cluster drawn: median %.0f ms, worst %.0f ms (20 keys)\n", switchMs, switches.back());
   QTest::qWait(500);
 
+  frameBreakdown(w);
   const double fullFps = orbitFps(w, 5);
   // What a mouse drag draws: the views switch to their previews while the camera moves.
   emit w.view1()->interactionStarted();
@@ -129,6 +168,7 @@ int main(int argc, char** argv) {
                fps, fullFps);
   // The same without eye-dome lighting (L): its full-screen passes cost most on a software rasteriser.
   QTest::keyClick(&w, Qt::Key_L);
+  frameBreakdown(w);
   emit w.view1()->interactionStarted();
   const double fpsNoEdl = orbitFps(w, 30);
   emit w.view1()->interactionEnded();

@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "features/hand_crafted.h"
+#include "geometry/kd_tree.h"
 #include "review/cluster_statistics.h"
 #include "testing.h"
 
@@ -191,4 +192,20 @@ TEST_CASE("a cancelled computation stops with Cancelled") {
     cancelled = true;
   }
   CHECK(cancelled);
+}
+
+TEST_CASE("the planar-nearest epoch-1 points handed in (the studio's search) give the same table") {
+  const Scene s = makeScene();
+  const KdTree planar(s.pair.epoch1(), 2);
+  const std::vector<std::uint32_t> below = planar.nearestBatch(s.pair.epoch2().positions(), s.pair.epoch2().size());
+  const ClusterStatsTable given = computeClusterStatistics(s.pair, s.clusters, below, {}, noProgress());
+  CHECK(given.toJson() == computeClusterStatistics(s.pair, s.clusters).toJson());
+  // The demolished roof's ground: epoch 1 had the roof 8 m above it.
+  CHECK_NEAR(given.find(2)->meanHeightChange, -8.0, 1e-4);
+  const std::vector<std::uint32_t> shorter(below.begin(), below.end() - 1);
+  CHECK_THROWS_WITH(computeClusterStatistics(s.pair, s.clusters, shorter, {}, noProgress()),
+                    "1599 epoch-1 neighbours for 1600 points");
+  std::vector<std::uint32_t> outside = below;
+  outside[5] = std::uint32_t(s.pair.epoch1().size());
+  CHECK_THROWS_WITH(computeClusterStatistics(s.pair, s.clusters, outside, {}, noProgress()), "no epoch-1 neighbour for point 5");
 }

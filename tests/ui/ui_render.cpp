@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include <vtkImageData.h>
 #include <vtkNew.h>
@@ -107,6 +108,57 @@ class RenderTest : public QObject {
     QVERIFY(per[0] >= 990);              // the even subset itself is kept
     QVERIFY(idx.size() < 1100);
     QCOMPARE(render::decimationIndex(100000, 1000).size(), std::size_t(1000));
+  }
+
+  // A key press rewrites only two clusters' colours: after any sequence of switches the drawn
+  // colours are exactly applyHighlight's of the whole mask, in the full set and in the preview.
+  void highlightSwitchEqualsFullRecolour() {
+    render::PointScene scene(sim_.epoch2, {}, /*previewBudget=*/500);
+    QVERIFY(scene.previewActor() != nullptr);
+    render::ColorInputs in;
+    in.cloud = &sim_.epoch2;
+    const std::vector<std::uint8_t> base = render::computeColors(render::ColorMode::Elevation, in);
+    scene.setGroups(clusters_);
+    scene.setColors(base);
+    auto expect = [&](std::optional<std::int32_t> g) {
+      std::vector<std::uint8_t> mask, lit;
+      if (g) {
+        mask.resize(clusters_.size());
+        for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = clusters_[i] == *g;
+      }
+      render::applyHighlight(base, mask, 0.8f, lit);
+      return lit;
+    };
+    const std::int32_t maxId = *std::max_element(clusters_.begin(), clusters_.end());
+    QVERIFY(maxId >= 2);
+    const std::optional<std::int32_t> order[] = {std::nullopt, 0, 2, 1, 1, maxId + 5, 0, std::nullopt, 2};
+    for (const auto& g : order) {
+      scene.highlightGroup(g);
+      const std::vector<std::uint8_t> want = expect(g);
+      std::size_t wrong = 0;
+      for (std::size_t j = 0; j < scene.displayedCount(); ++j) {
+        const render::Rgb c = scene.drawnColor(j);
+        wrong += c[0] != want[3 * j] || c[1] != want[3 * j + 1] || c[2] != want[3 * j + 2];
+      }
+      QCOMPARE(wrong, std::size_t(0));
+      const std::vector<std::uint8_t> mask = scene.highlightMask();
+      QCOMPARE(mask.empty(), !g.has_value());
+      if (g) {
+        QCOMPARE(std::size_t(std::count(mask.begin(), mask.end(), 1)),
+                 std::size_t(std::count(clusters_.begin(), clusters_.end(), *g)));
+        QCOMPARE(scene.highlightedPoints().size(), std::size_t(std::count(mask.begin(), mask.end(), 1)));
+      }
+      // The preview draws the same colours for its points.
+      QVERIFY(scene.previewCount() > 0);
+      for (std::size_t k = 0; k < scene.previewCount(); ++k)
+        QVERIFY(scene.previewColor(k) == scene.drawnColor(scene.previewDrawnIndex(k)));
+    }
+    // New groups (a split): the lit points follow them.
+    std::vector<std::int32_t> split = clusters_;
+    for (std::size_t i = 0; i < split.size(); i += 2)
+      if (split[i] == 2) split[i] = maxId + 1;
+    scene.setGroups(split);
+    QCOMPARE(scene.highlightedPoints().size(), std::size_t(std::count(split.begin(), split.end(), 2)));
   }
 
   void renderCommand() {

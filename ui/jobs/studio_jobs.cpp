@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "common/error.h"
+#include "common/log.h"
+#include "common/stopwatch.h"
 #include "geometry/kd_tree.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
@@ -11,8 +13,12 @@
 namespace dc3dcd::ui {
 
 namespace {
-double since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+double since(std::chrono::steady_clock::time_point t0) { return secondsSince(t0); }
+
+// "studio load: <step> 1.23 s" at debug level (bench_studio shows them), then restarts the clock.
+void logStep(const char* step, std::chrono::steady_clock::time_point& t) {
+  logDebug(std::string("studio load: ") + step + " " + std::to_string(secondsSince(t)) + " s");
+  t = std::chrono::steady_clock::now();
 }
 }  // namespace
 
@@ -22,7 +28,9 @@ LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progr
   out.path1 = path1;
   out.path2 = path2;
   SubProgress readP(progress, 0.0, 0.8);
+  auto step = t0;
   auto pair = std::make_shared<EpochPair>(loadEpochPair(path1, path2, readP));
+  logStep("read both epochs", step);
   progress.checkCancel();
   const PointCloud& e1 = pair->epoch1();
   const PointCloud& e2 = pair->epoch2();
@@ -37,7 +45,9 @@ LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progr
       out.heightChange2[i] = nn[i] != kNoNeighbour && sq[i] <= 4.0f
                                  ? e2.positions()[3 * i + 2] - e1.positions()[3 * std::size_t(nn[i]) + 2]
                                  : std::nanf("");
+    out.planarNearest1Of2 = std::move(nn);
   }
+  logStep("epoch-1 point below each epoch-2 point", step);
   progress.checkCancel();
   progress.report(0.91, "height change: planar neighbours in epoch 2");
   {
@@ -53,6 +63,7 @@ LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progr
       out.epoch2Under1[i] = ok && sq[i] <= 2.25f ? std::int32_t(nn[i]) : -1;
     }
   }
+  logStep("epoch-2 point above each epoch-1 point", step);
   out.pair = std::move(pair);
   out.seconds = since(t0);
   progress.report(1.0, "loaded");
@@ -69,7 +80,11 @@ LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t>
   for (auto& v : ids)
     if (v < 0 || v == 65535) v = -1;
   LoadedClusters out;
-  out.stats = computeClusterStatistics(*pair.pair, ids, {}, progress);
+  auto step = t0;
+  out.stats = pair.planarNearest1Of2.size() == n
+                  ? computeClusterStatistics(*pair.pair, ids, pair.planarNearest1Of2, {}, progress)
+                  : computeClusterStatistics(*pair.pair, ids, {}, progress);
+  logStep("cluster statistics", step);
   if (out.stats.clusters.empty()) throwFileError(source, "no point has a cluster id");
   out.clusterOfPoint = std::move(ids);
   out.source = std::move(source);
@@ -88,6 +103,8 @@ LoadedClusters loadClustersJob(const LoadedPair& pair, const std::string& path, 
   } catch (const Error&) {
     ids = readPerPointValues(path);  // a cloud without cluster_id: the first integer column found
   }
+  auto step = t0;
+  logStep("read the cluster ids", step);
   progress.checkCancel();
   SubProgress statsP(progress, 0.3, 1.0);
   LoadedClusters out = clustersFromIds(pair, std::move(ids), path, statsP);

@@ -337,6 +337,22 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
   return out;
 }
 
+void litColor(const std::uint8_t* rgb, std::uint8_t* out) {
+  // Lifted a little towards white: the cluster reads even where its colour is dark.
+  for (int k = 0; k < 3; ++k) out[k] = std::uint8_t(255 - (255 - rgb[k]) * 3 / 4);
+}
+
+void dimmedColor(const std::uint8_t* rgb, float dim, std::uint8_t* out) {
+  // Desaturated, then darkened towards the background: context, not content.
+  const float keep = 1.0f - std::clamp(dim, 0.0f, 1.0f);
+  const float grey = 60.0f * (1.0f - keep);
+  const float l = 0.3f * rgb[0] + 0.59f * rgb[1] + 0.11f * rgb[2];
+  for (int k = 0; k < 3; ++k) {
+    const float desat = 0.3f * rgb[k] + 0.7f * l;
+    out[k] = std::uint8_t(std::clamp(desat * keep + grey, 0.0f, 255.0f));
+  }
+}
+
 void applyHighlight(const std::vector<std::uint8_t>& base, const std::vector<std::uint8_t>& mask, float dim,
                     std::vector<std::uint8_t>& out) {
   out.resize(base.size());
@@ -345,20 +361,11 @@ void applyHighlight(const std::vector<std::uint8_t>& base, const std::vector<std
     out = base;
     return;
   }
-  const float keep = 1.0f - std::clamp(dim, 0.0f, 1.0f);
-  const float grey = 60.0f * (1.0f - keep);
   for (std::size_t j = 0; j < n; ++j) {
-    if (mask[j]) {
-      // Lifted a little towards white: the cluster reads even where its colour is dark.
-      for (int k = 0; k < 3; ++k) out[3 * j + k] = std::uint8_t(255 - (255 - base[3 * j + k]) * 3 / 4);
-    } else {
-      // Desaturated, then darkened towards the background: context, not content.
-      const float l = 0.3f * base[3 * j] + 0.59f * base[3 * j + 1] + 0.11f * base[3 * j + 2];
-      for (int k = 0; k < 3; ++k) {
-        const float desat = 0.3f * base[3 * j + k] + 0.7f * l;
-        out[3 * j + k] = std::uint8_t(std::clamp(desat * keep + grey, 0.0f, 255.0f));
-      }
-    }
+    if (mask[j])
+      litColor(&base[3 * j], &out[3 * j]);
+    else
+      dimmedColor(&base[3 * j], dim, &out[3 * j]);
   }
 }
 

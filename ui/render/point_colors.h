@@ -72,6 +72,10 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
 // the rest stays readable as context. mask empty: nothing dimmed.
 void applyHighlight(const std::vector<std::uint8_t>& base, const std::vector<std::uint8_t>& mask,
                     float dim, std::vector<std::uint8_t>& out);
+// applyHighlight's two colours of one point (3 bytes `rgb` to 3 bytes `out`): a point of the
+// highlighted cluster, lifted towards white; a context point, desaturated and darkened by `dim`.
+void litColor(const std::uint8_t* rgb, std::uint8_t* out);
+void dimmedColor(const std::uint8_t* rgb, float dim, std::uint8_t* out);
 
 // Colours of a categorical palette: cluster ids (hashed hues), ASPRS classification codes.
 Rgb clusterColor(std::int64_t id);

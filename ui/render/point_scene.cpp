@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <vtkActor.h>
 #include <vtkCamera.h>
@@ -84,6 +85,7 @@ PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displ
                        const std::vector<std::int32_t>& groupOfPoint)
     : displayIndex_(std::move(displayIndex)) {
   count_ = displayIndex_.empty() ? cloud.size() : displayIndex_.size();
+  cloudSize_ = cloud.size();
   vtkNew<vtkFloatArray> xyz;
   xyz->SetNumberOfComponents(3);
   xyz->SetNumberOfTuples(vtkIdType(count_));
@@ -114,9 +116,10 @@ PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displ
   if (count_ > 0) poly_->SetVerts(verts);
   colors_ = vtkSmartPointer<vtkUnsignedCharArray>::New();
   colors_->SetName("colors");
-  colors_->SetNumberOfComponents(3);
+  colors_->SetNumberOfComponents(4);
   colors_->SetNumberOfTuples(vtkIdType(count_));
   colors_->Fill(200);
+  for (std::size_t j = 0; j < count_; ++j) colors_->GetPointer(0)[4 * j + 3] = 255;
   poly_->GetPointData()->SetScalars(colors_);
 
   vtkNew<vtkPolyDataMapper> mapper;
@@ -159,9 +162,10 @@ PointScene::PointScene(const PointCloud& cloud, std::vector<std::uint32_t> displ
     pVerts->SetData(pOffsets, pConnectivity);
     previewColors_ = vtkSmartPointer<vtkUnsignedCharArray>::New();
     previewColors_->SetName("colors");
-    previewColors_->SetNumberOfComponents(3);
+    previewColors_->SetNumberOfComponents(4);
     previewColors_->SetNumberOfTuples(vtkIdType(m));
     previewColors_->Fill(200);
+    for (std::size_t j = 0; j < m; ++j) previewColors_->GetPointer(0)[4 * j + 3] = 255;
     previewPoly_ = vtkSmartPointer<vtkPolyData>::New();
     previewPoly_->SetPoints(ppoints);
     previewPoly_->SetVerts(pVerts);
@@ -194,18 +198,141 @@ PointScene::~PointScene() = default;
 vtkActor* PointScene::actor() const { return actor_; }
 vtkPolyData* PointScene::polyData() const { return poly_; }
 
-void PointScene::setColors(const std::vector<std::uint8_t>& rgb) {
+std::size_t PointScene::GroupIndex::size(std::int32_t g) const {
+  const auto it = std::lower_bound(ids.begin(), ids.end(), g);
+  if (it == ids.end() || *it != g) return 0;
+  const std::size_t r = std::size_t(it - ids.begin());
+  return start[r + 1] - start[r];
+}
+
+const std::uint32_t* PointScene::GroupIndex::begin(std::int32_t g) const {
+  const auto it = std::lower_bound(ids.begin(), ids.end(), g);
+  return it == ids.end() || *it != g ? nullptr : points.data() + start[std::size_t(it - ids.begin())];
+}
+
+namespace {
+
+// The points (0..n-1) of each group id present, in point order per group; `groupOf(k)` < 0: none.
+template <class GroupOf>
+void buildGroupIndex(std::size_t n, GroupOf&& groupOf, std::vector<std::int32_t>& ids,
+                     std::vector<std::uint32_t>& start, std::vector<std::uint32_t>& points) {
+  ids.clear();
+  for (std::size_t k = 0; k < n; ++k)
+    if (groupOf(k) >= 0 && (ids.empty() || ids.back() != groupOf(k))) ids.push_back(groupOf(k));
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  auto rowOf = [&](std::int32_t g) { return std::size_t(std::lower_bound(ids.begin(), ids.end(), g) - ids.begin()); };
+  start.assign(ids.size() + 1, 0);
+  std::vector<std::uint32_t> row(n, std::uint32_t(-1));
+  for (std::size_t k = 0; k < n; ++k)
+    if (groupOf(k) >= 0) ++start[(row[k] = std::uint32_t(rowOf(groupOf(k)))) + 1];
+  for (std::size_t r = 0; r < ids.size(); ++r) start[r + 1] += start[r];
+  points.resize(start.back());
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t k = 0; k < n; ++k)
+    if (row[k] != std::uint32_t(-1)) points[fill[row[k]]++] = std::uint32_t(k);
+}
+
+}  // namespace
+
+void PointScene::setGroups(const std::vector<std::int32_t>& groupOfPoint) {
+  groups_ = {};
+  previewGroups_ = {};
+  if (groupOfPoint.size() == cloudSize_ && cloudSize_ > 0) {
+    buildGroupIndex(count_, [&](std::size_t j) { return groupOfPoint[cloudIndex(j)]; }, groups_.ids, groups_.start,
+                    groups_.points);
+    buildGroupIndex(previewPick_.size(), [&](std::size_t k) { return groupOfPoint[cloudIndex(previewPick_[k])]; },
+                    previewGroups_.ids, previewGroups_.start, previewGroups_.points);
+  }
+  if (lit_) paintAll();  // the lit points are those of the new groups
+}
+
+void PointScene::setColors(std::vector<std::uint8_t> rgb) {
   if (rgb.size() != 3 * count_) return;
-  std::copy(rgb.begin(), rgb.end(), colors_->GetPointer(0));
+  base_ = std::move(rgb);
+  paintAll();
+}
+
+void PointScene::highlightGroup(std::optional<std::int32_t> group, float dim) {
+  if (group == lit_ && dim == dim_) return;
+  if (!group || !lit_ || dim != dim_) {  // every point changes: dimmed <-> not dimmed
+    lit_ = group;
+    dim_ = dim;
+    paintAll();
+    return;
+  }
+  const std::int32_t before = *lit_;
+  lit_ = group;
+  paintGroup(before, false);
+  paintGroup(*group, true);
+}
+
+void PointScene::paintAll() {
+  if (base_.size() != 3 * count_) return;
+  const std::uint8_t* b = base_.data();
+  unsigned char* c = colors_->GetPointer(0);
+  for (std::size_t j = 0; j < count_; ++j) {
+    if (lit_)
+      dimmedColor(b + 3 * j, dim_, c + 4 * j);
+    else
+      std::copy(b + 3 * j, b + 3 * j + 3, c + 4 * j);
+  }
+  if (previewPoly_) {
+    unsigned char* p = previewColors_->GetPointer(0);
+    for (std::size_t k = 0; k < previewPick_.size(); ++k) std::copy(c + 4 * std::size_t(previewPick_[k]), c + 4 * std::size_t(previewPick_[k]) + 3, p + 4 * k);
+  }
+  if (lit_) paintGroup(*lit_, true);
   colors_->Modified();
   poly_->Modified();
   if (previewPoly_) {
-    unsigned char* p = previewColors_->GetPointer(0);
-    for (std::size_t j = 0; j < previewPick_.size(); ++j)
-      for (int k = 0; k < 3; ++k) p[3 * j + k] = rgb[3 * std::size_t(previewPick_[j]) + k];
     previewColors_->Modified();
     previewPoly_->Modified();
   }
+}
+
+void PointScene::paintGroup(std::int32_t group, bool lit) {
+  if (base_.size() != 3 * count_) return;
+  const std::uint8_t* b = base_.data();
+  auto paint = [&](std::size_t j, unsigned char* out) {
+    if (lit)
+      litColor(b + 3 * j, out);
+    else
+      dimmedColor(b + 3 * j, dim_, out);
+  };
+  unsigned char* c = colors_->GetPointer(0);
+  const std::uint32_t* m = groups_.begin(group);
+  for (std::size_t k = 0, n = groups_.size(group); k < n; ++k) paint(m[k], c + 4 * std::size_t(m[k]));
+  colors_->Modified();
+  if (previewPoly_) {
+    unsigned char* p = previewColors_->GetPointer(0);
+    const std::uint32_t* pm = previewGroups_.begin(group);
+    for (std::size_t k = 0, n = previewGroups_.size(group); k < n; ++k)
+      paint(previewPick_[pm[k]], p + 4 * std::size_t(pm[k]));
+    previewColors_->Modified();
+  }
+}
+
+std::vector<std::uint32_t> PointScene::highlightedPoints() const {
+  if (!lit_) return {};
+  const std::uint32_t* m = groups_.begin(*lit_);
+  return m ? std::vector<std::uint32_t>(m, m + groups_.size(*lit_)) : std::vector<std::uint32_t>{};
+}
+
+std::vector<std::uint8_t> PointScene::highlightMask() const {
+  if (!lit_) return {};
+  std::vector<std::uint8_t> mask(count_, 0);
+  for (std::uint32_t j : highlightedPoints()) mask[j] = 1;
+  return mask;
+}
+
+Rgb PointScene::drawnColor(std::size_t j) const {
+  const unsigned char* c = colors_->GetPointer(0) + 4 * j;
+  return {c[0], c[1], c[2]};
+}
+
+Rgb PointScene::previewColor(std::size_t k) const {
+  const unsigned char* c = previewColors_->GetPointer(0) + 4 * k;
+  return {c[0], c[1], c[2]};
 }
 
 void PointScene::setPointSize(float size) {
@@ -304,17 +431,17 @@ void setObliqueView(vtkCamera* camera, const double b[6]) {
   frameBounds(camera, b);
 }
 
+vtkSmartPointer<vtkRenderPass> makeEyeDomeLightingPass() {
+  vtkNew<vtkRenderStepsPass> steps;
+  auto edl = vtkSmartPointer<vtkEDLShading>::New();
+  edl->SetDelegatePass(steps);
+  return edl;
+}
+
 void setEyeDomeLighting(vtkRenderer* renderer, bool on) {
   auto* gl = vtkOpenGLRenderer::SafeDownCast(renderer);
   if (!gl) return;
-  if (on) {
-    vtkNew<vtkRenderStepsPass> steps;
-    vtkNew<vtkEDLShading> edl;
-    edl->SetDelegatePass(steps);
-    gl->SetPass(edl);
-  } else {
-    gl->SetPass(nullptr);
-  }
+  gl->SetPass(on ? makeEyeDomeLightingPass() : nullptr);
 }
 
 void savePng(vtkRenderWindow* window, const std::string& path) {
@@ -346,6 +473,7 @@ void renderSnapshot(const ColorInputs& inputs, const SnapshotOptions& o, const s
   std::vector<std::uint8_t> colors = computeColors(o.mode, inputs, &scale);
 
   std::vector<std::uint8_t> mask;
+  scene.setColors(std::move(colors));
   if (o.cluster >= 0) {
     std::vector<std::int32_t> fromAttr;
     const std::vector<std::int32_t>* ids = inputs.clusterOfPoint;
@@ -356,16 +484,13 @@ void renderSnapshot(const ColorInputs& inputs, const SnapshotOptions& o, const s
       for (std::size_t i = 0; i < cloud.size(); ++i) fromAttr[i] = std::int32_t(a.value(i));
       ids = &fromAttr;
     }
-    mask.assign(scene.displayedCount(), 0);
-    std::size_t hits = 0;
-    for (std::size_t j = 0; j < mask.size(); ++j)
-      if ((*ids)[scene.cloudIndex(j)] == o.cluster) mask[j] = 1, ++hits;
-    if (hits == 0) throw Error("render: cluster " + std::to_string(o.cluster) + " has no points");
-    std::vector<std::uint8_t> lit;
-    applyHighlight(colors, mask, 0.75f, lit);
-    colors.swap(lit);
+    if (o.cluster > std::numeric_limits<std::int32_t>::max())
+      throw Error("render: cluster " + std::to_string(o.cluster) + " has no points");
+    scene.setGroups(*ids);
+    scene.highlightGroup(std::int32_t(o.cluster), 0.75f);
+    mask = scene.highlightMask();
+    if (scene.highlightedPoints().empty()) throw Error("render: cluster " + std::to_string(o.cluster) + " has no points");
   }
-  scene.setColors(colors);
   scene.setPointSize(o.pointSize);
 
   vtkNew<vtkRenderer> renderer;

@@ -1,11 +1,15 @@
 // One epoch as VTK draws it: a vtkPolyData of vertices (float offsets from the pair's shared
-// origin, so both epochs line up in one scene) with an RGB point-data array, and its actor.
-// Recolouring (colour mode, highlight of the current cluster) writes into that array and marks it
-// modified — the geometry is built once. Shared by the studio's views and `dc3dcd render`.
+// origin, so both epochs line up in one scene) with an RGBA point-data array (the mapper draws it
+// as is: no per-update conversion copy), and its actor. Recolouring (colour mode) writes into that
+// array and marks it modified — the geometry is built once. Highlighting a cluster rewrites only
+// the colours of its points and of the cluster lit before (a per-group index of the drawn points),
+// so a key press costs the size of two clusters, not of the cloud. Shared by the studio's views
+// and `dc3dcd render`.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +22,7 @@ class vtkActor;
 class vtkPolyData;
 class vtkUnsignedCharArray;
 class vtkRenderer;
+class vtkRenderPass;
 class vtkRenderWindow;
 class vtkScalarBarActor;
 class vtkCamera;
@@ -61,8 +66,25 @@ class PointScene {
   // Index in the cloud of displayed point j.
   std::uint32_t cloudIndex(std::size_t j) const { return displayIndex_.empty() ? std::uint32_t(j) : displayIndex_[j]; }
 
-  // 3 bytes per displayed point.
-  void setColors(const std::vector<std::uint8_t>& rgb);
+  // 3 bytes per displayed point: the colours of the colour mode (kept; the current highlight is
+  // drawn over them).
+  void setColors(std::vector<std::uint8_t> rgb);
+  // The group (cluster id; < 0: none) of every CLOUD point, for highlightGroup; empty: no groups.
+  void setGroups(const std::vector<std::int32_t>& groupOfPoint);
+  // Lights `group` and dims the other points by `dim` (applyHighlight's colours); nullopt: nothing
+  // dimmed. Only the points of `group` and of the group lit before are rewritten.
+  void highlightGroup(std::optional<std::int32_t> group, float dim = 0.8f);
+  std::optional<std::int32_t> highlightedGroup() const { return lit_; }
+  // Displayed points (indices j) of the highlighted group, increasing; empty when none.
+  std::vector<std::uint32_t> highlightedPoints() const;
+  // 1 per displayed point of the highlighted group; empty when none is highlighted.
+  std::vector<std::uint8_t> highlightMask() const;
+  // The RGB drawn for displayed point j (tests; the full set, not the preview).
+  Rgb drawnColor(std::size_t j) const;
+  // The preview's points: how many, which displayed point the k-th is, its colour (tests).
+  std::size_t previewCount() const { return previewPick_.size(); }
+  std::uint32_t previewDrawnIndex(std::size_t k) const { return previewPick_[k]; }
+  Rgb previewColor(std::size_t k) const;
   void setPointSize(float size);
   // Bounds (in scene coordinates) of the displayed points with mask 1; false if none.
   bool maskBounds(const std::vector<std::uint8_t>& mask, double bounds[6]) const;
@@ -76,8 +98,22 @@ class PointScene {
   std::vector<std::uint32_t> previewPick_;
   vtkSmartPointer<vtkActor> previewActor_;
   bool previewOn_ = false;
+  // Points of each group, sorted by group (CSR: the members of g are points[start[g]..start[g+1])),
+  // as displayed indices for the full set and as preview indices for the preview.
+  struct GroupIndex {
+    std::vector<std::int32_t> ids;  // the groups present, increasing
+    std::vector<std::uint32_t> start, points;
+    std::size_t size(std::int32_t g) const;
+    const std::uint32_t* begin(std::int32_t g) const;
+  };
+  GroupIndex groups_, previewGroups_;
+  std::vector<std::uint8_t> base_;  // 3 bytes per displayed point
+  std::optional<std::int32_t> lit_;
+  float dim_ = 0.8f;
+  void paintAll();
+  void paintGroup(std::int32_t group, bool lit);
   std::vector<std::uint32_t> displayIndex_;
-  std::size_t count_ = 0;
+  std::size_t count_ = 0, cloudSize_ = 0;
 };
 
 // A legend for a colour scale: a scalar bar for continuous ramps, swatches with labels for
@@ -93,6 +129,8 @@ void setObliqueView(vtkCamera* camera, const double bounds[6]);
 
 // Enables or disables eye-dome lighting on a renderer (vtkEDLShading render pass).
 void setEyeDomeLighting(vtkRenderer* renderer, bool on);
+// The eye-dome lighting pass, for a view that switches it on and off (keeps its buffers).
+vtkSmartPointer<vtkRenderPass> makeEyeDomeLightingPass();
 
 // Writes the window's current image as PNG (atomically: temporary file + rename). Throws Error.
 void savePng(vtkRenderWindow* window, const std::string& path);

@@ -909,7 +909,9 @@ void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QStr
     }
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, pair, clusters, shared] {
-      installData(*pair, clusters ? std::optional<LoadedClusters>(*clusters) : std::nullopt, std::move(*shared));
+      // Moved, not copied: the per-point vectors are 10 M long (the apply runs once).
+      installData(std::move(*pair), clusters ? std::optional<LoadedClusters>(std::move(*clusters)) : std::nullopt,
+                  std::move(*shared));
     };
   });
 }
@@ -922,7 +924,7 @@ void StudioWindow::openSession(const QString& sessionPath) {
     SubProgress pairP(p, 0.0, 0.9);
     auto pair = std::make_shared<LoadedPair>(loadPairJob(in.epoch1, in.epoch2, pairP));
     auto c = resumedClusters(**s, readPerPointValues(in.clusters, in.clustersAttribute), pair->pair->epoch2().size());
-    return [this, pair, c, s] { installData(*pair, *c, std::move(*s)); };
+    return [this, pair, c, s] { installData(std::move(*pair), std::move(*c), std::move(*s)); };
   });
 }
 
@@ -1078,12 +1080,19 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
     pair_ = std::move(pair);
     const PointCloud& e1 = pair_->pair->epoch1();
     const PointCloud& e2 = pair_->pair->epoch2();
-    view1_->setCloud(e1, render::decimationIndex(e1.size(), render::kDefaultDisplayBudget));
-    view2_->setCloud(e2, render::decimationIndex(e2.size(), render::kDefaultDisplayBudget));
+    // With clusters, the views are built once, below (a decimation that keeps every cluster).
+    if (!clusters) {
+      view1_->setCloud(e1, render::decimationIndex(e1.size(), render::kDefaultDisplayBudget));
+      view2_->setCloud(e2, render::decimationIndex(e2.size(), render::kDefaultDisplayBudget));
+    }
     view1_->setTitle(QString("Epoch 1 — %1 (%L2 points)").arg(QFileInfo(QString::fromStdString(pair_->path1)).fileName()).arg(qlonglong(e1.size())));
     view2_->setTitle(QString("Epoch 2 — %1 (%L2 points)").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()).arg(qlonglong(e2.size())));
+    const Box3d box = e2.bounds();
     double b[6];
-    view2_->scene()->polyData()->GetBounds(b);
+    for (int k = 0; k < 3; ++k) {  // scene coordinates: offsets from the pair's origin
+      b[2 * k] = box.empty() ? 0.0 : box.min[k] - e2.origin()[k];
+      b[2 * k + 1] = box.empty() ? 0.0 : box.max[k] - e2.origin()[k];
+    }
     render::setObliqueView(view1_->renderer()->GetActiveCamera(), b);
     // Sparse clouds (airborne at < 2 points / m^2) read better with bigger points.
     const double area = std::max(1.0, (b[1] - b[0]) * (b[3] - b[2]));
@@ -1121,10 +1130,10 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
     if (clusters) {
       const PointCloud& e1 = pair_->pair->epoch1();
       const PointCloud& e2 = pair_->pair->epoch2();
-      if (view2_->scene() && view2_->scene()->previewActor())
+      if (newPair || (view2_->scene() && view2_->scene()->previewActor()))
         view2_->setCloud(e2, render::representativeIndex(clusters_->clusterOfPoint, render::kDefaultDisplayBudget),
                          clusters_->clusterOfPoint);
-      if (view1_->scene() && view1_->scene()->previewActor())
+      if (newPair || (view1_->scene() && view1_->scene()->previewActor()))
         view1_->setCloud(e1, render::representativeIndex(clusterOf1_, render::kDefaultDisplayBudget), clusterOf1_);
     }
   }
@@ -1253,6 +1262,10 @@ void StudioWindow::recolor() {
       }
     }
   }
+  view2_->scene()->setGroups(clusters_ ? clusters_->clusterOfPoint : std::vector<std::int32_t>{});
+  view1_->scene()->setGroups(clusterOf1_);
+  view2_->setColors(std::move(base2_));
+  view1_->setColors(std::move(base1_));
   view2_->setLegend(scale2_);
   // Categories may differ between the epochs (epoch 1 had vegetation codes epoch 2 lacks): each
   // view lists its own; ramps share epoch 2's range, drawn once.
@@ -1262,21 +1275,10 @@ void StudioWindow::recolor() {
 void StudioWindow::highlight(bool frame) {
   if (!pair_ || !view1_->scene()) return;
   const auto cur = session_ ? session_->current() : std::nullopt;
-  mask1_.clear();
-  mask2_.clear();
-  if (cur && clusters_) {
-    const auto& ids = clusters_->clusterOfPoint;
-    render::PointScene* s2 = view2_->scene();
-    mask2_.resize(s2->displayedCount());
-    for (std::size_t j = 0; j < mask2_.size(); ++j) mask2_[j] = ids[s2->cloudIndex(j)] == *cur;
-    render::PointScene* s1 = view1_->scene();
-    mask1_.resize(s1->displayedCount());
-    for (std::size_t j = 0; j < mask1_.size(); ++j) mask1_[j] = clusterOf1_[s1->cloudIndex(j)] == *cur;
-  }
-  render::applyHighlight(base2_, mask2_, 0.8f, lit_);
-  view2_->setColors(lit_);
-  render::applyHighlight(base1_, mask1_, 0.8f, lit_);
-  view1_->setColors(lit_);
+  // Rewrites the colours of the cluster lit before and of this one only (groups set by recolor).
+  const std::optional<std::int32_t> lit = cur && clusters_ ? std::optional<std::int32_t>(*cur) : std::nullopt;
+  view2_->scene()->highlightGroup(lit);
+  view1_->scene()->highlightGroup(lit);
   if (frame) frameCurrent();
   // Info lines.
   if (cur && session_) {
@@ -1296,6 +1298,13 @@ void StudioWindow::highlight(bool frame) {
   renderViews();
 }
 
+std::vector<std::uint8_t> StudioWindow::highlightMask2() const {
+  return view2_->scene() ? view2_->scene()->highlightMask() : std::vector<std::uint8_t>{};
+}
+std::vector<std::uint8_t> StudioWindow::highlightMask1() const {
+  return view1_->scene() ? view1_->scene()->highlightMask() : std::vector<std::uint8_t>{};
+}
+
 void StudioWindow::frameCurrent() {
   if (!pair_ || !session_ || !session_->current() || !view2_->scene()) return;
   // The 2nd..98th percentile box of the cluster's drawn points: a few stray points far away (a
@@ -1303,9 +1312,8 @@ void StudioWindow::frameCurrent() {
   render::PointScene* scene = view2_->scene();
   const float* p = static_cast<const float*>(scene->polyData()->GetPoints()->GetVoidPointer(0));
   std::vector<float> c[3];
-  for (std::size_t j = 0; j < mask2_.size(); ++j)
-    if (mask2_[j])
-      for (int k = 0; k < 3; ++k) c[k].push_back(p[3 * j + k]);
+  for (std::uint32_t j : scene->highlightedPoints())
+    for (int k = 0; k < 3; ++k) c[k].push_back(p[3 * std::size_t(j) + k]);
   if (c[0].empty()) return;
   double b[6];
   for (int k = 0; k < 3; ++k) {

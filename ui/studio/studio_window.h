@@ -113,8 +113,8 @@ class StudioWindow : public QMainWindow {
   // GUI-thread time spent installing the last job's result (views, table), ms.
   double lastApplyMs() const { return lastApplyMs_; }
   // The highlight masks currently drawn (1 per displayed point): what tests check.
-  const std::vector<std::uint8_t>& highlightMask2() const { return mask2_; }
-  const std::vector<std::uint8_t>& highlightMask1() const { return mask1_; }
+  std::vector<std::uint8_t> highlightMask2() const;
+  std::vector<std::uint8_t> highlightMask1() const;
   bool overlayVisible() const;
   // Writes both views as PNG (the report's pictures).
   void saveSnapshots(const QString& path1, const QString& path2);
@@ -179,7 +179,7 @@ class StudioWindow : public QMainWindow {
   int sessionToken_ = 0;
   ClassSchema schema_ = ClassSchema::urb3dcd();
   std::vector<std::int32_t> clusterOf1_, classOf2_, classOf1_;
-  std::vector<std::uint8_t> base1_, base2_, mask1_, mask2_, lit_;
+  std::vector<std::uint8_t> base1_, base2_;  // recolor's colours, handed to the views
   render::ColorMode mode_ = render::ColorMode::Elevation;
   render::ColorScale scale2_;
   float pointSize_ = 2.0f;

@@ -5,6 +5,7 @@
 #include <vtkCamera.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkNew.h>
+#include <vtkRenderPass.h>
 #include <vtkRenderWindowInteractor.h>
 #include <vtkRenderer.h>
 #include <vtkScalarBarActor.h>
@@ -17,6 +18,9 @@ namespace dc3dcd::ui {
 
 CloudView::CloudView(const QString& title, QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   window_ = vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New();
+  // No multisampling: on a software rasteriser (llvmpipe) 4 samples made every frame ~4x the
+  // fill (76 ms for a view with no points drawn); points gain nothing from it.
+  window_->SetMultiSamples(0);
   setRenderWindow(window_);
   renderer_ = vtkSmartPointer<vtkRenderer>::New();
   renderer_->SetBackground(0.09, 0.10, 0.12);
@@ -86,8 +90,8 @@ void CloudView::clearCloud() {
 void CloudView::setTitle(const QString& title) { title_->SetInput(title.toUtf8().constData()); }
 void CloudView::setInfo(const QString& text) { info_->SetInput(text.toUtf8().constData()); }
 
-void CloudView::setColors(const std::vector<std::uint8_t>& rgb) {
-  if (scene_) scene_->setColors(rgb);
+void CloudView::setColors(std::vector<std::uint8_t> rgb) {
+  if (scene_) scene_->setColors(std::move(rgb));
 }
 
 void CloudView::setLegend(const render::ColorScale& scale) {
@@ -103,7 +107,13 @@ void CloudView::setPointSize(float size) {
 
 void CloudView::setEyeDomeLighting(bool on) {
   edl_ = on;
-  render::setEyeDomeLighting(renderer_, on);
+  applyRenderPass();
+}
+
+void CloudView::applyRenderPass() {
+  const bool on = edl_ && !(preview_ && scene_ && scene_->previewActor());
+  if (on && !edlPass_) edlPass_ = render::makeEyeDomeLightingPass();
+  renderer_->SetPass(on ? edlPass_.Get() : nullptr);
 }
 
 void CloudView::setCamera(vtkCamera* camera) { renderer_->SetActiveCamera(camera); }
@@ -111,7 +121,9 @@ void CloudView::setCamera(vtkCamera* camera) { renderer_->SetActiveCamera(camera
 void CloudView::renderNow() { window_->Render(); }
 
 void CloudView::setPreview(bool on) {
+  preview_ = on;
   if (scene_) scene_->setPreview(on);
+  applyRenderPass();
 }
 
 }  // namespace dc3dcd::ui

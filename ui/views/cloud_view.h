@@ -15,6 +15,7 @@
 class vtkTextActor;
 class vtkScalarBarActor;
 class vtkCamera;
+class vtkRenderPass;
 
 namespace dc3dcd::ui {
 
@@ -35,14 +36,17 @@ class CloudView : public QVTKOpenGLNativeWidget {
 
   void setTitle(const QString& title);
   void setInfo(const QString& text);      // lower-left line (current cluster, counts)
-  void setColors(const std::vector<std::uint8_t>& rgb);
+  // The colour mode's colours, 3 bytes per drawn point (the highlight is drawn over them).
+  void setColors(std::vector<std::uint8_t> rgb);
   void setLegend(const render::ColorScale& scale);
   void setPointSize(float size);
   void setEyeDomeLighting(bool on);
   bool eyeDomeLighting() const { return edl_; }
   void setCamera(vtkCamera* camera);
   void renderNow();
-  // Draws the preview (a sparser subset) instead of the full set; see PointScene.
+  // Draws the preview (a sparser subset) instead of the full set; see PointScene. Eye-dome
+  // lighting is left out of the preview frames: on a software rasteriser (llvmpipe) its
+  // full-screen passes cost more than the points, so it shades the still frame only.
   void setPreview(bool on);
 
 
@@ -61,7 +65,9 @@ class CloudView : public QVTKOpenGLNativeWidget {
   vtkSmartPointer<vtkTextActor> title_, info_;
   vtkSmartPointer<vtkScalarBarActor> legend_;
   std::unique_ptr<render::PointScene> scene_;
-  bool edl_ = false;
+  bool edl_ = false, preview_ = false;
+  vtkSmartPointer<vtkRenderPass> edlPass_;
+  void applyRenderPass();
   float pointSize_ = 2.0f;
 };
 
