@@ -14,7 +14,8 @@ std::vector<float> ClusterTree::statisticsSpace(const ClusterStatsTable& table, 
   dims = z.dims();
   std::vector<float> out;
   for (const ClusterStats& s : table.clusters) {
-    const std::vector<float> row = z.apply(s);
+    std::vector<float> row = z.apply(s);
+    for (int c = 0; c < 2; ++c) row[std::size_t(c)] *= kChangeColumnWeight;  // height change, newness
     out.insert(out.end(), row.begin(), row.end());
   }
   return out;

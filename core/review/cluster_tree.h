@@ -8,8 +8,12 @@
 // - Statistics (fallback): per cluster, the columns of cluster_statistics that say what kind of
 //   change a cluster is — mean height change, share without epoch 1 and, when epoch 2 carries
 //   them, the 10 mean hand-crafted features — each standardised over the clusters (z-score), so
-//   that no unit dominates. Position and size are left out on purpose: two new buildings at the
-//   two ends of the tile belong in one group.
+//   that no unit dominates; then height change and newness, the two columns that tell a change
+//   from none, weighted by kChangeColumnWeight = √3 (in squared distance each counts as three
+//   feature columns: with equal weights the features' geometry split the unchanged from the
+//   changed less well: bench_simulated_analyst, 50 groups named, 68-76 % → 76-86 % of the oracle).
+//   Position and size are left out on purpose: two new buildings at the two ends of the tile
+//   belong in one group.
 // Deterministic: Ward's ties go to the smallest pair; same table → same tree.
 #pragma once
 
@@ -44,7 +48,8 @@ class ClusterTree {
   ClusterTree() = default;
   // Throws Error when the table is empty, or when `centroids` do not cover exactly the table's ids.
   static ClusterTree build(const ClusterStatsTable& table, const ClusterCentroids* centroids = nullptr);
-  // The standardised statistics rows the Statistics space uses (table order), `dims` columns.
+  static constexpr float kChangeColumnWeight = 1.7320508f;
+  // The standardised, weighted statistics rows the Statistics space uses (table order), `dims` columns.
   static std::vector<float> statisticsSpace(const ClusterStatsTable& table, int& dims);
 
   Space space() const { return space_; }
