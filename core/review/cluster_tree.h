@@ -11,7 +11,7 @@
 //   that no unit dominates; then height change and newness, the two columns that tell a change
 //   from none, weighted by kChangeColumnWeight = √3 (in squared distance each counts as three
 //   feature columns: with equal weights the features' geometry split the unchanged from the
-//   changed less well: bench_simulated_analyst, 50 groups named, 68-76 % → 76-86 % of the oracle).
+//   changed less well: bench_simulated_analyst, 50 groups named, 68-76 % → 76-85 % of the oracle on pairs 1-3).
 //   Position and size are left out on purpose: two new buildings at the two ends of the tile
 //   belong in one group.
 // Deterministic: Ward's ties go to the smallest pair; same table → same tree.
