@@ -1,6 +1,7 @@
 // The coarse-to-fine review model with no widget: the tree and its cuts, groups named in one
 // command, merge / regroup / split with undo and redo, suggestions that follow the analyst's
 // names, review orders, and the session file (version 2 journal; version 1 still loads).
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -96,6 +97,20 @@ TEST_CASE("tree: the Ward dendrogram of the clusters, cut at any level") {
   CHECK_EQ(tree.cut(12).size(), 12u);
   CHECK_EQ(tree.cut(500).size(), 12u);  // clamped
   CHECK_EQ(tree.cut(0).size(), 1u);
+  // The space: standardised columns, height change and newness (the change columns) weighted so
+  // that their spread over the clusters is √3, not 1.
+  int dims = 0;
+  const std::vector<float> space = ClusterTree::statisticsSpace(t, dims);
+  REQUIRE(dims == 2);  // no features in this table
+  for (int c = 0; c < dims; ++c) {
+    double sum = 0, squares = 0;
+    for (std::size_t r = 0; r < t.clusters.size(); ++r) {
+      sum += space[r * 2 + std::size_t(c)];
+      squares += double(space[r * 2 + std::size_t(c)]) * space[r * 2 + std::size_t(c)];
+    }
+    const double n = double(t.clusters.size());
+    CHECK_NEAR(std::sqrt(squares / n - (sum / n) * (sum / n)), std::sqrt(3.0), 1e-4);
+  }
   // Round trip through the session file's form.
   const ClusterTree back = ClusterTree::fromJson(tree.toJson(), "s.json", t);
   CHECK(back.cut(3) == three);
