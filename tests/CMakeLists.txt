@@ -92,3 +92,15 @@ if(DC3DCD_BUILD_BENCH AND TARGET dc3dcd_ui AND TARGET bench_studio)
     VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt)
   set_property(TEST bench_studio APPEND PROPERTY ENVIRONMENT "QT_QPA_PLATFORM=xcb")
 endif()
+# bench_studio_train (the event loop while the studio trains) also takes ui_support's simulated
+# pair and tiny preset.
+if(DC3DCD_BUILD_BENCH AND TARGET dc3dcd_ui AND TARGET bench_studio_train)
+  target_sources(bench_studio_train PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/ui/ui_support.cpp)
+  target_link_libraries(bench_studio_train PRIVATE dc3dcd_ui Qt5::Test)
+  target_include_directories(bench_studio_train PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/ui)
+  target_compile_definitions(bench_studio_train PRIVATE DC3DCD_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    DC3DCD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  vtk_module_autoinit(TARGETS bench_studio_train MODULES VTK::RenderingOpenGL2 VTK::RenderingFreeType
+    VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt)
+  set_property(TEST bench_studio_train APPEND PROPERTY ENVIRONMENT "QT_QPA_PLATFORM=xcb")
+endif()

@@ -1,7 +1,8 @@
 // DC3DCD training from the studio (QtTest, under xvfb-run): a tiny preset on a small simulated
 // pair, cancelled after its first epoch, resumed from the checkpoint, the curves showing one point
 // per epoch (the values of the run's own log file), the predicted clusters opened for review, and
-// the event loop's longest stall while the worker trains.
+// the event loop's longest stall while the worker trains; progress from a worker reaches the GUI
+// coalesced (at most 20 deliveries a second, the last report always delivered).
 #include <QApplication>
 #include <QFile>
 #include <QSurfaceFormat>
@@ -10,12 +11,15 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <fstream>
+#include <atomic>
+#include <thread>
 
 #include <vtkChartXY.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkPlot.h>
 #include <vtkTable.h>
 
+#include "jobs/qt_progress.h"
 #include "jobs/train_job.h"
 #include "render/point_scene.h"
 #include "ui_support.h"
@@ -188,6 +192,43 @@ class TrainTest : public QObject {
     render::savePng(c.window(), out.toStdString());
     const QString failure = uitest::compareWithBaseline(out, "training_curves");
     if (!failure.isEmpty()) QFAIL(qPrintable(failure));
+  }
+
+  // A worker reporting thousands of times a second (as training steps and OpenMP loops do) makes
+  // at most one delivery per QtProgress::kIntervalMs on the GUI thread, and the last report arrives.
+  void progressIsCoalesced() {
+    ui::QtProgress progress;
+    int deliveries = 0;
+    double fraction = -2;
+    QString message;
+    bool onGuiThread = true;
+    QObject::connect(&progress, &ui::QtProgress::progressed, [&](double f, const QString& m) {
+      ++deliveries;
+      fraction = f;
+      message = m;
+      onGuiThread = onGuiThread && QThread::currentThread() == qApp->thread();
+    });
+    QElapsedTimer clock;
+    clock.start();
+    std::atomic<bool> done{false};
+    const int reports = 20000;
+    std::thread worker([&] {
+      for (int i = 1; i <= reports; ++i) {
+        progress.report(double(i) / reports, "step " + std::to_string(i));
+        if (i % 50 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+      done = true;
+    });
+    while (!done) QCoreApplication::processEvents(QEventLoop::AllEvents, 5);
+    worker.join();
+    QTRY_COMPARE_WITH_TIMEOUT(message, QString("step %1").arg(reports), 5000);
+    const qint64 ms = clock.elapsed();
+    QCOMPARE(fraction, 1.0);
+    QVERIFY(onGuiThread);
+    QVERIFY2(deliveries >= 2, qPrintable(QString("%1 deliveries in %2 ms").arg(deliveries).arg(ms)));
+    QVERIFY2(deliveries <= ms / ui::QtProgress::kIntervalMs + 2,
+             qPrintable(QString("%1 deliveries of %2 reports in %3 ms").arg(deliveries).arg(reports).arg(ms)));
+    QCOMPARE(progress.lastMessage(), std::string("step 20000"));
   }
 
   void badPresetIsAMessage() {

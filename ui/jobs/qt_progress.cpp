@@ -1,17 +1,19 @@
 #include "jobs/qt_progress.h"
 
-#include <QDateTime>
-#include <cmath>
+#include <QTimer>
+#include <algorithm>
 
 namespace dc3dcd::ui {
 
-QtProgress::QtProgress(QObject* parent) : QObject(parent) {}
+QtProgress::QtProgress(QObject* parent) : QObject(parent), timer_(new QTimer(this)) {
+  timer_->setSingleShot(true);
+  connect(timer_, &QTimer::timeout, this, &QtProgress::deliver);
+}
 
 void QtProgress::reset() {
   std::lock_guard<std::mutex> lock(mutex_);
   cancelled_.store(false);
   lastFraction_ = -1;
-  lastMs_ = 0;
   lastMessage_.clear();
 }
 
@@ -26,16 +28,33 @@ std::string QtProgress::lastMessage() const {
 }
 
 void QtProgress::report(double fraction, const std::string& message) {
-  const qint64 now = QDateTime::currentMSecsSinceEpoch();
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    const bool changedText = message != lastMessage_;
-    if (!changedText && now - lastMs_ < 40 && std::fabs(fraction - lastFraction_) < 0.01 && fraction < 1.0) return;
-    lastMs_ = now;
     lastFraction_ = fraction;
     lastMessage_ = message;
+    if (deliveryPending_) return;  // the scheduled delivery will carry this report
+    deliveryPending_ = true;
   }
-  emit progressed(fraction, QString::fromStdString(message));
+  // The timer lives in this object's (the GUI) thread: started there, queued from a worker.
+  QMetaObject::invokeMethod(this, &QtProgress::scheduleDelivery, Qt::QueuedConnection);
+}
+
+void QtProgress::scheduleDelivery() {
+  const qint64 since = sinceDelivery_.isValid() ? sinceDelivery_.elapsed() : qint64(kIntervalMs);
+  timer_->start(int(std::max<qint64>(0, kIntervalMs - since)));
+}
+
+void QtProgress::deliver() {
+  double fraction;
+  QString message;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    deliveryPending_ = false;
+    fraction = lastFraction_;
+    message = QString::fromStdString(lastMessage_);
+  }
+  sinceDelivery_.start();
+  emit progressed(fraction, message);
 }
 
 }  // namespace dc3dcd::ui

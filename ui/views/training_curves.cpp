@@ -38,6 +38,10 @@ vtkVector2i cellOf(int series) { return vtkVector2i(series % 2, 1 - series / 2);
 
 TrainingCurves::TrainingCurves(QWidget* parent) : QVTKOpenGLNativeWidget(parent) {
   window_ = vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New();
+  // No multisampling (as the cloud views): with VTK's default 8 samples a software rasteriser
+  // (llvmpipe) spent 110 ms of the GUI thread's CPU on the panel's first paint instead of 62, and
+  // redrew the charts after every epoch at that price while the worker trained (bench_studio_train).
+  window_->SetMultiSamples(0);
   setRenderWindow(window_);
   view_ = vtkSmartPointer<vtkContextView>::New();
   view_->SetRenderWindow(window_);
