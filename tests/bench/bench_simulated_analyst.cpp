@@ -190,7 +190,7 @@ std::map<int, double> simulate(const std::string& strategy, const ClusterStatsTa
 // first. Which members the analyst looks at: "analyst" finds the wrong ones of every group it
 // opens (the tree strategy's convention: the eyes on the 3-D view); "analyst+suggest" looks only
 // at the members the suggestion column flags (suggested class ≠ what they have), biggest first,
-// and may look in vain. The last decision of every budget is "the rest is Unchanged"
+// read again after every decision, and may look in vain. The last decision of every budget is "the rest is Unchanged"
 // (nameUnnamed): it leaves the score as it is (unnamed clusters score as unchanged) but is
 // counted. `looks`: groups and clusters looked at so far (a look that finds nothing wrong is free).
 std::map<int, double> simulateAnalyst(bool bySuggestions, const ClusterStatsTable& table, const Truth& truth, int groups,
@@ -235,15 +235,22 @@ std::map<int, double> simulateAnalyst(bool bySuggestions, const ClusterStatsTabl
     ++decisions;
     record();
   }
-  std::vector<std::int32_t> fixes;
-  for (std::int32_t c : s.reviewOrder()) {
-    const bool flagged = bySuggestions ? s.suggestion(c).classCode != named(c) : truth.majority({c}) != named(c);
-    if (flagged) fixes.push_back(c);
-  }
-  std::stable_sort(fixes.begin(), fixes.end(),
-                   [&](std::int32_t a, std::int32_t b) { return s.cluster(a)->points > s.cluster(b)->points; });
-  for (std::int32_t c : fixes) {
-    if (decisions + 1 >= last) break;
+  // The next member to look at, biggest first: a wrong one (the eyes), or one the suggestion
+  // column flags now (it follows every name given, so the flags are read again after each).
+  std::set<std::int32_t> inspected;
+  auto nextMember = [&]() -> std::int32_t {
+    std::int32_t best = -1;
+    for (const ClusterStats& c : s.clusters().clusters) {
+      if (inspected.count(c.id) || (best >= 0 && s.cluster(best)->points >= c.points)) continue;
+      const int shown = bySuggestions ? s.suggestion(c.id).classCode : truth.majority({c.id});
+      if (shown != named(c.id)) best = c.id;
+    }
+    return best;
+  };
+  while (decisions + 1 < last) {
+    const std::int32_t c = nextMember();
+    if (c < 0) break;
+    inspected.insert(c);
     ++looked;
     const int cls = truth.majority({c});
     if (cls == named(c)) continue;
