@@ -133,7 +133,7 @@ class TrainTest : public QObject {
           done, (long long)firstMs, (long long)(clock.elapsed() - firstMs), (long long)worst, (long long)panelMs,
           w->lastApplyMs());
     // The event loop turned while the worker trained (training is off the GUI thread). The 50 ms
-    // stall target is bench_studio's to measure, not this test's (a loaded CI machine decides it).
+    // stall target is bench_studio_train's to measure, not this test's (a loaded CI machine decides it).
     QVERIFY2(ticksWhileRunning >= 2, qPrintable(QString("%1 heartbeats while training").arg(ticksWhileRunning)));
 
     // 3. The curves: one point per epoch, the values of the run's log (the CLI's files).
