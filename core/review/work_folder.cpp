@@ -52,8 +52,9 @@ std::string workFolderFor(const std::string& epoch2Path, bool besideWritable, co
 
 std::string workFolderFor(const std::string& epoch2Path) {
   const std::string beside = fs::path(absoluteOf(epoch2Path)).parent_path().string();
+  // $DC3DCD_WORK_DIR set: the analyst wants the derived files there, even beside writable data.
   // access() answers EROFS for a read-only mount and EACCES for a folder we may not write.
-  const bool writable = ::access(beside.c_str(), W_OK) == 0;
+  const bool writable = envOr("DC3DCD_WORK_DIR").empty() && ::access(beside.c_str(), W_OK) == 0;
   const std::string folder = workFolderFor(epoch2Path, writable, perUserWorkRoot());
   if (!writable) {
     std::error_code ec;

@@ -1,8 +1,9 @@
 #pragma once
 // Where the studio keeps what it derives from a pair of epochs: review sessions, k-means cluster
 // ids, training runs. Beside epoch 2 when that folder is writable (the analyst finds them with the
-// data, as a CloudCompare .bin sits beside its LAS); else a per-user folder keyed by epoch 2's
-// absolute path, so a campaign on a read-only share is reviewed (and resumed) all the same.
+// data, as a CloudCompare .bin sits beside its LAS); else, or whenever $DC3DCD_WORK_DIR is set, a
+// per-user folder keyed by epoch 2's absolute path, so a campaign on a read-only share is reviewed
+// (and resumed) all the same.
 #include <string>
 
 namespace dc3dcd {

@@ -30,6 +30,7 @@ struct TempDir {
 
 TEST_CASE("a writable epoch-2 folder is the work folder") {
   TempDir t;
+  ::unsetenv("DC3DCD_WORK_DIR");
   const std::string e2 = (t.path / "a" / "tile_2023.las").string();
   std::ofstream(e2) << "x";
   CHECK(fs::equivalent(workFolderFor(e2), t.path / "a"));
@@ -59,6 +60,17 @@ TEST_CASE("DC3DCD_WORK_DIR is the per-user root") {
   ::unsetenv("DC3DCD_WORK_DIR");
   ::setenv("XDG_DATA_HOME", (t.path / "xdg").c_str(), 1);
   CHECK(perUserWorkRoot() == (t.path / "xdg" / "dc3dcd" / "work").string());
+}
+
+TEST_CASE("DC3DCD_WORK_DIR set: the keyed folder there, even beside writable data") {
+  TempDir t;
+  const std::string e2 = (t.path / "a" / "tile_2023.las").string();
+  ::setenv("DC3DCD_WORK_DIR", (t.path / "mine").c_str(), 1);
+  const std::string f = workFolderFor(e2);
+  ::unsetenv("DC3DCD_WORK_DIR");
+  CHECK(f == workFolderFor(e2, false, (t.path / "mine").string()));
+  CHECK(fs::is_directory(f));
+  CHECK(fs::equivalent(workFolderFor(e2), t.path / "a"));
 }
 
 TEST_CASE("an epoch 2 in a folder that does not exist falls back and the folder is made") {
