@@ -30,8 +30,9 @@ class vtkCamera;
 namespace dc3dcd::render {
 
 // Display decimation: above this many points a view draws an even subset (never drops points
-// from labelling or export).
-inline constexpr std::size_t kDefaultDisplayBudget = 6'000'000;
+// from labelling or export). Sized to the screen, not the cloud: a full-HD view has 2 M pixels,
+// and on a software rasteriser (llvmpipe) a still frame of 6 M points took ~4 s per view.
+inline constexpr std::size_t kDefaultDisplayBudget = 2'000'000;
 // While the camera moves or right after a key, a view draws at most this many points (a preview
 // sharing the same points and colours), then the full set once it settles.
 inline constexpr std::size_t kDefaultPreviewBudget = 100'000;
