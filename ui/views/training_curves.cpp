@@ -77,6 +77,34 @@ TrainingCurves::TrainingCurves(QWidget* parent) : QVTKOpenGLNativeWidget(parent)
 TrainingCurves::~TrainingCurves() = default;
 
 void TrainingCurves::setLog(const std::vector<EpochRecord>& log) {
+  log_ = log;
+  fillTable(log);
+  update();  // drawn at the next paint (once, however many epochs arrived meanwhile)
+}
+
+// The first paint draws two made-up epochs before the real log: a software renderer (llvmpipe)
+// compiles the shaders of lines, markers and labels the first time it draws them, and that
+// compilation otherwise landed in the first epochs' redraws, on the GUI thread while the worker
+// trained, instead of here, when the panel opens.
+void TrainingCurves::paintGL() {
+  if (!primed_) {
+    primed_ = true;
+    std::vector<EpochRecord> primer(2);
+    for (int i = 0; i < 2; ++i) {
+      primer[std::size_t(i)].epoch = i + 1;
+      primer[std::size_t(i)].loss = 2.0 - i;
+      primer[std::size_t(i)].nmiPrevious = 0.5 + 0.25 * i;
+      primer[std::size_t(i)].sizeEntropyRatio = 0.5 + 0.25 * i;
+      primer[std::size_t(i)].emptyClusters = 2 - i;
+    }
+    fillTable(primer);
+    QVTKOpenGLNativeWidget::paintGL();
+    fillTable(log_);
+  }
+  QVTKOpenGLNativeWidget::paintGL();
+}
+
+void TrainingCurves::fillTable(const std::vector<EpochRecord>& log) {
   table_->SetNumberOfRows(vtkIdType(log.size()));
   for (std::size_t i = 0; i < log.size(); ++i) {
     const EpochRecord& r = log[i];
@@ -101,7 +129,6 @@ void TrainingCurves::setLog(const std::vector<EpochRecord>& log) {
     c->GetPlot(0)->SetVisible(finite >= 2);
     c->RecalculateBounds();
   }
-  update();  // drawn at the next paint (once, however many epochs arrived meanwhile)
 }
 
 int TrainingCurves::epochs() const { return int(table_->GetNumberOfRows()); }

@@ -33,7 +33,13 @@ class TrainingCurves : public QVTKOpenGLNativeWidget {
   vtkChartXY* chart(Series s) const;
   vtkGenericOpenGLRenderWindow* window() const { return window_; }
 
+ protected:
+  void paintGL() override;
+
  private:
+  void fillTable(const std::vector<EpochRecord>& log);
+  std::vector<EpochRecord> log_;
+  bool primed_ = false;
   vtkSmartPointer<vtkGenericOpenGLRenderWindow> window_;
   vtkSmartPointer<vtkContextView> view_;
   vtkSmartPointer<vtkChartMatrix> matrix_;
