@@ -1,4 +1,4 @@
-// dc3dcd-studio [E1 E2] [--clusters CLUSTERS] [--session FILE] [--schema urb3dcd|ahn|FILE.json]
+// dc3dcd-studio [E1 E2] [--clusters CLUSTERS] [--session FILE] [--schema urb3dcd|ahn|FILE.json] [--register M]
 // --version and --help print and exit before any window (no display needed).
 #include <QApplication>
 #include <QCommandLineParser>
@@ -17,15 +17,21 @@ namespace {
 
 const char* kUsage =
     "Usage: dc3dcd-studio [E1 E2] [--clusters CLUSTERS] [--session FILE] [--schema urb3dcd|ahn|FILE.json]\n"
+    "                     [--register vertical|icp|gicp]\n"
     "\n"
     "The desktop tool of dc3dcd: open two epochs and their pseudo-clusters, name each cluster from\n"
     "the keyboard in two linked 3-D views, export the change map (LAS with change_class).\n"
     "\n"
     "  E1 E2                 the two epochs (LAS, PLY, XYZ/TXT/CSV)\n"
     "  --clusters CLUSTERS   a cloud with cluster_id (dc3dcd baseline/predict -o) or one id per line\n"
-    "  --session FILE        the review session (JSON; default beside epoch 2); resumed when it exists,\n"
+    "  --session FILE        the review session (JSON; default beside epoch 2 when that folder is\n"
+    "                        writable and $DC3DCD_WORK_DIR unset, else in $DC3DCD_WORK_DIR or\n"
+    "                        ~/.local/share/dc3dcd/work); resumed when it exists,\n"
     "                        alone it reopens the pair and clusters it names\n"
     "  --schema NAME|FILE    class schema of a new session: urb3dcd (default), ahn, or a JSON file\n"
+    "  --register METHOD     align epoch 2 on epoch 1 first, as dc3dcd register --method METHOD\n"
+    "                        (vertical: median ground dz; icp, gicp: rigid); a resumed session\n"
+    "                        registers as it was made\n"
     "  --version             print the version and exit\n"
     "  -h, --help            print this help and exit\n"
     "\n"
@@ -47,7 +53,7 @@ int main(int argc, char** argv) {
     }
   }
   QStringList positional;
-  QString clusters, session, schemaName = "urb3dcd";
+  QString clusters, session, schemaName = "urb3dcd", registration;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](QString& out) {
@@ -60,11 +66,13 @@ int main(int argc, char** argv) {
     if (a == "--clusters") value(clusters);
     else if (a == "--session") value(session);
     else if (a == "--schema") value(schemaName);
+    else if (a == "--register") value(registration);
     else if (a.rfind("--", 0) == 0 && a.find('=') != std::string::npos) {
       const std::string k = a.substr(0, a.find('=')), v = a.substr(a.find('=') + 1);
       if (k == "--clusters") clusters = QString::fromStdString(v);
       else if (k == "--session") session = QString::fromStdString(v);
       else if (k == "--schema") schemaName = QString::fromStdString(v);
+      else if (k == "--register") registration = QString::fromStdString(v);
       else {
         std::fprintf(stderr, "dc3dcd-studio: unknown option %s\n", a.c_str());
         return 2;
@@ -78,6 +86,10 @@ int main(int argc, char** argv) {
   }
   if (positional.size() != 0 && positional.size() != 2) {
     std::fprintf(stderr, "dc3dcd-studio: give two epochs (E1 E2) or none\n");
+    return 2;
+  }
+  if (!registration.isEmpty() && registration != "vertical" && registration != "icp" && registration != "gicp") {
+    std::fprintf(stderr, "dc3dcd-studio: --register: '%s' is not vertical, icp or gicp\n", qPrintable(registration));
     return 2;
   }
   dc3dcd::ClassSchema schema;
@@ -96,6 +108,7 @@ int main(int argc, char** argv) {
   QApplication::setApplicationVersion(DC3DCD_VERSION);
   dc3dcd::ui::StudioWindow window;
   window.setSchema(schema);
+  window.setRegistration(registration.toStdString());
   window.show();
   window.activateWindow();
   QTimer::singleShot(0, &window, [&] {

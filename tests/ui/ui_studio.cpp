@@ -11,6 +11,7 @@
 #include <QTimer>
 #include <QVTKOpenGLNativeWidget.h>
 #include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <map>
 
@@ -239,6 +240,44 @@ class StudioTest : public QObject {
       if (i >= 0) c->setCurrentIndex(i);
     }
     QCOMPARE(int(s->reviewOrderKind()), int(ReviewOrder::MostUnexplainedFirst));
+
+    // Alt + a class key: one named cluster keeps its class, every other takes the key's; one undo.
+    const std::int32_t first = s->reviewOrder()[0];
+    const int code2 = s->schema().ids[std::size_t(s->schema().indexOfHotkey('2'))];
+    s->assign(first, code2);
+    QTest::keyClick(w.get(), Qt::Key_1, Qt::AltModifier);
+    for (const auto& c : s->clusters().clusters) QCOMPARE(s->classOf(c.id), c.id == first ? code2 : code);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    for (const auto& c : s->clusters().clusters) QCOMPARE(s->classOf(c.id), c.id == first ? code2 : kUnassigned);
+  }
+
+  // The Groups box starts at "from the data": the tree chooses the cut, and says how many.
+  void groupsFromTheDataByDefault() {
+    const QString sessionPath = sim_.dir + "/groups-data.session.json";
+    QFile::remove(sessionPath);
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    QPushButton* group = nullptr;
+    for (QPushButton* b : w->findChildren<QPushButton*>())
+      if (b->text() == "Group") group = b;
+    QVERIFY(group);
+    group->click();
+    ReviewSession* s = w->session();
+    QVERIFY(s->hasTree());
+    const int chosen = int(s->groups().size());
+    QVERIFY2(chosen > 1 && chosen < sim_.k, qPrintable(QString("%1 groups of %2 clusters").arg(chosen).arg(sim_.k)));
+    QCOMPARE(w->groupModel()->rowCount(), chosen);
+
+    // A rendering test of the tree view as the analyst sees it: the first group opened (its
+    // members indented under it), sizes, classes and suggestions, against a baseline PNG.
+    QTreeView* tree = w->groupTree();
+    tree->expand(w->groupModel()->index(0, 0));
+    tree->scrollToTop();
+    QTest::qWait(50);
+    const QString png = sim_.dir + "/group_tree.png";
+    QVERIFY(tree->grab().save(png));
+    const QString failure = uitest::compareWithBaseline(png, "group_tree");
+    if (!failure.isEmpty()) QFAIL(qPrintable(failure));
   }
 
   void schemaDialogAddsAClassWithItsKey() {
@@ -300,6 +339,52 @@ class StudioTest : public QObject {
     QCOMPARE(s->classOf(before), kUnassigned);
     QVERIFY(w->isVisible());
     QCOMPARE(actor->GetProperty()->GetRepresentation(), VTK_POINTS);
+  }
+
+  // --register: epoch 2 raised 0.4 m (a datum shift) reads as 0.4 m of height change everywhere;
+  // registered (vertical) on opening, the median is back near 0, the session remembers the
+  // method, and resuming the session in a window without --register registers again.
+  void registerOnOpenAndResume() {
+    PointCloud raised = readCloud(sim_.epoch2.toStdString());
+    float* p = raised.positions();
+    for (std::size_t i = 0; i < raised.size(); ++i) p[3 * i + 2] += 0.4f;
+    const QString raisedPath = sim_.dir + "/raised_epoch2.las";
+    writeCloud(raised, raisedPath.toStdString());
+    auto medianChange = [](const std::vector<float>& v) {
+      std::vector<float> f;
+      for (float x : v)
+        if (std::isfinite(x)) f.push_back(x);
+      std::nth_element(f.begin(), f.begin() + f.size() / 2, f.end());
+      return f[f.size() / 2];
+    };
+    const QString sessionPath = sim_.dir + "/registered.session.json";
+    QFile::remove(sessionPath);
+    {
+      StudioWindow w;
+      w.setDialogsEnabled(false);
+      w.open(sim_.epoch1, raisedPath, sim_.clusters, sessionPath);
+      QVERIFY2(uitest::waitJob(w), qPrintable(w.lastError()));
+      QVERIFY(w.pair()->registration.empty());
+      QVERIFY(std::abs(medianChange(w.pair()->heightChange2) - 0.4f) < 0.05f);
+    }
+    QFile::remove(sessionPath);
+    {
+      StudioWindow w;
+      w.setDialogsEnabled(false);
+      w.setRegistration("vertical");
+      w.open(sim_.epoch1, raisedPath, sim_.clusters, sessionPath);
+      QVERIFY2(uitest::waitJob(w), qPrintable(w.lastError()));
+      QCOMPARE(QString::fromStdString(w.pair()->registration), QString("vertical"));
+      QVERIFY(QString::fromStdString(w.pair()->registrationSummary).startsWith("epoch 2 registered (vertical)"));
+      QVERIFY(std::abs(medianChange(w.pair()->heightChange2)) < 0.05f);
+      QCOMPARE(QString::fromStdString(w.session()->inputs().registration), QString("vertical"));
+    }
+    StudioWindow again;
+    again.setDialogsEnabled(false);
+    again.openSession(sessionPath);
+    QVERIFY2(uitest::waitJob(again), qPrintable(again.lastError()));
+    QCOMPARE(QString::fromStdString(again.pair()->registration), QString("vertical"));
+    QVERIFY(std::abs(medianChange(again.pair()->heightChange2)) < 0.05f);
   }
 
   void exportReadBackAndResume() {

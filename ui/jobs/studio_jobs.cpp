@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -20,16 +21,37 @@ void logStep(const char* step, std::chrono::steady_clock::time_point& t) {
   logDebug(std::string("studio load: ") + step + " " + std::to_string(secondsSince(t)) + " s");
   t = std::chrono::steady_clock::now();
 }
+
+// The pair as read, or with epoch 2 aligned on epoch 1 (the CLI's --register, same estimate).
+EpochPair loadRegisteredPair(const std::string& path1, const std::string& path2, const std::string& method,
+                             Progress& progress, LoadedPair& out) {
+  if (method.empty()) return loadEpochPair(path1, path2, progress);
+  PairPreparation prep;
+  prep.registerEpochs = true;
+  prep.registration.method = parseRegistrationMethod(method);
+  PreparedPair p = loadPreparedPair(path1, path2, prep, progress);
+  out.registration = method;
+  if (p.registration) {
+    const RegistrationResult& r = *p.registration;
+    const Eigen::Vector3d t = r.translation();
+    char line[200];
+    std::snprintf(line, sizeof line, "epoch 2 registered (%s): shift %.2f, %.2f, %.2f m; median ground dz %.2f -> %.2f m",
+                  method.c_str(), t.x(), t.y(), t.z(), r.groundDzBefore.median, r.groundDzAfter.median);
+    out.registrationSummary = line;
+  }
+  return std::move(p.pair);
+}
 }  // namespace
 
-LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progress& progress) {
+LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progress& progress,
+                       const std::string& registration) {
   const auto t0 = std::chrono::steady_clock::now();
   LoadedPair out;
   out.path1 = path1;
   out.path2 = path2;
   SubProgress readP(progress, 0.0, 0.8);
   auto step = t0;
-  auto pair = std::make_shared<EpochPair>(loadEpochPair(path1, path2, readP));
+  auto pair = std::make_shared<EpochPair>(loadRegisteredPair(path1, path2, registration, readP, out));
   logStep("read both epochs", step);
   progress.checkCancel();
   const PointCloud& e1 = pair->epoch1();

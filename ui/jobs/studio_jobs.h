@@ -29,6 +29,8 @@ struct LoadedPair {
   // Epoch 2 point -> its planar-nearest epoch-1 point (any distance): the cluster statistics'
   // height change reuses this search instead of building the same k-d tree again.
   std::vector<std::uint32_t> planarNearest1Of2;
+  // How epoch 2 was aligned on epoch 1 before all this ("": not), and what it did, one line.
+  std::string registration, registrationSummary;
   double seconds = 0;
 };
 
@@ -39,7 +41,10 @@ struct LoadedClusters {
   double seconds = 0;
 };
 
-LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progress& progress);
+// `registration`: "" (as read), or "vertical" / "icp" / "gicp": epoch 2 aligned on epoch 1 first
+// (dc3dcd register; it moves points, never reorders them, so per-epoch-2 clusters still apply).
+LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progress& progress,
+                       const std::string& registration = "");
 
 // Cluster ids from a cloud with `cluster_id` (or the first integer attribute readPerPointValues
 // finds) or a text column; one per epoch-2 point, else Error naming the file and both counts.

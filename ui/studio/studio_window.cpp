@@ -53,6 +53,7 @@
 #endif
 
 #include "common/error.h"
+#include "review/work_folder.h"
 #include "studio/cluster_table_model.h"
 #include "studio/export_dialog.h"
 #include "studio/group_tree_model.h"
@@ -96,6 +97,7 @@ class ShortcutOverlay : public QWidget {
         "<tr><td><b>Shift+N</b></td><td>next unnamed cluster</td></tr>"
         "<tr><td><b>U</b></td><td>unassign the current cluster</td></tr>"
         "<tr><td><b>Ctrl</b>+class key</td><td>name every cluster of the current group (Groups tab)</td></tr>"
+        "<tr><td><b>Alt</b>+class key</td><td>name every cluster still unnamed (\"the rest is unchanged\")</td></tr>"
         "<tr><td><b>Enter</b></td><td>accept the suggestion (group or cluster), then the next</td></tr>"
         "<tr><td><b>O</b> / <b>S</b> / <b>M</b></td><td>open the group / split the cluster in two / merge the selected groups</td></tr>"
         "<tr><td><b>Ctrl+Z</b> / <b>Ctrl+Shift+Z</b></td><td>undo / redo (every label action)</td></tr>"
@@ -200,7 +202,7 @@ std::string chooseSessionPath(const std::string& explicitPath, const std::string
        fs::equivalent(existing->inputs().clusters, clusters, ec)))
     return def;
   existing.reset();
-  const std::string alt = (fs::path(epoch2).parent_path() /
+  const std::string alt = (fs::path(workFolderFor(epoch2)) /
                            (fs::path(epoch2).stem().string() + "." + fs::path(clusters).stem().string() + ".session.json"))
                               .string();
   tryLoad(alt);
@@ -235,7 +237,10 @@ StudioWindow::~StudioWindow() {
     progress_->cancel();
     watcher_->waitForFinished();
   }
+  // Both models forget the session before it goes: QWidget's destructor, which runs after the
+  // members are gone, hides the views, and a tree view asks its model for size hints while hiding.
   model_->setSession(nullptr);
+  groupModel_->setSession(nullptr);
   if (session_ && sessionToken_) session_->removeListener(sessionToken_);
 }
 
@@ -378,9 +383,13 @@ void StudioWindow::buildGroupsTab(QVBoxLayout* layout) {
   row->addWidget(orderCombo_, 1);
   row->addWidget(new QLabel("Groups"));
   groupSpin_ = new QSpinBox;
-  groupSpin_->setRange(1, 5000);
-  groupSpin_->setValue(50);
-  groupSpin_->setToolTip("Cut the tree of clusters (Ward on their statistics) into this many groups");
+  // 0: the tree chooses (the coarsest cut whose groups are homogeneous): with it, the simulated
+  // analyst reaches the K = 1000 oracle in 50 decisions (bench_simulated_analyst), 50 groups 66-87 %.
+  groupSpin_->setRange(kGroupsFromData, 5000);
+  groupSpin_->setSpecialValueText("from the data");
+  groupSpin_->setValue(kGroupsFromData);
+  groupSpin_->setToolTip("Cut the tree of clusters (Ward on their statistics) into this many groups; "
+                         "\"from the data\": the coarsest cut whose groups are homogeneous");
   row->addWidget(groupSpin_);
   auto* cut = new QPushButton("Group");
   cut->setToolTip("Group similar clusters: name a whole group with one key (Ctrl+class key)");
@@ -778,6 +787,13 @@ void StudioWindow::buildClassButtons() {
     connect(g, &QAction::triggered, this, [this, code] { nameCurrentGroup(code); });
     addAction(g);
     groupActions_ << g;
+    // Alt + the class key: every cluster still unnamed (once the changes are named, "the rest is
+    // unchanged" is one decision, one undoable command).
+    auto* rest = new QAction(QString("Name every unnamed cluster: %1").arg(a->text()), this);
+    if (h) bindKeys(rest, {QKeySequence(QString("Alt+%1").arg(QChar(h)))});
+    connect(rest, &QAction::triggered, this, [this, code] { act([&] { session_->nameUnnamed(code); }); });
+    addAction(rest);
+    groupActions_ << rest;
     auto* b = new QToolButton;
     b->setDefaultAction(a);
     b->setText(QString("%1   %2").arg(h ? QString(QChar(h)) : QString(" "), a->text()));
@@ -887,12 +903,14 @@ void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QStr
   const std::string e1 = epoch1.toStdString(), e2 = epoch2.toStdString(), cl = clusters.toStdString(),
                     sp = session.toStdString();
   const ClassSchema schema = schema_;
-  startJob("Loading", [this, e1, e2, cl, sp, schema](Progress& p) -> Apply {
+  const std::string registration = registration_;
+  startJob("Loading", [this, e1, e2, cl, sp, schema, registration](Progress& p) -> Apply {
     std::unique_ptr<ReviewSession> s;
     std::string sessionPath;
     if (!cl.empty()) sessionPath = chooseSessionPath(sp, e2, cl, s);
     SubProgress pairP(p, 0.0, cl.empty() ? 1.0 : 0.7);
-    auto pair = std::make_shared<LoadedPair>(loadPairJob(e1, e2, pairP));
+    // A resumed session registers as it was reviewed; a new one as the window is set (--register).
+    auto pair = std::make_shared<LoadedPair>(loadPairJob(e1, e2, pairP, s ? s->inputs().registration : registration));
     std::shared_ptr<LoadedClusters> clusters;
     if (!cl.empty()) {
       SubProgress clP(p, 0.7, 1.0);
@@ -903,7 +921,7 @@ void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QStr
                                    pair->pair->epoch2().size(), path);
       } else {
         clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, clP));
-        ReviewInputs in{e1, e2, cl, "cluster_id"};
+        ReviewInputs in{e1, e2, cl, "cluster_id", pair->registration};
         s = std::make_unique<ReviewSession>(ReviewSession::create(in, schema, clusters->stats, sessionPath));
       }
     }
@@ -922,7 +940,7 @@ void StudioWindow::openSession(const QString& sessionPath) {
     auto s = std::make_shared<std::unique_ptr<ReviewSession>>(std::make_unique<ReviewSession>(ReviewSession::load(sp)));
     const ReviewInputs in = (*s)->inputs();
     SubProgress pairP(p, 0.0, 0.9);
-    auto pair = std::make_shared<LoadedPair>(loadPairJob(in.epoch1, in.epoch2, pairP));
+    auto pair = std::make_shared<LoadedPair>(loadPairJob(in.epoch1, in.epoch2, pairP, in.registration));
     auto c = resumedClusters(**s, readPerPointValues(in.clusters, in.clustersAttribute), pair->pair->epoch2().size());
     return [this, pair, c, s] { installData(std::move(*pair), std::move(*c), std::move(*s)); };
   });
@@ -942,7 +960,7 @@ void StudioWindow::openClusters(const QString& clustersPath) {
     auto clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, p));
     if (!s)
       s = std::make_unique<ReviewSession>(
-          ReviewSession::create({pair->path1, pair->path2, cl, "cluster_id"}, schema, clusters->stats, sessionPath));
+          ReviewSession::create({pair->path1, pair->path2, cl, "cluster_id", pair->registration}, schema, clusters->stats, sessionPath));
     else
       clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size());
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
@@ -959,11 +977,11 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
   const ClassSchema schema = schema_;
   startJob(QString("k-means K=%1").arg(k), [this, pair, k, seed, schema](Progress& p) -> Apply {
     auto clusters = std::make_shared<LoadedClusters>(kmeansJob(*pair, k, seed, p));
-    // The ids go to a file beside epoch 2, so the session can be resumed later.
-    const fs::path e2(pair->path2);
+    // The ids go to a file in the pair's work folder, so the session can be resumed later.
+    const fs::path e2(pair->path2), folder(workFolderFor(pair->path2));
     const std::string tag = e2.stem().string() + ".kmeans-k" + std::to_string(k) + "-s" + std::to_string(seed);
-    const std::string idsPath = (e2.parent_path() / (tag + ".txt")).string();
-    const std::string sessionPath = (e2.parent_path() / (tag + ".session.json")).string();
+    const std::string idsPath = (folder / (tag + ".txt")).string();
+    const std::string sessionPath = (folder / (tag + ".session.json")).string();
     writePerPointValues(idsPath, clusters->clusterOfPoint);
     clusters->source = idsPath;
     std::unique_ptr<ReviewSession> s;
@@ -972,7 +990,7 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
       clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size());
     } else {
       s = std::make_unique<ReviewSession>(
-          ReviewSession::create({pair->path1, pair->path2, idsPath, "cluster_id"}, schema, clusters->stats, sessionPath));
+          ReviewSession::create({pair->path1, pair->path2, idsPath, "cluster_id", pair->registration}, schema, clusters->stats, sessionPath));
     }
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, clusters, shared] { installData(std::nullopt, *clusters, std::move(*shared)); };
@@ -1017,7 +1035,7 @@ void StudioWindow::train(const TrainRequest& request) {
     }
     if (!s)
       s = std::make_unique<ReviewSession>(ReviewSession::create(
-          {pair->path1, pair->path2, clusters->source, "cluster_id"}, schema, clusters->stats, sessionPath));
+          {pair->path1, pair->path2, clusters->source, "cluster_id", pair->registration}, schema, clusters->stats, sessionPath));
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, clusters, shared, trained] {
       curves_->setLog(trained->log);
@@ -1403,6 +1421,8 @@ void StudioWindow::updateStatus() {
                   .arg(*cur)
                   .arg(code == kUnassigned ? QString("unnamed") : QString::fromStdString(session_->schema().nameOf(code)).toHtmlEscaped());
     }
+    if (pair_ && !pair_->registrationSummary.empty())
+      text += "<br>" + QString::fromStdString(pair_->registrationSummary).toHtmlEscaped();
     clusterLabel_->setText(text);
   } else if (pair_) {
     progressLabel_->setText("no clusters: open a clusters file (Ctrl+Shift+O) or run k-means (Ctrl+K)");

@@ -67,6 +67,9 @@ class StudioWindow : public QMainWindow {
   void setDialogsEnabled(bool on) { dialogs_ = on; }
   // The schema of new sessions (a loaded session keeps its own).
   void setSchema(const ClassSchema& schema) { schema_ = schema; }
+  // How epoch 2 is aligned on epoch 1 when a pair is opened for a new session: "" (as read),
+  // "vertical", "icp" or "gicp" (--register); a resumed session keeps the one it was made with.
+  void setRegistration(const std::string& method) { registration_ = method; }
   // The schema dialog's result for the current session (ReviewSession::setSchema: refused, with a
   // message, when it drops a code in use); rebuilds the class keys and buttons.
   bool applySchema(const ClassSchema& schema);
@@ -178,6 +181,7 @@ class StudioWindow : public QMainWindow {
   std::unique_ptr<ReviewSession> session_;
   int sessionToken_ = 0;
   ClassSchema schema_ = ClassSchema::urb3dcd();
+  std::string registration_;
   std::vector<std::int32_t> clusterOf1_, classOf2_, classOf1_;
   std::vector<std::uint8_t> base1_, base2_;  // recolor's colours, handed to the views
   render::ColorMode mode_ = render::ColorMode::Elevation;
