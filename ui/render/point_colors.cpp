@@ -62,12 +62,16 @@ void forDisplayed(const ColorInputs& in, F&& f) {
   }
 }
 
-// The [lo, hi] percentiles of finite values (on a sample of at most 200 k values).
-std::pair<double, double> percentiles(const std::vector<double>& values, double lo, double hi) {
+// The [lo, hi] percentiles of the finite values value(0..n-1), on a sample of at most ~200 k of
+// them (every step-th): a 10 M-point cloud is never copied whole to rank it.
+template <class Value>
+std::pair<double, double> percentiles(std::size_t n, Value&& value, double lo, double hi) {
   std::vector<double> v;
-  const std::size_t step = std::max<std::size_t>(1, values.size() / 200000);
-  for (std::size_t i = 0; i < values.size(); i += step)
-    if (std::isfinite(values[i])) v.push_back(values[i]);
+  const std::size_t step = std::max<std::size_t>(1, n / 200000);
+  for (std::size_t i = 0; i < n; i += step) {
+    const double x = value(i);
+    if (std::isfinite(x)) v.push_back(x);
+  }
   if (v.empty()) return {0, 1};
   auto at = [&](double q) {
     const std::size_t k = std::min(v.size() - 1, std::size_t(q * double(v.size() - 1) + 0.5));
@@ -238,11 +242,9 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
     }
     case ColorMode::Intensity: {
       const AttributeChannel& a = c.attribute(attr::Intensity);
-      std::vector<double> v(c.size());
-      for (std::size_t i = 0; i < c.size(); ++i) v[i] = a.value(i);
-      const auto [lo, hi] = percentiles(v, 0.02, 0.98);
+      const auto [lo, hi] = percentiles(c.size(), [&](std::size_t i) { return a.value(i); }, 0.02, 0.98);
       const std::vector<Rgb> grey{{25, 25, 25}, {240, 240, 240}};
-      forDisplayed(in, [&](std::size_t j, std::size_t i) { put(j, sampleRamp(grey, (v[i] - lo) / (hi - lo))); });
+      forDisplayed(in, [&](std::size_t j, std::size_t i) { put(j, sampleRamp(grey, (a.value(i) - lo) / (hi - lo))); });
       fillRamp(scale, grey, lo, hi, "Intensity");
       break;
     }
@@ -313,9 +315,7 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
     }
     case ColorMode::HeightChange: {
       const std::vector<float>& dz = *in.heightChange;
-      std::vector<double> a(dz.size());
-      for (std::size_t i = 0; i < dz.size(); ++i) a[i] = std::fabs(dz[i]);
-      double r = percentiles(a, 0.0, 0.98).second;
+      double r = percentiles(dz.size(), [&](std::size_t i) { return std::fabs(double(dz[i])); }, 0.0, 0.98).second;
       r = std::clamp(r, 1.0, 50.0);
       const Rgb noData{110, 110, 110};
       forDisplayed(in, [&](std::size_t j, std::size_t i) {
@@ -326,10 +326,9 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
     }
     case ColorMode::Elevation:
     default: {
-      std::vector<double> z(c.size());
-      for (std::size_t i = 0; i < c.size(); ++i) z[i] = c.position(i).z();
-      const auto [lo, hi] = percentiles(z, 0.01, 0.99);
-      forDisplayed(in, [&](std::size_t j, std::size_t i) { put(j, sampleRamp(elevationStops(), (z[i] - lo) / (hi - lo))); });
+      const auto z = [&](std::size_t i) { return c.position(i).z(); };
+      const auto [lo, hi] = percentiles(c.size(), z, 0.01, 0.99);
+      forDisplayed(in, [&](std::size_t j, std::size_t i) { put(j, sampleRamp(elevationStops(), (z(i) - lo) / (hi - lo))); });
       fillRamp(scale, elevationStops(), lo, hi, "Elevation (m)");
       break;
     }
