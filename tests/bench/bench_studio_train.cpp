@@ -6,6 +6,9 @@
 // (QApplication::notify), so a stall names its cause on stderr (receiver class, event type).
 // One JSON line:
 // {"bench":"studio_train","worst_stall_ms":...,"p99_stall_ms":...,"heartbeats":...,"epochs":...}
+// plus "open_panel_ms": train() itself, which opens the Training panel (the views shrink and
+// redraw, the charts' first paint) before the worker starts: a one-off reply to the user's
+// click, reported apart from the stalls while training.
 // Target: worst_stall_ms <= 50 (issue 11: "the event loop never stalls more than 50 ms while
 // training"). Other processes on the machine delay the GUI thread as much as the worker does: the
 // line carries the 1-minute load average ("load1") to say how contended the figure is.
@@ -173,8 +176,8 @@ int main(int argc, char** argv) {
   for (const auto& [what, e] : app.slow)
     std::fprintf(stderr, "  %-56s %7.1f %7.1f @%6.0f %5d\n", what.c_str(), e.worstMs, e.worstCpuMs, e.worstAtMs, e.count);
   std::printf("{\"bench\":\"studio_train\",\"worst_stall_ms\":%.1f,\"p99_stall_ms\":%.1f,\"heartbeats\":%zu,"
-              "\"epochs\":%d,\"load1\":%.2f,\"target_ms\":50}\n",
-              worst, p99, gaps.size(), w.curves()->epochs(), load1);
+              "\"epochs\":%d,\"open_panel_ms\":%.1f,\"load1\":%.2f,\"target_ms\":50}\n",
+              worst, p99, gaps.size(), w.curves()->epochs(), askMs, load1);
   return epochSignals == epochs ? 0 : 1;
 }
 #else
