@@ -1122,6 +1122,16 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
       view1_->setPointSize(pointSize_);
       view2_->setPointSize(pointSize_);
     }
+    // Eye-dome lighting shades a pixel by the depth of its neighbours: on a sparse airborne cloud
+    // (Toronto: 1.5 points / m^2) most neighbours of a point are background, every point gets a
+    // dark rim and the whole view turns near black; it helps from ~4 points / m^2 (L toggles).
+    if (!session || !session->view().contains("eye_dome_lighting")) {
+      const bool on = density >= 4.0;
+      QSignalBlocker block(edlCheck_);
+      edlCheck_->setChecked(on);
+      view1_->setEyeDomeLighting(on);
+      view2_->setEyeDomeLighting(on);
+    }
     // Reviewing changes: the height change tells most at a glance (the analyst switches with C).
     if (!session || !session->view().contains("color")) {
       mode_ = render::ColorMode::HeightChange;
