@@ -584,7 +584,7 @@ class StudioTest : public QObject {
       sum += w->lastRedrawMs();
       worst = std::max(worst, w->lastRedrawMs());
     }
-    qInfo("key -> next cluster drawn (both views, previews of <= 100 k points): mean %.0f ms, worst %.0f ms over 10 keys",
+    qInfo("key -> next cluster drawn (both views, previews of <= 50 k points): mean %.0f ms, worst %.0f ms over 10 keys",
           sum / 10, worst);
     QTest::qWait(400);  // the full clouds follow once the keys pause
     t.restart();

@@ -34,8 +34,9 @@ namespace dc3dcd::render {
 // and on a software rasteriser (llvmpipe) a still frame of 6 M points took ~4 s per view.
 inline constexpr std::size_t kDefaultDisplayBudget = 2'000'000;
 // While the camera moves or right after a key, a view draws at most this many points (a preview
-// sharing the same points and colours), then the full set once it settles.
-inline constexpr std::size_t kDefaultPreviewBudget = 100'000;
+// sharing the same points and colours), then the full set once it settles. 50 k: on llvmpipe
+// (2 cores) both views orbit at ~23 frames/s, at 100 k ~15 (bench_studio, 10 M points).
+inline constexpr std::size_t kDefaultPreviewBudget = 50'000;
 
 // Every `step`-th point when the cloud exceeds `budget`; empty: all points.
 std::vector<std::uint32_t> decimationIndex(std::size_t count, std::size_t budget);
