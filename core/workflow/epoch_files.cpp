@@ -48,6 +48,13 @@ std::string metres(double v) {
 
 }  // namespace
 
+std::string registrationSummary(const RegistrationResult& r) {
+  const Eigen::Vector3d t = r.translation(), a = r.rotationDegrees();
+  return std::string("registration (") + registrationMethodName(r.method) + "): translation " + metres(t.x()) + ", " +
+         metres(t.y()) + ", " + metres(t.z()) + "; rotation about z " + std::to_string(a.z()) + " deg; median ground dz " +
+         metres(r.groundDzBefore.median) + " -> " + metres(r.groundDzAfter.median);
+}
+
 nlohmann::json preparePair(EpochPair& pair, const PairPreparation& p, Progress& progress,
                            std::optional<RegistrationResult>* registration) {
   nlohmann::json record = nlohmann::json::object();
@@ -61,10 +68,7 @@ nlohmann::json preparePair(EpochPair& pair, const PairPreparation& p, Progress& 
   if (p.registerEpochs) {
     const RegistrationResult r = estimateRegistration(pair, p.registration, progress);
     applyRegistration(pair, r);
-    const Eigen::Vector3d t = r.translation(), a = r.rotationDegrees();
-    logInfo(std::string("registration (") + registrationMethodName(r.method) + "): translation " + metres(t.x()) + ", " +
-            metres(t.y()) + ", " + metres(t.z()) + "; rotation about z " + std::to_string(a.z()) +
-            " deg; median ground dz " + metres(r.groundDzBefore.median) + " -> " + metres(r.groundDzAfter.median));
+    logInfo(registrationSummary(r));
     record["registration"] = toJson(r);
     if (registration) *registration = r;
   } else if (p.offsetWarning > 0) {

@@ -45,6 +45,8 @@ struct PreparedPair {
 // outputs then follow the cleaned epoch 2.
 PreparedPair loadPreparedPair(const std::string& path1, const std::string& path2,
                               const PairPreparation& preparation, Progress& progress = noProgress());
+// One line: method, translation, rotation about z, median ground dz before -> after (the log's, the studio's).
+std::string registrationSummary(const RegistrationResult& result);
 // The same on a pair already in memory.
 nlohmann::json preparePair(EpochPair& pair, const PairPreparation& preparation, Progress& progress = noProgress(),
                            std::optional<RegistrationResult>* registration = nullptr);

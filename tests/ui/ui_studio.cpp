@@ -375,7 +375,7 @@ class StudioTest : public QObject {
       w.open(sim_.epoch1, raisedPath, sim_.clusters, sessionPath);
       QVERIFY2(uitest::waitJob(w), qPrintable(w.lastError()));
       QCOMPARE(QString::fromStdString(w.pair()->registration), QString("vertical"));
-      QVERIFY(QString::fromStdString(w.pair()->registrationSummary).startsWith("epoch 2 registered (vertical)"));
+      QVERIFY(QString::fromStdString(w.pair()->registrationSummary).startsWith("registration (vertical): translation"));
       QVERIFY(std::abs(medianChange(w.pair()->heightChange2)) < 0.05f);
       QCOMPARE(QString::fromStdString(w.session()->inputs().registration), QString("vertical"));
     }

@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -31,14 +30,7 @@ EpochPair loadRegisteredPair(const std::string& path1, const std::string& path2,
   prep.registration.method = parseRegistrationMethod(method);
   PreparedPair p = loadPreparedPair(path1, path2, prep, progress);
   out.registration = method;
-  if (p.registration) {
-    const RegistrationResult& r = *p.registration;
-    const Eigen::Vector3d t = r.translation();
-    char line[200];
-    std::snprintf(line, sizeof line, "epoch 2 registered (%s): shift %.2f, %.2f, %.2f m; median ground dz %.2f -> %.2f m",
-                  method.c_str(), t.x(), t.y(), t.z(), r.groundDzBefore.median, r.groundDzAfter.median);
-    out.registrationSummary = line;
-  }
+  if (p.registration) out.registrationSummary = registrationSummary(*p.registration);
   return std::move(p.pair);
 }
 }  // namespace

@@ -311,10 +311,7 @@ void StudioWindow::buildUi() {
   tabs_->addTab(groupsPage, "Groups");
   sl->addWidget(tabs_, 1);
   connect(table_->selectionModel(), &QItemSelectionModel::currentRowChanged, this, [this](const QModelIndex& idx) {
-    if (!session_ || !idx.isValid()) return;
-    const int id = proxy_->data(idx, ClusterTableModel::ClusterIdRole).toInt();
-    if (session_->current() && *session_->current() == id) return;
-    act([&] { session_->setCurrent(id); });
+    if (idx.isValid()) followRow(proxy_->data(idx, ClusterTableModel::ClusterIdRole).toInt());
   });
   connect(model_, &ClusterTableModel::currentClusterChanged, this, [this](int id) {
     const QModelIndex src = model_->index(model_->rowOf(id), 0);
@@ -410,10 +407,7 @@ void StudioWindow::buildGroupsTab(QVBoxLayout* layout) {
                     "S splits the current cluster, M merges the selected groups");
   layout->addWidget(tree_, 1);
   connect(tree_->selectionModel(), &QItemSelectionModel::currentRowChanged, this, [this](const QModelIndex& idx) {
-    if (!session_ || !idx.isValid()) return;
-    const int id = groupModel_->data(idx, GroupTreeModel::ClusterIdRole).toInt();
-    if (session_->current() && *session_->current() == id) return;
-    act([&] { session_->setCurrent(id); });
+    if (idx.isValid()) followRow(groupModel_->data(idx, GroupTreeModel::ClusterIdRole).toInt());
   });
   auto openState = [this](const QModelIndex& idx, bool open) {
     if (!session_ || !idx.isValid() || idx.parent().isValid()) return;
@@ -444,6 +438,13 @@ void StudioWindow::refreshGroupTree(bool reset) {
   const int i = orderCombo_->findData(int(session_->reviewOrderKind()));
   QSignalBlocker b(orderCombo_);
   if (i >= 0) orderCombo_->setCurrentIndex(i);
+}
+
+// A row chosen in the table or the tree: its cluster becomes the current one (once, not again
+// when the table follows the cursor back).
+void StudioWindow::followRow(int clusterId) {
+  if (!session_ || (session_->current() && *session_->current() == clusterId)) return;
+  act([&] { session_->setCurrent(clusterId); });
 }
 
 void StudioWindow::groupClusters(int groups) {

@@ -172,6 +172,7 @@ class StudioWindow : public QMainWindow {
   void saveViewToSession();
   void restoreViewFromSession();
   void assignHotkey(int classCode);
+  void followRow(int clusterId);
   template <class F>
   void act(F&& f);  // runs a session command, times the redraw, reports errors
 
