@@ -1,0 +1,64 @@
+// Points bucketed into square cells of the (x, y) plane, stored cell by cell (a counting sort: no
+// tree to build), and the queries that only ever look a few cells around a point:
+// - the planar-nearest point within a radius (a ring search that stops once no closer cell is left);
+// - whether any point lies within a 3-D radius (stops at the first one).
+// The studio's loading asks both of every point of both epochs (10 M points each): against a 2-D
+// nanoflann tree, whose build alone takes 2 s there, the grid answers in a fraction of that.
+// Distances are computed in the k-d tree's float arithmetic (dx² + dy² (+ dz²)), so a search
+// finds the same distance as KdTree; among equally near points it returns the lowest index.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace dc3dcd {
+
+// The bucketing itself, shared with ColumnCounter: cells of `cell` metres from (x0, y0), nx × ny
+// of them row by row; the points of cell c are order[start[c] .. start[c + 1]).
+struct PlanarCells {
+  float x0 = 0, y0 = 0, cell = 1;
+  long nx = 0, ny = 0;
+  std::vector<std::uint32_t> start, order;
+
+  // `cellSize` is doubled until the grid has at most max(4 × count, 65536) cells (a sparse,
+  // wide cloud). An empty cloud gives one empty cell.
+  static PlanarCells bucket(const float* xyz, std::size_t count, float cellSize);
+  long column(double x) const;  // unclamped: < 0 or >= nx outside the grid
+  long row(double y) const;
+  // The cell of a position, clamped into the grid.
+  std::size_t cellOf(float x, float y) const;
+};
+
+class PlanarGrid {
+ public:
+  // `xyz`: interleaved float coordinates (copied in cell order; the input may go afterwards).
+  // `cellSize` <= 0: about four points per cell at the cloud's mean plan density.
+  PlanarGrid(const float* xyz, std::size_t count, float cellSize = 0);
+
+  std::size_t size() const { return original_.size(); }
+  float cellSize() const { return cells_.cell; }
+
+  // Index (into the input) of the planar-nearest point within `maxRadius` (inclusive), or
+  // kNoNeighbour; `sq`: its squared planar distance.
+  std::uint32_t nearestInPlan(const float* query, float maxRadius, float* sq = nullptr) const;
+  // Whether some point lies within the 3-D distance `radius`: double(dx² + dy² + dz²) <= radius².
+  bool anyWithin(const float* query, double radius) const;
+
+  // The same for `n` interleaved query points, on all threads.
+  std::vector<std::uint32_t> nearestInPlanBatch(const float* queries, std::size_t n, float maxRadius,
+                                                std::vector<float>* sq = nullptr) const;
+  std::vector<std::uint8_t> anyWithinBatch(const float* queries, std::size_t n, double radius) const;
+
+  // The planar-nearest point at any distance: the grid within a few cells, a 2-D k-d tree (built
+  // only when some query has nothing that close: epoch 2 reaching past epoch 1) for the rest.
+  std::vector<std::uint32_t> nearestInPlanAnywhere(const float* queries, std::size_t n,
+                                                   std::vector<float>* sq = nullptr) const;
+
+ private:
+  PlanarCells cells_;
+  std::vector<float> xyz_;               // the points in cell order, interleaved
+  std::vector<std::uint32_t> original_;  // cell-order position -> input index
+};
+
+}  // namespace dc3dcd
