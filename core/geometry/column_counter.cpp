@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "geometry/planar_grid.h"
+
 namespace dc3dcd {
 
 namespace {
@@ -14,42 +16,18 @@ constexpr double kMargin = 1e-5;
 }  // namespace
 
 ColumnCounter::ColumnCounter(const float* xyz, std::size_t count, float radius) {
-  if (count == 0) {
-    start_.assign(1, 0);
-    return;
-  }
-  float lo[2] = {xyz[0], xyz[1]}, hi[2] = {xyz[0], xyz[1]};
-  for (std::size_t i = 0; i < count; ++i)
-    for (int d = 0; d < 2; ++d) {
-      lo[d] = std::min(lo[d], xyz[3 * i + d]);
-      hi[d] = std::max(hi[d], xyz[3 * i + d]);
-    }
-  x0_ = lo[0];
-  y0_ = lo[1];
   // r/2, measured best on an ALS-like scene at 10 points/m² (r/2: 0.5 µs per query, r/6: 1.8 µs,
   // r/1: 0.6 µs): with vectorised scans over merged runs, touching ~1.3× the counted points
-  // costs less than visiting many small cells. Coarser for sparse, wide clouds so the grid never
-  // has many more cells than points.
-  cell_ = radius > 0 && std::isfinite(radius) ? radius / 2.0f : 1.0f;
-  const double maxCells = std::max<double>(4.0 * double(count), 65536.0);
-  for (;;) {
-    nx_ = long(std::floor((double(hi[0]) - x0_) / cell_)) + 1;
-    ny_ = long(std::floor((double(hi[1]) - y0_) / cell_)) + 1;
-    if (double(nx_) * double(ny_) <= maxCells) break;
-    cell_ *= 2;
-  }
-  std::vector<std::uint32_t> cellIndex(count);
-  start_.assign(std::size_t(nx_ * ny_) + 1, 0);
-  for (std::size_t i = 0; i < count; ++i) {
-    cellIndex[i] = std::uint32_t(cellOf(xyz[3 * i], xyz[3 * i + 1]));
-    ++start_[cellIndex[i] + 1];
-  }
-  std::partial_sum(start_.begin(), start_.end(), start_.begin());
-  std::vector<std::uint32_t> order(count);
-  {
-    std::vector<std::uint32_t> fill(start_.begin(), start_.end() - 1);
-    for (std::size_t i = 0; i < count; ++i) order[fill[cellIndex[i]]++] = std::uint32_t(i);
-  }
+  // costs less than visiting many small cells. Coarser for sparse, wide clouds (PlanarCells).
+  PlanarCells cells = PlanarCells::bucket(xyz, count, radius > 0 && std::isfinite(radius) ? radius / 2.0f : 1.0f);
+  x0_ = cells.x0;
+  y0_ = cells.y0;
+  cell_ = cells.cell;
+  nx_ = cells.nx;
+  ny_ = cells.ny;
+  std::vector<std::uint32_t>& order = cells.order;
+  start_ = std::move(cells.start);
+  if (count == 0) return;
   for (std::size_t c = 0; c + 1 < start_.size(); ++c)
     std::sort(order.begin() + start_[c], order.begin() + start_[c + 1],
               [&](std::uint32_t a, std::uint32_t b) { return xyz[3 * a + 2] < xyz[3 * b + 2]; });
@@ -61,12 +39,6 @@ ColumnCounter::ColumnCounter(const float* xyz, std::size_t count, float radius) 
     y_[k] = xyz[3 * std::size_t(order[k]) + 1];
     z_[k] = xyz[3 * std::size_t(order[k]) + 2];
   }
-}
-
-std::size_t ColumnCounter::cellOf(float x, float y) const {
-  const long cx = std::clamp(long(std::floor((double(x) - x0_) / cell_)), 0L, std::max(nx_ - 1, 0L));
-  const long cy = std::clamp(long(std::floor((double(y) - y0_) / cell_)), 0L, std::max(ny_ - 1, 0L));
-  return std::size_t(cy * nx_ + cx);
 }
 
 namespace {

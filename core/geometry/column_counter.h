@@ -31,8 +31,6 @@ class ColumnCounter {
   Counts count(const float* query, float radius) const;
 
   std::size_t size() const { return z_.size(); }
-  // The planar cell of a position (for ordering queries spatially, which helps the cache).
-  std::size_t cellOf(float x, float y) const;
 
  private:
   float cell_ = 1, x0_ = 0, y0_ = 0;

@@ -3,12 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <tuple>
+#include <numeric>
 #include <unordered_map>
 
 #include "common/error.h"
 #include "features/hand_crafted.h"
 #include "geometry/kd_tree.h"
+#include "geometry/planar_grid.h"
 
 namespace dc3dcd {
 
@@ -49,25 +50,6 @@ RowIndex indexRows(const std::vector<std::int32_t>& clusterOf) {
       if (clusterOf[i] >= 0) r.rowOfPoint[i] = row[clusterOf[i]];
   }
   return r;
-}
-
-// tree.nearestBatch over the points of `cloud`, in chunks so that a long run reports and cancels.
-std::vector<std::uint32_t> nearestInChunks(const KdTree& tree, const PointCloud& cloud, std::vector<float>* sq,
-                                           Progress& progress, const char* message) {
-  constexpr std::size_t kChunk = std::size_t(1) << 18;
-  const std::size_t n = cloud.size();
-  std::vector<std::uint32_t> index(n);
-  if (sq) sq->resize(n);
-  std::vector<float> chunkSq;
-  for (std::size_t first = 0; first < n; first += kChunk) {
-    progress.checkCancel();
-    progress.report(double(first) / double(n), message);
-    const std::size_t count = std::min(kChunk, n - first);
-    const std::vector<std::uint32_t> got = tree.nearestBatch(cloud.positions() + 3 * first, count, sq ? &chunkSq : nullptr);
-    std::copy(got.begin(), got.end(), index.begin() + std::ptrdiff_t(first));
-    if (sq) std::copy(chunkSq.begin(), chunkSq.end(), sq->begin() + std::ptrdiff_t(first));
-  }
-  return index;
 }
 
 nlohmann::json vec3(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
@@ -180,21 +162,35 @@ std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<s
     throw Error("plan area: " + std::to_string(groupOfPoint.size()) + " group ids for " +
                 std::to_string(cloud.size()) + " points");
   if (!(cellSize > 0)) throw Error("plan area: the cell size must be positive");
-  std::vector<double> area(std::size_t(std::max(groups, 0)), 0.0);
-  // (group, cell x, cell y) of every grouped point, sorted: distinct triples are occupied cells.
-  std::vector<std::tuple<std::int32_t, std::int64_t, std::int64_t>> cells;
-  cells.reserve(cloud.size());
-  const float* p = cloud.positions();
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const std::int32_t g = groupOfPoint[i];
-    if (g < 0 || g >= groups) continue;
-    cells.emplace_back(g, std::int64_t(std::floor(double(p[3 * i]) / cellSize)),
-                       std::int64_t(std::floor(double(p[3 * i + 1]) / cellSize)));
+  const std::size_t G = std::size_t(std::max(groups, 0));
+  std::vector<double> area(G, 0.0);
+  // The points of each group together (a counting sort on the group), then each group's cells
+  // sorted on their own: distinct cells are occupied ones. Per-group sorts stay in cache (10 M
+  // points: 4x faster than one sort of (group, cell x, cell y) triples).
+  std::vector<std::size_t> start(G + 1, 0);
+  for (std::int32_t g : groupOfPoint)
+    if (g >= 0 && g < groups) ++start[std::size_t(g) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<std::pair<std::int64_t, std::int64_t>> cells(start[G]);
+  {
+    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+    const float* p = cloud.positions();
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      const std::int32_t g = groupOfPoint[i];
+      if (g < 0 || g >= groups) continue;
+      cells[fill[std::size_t(g)]++] = {std::int64_t(std::floor(double(p[3 * i]) / cellSize)),
+                                       std::int64_t(std::floor(double(p[3 * i + 1]) / cellSize))};
+    }
   }
-  std::sort(cells.begin(), cells.end());
   const double cellArea = cellSize * cellSize;
-  for (std::size_t k = 0; k < cells.size(); ++k)
-    if (k == 0 || cells[k] != cells[k - 1]) area[std::size_t(std::get<0>(cells[k]))] += cellArea;
+  const std::ptrdiff_t groupCount = std::ptrdiff_t(G);
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::ptrdiff_t g = 0; g < groupCount; ++g) {
+    const auto first = cells.begin() + std::ptrdiff_t(start[std::size_t(g)]),
+               last = cells.begin() + std::ptrdiff_t(start[std::size_t(g) + 1]);
+    std::sort(first, last);
+    area[std::size_t(g)] = double(std::unique(first, last) - first) * cellArea;
+  }
   return area;
 }
 
@@ -244,6 +240,30 @@ std::vector<float> DescriptorScaling::apply(const ClusterStats& row) const {
   return out;
 }
 
+namespace {
+// Both measures for `n` query points (offsets in the frame of `xyz1`, which `grid1` buckets).
+PointChange pointChangeAgainst(const PlanarGrid& grid1, const float* xyz1, const float* queries, std::size_t n,
+                               const ClusterStatisticsOptions& options, std::vector<std::uint32_t>* planarNearest1) {
+  PointChange out;
+  const std::vector<std::uint32_t> below = grid1.nearestInPlanAnywhere(queries, n);
+  out.withoutEpoch1 = grid1.anyWithinBatch(queries, n, options.newPointRadius);
+  out.heightChange.resize(n);
+  for (std::size_t k = 0; k < n; ++k) out.heightChange[k] = queries[3 * k + 2] - xyz1[3 * std::size_t(below[k]) + 2];
+  for (auto& w : out.withoutEpoch1) w = !w;
+  if (planarNearest1) *planarNearest1 = below;
+  return out;
+}
+}  // namespace
+
+PointChange pointChangeOf(const EpochPair& pair, const PlanarGrid& grid1, const ClusterStatisticsOptions& options,
+                          std::vector<std::uint32_t>* planarNearest1) {
+  if (grid1.size() != pair.epoch1().size())
+    throw Error(pair.name1() + ": a planar grid of " + std::to_string(grid1.size()) + " points for " +
+                std::to_string(pair.epoch1().size()));
+  const PointCloud& e2 = pair.epoch2();
+  return pointChangeAgainst(grid1, pair.epoch1().positions(), e2.positions(), e2.size(), options, planarNearest1);
+}
+
 PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,
                           const ClusterStatisticsOptions& options) {
   const PointCloud& e1 = pair.epoch1();
@@ -265,18 +285,8 @@ PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t
   }
   if (near1.empty()) near1 = e1.positionVector();
   for (std::uint32_t i : points2) mine.insert(mine.end(), e2.positions() + 3 * std::size_t(i), e2.positions() + 3 * std::size_t(i) + 3);
-  const KdTree planar(near1.data(), near1.size() / 3, 2), spatial(near1.data(), near1.size() / 3, 3);
-  const std::vector<std::uint32_t> below = planar.nearestBatch(mine.data(), points2.size(), nullptr);
-  std::vector<float> sq;
-  spatial.nearestBatch(mine.data(), points2.size(), &sq);
-  const double r2 = options.newPointRadius * options.newPointRadius;
-  out.heightChange.resize(points2.size());
-  out.withoutEpoch1.resize(points2.size());
-  for (std::size_t k = 0; k < points2.size(); ++k) {
-    out.heightChange[k] = mine[3 * k + 2] - near1[3 * std::size_t(below[k]) + 2];
-    out.withoutEpoch1[k] = double(sq[k]) > r2;
-  }
-  return out;
+  const PlanarGrid grid(near1.data(), near1.size() / 3);
+  return pointChangeAgainst(grid, near1.data(), mine.data(), points2.size(), options, nullptr);
 }
 
 namespace {
@@ -295,44 +305,13 @@ void checkStatisticsInputs(const EpochPair& pair, const std::vector<std::int32_t
 ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
                                            const ClusterStatisticsOptions& options, Progress& progress) {
   checkStatisticsInputs(pair, clusterOfPoint2, options);
-  // Both epochs share the pair's origin, so epoch-2 offsets query epoch-1 trees directly.
-  std::vector<std::uint32_t> below;
-  {
-    SubProgress step(progress, 0.0, 0.4);
-    const KdTree planar(pair.epoch1(), 2);
-    below = nearestInChunks(planar, pair.epoch2(), nullptr, step, "cluster statistics: epoch-1 point below each point");
-  }
-  SubProgress rest(progress, 0.4, 1.0);
-  return computeClusterStatistics(pair, clusterOfPoint2, below, options, rest);
-}
-
-ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
-                                           const std::vector<std::uint32_t>& below,
-                                           const ClusterStatisticsOptions& options, Progress& progress) {
-  checkStatisticsInputs(pair, clusterOfPoint2, options);
-  const PointCloud& e1 = pair.epoch1();
-  const PointCloud& e2 = pair.epoch2();
-  if (below.size() != e2.size())
-    throw Error(pair.name2() + ": " + std::to_string(below.size()) + " epoch-1 neighbours for " +
-                std::to_string(e2.size()) + " points");
-  std::vector<float> spatialSq;
-  {
-    SubProgress step(progress, 0.0, 0.67);
-    const KdTree spatial(e1, 3);
-    nearestInChunks(spatial, e2, &spatialSq, step, "cluster statistics: nearest epoch-1 point");
-  }
-  progress.report(0.67, "cluster statistics: per cluster");
-  PointChange change;
-  change.heightChange.resize(e2.size());
-  change.withoutEpoch1.resize(e2.size());
-  const double r2 = options.newPointRadius * options.newPointRadius;
-  const float* p1 = e1.positions();
-  for (std::size_t i = 0; i < e2.size(); ++i) {
-    if (below[i] >= e1.size()) throw Error(pair.name2() + ": no epoch-1 neighbour for point " + std::to_string(i));
-    change.heightChange[i] = e2.offsetAt(i).z() - p1[3 * std::size_t(below[i]) + 2];
-    change.withoutEpoch1[i] = double(spatialSq[i]) > r2;
-  }
-  ClusterStatsTable t = statisticsFromPointChange(e2, clusterOfPoint2, change, options);
+  progress.checkCancel();
+  progress.report(0.0, "cluster statistics: epoch-1 neighbours of each point");
+  const PlanarGrid grid1(pair.epoch1().positions(), pair.epoch1().size());
+  const PointChange change = pointChangeOf(pair, grid1, options);
+  progress.checkCancel();
+  progress.report(0.7, "cluster statistics: per cluster");
+  ClusterStatsTable t = statisticsFromPointChange(pair.epoch2(), clusterOfPoint2, change, options);
   progress.report(1.0, "cluster statistics: done");
   return t;
 }

@@ -30,6 +30,8 @@
 
 namespace dc3dcd {
 
+class PlanarGrid;
+
 struct ClusterStatisticsOptions {
   double newPointRadius = 1.0;  // m, 3-D: "no epoch-1 point within"
   double cellSize = 1.0;        // m, plan-area cells
@@ -88,18 +90,15 @@ struct DescriptorScaling {
 ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
                                            const ClusterStatisticsOptions& options = {},
                                            Progress& progress = noProgress());
-// The same when the planar-nearest epoch-1 point of every epoch-2 point is already known
-// (`planarNearest1[i]`, as a 2-D KdTree of epoch 1 finds it; the studio has it from its height
-// change colours): one k-d tree and one search less. Throws Error on a length mismatch.
-ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vector<std::int32_t>& clusterOfPoint2,
-                                           const std::vector<std::uint32_t>& planarNearest1,
-                                           const ClusterStatisticsOptions& options, Progress& progress);
-
 // Per epoch-2 point: height change (as above) and whether no epoch-1 point lies within the radius.
 struct PointChange {
   std::vector<float> heightChange;
   std::vector<std::uint8_t> withoutEpoch1;
 };
+// Both measures for every epoch-2 point, against a planar grid of epoch 1 (the studio builds one
+// for its height-change colours too); `planarNearest1`: the planar-nearest epoch-1 point of each.
+PointChange pointChangeOf(const EpochPair& pair, const PlanarGrid& grid1, const ClusterStatisticsOptions& options = {},
+                          std::vector<std::uint32_t>* planarNearest1 = nullptr);
 // The same two measures for the listed epoch-2 points only, against epoch 1 cropped around them
 // (a split's points: no tree over the whole of epoch 1).
 PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,

@@ -1,7 +1,8 @@
 // The studio at 10 M points (label bench; run under xvfb-run, llvmpipe): a simulated city pair of
 // about 10 M epoch-2 points (DC3DCD_BENCH_STUDIO_SIZE metres, default 1300) with ~400 clusters
 // (change label x 100 m cell: no k-means, the display is what is measured), opened in the studio
-// window. Prints the load time (read both LAS, height change, cluster statistics, views), key ->
+// window. Prints the load time (read both LAS, height change, cluster statistics, views: to the
+// first frame, which draws the previews, and to the full clouds drawn after it), key ->
 // next cluster drawn, frames per second while the shared camera orbits (both views per frame, the
 // previews a mouse drag draws) and at full density, and resident memory per point of both epochs,
 // then one JSON line:
@@ -141,11 +142,16 @@ int main(int argc, char** argv) {
     return 1;
   }
   const double loadS = t.elapsed() / 1000.0;
+  // The first frame is the previews; the full clouds' first frame (the VBO upload) follows.
+  for (int i = 0; i < 6000 && w.view2()->scene() && w.view2()->scene()->preview(); ++i) QTest::qWait(5);
+  const double stillS = t.elapsed() / 1000.0;
   const std::size_t points2 = w.pair()->pair->epoch2().size();
   const std::size_t both = w.pair()->pair->epoch1().size() + points2;
   const double bytesPerPoint = (rssMb() - rss0) * 1024 * 1024 / double(both);
-  std::fprintf(stderr, "open: %.2f s (GUI-thread part %.0f ms), %zu + %zu points, %.0f bytes per point resident\n", loadS,
-               w.lastApplyMs(), both - points2, points2, bytesPerPoint);
+  std::fprintf(stderr,
+               "open: %.2f s to the first frame (GUI-thread part %.0f ms), %.2f s to the full clouds drawn; %zu + %zu "
+               "points, %.0f bytes per point resident\n",
+               loadS, w.lastApplyMs(), stillS, both - points2, points2, bytesPerPoint);
 
   // Key -> next cluster drawn (both views, the previews first; the full clouds follow when keys pause).
   std::vector<double> switches;
@@ -181,8 +187,8 @@ int main(int argc, char** argv) {
   std::fprintf(stderr, "without eye-dome lighting: %.1f frames/s with the previews, key N median %.0f ms\n", fpsNoEdl,
                switchesNoEdl[switchesNoEdl.size() / 2]);
   std::printf("{\"bench\":\"studio\",\"points\":%zu,\"fps\":%.1f,\"switch_ms\":%.0f,\"load_s\":%.2f,\"bytes_per_point\":%.0f,"
-              "\"full_density_fps\":%.2f,\"fps_no_edl\":%.1f,\"switch_ms_no_edl\":%.0f,\"epoch1_points\":%zu}\n",
-              points2, fps, switchMs, loadS, bytesPerPoint, fullFps, fpsNoEdl, switchesNoEdl[switchesNoEdl.size() / 2],
+              "\"still_frame_s\":%.2f,\"full_density_fps\":%.2f,\"fps_no_edl\":%.1f,\"switch_ms_no_edl\":%.0f,\"epoch1_points\":%zu}\n",
+              points2, fps, switchMs, loadS, bytesPerPoint, stillS, fullFps, fpsNoEdl, switchesNoEdl[switchesNoEdl.size() / 2],
               both - points2);
   return 0;
 }

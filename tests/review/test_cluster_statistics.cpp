@@ -8,6 +8,7 @@
 #include "common/error.h"
 #include "features/hand_crafted.h"
 #include "geometry/kd_tree.h"
+#include "geometry/planar_grid.h"
 #include "review/cluster_statistics.h"
 #include "testing.h"
 
@@ -194,18 +195,30 @@ TEST_CASE("a cancelled computation stops with Cancelled") {
   CHECK(cancelled);
 }
 
-TEST_CASE("the planar-nearest epoch-1 points handed in (the studio's search) give the same table") {
+TEST_CASE("the per-point measures on a planar grid are the k-d trees' definitions") {
   const Scene s = makeScene();
-  const KdTree planar(s.pair.epoch1(), 2);
-  const std::vector<std::uint32_t> below = planar.nearestBatch(s.pair.epoch2().positions(), s.pair.epoch2().size());
-  const ClusterStatsTable given = computeClusterStatistics(s.pair, s.clusters, below, {}, noProgress());
-  CHECK(given.toJson() == computeClusterStatistics(s.pair, s.clusters).toJson());
+  const PointCloud& e1 = s.pair.epoch1();
+  const PointCloud& e2 = s.pair.epoch2();
+  const PlanarGrid grid1(e1.positions(), e1.size());
+  std::vector<std::uint32_t> below;
+  const PointChange change = pointChangeOf(s.pair, grid1, {}, &below);
+  const KdTree planar(e1, 2), spatial(e1, 3);
+  REQUIRE(change.heightChange.size() == e2.size());
+  for (std::size_t i = 0; i < e2.size(); ++i) {
+    float planarSq, spatialSq, gridSq;
+    const std::uint32_t j = planar.nearest(e2.positions() + 3 * i, &planarSq);
+    spatial.nearest(e2.positions() + 3 * i, &spatialSq);
+    const float dx = e1.positions()[3 * below[i]] - e2.positions()[3 * i],
+                dy = e1.positions()[3 * below[i] + 1] - e2.positions()[3 * i + 1];
+    gridSq = dx * dx + dy * dy;
+    CHECK_EQ(gridSq, planarSq);
+    if (j == below[i]) CHECK_EQ(change.heightChange[i], e2.positions()[3 * i + 2] - e1.positions()[3 * j + 2]);
+    CHECK_EQ(bool(change.withoutEpoch1[i]), double(spatialSq) > 1.0);
+  }
+  // The table from them is computeClusterStatistics' table.
+  CHECK(statisticsFromPointChange(e2, s.clusters, change, {}).toJson() == computeClusterStatistics(s.pair, s.clusters).toJson());
   // The demolished roof's ground: epoch 1 had the roof 8 m above it.
-  CHECK_NEAR(given.find(2)->meanHeightChange, -8.0, 1e-4);
-  const std::vector<std::uint32_t> shorter(below.begin(), below.end() - 1);
-  CHECK_THROWS_WITH(computeClusterStatistics(s.pair, s.clusters, shorter, {}, noProgress()),
-                    "1599 epoch-1 neighbours for 1600 points");
-  std::vector<std::uint32_t> outside = below;
-  outside[5] = std::uint32_t(s.pair.epoch1().size());
-  CHECK_THROWS_WITH(computeClusterStatistics(s.pair, s.clusters, outside, {}, noProgress()), "no epoch-1 neighbour for point 5");
+  CHECK_NEAR(computeClusterStatistics(s.pair, s.clusters).find(2)->meanHeightChange, -8.0, 1e-4);
+  const PlanarGrid part(e1.positions(), 100);
+  CHECK_THROWS_WITH(pointChangeOf(s.pair, part), "epoch 1: a planar grid of 100 points for 1600");
 }

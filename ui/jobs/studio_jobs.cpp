@@ -1,12 +1,14 @@
 #include "jobs/studio_jobs.h"
 
 #include <chrono>
+#include <future>
 #include <cmath>
 
 #include "common/error.h"
 #include "common/log.h"
 #include "common/stopwatch.h"
 #include "geometry/kd_tree.h"
+#include "geometry/planar_grid.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
 
@@ -49,31 +51,34 @@ LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progr
   const PointCloud& e1 = pair->epoch1();
   const PointCloud& e2 = pair->epoch2();
 
-  progress.report(0.82, "height change: planar neighbours in epoch 1");
-  {
-    KdTree tree1(e1, 2);
-    std::vector<float> sq;
-    const auto nn = tree1.nearestBatch(e2.positions(), e2.size(), &sq);
-    out.heightChange2.resize(e2.size());
-    for (std::size_t i = 0; i < e2.size(); ++i)
-      out.heightChange2[i] = nn[i] != kNoNeighbour && sq[i] <= 4.0f
-                                 ? e2.positions()[3 * i + 2] - e1.positions()[3 * std::size_t(nn[i]) + 2]
-                                 : std::nanf("");
-    out.planarNearest1Of2 = std::move(nn);
+  // One planar grid per epoch, built side by side (a counting sort each; no k-d tree).
+  progress.report(0.82, "planar grids of both epochs");
+  auto grid2Built = std::async(std::launch::async, [&e2] { return PlanarGrid(e2.positions(), e2.size()); });
+  const PlanarGrid grid1(e1.positions(), e1.size());
+  const PlanarGrid grid2 = grid2Built.get();
+  logStep("planar grids of both epochs", step);
+  progress.checkCancel();
+  progress.report(0.86, "height change: the epoch-1 point below each epoch-2 point");
+  std::vector<std::uint32_t> below;
+  out.change2 = pointChangeOf(*pair, grid1, {}, &below);
+  out.heightChange2 = out.change2.heightChange;
+  const float* p1 = e1.positions();
+  const float* p2 = e2.positions();
+  for (std::size_t i = 0; i < e2.size(); ++i) {
+    const float dx = p2[3 * i] - p1[3 * std::size_t(below[i])], dy = p2[3 * i + 1] - p1[3 * std::size_t(below[i]) + 1];
+    if (!(dx * dx + dy * dy <= 4.0f)) out.heightChange2[i] = std::nanf("");
   }
   logStep("epoch-1 point below each epoch-2 point", step);
   progress.checkCancel();
-  progress.report(0.91, "height change: planar neighbours in epoch 2");
+  progress.report(0.93, "height change: the epoch-2 point above each epoch-1 point");
   {
-    KdTree tree2(e2, 2);
     std::vector<float> sq;
-    const auto nn = tree2.nearestBatch(e1.positions(), e1.size(), &sq);
+    const std::vector<std::uint32_t> nn = grid2.nearestInPlanBatch(p1, e1.size(), 2.0f, &sq);
     out.heightChange1.resize(e1.size());
     out.epoch2Under1.resize(e1.size());
     for (std::size_t i = 0; i < e1.size(); ++i) {
       const bool ok = nn[i] != kNoNeighbour;
-      out.heightChange1[i] = ok && sq[i] <= 4.0f ? e2.positions()[3 * std::size_t(nn[i]) + 2] - e1.positions()[3 * i + 2]
-                                                 : std::nanf("");
+      out.heightChange1[i] = ok ? p2[3 * std::size_t(nn[i]) + 2] - p1[3 * i + 2] : std::nanf("");
       out.epoch2Under1[i] = ok && sq[i] <= 2.25f ? std::int32_t(nn[i]) : -1;
     }
   }
@@ -95,8 +100,8 @@ LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t>
     if (v < 0 || v == 65535) v = -1;
   LoadedClusters out;
   auto step = t0;
-  out.stats = pair.planarNearest1Of2.size() == n
-                  ? computeClusterStatistics(*pair.pair, ids, pair.planarNearest1Of2, {}, progress)
+  out.stats = pair.change2.heightChange.size() == n
+                  ? statisticsFromPointChange(pair.pair->epoch2(), ids, pair.change2, {})
                   : computeClusterStatistics(*pair.pair, ids, {}, progress);
   logStep("cluster statistics", step);
   if (out.stats.clusters.empty()) throwFileError(source, "no point has a cluster id");

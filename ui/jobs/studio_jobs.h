@@ -26,9 +26,9 @@ struct LoadedPair {
   // Epoch 1 point -> the planar-nearest epoch-2 point within 1.5 m (-1: none): the epoch-1 view
   // highlights what lay where the current cluster is (a demolished roof above its ground).
   std::vector<std::int32_t> epoch2Under1;
-  // Epoch 2 point -> its planar-nearest epoch-1 point (any distance): the cluster statistics'
-  // height change reuses this search instead of building the same k-d tree again.
-  std::vector<std::uint32_t> planarNearest1Of2;
+  // Epoch 2, what the cluster statistics sum (pointChangeOf, computed once here: a new clustering
+  // only regroups these).
+  PointChange change2;
   // How epoch 2 was aligned on epoch 1 before all this ("": not), and what it did, one line.
   std::string registration, registrationSummary;
   double seconds = 0;

@@ -1182,6 +1182,10 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
     buildClassButtons();
   }
   recolor();
+  // The first frame draws the previews (50 k points a view, like a key press): the full clouds'
+  // first frame uploads 2 M points a view (1.2 s at 10 M points on llvmpipe); it follows when the
+  // settle timer fires, as after keys.
+  quickRender_ = clusters.has_value() || newPair;
   highlight(true);
   updateActions();
   updateStatus();
