@@ -348,8 +348,13 @@ void StudioWindow::buildUi() {
   jobBar_->hide();
   cancelButton_->hide();
   connect(progress_, &QtProgress::progressed, this, [this](double f, const QString& m) {
+    // QProgressBar::setValue repaints at once, and in a window of OpenGL views every paint
+    // composes the whole window (~20 ms on llvmpipe): with its updates held, the bar's and the
+    // label's changes reach the screen in one composition, on the next pass of the event loop.
+    jobBar_->setUpdatesEnabled(false);
     jobBar_->setValue(int(1000 * std::clamp(f, 0.0, 1.0)));
     jobBar_->setFormat(QString("%1 %p%").arg(jobTitle_));
+    jobBar_->setUpdatesEnabled(true);  // schedules the bar's paint
     jobLabel_->setText(jobText());
   });
 
