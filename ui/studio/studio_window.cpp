@@ -958,7 +958,7 @@ void StudioWindow::openClusters(const QString& clustersPath) {
     return;
   }
   const std::string cl = clustersPath.toStdString();
-  auto pair = std::make_shared<LoadedPair>(*pair_);  // shares the clouds (const), copies small vectors
+  std::shared_ptr<const LoadedPair> pair = pair_;
   const ClassSchema schema = schema_;
   startJob("Clusters", [this, pair, cl, schema](Progress& p) -> Apply {
     std::unique_ptr<ReviewSession> s;
@@ -979,7 +979,7 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
     showError("No epochs", "Open two epochs first (Ctrl+O).");
     return;
   }
-  auto pair = std::make_shared<LoadedPair>(*pair_);
+  std::shared_ptr<const LoadedPair> pair = pair_;
   const ClassSchema schema = schema_;
   startJob(QString("k-means K=%1").arg(k), [this, pair, k, seed, schema](Progress& p) -> Apply {
     auto clusters = std::make_shared<LoadedClusters>(kmeansJob(*pair, k, seed, p));
@@ -1013,7 +1013,7 @@ void StudioWindow::train(const TrainRequest& request) {
     return;
   }
   lastTrain_ = request;
-  auto pair = std::make_shared<LoadedPair>(*pair_);
+  std::shared_ptr<const LoadedPair> pair = pair_;
   const ClassSchema schema = schema_;
   curves_->clear();
   trainDock_->show();
@@ -1101,7 +1101,7 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
                                std::unique_ptr<ReviewSession> session) {
   const bool newPair = pair.has_value();
   if (newPair) {
-    pair_ = std::move(pair);
+    pair_ = std::make_shared<const LoadedPair>(std::move(*pair));
     const PointCloud& e1 = pair_->pair->epoch1();
     const PointCloud& e2 = pair_->pair->epoch2();
     // With clusters, the views are built once, below (a decimation that keeps every cluster).
@@ -1469,9 +1469,9 @@ void StudioWindow::updateActions() {
   }
   openAct_->setEnabled(!b);
   openSessionAct_->setEnabled(!b);
-  openClustersAct_->setEnabled(!b && pair_.has_value());
-  kmeansAct_->setEnabled(!b && pair_.has_value());
-  trainAct_->setEnabled(!b && pair_.has_value());
+  openClustersAct_->setEnabled(!b && pair_ != nullptr);
+  kmeansAct_->setEnabled(!b && pair_ != nullptr);
+  trainAct_->setEnabled(!b && pair_ != nullptr);
 }
 
 void StudioWindow::showError(const QString& title, const QString& message) {

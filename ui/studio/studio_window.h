@@ -90,7 +90,7 @@ class StudioWindow : public QMainWindow {
 
   bool busy() const;
   ReviewSession* session() const { return session_.get(); }
-  const LoadedPair* pair() const { return pair_ ? &*pair_ : nullptr; }
+  const LoadedPair* pair() const { return pair_.get(); }
   const LoadedClusters* clusters() const { return clusters_ ? &*clusters_ : nullptr; }
   CloudView* view1() const { return view1_; }
   CloudView* view2() const { return view2_; }
@@ -177,7 +177,9 @@ class StudioWindow : public QMainWindow {
   void act(F&& f);  // runs a session command, times the redraw, reports errors
 
   // Data (GUI thread only).
-  std::optional<LoadedPair> pair_;
+  // Shared with the jobs that read it (k-means, a clusters file, training): its per-point vectors
+  // are 10 M long at 10 M points, never copied.
+  std::shared_ptr<const LoadedPair> pair_;
   std::optional<LoadedClusters> clusters_;
   std::unique_ptr<ReviewSession> session_;
   int sessionToken_ = 0;
