@@ -83,13 +83,34 @@ PlanarGrid::PlanarGrid(const float* xyz, std::size_t count, float cellSize)
   xyz_.resize(3 * count);
   for (std::size_t k = 0; k < count; ++k)
     std::copy_n(xyz + 3 * std::size_t(original_[k]), 3, xyz_.begin() + std::ptrdiff_t(3 * k));
+  // The mean number of points in a query's own cell (a point's, weighted by where points are).
+  double load = 0;
+  for (std::size_t c = 0; c + 1 < cells_.start.size(); ++c) {
+    const double n = double(cells_.start[c + 1] - cells_.start[c]);
+    load += n * n;
+  }
+  if (count && load / double(count) > kMaxCellLoad) {
+    planarTree_ = std::make_unique<KdTree>(xyz_.data(), count, 2);
+    spatialTree_ = std::make_unique<KdTree>(xyz_.data(), count, 3);
+  }
 }
+
+PlanarGrid::PlanarGrid(PlanarGrid&&) noexcept = default;
+PlanarGrid& PlanarGrid::operator=(PlanarGrid&&) noexcept = default;
+PlanarGrid::~PlanarGrid() = default;
 
 std::uint32_t PlanarGrid::nearestInPlan(const float* q, float maxRadius, float* sqOut) const {
   std::uint32_t best = kNoNeighbour;
   float bestSq = maxRadius * maxRadius;
   if (sqOut) *sqOut = std::numeric_limits<float>::infinity();
   if (original_.empty() || !(maxRadius >= 0)) return best;
+  if (planarTree_) {
+    float d;
+    const std::uint32_t k = planarTree_->nearest(q, &d);
+    if (!(d <= bestSq)) return best;
+    if (sqOut) *sqOut = d;
+    return original_[k];
+  }
   const float qx = q[0], qy = q[1];
   const PlanarCells& g = cells_;
   const long cx = g.column(qx), cy = g.row(qy);
@@ -139,6 +160,11 @@ std::uint32_t PlanarGrid::nearestInPlan(const float* q, float maxRadius, float* 
 
 bool PlanarGrid::anyWithin(const float* q, double radius) const {
   if (original_.empty() || !(radius >= 0)) return false;
+  if (spatialTree_) {
+    float d;
+    spatialTree_->nearest(q, &d);
+    return double(d) <= radius * radius;
+  }
   const PlanarCells& g = cells_;
   const double r2 = radius * radius;
   const long xa = std::max(0L, g.column(q[0] - radius)), xb = std::min(g.nx - 1, g.column(q[0] + radius));
@@ -186,7 +212,8 @@ std::vector<std::uint32_t> PlanarGrid::nearestInPlanAnywhere(const float* querie
   if (!far.empty() && !original_.empty()) {
     std::vector<float> farQueries(3 * far.size());
     for (std::size_t j = 0; j < far.size(); ++j) std::copy_n(queries + 3 * far[j], 3, farQueries.begin() + std::ptrdiff_t(3 * j));
-    const KdTree tree(xyz_.data(), size(), 2);
+    std::unique_ptr<KdTree> built;
+    const KdTree& tree = planarTree_ ? *planarTree_ : *(built = std::make_unique<KdTree>(xyz_.data(), size(), 2));
     std::vector<float> farSq;
     const std::vector<std::uint32_t> got = tree.nearestBatch(farQueries.data(), far.size(), &farSq);
     for (std::size_t j = 0; j < far.size(); ++j) {

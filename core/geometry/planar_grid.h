@@ -6,10 +6,15 @@
 // nanoflann tree, whose build alone takes 2 s there, the grid answers in a fraction of that.
 // Distances are computed in the k-d tree's float arithmetic (dx² + dy² (+ dz²)), so a search
 // finds the same distance as KdTree; among equally near points it returns the lowest index.
+// A cloud the grid cannot split (one far-off point stretching the box so that the cells must be
+// coarse, or every point on one vertical line) would make each search scan thousands of points:
+// when a query's own cell holds more than kMaxCellLoad points on average, the grid answers
+// through k-d trees instead (same distances; ties as the tree finds them).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace dc3dcd {
@@ -30,14 +35,24 @@ struct PlanarCells {
   std::size_t cellOf(float x, float y) const;
 };
 
+class KdTree;
+
 class PlanarGrid {
  public:
+  static constexpr double kMaxCellLoad = 256;
+
   // `xyz`: interleaved float coordinates (copied in cell order; the input may go afterwards).
   // `cellSize` <= 0: about four points per cell at the cloud's mean plan density.
   PlanarGrid(const float* xyz, std::size_t count, float cellSize = 0);
 
+  PlanarGrid(PlanarGrid&&) noexcept;
+  PlanarGrid& operator=(PlanarGrid&&) noexcept;
+  ~PlanarGrid();
+
   std::size_t size() const { return original_.size(); }
   float cellSize() const { return cells_.cell; }
+  // Whether the searches go through k-d trees (see above).
+  bool usesTrees() const { return planarTree_ != nullptr; }
 
   // Index (into the input) of the planar-nearest point within `maxRadius` (inclusive), or
   // kNoNeighbour; `sq`: its squared planar distance.
@@ -59,6 +74,7 @@ class PlanarGrid {
   PlanarCells cells_;
   std::vector<float> xyz_;               // the points in cell order, interleaved
   std::vector<std::uint32_t> original_;  // cell-order position -> input index
+  std::unique_ptr<KdTree> planarTree_, spatialTree_;  // only for a cloud the grid cannot split
 };
 
 }  // namespace dc3dcd

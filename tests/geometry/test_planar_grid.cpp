@@ -128,3 +128,37 @@ TEST_CASE("an empty grid finds nothing") {
   CHECK(!grid.anyWithin(q, 10.0));
   CHECK_EQ(grid.nearestInPlanAnywhere(q, 1)[0], kNoNeighbour);
 }
+
+TEST_CASE("a cloud the grid cannot split is searched through k-d trees, with the same answers") {
+  Rng rng(44);
+  std::vector<float> tileOnly = tile(rng, 6000);
+  CHECK(!PlanarGrid(tileOnly.data(), tileOnly.size() / 3).usesTrees());
+  // One stray point 400 km away: the box is so wide that the cells hold the whole tile each.
+  std::vector<float> stray = tileOnly;
+  stray.insert(stray.end(), {4.0e5f, 3.0e5f, 0});
+  // Every point on one vertical line (a degenerate scan): one cell holds them all.
+  std::vector<float> line;
+  for (int k = 0; k < 3000; ++k) line.insert(line.end(), {5.0f, 7.0f, float(k) * 0.01f});
+  for (const std::vector<float>* pts : {&stray, &line}) {
+    const PlanarGrid grid(pts->data(), pts->size() / 3);
+    CHECK(grid.usesTrees());
+    const KdTree planar(pts->data(), pts->size() / 3, 2);
+    for (int t = 0; t < 300; ++t) {
+      const float q[3] = {float(1190 + 100 * uniform01(rng)), float(-810 + 70 * uniform01(rng)), float(12 * uniform01(rng))};
+      float got, want;
+      const std::uint32_t i = grid.nearestInPlan(q, 5.0f, &got);
+      if (bruteNearest(*pts, q, 5.0f, &want) == kNoNeighbour) {
+        CHECK_EQ(i, kNoNeighbour);
+      } else {
+        REQUIRE(i != kNoNeighbour);
+        CHECK_EQ(got, want);
+      }
+      CHECK_EQ(grid.anyWithin(q, 1.0), bruteAny(*pts, q, 1.0));
+      float anywhere;
+      planar.nearest(q, &anywhere);
+      std::vector<float> sq;
+      grid.nearestInPlanAnywhere(q, 1, &sq);
+      CHECK_EQ(sq[0], anywhere);
+    }
+  }
+}
