@@ -22,6 +22,7 @@ std::string LabelCommand::describe(const ClassSchema& schema) const {
                                                               : "group " + g) +
              " into " + std::to_string(split ? split->parts() : 0);
     case Kind::AssignGroup: return "name group " + g + " → " + schema.nameOf(after);
+    case Kind::AcceptSuggestions: return "accept the suggestions for " + std::to_string(clusters.size()) + " clusters";
     case Kind::AcceptSuggestion:
       return "accept " + schema.nameOf(after) + " for " + (group >= 0 ? "group " + g : "cluster " + std::to_string(clusters.empty() ? -1 : clusters[0]));
     default: break;
@@ -33,6 +34,10 @@ std::string LabelCommand::describe(const ClassSchema& schema) const {
   }
   const std::string n = std::to_string(clusters.size()) + " clusters";
   return after == kUnassigned ? "unassign " + n : "assign " + n + target;
+}
+
+std::vector<int> LabelCommand::afterClasses() const {
+  return afters.empty() ? std::vector<int>(clusters.size(), after) : afters;
 }
 
 // ---- Creation ---------------------------------------------------------------------------------------
@@ -148,7 +153,7 @@ void ReviewSession::setClasses(const std::vector<std::int32_t>& clusters, const 
 void ReviewSession::apply(LabelCommand command) {
   const bool structure = !command.changesLabels();
   if (structure) doStructure(command);
-  else setClasses(command.clusters, std::vector<int>(command.clusters.size(), command.after));
+  else setClasses(command.clusters, command.afterClasses());
   const bool moved = command.cursorAfter && command.cursorAfter != cursor_;
   if (command.cursorAfter) cursor_ = command.cursorAfter;
   refreshDerived();
@@ -229,7 +234,7 @@ bool ReviewSession::redo() {
   redo_.pop_back();
   const bool structure = !c.changesLabels();
   if (structure) doStructure(c);
-  else setClasses(c.clusters, std::vector<int>(c.clusters.size(), c.after));
+  else setClasses(c.clusters, c.afterClasses());
   const bool moved = c.cursorAfter && c.cursorAfter != cursor_;
   if (moved) cursor_ = c.cursorAfter;
   refreshDerived();
@@ -303,7 +308,7 @@ void ReviewSession::setSchema(ClassSchema schema) {
   for (const auto& [cluster, code] : mapping_) check(code, "cluster " + std::to_string(cluster));
   for (const auto* stack : {&undo_, &redo_})
     for (const LabelCommand& c : *stack) {
-      check(c.after, "the undo history");
+      for (int a : c.afterClasses()) check(a, "the undo history");
       for (int b : c.before) check(b, "the undo history");
     }
   schema_ = std::move(schema);

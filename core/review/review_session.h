@@ -98,11 +98,13 @@ struct LabelCommand {
     Regroup,           // setGroupCount(groupCount)
     MergeGroups,       // group ∪ otherGroup
     Split,             // split: split->sources replaced by split->ids
+    AcceptSuggestions, // acceptAllSuggestions: each listed cluster → its own suggested class
   };
   Kind kind = Kind::Assign;
   std::vector<std::int32_t> clusters;
   std::vector<int> before;      // per cluster, kUnassigned when it had none
   int after = kUnassigned;      // kUnassigned for Unassign
+  std::vector<int> afters;      // AcceptSuggestions: per cluster (then `after` is unused)
   std::optional<std::int32_t> cursorBefore, cursorAfter;
   // Group and structure payloads.
   std::int32_t group = -1, otherGroup = -1;
@@ -112,6 +114,8 @@ struct LabelCommand {
   std::optional<ClusterSplit> split;
 
   bool changesLabels() const { return !clusters.empty(); }
+  // The class each listed cluster takes: `afters`, or `after` for all.
+  std::vector<int> afterClasses() const;
 
   // "assign cluster 12 → New building", "unassign cluster 12", "assign 5 clusters → Demolition"
   std::string describe(const ClassSchema& schema) const;
@@ -294,6 +298,9 @@ class ReviewSession {
   // One undoable command each; nothing when there is no suggestion or it is the class already.
   void acceptSuggestion(std::int32_t cluster);
   void acceptGroupSuggestion(std::int32_t group, bool advance = true);
+  // Every unnamed cluster whose suggestion has at least `minConfidence` → its suggested class, as
+  // ONE command (the end of a review: "the rest as suggested"). Returns how many were named.
+  std::size_t acceptAllSuggestions(double minConfidence = 0);
   // Enter: on a closed group of several clusters, its suggestion and on to the next group;
   // otherwise the current cluster's suggestion and on to the next cluster.
   void acceptCurrentSuggestionAndAdvance();

@@ -23,6 +23,7 @@ const char* kindName(LabelCommand::Kind k) {
     case LabelCommand::Kind::AssignBatch: return "assign_batch";
     case LabelCommand::Kind::AssignGroup: return "assign_group";
     case LabelCommand::Kind::AcceptSuggestion: return "accept_suggestion";
+    case LabelCommand::Kind::AcceptSuggestions: return "accept_suggestions";
     case LabelCommand::Kind::Regroup: return "regroup";
     case LabelCommand::Kind::MergeGroups: return "merge_groups";
     case LabelCommand::Kind::Split: return "split";
@@ -43,6 +44,12 @@ nlohmann::json commandToJson(const LabelCommand& c) {
   if (c.otherGroup >= 0) j["other_group"] = c.otherGroup;
   if (c.kind == LabelCommand::Kind::Regroup) j["groups"] = c.groupCount;
   if (c.kind == LabelCommand::Kind::AcceptSuggestion) j["confidence"] = c.confidence;
+  if (!c.afters.empty()) {  // per-cluster classes replace the one "class"
+    nlohmann::json classes = nlohmann::json::array();
+    for (int a : c.afters) classes.push_back(codeOrNull(a));
+    j.erase("class");
+    j["classes"] = classes;
+  }
   if (!c.changesLabels()) j["groups_before"] = c.groupsBefore;
   if (c.split) j["split"] = c.split->toJson();
   return j;
@@ -94,11 +101,12 @@ class SessionReader {
     else if (action == "assign_batch") c.kind = LabelCommand::Kind::AssignBatch;
     else if (action == "assign_group") c.kind = LabelCommand::Kind::AssignGroup;
     else if (action == "accept_suggestion") c.kind = LabelCommand::Kind::AcceptSuggestion;
+    else if (action == "accept_suggestions") c.kind = LabelCommand::Kind::AcceptSuggestions;
     else if (action == "regroup") c.kind = LabelCommand::Kind::Regroup;
     else if (action == "merge_groups") c.kind = LabelCommand::Kind::MergeGroups;
     else if (action == "split") c.kind = LabelCommand::Kind::Split;
     else fail(field + ".action", "expected \"assign\", \"unassign\", \"assign_batch\", \"assign_group\", "
-                                 "\"accept_suggestion\", \"regroup\", \"merge_groups\" or \"split\", found \"" + action + "\"");
+                                 "\"accept_suggestion\", \"accept_suggestions\", \"regroup\", \"merge_groups\" or \"split\", found \"" + action + "\"");
     auto integer = [&](const char* key, long long lo) {
       if (!j.contains(key) || !j[key].is_number_integer() || j[key].get<long long>() < lo)
         fail(field + "." + key, "expected an integer >= " + std::to_string(lo));
@@ -130,7 +138,14 @@ class SessionReader {
       c.clusters.push_back(cluster(j["clusters"][k], field + ".clusters[" + std::to_string(k) + "]"));
       c.before.push_back(code(j["before"][k], field + ".before[" + std::to_string(k) + "]"));
     }
-    c.after = code(j.contains("class") ? j["class"] : nlohmann::json(), field + ".class");
+    if (c.kind == LabelCommand::Kind::AcceptSuggestions) {
+      if (!j.contains("classes") || !j["classes"].is_array() || j["classes"].size() != j["clusters"].size())
+        fail(field + ".classes", "expected one class code per cluster");
+      for (std::size_t k = 0; k < j["classes"].size(); ++k)
+        c.afters.push_back(code(j["classes"][k], field + ".classes[" + std::to_string(k) + "]"));
+    } else {
+      c.after = code(j.contains("class") ? j["class"] : nlohmann::json(), field + ".class");
+    }
     c.cursorBefore = optionalCluster(j, "cursor_before", field);
     c.cursorAfter = optionalCluster(j, "cursor_after", field);
     return c;

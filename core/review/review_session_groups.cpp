@@ -420,6 +420,24 @@ void ReviewSession::acceptGroupSuggestion(std::int32_t id, bool advance) {
   nameMembers(std::move(c), id, advance);
 }
 
+std::size_t ReviewSession::acceptAllSuggestions(double minConfidence) {
+  LabelCommand c;
+  c.kind = LabelCommand::Kind::AcceptSuggestions;
+  for (const ClusterStats& row : table_.clusters) {
+    if (classOf(row.id) != kUnassigned) continue;
+    const Suggestion s = suggestion(row.id);
+    if (s.source == Suggestion::Source::None || s.classCode == kUnassigned || s.confidence < minConfidence) continue;
+    c.clusters.push_back(row.id);
+    c.before.push_back(kUnassigned);
+    c.afters.push_back(s.classCode);
+  }
+  if (c.clusters.empty()) return 0;
+  const std::size_t named = c.clusters.size();
+  c.cursorBefore = c.cursorAfter = cursor_;
+  apply(std::move(c));
+  return named;
+}
+
 void ReviewSession::acceptCurrentSuggestionAndAdvance() {
   if (!cursor_) throw Error("review session: no cluster under review");
   const std::int32_t g = currentGroup();

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "common/error.h"
 #include "review/review_session.h"
@@ -358,6 +360,58 @@ TEST_CASE("suggestions: a rule prior, then the nearest named clusters; accepting
   s.acceptCurrentSuggestionAndAdvance();
   for (std::int32_t m : family(0)) CHECK_EQ(s.classOf(m), 3);
   CHECK(s.currentGroup() != 0);
+}
+
+TEST_CASE("every suggestion accepted at once: each unnamed cluster its own class, one command, journaled") {
+  const std::string path = freshPath("accept-all.session.json");
+  std::map<std::int32_t, int> suggested;
+  {
+    ReviewSession s = ReviewSession::create(inputs(), ClassSchema::urb3dcd(), families(), path);
+    s.buildTree(nullptr, 3);
+    s.assign(0, 3);  // the risen family is new vegetation, the lowered one missing vegetation
+    s.assign(5, 5);
+    s.assign(1, 0);
+    std::set<int> classes;
+    for (const ClusterStats& c : s.clusters().clusters)
+      if (s.classOf(c.id) == kUnassigned) classes.insert(suggested[c.id] = s.suggestion(c.id).classCode);
+    CHECK(classes.size() >= 2);  // per-cluster classes, not one class for all
+    // Only the confident ones: none reaches 1.01, nothing happens.
+    const std::size_t before = s.undoStack().size();
+    CHECK_EQ(s.acceptAllSuggestions(1.01), 0u);
+    CHECK_EQ(s.undoStack().size(), before);
+    CHECK_EQ(s.acceptAllSuggestions(), suggested.size());
+    CHECK_EQ(s.undoStack().size(), before + 1);
+    CHECK(s.undoStack().back().kind == LabelCommand::Kind::AcceptSuggestions);
+    for (const auto& [id, code] : suggested) CHECK_EQ(s.classOf(id), code);
+    CHECK_EQ(s.classOf(0), 3);  // named ones keep their class
+    CHECK_EQ(s.progress().namedClusters, 12);
+    CHECK_EQ(s.undoText(), "accept the suggestions for " + std::to_string(suggested.size()) + " clusters");
+    CHECK(s.undo());
+    for (const auto& [id, code] : suggested) CHECK_EQ(s.classOf(id), kUnassigned);
+    CHECK(s.redo());
+    CHECK_EQ(s.acceptAllSuggestions(), 0u);  // nothing left unnamed
+  }
+  // The command survives a resume and still undoes.
+  ReviewSession r = ReviewSession::load(path);
+  for (const auto& [id, code] : suggested) CHECK_EQ(r.classOf(id), code);
+  CHECK(r.undoStack().back().afters.size() == suggested.size());
+  CHECK(r.undo());
+  for (const auto& [id, code] : suggested) CHECK_EQ(r.classOf(id), kUnassigned);
+  CHECK_EQ(r.classOf(5), 5);
+  // A journal entry whose classes do not match its clusters is refused, naming the field.
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(path));
+  bool edited = false;
+  for (const char* key : {"undo", "redo"})
+    if (j["history"][key].is_array())
+      for (auto& c : j["history"][key])
+        if (c.value("action", std::string()) == "accept_suggestions") {
+          c["classes"].erase(0);
+          edited = true;
+        }
+  REQUIRE(edited);
+  const std::string bad = freshPath("accept-all-bad.session.json");
+  std::ofstream(bad) << j.dump();
+  CHECK_THROWS_WITH(ReviewSession::load(bad), "classes: expected one class code per cluster");
 }
 
 TEST_CASE("review orders: biggest, most unexplained, least confident") {

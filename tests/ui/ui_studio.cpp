@@ -200,6 +200,15 @@ class StudioTest : public QObject {
     if (expected.classCode != kUnassigned) QCOMPARE(s->classOf(cur), expected.classCode);
     QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
 
+    // Shift+Enter: every cluster named as suggested, in one step; Ctrl+Z unnames them all.
+    std::map<std::int32_t, int> suggested;
+    for (const ClusterStats& c : s->clusters().clusters) suggested[c.id] = s->suggestion(c.id).classCode;
+    QTest::keyClick(w.get(), Qt::Key_Return, Qt::ShiftModifier);
+    for (const auto& [id, code] : suggested) QCOMPARE(s->classOf(id), code);
+    QCOMPARE(s->progress().namedClusters, sim_.k);
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    QCOMPARE(s->progress().namedClusters, 0);
+
     // Merge the first two groups selected in the tree (M), undo.
     w->groupTree()->selectionModel()->select(model->index(0, 0), QItemSelectionModel::Select | QItemSelectionModel::Rows);
     w->groupTree()->selectionModel()->select(model->index(1, 0), QItemSelectionModel::Select | QItemSelectionModel::Rows);

@@ -99,6 +99,7 @@ class ShortcutOverlay : public QWidget {
         "<tr><td><b>Ctrl</b>+class key</td><td>name every cluster of the current group (Groups tab)</td></tr>"
         "<tr><td><b>Alt</b>+class key</td><td>name every cluster still unnamed (\"the rest is unchanged\")</td></tr>"
         "<tr><td><b>Enter</b></td><td>accept the suggestion (group or cluster), then the next</td></tr>"
+        "<tr><td><b>Shift+Enter</b></td><td>accept every suggestion (the clusters still unnamed; one undo)</td></tr>"
         "<tr><td><b>O</b> / <b>S</b> / <b>M</b></td><td>open the group / split the cluster in two / merge the selected groups</td></tr>"
         "<tr><td><b>Ctrl+Z</b> / <b>Ctrl+Shift+Z</b></td><td>undo / redo (every label action)</td></tr>"
         "<tr><td><b>F</b></td><td>frame the current cluster</td></tr>"
@@ -611,6 +612,15 @@ void StudioWindow::buildActions() {
   acceptAct_ = make("&Accept the suggestion", {QKeySequence(Qt::Key_Return), QKeySequence(Qt::Key_Enter)},
                     [this] { act([&] { session_->acceptCurrentSuggestionAndAdvance(); }); });
   acceptAct_->setShortcutContext(Qt::WindowShortcut);
+  // The end of a review: every cluster still unnamed as suggested, one undoable step.
+  acceptAllAct_ = make("Accept e&very suggestion (unnamed clusters)",
+                       {QKeySequence(Qt::SHIFT | Qt::Key_Return), QKeySequence(Qt::SHIFT | Qt::Key_Enter)}, [this] {
+                         act([&] {
+                           const std::size_t n = session_->acceptAllSuggestions();
+                           statusBar()->showMessage(QString("%1 clusters named as suggested (Ctrl+Z undoes it)").arg(n), 5000);
+                         });
+                       });
+  acceptAllAct_->setShortcutContext(Qt::WindowShortcut);
   openGroupAct_ = make("&Open / close the group", {QKeySequence(Qt::Key_O)}, [this] {
     act([&] {
       const std::int32_t g = session_->currentGroup();
@@ -676,7 +686,7 @@ void StudioWindow::buildActions() {
   QMenu* review = menuBar()->addMenu("&Review");
   for (QAction* a : {undoAct_, redoAct_, nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_}) review->addAction(a);
   review->addSeparator();
-  for (QAction* a : {acceptAct_, openGroupAct_, splitAct_, mergeAct_}) review->addAction(a);
+  for (QAction* a : {acceptAct_, acceptAllAct_, openGroupAct_, splitAct_, mergeAct_}) review->addAction(a);
   review->addSeparator();
   schemaAct_ = review->addAction("Edit &classes…", this, [this] {
     if (!session_) return;
@@ -1456,7 +1466,7 @@ void StudioWindow::updateActions() {
   const bool s = session_ != nullptr, b = busy();
   for (QAction* a : {nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_, saveAct_, schemaAct_}) a->setEnabled(s);
   for (QAction* a : classActions_ + groupActions_) a->setEnabled(s);
-  for (QAction* a : {acceptAct_, openGroupAct_, mergeAct_}) a->setEnabled(s);
+  for (QAction* a : {acceptAct_, acceptAllAct_, openGroupAct_, mergeAct_}) a->setEnabled(s);
   splitAct_->setEnabled(s && !b);
   exportAct_->setEnabled(s && !b);
   undoAct_->setEnabled(s && session_->canUndo());

@@ -222,7 +222,8 @@ class StudioWindow : public QMainWindow {
   QComboBox* orderCombo_ = nullptr;
   QSpinBox* groupSpin_ = nullptr;
   QList<QAction*> groupActions_;
-  QAction *acceptAct_ = nullptr, *splitAct_ = nullptr, *mergeAct_ = nullptr, *openGroupAct_ = nullptr;
+  QAction *acceptAct_ = nullptr, *acceptAllAct_ = nullptr, *splitAct_ = nullptr, *mergeAct_ = nullptr,
+          *openGroupAct_ = nullptr;
   // The clusters file's per-point ids, kept once the session has splits (clusters_ holds the
   // refined ids the views draw).
   std::shared_ptr<const std::vector<std::int32_t>> baseIds_;
