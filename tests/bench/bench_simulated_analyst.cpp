@@ -24,9 +24,9 @@
 // DC3DCD_ANALYST_CACHE=DIR keeps each simulated pair's cluster table and truth counts there
 // (scene-<seed>-<size>-<k>.json) and reuses them: strategy work without minutes of k-means (the
 // set-up line, which needs the points, is printed only when the scene is computed).
-// Environment: DC3DCD_ANALYST_PAIRS (1), DC3DCD_ANALYST_SIZE (200 m), DC3DCD_ANALYST_K (1000),
-// DC3DCD_ANALYST_GROUPS (20,50: one run of each tree strategy per count), DC3DCD_ANALYST_BUDGETS
-// (10,25,50,100), DC3DCD_ANALYST_STRATEGIES (all five), DC3DCD_ANALYST_ANALYST_GROUPS (0: from
+// Environment: DC3DCD_ANALYST_PAIRS (1: the pairs' seeds, a list), DC3DCD_ANALYST_SIZE (200 m),
+// DC3DCD_ANALYST_K (1000), DC3DCD_ANALYST_GROUPS (20,50: one run of each tree strategy per count),
+// DC3DCD_ANALYST_BUDGETS (10,25,50,100; 0: nothing named, tree+suggest then scores the rules alone), DC3DCD_ANALYST_STRATEGIES (all five), DC3DCD_ANALYST_ANALYST_GROUPS (0: from
 // the data; the analyst strategies' group counts).
 #include <chrono>
 #include <cstdio>
@@ -144,6 +144,7 @@ std::map<int, double> simulate(const std::string& strategy, const ClusterStatsTa
     ++decisions;
     record();
   };
+  record();  // budget 0: nothing named (with suggestions: every cluster as suggested, the rules' prior)
   if (!tree) {
     for (std::int32_t c : std::vector<std::int32_t>(s.reviewOrder())) {
       if (decisions >= last) break;
@@ -211,6 +212,7 @@ std::map<int, double> simulateAnalyst(bool bySuggestions, const ClusterStatsTabl
       looks[decisions + 1] = looked;
     }
   };
+  if (std::count(budgets.begin(), budgets.end(), 0)) score[0] = truth.miou(s.mapping()), looks[0] = 0;  // nothing named
   record();
   auto named = [&](std::int32_t c) { return s.classOf(c) == kUnassigned ? unchanged : s.classOf(c); };
   std::set<std::int32_t> seen;
