@@ -1225,7 +1225,13 @@ void StudioWindow::onSessionChange(const ReviewChange& change) {
     refreshGroupTree();
   else if (change.has(ReviewChange::Cursor))
     refreshGroupTree(false);
-  if (change.has(ReviewChange::Cursor) || redraw) highlight(change.has(ReviewChange::Cursor) && autoFrame_);
+  if (change.has(ReviewChange::Cursor) || redraw) {
+    highlight(change.has(ReviewChange::Cursor) && autoFrame_);
+  } else if (change.has(ReviewChange::Mapping) && session_->current() &&
+             std::count(change.clusters.begin(), change.clusters.end(), *session_->current())) {
+    updateViewInfo();  // the current cluster was named without the cursor moving (a group, the rest)
+    renderViews();
+  }
   updateActions();
   updateStatus();
 }
@@ -1328,7 +1334,13 @@ void StudioWindow::highlight(bool frame) {
   view2_->scene()->highlightGroup(lit);
   view1_->scene()->highlightGroup(lit);
   if (frame) frameCurrent();
-  // Info lines.
+  updateViewInfo();
+  renderViews();
+}
+
+// The views' info lines: the current cluster, its numbers and its class.
+void StudioWindow::updateViewInfo() {
+  const auto cur = session_ ? session_->current() : std::nullopt;
   if (cur && session_) {
     const ClusterStats* st = session_->cluster(*cur);
     const int code = session_->classOf(*cur);
@@ -1343,7 +1355,6 @@ void StudioWindow::highlight(bool frame) {
     view1_->setInfo({});
     view2_->setInfo(clusters_ ? QString() : QString("no clusters yet: open a clusters file or run k-means (toolbar)"));
   }
-  renderViews();
 }
 
 std::vector<std::uint8_t> StudioWindow::highlightMask2() const {

@@ -161,6 +161,7 @@ class StudioWindow : public QMainWindow {
   void mapClustersToEpoch1();
   void recolor();
   void highlight(bool frame);
+  void updateViewInfo();
   void frameCurrent();
   void renderViews();
   void setPreview(bool on);
