@@ -76,7 +76,7 @@ ClassSchema schemaFromJson(const nlohmann::json& j, const std::string& source, c
 }
 
 ChangeMapping readChangeMapping(const std::string& path, const std::optional<ClassSchema>& overrideSchema,
-                                const ClassSchema& fallbackSchema) {
+                                const ClassSchema& fallbackSchema) try {
   std::ifstream in(path, std::ios::binary);
   if (!in) throwFileError(path, "cannot open the mapping");
   std::stringstream text;
@@ -95,10 +95,13 @@ ChangeMapping readChangeMapping(const std::string& path, const std::optional<Cla
   // split is applied to the points: a mapping read alone would leave the split clusters unnamed.
   if (j.contains("history") && j["history"].is_object() && j["history"].contains("undo") && j["history"]["undo"].is_array())
     for (const auto& c : j["history"]["undo"])
-      if (c.is_object() && c.value("action", std::string()) == "split")
+      if (c.is_object() && c.contains("action") && c["action"] == "split")
         throwFileError(path, "the session splits clusters into sub-clusters; export the change map from the studio "
                              "(Ctrl+E applies the splits), or undo the splits to use this file as a mapping");
   return m;
+} catch (const nlohmann::json::exception& e) {
+  // A field of another JSON type than expected (an object for a string): still one clean error.
+  throwFileError(path, std::string("a field has an unexpected type: ") + e.what());
 }
 
 void writeChangeMapping(const std::string& path, const ChangeMapping& mapping) {

@@ -91,6 +91,7 @@ nlohmann::json ClusterStatsTable::toJson() const {
                           {"plan_area_m2", s.planArea},
                           {"mean_height_change_m", s.meanHeightChange},
                           {"share_without_epoch1", s.shareWithoutEpoch1},
+                          {"share_outside_epoch1", s.shareOutsideEpoch1},
                           {"bounds", {{"min", vec3(s.bounds.min)}, {"max", vec3(s.bounds.max)}}},
                           {"centroid", vec3(s.centroid)}};
     if (std::isfinite(s.meanMargin)) row["mean_margin"] = s.meanMargin;
@@ -104,11 +105,14 @@ nlohmann::json ClusterStatsTable::toJson() const {
   return {{"points", points},
           {"unclustered_points", unclusteredPoints},
           {"has_features", hasFeatures},
-          {"options", {{"new_point_radius_m", options.newPointRadius}, {"cell_size_m", options.cellSize}}},
+          {"options",
+           {{"new_point_radius_m", options.newPointRadius},
+            {"cell_size_m", options.cellSize},
+            {"coverage_radius_m", options.coverageRadius}}},
           {"clusters", rows}};
 }
 
-ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std::string& source) {
+ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std::string& source) try {
   if (!j.is_object()) fieldError(source, "clusters", "expected an object");
   ClusterStatsTable t;
   t.points = std::int64_t(number(j, "points", source, "clusters"));
@@ -117,6 +121,7 @@ ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std
   if (j.contains("options") && j["options"].is_object()) {
     t.options.newPointRadius = j["options"].value("new_point_radius_m", t.options.newPointRadius);
     t.options.cellSize = j["options"].value("cell_size_m", t.options.cellSize);
+    t.options.coverageRadius = j["options"].value("coverage_radius_m", t.options.coverageRadius);
   }
   if (!j.contains("clusters") || !j["clusters"].is_array())
     fieldError(source, "clusters.clusters", "expected an array of cluster rows");
@@ -135,6 +140,8 @@ ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std
     s.planArea = number(r, "plan_area_m2", source, where);
     s.meanHeightChange = number(r, "mean_height_change_m", source, where);
     s.shareWithoutEpoch1 = number(r, "share_without_epoch1", source, where);
+    // Tables written before the coverage share: 0 (as if epoch 1 covered everything).
+    if (r.contains("share_outside_epoch1")) s.shareOutsideEpoch1 = number(r, "share_outside_epoch1", source, where);
     if (!r.contains("bounds") || !r["bounds"].is_object()) fieldError(source, where + ".bounds", "expected {min, max}");
     s.bounds.min = readVec3(r["bounds"], "min", source, where + ".bounds");
     s.bounds.max = readVec3(r["bounds"], "max", source, where + ".bounds");
@@ -154,6 +161,9 @@ ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std
     t.clusters.push_back(std::move(s));
   }
   return t;
+} catch (const nlohmann::json::exception& e) {
+  // A field of another JSON type than expected (an object for a string): still one clean error.
+  throwFileError(source, std::string("clusters: a field has an unexpected type: ") + e.what());
 }
 
 std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
@@ -245,10 +255,16 @@ namespace {
 PointChange pointChangeAgainst(const PlanarGrid& grid1, const float* xyz1, const float* queries, std::size_t n,
                                const ClusterStatisticsOptions& options, std::vector<std::uint32_t>* planarNearest1) {
   PointChange out;
-  const std::vector<std::uint32_t> below = grid1.nearestInPlanAnywhere(queries, n);
+  std::vector<float> planarSq;
+  const std::vector<std::uint32_t> below = grid1.nearestInPlanAnywhere(queries, n, &planarSq);
   out.withoutEpoch1 = grid1.anyWithinBatch(queries, n, options.newPointRadius);
   out.heightChange.resize(n);
-  for (std::size_t k = 0; k < n; ++k) out.heightChange[k] = queries[3 * k + 2] - xyz1[3 * std::size_t(below[k]) + 2];
+  out.outsideEpoch1.resize(n);
+  const double cover2 = options.coverageRadius * options.coverageRadius;
+  for (std::size_t k = 0; k < n; ++k) {
+    out.heightChange[k] = queries[3 * k + 2] - xyz1[3 * std::size_t(below[k]) + 2];
+    out.outsideEpoch1[k] = double(planarSq[k]) > cover2;
+  }
   for (auto& w : out.withoutEpoch1) w = !w;
   if (planarNearest1) *planarNearest1 = below;
   return out;
@@ -296,7 +312,7 @@ void checkStatisticsInputs(const EpochPair& pair, const std::vector<std::int32_t
   if (clusterOfPoint2.size() != pair.epoch2().size())
     throw Error(pair.name2() + ": " + std::to_string(clusterOfPoint2.size()) + " cluster ids for " +
                 std::to_string(pair.epoch2().size()) + " points");
-  if (!(options.newPointRadius > 0) || !(options.cellSize > 0))
+  if (!(options.newPointRadius > 0) || !(options.cellSize > 0) || !(options.coverageRadius > 0))
     throw Error("cluster statistics: the radius and the cell size must be positive");
 }
 
@@ -327,7 +343,8 @@ ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vec
   const std::size_t K = rows.ids.size();
   std::vector<double> dz(K, 0.0), sum(3 * K, 0.0), feat(t.hasFeatures ? K * kHandCraftedFeatures : 0, 0.0),
       marginSum(K, 0.0);
-  std::vector<std::int64_t> count(K, 0), isolated(K, 0);
+  std::vector<std::int64_t> count(K, 0), isolated(K, 0), outside(K, 0);
+  const bool haveCoverage = change.outsideEpoch1.size() == e2.size();
   std::vector<Box3d> box(K);
   for (std::size_t i = 0; i < e2.size(); ++i) {
     const std::int32_t r = rows.rowOfPoint[i];
@@ -339,6 +356,7 @@ ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vec
     ++count[r];
     dz[r] += double(change.heightChange[i]);
     isolated[r] += change.withoutEpoch1[i];
+    if (haveCoverage) outside[r] += change.outsideEpoch1[i];
     for (int d = 0; d < 3; ++d) sum[3 * r + d] += off[d];
     box[r].extend(off);
     if (margin) marginSum[r] += margin->value(i);
@@ -363,6 +381,7 @@ ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vec
     s.planArea = area[r];
     s.meanHeightChange = dz[r] / n;
     s.shareWithoutEpoch1 = double(isolated[r]) / n;
+    s.shareOutsideEpoch1 = double(outside[r]) / n;
     s.centroid = origin + Eigen::Vector3d(sum[3 * r], sum[3 * r + 1], sum[3 * r + 2]) / n;
     s.bounds.min = origin + box[r].min;
     s.bounds.max = origin + box[r].max;

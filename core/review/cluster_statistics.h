@@ -12,6 +12,8 @@
 //   ground gets − its height. The cluster's value is the mean over its points.
 // - share without epoch 1: fraction of the cluster's points with no epoch-1 point within
 //   `newPointRadius` (3-D distance, inclusive), the usual sign of something that appeared.
+// - share outside epoch 1: fraction with no epoch-1 point within `coverageRadius` in plan:
+//   epoch 1 never surveyed there, so "without epoch 1" says nothing about change.
 // - plan area: number of occupied `cellSize` × `cellSize` cells of the (x, y) plane, times the
 //   cell area (cells on a grid anchored at the pair's origin, so clusters are comparable).
 // Deterministic: the neighbour searches are per point, and every sum is accumulated in point
@@ -35,6 +37,7 @@ class PlanarGrid;
 struct ClusterStatisticsOptions {
   double newPointRadius = 1.0;  // m, 3-D: "no epoch-1 point within"
   double cellSize = 1.0;        // m, plan-area cells
+  double coverageRadius = 5.0;  // m, in plan: "epoch 1 surveyed here" (a point nearer than this)
 };
 
 // One row of the cluster table.
@@ -44,6 +47,9 @@ struct ClusterStats {
   double planArea = 0;                 // m²
   double meanHeightChange = 0;         // m (epoch 2 − planar-nearest epoch 1)
   double shareWithoutEpoch1 = 0;       // in [0, 1]
+  // In [0, 1]: points with no epoch-1 point within coverageRadius in plan, where epoch 1 did not
+  // survey (epoch 2 reaching past it, a gap in its flight lines): no change can be told there.
+  double shareOutsideEpoch1 = 0;
   Box3d bounds;                        // absolute
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  // absolute
   std::vector<double> meanFeatures;    // f0..f9 when epoch 2 carries them, else empty
@@ -94,6 +100,7 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
 struct PointChange {
   std::vector<float> heightChange;
   std::vector<std::uint8_t> withoutEpoch1;
+  std::vector<std::uint8_t> outsideEpoch1;  // no epoch-1 point within coverageRadius in plan
 };
 // Both measures for every epoch-2 point, against a planar grid of epoch 1 (the studio builds one
 // for its height-change colours too); `planarNearest1`: the planar-nearest epoch-1 point of each.

@@ -134,7 +134,7 @@ nlohmann::json ClusterTree::toJson() const {
   return {{"space", space_ == Space::Centroids ? "centroids" : "statistics"}, {"leaves", leaves}, {"merges", merges}};
 }
 
-ClusterTree ClusterTree::fromJson(const nlohmann::json& j, const std::string& source, const ClusterStatsTable& table) {
+ClusterTree ClusterTree::fromJson(const nlohmann::json& j, const std::string& source, const ClusterStatsTable& table) try {
   auto fail = [&](const std::string& field, const std::string& what) {
     throw Error(source + ": tree." + field + ": " + what);
   };
@@ -169,6 +169,9 @@ ClusterTree ClusterTree::fromJson(const nlohmann::json& j, const std::string& so
     t.nodes_.push_back({-1, a, b, v[2].get<double>(), t.nodes_[std::size_t(a)].points + t.nodes_[std::size_t(b)].points});
   }
   return t;
+} catch (const nlohmann::json::exception& e) {
+  // A field of another JSON type than expected (an object for a string): still one clean error.
+  throwFileError(source, std::string("tree: a field has an unexpected type: ") + e.what());
 }
 
 }  // namespace dc3dcd

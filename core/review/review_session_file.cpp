@@ -95,7 +95,7 @@ class SessionReader {
   LabelCommand command(const nlohmann::json& j, const std::string& field) const {
     if (!j.is_object()) fail(field, "expected a command object");
     LabelCommand c;
-    const std::string action = j.value("action", std::string());
+    const std::string action = j.contains("action") && j["action"].is_string() ? j["action"].get<std::string>() : "";
     if (action == "assign") c.kind = LabelCommand::Kind::Assign;
     else if (action == "unassign") c.kind = LabelCommand::Kind::Unassign;
     else if (action == "assign_batch") c.kind = LabelCommand::Kind::AssignBatch;
@@ -218,7 +218,7 @@ nlohmann::json ReviewSession::stateJson() const {
           {"view", view_}};
 }
 
-ReviewSession ReviewSession::load(const std::string& path) {
+ReviewSession ReviewSession::load(const std::string& path) try {
   std::ifstream in(path, std::ios::binary);
   if (!in) throwFileError(path, "cannot open the session file");
   std::stringstream text;
@@ -226,7 +226,7 @@ ReviewSession ReviewSession::load(const std::string& path) {
   const nlohmann::json j = nlohmann::json::parse(text.str(), nullptr, false);
   if (j.is_discarded())
     throwFileError(path, "not valid JSON (truncated or damaged?); the file was left as it is");
-  if (!j.is_object() || j.value("format", std::string()) != kFormat)
+  if (!j.is_object() || !j.contains("format") || j["format"] != kFormat)
     throwFileError(path, std::string("format: expected \"") + kFormat + "\" (not a dc3dcd session file)");
   if (!j.contains("version") || !j["version"].is_number_integer() || j["version"].get<int>() < 1 ||
       j["version"].get<int>() > kVersion)
@@ -260,7 +260,7 @@ ReviewSession ReviewSession::load(const std::string& path) {
       if (j["history"].contains(key) && j["history"][key].is_array())
         for (std::size_t k = 0; k < j["history"][key].size(); ++k) {
           const nlohmann::json& c = j["history"][key][k];
-          if (!c.is_object() || c.value("action", std::string()) != "split" || !c.contains("split")) continue;
+          if (!c.is_object() || !c.contains("action") || c["action"] != "split" || !c.contains("split")) continue;
           const ClusterSplit split = ClusterSplit::fromJson(c["split"], path, std::string("history.") + key + "[" +
                                                                                  std::to_string(k) + "].split");
           for (const ClusterStats& row : split.stats)
@@ -327,6 +327,9 @@ ReviewSession ReviewSession::load(const std::string& path) {
   if (j.contains("view")) s.view_ = j["view"];
   s.path_ = path;
   return s;
+} catch (const nlohmann::json::exception& e) {
+  // A field of another JSON type than expected (an object for a string): still one clean error.
+  throwFileError(path, std::string("a field has an unexpected type: ") + e.what());
 }
 
 }  // namespace dc3dcd

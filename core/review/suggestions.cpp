@@ -63,6 +63,10 @@ Suggestion Suggester::rule(const ClusterStats& s) const {
   auto pick = [](int code, double confidence) {
     return code < 0 ? Suggestion{} : Suggestion{code, confidence, Suggestion::Source::Rules};
   };
+  // Mostly where epoch 1 never surveyed: no change can be told there, whatever the numbers say
+  // (its points have no epoch-1 neighbour by construction). Unchanged is the change map's
+  // "nothing detected"; the low confidence keeps it a prior the analyst's names override.
+  if (s.shareOutsideEpoch1 > 0.5) return pick(unchanged, 0.25);
   const double dz = s.meanHeightChange, fresh = s.shareWithoutEpoch1;
   // Surface moved down: the ground under something gone. A building is usually taller than a tree.
   if (dz <= -1.0) return dz < -6.0 ? pick(demolition, 0.35) : pick(missing, 0.3);
@@ -128,6 +132,7 @@ ClusterStats groupStats(const ClusterStatsTable& table, const std::vector<std::i
     g.planArea += s->planArea;
     g.meanHeightChange += w * s->meanHeightChange;
     g.shareWithoutEpoch1 += w * s->shareWithoutEpoch1;
+    g.shareOutsideEpoch1 += w * s->shareOutsideEpoch1;
     centroid += w * s->centroid;
     margin += w * s->meanMargin;
     g.bounds.extend(s->bounds);
@@ -138,6 +143,7 @@ ClusterStats groupStats(const ClusterStatsTable& table, const std::vector<std::i
   if (n > 0) {
     g.meanHeightChange /= n;
     g.shareWithoutEpoch1 /= n;
+    g.shareOutsideEpoch1 /= n;
     g.centroid = centroid / n;
     g.meanMargin = margin / n;
     for (double& f : g.meanFeatures) f /= n;

@@ -20,7 +20,7 @@ namespace dc3dcd {
 
 namespace {
 // Epoch 2 is read beside epoch 1 (a reader is one thread; two files, two cores: 10 M + 9 M points
-// in 1.1 s instead of 1.9). Its reports would race with epoch 1's on a progress that need not be
+// in about 1 s instead of 1.9). Its reports would race with epoch 1's on a progress that need not be
 // thread-safe, so it only passes cancellation on, and stops when epoch 1 failed.
 class BesideProgress : public Progress {
  public:

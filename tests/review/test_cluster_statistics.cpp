@@ -222,3 +222,34 @@ TEST_CASE("the per-point measures on a planar grid are the k-d trees' definition
   const PlanarGrid part(e1.positions(), 100);
   CHECK_THROWS_WITH(pointChangeOf(s.pair, part), "epoch 1: a planar grid of 100 points for 1600");
 }
+
+TEST_CASE("share outside epoch 1: where epoch 1 has no point within the coverage radius in plan") {
+  // Epoch 1 surveyed x < 10 only; epoch 2 reaches x < 20 (flat ground everywhere, no change).
+  PointCloud e1, e2;
+  e1.setOrigin(kCorner);
+  e2.setOrigin(kCorner);
+  std::vector<std::int32_t> clusters;
+  for (int ix = 0; ix < 40; ++ix)
+    for (int iy = 0; iy < 20; ++iy) {
+      const double x = 0.25 + 0.5 * ix, y = 0.25 + 0.5 * iy;
+      if (x < 10) e1.appendPoint(kCorner + Eigen::Vector3d(x, y, 100));
+      e2.appendPoint(kCorner + Eigen::Vector3d(x, y, 100));
+      clusters.push_back(x < 10 ? 0 : x < 15 ? 1 : 2);  // surveyed, within 5 m of it, beyond
+    }
+  const EpochPair pair(std::move(e1), std::move(e2));
+  const ClusterStatsTable t = computeClusterStatistics(pair, clusters);
+  CHECK_EQ(t.find(0)->shareOutsideEpoch1, 0.0);
+  CHECK_EQ(t.find(1)->shareOutsideEpoch1, 0.0);  // up to 5.0 m from epoch 1's last column (inclusive)
+  CHECK_EQ(t.find(2)->shareOutsideEpoch1, 1.0);  // 5.5 m and beyond
+  CHECK_EQ(t.find(2)->shareWithoutEpoch1, 1.0);  // "new", though nothing changed
+  ClusterStatisticsOptions wide;
+  wide.coverageRadius = 11.0;
+  CHECK_EQ(computeClusterStatistics(pair, clusters, wide).find(2)->shareOutsideEpoch1, 0.0);
+  // Round trip; a table written before the field reads 0.
+  nlohmann::json j = t.toJson();
+  CHECK_EQ(ClusterStatsTable::fromJson(j, "t.json").find(2)->shareOutsideEpoch1, 1.0);
+  for (auto& row : j["clusters"]) row.erase("share_outside_epoch1");
+  CHECK_EQ(ClusterStatsTable::fromJson(j, "t.json").find(2)->shareOutsideEpoch1, 0.0);
+  wide.coverageRadius = 0;
+  CHECK_THROWS_WITH(computeClusterStatistics(pair, clusters, wide), "the radius and the cell size must be positive");
+}

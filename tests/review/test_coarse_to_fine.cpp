@@ -362,6 +362,17 @@ TEST_CASE("suggestions: a rule prior, then the nearest named clusters; accepting
   CHECK(s.currentGroup() != 0);
 }
 
+TEST_CASE("suggestions: a cluster mostly where epoch 1 never surveyed is suggested Unchanged") {
+  const ClusterStatsTable table = families();
+  const Suggester suggester(table, ClassSchema::urb3dcd());
+  ClusterStats risen = table.clusters[0];  // +8 m, nothing below before: a new building
+  REQUIRE(suggester.rule(risen).classCode == 1);
+  risen.shareOutsideEpoch1 = 0.8;  // ... but epoch 1 has no point within 5 m of most of it
+  const Suggestion s = suggester.rule(risen);
+  CHECK_EQ(s.classCode, 0);
+  CHECK(s.confidence < suggester.rule(table.clusters[1]).confidence);  // a weak prior
+}
+
 TEST_CASE("every suggestion accepted at once: each unnamed cluster its own class, one command, journaled") {
   const std::string path = freshPath("accept-all.session.json");
   std::map<std::int32_t, int> suggested;

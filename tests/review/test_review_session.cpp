@@ -363,6 +363,15 @@ TEST_CASE("bad session files: one clear error naming the file and the field") {
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["inputs"]["epoch1"] = 3; })), "inputs.epoch1: expected a path");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["inputs"]["registration"] = "lidar"; })),
                     "inputs.registration: 'lidar' is not vertical, icp or gicp");
+  // Fields of another JSON type (fuzz_session: {"format": {...}}): one clean error, never a crash.
+  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["format"] = {{"for", 1}}; })),
+                    "format: expected \"dc3dcd-session\"");
+  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["history"]["undo"][0]["action"] = 7; })),
+                    "history.undo[0].action: expected \"assign\"");
+  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["clusters"]["has_features"] = "yes"; })),
+                    "a field has an unexpected type");
+  CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["clusters"]["options"]["cell_size_m"] = "1 m"; })),
+                    "a field has an unexpected type");
   // The registration a session was reviewed with comes back; older files have none.
   const std::string registered = edited([](auto& j) { j["inputs"]["registration"] = "vertical"; });
   CHECK_EQ(ReviewSession::load(registered).inputs().registration, std::string("vertical"));

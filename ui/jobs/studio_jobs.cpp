@@ -1,8 +1,8 @@
 #include "jobs/studio_jobs.h"
 
 #include <chrono>
-#include <future>
 #include <cmath>
+#include <future>
 
 #include "common/error.h"
 #include "common/log.h"

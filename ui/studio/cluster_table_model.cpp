@@ -87,9 +87,11 @@ QVariant ClusterTableModel::data(const QModelIndex& index, int role) const {
     return f;
   }
   if (role == Qt::ToolTipRole) {
-    return QString("cluster %1: %2 points, %3 m² in plan, mean height change %4 m, %5 % without an epoch-1 point within 1 m")
+    return QString("cluster %1: %2 points, %3 m² in plan, mean height change %4 m, %5 % without an epoch-1 point within "
+                   "1 m, %6 % where epoch 1 has no point within %7 m in plan (not surveyed then)")
         .arg(id).arg(qlonglong(s->points)).arg(s->planArea, 0, 'f', 0).arg(s->meanHeightChange, 0, 'f', 2)
-        .arg(100.0 * s->shareWithoutEpoch1, 0, 'f', 0);
+        .arg(100.0 * s->shareWithoutEpoch1, 0, 'f', 0).arg(100.0 * s->shareOutsideEpoch1, 0, 'f', 0)
+        .arg(session_->clusters().options.coverageRadius, 0, 'f', 0);
   }
   return {};
 }
