@@ -128,11 +128,15 @@ ClassSchema ClassSchema::builtin(const std::string& name) {
   throw Error("unknown class schema '" + name + "' (built-in: urb3dcd, ahn; or a JSON file)");
 }
 
-ClassSchema ClassSchema::fromJson(const nlohmann::json& j, const std::string& source) {
+ClassSchema ClassSchema::fromJson(const nlohmann::json& j, const std::string& source) try {
   auto fail = [&](const std::string& what) { throw Error(source + ": " + what); };
   if (!j.is_object()) fail("expected a JSON object with \"classes\"");
   ClassSchema s;
-  s.name = j.value("name", std::string("custom"));
+  s.name = "custom";
+  if (j.contains("name")) {
+    if (!j["name"].is_string()) fail("name: expected a string");
+    s.name = j["name"].get<std::string>();
+  }
   if (!j.contains("classes") || !j["classes"].is_array() || j["classes"].empty())
     fail("\"classes\" must be a non-empty array of {\"id\", \"name\"}");
   std::set<int> seen;
@@ -163,6 +167,9 @@ ClassSchema ClassSchema::fromJson(const nlohmann::json& j, const std::string& so
       fail(where + ".las_code: " + std::to_string(s.lasCode(c)) + " is used by another class");
   }
   return s;
+} catch (const nlohmann::json::exception& e) {
+  // A field of another JSON type than expected (an object for a string): still one clean error.
+  throw Error(source + ": a field has an unexpected type: " + e.what());
 }
 
 ClassSchema ClassSchema::fromJsonFile(const std::string& path) {

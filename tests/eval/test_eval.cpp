@@ -146,6 +146,9 @@ TEST_CASE("class schemas: built-ins, JSON, errors") {
   CHECK_THROWS_WITH(ClassSchema::fromJson(nlohmann::json::parse(R"({"classes": [{"id": 1}]})")),
                     "classes[0].name");
   CHECK_THROWS_WITH(ClassSchema::load("/nonexistent/schema.json"), "unknown class schema");
+  // Fields of another JSON type: one clean error, never nlohmann's exception.
+  CHECK_THROWS_WITH(ClassSchema::fromJson(nlohmann::json::parse(R"({"name": 5, "classes": [{"id": 1, "name": "a"}]})"), "my.json"),
+                    "my.json: name: expected a string");
   {  // a number too big for a double: JSON's out_of_range, one error naming the file
     const std::string huge = test::tempDir() + "/huge-schema.json";
     { std::ofstream(huge) << R"({"classes": [{"id": 6353e63033, "name": "a"}]})"; }
