@@ -253,7 +253,7 @@ std::vector<float> DescriptorScaling::apply(const ClusterStats& row) const {
 namespace {
 // Both measures for `n` query points (offsets in the frame of `xyz1`, which `grid1` buckets).
 PointChange pointChangeAgainst(const PlanarGrid& grid1, const float* xyz1, const float* queries, std::size_t n,
-                               const ClusterStatisticsOptions& options, std::vector<std::uint32_t>* planarNearest1) {
+                               const ClusterStatisticsOptions& options, std::vector<float>* planarSqOut) {
   PointChange out;
   std::vector<float> planarSq;
   const std::vector<std::uint32_t> below = grid1.nearestInPlanAnywhere(queries, n, &planarSq);
@@ -266,18 +266,18 @@ PointChange pointChangeAgainst(const PlanarGrid& grid1, const float* xyz1, const
     out.outsideEpoch1[k] = double(planarSq[k]) > cover2;
   }
   for (auto& w : out.withoutEpoch1) w = !w;
-  if (planarNearest1) *planarNearest1 = below;
+  if (planarSqOut) *planarSqOut = std::move(planarSq);
   return out;
 }
 }  // namespace
 
 PointChange pointChangeOf(const EpochPair& pair, const PlanarGrid& grid1, const ClusterStatisticsOptions& options,
-                          std::vector<std::uint32_t>* planarNearest1) {
+                          std::vector<float>* planarSq) {
   if (grid1.size() != pair.epoch1().size())
     throw Error(pair.name1() + ": a planar grid of " + std::to_string(grid1.size()) + " points for " +
                 std::to_string(pair.epoch1().size()));
   const PointCloud& e2 = pair.epoch2();
-  return pointChangeAgainst(grid1, pair.epoch1().positions(), e2.positions(), e2.size(), options, planarNearest1);
+  return pointChangeAgainst(grid1, pair.epoch1().positions(), e2.positions(), e2.size(), options, planarSq);
 }
 
 PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,

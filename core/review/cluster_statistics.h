@@ -103,9 +103,10 @@ struct PointChange {
   std::vector<std::uint8_t> outsideEpoch1;  // no epoch-1 point within coverageRadius in plan
 };
 // Both measures for every epoch-2 point, against a planar grid of epoch 1 (the studio builds one
-// for its height-change colours too); `planarNearest1`: the planar-nearest epoch-1 point of each.
+// for its height-change colours too); `planarSq`: each point's squared planar distance to its
+// planar-nearest epoch-1 point (the one its height change is measured to).
 PointChange pointChangeOf(const EpochPair& pair, const PlanarGrid& grid1, const ClusterStatisticsOptions& options = {},
-                          std::vector<std::uint32_t>* planarNearest1 = nullptr);
+                          std::vector<float>* planarSq = nullptr);
 // The same two measures for the listed epoch-2 points only, against epoch 1 cropped around them
 // (a split's points: no tree over the whole of epoch 1).
 PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t>& points2,

@@ -9,6 +9,14 @@
 
 namespace dc3dcd {
 
+namespace {
+// A cut's number of groups: >= 1, or kGroupsFromData for the tree's own choice.
+void checkGroupCount(int groups) {
+  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
+}
+int groupCountOf(const ClusterTree& tree, int groups) { return groups == kGroupsFromData ? tree.homogeneousGroups() : groups; }
+}  // namespace
+
 const char* reviewOrderName(ReviewOrder order) {
   switch (order) {
     case ReviewOrder::BiggestFirst: return "biggest";
@@ -157,12 +165,12 @@ void ReviewSession::setGroups(std::vector<std::vector<std::int32_t>> partition) 
 }
 
 void ReviewSession::buildTree(const ClusterCentroids* centroids, int groups) {
-  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
+  checkGroupCount(groups);
   setTree(ClusterTree::build(baseTable_, centroids), groups);
 }
 
 void ReviewSession::setTree(ClusterTree tree, int groups) {
-  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
+  checkGroupCount(groups);
   bool same = tree.leaves() == int(baseTable_.clusters.size());
   for (int i = 0; same && i < tree.leaves(); ++i)
     same = tree.nodes()[std::size_t(i)].cluster == baseTable_.clusters[std::size_t(i)].id;
@@ -172,7 +180,7 @@ void ReviewSession::setTree(ClusterTree tree, int groups) {
   hasTree_ = true;
   LabelCommand cut;
   cut.kind = LabelCommand::Kind::Regroup;
-  cut.groupCount = groups == kGroupsFromData ? tree_.homogeneousGroups() : groups;
+  cut.groupCount = groupCountOf(tree_, groups);
   doStructure(cut);  // the first cut is part of building, not a command
   refreshDerived();
   ReviewChange change;
@@ -235,10 +243,10 @@ void ReviewSession::nameUnnamed(int classCode) {
 
 void ReviewSession::setGroupCount(int groups) {
   if (!hasTree_) throw Error("review session: no tree to cut (build it first)");
-  if (groups < 1 && groups != kGroupsFromData) throw Error("review session: the number of groups must be >= 1");
+  checkGroupCount(groups);
   LabelCommand c;
   c.kind = LabelCommand::Kind::Regroup;
-  c.groupCount = groups == kGroupsFromData ? tree_.homogeneousGroups() : groups;
+  c.groupCount = groupCountOf(tree_, groups);
   c.cursorBefore = c.cursorAfter = cursor_;
   apply(std::move(c));
 }

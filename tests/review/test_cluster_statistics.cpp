@@ -200,21 +200,25 @@ TEST_CASE("the per-point measures on a planar grid are the k-d trees' definition
   const PointCloud& e1 = s.pair.epoch1();
   const PointCloud& e2 = s.pair.epoch2();
   const PlanarGrid grid1(e1.positions(), e1.size());
-  std::vector<std::uint32_t> below;
-  const PointChange change = pointChangeOf(s.pair, grid1, {}, &below);
+  std::vector<float> gridSq;
+  const PointChange change = pointChangeOf(s.pair, grid1, {}, &gridSq);
   const KdTree planar(e1, 2), spatial(e1, 3);
   REQUIRE(change.heightChange.size() == e2.size());
+  REQUIRE(gridSq.size() == e2.size());
+  std::size_t unique = 0;
   for (std::size_t i = 0; i < e2.size(); ++i) {
-    float planarSq, spatialSq, gridSq;
-    const std::uint32_t j = planar.nearest(e2.positions() + 3 * i, &planarSq);
+    std::uint32_t j[2];
+    float planarSq[2], spatialSq;
+    planar.knn(e2.positions() + 3 * i, 2, j, planarSq);
     spatial.nearest(e2.positions() + 3 * i, &spatialSq);
-    const float dx = e1.positions()[3 * below[i]] - e2.positions()[3 * i],
-                dy = e1.positions()[3 * below[i] + 1] - e2.positions()[3 * i + 1];
-    gridSq = dx * dx + dy * dy;
-    CHECK_EQ(gridSq, planarSq);
-    if (j == below[i]) CHECK_EQ(change.heightChange[i], e2.positions()[3 * i + 2] - e1.positions()[3 * j + 2]);
+    CHECK_EQ(gridSq[i], planarSq[0]);
+    if (planarSq[0] < planarSq[1]) {  // one planar-nearest point: the height change is to it
+      CHECK_EQ(change.heightChange[i], e2.positions()[3 * i + 2] - e1.positions()[3 * j[0] + 2]);
+      ++unique;
+    }
     CHECK_EQ(bool(change.withoutEpoch1[i]), double(spatialSq) > 1.0);
   }
+  CHECK(unique > e2.size() / 2);
   // The table from them is computeClusterStatistics' table.
   CHECK(statisticsFromPointChange(e2, s.clusters, change, {}).toJson() == computeClusterStatistics(s.pair, s.clusters).toJson());
   // The demolished roof's ground: epoch 1 had the roof 8 m above it.

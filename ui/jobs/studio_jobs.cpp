@@ -59,15 +59,13 @@ LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progr
   logStep("planar grids of both epochs", step);
   progress.checkCancel();
   progress.report(0.86, "height change: the epoch-1 point below each epoch-2 point");
-  std::vector<std::uint32_t> below;
-  out.change2 = pointChangeOf(*pair, grid1, {}, &below);
+  std::vector<float> planarSq;
+  out.change2 = pointChangeOf(*pair, grid1, {}, &planarSq);
   out.heightChange2 = out.change2.heightChange;
+  for (std::size_t i = 0; i < e2.size(); ++i)
+    if (!(planarSq[i] <= 4.0f)) out.heightChange2[i] = std::nanf("");
   const float* p1 = e1.positions();
   const float* p2 = e2.positions();
-  for (std::size_t i = 0; i < e2.size(); ++i) {
-    const float dx = p2[3 * i] - p1[3 * std::size_t(below[i])], dy = p2[3 * i + 1] - p1[3 * std::size_t(below[i]) + 1];
-    if (!(dx * dx + dy * dy <= 4.0f)) out.heightChange2[i] = std::nanf("");
-  }
   logStep("epoch-1 point below each epoch-2 point", step);
   progress.checkCancel();
   progress.report(0.93, "height change: the epoch-2 point above each epoch-1 point");
