@@ -7,7 +7,21 @@
 
 using namespace dc3dcd;
 
+namespace {
+
+// The commands that only read, write or score files start at once; the rest compute with OpenMP
+// (features, k-means, the network) and want its idle threads asleep (compute/compute_threads.h).
+bool computes(const std::string& command) {
+  for (const char* quick : {"", "info", "convert", "eval", "apply-mapping", "render"})
+    if (command == quick) return false;
+  return true;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  const std::string requested = cli::requestedSubcommand(argc, argv);
+  if (computes(requested)) useSleepingOpenMpWaits(argv);
   CLI::App app{"dc3dcd — unsupervised multiclass change detection between two LiDAR epochs (DC3DCD)",
                "dc3dcd"};
   app.set_version_flag("--version", std::string("dc3dcd ") + DC3DCD_VERSION);
@@ -21,7 +35,6 @@ int main(int argc, char** argv) {
                             cli::registerBaseline, cli::registerEval, cli::registerDistance, cli::registerRegister,
                             cli::registerApplyMapping}) r(app);
   // The network commands and render: their module is loaded only when one of them runs.
-  const std::string requested = cli::requestedSubcommand(argc, argv);
   for (const cli::CommandModule& m : cli::commandModules()) {
     bool wanted = false;
     for (const cli::ModuleCommand& c : m.commands) wanted = wanted || requested == c.name;

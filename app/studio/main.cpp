@@ -41,6 +41,7 @@ const char* kUsage =
 }  // namespace
 
 int main(int argc, char** argv) {
+  dc3dcd::useSleepingOpenMpWaits(argv);  // before Qt sees argv; idle OpenMP threads sleep
   // --version / --help before QApplication: no display needed.
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--version")) {

@@ -2,6 +2,9 @@
 
 #include <dlfcn.h>
 #include <omp.h>
+#include <unistd.h>
+
+#include <cstdlib>
 
 #include <algorithm>
 #include <mutex>
@@ -36,6 +39,18 @@ PoolState& pools() {
 }
 
 }  // namespace
+
+void useSleepingOpenMpWaits(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY")) return;
+  setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+  execv("/proc/self/exe", argv);
+  // exec failed (no /proc?): this process keeps the default policy; its children get PASSIVE.
+}
+
+std::string openMpWaitPolicy() {
+  const char* v = std::getenv("OMP_WAIT_POLICY");
+  return v ? v : "default";
+}
 
 void setComputeThreads(int n) {
   // 0 = every core, with the same single-threaded BLAS: left at the libraries' defaults, the

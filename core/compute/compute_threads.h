@@ -10,7 +10,21 @@
 // No Torch here: the `dc3dcd` executable links this without LibTorch.
 #pragma once
 
+#include <string>
+
 namespace dc3dcd {
+
+// OpenMP threads that wait sleep instead of spinning. libgomp reads OMP_WAIT_POLICY once, when it
+// loads (before main), and by default a thread that reaches a barrier spins for a while: with the
+// network's team and the batch-building worker's team on the same cores, the spinners take the
+// cores from the threads with work. bench_kpconv (cpu preset, 4 cylinders, 2 threads, a loaded
+// machine): 3.8 s wall / 1.5 s CPU per training step with spinning, 0.68 s / 0.27 s passive.
+// When OMP_WAIT_POLICY is unset, this sets it to PASSIVE and re-executes the program (argv as
+// given) so that libgomp sees it; it returns when the variable was already set or exec fails.
+// A user's own OMP_WAIT_POLICY is kept.
+void useSleepingOpenMpWaits(char** argv);
+// OMP_WAIT_POLICY as this process runs with it ("default" when unset), for run records.
+std::string openMpWaitPolicy();
 
 // n threads for OpenMP and every registered pool (n <= 0: every core), BLAS single-threaded.
 // Call it once at start-up (the CLI with --threads, the studio with 0).

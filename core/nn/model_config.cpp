@@ -103,6 +103,16 @@ Field backboneField(Backbone& target) {
           [&target] { return json(backboneName(target)); }};
 }
 
+Field blocksField(EncoderBlocks& target) {
+  return {[&target](const json& v) {
+            const std::string w = as<std::string>(v);
+            if (w == "bottleneck") target = EncoderBlocks::Bottleneck;
+            else if (w == "plain") target = EncoderBlocks::Plain;
+            else throw "expected \"bottleneck\" or \"plain\", found \"" + w + "\"";
+          },
+          [&target] { return json(target == EncoderBlocks::Plain ? "plain" : "bottleneck"); }};
+}
+
 struct Schema {
   Section top, network, data, training;
 };
@@ -114,6 +124,7 @@ Schema schemaOf(ModelConfig& c) {
   NetworkConfig& n = c.network;
   s.network["backbone"] = backboneField(n.backbone);
   s.network["inputFeatures"] = flag(n.inputFeatures);
+  s.network["blocks"] = blocksField(n.blocks);
   s.network["levels"] = number(n.levels, 1, 8);
   s.network["encoderWidths"] = intList(n.encoderWidths, 4, 1 << 16);
   s.network["simpleWidth"] = number(n.simpleWidth, 1, 1 << 16);
@@ -182,7 +193,7 @@ void checkConsistency(const ModelConfig& c, const std::string& source) {
     fail("network.encoderWidths", "expected " + levels + " entries (network.levels), found " +
                                       std::to_string(n.encoderWidths.size()));
   for (int w : n.encoderWidths)
-    if (w % 4 != 0) fail("network.encoderWidths", "width " + std::to_string(w) + " is not a multiple of 4 (bottleneck = width/4)");
+    if (n.blocks == EncoderBlocks::Bottleneck && w % 4 != 0) fail("network.encoderWidths", "width " + std::to_string(w) + " is not a multiple of 4 (bottleneck = width/4)");
   if (int(n.decoderWidths.size()) != n.levels - 1)
     fail("network.decoderWidths", "expected " + std::to_string(n.levels - 1) +
                                       " entries (network.levels - 1), found " + std::to_string(n.decoderWidths.size()));

@@ -13,6 +13,11 @@
 namespace dc3dcd {
 
 enum class Backbone { Siamese, EncoderFusion };
+// The encoder's blocks: "bottleneck" (the reference's ResNet bottleneck blocks, KPConv at width/4
+// between two unary layers) or "plain" (two KPConv → BN → LeakyReLU per level at full width, the
+// first of each level l ≥ 1 strided): ~10x the KPConv FLOPs of a bottleneck network of the same
+// widths, and a network that the CPU budget can afford at 32/64/128.
+enum class EncoderBlocks { Bottleneck, Plain };
 // "siamkpconv" / "efskpconv" (the CLI's --backbone words).
 std::string backboneName(Backbone b);
 Backbone parseBackbone(const std::string& word);  // throws UsageError
@@ -20,9 +25,10 @@ Backbone parseBackbone(const std::string& word);  // throws UsageError
 struct NetworkConfig {
   Backbone backbone = Backbone::EncoderFusion;
   bool inputFeatures = true;            // input = [1, f0..f9] (11 channels), else [1]
+  EncoderBlocks blocks = EncoderBlocks::Bottleneck;
   int levels = 5;
   std::vector<int> encoderWidths{128, 256, 512, 1024, 2048};  // output of each level (block b)
-  int simpleWidth = 64;                 // level-0 block a (SimpleBlock) output
+  int simpleWidth = 64;                 // level-0 first block (SimpleBlock) output
   std::vector<int> decoderWidths{64, 128, 256, 512};  // decoder output at levels 0..levels-2
   int headWidth = 64;                   // the clustered feature dimension
   int clusters = 1000;                  // K, prototype rows

@@ -115,27 +115,32 @@ torch::Tensor ResnetBBlockImpl::forward(const ConvSite& site, const torch::Tenso
 EncoderImpl::EncoderImpl(const NetworkConfig& c, float firstGridSize, const std::vector<int>& inputWidths,
                          const std::vector<double>& unitKernel, Initialiser& init) {
   const std::vector<int>& w = c.encoderWidths;
+  const bool plain = c.blocks == EncoderBlocks::Plain;
+  // One block of the configured kind; `strided` blocks work at the finer level's σ (table 2.6).
+  auto block = [&](const std::string& name, int cin, int cout, bool strided, int sigmaLevel) -> EncoderBlock {
+    const double sigma = sigmaOf(c, firstGridSize, sigmaLevel);
+    if (plain) return register_module(name, std::make_shared<SimpleBlockImpl>(cin, cout, c, unitKernel, sigma, init));
+    return register_module(name, std::make_shared<ResnetBBlockImpl>(cin, cout, strided, c, unitKernel, sigma, init));
+  };
   first = register_module("first", SimpleBlock(inputWidths[0], c.simpleWidth, c, unitKernel,
                                                sigmaOf(c, firstGridSize, 0), init));
-  blockA.push_back(ResnetBBlock(nullptr));
-  blockB.push_back(register_module("block0b", ResnetBBlock(c.simpleWidth, w[0], false, c, unitKernel,
-                                                           sigmaOf(c, firstGridSize, 0), init)));
+  blockA.push_back(nullptr);
+  blockB.push_back(block("block0b", c.simpleWidth, w[0], false, 0));
   for (int l = 1; l < c.levels; ++l) {
     const std::string name = "block" + std::to_string(l);
-    // The strided conv into level l works at the finer level's σ (table 2.6).
-    blockA.push_back(register_module(name + "a", ResnetBBlock(inputWidths[l], w[l - 1], true, c, unitKernel,
-                                                              sigmaOf(c, firstGridSize, l - 1), init)));
-    blockB.push_back(register_module(name + "b", ResnetBBlock(w[l - 1], w[l], false, c, unitKernel,
-                                                              sigmaOf(c, firstGridSize, l), init)));
+    // A bottleneck strided block keeps the width (KPConv-FCNN's layout); a plain one widens at once.
+    const int strideOut = plain ? w[l] : w[l - 1];
+    blockA.push_back(block(name + "a", inputWidths[l], strideOut, true, l - 1));
+    blockB.push_back(block(name + "b", strideOut, w[l], false, l));
   }
 }
 
 torch::Tensor EncoderImpl::level(int l, const EpochTensors& e, const torch::Tensor& x) {
   const LevelTensors& lv = e.levels[l];
   const ConvSite same{lv.points, lv.points, lv.neighbours};
-  if (l == 0) return blockB[0](same, first(same, x));
+  if (l == 0) return blockB[0]->forward(same, first(same, x));
   const ConvSite strided{lv.points, e.levels[l - 1].points, lv.pooling};
-  return blockB[l](same, blockA[l](strided, x));
+  return blockB[l]->forward(same, blockA[l]->forward(strided, x));
 }
 
 std::vector<torch::Tensor> EncoderImpl::forward(const EpochTensors& e) {

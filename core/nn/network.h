@@ -60,12 +60,20 @@ class UnaryBlockImpl : public torch::nn::Module {
 };
 TORCH_MODULE(UnaryBlock);
 
+// An encoder block: a KPConv site (same-level or strided) and the features of its support points
+// in, the features of its query points out. SimpleBlock and ResnetBBlock are the two kinds.
+class EncoderBlockImpl : public torch::nn::Module {
+ public:
+  virtual torch::Tensor forward(const ConvSite& site, const torch::Tensor& x) = 0;
+};
+using EncoderBlock = std::shared_ptr<EncoderBlockImpl>;
+
 // KPConv → BatchNorm → LeakyReLU(encoder slope).
-class SimpleBlockImpl : public torch::nn::Module {
+class SimpleBlockImpl : public EncoderBlockImpl {
  public:
   SimpleBlockImpl(int cin, int cout, const NetworkConfig& c, const std::vector<double>& unitKernel,
                   double sigma, Initialiser& init);
-  torch::Tensor forward(const ConvSite& site, const torch::Tensor& x);
+  torch::Tensor forward(const ConvSite& site, const torch::Tensor& x) override;
   KPConvLayer conv{nullptr};
   torch::nn::BatchNorm1d bn{nullptr};
   float slope;
@@ -75,11 +83,11 @@ TORCH_MODULE(SimpleBlock);
 // Bottleneck ResNet block: unary(Cin→Cout/4) → SimpleBlock → unary(→Cout), plus the shortcut
 // (max-pool over the strided conv's neighbours when strided, Linear+BN when Cin ≠ Cout); no
 // activation after the sum.
-class ResnetBBlockImpl : public torch::nn::Module {
+class ResnetBBlockImpl : public EncoderBlockImpl {
  public:
   ResnetBBlockImpl(int cin, int cout, bool strided, const NetworkConfig& c,
                    const std::vector<double>& unitKernel, double sigma, Initialiser& init);
-  torch::Tensor forward(const ConvSite& site, const torch::Tensor& x);
+  torch::Tensor forward(const ConvSite& site, const torch::Tensor& x) override;
   torch::Tensor mainBranch(const ConvSite& site, const torch::Tensor& x);
   torch::Tensor shortcutBranch(const ConvSite& site, const torch::Tensor& x);
   UnaryBlock unary1{nullptr}, unary2{nullptr}, shortcut{nullptr};
@@ -88,7 +96,9 @@ class ResnetBBlockImpl : public torch::nn::Module {
 };
 TORCH_MODULE(ResnetBBlock);
 
-// One encoder: level 0 = [Simple, ResnetB], level l ≥ 1 = [ResnetB strided, ResnetB].
+// One encoder. Bottleneck blocks: level 0 = [Simple, ResnetB], level l ≥ 1 = [ResnetB strided
+// (keeps the width W_{l−1}), ResnetB (→ W_l)]. Plain blocks: level 0 = [Simple → simpleWidth,
+// Simple → W_0], level l ≥ 1 = [Simple strided → W_l, Simple W_l → W_l].
 // `inputWidths[l]` is the width entering level l (EFS's fusion encoder takes 2·W at l ≥ 1).
 class EncoderImpl : public torch::nn::Module {
  public:
@@ -97,7 +107,7 @@ class EncoderImpl : public torch::nn::Module {
   torch::Tensor level(int l, const EpochTensors& e, const torch::Tensor& x);
   std::vector<torch::Tensor> forward(const EpochTensors& e);
   SimpleBlock first{nullptr};
-  std::vector<ResnetBBlock> blockA, blockB;  // blockA[0] unused (level 0 starts with `first`)
+  std::vector<EncoderBlock> blockA, blockB;  // blockA[0] unused (level 0 starts with `first`)
 };
 TORCH_MODULE(Encoder);
 

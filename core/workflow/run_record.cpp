@@ -3,6 +3,7 @@
 #include <ctime>
 
 #include "common/atomic_file.h"
+#include "compute/compute_threads.h"
 
 namespace dc3dcd {
 
@@ -19,6 +20,9 @@ nlohmann::json makeRunRecord(const std::string& command, std::uint64_t seed, con
           {"command", command},
           {"seed", seed},
           {"config", config},
+          // What else a result depends on: the thread count (reductions), and how idle threads wait.
+          {"threads", computeThreads()},
+          {"openmp_wait_policy", openMpWaitPolicy()},
           {"utc", when}};
 }
 

@@ -35,6 +35,8 @@ struct Args {
   std::vector<std::string> variants{"efs+features"};
   double size = 150;
   int k = 1000, epochs = 0;
+  std::string preset = "cpu";
+  CitySimOptions sim;  // densities and noise of every pair (DC3DCD_BENCH_DENSITY1, ...)
 };
 
 Args& args() {
@@ -84,7 +86,7 @@ std::vector<std::int32_t> wardGroups(const std::vector<float>& prototypes, const
 
 TrainSettings settingsOf(const std::string& variant, int k, int epochs, std::uint64_t seed) {
   TrainSettings s;
-  s.preset = "cpu";
+  s.preset = args().preset;
   s.backbone = variant.rfind("siam", 0) == 0 ? Backbone::Siamese : Backbone::EncoderFusion;
   s.inputFeatures = variant.find("+features") != std::string::npos;
   s.clusters = k;
@@ -99,7 +101,7 @@ TEST_CASE("DC3DCD vs k-means at the same K on simulated pairs") {
   const Args& a = args();
   std::map<std::string, std::vector<double>> deltas, ward50Deltas;
   for (std::uint64_t pairSeed : a.pairs) {
-    CitySimOptions sim;
+    CitySimOptions sim = a.sim;
     sim.seed = pairSeed;
     sim.size = a.size;
     SimulatedPair s = simulateCityPair(sim);
@@ -172,5 +174,10 @@ struct ArgsFromEnvironment {
     if (!env("DC3DCD_BENCH_SIZE").empty()) a.size = std::stod(env("DC3DCD_BENCH_SIZE"));
     if (!env("DC3DCD_BENCH_K").empty()) a.k = std::stoi(env("DC3DCD_BENCH_K"));
     if (!env("DC3DCD_BENCH_EPOCHS").empty()) a.epochs = std::stoi(env("DC3DCD_BENCH_EPOCHS"));
+    if (!env("DC3DCD_BENCH_PRESET").empty()) a.preset = env("DC3DCD_BENCH_PRESET");
+    if (!env("DC3DCD_BENCH_DENSITY1").empty()) a.sim.density1 = std::stod(env("DC3DCD_BENCH_DENSITY1"));
+    if (!env("DC3DCD_BENCH_DENSITY2").empty()) a.sim.density2 = std::stod(env("DC3DCD_BENCH_DENSITY2"));
+    if (!env("DC3DCD_BENCH_NOISE1").empty()) a.sim.noise1 = std::stod(env("DC3DCD_BENCH_NOISE1"));
+    if (!env("DC3DCD_BENCH_NOISE2").empty()) a.sim.noise2 = std::stod(env("DC3DCD_BENCH_NOISE2"));
   }
 } argsFromEnvironment;

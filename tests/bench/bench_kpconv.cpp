@@ -4,12 +4,14 @@
 //  {"bench":"backbone",...}: whole backbone forward + backward on cylinder pairs of the cpu and
 //    paper presets (see below).
 #include <ATen/Parallel.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -31,6 +33,13 @@ using namespace dc3dcd;
 using Clock = std::chrono::steady_clock;
 
 namespace {
+
+// Process CPU time (all threads), ms: on a shared machine the step's cost apart from waiting.
+double cpuMillis() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
 
 double millisSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -151,7 +160,7 @@ void benchBackbone(const EpochPair& tile, const std::string& presetName, int cyl
   model.setPrototypes(centroids.data(), k, config.network.headWidth);
   const std::vector<float> weights(std::size_t(k), 1.0f / float(k));
   const SgdSettings sgd = SgdSettings::from(config.training);
-  std::vector<double> dataMs, netMs, evalMs;
+  std::vector<double> dataMs, netMs, evalMs, netCpuMs;
   double points1 = 0, points2 = 0;
   for (int r = 0; r < repeats + 1; ++r) {  // the first round warms up
     auto t0 = Clock::now();
@@ -160,14 +169,22 @@ void benchBackbone(const EpochPair& tile, const std::string& presetName, int cyl
     std::vector<std::int32_t> labels(batch.labels2.size());
     for (std::size_t i = 0; i < labels.size(); ++i) labels[i] = std::int32_t((i * 7919) % std::size_t(k));
     t0 = Clock::now();
-    model.trainStep(batch, labels, weights, sgd);
-    const double n = millisSince(t0);
+    const double c0 = cpuMillis();
+    if (const char* trace = std::getenv("DC3DCD_BENCH_TRACE"); trace && r == repeats) {
+      // The last step as a Chrome trace of Torch's operators (where the step's time goes).
+      torch::autograd::profiler::RecordProfile profile(std::string(trace));
+      model.trainStep(batch, labels, weights, sgd);
+    } else {
+      model.trainStep(batch, labels, weights, sgd);
+    }
+    const double n = millisSince(t0), nc = cpuMillis() - c0;
     t0 = Clock::now();
     model.forward(batch, false);
     const double e = millisSince(t0);
     if (r == 0) continue;
     dataMs.push_back(d);
     netMs.push_back(n);
+    netCpuMs.push_back(nc);
     evalMs.push_back(e);
     points1 += double(batch.epoch1.levels[0].size());
     points2 += double(batch.epoch2.levels[0].size());
@@ -179,10 +196,10 @@ void benchBackbone(const EpochPair& tile, const std::string& presetName, int cyl
   const double dm = median(dataMs), nm = median(netMs);
   std::printf("{\"bench\":\"backbone\",\"preset\":\"%s\",\"backbone\":\"%s\",\"threads\":%d,"
               "\"cylinders_per_batch\":%d,\"parameters\":%lld,\"points_epoch1\":%.0f,\"points_epoch2\":%.0f,"
-              "\"data_ms\":%.1f,\"train_step_ms\":%.1f,\"eval_forward_ms\":%.1f,\"data_share\":%.3f,"
+              "\"data_ms\":%.1f,\"train_step_ms\":%.1f,\"train_step_cpu_ms\":%.1f,\"eval_forward_ms\":%.1f,\"data_share\":%.3f,"
               "\"peak_rss_mb\":%.0f}\n",
               presetName.c_str(), backboneName(config.network.backbone).c_str(), at::get_num_threads(), cylinders,
-              static_cast<long long>(model.parameterCount()), points1 / repeats, points2 / repeats, dm, nm,
+              static_cast<long long>(model.parameterCount()), points1 / repeats, points2 / repeats, dm, nm, median(netCpuMs),
               median(evalMs), dm / (dm + nm), peakRssMb());
   std::fflush(stdout);
 }
@@ -208,6 +225,15 @@ int main(int argc, char** argv) {
   const EpochPair tile = simulatedTile(200);
   if (std::getenv("DC3DCD_BENCH_ONLY_CPU4")) {  // profiling aid
     benchBackbone(tile, "cpu", 4, 10);
+    return 0;
+  }
+  if (const char* presets = std::getenv("DC3DCD_BENCH_PRESETS")) {  // e.g. "cpu,/tmp/wide.json": 4 pairs each
+    std::string list = presets;
+    for (std::size_t at = 0; at <= list.size();) {
+      const std::size_t comma = std::min(list.find(',', at), list.size());
+      benchBackbone(tile, list.substr(at, comma - at), 4, 10);
+      at = comma + 1;
+    }
     return 0;
   }
   benchBackbone(tile, "cpu", 1, 5);

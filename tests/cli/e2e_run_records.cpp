@@ -81,3 +81,17 @@ TEST_CASE("simulate, features, baseline, distances, register, eval, apply-mappin
                  "/final.las").code == 0);
   checkLasRecord(t + "/final.las", "apply-mapping", 0);
 }
+
+TEST_CASE("a computing command runs with sleeping OpenMP waits, and a user's policy is kept") {
+  // libgomp reads OMP_WAIT_POLICY when it loads: the command re-executes itself with PASSIVE when
+  // it is unset (compute/compute_threads.h), and the run record says what it ran with.
+  const std::string t = tempDir();
+  REQUIRE(std::system(("env -u OMP_WAIT_POLICY " + cliPath() + " --quiet --threads 2 simulate --seed 3 --size 40 -o " + t +
+                       "/unset </dev/null >/dev/null 2>&1").c_str()) == 0);
+  const nlohmann::json unset = readJson(t + "/unset/simulation.json");
+  CHECK_EQ(unset.value("openmp_wait_policy", std::string()), std::string("PASSIVE"));
+  CHECK_EQ(unset.value("threads", 0), 2);
+  REQUIRE(std::system(("OMP_WAIT_POLICY=active " + cliPath() + " --quiet simulate --seed 3 --size 40 -o " + t +
+                       "/active </dev/null >/dev/null 2>&1").c_str()) == 0);
+  CHECK_EQ(readJson(t + "/active/simulation.json").value("openmp_wait_policy", std::string()), std::string("active"));
+}
