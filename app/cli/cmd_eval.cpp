@@ -1,11 +1,15 @@
-// dc3dcd eval --pred FILE --truth FILE: majority mapping cluster → class and the paper's metrics.
+// dc3dcd eval --pred (FILE | DIR) --truth (FILE | DIR): majority mapping cluster → class and the
+// paper's metrics. Directories are tiles, matched by name, scored as ONE cumulative confusion
+// matrix under one mapping fitted on all of them (eval/tile_eval.h).
 #include <cstdio>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "cli_support.h"
-#include "eval/eval_report.h"
+#include "eval/tile_eval.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
+#include "workflow/tile_files.h"
 
 namespace dc3dcd::cli {
 
@@ -17,8 +21,14 @@ void registerEval(CLI::App& app) {
     bool json = false, allPointsNmi = false;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("--pred", o->pred, "Cluster ids: a text column, or a cloud with cluster_id")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--truth", o->truth, "Truth labels: a text column, or a cloud with label_ch")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--pred", o->pred,
+                  "Cluster ids: a text column, or a cloud with cluster_id; or a directory of per-tile files "
+                  "(<tile>.txt or <tile>.las, as predict DIR writes)")
+      ->required()->check(CLI::ExistingPath);
+  cmd->add_option("--truth", o->truth,
+                  "Truth labels: a text column, or a cloud with label_ch; with --pred DIR, a directory of pairs "
+                  "(each tile's epoch 2) or of per-tile text files <tile>.txt")
+      ->required()->check(CLI::ExistingPath);
   cmd->add_option("--classes", o->classes, "Class schema: urb3dcd, ahn, or a JSON file")->capture_default_str();
   cmd->add_option("--pred-attribute", o->predAttr, "Attribute of a --pred cloud (default cluster_id, ...)");
   cmd->add_option("--truth-attribute", o->truthAttr, "Attribute of a --truth cloud (default label_ch, ...)");
@@ -29,14 +39,23 @@ void registerEval(CLI::App& app) {
   cmd->add_option("--report", o->reportJson, "Also write the JSON report to this file");
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
-      const std::vector<std::int32_t> pred = readPerPointValues(o->pred, o->predAttr.empty() ? "cluster_id" : o->predAttr);
-      const std::vector<std::int32_t> truth = readPerPointValues(o->truth, o->truthAttr);
-      if (pred.size() != truth.size())
-        throw Error(o->pred + ": " + std::to_string(pred.size()) + " predictions, but " + o->truth + " has " +
-                    std::to_string(truth.size()) + " labels");
+      const bool predTiles = std::filesystem::is_directory(o->pred), truthTiles = std::filesystem::is_directory(o->truth);
+      if (predTiles != truthTiles)
+        throw UsageError("eval: --pred and --truth are both files or both directories of tiles (" + o->pred + ", " +
+                         o->truth + ")");
+      const std::string predAttr = o->predAttr.empty() ? "cluster_id" : o->predAttr;
+      std::vector<TileLabels> tiles;
+      if (predTiles) {
+        tiles = readTileLabels(o->pred, o->truth, predAttr, o->truthAttr);
+      } else {
+        tiles.push_back({o->pred, readPerPointValues(o->pred, predAttr), readPerPointValues(o->truth, o->truthAttr)});
+        if (tiles[0].clusters.size() != tiles[0].truthIds.size())
+          throw Error(o->pred + ": " + std::to_string(tiles[0].clusters.size()) + " predictions, but " + o->truth +
+                      " has " + std::to_string(tiles[0].truthIds.size()) + " labels");
+      }
       o->eval.classBalancedNmi = !o->allPointsNmi;
-      const EvalReport report = evaluateClustering(pred, truth, ClassSchema::load(o->classes), o->eval);
-      nlohmann::json j = report.toJson();
+      const TiledEvalReport report = evaluateTiles(std::move(tiles), ClassSchema::load(o->classes), o->eval);
+      nlohmann::json j = predTiles ? report.toJson() : report.cumulative.toJson();
       j["run"] = makeRunRecord("eval", o->eval.seed, {{"pred", o->pred}, {"truth", o->truth}, {"classes", o->classes}});
       if (!o->reportJson.empty()) writeJsonFile(o->reportJson, j);
       if (o->json) std::printf("%s\n", j.dump().c_str());

@@ -1,6 +1,9 @@
-// dc3dcd predict MODEL E1 E2: a DC3DCD cluster for every epoch-2 point (overlapping grid
-// cylinders, summed log-probabilities), its confidence, and the per-cluster statistics.
+// dc3dcd predict MODEL (E1 E2 | DIR): a DC3DCD cluster for every epoch-2 point (overlapping grid
+// cylinders, summed log-probabilities), its confidence, and the per-cluster statistics. A
+// directory of pairs is predicted one tile at a time (one model load, one tile in memory), each
+// tile's outputs under its name.
 #include <cstdio>
+#include <filesystem>
 
 #include "network_commands.h"
 #include "nn/change_segmentation_model.h"
@@ -8,46 +11,83 @@
 
 namespace dc3dcd::cli {
 
-void printPrediction(const PredictJobResult& r, const PredictOutputs& out) {
-  const RawPrediction& p = r.tiles[0];
-  std::printf("predicted %zu epoch-2 points into %zu non-empty clusters in %.1f s (statistics %.1f s); "
+void printPrediction(const PredictJobResult& r, std::size_t tile, const std::string& name, const PredictOutputs& out) {
+  const RawPrediction& p = r.tiles[tile];
+  std::printf("%s: predicted %zu epoch-2 points into %zu non-empty clusters; "
               "%zu points outside every prediction cylinder (flagged covered = 0)\n",
-              p.cluster.size(), r.stats["clusters"].size(), r.predictSeconds, r.statsSeconds, p.uncoveredPoints);
+              name.c_str(), p.cluster.size(), r.stats[tile]["clusters"].size(), p.uncoveredPoints);
   for (const std::string* f : {&out.cloudPath, &out.textPath, &out.statsPath})
     if (!f->empty()) std::printf("wrote %s\n", f->c_str());
+  std::fflush(stdout);
+}
+
+void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds) {
+  std::printf("predicted %zu tile%s in %.1f s (statistics %.1f s)\n", tiles, tiles == 1 ? "" : "s", predictSeconds,
+              statsSeconds);
+}
+
+void requireOutputDirectories(const char* command, const std::vector<std::string>& paths) {
+  for (const std::string& p : paths)
+    if (!p.empty() && std::filesystem::path(p).has_extension() && !std::filesystem::is_directory(p))
+      throw UsageError(std::string(command) + ": with a directory of pairs the outputs are directories, one file per "
+                       "tile under its name; '" + p + "' looks like a file");
 }
 
 void registerPredict(CLI::App& app) {
   auto* cmd = app.add_subcommand("predict", moduleCommandDescription("predict"));
   struct Opts {
-    std::string model, e1, e2;
+    std::string model;
+    std::vector<std::string> inputs;
     PredictOutputs out;
     float gridSpacing = 0;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("model", o->model, "A model written by dc3dcd train")->required()->check(CLI::ExistingFile);
-  cmd->add_option("epoch1", o->e1, "First epoch")->required()->check(CLI::ExistingFile);
-  cmd->add_option("epoch2", o->e2, "Second epoch")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--out", o->out.cloudPath, "Copy of epoch 2 with cluster_id, cluster_margin, covered: .las .ply .txt");
-  cmd->add_option("--txt", o->out.textPath, "cluster_id, one per line in epoch-2 file order");
-  cmd->add_option("--stats", o->out.statsPath, "Per-cluster statistics (JSON)");
+  cmd->add_option("inputs", o->inputs, "Epoch 1 and epoch 2 files, or one directory of pairs (tiles)")
+      ->required()->expected(1, 2)->check(CLI::ExistingPath);
+  cmd->add_option("-o,--out", o->out.cloudPath,
+                  "Copy of epoch 2 with cluster_id, cluster_margin, covered: .las .ply .txt (a directory of "
+                  "pairs: a directory, <tile>.las)");
+  cmd->add_option("--txt", o->out.textPath,
+                  "cluster_id, one per line in epoch-2 file order (a directory of pairs: a directory, <tile>.txt)");
+  cmd->add_option("--stats", o->out.statsPath,
+                  "Per-cluster statistics, JSON (a directory of pairs: a directory, <tile>_stats.json)");
   cmd->add_option("--grid-spacing", o->gridSpacing,
                   "Spacing of the prediction cylinders, m (default: the model's; smaller = more votes per point)")
       ->check(CLI::PositiveNumber);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       if (o->out.cloudPath.empty() && o->out.textPath.empty() && o->out.statsPath.empty())
-        throw UsageError("predict: give -o FILE, --txt FILE and/or --stats FILE");
+        throw UsageError("predict: give -o FILE, --txt FILE and/or --stats FILE (directories for a directory of pairs)");
+      const bool tiles = o->inputs.size() == 1;
+      if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
+      const std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
       ProgressBar bar("predict");
       ChangeSegmentationModel model = ChangeSegmentationModel::load(o->model);
-      SubProgress prepare(bar, 0.0, 0.3), predict(bar, 0.3, 1.0);
       ModelConfig grid = model.config();  // the weights do not depend on the grid of the passes
       if (o->gridSpacing > 0) grid.data.gridSpacing = o->gridSpacing;
-      TrainingData data = prepareTrainingData({PairFiles{o->e1, o->e2, "epoch pair"}}, grid, {}, prepare);
-      const nlohmann::json record =
-          makeRunRecord("predict", model.seed(), {{"model", o->model}, {"epoch1", o->e1}, {"epoch2", o->e2},
-                                                  {"grid_spacing_m", grid.data.gridSpacing}, {"config", nlohmann::json::parse(model.config().toJson())}});
-      printPrediction(runPredictJob(model, data, o->out, record, predict), o->out);
+      const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
+      double predictSeconds = 0, statsSeconds = 0;
+      for (std::size_t t = 0; t < pairs.size(); ++t) {
+        // One tile in memory at a time: its data goes when the next one is read.
+        const PairFiles& f = pairs[t];
+        const double n = double(pairs.size());
+        SubProgress tile(bar, double(t) / n, double(t + 1) / n);
+        SubProgress prepare(tile, 0.0, 0.3), predict(tile, 0.3, 1.0);
+        TrainingData data = prepareTrainingData({f}, grid, {}, prepare);
+        const nlohmann::json record = makeRunRecord(
+            "predict", model.seed(),
+            {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
+             {"grid_spacing_m", grid.data.gridSpacing}, {"config", config}});
+        const PredictOutputs out = tiles ? tileOutputs(o->out, f.name) : o->out;
+        const PredictJobResult r = runPredictJob(model, data, out, record, predict);
+        printPrediction(r, 0, tiles ? "tile " + std::to_string(t + 1) + "/" + std::to_string(pairs.size()) + " " + f.name
+                                    : f.epoch2,
+                        out);
+        predictSeconds += r.predictSeconds;
+        statsSeconds += r.statsSeconds;
+      }
+      printPredictionTime(pairs.size(), predictSeconds, statsSeconds);
     });
   });
 }

@@ -1,15 +1,15 @@
 // dc3dcd run (E1 E2 | DIR) -o DIR: train, predict and, with --truth, score — the whole DC3DCD
-// method in one command on the same data in memory.
+// method in one command on the same data in memory. A directory of pairs is predicted and scored
+// whole: every tile it trains on gets its outputs under its name, and one cumulative report.
 #include <cstdio>
+#include <filesystem>
 
-#include "eval/eval_report.h"
+#include "eval/tile_eval.h"
 #include "network_commands.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
 
 namespace dc3dcd::cli {
-
-void printPrediction(const PredictJobResult& r, const PredictOutputs& out);
 
 void registerRun(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", moduleCommandDescription("run"));
@@ -19,12 +19,17 @@ void registerRun(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   addTrainOptions(cmd, o->train);
-  cmd->add_option("-o,--out", o->dir, "Output folder: model.dc3dcd (+ checkpoint, log), clusters.las, clusters_stats.json, report.json")
+  cmd->add_option("-o,--out", o->dir,
+                  "Output folder: model.dc3dcd (+ checkpoint, log), clusters.las, clusters_stats.json, report.json "
+                  "(a directory of pairs: clusters/<tile>.las and clusters/<tile>_stats.json)")
       ->required();
-  cmd->add_option("--txt", o->txt, "Also cluster_id one per line (epoch-2 file order)");
+  cmd->add_option("--txt", o->txt,
+                  "Also cluster_id one per line (epoch-2 file order; a directory of pairs: a directory, <tile>.txt)");
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(o->train);
+      const bool tiles = o->train.inputs.size() == 1;
+      if (tiles) requireOutputDirectories("run", {o->txt});
       TrainJobOptions& job = o->train.job;
       const ModelConfig config = job.settings.resolve();
       job.modelPath = outputPath(o->dir, "model.dc3dcd");
@@ -35,17 +40,29 @@ void registerRun(CLI::App& app) {
       const TrainJobResult trained = runTrainJob(data, job, train, printEpoch);
       std::printf("trained in %.1f s: %s\n", trained.trainSeconds, job.modelPath.c_str());
       ChangeSegmentationModel model = ChangeSegmentationModel::load(job.modelPath);
-      const PredictOutputs out{outputPath(o->dir, "clusters.las"), o->txt, outputPath(o->dir, "clusters_stats.json")};
-      const PredictJobResult predicted = runPredictJob(model, data, out, trained.record, predict);
-      printPrediction(predicted, out);
+      const std::string tileDir = (std::filesystem::path(o->dir) / "clusters").string();
+      std::vector<PredictOutputs> out;
+      for (const PairFiles& f : data.files)
+        out.push_back(tiles ? tileOutputs({tileDir, o->txt, tileDir}, f.name)
+                            : PredictOutputs{outputPath(o->dir, "clusters.las"), o->txt,
+                                             outputPath(o->dir, "clusters_stats.json")});
+      PredictJobResult predicted = runPredictJob(model, data, out, trained.record, predict);
+      for (std::size_t t = 0; t < data.files.size(); ++t)
+        printPrediction(predicted, t, tiles ? "tile " + data.files[t].name : data.files[t].epoch2, out[t]);
+      printPredictionTime(data.files.size(), predicted.predictSeconds, predicted.statsSeconds);
       if (truth.empty()) return;
+      std::vector<TileLabels> labels;
+      for (std::size_t t = 0; t < data.files.size(); ++t)
+        labels.push_back({data.files[t].name, std::move(predicted.tiles[t].cluster), truth[t]});
       EvalOptions eo;
       eo.clusters = config.network.clusters;
       eo.seed = job.settings.seed;
-      const EvalReport report = evaluateClustering(predicted.tiles[0].cluster, truth[0], ClassSchema::load(job.truthSchema), eo);
+      const TiledEvalReport report = evaluateTiles(std::move(labels), ClassSchema::load(job.truthSchema), eo);
       writeJsonFile(outputPath(o->dir, "report.json"), report.toJson());
       std::printf("\nDC3DCD (%s, K = %d, majority mapping on epoch 2 of %s)\n%s", backboneName(config.network.backbone).c_str(),
-                  config.network.clusters, data.files[0].name.c_str(), report.table().c_str());
+                  config.network.clusters,
+                  tiles ? ("all " + std::to_string(data.files.size()) + " tiles together").c_str() : data.files[0].name.c_str(),
+                  report.table().c_str());
     });
   });
 }

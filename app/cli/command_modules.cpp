@@ -18,8 +18,9 @@ const std::vector<CommandModule>& commandModules() {
       {"dc3dcd-network.so", "dc3dcd_register_network_commands",
        "this build has no network support (the DC3DCD commands need LibTorch)",
        {{"train", "DC3DCD: train the change-segmentation network by deep clustering"},
-        {"predict", "DC3DCD: a cluster per epoch-2 point from a trained model, with per-cluster statistics"},
-        {"run", "DC3DCD end to end: train, predict, and with --truth the metrics table"},
+        {"predict", "DC3DCD: a cluster per epoch-2 point from a trained model, per-cluster statistics (a pair or "
+                    "a directory of tiles)"},
+        {"run", "DC3DCD end to end: train, predict, and with --truth the metrics table (a pair or a directory of tiles)"},
         {"demo", "The main job on the embedded default data: simulate, k-means baseline, DC3DCD training and "
                  "prediction, metrics side by side, change map"}}},
       {"dc3dcd-render.so", "dc3dcd_register_render_command",

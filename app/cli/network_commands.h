@@ -26,6 +26,12 @@ struct TrainCommandOptions {
 };
 void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
 void applyTrainOverrides(TrainCommandOptions& o);
+// One tile's prediction: its counts and the files written (stdout); then the time of all tiles.
+void printPrediction(const dc3dcd::PredictJobResult& r, std::size_t tile, const std::string& name,
+                     const dc3dcd::PredictOutputs& out);
+void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds);
+// UsageError when an output path given for a directory of pairs looks like a file (x.las, x.txt).
+void requireOutputDirectories(const char* command, const std::vector<std::string>& paths);
 // One line per finished epoch on stderr (unless --quiet).
 void printEpoch(const std::vector<dc3dcd::EpochRecord>& log);
 

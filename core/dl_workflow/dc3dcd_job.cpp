@@ -22,64 +22,6 @@ namespace dc3dcd {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-bool contains(const std::string& s, const char* word) { return s.find(word) != std::string::npos; }
-
-// Two files of one folder in epoch order, by the names the datasets use; else sorted order.
-std::pair<std::string, std::string> orderPair(std::string a, std::string b) {
-  const std::string na = fs::path(a).filename().string(), nb = fs::path(b).filename().string();
-  for (auto [first, second] : {std::pair{"pointCloud0", "pointCloud1"}, std::pair{"AHN3", "AHN4"},
-                               std::pair{"epoch1", "epoch2"}}) {
-    if (contains(na, first) && contains(nb, second)) return {a, b};
-    if (contains(nb, first) && contains(na, second)) return {b, a};
-  }
-  return a < b ? std::pair{a, b} : std::pair{b, a};
-}
-
-// The pair of a folder: of its point-cloud files, the first format (LAS/LAZ, then PLY, then
-// text) that has exactly two. Empty when none.
-std::optional<PairFiles> pairInFolder(const fs::path& dir) {
-  std::vector<std::string> byFormat[3];
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (!e.is_regular_file()) continue;
-    const FileFormat f = formatFromExtension(e.path().string());
-    const int slot = f == FileFormat::Las || f == FileFormat::Laz ? 0 : f == FileFormat::Ply ? 1 : f == FileFormat::Xyz ? 2 : -1;
-    if (slot >= 0) byFormat[slot].push_back(e.path().string());
-  }
-  for (auto& files : byFormat) {
-    if (files.size() != 2) continue;
-    auto [e1, e2] = orderPair(files[0], files[1]);
-    return PairFiles{e1, e2, dir.filename().string()};
-  }
-  return std::nullopt;
-}
-
-}  // namespace
-
-std::vector<PairFiles> findEpochPairs(const std::string& dir) {
-  if (!fs::is_directory(dir)) throwFileError(dir, "not a directory of epoch pairs");
-  std::vector<fs::path> subdirs;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.is_directory()) subdirs.push_back(e.path());
-  std::sort(subdirs.begin(), subdirs.end());
-  std::vector<PairFiles> pairs;
-  for (const fs::path& d : subdirs)
-    if (auto p = pairInFolder(d)) pairs.push_back(*p);
-  if (pairs.empty())
-    if (auto p = pairInFolder(dir)) pairs.push_back(*p);
-  if (pairs.empty())
-    throwFileError(dir, "no epoch pair found (expected sub-folders holding two point-cloud files each, e.g. "
-                        "pointCloud0.ply and pointCloud1.ply)");
-  return pairs;
-}
-
-std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& inputs) {
-  if (inputs.size() == 1) return findEpochPairs(inputs[0]);
-  if (inputs.size() == 2) return {PairFiles{inputs[0], inputs[1], fs::path(inputs[1]).stem().string()}};
-  throw UsageError("give two epoch files (E1 E2) or one directory of pairs");
-}
-
 TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
                                  const FeatureOptions& features, Progress& progress,
                                  const PairPreparation* preparation) {
@@ -142,7 +84,8 @@ std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data
   if (truth.empty()) return out;
   if (fs::is_regular_file(truth)) {
     if (data.pairs.size() != 1)
-      throw UsageError("--truth FILE is for one pair; with a directory of pairs give an attribute name (e.g. label_ch)");
+      throw UsageError("--truth FILE is for one pair; with a directory of pairs give an attribute name (e.g. label_ch) "
+                       "or a directory of per-tile truth (<tile>.txt)");
     out.push_back(readPerPointValues(truth));
     if (out[0].size() != data.pairs[0].epoch2().size())
       throwFileError(truth, std::to_string(out[0].size()) + " labels for " +
@@ -150,9 +93,18 @@ std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data
                                 data.files[0].epoch2);
     return out;
   }
+  if (fs::is_directory(truth)) {
+    std::vector<std::string> names;
+    std::vector<std::size_t> counts;
+    for (std::size_t t = 0; t < data.pairs.size(); ++t) {
+      names.push_back(data.files[t].name);
+      counts.push_back(data.pairs[t].epoch2().size());
+    }
+    return readTileValues(filesForTiles(names, truthFilesByTile(truth), truth, "truth"), "", counts);
+  }
   for (std::size_t t = 0; t < data.pairs.size(); ++t) {
     if (!data.pairs[t].epoch2().find(truth))
-      throwFileError(data.files[t].epoch2, "--truth: no file named '" + truth + "' and no such attribute in epoch 2");
+      throwFileError(data.files[t].epoch2, "--truth: no file or directory named '" + truth + "' and no such attribute in epoch 2");
     out.push_back(integerValues(data.pairs[t].epoch2(), truth));
   }
   return out;
@@ -251,43 +203,63 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   return result;
 }
 
-PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
+PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const std::vector<PredictOutputs>& outputs,
                                const nlohmann::json& record, Progress& progress) {
+  if (outputs.size() != data.pairs.size())
+    throw Error("prediction: " + std::to_string(outputs.size()) + " sets of outputs for " +
+                std::to_string(data.pairs.size()) + " tiles");
   PredictJobResult result;
-  auto t0 = std::chrono::steady_clock::now();
-  SubProgress predictStep(progress, 0.0, 0.8);
-  const std::vector<CloudPrediction> dl0 = predictDl0Clusters(model, *data.dataset, 0, predictStep);
-  for (std::size_t t = 0; t < dl0.size(); ++t) {
-    result.tiles.push_back(toRawPoints(dl0[t], data.dataset->tile(t), data.pairs[t].epoch2()));
-    if (result.tiles.back().uncoveredPoints)
-      logWarning(data.files[t].name + ": " + std::to_string(result.tiles.back().uncoveredPoints) +
+  for (std::size_t t = 0; t < data.pairs.size(); ++t) {
+    const double n = double(data.pairs.size());
+    SubProgress tileStep(progress, double(t) / n, double(t + 1) / n);
+    auto t0 = std::chrono::steady_clock::now();
+    SubProgress predictStep(tileStep, 0.0, 0.8);
+    const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, predictStep);
+    EpochPair& pair = data.pairs[t];
+    result.tiles.push_back(toRawPoints(dl0, data.dataset->tile(t), pair.epoch2()));
+    const RawPrediction& p = result.tiles.back();
+    if (p.uncoveredPoints)
+      logWarning(data.files[t].name + ": " + std::to_string(p.uncoveredPoints) +
                  " epoch-2 points lie in no grid cylinder; they take the cluster of the nearest covered point "
                  "(flagged covered = 0)");
-  }
-  result.predictSeconds = secondsSince(t0);
+    result.predictSeconds += secondsSince(t0);
 
-  t0 = std::chrono::steady_clock::now();
-  EpochPair& pair = data.pairs[0];
-  const RawPrediction& p = result.tiles[0];
-  SubProgress statsStep(progress, 0.8, 0.9);
-  result.stats = computeClusterStatistics(pair, p.cluster, {}, statsStep).toJson();
-  result.stats["clusters_k"] = model.config().network.clusters;
-  result.stats["uncovered_points"] = p.uncoveredPoints;
-  result.statsSeconds = secondsSince(t0);
+    t0 = std::chrono::steady_clock::now();
+    SubProgress statsStep(tileStep, 0.8, 0.9);
+    nlohmann::json stats = computeClusterStatistics(pair, p.cluster, {}, statsStep).toJson();
+    stats["clusters_k"] = model.config().network.clusters;
+    stats["uncovered_points"] = p.uncoveredPoints;
+    result.statsSeconds += secondsSince(t0);
 
-  PointCloud& e2 = pair.epoch2();
-  addClusterChannel(e2, p.cluster);
-  e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
-  e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
-  attachRunRecord(e2, record);
-  SubProgress writeStep(progress, 0.9, 1.0);
-  writeEpochResult(e2, p.cluster, {outputs.cloudPath, outputs.textPath}, writeStep);
-  if (!outputs.statsPath.empty()) {
-    nlohmann::json stats = result.stats;
-    stats["run"] = record;
-    writeJsonFile(outputs.statsPath, stats);
+    PointCloud& e2 = pair.epoch2();
+    addClusterChannel(e2, p.cluster);
+    e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
+    e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
+    attachRunRecord(e2, record);
+    SubProgress writeStep(tileStep, 0.9, 1.0);
+    writeEpochResult(e2, p.cluster, {outputs[t].cloudPath, outputs[t].textPath}, writeStep);
+    if (!outputs[t].statsPath.empty()) {
+      nlohmann::json withRecord = stats;
+      withRecord["run"] = record;
+      writeJsonFile(outputs[t].statsPath, withRecord);
+    }
+    result.stats.push_back(std::move(stats));
   }
   return result;
+}
+
+PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
+                               const nlohmann::json& record, Progress& progress) {
+  if (data.pairs.size() != 1)
+    throw Error("prediction: one set of outputs for " + std::to_string(data.pairs.size()) + " tiles");
+  return runPredictJob(model, data, std::vector<PredictOutputs>{outputs}, record, progress);
+}
+
+PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile) {
+  const auto in = [&](const std::string& dir, const char* suffix) {
+    return dir.empty() ? std::string() : tileOutputPath(dir, tile, suffix);
+  };
+  return {in(dirs.cloudPath, ".las"), in(dirs.textPath, ".txt"), in(dirs.statsPath, "_stats.json")};
 }
 
 }  // namespace dc3dcd

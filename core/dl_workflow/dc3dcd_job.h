@@ -19,21 +19,9 @@
 #include "nn/model_config.h"
 #include "predict/cloud_prediction.h"
 #include "train/deep_cluster_trainer.h"
+#include "workflow/tile_files.h"
 
 namespace dc3dcd {
-
-struct PairFiles {
-  std::string epoch1, epoch2, name;
-};
-
-// A directory of pairs: every sub-directory (sorted by name) holding exactly two point-cloud
-// files — Urb3DCD's pointCloud0* / pointCloud1*, AHN's *AHN3* / *AHN4*, else the two names in
-// sorted order — or the directory itself when it holds exactly two. Throws Error naming the
-// directory when nothing pairs up.
-std::vector<PairFiles> findEpochPairs(const std::string& dir);
-
-// The command-line form: `E1 E2` (two files) or `DIR` (one directory of pairs).
-std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& inputs);
 
 // Pairs loaded (with the 10 features when the preset uses them) and indexed as cylinders.
 struct TrainingData {
@@ -68,8 +56,9 @@ struct TrainJobOptions {
   TrainSettings settings;
   std::string modelPath;          // the trained model (written at the end, atomically)
   bool resume = false;            // continue from modelPath + ".checkpoint"
-  // Ground truth for monitoring: a file of per-point labels (one pair) or an attribute name
-  // of every epoch-2 file (e.g. label_ch); empty = none. Never used for training.
+  // Ground truth for monitoring: a file of per-point labels (one pair), a directory of per-tile
+  // truth (truthFilesByTile, matched by tile name) or an attribute name of every epoch-2 file
+  // (e.g. label_ch); empty = none. Never used for training.
   std::string truth;
   std::string truthSchema = "urb3dcd";
   // DC3DCD-V2's y_sim (efskpconv only): "" off, "c2c-otsu" (C2C distance below its Otsu
@@ -98,15 +87,24 @@ struct PredictOutputs {
 };
 
 struct PredictJobResult {
-  std::vector<RawPrediction> tiles;  // per tile of the data, per raw epoch-2 point
-  nlohmann::json stats;              // per-cluster statistics of tile 0 (what --stats writes)
+  std::vector<RawPrediction> tiles;   // per tile of the data, per raw epoch-2 point
+  std::vector<nlohmann::json> stats;  // per tile: its per-cluster statistics (what --stats writes)
   double predictSeconds = 0, statsSeconds = 0;
 };
 
-// Predicts every epoch-2 point of every tile; for the first tile writes the outputs (a copy of
-// epoch 2 with cluster_id, cluster_margin and covered; the text column; the statistics JSON).
+// Predicts every epoch-2 point of every tile, one tile after the other (predictTileDl0Clusters:
+// each tile as it would be alone), and writes tile t's outputs[t] (a copy of epoch 2 with
+// cluster_id, cluster_margin and covered; the text column; the statistics JSON; an empty path is
+// not written). One entry of `outputs` per tile.
+PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const std::vector<PredictOutputs>& outputs,
+                               const nlohmann::json& record, Progress& progress = noProgress());
+// The same for data of exactly one tile.
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());
+
+// The outputs of one tile when each path of `dirs` names a directory (empty: none), under the
+// tile's name: <cloud dir>/<tile>.las, <text dir>/<tile>.txt, <stats dir>/<tile>_stats.json.
+PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile);
 
 // DC3DCD-V2's y_sim per tile and epoch-2 dl0 point: the share of the voxel's raw points that the
 // source calls unchanged (the reference averages inside the voxels too). `truthPerTile` is needed

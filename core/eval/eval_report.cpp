@@ -54,6 +54,16 @@ std::vector<std::int32_t> toClassIndices(const std::vector<std::int32_t>& ids, c
   return out;
 }
 
+nlohmann::json confusionToJson(const ConfusionMatrix& confusion) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (int t = 0; t < confusion.classes(); ++t) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int p = 0; p < confusion.classes(); ++p) row.push_back(confusion.at(t, p));
+    rows.push_back(row);
+  }
+  return {{"rows", "truth"}, {"columns", "prediction"}, {"counts", rows}};
+}
+
 EvalReport evaluateClustering(const std::vector<std::int32_t>& clusters,
                               const std::vector<std::int32_t>& truthIds, const ClassSchema& schema,
                               const EvalOptions& options) {
@@ -138,12 +148,6 @@ nlohmann::json EvalReport::toJson() const {
     classes.push_back({{"id", schema.ids[c]}, {"name", schema.names[c]}, {"iou", metrics.iou[c]},
                        {"recall", numberOrNull(metrics.recall[c])}, {"support", metrics.support[c]},
                        {"predicted", metrics.predicted[c]}});
-  nlohmann::json confusionRows = nlohmann::json::array();
-  for (int t = 0; t < confusion.classes(); ++t) {
-    nlohmann::json row = nlohmann::json::array();
-    for (int p = 0; p < confusion.classes(); ++p) row.push_back(confusion.at(t, p));
-    confusionRows.push_back(row);
-  }
   nlohmann::json mappingIds = nlohmann::json::array();
   for (int c : mapping) mappingIds.push_back(schema.ids[c]);
   nlohmann::json entropy = nlohmann::json::array();
@@ -157,7 +161,7 @@ nlohmann::json EvalReport::toJson() const {
       {"mAcc", metrics.mAcc},
       {"OA", metrics.overallAccuracy},
       {"nmi", {{"value", nmi}, {"class_balanced", nmiClassBalanced}, {"points", nmiPoints}}},
-      {"confusion", {{"rows", "truth"}, {"columns", "prediction"}, {"counts", confusionRows}}},
+      {"confusion", confusionToJson(confusion)},
       {"mapping", {{"source", majorityMapping ? "majority" : "given"}, {"class_id", mappingIds}}},
       {"clusters",
        {{"k", clusters.sizes.size()}, {"non_empty", clusters.nonEmpty}, {"empty", clusters.empty},

@@ -50,6 +50,9 @@ EvalReport evaluateClustering(const std::vector<std::int32_t>& clusters,
                               const std::vector<std::int32_t>& truthIds, const ClassSchema& schema,
                               const EvalOptions& options = {});
 
+// {"rows": "truth", "columns": "prediction", "counts": [[...], ...]} (the reports' form).
+nlohmann::json confusionToJson(const ConfusionMatrix& confusion);
+
 // Label ids → class indices of `schema`; throws Error naming `what`, the point and the known ids.
 std::vector<std::int32_t> toClassIndices(const std::vector<std::int32_t>& ids, const ClassSchema& schema,
                                          const char* what);

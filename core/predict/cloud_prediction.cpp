@@ -8,34 +8,42 @@
 
 namespace dc3dcd {
 
-std::vector<CloudPrediction> predictDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data,
-                                                int batchSize, Progress& progress) {
+CloudPrediction predictTileDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data, std::size_t tile,
+                                       int batchSize, Progress& progress) {
   const int k = model.config().network.clusters;
-  std::vector<std::unique_ptr<PredictionAccumulator>> acc(data.tileCount());
-  SubProgress coverProgress(progress, 0.0, 0.05);
-  for (std::size_t t = 0; t < data.tileCount(); ++t) {
-    coverProgress.report(double(t) / double(data.tileCount()), "prediction: grid cover counts");
-    acc[t] = std::make_unique<PredictionAccumulator>(data.tile(t).dl0Second.size(), k, data.gridCoverCounts(t));
-  }
+  progress.report(0.0, data.tile(tile).name + ": grid cover counts");
+  PredictionAccumulator acc(data.tile(tile).dl0Second.size(), k, data.gridCoverCounts(tile));
+  // gridCylinders() is tile by tile and x-major inside a tile: the order that keeps the live
+  // rows of the accumulator to a strip of the tile.
+  std::vector<std::size_t> order;
+  const std::vector<CylinderRef>& grid = data.gridCylinders();
+  for (std::size_t c = 0; c < grid.size(); ++c)
+    if (grid[c].tile == tile) order.push_back(c);
   GridPassOptions options;
   options.batchSize = batchSize > 0 ? batchSize : model.config().data.batchSize;
   options.logProbs = true;
   SubProgress passProgress(progress, 0.05, 1.0);
-  // gridCylinders() is tile by tile and x-major inside a tile: the order that keeps the live
-  // rows of each accumulator to a strip of the tile.
-  runGridPass(model, data, identityOrder(data.gridCylinders().size()), options,
+  runGridPass(model, data, order, options,
               [&](const NetworkBatch& batch, const ModelOutput& out) {
                 const std::vector<std::int64_t>& offsets = batch.epoch2.levels[0].batchOffsets;
                 for (int b = 0; b < batch.cylinders; ++b) {
                   const std::size_t begin = std::size_t(offsets[std::size_t(b)]);
                   const std::size_t n = std::size_t(offsets[std::size_t(b) + 1]) - begin;
-                  acc[batch.tileOfCylinder[std::size_t(b)]]->add(batch.sourceIndex2.data() + begin, n,
-                                                                  out.logProbs.data() + begin * std::size_t(k));
+                  acc.add(batch.sourceIndex2.data() + begin, n, out.logProbs.data() + begin * std::size_t(k));
                 }
               },
               passProgress);
+  return acc.finish();
+}
+
+std::vector<CloudPrediction> predictDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data,
+                                                int batchSize, Progress& progress) {
   std::vector<CloudPrediction> out;
-  for (auto& a : acc) out.push_back(a->finish());
+  const double n = double(data.tileCount());
+  for (std::size_t t = 0; t < data.tileCount(); ++t) {
+    SubProgress step(progress, double(t) / n, double(t + 1) / n);
+    out.push_back(predictTileDl0Clusters(model, data, t, batchSize, step));
+  }
   return out;
 }
 

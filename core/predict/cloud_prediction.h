@@ -17,7 +17,12 @@
 
 namespace dc3dcd {
 
-// Per dl0 point of every tile of `data` (in tile order). `batchSize` 0 = the model's preset.
+// Per dl0 point of tile `tile` of `data`, from the grid cylinders of that tile alone: batches
+// never mix tiles, so a tile gets the same prediction whatever else `data` holds (a directory of
+// tiles in `run`, the tile alone in `predict`). `batchSize` 0 = the model's preset.
+CloudPrediction predictTileDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data, std::size_t tile,
+                                       int batchSize = 0, Progress& progress = noProgress());
+// The same for every tile of `data`, in tile order.
 std::vector<CloudPrediction> predictDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data,
                                                 int batchSize = 0, Progress& progress = noProgress());
 
