@@ -14,7 +14,8 @@
 namespace dc3dcd::cli {
 
 void registerEval(CLI::App& app) {
-  auto* cmd = app.add_subcommand("eval", "Map clusters to classes by majority vote against ground truth and print the metrics");
+  auto* cmd = app.add_subcommand("eval", "Map clusters to classes by majority vote against ground truth and print the metrics "
+                                              "(two directories of tiles: one cumulative confusion matrix)");
   struct Opts {
     std::string pred, truth, classes = "urb3dcd", predAttr, truthAttr, reportJson;
     EvalOptions eval;
