@@ -123,6 +123,24 @@ TEST_CASE("run DIR scores every tile; predict DIR equals each pair alone; eval D
   CHECK(countsOf(report["confusion"]) == sum);
   // run's report is the same protocol on the same clusters.
   CHECK(countsOf(runReport["confusion"]) == sum);
+
+  // run --truth DIR of per-tile text files: each tile of the training set needs its own, of its length
+  // (refused before training).
+  const std::string partial = root + "/partial";
+  fs::create_directories(partial);
+  fs::copy_file(root + "/truth/north.txt", partial + "/north.txt");
+  fs::copy_file(root + "/truth/north.txt", partial + "/south.txt");
+  const CliResult missing = runCli("--quiet run " + tiles + " --preset " + tinyPresetFile() + " --truth " + partial +
+                                   " -o " + root + "/x");
+  CHECK_EQ(missing.code, 1);
+  CHECK(missing.err.find("no truth for tile 'west'") != std::string::npos);
+  fs::copy_file(root + "/truth/west.txt", partial + "/west.txt");
+  const CliResult shorter = runCli("--quiet run " + tiles + " --preset " + tinyPresetFile() + " --truth " + partial +
+                                   " -o " + root + "/x");
+  CHECK_EQ(shorter.code, 1);
+  CHECK_EQ(shorter.errLines(), 1);
+  CHECK(shorter.err.find("south.txt: tile 'south': " + std::to_string(column(root + "/truth/north.txt").size()) +
+                         " values for " + std::to_string(column(root + "/truth/south.txt").size())) != std::string::npos);
 }
 
 TEST_CASE("eval DIR: a tile missing on one side or a count mismatch is one error naming the tile") {
