@@ -156,7 +156,8 @@ const BalancedCentreDraw& CylinderDataset::trainingDraw() const {
 
 CylinderPair CylinderDataset::cylinderPair(const CylinderRef& ref, Rng* rng) const {
   const DatasetTile& tile = *tiles_.at(ref.tile);
-  const CylinderIndices cyl = tile.sampler->extract(ref.centre, options_.cylinderRadius);
+  CylinderIndices cyl = tile.sampler->extract(ref.centre, options_.cylinderRadius);
+  if (rng) thinCylinder(cyl, options_.augmentation, *rng);
   if (cyl.empty())
     throw Error("dataset: tile " + tile.name + ": the cylinder at (" + std::to_string(ref.centre.x) + ", " +
                 std::to_string(ref.centre.y) + ") has no point of one epoch");

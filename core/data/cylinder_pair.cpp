@@ -20,6 +20,24 @@ void jitter(std::vector<float>& xyz, float sigma, float clip, Rng& rng) {
   for (float& v : xyz) v += float(std::clamp(double(sigma) * standardNormal(rng), -double(clip), double(clip)));
 }
 
+namespace {
+
+void thin(std::vector<std::uint32_t>& points, float minKeep, Rng& rng) {
+  const double keep = double(minKeep) + (1.0 - double(minKeep)) * uniform01(rng);
+  std::size_t kept = 0;
+  for (std::uint32_t p : points)
+    if (uniform01(rng) < keep) points[kept++] = p;
+  points.resize(std::max<std::size_t>(kept, std::min<std::size_t>(points.size(), 1)));  // never empty
+}
+
+}  // namespace
+
+void thinCylinder(CylinderIndices& cylinder, const AugmentOptions& augmentation, Rng& rng) {
+  if (!(augmentation.minKeep < 1.0f)) return;
+  thin(cylinder.epoch1, augmentation.minKeep, rng);
+  thin(cylinder.epoch2, augmentation.minKeep, rng);
+}
+
 void normalisedPositions(const CylinderSampler& sampler, const CylinderIndices& cylinder,
                          const CylinderCentre& centre, const AugmentOptions* augmentation, Rng* rng,
                          std::vector<float>& xyz1, std::vector<float>& xyz2) {

@@ -26,11 +26,22 @@ struct CylinderPair {
 // Training augmentation (§1.7): rotation about the vertical axis through the cylinder centre by
 // θ uniform in [−π, π), the same for both epochs; then independent Gaussian jitter of σ on every
 // coordinate, each draw clipped to ±clip. No scaling, no flip, features not rotated.
+// Not in the reference: `minKeep` < 1 thins each epoch of a training cylinder on its own, every
+// dl0 point kept with a probability drawn uniformly in [minKeep, 1] per epoch and cylinder. The
+// network must then predict a point's pseudo-label whatever the density of either epoch around it
+// (the invariance DeepCluster learns is the one its augmentations teach), since real epochs differ
+// in density by factors of 0.5-2 where nothing changed.
 struct AugmentOptions {
   bool rotate = true;
   float jitterSigma = 0.01f;
   float jitterClip = 0.05f;
+  float minKeep = 1.0f;
 };
+
+// The density augmentation: drops points of both epochs as `augmentation.minKeep` says (draws, in
+// order: epoch 1's keep ratio, its points, epoch 2's ratio, its points). Every epoch keeps at least
+// one point. No draw at all when minKeep >= 1.
+void thinCylinder(CylinderIndices& cylinder, const AugmentOptions& augmentation, Rng& rng);
 
 // Gathers both epochs of `cylinder` from the sampler's clouds; with `augmentation` (and `rng`)
 // rotates about (centre.x, centre.y) and jitters before the joint-minimum shift, otherwise only

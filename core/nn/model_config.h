@@ -57,6 +57,10 @@ struct DataConfig {
   // each pass ~6x cheaper; every point is still covered (cell half-diagonal < r).
   std::string gridCentres = "voxel3d";
   float gridSpacing = 0;                // m; 0 = cylinderRadius / 2
+  // Density augmentation of the training cylinders (data/cylinder_pair.h AugmentOptions): each
+  // epoch keeps every dl0 point with a probability drawn in [augmentMinKeep, 1]; 1 = none (the
+  // reference).
+  float augmentMinKeep = 1.0f;
 };
 
 struct TrainingConfig {

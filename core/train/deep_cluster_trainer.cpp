@@ -90,6 +90,7 @@ DatasetOptions datasetOptionsFor(const ModelConfig& config) {
   o.handCraftedFeatures = config.network.inputFeatures;
   o.gridMode = config.data.gridCentres == "column2d" ? GridCentreMode::PerColumn2D : GridCentreMode::PerVoxel3D;
   o.gridSpacing = config.data.gridSpacing;
+  o.augmentation.minKeep = config.data.augmentMinKeep;
   return o;
 }
 

@@ -288,3 +288,53 @@ TEST_CASE("bad labels and options are errors") {
   o.firstGridSize = 0.5f;
   CHECK_THROWS_WITH(CylinderDataset(o, cheapSpec()), "differs from dl0");
 }
+
+TEST_CASE("density augmentation thins each epoch of a training cylinder on its own, deterministically") {
+  // minKeep 0.3: each epoch keeps a share drawn in [0.3, 1] of its points, a subset of the cut in
+  // its order; the two epochs are thinned by different ratios; the same stream gives the same
+  // subset; minKeep 1 draws nothing (the stream after it is untouched).
+  CylinderDataset plain(options(12), cheapSpec());
+  DatasetOptions o = options(12);
+  o.augmentation.minKeep = 0.3f;
+  CylinderDataset thinned(o, cheapSpec());
+  const EpochPair city = test::syntheticCity(scene(60, 2));
+  plain.addTile(city, "tile");
+  thinned.addTile(city, "tile");
+  const DatasetTile& tile = thinned.tile(0);
+  double share1 = 0, share2 = 0, ratioGap = 0;
+  const std::size_t n = std::min<std::size_t>(thinned.gridCylinders().size(), 20);
+  REQUIRE(n > 5);
+  for (std::size_t g = 0; g < n; ++g) {
+    const CylinderRef& ref = thinned.gridCylinders()[g];
+    const CylinderIndices all = tile.sampler->extract(ref.centre, 12);
+    Rng a(g), b(g), c(g);
+    const CylinderPair one = thinned.cylinderPair(ref, &a), again = thinned.cylinderPair(ref, &b);
+    CHECK(one.sourceIndex2 == again.sourceIndex2);
+    CHECK(one.xyz1 == again.xyz1);
+    REQUIRE(!one.sourceIndex2.empty());
+    // A subsequence of the cut: every kept point found, in the cut's order.
+    std::size_t at = 0, found = 0;
+    for (std::uint32_t i : one.sourceIndex2) {
+      while (at < all.epoch2.size() && all.epoch2[at] != i) ++at;
+      found += at < all.epoch2.size();
+      ++at;
+    }
+    CHECK_EQ(found, one.sourceIndex2.size());
+    const double s1 = double(one.xyz1.size() / 3) / double(all.epoch1.size());
+    const double s2 = double(one.sourceIndex2.size()) / double(all.epoch2.size());
+    CHECK(s1 <= 1.0);
+    CHECK(s2 <= 1.0);
+    share1 += s1 / double(n);
+    share2 += s2 / double(n);
+    ratioGap += std::fabs(s1 - s2) / double(n);
+    // No thinning: every point of the cut is there.
+    const CylinderPair full = plain.cylinderPair(ref, &c);
+    CHECK(full.sourceIndex2 == all.epoch2);
+  }
+  // Expected keep share 0.65 per epoch; the epochs drawn apart (|s1 - s2| ~ 0.23 on average).
+  CHECK(share1 > 0.5);
+  CHECK(share1 < 0.8);
+  CHECK(share2 > 0.5);
+  CHECK(share2 < 0.8);
+  CHECK(ratioGap > 0.08);
+}
