@@ -1,6 +1,7 @@
 #include "compute/compute_threads.h"
 
 #include <dlfcn.h>
+#include <malloc.h>
 #include <omp.h>
 #include <unistd.h>
 
@@ -52,7 +53,13 @@ std::string openMpWaitPolicy() {
   return v ? v : "default";
 }
 
+void keepFreedMemory() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);  // blocks below 256 MB from the heap (fixed threshold)
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);    // return the heap's free top to the system past 1 GB only
+}
+
 void setComputeThreads(int n) {
+  keepFreedMemory();
   // 0 = every core, with the same single-threaded BLAS: left at the libraries' defaults, the
   // pthread OpenBLAS spins beside OpenMP and a DC3DCD training step takes ~1.7x longer.
   if (n <= 0) n = std::max(1, omp_get_num_procs());

@@ -27,8 +27,16 @@ void useSleepingOpenMpWaits(char** argv);
 std::string openMpWaitPolicy();
 
 // n threads for OpenMP and every registered pool (n <= 0: every core), BLAS single-threaded.
-// Call it once at start-up (the CLI with --threads, the studio with 0).
+// Call it once at start-up (the CLI with --threads, the studio with 0). It also keeps freed
+// memory in the process for reuse (keepFreedMemory).
 void setComputeThreads(int n);
+
+// Large blocks come from the heap and stay there when freed, instead of glibc's default of a
+// fresh mmap (zero pages faulted in on first touch) and a munmap for every block over its dynamic
+// threshold: a training step allocates and frees the same tens of MB of tensors every time, and
+// faulting them in again was ~10 % of the step's samples under perf (bench_kpconv, plain preset).
+// The resident size stays at its peak instead of falling between steps.
+void keepFreedMemory();
 // The count last set (before any call: OpenMP's default).
 int computeThreads();
 

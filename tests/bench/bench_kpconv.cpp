@@ -219,6 +219,9 @@ int main(int argc, char** argv) {
     else if (a == "--quick") quick = true;
   }
   at::set_num_threads(threads);
+  // As the CLI and the studio run (compute/compute_threads.h); DC3DCD_BENCH_DEFAULT_MALLOC=1 keeps
+  // glibc's default mmap policy, for the comparison.
+  if (!std::getenv("DC3DCD_BENCH_DEFAULT_MALLOC")) keepFreedMemory();
   if (!backboneOnly) benchLayer(profile);
   if (profile || layerOnly) return 0;
   // Backbones on the simulated city (200 m tile): one pair, then the preset's batch.
