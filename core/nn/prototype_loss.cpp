@@ -3,7 +3,6 @@
 #include <ATen/Parallel.h>
 
 #include <algorithm>
-#include <cmath>
 #include <vector>
 
 namespace dc3dcd::nn {
@@ -15,9 +14,9 @@ using torch::autograd::variable_list;
 
 constexpr std::int64_t kTile = 256;
 
-// For every tile of rows: logits = F_t · Pᵀ, then `rowVisit(row, logits row, K)`, optionally
-// followed by dF_t = G_t · P when `gradOut` is given (G_t = the logits buffer after the visit).
-// Threads own contiguous row ranges; one parallel region.
+// For every tile of rows: logits = F_t · Pᵀ, then `visit(first row, logits block)`, optionally
+// followed by dF_t = G_t · P when `gradOut` is given (G_t = the block after the visit). Threads
+// own contiguous row ranges; one parallel region (ATen's ops inside it run on the calling thread).
 template <class Visit>
 void forEachTile(const Tensor& f, const Tensor& p, Tensor* gradOut, Visit&& visit) {
   const std::int64_t n = f.size(0), k = p.size(0);
@@ -31,8 +30,7 @@ void forEachTile(const Tensor& f, const Tensor& p, Tensor* gradOut, Visit&& visi
         const std::int64_t rows = std::min(kTile, end - r0);
         Tensor block = logits.narrow(0, 0, rows);
         at::mm_out(block, f.narrow(0, r0, rows), p.t());
-        float* l = block.data_ptr<float>();
-        for (std::int64_t r = 0; r < rows; ++r) visit(r0 + r, l + r * k, k);
+        visit(r0, block);
         if (gradOut) {
           Tensor dst = gradOut->narrow(0, r0, rows);
           at::mm_out(dst, block, p);
@@ -42,15 +40,9 @@ void forEachTile(const Tensor& f, const Tensor& p, Tensor* gradOut, Visit&& visi
   });
 }
 
-// log Σ exp(l_k), stable.
-inline double logSumExp(const float* l, std::int64_t k) {
-  float m = l[0];
-  for (std::int64_t j = 1; j < k; ++j) m = std::max(m, l[j]);
-  double s = 0;
-  for (std::int64_t j = 0; j < k; ++j) s += std::exp(double(l[j] - m));
-  return double(m) + std::log(s);
-}
-
+// The exponentials go through ATen's vectorised kernels (logsumexp, softmax: the CPU's widest
+// SIMD, chosen at run time): n × K of them per pass, three passes a step, were ~10 % of a
+// training step's samples as scalar double exp.
 class PrototypeNll : public torch::autograd::Function<PrototypeNll> {
  public:
   static Tensor forward(AutogradContext* ctx, const Tensor& features, const Tensor& prototypes,
@@ -59,8 +51,15 @@ class PrototypeNll : public torch::autograd::Function<PrototypeNll> {
     const std::int64_t* y = labels.data_ptr<std::int64_t>();
     const float* w = classWeights.data_ptr<float>();
     std::vector<double> perRow(std::size_t(features.size(0)));
-    forEachTile(features, prototypes, nullptr, [&](std::int64_t i, float* l, std::int64_t k) {
-      perRow[std::size_t(i)] = double(w[y[i]]) * (logSumExp(l, k) - double(l[y[i]]));
+    forEachTile(features, prototypes, nullptr, [&](std::int64_t r0, const Tensor& block) {
+      const Tensor lse = at::logsumexp(block, 1);
+      const float* l = block.data_ptr<float>();
+      const float* s = lse.data_ptr<float>();
+      const std::int64_t k = block.size(1);
+      for (std::int64_t r = 0; r < block.size(0); ++r) {
+        const std::int64_t i = r0 + r;
+        perRow[std::size_t(i)] = double(w[y[i]]) * (double(s[r]) - double(l[r * k + y[i]]));
+      }
     });
     double num = 0, den = 0;
     for (std::size_t i = 0; i < perRow.size(); ++i) {
@@ -79,11 +78,15 @@ class PrototypeNll : public torch::autograd::Function<PrototypeNll> {
     const float* w = classWeights.data_ptr<float>();
     Tensor df = torch::empty_like(f);
     // d/dl_ik = W_{y_i}/ΣW · (softmax_ik − [k = y_i]).
-    forEachTile(f, p, &df, [&](std::int64_t i, float* l, std::int64_t k) {
-      const double lse = logSumExp(l, k);
-      const float c = float(scale * w[y[i]]);
-      for (std::int64_t j = 0; j < k; ++j) l[j] = c * float(std::exp(double(l[j]) - lse));
-      l[y[i]] -= c;
+    forEachTile(f, p, &df, [&](std::int64_t r0, Tensor& block) {
+      const std::int64_t rows = block.size(0), k = block.size(1);
+      Tensor rowScale = torch::empty({rows, 1}, block.options());
+      float* c = rowScale.data_ptr<float>();
+      for (std::int64_t r = 0; r < rows; ++r) c[r] = float(scale * w[y[r0 + r]]);
+      at::_softmax_out(block, block.clone(), 1, false);
+      block.mul_(rowScale);
+      float* l = block.data_ptr<float>();
+      for (std::int64_t r = 0; r < rows; ++r) l[r * k + y[r0 + r]] -= c[r];
     });
     return {df, Tensor(), Tensor(), Tensor()};
   }
