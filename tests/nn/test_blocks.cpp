@@ -5,6 +5,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "nn/kernel_points.h"
@@ -133,6 +134,7 @@ TEST_CASE("KPConv weights: Xavier-normal with Torch's 3-D fan convention; rotate
 
 TEST_CASE("L2 penalty set: KPConv, Linear and unary-BN weights; not SimpleBlock BN, biases, prototypes") {
   ModelConfig c = ModelConfig::preset("cpu");
+  c.network.blocks = EncoderBlocks::Bottleneck;  // the reference's blocks, whose unary BNs are penalised
   c.network.clusters = 4;
   auto net = makeBackbone(c, 1);
   std::set<std::string> inL2;
@@ -150,4 +152,39 @@ TEST_CASE("L2 penalty set: KPConv, Linear and unary-BN weights; not SimpleBlock 
   CHECK(inL2.count("encoderA.block0b.unary1.norm.bias") == 0);
   // The prototypes are a buffer: not trainable, not penalised.
   for (const auto& p : net->named_parameters(true)) CHECK(p.key().find("prototypes") == std::string::npos);
+}
+
+TEST_CASE("plain blocks: two KPConvs per level at full width, the strided one widening; 1.16 M parameters at 32/64/128") {
+  ModelConfig c = ModelConfig::preset("cpu");
+  c.network.blocks = EncoderBlocks::Plain;
+  c.network.encoderWidths = {32, 64, 128};
+  c.network.simpleWidth = 32;
+  c.network.decoderWidths = {64, 64};
+  c.network.clusters = 4;
+  auto net = makeBackbone(c, 1);
+  std::map<std::string, std::vector<std::int64_t>> shapes;
+  std::int64_t kpconv = 0, total = 0;
+  for (const auto& p : net->named_parameters(true)) {
+    shapes[p.key()] = p.value().sizes().vec();
+    total += p.value().numel();
+    if (p.key().find("conv.weight") != std::string::npos) kpconv += p.value().numel();
+  }
+  using V = std::vector<std::int64_t>;
+  CHECK(shapes["encoderA.first.conv.weight"] == V({15, 11, 32}));
+  CHECK(shapes["encoderA.block0b.conv.weight"] == V({15, 32, 32}));
+  CHECK(shapes["encoderA.block1a.conv.weight"] == V({15, 32, 64}));   // strided, widens at once
+  CHECK(shapes["encoderA.block1b.conv.weight"] == V({15, 64, 64}));
+  CHECK(shapes["encoderB.block1a.conv.weight"] == V({15, 64, 64}));   // takes S_0 = [B_0 ‖ B_0 − A_0]
+  CHECK(shapes["encoderB.block2a.conv.weight"] == V({15, 128, 128}));
+  CHECK(shapes["encoderB.block2b.conv.weight"] == V({15, 128, 128}));
+  CHECK(shapes["decoder.up1.linear.weight"] == V({64, 256 + 128}));  // [up(S_2) ‖ S_1]
+  CHECK(shapes["decoder.up0.linear.weight"] == V({64, 64 + 64}));
+  CHECK(shapes.count("encoderA.block1a.unary1.linear.weight") == 0);  // no bottleneck inside
+  // KPConv weights by hand: encoder A 15·(11·32 + 32·32 + 32·64 + 64·64 + 64·128 + 128·128),
+  // encoder B the same with 2·W entering levels 1 and 2.
+  const std::int64_t a = 15 * (11 * 32 + 32 * 32 + 32 * 64 + 64 * 64 + 64 * 128 + 128 * 128);
+  const std::int64_t b = 15 * (11 * 32 + 32 * 32 + 64 * 64 + 64 * 64 + 128 * 128 + 128 * 128);
+  CHECK_EQ(kpconv, a + b);
+  CHECK(total > 1150000);
+  CHECK(total < 1170000);
 }

@@ -124,7 +124,9 @@ TEST_CASE("weighted NLL: Σ W_y (−log p_y) / Σ W_y plus the L2 term") {
   CHECK_NEAR(r.nll, num / den, 1e-4 * std::fabs(num / den));
   double l2 = 0;
   for (const torch::Tensor& p : nn::l2PenaltyParameters(*twin.impl().net)) l2 += p.pow(2).sum().item<double>();
-  CHECK_NEAR(r.loss - r.nll, 1e-6 * l2, 1e-9 + 1e-4 * 1e-6 * l2);
+  // The loss is a float32 sum (nll + λ·Σw²): its difference with the nll is good to a few of the
+  // loss's ulps (~2.4e-7 at a loss of 2), against a term of ~3e-4 here.
+  CHECK_NEAR(r.loss - r.nll, 1e-6 * l2, 8 * 1.2e-7 * std::max(1.0, std::fabs(r.loss)) + 1e-4 * 1e-6 * l2);
   // Bad targets are Errors, not NaNs.
   std::vector<float> zeros(8, 0.0f);
   CHECK_THROWS_WITH(model.trainStep(batch, {}, zeros, sgd), "class weight 0");

@@ -55,8 +55,10 @@ TEST_CASE("paper preset = the reference's numbers") {
   CHECK(empty.firstArchitectureDifference(c).empty());
 }
 
-TEST_CASE("cpu preset: 3 levels, 32/64/128, 15 kernel points, 20 m cylinders, batches of 4") {
+TEST_CASE("cpu preset: 3 levels of plain blocks, 32/64/128, 15 kernel points, 20 m cylinders, batches of 4") {
   const ModelConfig c = ModelConfig::preset("cpu");
+  CHECK(c.network.blocks == EncoderBlocks::Plain);
+  CHECK(ModelConfig::preset("paper").network.blocks == EncoderBlocks::Bottleneck);
   CHECK_EQ(c.network.levels, 3);
   CHECK(c.network.encoderWidths == std::vector<int>({32, 64, 128}));
   CHECK_EQ(c.network.kernelPoints, 15);
@@ -64,7 +66,7 @@ TEST_CASE("cpu preset: 3 levels, 32/64/128, 15 kernel points, 20 m cylinders, ba
   CHECK_EQ(c.data.batchSize, 4);
   CHECK(c.data.samplesPerEpoch > 0);
   CHECK_EQ(c.pyramidSpec().levels, 3);
-  CHECK_EQ(c.firstArchitectureDifference(ModelConfig::preset("paper")), std::string("network.decoderWidths"));  // first in key order
+  CHECK_EQ(c.firstArchitectureDifference(ModelConfig::preset("paper")), std::string("network.blocks"));  // first in key order
 }
 
 TEST_CASE("JSON round trip") {
@@ -74,6 +76,19 @@ TEST_CASE("JSON round trip") {
   const ModelConfig back = ModelConfig::fromJson(c.toJson(), "<round trip>");
   CHECK_EQ(back.toJson(), c.toJson());
   CHECK(back.network.backbone == Backbone::Siamese);
+}
+
+TEST_CASE("encoder blocks: 'plain' or 'bottleneck'; a configuration without the key (older models) is bottleneck") {
+  CHECK(ModelConfig::fromJson("{}", "<old model>").network.blocks == EncoderBlocks::Bottleneck);
+  CHECK(ModelConfig::fromJson(R"({"network": {"blocks": "plain"}})", "<s>").network.blocks == EncoderBlocks::Plain);
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"blocks": "wide"}})", "p.json"),
+                    "p.json: key 'network.blocks': expected \"bottleneck\" or \"plain\", found \"wide\"");
+  // Widths need not be multiples of 4 with plain blocks (no width/4 bottleneck).
+  CHECK(ModelConfig::fromJson(R"({"network": {"blocks": "plain", "levels": 2, "encoderWidths": [10, 22],
+        "decoderWidths": [10], "maxNeighbours": [16, 16]}})", "<s>").network.encoderWidths[1] == 22);
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"levels": 2, "encoderWidths": [12, 22],
+        "decoderWidths": [10], "maxNeighbours": [16, 16]}})", "q.json"),
+                    "q.json: key 'network.encoderWidths': width 22 is not a multiple of 4 (bottleneck = width/4)");
 }
 
 TEST_CASE("strict parsing: errors name the file and the key") {
