@@ -8,6 +8,7 @@
 #include <functional>
 #include <mutex>
 #include <string>
+#include <vector>
 
 #include "common/progress.h"
 #include "sim/city_simulator.h"
@@ -68,8 +69,17 @@ struct PairPreparationOptions {
 void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool registerCommand = false);
 // The preparation with the method word resolved (UsageError for icp / gicp without PCL).
 const dc3dcd::PairPreparation& resolvePairPreparation(PairPreparationOptions& o);
-// Options of the city simulator, shared by simulate and demo.
-void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
+// Options of the city simulator, shared by simulate and demo: --seed, --vary and one option per
+// dc3dcd::citySimParameters().
+struct SimulationOptions {
+  dc3dcd::CitySimOptions sim;  // as given (defaults elsewhere)
+  std::uint64_t varySeed = 0;
+  CLI::Option* vary = nullptr;
+  std::vector<std::pair<CLI::Option*, double dc3dcd::CitySimOptions::*>> fields;
+  // What to simulate: with --vary, the drawn parameters and those given explicitly.
+  dc3dcd::CitySimOptions resolve() const;
+};
+void addSimulationOptions(CLI::App* cmd, SimulationOptions& options);
 
 // The exit code a subcommand callback leaves for main().
 int& exitCode();

@@ -54,7 +54,7 @@ ChangeMapping mappingOf(const EvalReport& report) {
 void registerDemo(CLI::App& app) {
   auto* cmd = app.add_subcommand("demo", moduleCommandDescription("demo"));
   struct Opts {
-    CitySimOptions sim;
+    SimulationOptions sim;
     BaselineOptions baseline;
     TrainSettings train;
     int epochs = 0;
@@ -70,12 +70,13 @@ void registerDemo(CLI::App& app) {
   cmd->add_option("-o,--out", o->out, "Output folder")->capture_default_str();
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
-      validateCitySimOptions(o->sim);
+      const CitySimOptions simOptions = o->sim.resolve();
+      validateCitySimOptions(simOptions);
       ProgressBar bar("demo");
       SubProgress simStep(bar, 0.0, 0.05), baseStep(bar, 0.05, 0.1), prepStep(bar, 0.1, 0.11),
           trainStep(bar, 0.11, 0.97), predictStep(bar, 0.97, 1.0);
-      SimulatedPair sim = simulateCityPair(o->sim, simStep);
-      const SimulatedFiles files = writeSimulatedPair(sim, o->sim, o->out, simStep);
+      SimulatedPair sim = simulateCityPair(simOptions, simStep);
+      const SimulatedFiles files = writeSimulatedPair(sim, o->out, simStep);
       std::printf("%s\n", sim.description.c_str());
       for (const std::string* f : {&files.epoch1Las, &files.epoch2Las})
         std::printf("\n%s", toText(inspectCloud(*f)).c_str());
@@ -84,14 +85,14 @@ void registerDemo(CLI::App& app) {
       // 1. The k-means baseline on the hand-crafted features.
       const std::vector<std::int32_t> truth = integerValues(sim.epoch2, attr::ChangeLabel);
       EpochPair pair(std::move(sim.epoch1), std::move(sim.epoch2), files.epoch1Las, files.epoch2Las);
-      o->baseline.seed = o->sim.seed;
+      o->baseline.seed = simOptions.seed;
       const BaselineResult km = runKMeansBaseline(pair, o->baseline, baseStep);
       const std::string stem = "baseline_k" + std::to_string(o->baseline.k);
       attachRunRecord(pair.epoch2(), makeRunRecord("demo baseline", o->baseline.seed, km.config));
       writeEpochResult(pair.epoch2(), km.clusterOfPoint,
                        {outputPath(o->out, stem + ".las"), outputPath(o->out, stem + ".txt")}, bar);
       const ClassSchema schema = ClassSchema::urb3dcd();
-      const EvalOptions eo{o->baseline.k, true, o->sim.seed, {}};
+      const EvalOptions eo{o->baseline.k, true, simOptions.seed, {}};
       const EvalReport kmReport = evaluateClustering(km.clusterOfPoint, truth, schema, eo);
       writeJsonFile(outputPath(o->out, stem + "_eval.json"), kmReport.toJson());
       std::printf("\nk-means baseline (K = %d, %zu dl0 points clustered): features %.1f s, k-means %.1f s\n",
@@ -102,7 +103,7 @@ void registerDemo(CLI::App& app) {
       job.settings = o->train;
       job.settings.clusters = o->baseline.k;
       if (o->epochs) job.settings.epochs = o->epochs;
-      job.settings.seed = o->sim.seed;
+      job.settings.seed = simOptions.seed;
       job.modelPath = outputPath(o->out, "model.dc3dcd");
       const ModelConfig config = job.settings.resolve();
       std::printf("DC3DCD training: preset %s, %s, K = %d, %d epochs of %d cylinders, seed %llu\n", config.name.c_str(),

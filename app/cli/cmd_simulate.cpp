@@ -7,25 +7,35 @@
 
 namespace dc3dcd::cli {
 
-void addSimulationOptions(CLI::App* cmd, CitySimOptions& o) {
-  cmd->add_option("--seed", o.seed, "Random seed (same seed, same pair)")->capture_default_str();
-  cmd->add_option("--size", o.size, "Side of the square tile, metres (20..4000)")->capture_default_str();
-  cmd->add_option("--density1", o.density1, "Epoch-1 pulses per m² on open ground")->capture_default_str();
-  cmd->add_option("--density2", o.density2, "Epoch-2 pulses per m² on open ground")->capture_default_str();
-  cmd->add_option("--noise1", o.noise1, "Epoch-1 range noise, metres (1 sigma)")->capture_default_str();
-  cmd->add_option("--noise2", o.noise2, "Epoch-2 range noise, metres (1 sigma)")->capture_default_str();
-  cmd->add_option("--building-change-rate", o.buildingChangeRate, "Fraction of buildings demolished (as many new)")
-      ->capture_default_str();
-  cmd->add_option("--vegetation-change-rate", o.vegetationChangeRate, "Fraction of trees removed / grown / new")
-      ->capture_default_str();
-  cmd->add_option("--mobile-object-rate", o.mobileObjectRate, "Fraction of parked cars that change")
-      ->capture_default_str();
+void addSimulationOptions(CLI::App* cmd, SimulationOptions& o) {
+  cmd->add_option("--seed", o.sim.seed, "Random seed: lays out the city (same seed, same pair)")->capture_default_str();
+  o.vary = cmd->add_option("--vary", o.varySeed,
+                           "Draw every survey and city parameter from broad ranges with this seed (options given "
+                           "explicitly win; the description lists what was drawn)");
+  for (const CitySimParameter& p : citySimParameters()) {
+    CLI::Option* option = cmd->add_option(std::string("--") + p.name, o.sim.*p.field, p.help);
+    if (p.nanWord) {
+      const std::string word = p.nanWord;
+      option->transform([word](std::string v) { return v == word ? std::string("nan") : v; }, "", "");
+    } else {
+      option->capture_default_str();
+    }
+    o.fields.emplace_back(option, p.field);
+  }
+}
+
+CitySimOptions SimulationOptions::resolve() const {
+  if (vary->count() == 0) return sim;
+  CitySimOptions drawn = variedCitySimOptions(varySeed, sim);
+  for (const auto& [option, field] : fields)
+    if (option->count() > 0) drawn.*field = sim.*field;
+  return drawn;
 }
 
 void registerSimulate(CLI::App& app) {
   auto* cmd = app.add_subcommand("simulate", "Simulate a labelled epoch pair of a synthetic city (LAS + Urb3DCD-style PLY)");
   struct Opts {
-    CitySimOptions sim;
+    SimulationOptions sim;
     std::string out;
   };
   auto o = std::make_shared<Opts>();
@@ -33,13 +43,14 @@ void registerSimulate(CLI::App& app) {
   cmd->add_option("-o,--out", o->out, "Output folder")->required();
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
-      validateCitySimOptions(o->sim);
+      const CitySimOptions sim = o->sim.resolve();
+      validateCitySimOptions(sim);
       ProgressBar bar("simulate");
-      const SimulatedPair pair = simulateCityPair(o->sim, bar);
-      const SimulatedFiles files = writeSimulatedPair(pair, o->sim, o->out, bar);
+      const SimulatedPair pair = simulateCityPair(sim, bar);
+      const SimulatedFiles files = writeSimulatedPair(pair, o->out, bar);
       logInfo(pair.description);
       logInfo("wrote " + files.epoch1Las + ", " + files.epoch2Las + ", " + files.epoch1Ply + ", " +
-              files.epoch2Ply + ", " + files.truthTxt);
+              files.epoch2Ply + ", " + files.truthTxt + ", " + files.recordJson);
     });
   });
 }

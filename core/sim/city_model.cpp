@@ -107,7 +107,7 @@ int instancesWanted(double rate, int population, int minimum) {
   return std::max(minimum, int(std::lround(rate * population)));
 }
 
-enum class ParcelUse { Building, Garden, Park, Lot, Parking, Site };
+enum class ParcelUse { Building, Garden, Park, Lot, Parking, Site, Courtyard };
 struct Parcel {
   Rect rect;
   ParcelUse use;
@@ -153,11 +153,14 @@ class PlantIndex {
 class CityBuilder {
  public:
   explicit CityBuilder(const CitySimOptions& o)
-      : opt_(o), rng_(deriveSeed(o.seed, 1)), changeRng_(deriveSeed(o.seed, 2)) {}
+      : opt_(o), rng_(deriveSeed(o.seed, 1)), changeRng_(deriveSeed(o.seed, 2)), styleRng_(deriveSeed(o.seed, 4)),
+        margin_(marginFor(o)) {}
 
   CityModel build() {
     m_.tile = {0, 0, opt_.size, opt_.size};
-    m_.extent = m_.tile.expanded(kMargin);
+    m_.extent = m_.tile.expanded(margin_);
+    m_.foliage[0] = opt_.foliage1;
+    m_.foliage[1] = opt_.foliage2;
     layStreets();
     makeTerrain();
     layParcels();
@@ -172,13 +175,18 @@ class CityBuilder {
   }
 
  private:
-  static constexpr double kMargin = 30.0;  // > the shadow of the tallest building at 15 deg
+  // Objects this far outside the tile are laid out too, since they shade it: more than the
+  // shadow of the tallest building (its roof included) at the widest scan angle.
+  static double marginFor(const CitySimOptions& o) {
+    const double tanMax = std::tan(std::max(o.scanAngle1, o.scanAngle2) * kPi / 180);
+    return std::max(30.0, 1.2 * (o.maxBuildingHeight + 15) * tanMax);
+  }
 
   // --- streets and terrain ----------------------------------------------------------------------
   void layStreets() {
     for (int axis = 0; axis < 2; ++axis) {
-      double pos = -kMargin - uniform(rng_, 0, 40);
-      while (pos <= opt_.size + kMargin + 40) {
+      double pos = -margin_ - uniform(rng_, 0, 40);
+      while (pos <= opt_.size + margin_ + 40) {
         Street s;
         s.axis = axis;
         s.center = pos;
@@ -197,8 +205,10 @@ class CityBuilder {
     std::vector<Bump> bumps;
     for (int i = 0; i < count; ++i)
       bumps.push_back({uniform(rng_, e.x0 - 50, e.x1 + 50), uniform(rng_, e.y0 - 50, e.y1 + 50),
-                       uniform(rng_, 40, 110), uniform(rng_, -2.5, 3.5)});
-    const double gx = uniform(rng_, -0.012, 0.012), gy = uniform(rng_, -0.012, 0.012);
+                       uniform(rng_, 40, 110), opt_.relief * uniform(rng_, -2.5, 3.5)});
+    const double gx = opt_.relief * uniform(rng_, -0.012, 0.012), gy = opt_.relief * uniform(rng_, -0.012, 0.012);
+    const double azimuth = opt_.slopeAzimuth * kPi / 180;
+    const double tx = opt_.slope * std::cos(azimuth), ty = opt_.slope * std::sin(azimuth);
     const double cell = 2.0;
     const int nx = int(std::lround(e.width() / cell)) + 1, ny = int(std::lround(e.height() / cell)) + 1;
     std::vector<double> relief(std::size_t(nx) * ny);
@@ -206,6 +216,7 @@ class CityBuilder {
       for (int i = 0; i < nx; ++i) {
         const double x = e.x0 + i * cell, y = e.y0 + j * cell;
         double h = opt_.groundElevation + gx * (x - 0.5 * opt_.size) + gy * (y - 0.5 * opt_.size);
+        if (opt_.slope > 0) h += tx * (x - 0.5 * opt_.size) + ty * (y - 0.5 * opt_.size);
         for (const Bump& b : bumps) {
           const double d2 = (x - b.x) * (x - b.x) + (y - b.y) * (y - b.y);
           if (d2 < 16 * b.sigma * b.sigma) h += b.amplitude * std::exp(-0.5 * d2 / (b.sigma * b.sigma));
@@ -228,6 +239,11 @@ class CityBuilder {
           parcels_.push_back({block, ParcelUse::Park});
           continue;
         }
+        if (opt_.courtyardShare > 0 && std::min(block.width(), block.height()) >= 40 &&
+            chance(styleRng_, opt_.courtyardShare)) {
+          layCourtyardBlock(block);
+          continue;
+        }
         std::vector<Rect> lots;
         split(block, lots);
         for (const Rect& r : lots) parcels_.push_back({r, chooseUse(r)});
@@ -236,7 +252,7 @@ class CityBuilder {
 
   void split(const Rect& r, std::vector<Rect>& out) {
     const double longSide = std::max(r.width(), r.height());
-    if (longSide <= 24 || (longSide <= 36 && chance(rng_, 0.4))) {
+    if (longSide <= opt_.parcelSize || (longSide <= 1.5 * opt_.parcelSize && chance(rng_, 0.4))) {
       out.push_back(r);
       return;
     }
@@ -266,10 +282,11 @@ class CityBuilder {
     std::vector<std::size_t> open, built;
     for (std::size_t i = 0; i < parcels_.size(); ++i) {
       const Parcel& p = parcels_[i];
-      if (p.use == ParcelUse::Building && m_.tile.contains(p.rect.cx(), p.rect.cy())) ++buildingsInTile;
+      const bool building = p.use == ParcelUse::Building || p.use == ParcelUse::Courtyard;
+      if (building && m_.tile.contains(p.rect.cx(), p.rect.cy())) ++buildingsInTile;
       if (!p.rect.within(inner) || std::min(p.rect.width(), p.rect.height()) < 10) continue;
       if (p.use == ParcelUse::Building) built.push_back(i);
-      else if (p.use != ParcelUse::Park) open.push_back(i);
+      else if (!building && p.use != ParcelUse::Park) open.push_back(i);
     }
     shuffle(open, changeRng_);
     shuffle(built, changeRng_);
@@ -294,6 +311,7 @@ class CityBuilder {
         if (chance(rng_, 0.3)) plantTrees(p.rect, 1, rng_, true);
         break;
       case ParcelUse::Parking: addParkingSlots(p.rect); break;
+      case ParcelUse::Courtyard: addCourtyardBuilding(p.rect); break;
     }
   }
 
@@ -304,8 +322,8 @@ class CityBuilder {
     Building b;
     b.reflectance = uniform(rng_, 0.12, 0.45);
     b.present[0] = existsInEpoch1;
-    const double eave = 3 + 27 * std::pow(uniform01(rng_), 1.8);
-    if (std::min(fp.width(), fp.height()) >= 14 && chance(rng_, 0.35)) {
+    const double eave = drawEave(uniform01(rng_));
+    if (std::min(fp.width(), fp.height()) >= 14 && chance(rng_, opt_.lShapeShare)) {
       // L-shape: a main wing along the long side, a perpendicular wing touching it.
       const bool alongX = fp.width() >= fp.height();
       const double depth = uniform(rng_, 0.45, 0.6) * (alongX ? fp.height() : fp.width());
@@ -327,6 +345,36 @@ class CityBuilder {
     m_.buildings.push_back(std::move(b));
   }
 
+  // Most buildings low, a few up to the tallest asked.
+  double drawEave(double u) const { return 3 + (opt_.maxBuildingHeight - 3) * std::pow(u, 1.8); }
+
+  // A perimeter block: the block's edge (less a margin) is built as four wings of one depth and
+  // one roof around a courtyard garden.
+  void layCourtyardBlock(const Rect& block) {
+    const double margin = uniform(styleRng_, 0.5, 2.0), depth = uniform(styleRng_, 9, 14);
+    const Rect ring = block.expanded(-margin);
+    parcels_.push_back({ring, ParcelUse::Courtyard});
+    courtyardDepth_.push_back(depth);
+    parcels_.push_back({ring.expanded(-depth - 1.0), ParcelUse::Garden});
+  }
+
+  void addCourtyardBuilding(const Rect& r) {
+    const double d = courtyardDepth_.at(courtyards_++);
+    Building b;
+    b.reflectance = uniform(rng_, 0.12, 0.45);
+    const double eave = std::min(drawEave(uniform01(rng_)), 25.0);  // perimeter blocks are mid-rise
+    const Rect wings[4] = {{r.x0, r.y0, r.x1, r.y0 + d},
+                           {r.x0, r.y1 - d, r.x1, r.y1},
+                           {r.x0, r.y0 + d, r.x0 + d, r.y1 - d},
+                           {r.x1 - d, r.y0 + d, r.x1, r.y1 - d}};
+    for (const Rect& w : wings) {
+      b.parts.push_back(makePart(w, eave));
+      b.parts.back().roof = b.parts[0].roof;
+      b.parts.back().slope = b.parts[0].slope;
+    }
+    m_.buildings.push_back(std::move(b));
+  }
+
   BuildingPart makePart(const Rect& fp, double eaveHeight) {
     BuildingPart p;
     p.footprint = fp;
@@ -342,7 +390,8 @@ class CityBuilder {
     p.eaveZ = hi + eaveHeight;
     const double shortSide = std::min(fp.width(), fp.height());
     const double u = uniform01(rng_);
-    p.roof = (shortSide > 20 && u < 0.8) || u < 0.4 ? RoofShape::Flat : u < 0.75 ? RoofShape::Gable : RoofShape::Hip;
+    const double flat = opt_.flatRoofShare, wideFlat = 1 - (1 - flat) / 3, gableUpTo = flat + opt_.gableRoofShare * (1 - flat);
+    p.roof = (shortSide > 20 && u < wideFlat) || u < flat ? RoofShape::Flat : u < gableUpTo ? RoofShape::Gable : RoofShape::Hip;
     p.slope = std::tan(uniform(rng_, 25, 45) * kPi / 180);
     p.ridgeAxis = fp.width() >= fp.height() ? 0 : 1;
     return p;
@@ -352,16 +401,17 @@ class CityBuilder {
   VegetationVolume treeCrown(double x, double y, double ground, double maxRadius, Rng& rng) {
     VegetationVolume v;
     double radius, base, height;
-    if (chance(rng, 0.25) && maxRadius >= 1.3) {
+    const double size = opt_.crownSize;
+    if (chance(rng, opt_.coniferShare) && maxRadius >= 1.3) {
       v.shape = VolumeShape::Cone;  // conifer
-      radius = uniform(rng, 1.3, std::min(3.0, maxRadius));
+      radius = uniform(rng, 1.3, std::max(1.3, std::min(3.0 * size, maxRadius)));
       base = uniform(rng, 0.8, 2.5);
-      height = uniform(rng, 5, 11);
+      height = uniform(rng, 5 * size, 11 * size);
     } else {
       v.shape = VolumeShape::Ellipsoid;
-      radius = uniform(rng, std::min(1.8, maxRadius), std::min(5.0, maxRadius));
+      radius = uniform(rng, std::min(1.8 * size, maxRadius), std::min(5.0 * size, maxRadius));
       base = uniform(rng, 1.8, 4);
-      height = 2 * radius * uniform(rng, 0.75, 1.2);
+      height = 2 * radius * uniform(rng, 0.75, 1.2) * opt_.crownAspect;
     }
     v.lo = {x - radius, y - radius, ground + base};
     v.hi = {x + radius, y + radius, ground + base + height};
@@ -460,7 +510,7 @@ class CityBuilder {
     const double lo = m_.extent.x0, hi = m_.extent.x1;  // the extent is square
     for (const Street& s : m_.streets) {
       const int carAxis = 1 - s.axis;
-      if (chance(rng_, 0.4)) {
+      if (chance(rng_, opt_.streetTreeShare)) {
         const double sidewalk = 0.5 * (s.halfWidth + s.carriageHalfWidth);
         for (double side : {-1.0, 1.0})
           for (double a = lo + uniform(rng_, 0, 10); a < hi; a += uniform(rng_, 8, 12)) {
@@ -486,7 +536,7 @@ class CityBuilder {
       // Traffic: driving cars are never the same in two epochs (mobile objects in epoch 2); about
       // one per 300 m of street at the default turnover.
       for (int epoch = 0; epoch < 2; ++epoch) {
-        const double perMetre = opt_.mobileObjectRate / 0.3 / 300.0;
+        const double perMetre = opt_.mobileObjectRate / 0.3 / 300.0 * opt_.carDensity;
         const int count = int(std::lround((hi - lo) * perMetre * uniform(rng_, 0.5, 1.5)));
         for (int k = 0; k < count; ++k) {
           const double a = uniform(rng_, lo, hi);
@@ -603,7 +653,7 @@ class CityBuilder {
     std::vector<std::size_t> freeInTile;
     for (std::size_t i = 0; i < slots_.size(); ++i) {
       const CarSlot& s = slots_[i];
-      const double occupancy = s.lot ? 0.6 : 0.35;
+      const double occupancy = std::min(0.95, (s.lot ? 0.6 : 0.35) * opt_.carDensity);
       const double arrival = occupancy * q / (1 - occupancy + occupancy * q);
       bool free2 = true;
       if (chance(changeRng_, occupancy)) {
@@ -673,7 +723,11 @@ class CityBuilder {
 
   const CitySimOptions& opt_;
   Rng rng_, changeRng_;  // the layout's stream and the changes' stream
+  Rng styleRng_;         // choices that only options off their defaults make (courtyards)
+  double margin_;
   CityModel m_;
+  std::vector<double> courtyardDepth_;  // per courtyard parcel, in order
+  std::size_t courtyards_ = 0;
   std::vector<Parcel> parcels_;
   std::vector<CarSlot> slots_;
   PlantIndex index_;

@@ -111,6 +111,7 @@ struct CityModel {
   std::vector<Building> buildings;
   std::vector<Plant> plants;
   std::vector<Car> cars;
+  double foliage[2] = {1, 1};  // per epoch: the broad-leaved crowns' foliage (1 leaf-on)
   CitySimSummary summary;  // object and change counts (flight lines are filled by the survey)
 };
 

@@ -26,13 +26,18 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "cloud/point_cloud.h"
 #include "common/progress.h"
 #include "common/rng.h"
 
 namespace dc3dcd {
+
+// Values of an option that say "none" (cross strips) or "drawn from the seed" (headings).
+constexpr double kNone = std::numeric_limits<double>::quiet_NaN(), kFromSeed = kNone;
 
 struct CitySimOptions {
   std::uint64_t seed = kDefaultSeed;
@@ -46,6 +51,54 @@ struct CitySimOptions {
   double density1 = 5.0, density2 = 6.0;
   // Range noise (1 sigma, metres, along the laser ray). Accepted: [0, 1].
   double noise1 = 0.03, noise2 = 0.05;
+  // The rest of each survey (…1: epoch 1, …2: epoch 2). Flying height above the mean ground (m)
+  // and half field of view of the across-track scanner (degrees): together the swath width.
+  double altitude1 = 500, altitude2 = 650;
+  double scanAngle1 = 15, scanAngle2 = 15;
+  // Side-lap: the share of a swath that the neighbouring line flies again; there the ground gets
+  // the pulses of both lines (twice the density). 0: strips just touch.
+  double sideLap1 = 0, sideLap2 = 0;
+  // Heading of the flight lines, degrees counter-clockwise from +x. NaN: drawn from the seed
+  // (epoch 2 then 25-65 degrees off epoch 1).
+  double heading1 = kFromSeed, heading2 = kFromSeed;
+  // Cross strips: a second set of lines in the same epoch at this heading, each set flying half
+  // the density (so open ground still gets density1 / density2). NaN: none.
+  double crossHeading1 = kNone, crossHeading2 = kNone;
+  // Planimetric error (m): each pulse's points shifted in plan (1 sigma per axis), and each flight
+  // line shifted as a whole by this distance in a direction of its own.
+  double jitter1 = 0, jitter2 = 0, stripOffset1 = 0, stripOffset2 = 0;
+  // Foliage of broad-leaved crowns: 1 leaf-on (about a third of the pulses that enter a crown
+  // reach the ground), 0.3 leaf-off (bare branches: most do). Conifers and hedges keep theirs.
+  double foliage1 = 1, foliage2 = 1;
+
+  // The city. Eaves rise 3 + (H - 3) u^1.8 metres above ground, u uniform: most buildings low,
+  // a few up to H = maxBuildingHeight.
+  double maxBuildingHeight = 30;
+  // Roofs: flat on this share of the buildings under 20 m wide (on 1 - (1 - share) / 3 of the
+  // wider ones); of the pitched ones, this share gabled, the rest hipped (wide ones all hipped).
+  double flatRoofShare = 0.4, gableRoofShare = 7.0 / 12;
+  // L-shaped buildings, among those at least 14 m wide.
+  double lShapeShare = 0.35;
+  // Blocks are split into parcels whose long side is at most this (some up to 1.5 times); a
+  // building fills its parcel but a 0.5-3 m margin, so this sets the footprint sizes.
+  double parcelSize = 24;
+  // City blocks built as one perimeter building (four wings) around a courtyard garden.
+  double courtyardShare = 0;
+  // Relief: the amplitude factor of the smooth bumps (-2.5..3.5 m) and the gentle gradient (up to
+  // 1.2 %) of the default terrain; plus a tilted plane of gradient `slope` (m/m) rising towards
+  // `slopeAzimuth` (degrees counter-clockwise from +x).
+  double relief = 1, slope = 0, slopeAzimuth = 0;
+  // Trees: the share of conifers; crown sizes (radii of 1.8-5 m for broad-leaved crowns, conifers
+  // up to 3 m wide and 5-11 m tall) and the height / diameter of broad-leaved crowns (0.75-1.2),
+  // as factors; the share of streets lined with trees.
+  double coniferShare = 0.25, crownSize = 1, crownAspect = 1, streetTreeShare = 0.4;
+  // Cars: a factor on parking occupancy (35 % of street slots, 60 % of lot slots; at most 95 %)
+  // and on the traffic.
+  double carDensity = 1;
+  // > 0: the tile size is chosen so that epoch 2 holds about this many points (from the survey's
+  // pulses over the tile, corrected by one or two more simulations when it misses by over 10 %);
+  // `size` is then ignored. SimulatedPair::options holds the size chosen.
+  double targetPoints2 = 0;
   // Fraction of buildings demolished; as many new buildings rise on empty lots. [0, 0.5].
   double buildingChangeRate = 0.06;
   // Fraction of trees removed (twice as many grow), and new trees per existing tree. [0, 0.5].
@@ -64,6 +117,9 @@ struct CitySimOptions {
   // Adds "sim_surface" (uint8: 0 ground, 1 roof, 2 facade, 3 tree crown, 4 hedge, 5 trunk, 6 car)
   // to both clouds: ground truth of what each pulse hit, for tests and inspection.
   bool surfaceAttribute = false;
+  // Set by variedCitySimOptions (for the description): the parameters were drawn from varySeed.
+  bool varied = false;
+  std::uint64_t varySeed = 0;
 };
 
 // What the generator put in the tile, for descriptions and tests.
@@ -80,9 +136,34 @@ struct CitySimSummary {
 
 struct SimulatedPair {
   PointCloud epoch1, epoch2;
-  std::string description;  // a few lines: seed, tile, densities, counts of objects and changes
+  // A few lines: seed, tile, every survey and city parameter (as options), counts of objects and
+  // changes.
+  std::string description;
   CitySimSummary summary;
+  // The options as simulated: the size a target chose, the headings drawn from the seed.
+  // Simulating them again gives the same pair.
+  CitySimOptions options;
 };
+
+// One numeric option of the simulation, for validation, the command line, records and
+// descriptions alike: its name (`--name` on the command line), its JSON key, its field, the
+// range it accepts and a line of help. Where NaN is accepted (kNone, kFromSeed), `nanWord` is
+// how the command line and the description spell it.
+struct CitySimParameter {
+  const char* name;
+  const char* jsonKey;
+  double CitySimOptions::*field;
+  double lo, hi;
+  bool openLow;         // (lo, hi] rather than [lo, hi]
+  const char* nanWord;  // nullptr: NaN refused
+  const char* help;
+};
+const std::vector<CitySimParameter>& citySimParameters();
+
+// The options of `base` with every survey and city parameter drawn from broad ranges, as real
+// campaigns vary (deterministic in varySeed; base keeps its seed, which still lays out the
+// city, its size or target, origin and other fields). The ranges are in city_simulator.cpp.
+CitySimOptions variedCitySimOptions(std::uint64_t varySeed, CitySimOptions base);
 
 // Throws UsageError naming the option when a value is out of its accepted range.
 void validateCitySimOptions(const CitySimOptions& options);

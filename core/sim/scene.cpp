@@ -179,9 +179,12 @@ void Scene::addPlant(const Plant& p, int epoch) {
   const bool isNew = epoch == 1 && !p.present[0];
   Volume v;
   v.shape = crown;
-  v.extinction = p.hedge ? kHedgeExtinction
-                         : crown.shape == VolumeShape::Cone ? kConiferExtinction : kBroadleafExtinction;
-  v.info = {p.hedge ? Surface::Hedge : Surface::Crown, std::uint8_t(p.hedge ? 4 : 5), isNew ? 3 : 0, 0.45f, 0.7f};
+  // Leaf-off, a broad-leaved crown is bare branches: fewer interactions, darker (bark, not leaves).
+  const bool broadleaf = !p.hedge && crown.shape != VolumeShape::Cone;
+  const double foliage = broadleaf ? model_.foliage[epoch] : 1.0;
+  v.extinction = p.hedge ? kHedgeExtinction : broadleaf ? kBroadleafExtinction * foliage : kConiferExtinction;
+  v.info = {p.hedge ? Surface::Hedge : Surface::Crown, std::uint8_t(p.hedge ? 4 : 5), isNew ? 3 : 0,
+            float(0.45 * (0.5 + 0.5 * foliage)), 0.7f};
   if (epoch == 1 && p.grown && p.present[0]) {
     v.before = int(before_.size());
     before_.push_back(p.crown[0]);

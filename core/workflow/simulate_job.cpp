@@ -7,16 +7,13 @@
 namespace dc3dcd {
 
 nlohmann::json toJson(const CitySimOptions& o) {
-  return {{"seed", o.seed},
-          {"size_m", o.size},
-          {"density1", o.density1},
-          {"density2", o.density2},
-          {"noise1_m", o.noise1},
-          {"noise2_m", o.noise2},
-          {"building_change_rate", o.buildingChangeRate},
-          {"vegetation_change_rate", o.vegetationChangeRate},
-          {"mobile_object_rate", o.mobileObjectRate},
-          {"origin", {o.origin.x(), o.origin.y(), o.origin.z()}}};
+  nlohmann::json j = {{"seed", o.seed},
+                      {"min_change_instances", o.minChangeInstances},
+                      {"ground_elevation_m", o.groundElevation},
+                      {"origin", {o.origin.x(), o.origin.y(), o.origin.z()}}};
+  for (const CitySimParameter& p : citySimParameters()) j[p.jsonKey] = o.*p.field;  // NaN: null
+  if (o.varied) j["vary_seed"] = o.varySeed;
+  return j;
 }
 
 namespace {
@@ -33,8 +30,8 @@ PointCloud urb3dcdStyle(const PointCloud& cloud) {
 
 }  // namespace
 
-SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const CitySimOptions& options,
-                                  const std::string& dir, Progress& progress) {
+SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const std::string& dir, Progress& progress) {
+  const CitySimOptions& options = pair.options;
   const nlohmann::json record = makeRunRecord("simulate", options.seed, toJson(options));
   SimulatedFiles files{outputPath(dir, "epoch1.las"),      outputPath(dir, "epoch2.las"),
                        outputPath(dir, "pointCloud0.ply"), outputPath(dir, "pointCloud1.ply"),

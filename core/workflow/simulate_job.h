@@ -15,9 +15,12 @@ struct SimulatedFiles {
   std::string epoch1Las, epoch2Las, epoch1Ply, epoch2Ply, truthTxt, recordJson;
 };
 
+// Every option (the headings as drawn, the size as chosen: pair.options), NaN as null.
 nlohmann::json toJson(const CitySimOptions& options);
 
-SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const CitySimOptions& options,
-                                  const std::string& dir, Progress& progress = noProgress());
+// The record (LAS VLR and simulation.json: the options, the description, the point counts) holds
+// pair.options: simulating them again gives the same files.
+SimulatedFiles writeSimulatedPair(const SimulatedPair& pair, const std::string& dir,
+                                  Progress& progress = noProgress());
 
 }  // namespace dc3dcd
