@@ -74,7 +74,7 @@ const dc3dcd::PairPreparation& resolvePairPreparation(PairPreparationOptions& o)
 struct SimulationOptions {
   dc3dcd::CitySimOptions sim;  // as given (defaults elsewhere)
   std::uint64_t varySeed = 0;
-  CLI::Option* vary = nullptr;
+  CLI::Option *vary = nullptr, *edgeChanges = nullptr;
   std::vector<std::pair<CLI::Option*, double dc3dcd::CitySimOptions::*>> fields;
   // What to simulate: with --vary, the drawn parameters and those given explicitly.
   dc3dcd::CitySimOptions resolve() const;

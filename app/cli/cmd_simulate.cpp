@@ -22,6 +22,9 @@ void addSimulationOptions(CLI::App* cmd, SimulationOptions& o) {
     }
     o.fields.emplace_back(option, p.field);
   }
+  o.edgeChanges = cmd->add_flag("--edge-changes,!--no-edge-changes", o.sim.edgeChanges,
+                                "Changes also from objects at the tile's edge when those inside are too few (on "
+                                "with --vary)");
 }
 
 CitySimOptions SimulationOptions::resolve() const {
@@ -29,6 +32,7 @@ CitySimOptions SimulationOptions::resolve() const {
   CitySimOptions drawn = variedCitySimOptions(varySeed, sim);
   for (const auto& [option, field] : fields)
     if (option->count() > 0) drawn.*field = sim.*field;
+  if (edgeChanges->count() > 0) drawn.edgeChanges = sim.edgeChanges;
   return drawn;
 }
 

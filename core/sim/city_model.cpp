@@ -292,6 +292,14 @@ class CityBuilder {
     shuffle(built, changeRng_);
     open.insert(open.end(), built.begin(), built.end());
     const int wanted = instancesWanted(opt_.buildingChangeRate, buildingsInTile, opt_.minChangeInstances);
+    std::vector<std::size_t> partly;  // parcels centred in the tile that reach out of it
+    for (std::size_t i = 0; i < parcels_.size(); ++i) {
+      const Parcel& p = parcels_[i];
+      if (p.use != ParcelUse::Park && p.use != ParcelUse::Courtyard && !p.rect.within(inner) &&
+          m_.tile.contains(p.rect.cx(), p.rect.cy()) && std::min(p.rect.width(), p.rect.height()) >= 10)
+        partly.push_back(i);
+    }
+    appendIfShort(open, partly, wanted);
     for (int k = 0; k < wanted && k < int(open.size()); ++k) parcels_[open[k]].use = ParcelUse::Site;
   }
 
@@ -517,14 +525,7 @@ class CityBuilder {
             if (nearCrossing(s, a, 3)) continue;
             const Eigen::Vector2d p = onStreet(s, a, side * sidewalk);
             const int id = tryTree(p.x(), p.y(), uniform(rng_, 1.8, 3.2), rng_, true);
-            if (id >= 0 && m_.plants[id].crown[0].shape == VolumeShape::Ellipsoid) {
-              // Street trees are pruned high, above the parked cars.
-              auto& c = m_.plants[id].crown;
-              const double lift = std::max(0.0, m_.plants[id].groundZ + 3.0 - c[0].lo.z());
-              c[0].lo.z() += lift;
-              c[0].hi.z() += lift;
-              c[1] = c[0];
-            }
+            if (id >= 0) pruneHigh(m_.plants[id]);
           }
       }
       for (double side : {-1.0, 1.0})
@@ -549,6 +550,16 @@ class CityBuilder {
         }
       }
     }
+  }
+
+  // Street trees are pruned high, above the parked cars (broad-leaved ones: conifers stay).
+  static void pruneHigh(Plant& tree) {
+    if (tree.crown[0].shape != VolumeShape::Ellipsoid) return;
+    auto& c = tree.crown;
+    const double lift = std::max(0.0, tree.groundZ + 3.0 - c[0].lo.z());
+    c[0].lo.z() += lift;
+    c[0].hi.z() += lift;
+    c[1] = c[0];
   }
 
   void addParkingSlots(const Rect& parcel) {
@@ -585,34 +596,48 @@ class CityBuilder {
   }
 
   // --- changes ------------------------------------------------------------------------------------
+  // With edgeChanges, when the candidates wholly inside the tile are fewer than wanted (a small
+  // tile, big parcels), the next best ones are drawn too (shuffled).
+  void appendIfShort(std::vector<std::size_t>& candidates, std::vector<std::size_t>& fallback, int wanted) {
+    if (!opt_.edgeChanges || int(candidates.size()) >= wanted) return;
+    shuffle(fallback, changeRng_);
+    candidates.insert(candidates.end(), fallback.begin(), fallback.end());
+  }
+
   void demolishBuildings() {
     const Rect inner = m_.tile.expanded(-2);
     int inTile = 0;
-    std::vector<std::size_t> candidates;
+    std::vector<std::size_t> candidates, partly;  // wholly inside the tile; centred in it
     for (std::size_t i = 0; i < m_.buildings.size(); ++i) {
       const Building& b = m_.buildings[i];
       if (!b.present[0]) continue;
-      if (m_.tile.contains(b.parts[0].footprint.cx(), b.parts[0].footprint.cy())) ++inTile;
+      const bool centred = m_.tile.contains(b.parts[0].footprint.cx(), b.parts[0].footprint.cy());
+      inTile += centred;
       bool inside = true;
       for (const auto& p : b.parts) inside = inside && p.footprint.within(inner);
       if (inside) candidates.push_back(i);
+      else if (centred) partly.push_back(i);
     }
     shuffle(candidates, changeRng_);
     const int wanted = instancesWanted(opt_.buildingChangeRate, inTile, opt_.minChangeInstances);
+    appendIfShort(candidates, partly, wanted);
     for (int k = 0; k < wanted && k < int(candidates.size()); ++k) m_.buildings[candidates[k]].present[1] = false;
   }
 
   void changeVegetation() {
     const Rect inner = m_.tile.expanded(-1);
-    std::vector<std::size_t> trees, hedges;
+    std::vector<std::size_t> trees, hedges, partlyTrees;
     for (std::size_t i = 0; i < m_.plants.size(); ++i) {
       const Plant& p = m_.plants[i];
-      if (p.crown[0].footprint().within(inner)) (p.hedge ? hedges : trees).push_back(i);
+      const Rect f = p.crown[0].footprint();
+      if (f.within(inner)) (p.hedge ? hedges : trees).push_back(i);
+      else if (!p.hedge && m_.tile.contains(f.cx(), f.cy())) partlyTrees.push_back(i);
     }
     shuffle(trees, changeRng_);
     shuffle(hedges, changeRng_);
     // Growth is the commonest vegetation change: twice as many trees grow as vanish.
     const int n = instancesWanted(opt_.vegetationChangeRate, int(trees.size()), opt_.minChangeInstances);
+    appendIfShort(trees, partlyTrees, 3 * n);
     const int nRemoved = std::min<int>(n, int(trees.size()));
     const int nGrown = std::min<int>(2 * n, int(trees.size()) - nRemoved);
     for (int k = 0; k < nRemoved; ++k) m_.plants[trees[k]].present[1] = false;
@@ -623,17 +648,47 @@ class CityBuilder {
       if ((p.use == ParcelUse::Garden || p.use == ParcelUse::Park || p.use == ParcelUse::Lot) &&
           p.rect.within(inner) && std::min(p.rect.width(), p.rect.height()) >= 5)
         room.push_back(p.rect);
-    if (room.empty()) return;
     int planted = 0;
-    for (int attempt = 0; attempt < 200 * std::max(1, n) && planted < n; ++attempt)
-      planted += plantTrees(room[uniformIndex(changeRng_, room.size())], 1, changeRng_, false);
+    if (!room.empty()) {
+      for (int attempt = 0; attempt < 200 * std::max(1, n) && planted < n; ++attempt)
+        planted += plantTrees(room[uniformIndex(changeRng_, room.size())], 1, changeRng_, false);
 
-    const int hedgeChanges = instancesWanted(opt_.vegetationChangeRate, int(hedges.size()),
-                                             opt_.minChangeInstances > 0 ? 1 : 0);
-    for (int k = 0; k < hedgeChanges && k < int(hedges.size()); ++k) m_.plants[hedges[k]].present[1] = false;
-    int newHedges = 0;
-    for (int attempt = 0; attempt < 50 * std::max(1, hedgeChanges) && newHedges < hedgeChanges; ++attempt)
-      newHedges += addHedge(room[uniformIndex(changeRng_, room.size())], changeRng_, false) >= 0;
+      const int hedgeChanges = instancesWanted(opt_.vegetationChangeRate, int(hedges.size()),
+                                               opt_.minChangeInstances > 0 ? 1 : 0);
+      for (int k = 0; k < hedgeChanges && k < int(hedges.size()); ++k) m_.plants[hedges[k]].present[1] = false;
+      int newHedges = 0;
+      for (int attempt = 0; attempt < 50 * std::max(1, hedgeChanges) && newHedges < hedgeChanges; ++attempt)
+        newHedges += addHedge(room[uniformIndex(changeRng_, room.size())], changeRng_, false) >= 0;
+    }
+    if (opt_.edgeChanges && planted < n) plantWhereRoomIsShort(n - planted);
+  }
+
+  // New trees when the gardens, parks and lots wholly inside the tile had too little room: in
+  // the parts of the others inside it, then on the sidewalks (new street trees).
+  void plantWhereRoomIsShort(int count) {
+    const Rect inner = m_.tile.expanded(-1);
+    std::vector<Rect> room;
+    for (const Parcel& p : parcels_) {
+      const Rect r = p.rect.clippedTo(inner);
+      if ((p.use == ParcelUse::Garden || p.use == ParcelUse::Park || p.use == ParcelUse::Lot) && !p.rect.within(inner) &&
+          std::min(r.width(), r.height()) >= 5)
+        room.push_back(r);
+    }
+    int planted = 0;
+    for (int attempt = 0; !room.empty() && attempt < 200 * count && planted < count; ++attempt)
+      planted += plantTrees(room[uniformIndex(changeRng_, room.size())], 1, changeRng_, false);
+    for (int attempt = 0; attempt < 200 * count && planted < count; ++attempt) {
+      const Street& s = m_.streets[uniformIndex(changeRng_, m_.streets.size())];
+      const double along = uniform(changeRng_, inner.x0, inner.x1);  // the tile is square
+      if (nearCrossing(s, along, 3)) continue;
+      const double side = chance(changeRng_, 0.5) ? -1.0 : 1.0;
+      const Eigen::Vector2d p = onStreet(s, along, side * 0.5 * (s.halfWidth + s.carriageHalfWidth));
+      const double room = std::min({p.x() - inner.x0, inner.x1 - p.x(), p.y() - inner.y0, inner.y1 - p.y()});
+      const int id = tryTree(p.x(), p.y(), std::min(room, uniform(changeRng_, 1.8, 3.2)), changeRng_, false);
+      if (id < 0) continue;
+      pruneHigh(m_.plants[id]);
+      ++planted;
+    }
   }
 
   void grow(Plant& tree) {

@@ -18,8 +18,8 @@ namespace {
 using O = CitySimOptions;
 
 // Epoch-2 points per pulse over the tile, to size a tile from a target before any simulation:
-// canopies give several returns, facades a few more (the default pair: 1.17).
-constexpr double kPointsPerPulse = 1.2;
+// canopies give a few more returns (1.01-1.09 over 12 varied pairs, 1.04 the default pair).
+constexpr double kPointsPerPulse = 1.04;
 
 std::string formatNumber(double v) {
   char text[32];
@@ -182,6 +182,7 @@ std::string describe(const O& o, const SimulatedPair& pair) {
   for (int g = 0; g < 3; ++g) {
     d << groups[g];
     for (double O::*f : fields[g]) d << " " << optionValue(o, f);
+    if (g == 2 && o.edgeChanges) d << " --edge-changes";
     d << "\n";
   }
   d << "changes:";
@@ -287,6 +288,7 @@ CitySimOptions variedCitySimOptions(std::uint64_t varySeed, CitySimOptions o) {
   o.buildingChangeRate = uniform(0.03, 0.12);
   o.vegetationChangeRate = uniform(0.05, 0.2);
   o.mobileObjectRate = uniform(0.15, 0.6);
+  o.edgeChanges = true;  // small tiles at high density keep every change class
   o.varied = true;
   o.varySeed = varySeed;
   return o;
@@ -324,11 +326,13 @@ SimulatedPair simulateCityPair(const CitySimOptions& options, Progress& progress
   double pointsPerPulse = kPointsPerPulse;
   SimulatedPair best;
   double bestMiss = 1e300;
-  const double stepEnd[3] = {0.8, 0.95, 1.0};
-  for (int attempt = 0; attempt < 3 && bestMiss > 0.1; ++attempt) {
+  const double stepStart[3] = {0.0, 0.8, 0.95}, stepEnd[3] = {0.8, 0.95, 1.0};
+  int simulations = 0;
+  while (simulations < 3 && bestMiss > 0.1) {
     o.size = sizeForPoints(o, target, pointsPerPulse);
-    SubProgress step(progress, attempt == 0 ? 0.0 : stepEnd[attempt - 1], stepEnd[attempt]);
+    SubProgress step(progress, stepStart[simulations], stepEnd[simulations]);
     SimulatedPair pair = simulateOnce(o, step);
+    ++simulations;
     const double miss = std::fabs(pair.epoch2.size() / target - 1);
     pointsPerPulse = pair.epoch2.size() / sim::pulsesOverTile(surveysOf(o)[1], o.size);
     if (miss < bestMiss) {
@@ -336,7 +340,8 @@ SimulatedPair simulateCityPair(const CitySimOptions& options, Progress& progress
       best = std::move(pair);
     }
   }
-  best.description += "\nsize chosen for --target-points " + formatNumber(target);
+  best.description += "\nsize chosen for --target-points " + formatNumber(target) + " (" +
+                      std::to_string(simulations) + (simulations == 1 ? " simulation)" : " simulations)");
   progress.report(1.0, "simulated");
   return best;
 }

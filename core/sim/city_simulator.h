@@ -109,6 +109,10 @@ struct CitySimOptions {
   // Every change class gets at least this many instances when the tile has room (a 200 m tile
   // always has), so tests and the demo can evaluate all six change classes. [0, 100].
   int minChangeInstances = 2;
+  // When the objects wholly inside the tile are too few for minChangeInstances (small tiles, big
+  // parcels), take those centred in it too, plant new trees in the parts of gardens inside it and
+  // on sidewalks. Off by default (the pairs of earlier versions stay as they were); on with --vary.
+  bool edgeChanges = false;
   // Lower-left corner of the tile in absolute coordinates (Lambert-93, Lyon: Urb3DCD's city);
   // the ground lies around `groundElevation` metres. A point's absolute position is origin +
   // (x, y, z) with x, y in [0, size) and z its elevation: the clouds' origin is `origin`.

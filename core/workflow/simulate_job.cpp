@@ -9,6 +9,7 @@ namespace dc3dcd {
 nlohmann::json toJson(const CitySimOptions& o) {
   nlohmann::json j = {{"seed", o.seed},
                       {"min_change_instances", o.minChangeInstances},
+                      {"edge_changes", o.edgeChanges},
                       {"ground_elevation_m", o.groundElevation},
                       {"origin", {o.origin.x(), o.origin.y(), o.origin.z()}}};
   for (const CitySimParameter& p : citySimParameters()) j[p.jsonKey] = o.*p.field;  // NaN: null
