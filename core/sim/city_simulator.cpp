@@ -27,14 +27,12 @@ std::string formatNumber(double v) {
   return text;
 }
 
-void requireRange(const std::string& name, double value, double lo, double hi, bool openLow = false,
-                  const char* why = nullptr) {
+void requireRange(const std::string& name, double value, double lo, double hi, bool openLow = false) {
   const bool ok = std::isfinite(value) && (openLow ? value > lo : value >= lo) && value <= hi;
   if (!ok) {
     std::ostringstream s;
     s << "city simulator: " << name << " must be in " << (openLow ? "(" : "[") << lo << ", " << hi << "], got "
       << value;
-    if (why) s << " (" << why << ")";
     throw UsageError(s.str());
   }
 }
@@ -298,7 +296,7 @@ void validateCitySimOptions(const CitySimOptions& o) {
   for (const CitySimParameter& p : citySimParameters()) {
     const double v = o.*p.field;
     if (std::isnan(v) && p.nanWord) continue;
-    requireRange(std::string("--") + p.name, v, p.lo, p.hi, p.openLow, p.help);
+    requireRange(std::string("--") + p.name, v, p.lo, p.hi, p.openLow);
   }
   requireRange("minChangeInstances", o.minChangeInstances, 0, 100);
   requireRange("groundElevation (m)", o.groundElevation, -500, 9000);

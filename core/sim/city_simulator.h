@@ -10,6 +10,10 @@
 // vegetation, and turns the cars over. Each epoch is scanned from its own flight lines (heading,
 // altitude, density, noise, line placement differ): pulses on a jittered grid, across-track rays
 // within +-15 deg, first solid or ground hit, vegetation as a porous medium with multiple returns.
+// Every survey and city parameter is an option (citySimParameters(): side-lap, cross strips,
+// planimetric errors, leaf-off, roof mix, courtyards, relief, trees, cars...);
+// variedCitySimOptions draws them all from the ranges real campaigns span, so that what is tuned
+// on simulated pairs is tuned to a variety of campaigns rather than to one simulator's habits.
 //
 // Both epochs carry `label_ch` (int32, as Urb3DCD where both files have it: all 0 in epoch 1) with
 // Urb3DCD's classes (reference-method.md §1.2) on epoch 2:
