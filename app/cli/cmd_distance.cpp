@@ -123,8 +123,9 @@ void registerM3C2(CLI::App* parent) {
   cmd->add_option("--registration-error", o->m3c2.registrationError, "Registration error added to the LoD, m")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--convention", o->convention,
-                  "dc3dcd (as CloudCompare's qM3C2) or pdal (PDAL's filters.m3c2: a LoD from 1 point per cylinder, "
-                  "core points from epoch 1, PDAL's dimension names; README 'M3C2 conventions')")
+                  "dc3dcd (as CloudCompare's qM3C2) or pdal (as PDAL's filters.m3c2 computes it: its normal "
+                  "neighbourhood and zero normal, one-pass variance, a LoD from 1 point per cylinder, core points "
+                  "from epoch 1, its dimension names; README 'M3C2 conventions')")
       ->check(CLI::IsMember({"dc3dcd", "pdal"}))->capture_default_str();
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
@@ -150,6 +151,10 @@ void registerM3C2(CLI::App* parent) {
       addM3C2Channels(core, r, convention);
       logInfo("M3C2: " + std::to_string(r.size()) + " core points, " + std::to_string(r.significantCount) +
               " significant, " + std::to_string(r.emptyCylinderCount) + " without data");
+      if (r.degenerateNormalCount)
+        logWarning("M3C2 (pdal): " + std::to_string(r.degenerateNormalCount) +
+                   " core points have fewer than 3 epoch-1 points within the normal radius (or only coincident "
+                   "ones): PDAL's zero normal makes their cylinder a sphere of the cylinder radius, distance 0");
       attachRunRecord(core, makeRunRecord("distance m3c2", 0,
                                           {{"normal_radius_m", m.normalRadius}, {"cylinder_radius_m", m.cylinderRadius},
                                            {"cylinder_half_length_m", m.cylinderHalfLength}, {"normal_source", o->normalSource},

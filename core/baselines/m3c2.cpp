@@ -1,5 +1,6 @@
 #include "baselines/m3c2.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -22,6 +23,7 @@ constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
 struct Scratch {
   std::vector<std::uint32_t> index;
   std::vector<double> axial;
+  std::vector<Eigen::Vector3d> points;
 };
 
 // The cylinder is covered by `segments` consecutive slices along its axis, each queried with its
@@ -34,9 +36,11 @@ int sliceCount(double radius, double halfLength) {
 }
 
 // Axial coordinates (along `axis`, from `centre`) of the points of `tree` inside the cylinder.
+// `pdalRadial`: the squared distance to the axis as PDAL computes it (Eigen's ParametrizedLine,
+// |d − t·axis|²), which also holds for its zero axis (a sphere of `radius`, every t = 0).
 void axialPositionsInCylinder(const KdTree& tree, const Eigen::Vector3d& centre,
                               const Eigen::Vector3d& axis, double radius, double halfLength,
-                              Scratch& scratch) {
+                              bool pdalRadial, Scratch& scratch) {
   scratch.axial.clear();
   const int slices = sliceCount(radius, halfLength);
   const double sliceHalf = halfLength / slices;
@@ -54,7 +58,8 @@ void axialPositionsInCylinder(const KdTree& tree, const Eigen::Vector3d& centre,
       const Eigen::Vector3d d = Eigen::Vector3d(p[0], p[1], p[2]) - centre;
       const double t = d.dot(axis);
       const bool inSlice = t >= lo && (t < hi || (j + 1 == slices && t <= hi));
-      if (inSlice && d.squaredNorm() - t * t <= r2) scratch.axial.push_back(t);
+      const double radial2 = pdalRadial ? (d - t * axis).squaredNorm() : d.squaredNorm() - t * t;
+      if (inSlice && radial2 <= r2) scratch.axial.push_back(t);
     }
   }
 }
@@ -67,8 +72,9 @@ double sortedMedian(const std::vector<double>& v, std::size_t begin, std::size_t
 
 struct CylinderStatistics {
   std::uint32_t count = 0;
-  double centre = kNaN;  // mean or median axial position
-  double spread = kNaN;  // population std dev, or interquartile range
+  double centre = kNaN;    // mean or median axial position
+  double spread = kNaN;    // population std dev, or interquartile range
+  double variance = kNaN;  // Pdal only: its one-pass variance, from which its LoD is taken
 };
 
 CylinderStatistics statistics(std::vector<double>& axial, M3C2Statistic statistic) {
@@ -95,6 +101,54 @@ CylinderStatistics statistics(std::vector<double>& axial, M3C2Statistic statisti
   return s;
 }
 
+// PDAL's mean and one-pass population variance (M3C2Filter::calcStats), summed in our order.
+CylinderStatistics pdalStatistics(const std::vector<double>& axial) {
+  CylinderStatistics s;
+  s.count = std::uint32_t(axial.size());
+  if (axial.empty()) return s;
+  double sum = 0, sum2 = 0;
+  for (double t : axial) {
+    sum += t;
+    sum2 += t * t;
+  }
+  const double n = double(axial.size());
+  s.centre = sum / n;
+  s.variance = sum2 / n - s.centre * s.centre;
+  s.spread = std::sqrt(s.variance);  // NaN for a negative residue, as PDAL's
+  return s;
+}
+
+// PDAL's normal at `core` (M3C2Convention): the zero vector where PDAL's is.
+Eigen::Vector3d pdalNormal(const KdTree& tree, const Eigen::Vector3d& core, double radius, Scratch& s) {
+  const Eigen::Vector3f q = core.cast<float>();
+  // A margin for the float query; the strict test in double decides (PointGrid::findNeighbors3d).
+  tree.radius(q.data(), float(radius * (1 + 1e-5)), s.index);
+  const float* xyz = tree.points();
+  s.points.clear();
+  for (std::uint32_t i : s.index) {
+    const float* p = xyz + 3 * std::size_t(i);
+    const Eigen::Vector3d v(p[0], p[1], p[2]);
+    if ((core - v).squaredNorm() < radius * radius) s.points.push_back(v);
+  }
+  if (s.points.size() < 3) return Eigen::Vector3d::Zero();
+  // computeCentroid's running mean, computeCovariance's float-rounded centred coordinates.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double k = 0;
+  for (const Eigen::Vector3d& v : s.points) centroid += (v - centroid) / ++k;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& v : s.points) {
+    const Eigen::Vector3d d = (v - centroid).cast<float>().cast<double>();
+    cov.noalias() += d * d.transpose();
+  }
+  cov /= double(s.points.size() - 1);
+  if (cov.isZero()) return Eigen::Vector3d::Zero();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
+  if (solver.info() != Eigen::Success) return Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = solver.eigenvectors().col(0);
+  if (normal.z() < 0) normal = -normal;  // orientation "up"
+  return normal;
+}
+
 // Oriented unit normal at `core`, or false when the neighbourhood gives none.
 bool coreNormal(const KdTree* normalTree, const Eigen::Vector3d& core, const Eigen::Vector3d& originOffset,
                 const M3C2Options& o, Scratch& scratch, Eigen::Vector3d& normal) {
@@ -117,9 +171,21 @@ bool coreNormal(const KdTree* normalTree, const Eigen::Vector3d& core, const Eig
   return true;
 }
 
+// The options a convention has no equivalent for.
+void checkConventionOptions(const M3C2Options& o) {
+  if (o.convention != M3C2Convention::Pdal) return;
+  auto refuse = [](const std::string& what) {
+    throw UsageError("M3C2 --convention pdal: PDAL's filters.m3c2 has no " + what);
+  };
+  if (o.normalSource != M3C2NormalSource::Epoch1) refuse("normals from epoch 2 (only the reference)");
+  if (o.statistic != M3C2Statistic::Mean) refuse("median mode (the mean only)");
+  if (o.orientation != M3C2Orientation::PlusZ) refuse("orientation but \"up\" (+z)");
+}
+
 }  // namespace
 
 void checkM3C2Options(const M3C2Options& o) {
+  checkConventionOptions(o);
   auto positive = [](double v, const char* name, const char* what) {
     if (!(v > 0) || !std::isfinite(v))
       throw UsageError(std::string("M3C2: ") + name + " must be a positive " + what + " in metres (got " +
@@ -169,7 +235,8 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   r.std2.assign(coreCount, kNaNf);
   r.normal.assign(3 * coreCount, kNaNf);
   enum Outcome : std::uint8_t { Ok, NoNormal, EmptyCylinder, NoLoD };
-  std::vector<std::uint8_t> outcome(coreCount, Ok);
+  std::vector<std::uint8_t> outcome(coreCount, Ok), degenerate(coreCount, 0);
+  const bool pdal = o.convention == M3C2Convention::Pdal;
   const Eigen::Vector3d origin = pair.origin();
 
   SubProgress cores(progress, 0.15, 1.0);
@@ -177,15 +244,18 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
   parallelForIndices<Scratch>(coreCount, 64, cores, "M3C2 core points", order, [&](std::size_t i, Scratch& s) {
     const Eigen::Vector3d core(coreXyz[3 * i], coreXyz[3 * i + 1], coreXyz[3 * i + 2]);
     Eigen::Vector3d n;
-    if (!coreNormal(normalTree, core, origin, o, s, n)) {
+    if (pdal) {
+      n = pdalNormal(*normalTree, core, o.normalRadius, s);
+      degenerate[i] = n.isZero(0);
+    } else if (!coreNormal(normalTree, core, origin, o, s, n)) {
       outcome[i] = NoNormal;
       return;
     }
     for (int k = 0; k < 3; ++k) r.normal[3 * i + k] = float(n[k]);
-    axialPositionsInCylinder(tree1, core, n, o.cylinderRadius, o.cylinderHalfLength, s);
-    const CylinderStatistics s1 = statistics(s.axial, o.statistic);
-    axialPositionsInCylinder(tree2, core, n, o.cylinderRadius, o.cylinderHalfLength, s);
-    const CylinderStatistics s2 = statistics(s.axial, o.statistic);
+    axialPositionsInCylinder(tree1, core, n, o.cylinderRadius, o.cylinderHalfLength, pdal, s);
+    const CylinderStatistics s1 = pdal ? pdalStatistics(s.axial) : statistics(s.axial, o.statistic);
+    axialPositionsInCylinder(tree2, core, n, o.cylinderRadius, o.cylinderHalfLength, pdal, s);
+    const CylinderStatistics s2 = pdal ? pdalStatistics(s.axial) : statistics(s.axial, o.statistic);
     r.n1[i] = s1.count;
     r.n2[i] = s2.count;
     r.std1[i] = float(s1.spread);
@@ -194,14 +264,20 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
       outcome[i] = EmptyCylinder;
       return;
     }
-    const double d = s2.centre - s1.centre;
-    r.distance[i] = float(d);
-    if (s1.count < o.minPointsForLoD || s2.count < o.minPointsForLoD) {
+    const bool fewPoints = s1.count < o.minPointsForLoD || s2.count < o.minPointsForLoD;
+    if (pdal && fewPoints) {  // PDAL's min_points: no result at all
       outcome[i] = NoLoD;
       return;
     }
-    const double lod = 1.96 * (std::sqrt(s1.spread * s1.spread / s1.count + s2.spread * s2.spread / s2.count) +
-                               o.registrationError);
+    const double d = s2.centre - s1.centre;
+    r.distance[i] = float(d);
+    if (fewPoints) {
+      outcome[i] = NoLoD;
+      return;
+    }
+    const double lodVariance = pdal ? s1.variance / s1.count + s2.variance / s2.count
+                                    : s1.spread * s1.spread / s1.count + s2.spread * s2.spread / s2.count;
+    const double lod = 1.96 * (std::sqrt(lodVariance) + o.registrationError);
     r.lod[i] = float(lod);
     r.significant[i] = std::fabs(d) > lod ? 1 : 0;
   });
@@ -209,6 +285,7 @@ M3C2Result computeM3C2(const EpochPair& pair, const float* coreXyz, std::size_t 
     r.noNormalCount += outcome[i] == NoNormal;
     r.emptyCylinderCount += outcome[i] == EmptyCylinder;
     r.noLoDCount += outcome[i] == NoLoD;
+    r.degenerateNormalCount += degenerate[i];
     r.significantCount += r.significant[i];
   }
   return r;
@@ -248,14 +325,10 @@ PointCloud m3c2CorePointsBySubsampling(const EpochPair& pair, double spacing) {
 }
 
 void applyM3C2Convention(M3C2Options& o, M3C2Convention convention) {
+  o.convention = convention;
   if (convention == M3C2Convention::Dc3dcd) return;
-  auto refuse = [](const std::string& what) {
-    throw UsageError("M3C2 --convention pdal: PDAL's filters.m3c2 has no " + what);
-  };
-  if (o.normalSource != M3C2NormalSource::Epoch1) refuse("normals from epoch 2 (only the reference)");
-  if (o.statistic != M3C2Statistic::Mean) refuse("median mode (the mean only)");
-  if (o.orientation != M3C2Orientation::PlusZ) refuse("orientation but \"up\" (+z)");
   o.minPointsForLoD = 1;  // its min_points default
+  checkConventionOptions(o);
 }
 
 void addM3C2Channels(PointCloud& cloud, const M3C2Result& r, M3C2Convention convention) {

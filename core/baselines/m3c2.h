@@ -57,6 +57,33 @@ enum class M3C2Orientation {
 
 enum class M3C2Statistic { Mean, Median };
 
+// Which definition to follow where M3C2 implementations differ (`distance m3c2 --convention`).
+// Pdal reproduces PDAL's filters.m3c2 (PDAL/PDAL filters/M3C2Filter.cpp, read at commit 035edaa,
+// 2025: normals from pdal/private/NormalUtils.hpp and MathUtils.cpp, neighbours from PointGrid):
+//   - the normal: the epoch-1 points STRICTLY within normalRadius of the core (d² < r²), their
+//     covariance (centred, each centred coordinate rounded to float, / (n − 1)), the eigenvector
+//     of the smallest eigenvalue (Eigen's iterative SelfAdjointEigenSolver), flipped when its z
+//     is negative ("up", the default orientation). Fewer than 3 points, or an all-zero
+//     covariance (isZero: every entry <= 1e-12), give the ZERO vector, and PDAL goes on with it:
+//     the cylinder test then keeps every point within cylinderRadius of the core (a sphere) and
+//     projects each to 0, so the distance is 0 and the spread 0 (counted in
+//     degenerateNormalCount, with the normal channel 0 0 0);
+//   - the cylinder: the point's squared distance to the axis, computed as |d − (d·n) n|², at
+//     most r², and |d·n| at most the half-length (both boundaries inclusive);
+//   - the statistics: mean, and the one-pass population variance sum(t²)/n − mean² (a negative
+//     rounding residue gives a NaN deviation and LoD, and no significance, as in PDAL);
+//     LoD = 1.96 · (sqrt(var1/n1 + var2/n2) + reg_error), significant when |d| > LoD;
+//   - min_points (minPointsForLoD, 1 by default) gates the whole result: with n1 or n2 below
+//     it PDAL writes nothing for the core. That is "no data" here (distance NaN);
+//   - its core points are a subset of the reference (epoch 1), ours of epoch 2 (the CLI follows);
+//   - its dimension names: m3c2_uncertainty, m3c2_std_dev1/2, m3c2_count1/2 (no normals).
+// Not reproduced: where PDAL writes nothing it leaves 0 in every field; here the distance, the
+// LoD and the spreads are NaN (the counts are the same, 0 where a cylinder is empty). And when a
+// core sits exactly on an epoch's first point, PDAL drops the first candidate of its grid search
+// (meant to skip the core itself, it drops whichever point its 2-D grid lists first): that one
+// point of at most one core per epoch is kept here.
+enum class M3C2Convention { Dc3dcd, Pdal };
+
 struct M3C2Options {
   double normalRadius = 0;        // RADIUS (m) of the normal sphere = CloudCompare's D / 2. > 0.
   double cylinderRadius = 0;      // RADIUS (m) of the projection cylinder = CloudCompare's d / 2.
@@ -66,26 +93,14 @@ struct M3C2Options {
   Eigen::Vector3d orientationTarget = Eigen::Vector3d::UnitZ();  // direction, or absolute point
   M3C2Statistic statistic = M3C2Statistic::Mean;
   double registrationError = 0;   // m, added inside the 1.96 factor (Lague 2013 eq. 1)
-  std::size_t minPointsForLoD = 3;  // qM3C2's "min points for statistics" default
+  std::size_t minPointsForLoD = 3;  // qM3C2's "min points for statistics" default; PDAL's min_points
+  M3C2Convention convention = M3C2Convention::Dc3dcd;  // set by applyM3C2Convention
 };
 
-// Which definition to follow where M3C2 implementations differ (`distance m3c2 --convention`).
-// PDAL's filters.m3c2 (PDAL/PDAL filters/M3C2Filter.cpp, 2025–2026) agrees with ours on the
-// cylinder (radius and half-length, boundary inclusive), the normal (PCA of the reference epoch
-// within normal_radius, flipped to +z: "up"), the mean, the population spread and the LoD
-// 1.96 · (sqrt(σ1²/n1 + σ2²/n2) + reg_error) with |d| > LoD significant. It differs in:
-//   - min_points = 1: a LoD (and a significance) from one or two points per cylinder, where ours
-//     needs minPointsForLoD = 3 (qM3C2) and gives NaN;
-//   - its core points are a subset of the reference (epoch 1), ours of epoch 2 (the CLI follows);
-//   - its dimension names: m3c2_uncertainty, m3c2_std_dev1/2, m3c2_count1/2 (no normals).
-// Not followed, as they would be silent wrong outputs: fewer than 3 normal neighbours give PDAL
-// a zero normal (the cylinder degenerates to a sphere, distance 0) and cores without data keep
-// 0 in every field (NaN here); its one-pass variance sum2/n − mean² can go negative; it drops
-// the first neighbour whenever the core coincides with the view's point 0.
-enum class M3C2Convention { Dc3dcd, Pdal };
 
-// Sets the options `convention` fixes (PDAL: minPointsForLoD = 1) and refuses the ones it has
-// no equivalent for (PDAL: normals only from epoch 1, +z orientation, mean): UsageError.
+// Sets the convention and the options it fixes (PDAL: minPointsForLoD = 1, its min_points
+// default) and refuses the ones it has no equivalent for (PDAL: normals only from epoch 1, +z
+// orientation, mean): UsageError.
 void applyM3C2Convention(M3C2Options& options, M3C2Convention convention);
 
 // One entry per core point.
@@ -98,7 +113,10 @@ struct M3C2Result {
   std::vector<float> normal;                // interleaved nx ny nz (NaN where no normal)
   std::size_t emptyCylinderCount = 0;       // distance NaN: a cylinder without points
   std::size_t noNormalCount = 0;            // distance NaN: no normal
-  std::size_t noLoDCount = 0;               // distance finite but LoD NaN (n < minPointsForLoD)
+  std::size_t noLoDCount = 0;               // distance finite but LoD NaN (n < minPointsForLoD);
+                                            // Pdal: both cylinders hold points but fewer than
+                                            // min_points (no data: distance NaN too)
+  std::size_t degenerateNormalCount = 0;    // Pdal only: PDAL's zero normal (see M3C2Convention)
   std::size_t significantCount = 0;
   std::size_t size() const { return distance.size(); }
 };

@@ -1,8 +1,12 @@
-// `--convention pdal` (PDAL's filters.m3c2, filters/M3C2Filter.cpp) against ours on a small exact
-// pair: a flat epoch 1, epoch 2 the same surface 0.25 m higher where it is dense and one or two
-// points elsewhere. The conventions must agree on the cylinder (boundary points counted by both),
-// the normal (epoch 1, +z), the mean distance and the LoD where both epochs have >= 3 points,
-// and differ exactly where PDAL's min_points = 1 gives a LoD from one or two points.
+// `--convention pdal` (PDAL's filters.m3c2, filters/M3C2Filter.cpp) against ours on small exact
+// pairs (coordinates on a 0.125 m lattice: positions, radii and distances stay exact): a flat
+// epoch 1, epoch 2 the same surface 0.25 m higher where it is dense and one or two points
+// elsewhere. The conventions must agree on the cylinder (boundary points counted by both), the
+// normal (epoch 1, +z), the mean distance and the LoD where both epochs have >= 3 points, and
+// differ exactly where PDAL's rules differ: min_points = 1 (a LoD from one or two points, and no
+// result at all below min_points), a normal sphere that excludes its boundary, and the zero
+// normal of fewer than 3 neighbours (a sphere, distance 0). The real-pair check against the
+// definition is tests/cli/e2e_m3c2_pdal.cpp.
 #include <cmath>
 
 #include "baselines/m3c2.h"
@@ -120,4 +124,91 @@ TEST_CASE("PDAL convention: options it has no equivalent for are refused; PDAL's
     CHECK(c.has(name));
   CHECK(!c.has(attr::M3C2Lod));
   CHECK_EQ(c.attribute("m3c2_count1").value(0), 49.0);
+}
+
+TEST_CASE("PDAL convention: the normal sphere excludes its boundary; fewer than 3 neighbours: a sphere, distance 0") {
+  // Core (0, 0, 0), normal radius 0.5: epoch 1 holds it, (0.25, 0, 0) and a third point either
+  // exactly on the sphere, (0, 0.5, 0), or just inside, (0, 0.375, 0). Epoch 2 is 0.25 m higher.
+  for (double third : {0.5, 0.375}) {
+    PointCloud e1, e2;
+    for (const Eigen::Vector3d& p : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.25, 0, 0), Eigen::Vector3d(0, third, 0)}) {
+      e1.appendPoint(p);
+      e2.appendPoint(p + Eigen::Vector3d(0, 0, 0.25));
+    }
+    const EpochPair p(std::move(e1), std::move(e2));
+    M3C2Options pdal = options();
+    applyM3C2Convention(pdal, M3C2Convention::Pdal);
+    const PointCloud c = cores(p, {{0, 0, 0}});
+    const M3C2Result ours = computeM3C2(p, c, options()), theirs = computeM3C2(p, c, pdal);
+    // Ours counts the boundary point: a normal from 3 points, +z, and the 0.25 m rise.
+    CHECK_EQ(ours.normal[2], 1.0f);
+    CHECK_EQ(ours.distance[0], 0.25f);
+    CHECK_EQ(ours.n1[0], std::uint32_t(3));
+    if (third == 0.5) {
+      // PDAL's d² < r² leaves 2 neighbours: a zero normal, so every point within the cylinder
+      // radius of the core counts, each at 0 along it (epoch 2's third point, 0.56 m away, not).
+      CHECK_EQ(theirs.degenerateNormalCount, std::size_t(1));
+      CHECK_EQ(theirs.normal[0], 0.0f);
+      CHECK_EQ(theirs.normal[2], 0.0f);
+      CHECK_EQ(theirs.n1[0], std::uint32_t(3));
+      CHECK_EQ(theirs.n2[0], std::uint32_t(2));
+      CHECK_EQ(theirs.distance[0], 0.0f);
+      CHECK_EQ(theirs.std1[0], 0.0f);
+      CHECK_EQ(theirs.lod[0], 0.0f);
+      CHECK_EQ(theirs.significant[0], std::uint8_t(0));
+      CHECK_EQ(theirs.noNormalCount, std::size_t(0));
+    } else {
+      CHECK_EQ(theirs.degenerateNormalCount, std::size_t(0));
+      CHECK_EQ(theirs.normal[2], 1.0f);
+      CHECK_EQ(theirs.distance[0], 0.25f);
+      CHECK_EQ(theirs.n2[0], std::uint32_t(3));
+    }
+  }
+}
+
+TEST_CASE("PDAL convention: cylinder boundaries inclusive at the radius and the half-length, nothing past them") {
+  // Radius 0.625 = 5/8, so that (3/8, 4/8) lies exactly on the rim; half-length 1.
+  const double r = 0.625, eps = 1.0 / 1024;  // all exact in float at these magnitudes
+  auto disc = [&] {
+    std::size_t n = 0;
+    for (double x = -r; x <= r; x += kStep)
+      for (double y = -r; y <= r; y += kStep) n += x * x + y * y <= r * r;
+    return n;
+  };
+  PointCloud e2 = grid(-1, 1, -1, 1, 0.25);
+  std::size_t inside = disc();
+  for (const Eigen::Vector3d& q : {Eigen::Vector3d(r, 0, 1.0), Eigen::Vector3d(0, -r, -1.0),
+                                   Eigen::Vector3d(0.375, 0.5, 0.75), Eigen::Vector3d(0, 0, 1.0)})
+    e2.appendPoint(q), ++inside;
+  for (const Eigen::Vector3d& q : {Eigen::Vector3d(r + eps, 0, 0.5), Eigen::Vector3d(0, 0, 1.0 + eps),
+                                   Eigen::Vector3d(0, 0, -1.0 - eps), Eigen::Vector3d(0.375, 0.5 + eps, 0)})
+    e2.appendPoint(q);
+  const EpochPair p(grid(-3, 3, -3, 3, 0), std::move(e2));
+  M3C2Options pdal = options();
+  pdal.cylinderRadius = r;
+  applyM3C2Convention(pdal, M3C2Convention::Pdal);
+  const M3C2Result m = computeM3C2(p, cores(p, {{0, 0, 0}}), pdal);
+  REQUIRE(m.normal[0] == 0.0f && m.normal[1] == 0.0f && m.normal[2] == 1.0f);  // exact axis, exact boundaries
+  CHECK_EQ(m.n2[0], std::uint32_t(inside));
+  CHECK_EQ(m.n1[0], std::uint32_t(disc()));
+}
+
+TEST_CASE("PDAL convention: min_points gates the whole result (no distance), where ours keeps the distance") {
+  const EpochPair p = pair();
+  M3C2Options pdal = options();
+  applyM3C2Convention(pdal, M3C2Convention::Pdal);
+  pdal.minPointsForLoD = 3;  // PDAL's min_points 3
+  M3C2Options ours = options();
+  const PointCloud c = cores(p, {{4, 0, 0}, {0, 0, 0}});
+  const M3C2Result a = computeM3C2(p, c, pdal), b = computeM3C2(p, c, ours);
+  CHECK(std::isnan(a.distance[0]) && std::isnan(a.lod[0]));  // 2 epoch-2 points < 3: PDAL writes nothing
+  CHECK_EQ(b.distance[0], 0.3125f);                           // ours: the distance, no LoD
+  CHECK_EQ(a.n2[0], std::uint32_t(2));
+  CHECK_EQ(a.noLoDCount, std::size_t(1));
+  CHECK_EQ(a.distance[1], 0.25f);  // enough points: the same as ours
+  CHECK_EQ(a.distance[1], b.distance[1]);
+
+  // Options set after the convention that it has no equivalent for are refused at compute time.
+  pdal.normalSource = M3C2NormalSource::Both;
+  CHECK_THROWS_WITH(computeM3C2(p, c, pdal), "normals from epoch 2");
 }
