@@ -135,6 +135,14 @@ char detectSeparator(std::string_view line) {
   return ',';
 }
 
+void splitRow(std::string_view line, char separator, std::vector<std::string_view>& fields) {
+  if (separator == ';' || separator == kMixedSeparator) return splitFields(line, separator, fields);
+  if (separator != ',') return splitFields(line, line.find(',') == std::string_view::npos ? ' ' : kMixedSeparator, fields);
+  splitFields(line, ',', fields);
+  for (std::string_view t : fields)
+    if (t.find_first_of(" \t") != std::string_view::npos) return splitFields(line, kMixedSeparator, fields);
+}
+
 bool parseDouble(std::string_view t, double& value) {
   if (!t.empty() && t.front() == '+') t.remove_prefix(1);
   if (t.empty()) return false;

@@ -57,6 +57,10 @@ void splitFields(std::string_view line, char separator, std::vector<std::string_
 // The separator a line uses: ';' if it has one, else ',' if it has one (kMixedSeparator when
 // blanks also separate values there), else ' ' (whitespace).
 char detectSeparator(std::string_view line);
+// Splits a data row of a file laid out with `separator` (detectSeparator of its first row): at
+// ';' in a ';' file; otherwise commas and blanks are one layout, so a row that mixes them splits
+// at both ("6.467, 13.431, 42.366" after rows separated by blanks, "1 2,3" among comma rows).
+void splitRow(std::string_view line, char separator, std::vector<std::string_view>& fields);
 
 // Whole-token parses (a leading '+' is accepted); false when the token is not entirely a number.
 // parseDouble accepts "nan" and "inf": callers that need finite values check.

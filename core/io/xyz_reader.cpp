@@ -185,10 +185,7 @@ class XyzReader {
   }
 
   void storeRow(std::string_view line, std::size_t i, std::uint64_t lineNo) {
-    textio::splitFields(line, separator_, fields_);
-    // Rows that mix commas and blanks keep the layout of the first row.
-    if (fields_.size() != columns_ && separator_ != ';')
-      textio::splitFields(line, textio::kMixedSeparator, fields_);
+    textio::splitRow(line, separator_, fields_);
     if (fields_.size() != columns_)
       throwFileError(path_, "line " + std::to_string(lineNo) + ": expected " + std::to_string(columns_) +
                                 " columns, found " + std::to_string(fields_.size()));

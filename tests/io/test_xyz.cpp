@@ -263,6 +263,9 @@ TEST_CASE("separators that mix spaces, tabs and commas are one layout, not an er
       {"comma_then_blank.txt", "1,2,3\n4 5 6\n"},
       {"blank_then_comma.txt", "1 2 3\n4,5,6\n"},
       {"header_mixed.csv", "x, y z\n1,\t2 3\n4, 5, 6\n"},
+      {"blank_then_comma_blank.txt", "1 2 3\n4, 5, 6\n"},  // same field count split at blanks: "4," "5," "6"
+      {"tab_then_comma_blank.txt", "1\t2\t3\n4 ,5 , 6\n"},
+      {"comma_then_inner_blank.csv", "1,2,3\n4 5,6\n"},
   };
   for (const auto& v : variants) {
     const PointCloud c = readText(v[0], v[1]);
@@ -274,6 +277,14 @@ TEST_CASE("separators that mix spaces, tabs and commas are one layout, not an er
     CHECK_EQ(c.position(1), Eigen::Vector3d(4, 5, 6));
     CHECK(c.attributes().empty());
   }
+  // Rows separated by spaces, tabs and bare commas, then by a comma and a space, with an attribute.
+  const PointCloud every = readText("every_kind.xyz", "1 2 3 10\n4\t5\t6\t11\n7,8,9,12\n6.467, 13.431, 42.366, 13\n");
+  REQUIRE(every.size() == 4);
+  CHECK_NEAR(every.position(3).x(), 6.467, 1e-5);
+  CHECK_NEAR(every.position(3).y(), 13.431, 1e-5);
+  CHECK_NEAR(every.position(3).z(), 42.366, 1e-5);
+  CHECK_EQ(every.attribute("scalar_4").value(3), 13.0);
+  CHECK_EQ(every.position(2), Eigen::Vector3d(7, 8, 9));
   // An empty field between two commas is still a missing value, and a short row still short.
   CHECK_THROWS_WITH(readText("double_comma.csv", "1,2,3\n4,,6\n"), "line 2");
   CHECK_THROWS_WITH(readText("short_mixed.csv", "1,2,3\n4 5\n"), "line 2: expected 3 columns, found 2");
