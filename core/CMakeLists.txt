@@ -81,7 +81,7 @@ dc3dcd_area(cluster DEPS dc3dcd_common dc3dcd_compute dc3dcd_blas OpenMP::OpenMP
 dc3dcd_area(baselines DEPS dc3dcd_geometry)
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
-dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # Epoch registration (vertical shift; rigid ICP / GICP and outlier removal with PCL) and coverage.
 # PCL is optional (a GPU build with a pip LibTorch has none); its headers stay in rigid_icp.cpp.
 find_package(PCL 1.13 QUIET COMPONENTS common kdtree search registration filters)

@@ -81,14 +81,20 @@ int runGuarded(const std::function<void()>& body) {
 void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool registerCommand) {
   auto& p = o.preparation;
   auto& r = p.registration;
-  o.method = registrationMethodName(defaultRegistrationMethod());
-  const std::string methodHelp = "vertical (median ground dz), icp or gicp (rigid, on ground and planar surfaces; need PCL)";
+  const std::string methods = "vertical (median ground dz), icp or gicp (rigid, on ground and planar surfaces; need PCL)";
+  o.registerCommand = registerCommand;
   if (registerCommand) {
     p.registerEpochs = true;
-    cmd->add_option("--method", o.method, methodHelp)->check(CLI::IsMember({"vertical", "icp", "gicp"}))->capture_default_str();
+    o.method = registrationMethodName(defaultRegistrationMethod());
+    cmd->add_option("--method", o.method, methods)->capture_default_str();
   } else {
-    cmd->add_flag("--register", p.registerEpochs, "Align epoch 2 on epoch 1 first (dc3dcd register); off: warn when the median ground dz exceeds --offset-warning");
-    cmd->add_option("--register-method", o.method, methodHelp)->check(CLI::IsMember({"vertical", "icp", "gicp"}))->capture_default_str();
+    // A flag: a bare --register never takes the next argument (an epoch file) as its method;
+    // `--register METHOD` reaches it as --register=METHOD (joinRegisterMethods).
+    auto* reg = cmd->add_flag("--register", o.method,
+                              "[METHOD] Align epoch 2 on epoch 1 first (as dc3dcd register): " + methods + "; bare: " +
+                                  registrationMethodName(defaultRegistrationMethod()) +
+                                  ". Off: warn when the median ground dz exceeds --offset-warning");
+    cmd->add_option("--register-method", o.aliasMethod, "The same as --register METHOD (older spelling)")->needs(reg);
     cmd->add_option("--offset-warning", p.offsetWarning, "Warn above this median ground dz without --register, m (0: no check)")
         ->capture_default_str()->check(CLI::NonNegativeNumber);
   }
@@ -104,10 +110,34 @@ void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool re
 
 const PairPreparation& resolvePairPreparation(PairPreparationOptions& o) {
   auto& p = o.preparation;
-  if (p.registerEpochs) p.registration.method = parseRegistrationMethod(o.method);
+  if (o.registerCommand) {
+    p.registration.method = parseRegistrationMethod(o.method, "--method");
+  } else if (!o.method.empty()) {  // --register given
+    p.registerEpochs = true;
+    std::string method = o.method == "true" ? "" : o.method;  // "true": a bare --register (CLI11's flag value)
+    if (!o.aliasMethod.empty()) {
+      if (!method.empty() && method != o.aliasMethod)
+        throw UsageError("--register " + method + " and --register-method " + o.aliasMethod + ": give the method once");
+      method = o.aliasMethod;
+    }
+    if (method.empty()) method = registrationMethodName(defaultRegistrationMethod());
+    p.registration.method = parseRegistrationMethod(method, "--register");
+  }
   if (p.removeOutliers && !fullRegistrationAvailable())
     throw UsageError("--remove-outliers needs a build with PCL 1.13 (libpcl-dev, StatisticalOutlierRemoval)");
   return p;
+}
+
+std::vector<std::string> joinRegisterMethods(int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 0; i < argc; ++i) {
+    if (std::string(argv[i]) == "--register" && i + 1 < argc && isRegisterMethodWord(argv[i + 1])) {
+      args.push_back(std::string("--register=") + argv[++i]);
+      continue;
+    }
+    args.push_back(argv[i]);
+  }
+  return args;
 }
 
 }  // namespace dc3dcd::cli

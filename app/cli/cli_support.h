@@ -58,16 +58,25 @@ void registerApplyMapping(CLI::App& app);
 // train, predict, run, demo and render are registered by their modules (command_modules.h).
 // The one-line description of a module's subcommand (the same text with or without the module).
 const char* moduleCommandDescription(const std::string& name);
-// --register, --register-method, --remove-outliers, --outlier-mean-k, --outlier-std-mul: the
-// preparation of the pair that train, baseline and distance share (workflow/epoch_files.h).
+// --register [METHOD] (--register-method METHOD: the older spelling, still accepted),
+// --offset-warning, --remove-outliers, --outlier-mean-k, --outlier-std-mul: the preparation of the
+// pair that every command reading a pair shares (workflow/epoch_files.h).
 // `registerCommand`: the options of `register` itself (--method, always registering).
 struct PairPreparationOptions {
-  std::string method;
+  std::string method;       // --register's word ("true" for a bare --register), or register's --method
+  std::string aliasMethod;  // --register-method
+  bool registerCommand = false;
   dc3dcd::PairPreparation preparation;
 };
 void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool registerCommand = false);
-// The preparation with the method word resolved (UsageError for icp / gicp without PCL).
+// The preparation with the method word resolved through the one validator
+// (registration/epoch_registration.h): UsageError for an unknown word, for icp / gicp without
+// PCL, and for two different methods (--register A --register-method B).
 const dc3dcd::PairPreparation& resolvePairPreparation(PairPreparationOptions& o);
+// The command line with every `--register METHOD` joined into `--register=METHOD`, METHOD being
+// the next word when isRegisterMethodWord: --register is a flag, so that `--register E1 E2`
+// keeps E1 as an epoch and registers with the default method.
+std::vector<std::string> joinRegisterMethods(int argc, char** argv);
 // Options of the city simulator, shared by simulate and demo.
 void addSimulationOptions(CLI::App* cmd, dc3dcd::CitySimOptions& options);
 

@@ -22,6 +22,7 @@ void registerFeatures(CLI::App& app) {
   struct Opts {
     std::string e1, e2, out, format = "las";
     FeatureOptions features;
+    PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("epoch1", o->e1, "First epoch")->required()->check(CLI::ExistingFile);
@@ -29,14 +30,17 @@ void registerFeatures(CLI::App& app) {
   cmd->add_option("-o,--out", o->out, "Output folder: <name>_features.<format> per epoch")->required();
   cmd->add_option("--format", o->format, "Output format")->check(CLI::IsMember({"las", "ply", "txt"}))->capture_default_str();
   addFeatureOptions(cmd, o->features);
+  addPairPreparationOptions(cmd, o->prep);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       ProgressBar bar("features");
-      EpochPair pair = loadEpochPair(o->e1, o->e2, bar);
+      PreparedPair prepared = loadPreparedPair(o->e1, o->e2, resolvePairPreparation(o->prep), bar);
+      EpochPair& pair = prepared.pair;
       for (PointCloud* c : {&pair.epoch1(), &pair.epoch2()})
         for (int f = 0; f < kHandCraftedFeatures; ++f) c->removeAttribute(featureName(f));  // recompute
       ensureFeatureChannels(pair, o->features, bar);
-      const nlohmann::json record = makeRunRecord("features", 0, {{"knn", o->features.knn}, {"radius_m", o->features.radius}});
+      const nlohmann::json record = makeRunRecord("features", 0, {{"knn", o->features.knn}, {"radius_m", o->features.radius},
+                                                                  {"preparation", prepared.record}});
       const std::string* inputs[2] = {&o->e1, &o->e2};
       PointCloud* epochs[2] = {&pair.epoch1(), &pair.epoch2()};
       for (int e = 0; e < 2; ++e) {

@@ -40,6 +40,7 @@ void registerPredict(CLI::App& app) {
     std::vector<std::string> inputs;
     PredictOutputs out;
     float gridSpacing = 0;
+    PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("model", o->model, "A model written by dc3dcd train")->required()->check(CLI::ExistingFile);
@@ -55,6 +56,7 @@ void registerPredict(CLI::App& app) {
   cmd->add_option("--grid-spacing", o->gridSpacing,
                   "Spacing of the prediction cylinders, m (default: the model's; smaller = more votes per point)")
       ->check(CLI::PositiveNumber);
+  addPairPreparationOptions(cmd, o->prep);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       if (o->out.cloudPath.empty() && o->out.textPath.empty() && o->out.statsPath.empty())
@@ -67,6 +69,7 @@ void registerPredict(CLI::App& app) {
       ModelConfig grid = model.config();  // the weights do not depend on the grid of the passes
       if (o->gridSpacing > 0) grid.data.gridSpacing = o->gridSpacing;
       const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
+      const PairPreparation& preparation = resolvePairPreparation(o->prep);
       double predictSeconds = 0, statsSeconds = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {
         // One tile in memory at a time: its data goes when the next one is read.
@@ -74,11 +77,11 @@ void registerPredict(CLI::App& app) {
         const double n = double(pairs.size());
         SubProgress tile(bar, double(t) / n, double(t + 1) / n);
         SubProgress prepare(tile, 0.0, 0.3), predict(tile, 0.3, 1.0);
-        TrainingData data = prepareTrainingData({f}, grid, {}, prepare);
+        TrainingData data = prepareTrainingData({f}, grid, {}, prepare, &preparation);
         const nlohmann::json record = makeRunRecord(
             "predict", model.seed(),
             {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
-             {"grid_spacing_m", grid.data.gridSpacing}, {"config", config}});
+             {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", data.preparations[0]}, {"config", config}});
         const PredictOutputs out = tiles ? tileOutputs(o->out, f.name) : o->out;
         const PredictJobResult r = runPredictJob(model, data, out, record, predict);
         printPrediction(r, 0, tiles ? "tile " + std::to_string(t + 1) + "/" + std::to_string(pairs.size()) + " " + f.name

@@ -35,7 +35,8 @@ void registerRun(CLI::App& app) {
       job.modelPath = outputPath(o->dir, "model.dc3dcd");
       ProgressBar bar("run");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 0.9), predict(bar, 0.9, 1.0);
-      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->train.inputs), config, job.settings.features, prepare);
+      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->train.inputs), config, job.settings.features, prepare,
+                                              &resolvePairPreparation(o->train.prep));
       const std::vector<std::vector<std::int32_t>> truth = readTruthPerTile(data, job.truth);
       const TrainJobResult trained = runTrainJob(data, job, train, printEpoch);
       std::printf("trained in %.1f s: %s\n", trained.trainSeconds, job.modelPath.c_str());

@@ -31,6 +31,7 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
       ->check(CLI::IsMember({"c2c-otsu", "m3c2", "truth"}));
   cmd->add_flag("--resume", o.job.resume, "Continue from MODEL.checkpoint (same seed and options)");
   addFeatureOptions(cmd, o.job.settings.features);
+  addPairPreparationOptions(cmd, o.prep);
 }
 
 void applyTrainOverrides(TrainCommandOptions& o) {
@@ -65,16 +66,14 @@ void registerTrain(CLI::App& app) {
   addTrainOptions(cmd, *o);
   cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")
       ->required();
-  auto prep = std::make_shared<PairPreparationOptions>();
-  addPairPreparationOptions(cmd, *prep);
-  cmd->callback([o, prep] {
+  cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
       TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare,
-                                              &resolvePairPreparation(*prep));
+                                              &resolvePairPreparation(o->prep));
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
       std::printf("trained %s (%s, %s input features, K = %d, %d epochs, seed %llu) in %.1f s; wrote %s\n",
                   config.name.c_str(), backboneName(config.network.backbone).c_str(),

@@ -47,8 +47,11 @@ int main(int argc, char** argv) {
     setComputeThreads(g.threads);
   });
   cli::installInterruptHandler();
+  std::vector<std::string> args = cli::joinRegisterMethods(argc, argv);  // --register METHOD -> --register=METHOD
+  std::vector<char*> joined;
+  for (std::string& a : args) joined.push_back(a.data());
   try {
-    app.parse(argc, argv);
+    app.parse(int(joined.size()), joined.data());
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints help / the usage error
     return code == 0 ? 0 : 2;

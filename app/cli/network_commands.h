@@ -23,6 +23,7 @@ struct TrainCommandOptions {
   bool withFeatures = false, withoutFeatures = false;
   int clusters = 0, epochs = 0;
   dc3dcd::TrainJobOptions job;
+  PairPreparationOptions prep;  // --register [METHOD] & co
 };
 void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
 void applyTrainOverrides(TrainCommandOptions& o);

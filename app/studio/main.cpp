@@ -1,4 +1,4 @@
-// dc3dcd-studio [E1 E2] [--clusters CLUSTERS] [--session FILE] [--schema urb3dcd|ahn|FILE.json] [--register M]
+// dc3dcd-studio [E1 E2] [--clusters CLUSTERS] [--session FILE] [--schema urb3dcd|ahn|FILE.json] [--register [M]]
 // --version and --help print and exit before any window (no display needed).
 #include <QApplication>
 #include <QCommandLineParser>
@@ -11,13 +11,14 @@
 #include "common/error.h"
 #include "compute/compute_threads.h"
 #include "eval/class_schema.h"
+#include "registration/epoch_registration.h"
 #include "studio/studio_window.h"
 
 namespace {
 
 const char* kUsage =
     "Usage: dc3dcd-studio [E1 E2] [--clusters CLUSTERS] [--session FILE] [--schema urb3dcd|ahn|FILE.json]\n"
-    "                     [--register vertical|icp|gicp]\n"
+    "                     [--register [vertical|icp|gicp]]\n"
     "\n"
     "The desktop tool of dc3dcd: open two epochs and their pseudo-clusters, name each cluster from\n"
     "the keyboard in two linked 3-D views, export the change map (LAS with change_class).\n"
@@ -29,9 +30,9 @@ const char* kUsage =
     "                        ~/.local/share/dc3dcd/work); resumed when it exists,\n"
     "                        alone it reopens the pair and clusters it names\n"
     "  --schema NAME|FILE    class schema of a new session: urb3dcd (default), ahn, or a JSON file\n"
-    "  --register METHOD     align epoch 2 on epoch 1 first, as dc3dcd register --method METHOD\n"
-    "                        (vertical: median ground dz; icp, gicp: rigid); a resumed session\n"
-    "                        registers as it was made\n"
+    "  --register [METHOD]   align epoch 2 on epoch 1 first, as dc3dcd register --method METHOD\n"
+    "                        (vertical: median ground dz; icp, gicp: rigid; bare: gicp); a\n"
+    "                        resumed session registers as it was made\n"
     "  --version             print the version and exit\n"
     "  -h, --help            print this help and exit\n"
     "\n"
@@ -67,7 +68,10 @@ int main(int argc, char** argv) {
     if (a == "--clusters") value(clusters);
     else if (a == "--session") value(session);
     else if (a == "--schema") value(schemaName);
-    else if (a == "--register") value(registration);
+    else if (a == "--register")  // --register [METHOD], as on the command line
+      registration = QString::fromStdString(i + 1 < argc && dc3dcd::isRegisterMethodWord(argv[i + 1])
+                                                ? std::string(argv[++i])
+                                                : dc3dcd::registrationMethodName(dc3dcd::defaultRegistrationMethod()));
     else if (a.rfind("--", 0) == 0 && a.find('=') != std::string::npos) {
       const std::string k = a.substr(0, a.find('=')), v = a.substr(a.find('=') + 1);
       if (k == "--clusters") clusters = QString::fromStdString(v);
@@ -89,9 +93,13 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "dc3dcd-studio: give two epochs (E1 E2) or none\n");
     return 2;
   }
-  if (!registration.isEmpty() && registration != "vertical" && registration != "icp" && registration != "gicp") {
-    std::fprintf(stderr, "dc3dcd-studio: --register: '%s' is not vertical, icp or gicp\n", qPrintable(registration));
-    return 2;
+  if (!registration.isEmpty()) {
+    try {
+      dc3dcd::parseRegistrationMethod(registration.toStdString(), "--register");
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "dc3dcd-studio: %s\n", e.what());
+      return 2;
+    }
   }
   dc3dcd::ClassSchema schema;
   try {

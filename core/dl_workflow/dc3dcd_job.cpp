@@ -26,15 +26,17 @@ TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const Mode
                                  const FeatureOptions& features, Progress& progress,
                                  const PairPreparation* preparation) {
   std::vector<EpochPair> pairs;
+  std::vector<nlohmann::json> preparations(files.size(), nlohmann::json::object());
   const auto t0 = std::chrono::steady_clock::now();
   SubProgress load(progress, 0.0, 0.2);
   for (std::size_t t = 0; t < files.size(); ++t) {
     SubProgress one(load, double(t) / double(files.size()), double(t + 1) / double(files.size()));
     pairs.push_back(loadEpochPair(files[t].epoch1, files[t].epoch2, one));
-    if (preparation) preparePair(pairs.back(), *preparation, one);
+    if (preparation) preparations[t] = preparePair(pairs.back(), *preparation, one);
   }
   SubProgress rest(progress, 0.2, 1.0);
   TrainingData data = trainingDataFromPairs(std::move(pairs), files, config, features, rest);
+  data.preparations = std::move(preparations);
   data.loadSeconds = secondsSince(t0) - data.featureSeconds - data.indexSeconds;
   return data;
 }
@@ -45,6 +47,7 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
   TrainingData data;
   data.files = files;
   data.pairs = std::move(pairs);
+  data.preparations.assign(files.size(), nlohmann::json::object());
   data.dataset = std::make_unique<CylinderDataset>(datasetOptionsFor(config), config.pyramidSpec());
   const double share = 1.0 / double(files.size());
   for (std::size_t t = 0; t < files.size(); ++t) {
@@ -181,7 +184,10 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   };
   nlohmann::json config = nlohmann::json::parse(result.config.toJson());
   nlohmann::json inputs = nlohmann::json::array();
-  for (const PairFiles& f : data.files) inputs.push_back({{"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"name", f.name}});
+  for (std::size_t t = 0; t < data.files.size(); ++t) {
+    const PairFiles& f = data.files[t];
+    inputs.push_back({{"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"name", f.name}, {"preparation", data.preparations[t]}});
+  }
   config["inputs"] = inputs;
   config["features"] = {{"knn", options.settings.features.knn}, {"radius_m", options.settings.features.radius}};
   config["resume"] = options.resume;

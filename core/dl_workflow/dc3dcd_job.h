@@ -28,6 +28,7 @@ struct TrainingData {
   std::vector<EpochPair> pairs;
   std::vector<PairFiles> files;
   std::unique_ptr<CylinderDataset> dataset;
+  std::vector<nlohmann::json> preparations;  // per pair: what the preparation did ({} when none)
   double loadSeconds = 0, featureSeconds = 0, indexSeconds = 0;
 };
 struct PairPreparation;

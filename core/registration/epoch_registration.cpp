@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "common/error.h"
 #include "geometry/grid_subsampling.h"
@@ -12,14 +13,25 @@
 
 namespace dc3dcd {
 
-RegistrationMethod parseRegistrationMethod(const std::string& name) {
+RegistrationMethod registrationMethodNamed(const std::string& name, const std::string& what) {
   if (name == "vertical") return RegistrationMethod::Vertical;
-  if (name != "icp" && name != "gicp")
-    throw UsageError("--method: expected vertical, icp or gicp, found '" + name + "'");
-  if (!fullRegistrationAvailable())
-    throw UsageError("--method " + name + ": rigid ICP needs a build with PCL 1.13 (libpcl-dev); "
-                     "this build offers --method vertical only");
-  return name == "icp" ? RegistrationMethod::Icp : RegistrationMethod::Gicp;
+  if (name == "icp") return RegistrationMethod::Icp;
+  if (name == "gicp") return RegistrationMethod::Gicp;
+  throw UsageError(what + ": expected vertical, icp or gicp, found '" + name + "'");
+}
+
+RegistrationMethod parseRegistrationMethod(const std::string& name, const std::string& what) {
+  const RegistrationMethod m = registrationMethodNamed(name, what);
+  if (m != RegistrationMethod::Vertical && !fullRegistrationAvailable())
+    throw UsageError(what + " " + name + ": rigid ICP needs a build with PCL 1.13 (libpcl-dev); "
+                     "this build offers vertical only");
+  return m;
+}
+
+bool isRegisterMethodWord(const std::string& word) {
+  if (word.empty() || word[0] == '-' || word.find_first_of("./") != std::string::npos) return false;
+  std::error_code ec;
+  return !std::filesystem::exists(word, ec);
 }
 
 const char* registrationMethodName(RegistrationMethod method) {

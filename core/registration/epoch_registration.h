@@ -28,8 +28,18 @@ namespace dc3dcd {
 
 enum class RegistrationMethod { Vertical, Icp, Gicp };
 
-// "vertical", "icp", "gicp"; throws UsageError otherwise, and for icp / gicp without PCL.
-RegistrationMethod parseRegistrationMethod(const std::string& name);
+// The one check of a registration method's name, "vertical", "icp" or "gicp", wherever the word
+// comes from (the command line's --register, `register --method`, the studio, a session file);
+// `what` names that place in the message: UsageError "<what>: expected vertical, icp or gicp,
+// found '<name>'".
+RegistrationMethod registrationMethodNamed(const std::string& name, const std::string& what);
+// The same, and UsageError for icp / gicp in a build without PCL.
+RegistrationMethod parseRegistrationMethod(const std::string& name, const std::string& what = "--register");
+// `--register [METHOD]` (the command line and the studio): whether the word after --register is
+// its METHOD. It is unless it is an option ("-..."), looks like a path (holds '.' or '/') or names
+// a file or folder that exists: `--register e1.las e2.las` takes the default method, and
+// `--register ndt` is refused by name.
+bool isRegisterMethodWord(const std::string& word);
 const char* registrationMethodName(RegistrationMethod method);
 // True when this build has PCL (rigid ICP / GICP, statistical outlier removal).
 bool fullRegistrationAvailable();

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "registration/epoch_registration.h"
 #include "review/review_session.h"
 
 namespace dc3dcd {
@@ -245,9 +246,13 @@ ReviewSession ReviewSession::load(const std::string& path) try {
   s.inputs_.clusters = inputString(inputs, "clusters", path);
   if (inputs.contains("clusters_attribute")) s.inputs_.clustersAttribute = inputString(inputs, "clusters_attribute", path);
   s.inputs_.registration = inputString(inputs, "registration", path);
-  if (!s.inputs_.registration.empty() && s.inputs_.registration != "vertical" && s.inputs_.registration != "icp" &&
-      s.inputs_.registration != "gicp")
-    throwFileError(path, "inputs.registration: '" + s.inputs_.registration + "' is not vertical, icp or gicp");
+  if (!s.inputs_.registration.empty()) {
+    try {
+      registrationMethodNamed(s.inputs_.registration, "inputs.registration");
+    } catch (const UsageError& e) {
+      throwFileError(path, e.what());
+    }
+  }
 
   s.schema_ = schemaFromJson(j["schema"], path, std::filesystem::path(path).parent_path().string());
   s.baseTable_ = ClusterStatsTable::fromJson(j["clusters"], path);

@@ -1,6 +1,9 @@
 // Registration helpers on small hand-made clouds: residual statistics, coverage, the vertical
 // shift of a tilted ground plane, and the clear errors for pairs that cannot be registered.
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 
 #include "common/error.h"
 #include "registration/coverage.h"
@@ -82,5 +85,25 @@ TEST_CASE("registration refuses epochs without common ground, naming them") {
   o.method = RegistrationMethod::Vertical;
   o.groundSearchRadius = 0.01;
   CHECK_THROWS_WITH(estimateRegistration(pair, o), "b.las");
-  CHECK_THROWS_WITH(parseRegistrationMethod("ndt"), "vertical, icp or gicp");
+  CHECK_THROWS_WITH(parseRegistrationMethod("ndt"), "--register: expected vertical, icp or gicp, found 'ndt'");
+}
+
+TEST_CASE("one validator of method names; the word after --register is its method unless it is a path or an option") {
+  CHECK(registrationMethodNamed("vertical", "x") == RegistrationMethod::Vertical);
+  CHECK(registrationMethodNamed("icp", "x") == RegistrationMethod::Icp);
+  CHECK(registrationMethodNamed("gicp", "x") == RegistrationMethod::Gicp);
+  CHECK_THROWS_WITH(registrationMethodNamed("GICP", "inputs.registration"),
+                    "inputs.registration: expected vertical, icp or gicp, found 'GICP'");
+  CHECK(isRegisterMethodWord("vertical"));
+  CHECK(isRegisterMethodWord("ndt"));  // refused by name afterwards, not taken for an epoch
+  CHECK(!isRegisterMethodWord("e1.las"));
+  CHECK(!isRegisterMethodWord("tiles/"));
+  CHECK(!isRegisterMethodWord("-o"));
+  CHECK(!isRegisterMethodWord(""));
+  // A folder of pairs named without '.' or '/' (train --register tiles) is an input, not a method.
+  const std::string folder = "register_word_" + std::to_string(::getpid());
+  std::filesystem::create_directory(folder);
+  CHECK(!isRegisterMethodWord(folder));
+  std::filesystem::remove(folder);
+  CHECK(isRegisterMethodWord(folder));
 }

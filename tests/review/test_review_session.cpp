@@ -362,7 +362,7 @@ TEST_CASE("bad session files: one clear error naming the file and the field") {
                     "classes[0].colour: expected \"#rrggbb\"");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["inputs"]["epoch1"] = 3; })), "inputs.epoch1: expected a path");
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["inputs"]["registration"] = "lidar"; })),
-                    "inputs.registration: 'lidar' is not vertical, icp or gicp");
+                    "inputs.registration: expected vertical, icp or gicp, found 'lidar'");
   // Fields of another JSON type (fuzz_session: {"format": {...}}): one clean error, never a crash.
   CHECK_THROWS_WITH(ReviewSession::load(edited([](auto& j) { j["format"] = {{"for", 1}}; })),
                     "format: expected \"dc3dcd-session\"");
