@@ -326,8 +326,9 @@ void readChunksByTable(const std::string& path, las::InputFile& file, const laz:
   }
 }
 
-// Without a chunk table each chunk starts where the previous one's stream ended. Reads as far as
-// the data is valid; returns the number of points decoded.
+// Without a chunk table each chunk starts where the previous one's stream ended. A file cut short
+// keeps the chunks before the cut (with a warning); a chunk whose data is impossible is an error,
+// as with a table. Returns the number of points decoded.
 std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
                                  const laz::ChunkPlan& plan, const RecordSink& sink, RawBox& raw,
                                  Progress& progress) {
@@ -338,16 +339,19 @@ std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
     progress.checkCancel();
     laz::Chunk c = plan.chunks[i];
     c.offset = offset;
-    const std::uint64_t window = std::min(laz::maxChunkBytes(c.points, int(sink.stride)),
-                                          plan.dataEnd > offset ? plan.dataEnd - offset : 0);
+    const std::uint64_t most = laz::maxChunkBytes(c.points, int(sink.stride));
+    const std::uint64_t window = std::min(most, plan.dataEnd > offset ? plan.dataEnd - offset : 0);
     in.resize(std::size_t(window));
     if (window) file.readAt(offset, in.data(), in.size());
     out.resize(std::size_t(c.points) * sink.stride);
     try {
       const std::size_t used = dec->decode(in.data(), in.size(), std::size_t(c.points), out.data());
-      if (used > in.size()) throw laz::CorruptData("the file ends inside the chunk");
+      if (used > in.size()) throw laz::CorruptData("the file ends inside the chunk", true);
       offset += used;
     } catch (const laz::CorruptData& e) {
+      if (!e.truncated || window == most)
+        throwFileError(path, chunkWhere(c, i) + " (read in sequence: no chunk table): " + e.what() +
+                                 " (corrupt LAZ data)");
       logWarning(path + ": " + chunkWhere(c, i) + ": " + e.what() + "; kept the " +
                  std::to_string(c.first) + " points before it");
       return std::size_t(c.first);

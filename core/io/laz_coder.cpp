@@ -79,6 +79,8 @@ void Decoder::init(const std::uint8_t* begin, const std::uint8_t* end) {
   length_ = kMaxLength;
   value_ = 0;
   for (int i = 0; i < 4; ++i) value_ = (value_ << 8) | nextByte();
+  if (value_ >= length_)
+    throw CorruptData("an arithmetic-coded stream starts with FF FF FF FF, which no LAZ encoder writes");
 }
 
 void Encoder::init() {

@@ -7,13 +7,18 @@
 
 #include <cstdint>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace dc3dcd::laz {
 
 // Thrown by the coders on impossible input; the LAZ reader turns it into "<file>: chunk <i>: ...".
+// `truncated`: the bytes ran out (a file cut short keeps the chunks before it when the chunks are
+// read one after another); otherwise the data itself is impossible.
 struct CorruptData : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit CorruptData(const std::string& what, bool truncated = false)
+      : std::runtime_error(what), truncated(truncated) {}
+  bool truncated;
 };
 
 inline constexpr std::uint32_t kMinLength = 0x01000000u;  // renormalise below this
@@ -57,8 +62,15 @@ class SymbolModel {
 // Reads one arithmetic-coded stream from [begin, end). Reading past the end yields zero bytes (the
 // encoder's flush is shorter than the decoder's look-ahead) and is counted, so the caller can tell
 // a stream that ran far beyond its bytes (corrupt) from a normal one.
+//
+// Memory safety rests on one invariant: value_ < length_. Every decode step keeps it (a symbol's
+// interval lies inside the current one, renormalising scales both alike), so the table look-up
+// of decodeSymbol stays inside the model's table and length_ never reaches 0 (renormalize would
+// spin). Only the first four bytes can break it (FF FF FF FF, which no encoder writes: the coded
+// value lies below the initial length 2^32 - 1): init() refuses them.
 class Decoder {
  public:
+  // Throws CorruptData when the stream cannot be one an encoder wrote.
   void init(const std::uint8_t* begin, const std::uint8_t* end);
   std::uint32_t decodeBit(BitModel& m);
   std::uint32_t decodeSymbol(SymbolModel& m);

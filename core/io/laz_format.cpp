@@ -65,7 +65,7 @@ class PointwiseDecoder : public ChunkDecoder {
     if (n == 0) return 0;
     if (size < length_)
       throw CorruptData("chunk of " + std::to_string(size) + " bytes, shorter than its first point (" +
-                        std::to_string(length_) + " bytes)");
+                        std::to_string(length_) + " bytes)", true);
     std::memcpy(out, data, length_);  // the first point is stored raw
     for (PointwiseItem& it : items_) {
       const std::uint8_t* p = out + it.offset;
@@ -89,7 +89,7 @@ class PointwiseDecoder : public ChunkDecoder {
       // desynchronised one wanders on: stop it early instead of decoding garbage to the end.
       if (dec.overrun() > 4)
         throw CorruptData("compressed data ends after point " + std::to_string(i) + " of " +
-                          std::to_string(n) + " (corrupt or truncated chunk)");
+                          std::to_string(n) + " (corrupt or truncated chunk)", true);
     }
     return length_ + dec.position();
   }

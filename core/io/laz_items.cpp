@@ -476,11 +476,13 @@ void Rgb12v2::encodeFrom(Encoder& enc, const std::uint16_t* last_, const std::ui
 
 // --- BYTE ----------------------------------------------------------------------------------------
 
-Bytev2::Bytev2(std::size_t count, bool forDecoding) : last_(count) {
-  for (std::size_t i = 0; i < count; ++i) models_.emplace_back(256, forDecoding);
-}
+Bytev2::Bytev2(std::size_t count, bool forDecoding) : forDecoding_(forDecoding), last_(count) {}
 
 void Bytev2::init(const std::uint8_t* item) {
+  // The models come with the first chunk, not with the codec: the reader makes a decoder to check
+  // the items before it reads anything, and the count is the file's (up to 65,515 bytes a point).
+  if (models_.empty())
+    for (std::size_t i = 0; i < last_.size(); ++i) models_.emplace_back(256, forDecoding_);
   for (SymbolModel& m : models_) m.reset();
   std::memcpy(last_.data(), item, last_.size());
 }

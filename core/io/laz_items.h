@@ -104,6 +104,7 @@ class Bytev2 {
   void encode(Encoder& enc, const std::uint8_t* item);
 
  private:
+  bool forDecoding_;
   std::vector<SymbolModel> models_;
   std::vector<std::uint8_t> last_;
 };

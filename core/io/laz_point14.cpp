@@ -109,11 +109,19 @@ struct ExtraContext {
       nirLow = std::make_unique<SymbolModel>(256, d);
       nirHigh = std::make_unique<SymbolModel>(256, d);
     }
-    for (std::size_t i = 0; i < bytes; ++i) byteModels.emplace_back(256, d);
+    byteModels.resize(bytes);
+    forDecoding = d;
+  }
+  // Made at a byte's first change: an item may list up to 65,505 extra bytes (a count from the
+  // file), most of them constant; 256-symbol models for all of them would take 150 MB a channel.
+  SymbolModel& byteModel(std::size_t i) {
+    if (!byteModels[i]) byteModels[i] = std::make_unique<SymbolModel>(256, forDecoding);
+    return *byteModels[i];
   }
   std::unique_ptr<Rgb12v2> rgb;
   std::unique_ptr<SymbolModel> nirUsed, nirLow, nirHigh;
-  std::vector<SymbolModel> byteModels;
+  std::vector<std::unique_ptr<SymbolModel>> byteModels;
+  bool forDecoding;
   std::vector<std::uint8_t> last;  // this item's bytes of the last point
 };
 
@@ -204,7 +212,7 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     const std::size_t head = length_ + 4 + 4 * layerCount_;
     if (size < head)
       throw CorruptData("chunk of " + std::to_string(size) + " bytes, shorter than its first point "
-                        "and layer sizes (" + std::to_string(head) + " bytes)");
+                        "and layer sizes (" + std::to_string(head) + " bytes)", true);
     const std::uint32_t count = load<std::uint32_t>(data + length_);
     if (count != n)
       throw CorruptData("the chunk says it holds " + std::to_string(count) + " points, the chunk "
@@ -218,11 +226,15 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     }
     if (total > size)
       throw CorruptData("its layers need " + std::to_string(total) + " bytes, the chunk has " +
-                        std::to_string(size));
+                        std::to_string(size), true);
+    if (n > 1 && sizes_[XY] == 0)
+      throw CorruptData("its first layer (returns and x/y) is empty, yet it holds " + std::to_string(n) + " points");
+    // Every layer's decoder starts on this chunk's bytes, an empty one too: none may keep
+    // pointers into the previous chunk's buffer (freed or reused since).
     decs_.resize(layerCount_);
     const std::uint8_t* p = data + head;
     for (std::size_t i = 0; i < layerCount_; ++i) {
-      if (sizes_[i]) decs_[i].init(p, p + sizes_[i]);
+      decs_[i].init(p, p + sizes_[i]);
       p += sizes_[i];
     }
     startChunk(out);
@@ -234,6 +246,7 @@ class LayeredDecoder : public ChunkDecoder, Layered {
         decodeExtra(e, context, rec + e.offset, layer);
         layer += e.layers();
       }
+      if (i % 1024 == 0) checkOverrun(i, n);  // a desynchronised layer stops early, not after 50,000 points
     }
     // Each layer's stream must end exactly at its size: a flipped byte desynchronises it.
     for (std::size_t i = 0; i < layerCount_; ++i)
@@ -245,6 +258,15 @@ class LayeredDecoder : public ChunkDecoder, Layered {
 
  private:
   bool has(std::size_t layer) const { return sizes_[layer] != 0; }
+
+  // A valid layer never needs bytes past its end (the encoder pads its flush).
+  void checkOverrun(std::size_t point, std::size_t n) const {
+    for (std::size_t i = 0; i < layerCount_; ++i)
+      if (sizes_[i] && decs_[i].overrun() > 4)
+        throw CorruptData("layer " + std::to_string(i) + " of " + std::to_string(sizes_[i]) +
+                          " bytes runs past its end by point " + std::to_string(point) + " of " +
+                          std::to_string(n));
+  }
 
   // Decodes the point14 fields into `rec`; returns the context the other items use.
   std::uint32_t decodePoint(std::uint8_t* rec) {
@@ -277,7 +299,7 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     }
     last[14] = std::uint8_t(r | (n << 4));
     const std::uint32_t m = kReturnMap6[n][r], l = returnLevel8(n, r);
-    const std::uint32_t cpr = (r == 1 ? 1 : 0) + (r >= n ? 2 : 0);
+    const std::uint32_t cpr = (r == 1 ? 2 : 0) + (r >= n ? 1 : 0);  // LASzip's order: first 2, last 1
     const std::uint32_t mg = (m << 1) | std::uint32_t(gpsChange);
 
     const std::int32_t dx = c->dx.decode(d, c->xDiff[mg].get(), n == 1);
@@ -322,7 +344,7 @@ class LayeredDecoder : public ChunkDecoder, Layered {
     if (e.type == Byte14) {
       for (std::size_t i = 0; i < e.size; ++i) {
         if (has(layer + i))
-          last[i] = std::uint8_t(last[i] + decs_[layer + i].decodeSymbol(models->byteModels[i]));
+          last[i] = std::uint8_t(last[i] + decs_[layer + i].decodeSymbol(models->byteModel(i)));
         item[i] = last[i];
       }
       return;
@@ -441,7 +463,7 @@ class LayeredEncoder : public ChunkEncoder, Layered {
         e.encodeSymbol(c->returnGpsSame, (r + 16 - lastR) % 16 - 2);
     }
     const std::uint32_t m = kReturnMap6[n][r], l = returnLevel8(n, r);
-    const std::uint32_t cpr = (r == 1 ? 1 : 0) + (r >= n ? 2 : 0);
+    const std::uint32_t cpr = (r == 1 ? 2 : 0) + (r >= n ? 1 : 0);  // LASzip's order: first 2, last 1
     const std::uint32_t mg = (m << 1) | std::uint32_t(gpsChange);
 
     const std::int32_t dx = std::int32_t(std::uint32_t(load<std::int32_t>(rec)) - std::uint32_t(load<std::int32_t>(last)));
@@ -476,7 +498,7 @@ class LayeredEncoder : public ChunkEncoder, Layered {
     std::uint8_t* last = owner.last.data();
     if (e.type == Byte14) {
       for (std::size_t i = 0; i < e.size; ++i) {
-        encs_[layer + i].encodeSymbol(models->byteModels[i], std::uint8_t(item[i] - last[i]));
+        encs_[layer + i].encodeSymbol(models->byteModel(i), std::uint8_t(item[i] - last[i]));
         last[i] = item[i];
       }
       return;

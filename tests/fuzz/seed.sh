@@ -20,6 +20,9 @@ copy_small() {  # copy_small TARGET FILE...
 shopt -s nullglob
 copy_small fuzz_las "$io"/*.las "$io"/laz/*.las
 copy_small fuzz_laz "$io"/laz/*.laz
+# fuzz_las reads its inputs as .las: a compressed one goes on to the LAZ reader, so it starts from
+# the LAZ files and fuzz_laz's regressions as well.
+copy_small fuzz_las "$io"/laz/*.laz "$here"/regressions/fuzz_laz/*
 copy_small fuzz_ply "$io"/*.ply "$root"/resources/kernels/*.ply
 copy_small fuzz_xyz "$root"/resources/kernels/*.txt
 mkdir -p "$out/fuzz_xyz"

@@ -117,7 +117,7 @@ inline void checkSameCloud(const dc3dcd::PointCloud& a, const dc3dcd::PointCloud
     CHECK_EQ(ca.info().offset, cb->info().offset);
     CHECK_EQ(ca.info().noData.has_value(), cb->info().noData.has_value());
     if (ca.info().noData && cb->info().noData) CHECK_EQ(*ca.info().noData, *cb->info().noData);
-    if (ca.type() == cb->type() &&
+    if (ca.type() == cb->type() && ca.size() > 0 &&  // memcmp of an empty cloud's null: UB
         std::memcmp(ca.bytes(), cb->bytes(), ca.size() * dc3dcd::scalarSize(ca.type())) != 0)
       dc3dcd::test::recordFailure(__FILE__, __LINE__, what + ": values of " + ca.name() + " differ");
   }

@@ -5,6 +5,8 @@
 // allocation (the address space is capped at 2 GiB here, as in test_las_corrupt.cpp).
 
 #include "common/log.h"
+#include "common/rng.h"
+#include "io/laz_coder.h"
 #include "io/las.h"
 #include "test_laz_util.h"
 
@@ -198,4 +200,69 @@ TEST_CASE("LAZ corrupt: unknown compressor, coder, item type or version; no lasz
   b = good;
   b[vlr - 54 + 2] = 'X';  // the VLR's user id
   EXPECT_ERROR(variant("no-vlr", b), "no laszip VLR");
+}
+
+// The three inputs libFuzzer found (tests/fuzz/regressions/fuzz_laz/layered-*, from
+// ../shared/data/fuzz/laz): PF6-8 files without a chunk table, so read chunk after chunk, where a
+// layer's stream starts FF FF FF FF. That start breaks the decoder's value < length invariant: the
+// table look-up of the next symbol ran off the model (heap overflow, a read of freed memory) and
+// length could reach 0 (renormalisation spun for ever). Now: one error naming the file and chunk.
+TEST_CASE("LAZ corrupt: the fuzz_laz inputs end in one error naming the file and the chunk") {
+  setLogLevel(LogLevel::Error);
+  const std::string dir = test::sourceDir() + "/tests/fuzz/regressions/fuzz_laz/";
+  for (const char* name : {"layered-extra-overflow", "layered-extra-overflow-2", "layered-extra-use-after-free"}) {
+    const std::string path = variant(name, lastest::readBytes(dir + name));
+    EXPECT_ERROR(path, "LAZ chunk ", "read in sequence", "starts with FF FF FF FF", "corrupt");
+  }
+}
+
+TEST_CASE("LAZ coder: a stream starting FF FF FF FF is refused; any other bytes decode inside the models") {
+  const std::vector<std::uint8_t> ff = {0xFF, 0xFF, 0xFF, 0xFF, 0x12};
+  laz::Decoder dec;
+  CHECK_THROWS_WITH(dec.init(ff.data(), ff.data() + ff.size()), "FF FF FF FF");
+  // Random streams (runs of FF bytes among them) through models of every table shape: each symbol
+  // lies in its alphabet, the stream never stalls (ASan/UBSan check the look-ups in CI).
+  Rng rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<std::uint8_t> bytes(64 + uniformIndex(rng, 512));
+    for (auto& b : bytes) b = uniformIndex(rng, 4) == 0 ? 0xFF : std::uint8_t(rng());
+    bytes[0] = 0x7F;  // any start but FF FF FF FF
+    laz::Decoder d;
+    d.init(bytes.data(), bytes.data() + bytes.size());
+    std::vector<laz::SymbolModel> models;
+    for (const std::uint32_t symbols : {2u, 3u, 16u, 17u, 33u, 256u, 2048u}) models.emplace_back(symbols, true);
+    laz::BitModel bit;
+    laz::IntegerCodec ic(32, 1);
+    ic.initDecoding();
+    bool inside = true;
+    for (int i = 0; i < 2000 && d.overrun() < 64; ++i) {
+      laz::SymbolModel& m = models[std::size_t(i) % models.size()];
+      inside = inside && d.decodeSymbol(m) < m.symbols() && d.decodeBit(bit) < 2;
+      d.readBits(23);  // may give 2^23 on such bytes (as LASzip's): harmless, only OR-ed in
+      ic.decode(d, std::int32_t(rng()));
+    }
+    CHECK(inside);
+  }
+}
+
+// A layered chunk whose first layer (returns and x/y) is empty cannot hold more than its raw first
+// point. Before, the layer's decoder was simply not started, so it kept reading the previous
+// chunk's buffer, freed or reused since.
+TEST_CASE("LAZ corrupt: an empty first layer is refused, not decoded from the previous chunk's bytes") {
+  const laz::ChunkPlan plan = planOf(lazDir() + kLayered);
+  REQUIRE(plan.chunks.size() > 2);
+  auto b = bytesOf(kLayered);
+  const laz::Chunk& c0 = plan.chunks[0];
+  const laz::Chunk& c1 = plan.chunks[1];
+  put<std::uint32_t>(b, std::size_t(c1.offset) + 30 + 4, 0);  // chunk 1's XY layer size
+  EXPECT_ERROR(variant("xy-empty", b), "LAZ chunk 1", "first layer", "is empty");
+  // Through the codec: chunk 0 from a buffer that is freed, then chunk 1 from another.
+  auto dec = laz::makeDecoder(plan.vlr, 30);
+  std::vector<std::uint8_t> out(std::size_t(std::max(c0.points, c1.points)) * 30);
+  {
+    std::vector<std::uint8_t> in(b.begin() + long(c0.offset), b.begin() + long(c0.offset + c0.bytes));
+    CHECK_EQ(dec->decode(in.data(), in.size(), std::size_t(c0.points), out.data()), in.size());
+  }
+  std::vector<std::uint8_t> in(b.begin() + long(c1.offset), b.begin() + long(c1.offset + c1.bytes));
+  CHECK_THROWS_WITH(dec->decode(in.data(), in.size(), std::size_t(c1.points), out.data()), "first layer");
 }
