@@ -305,8 +305,11 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
     enc.encodeSymbol(multi_, layered_ && s > std::uint32_t(kMultiUnchanged) ? s - 1 : s);
   };
   for (;;) {
+    // An unchanged time has a code in v2 only. A layered point never brings its last time (it
+    // says "GPS time unchanged" in the returns layer), but after a switch to another sequence the
+    // time may equal that sequence's last: v3 then codes a difference of 0, as LASzip does.
     if (lastDiff_[last_] == 0) {
-      if (t == lastTime_[last_]) {
+      if (!layered_ && t == lastTime_[last_]) {
         zeroDiffCode(0);
         return;
       }
@@ -329,7 +332,7 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
       if (switched) continue;
       zeroDiffCode(2);
     } else {
-      if (t == lastTime_[last_]) {
+      if (!layered_ && t == lastTime_[last_]) {
         multiCode(kMultiUnchanged);
         return;
       }

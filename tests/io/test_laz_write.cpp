@@ -85,3 +85,27 @@ TEST_CASE("LAZ write: 50,000-point chunks listed in the chunk table; 0 and 1 poi
   CHECK_ROUND_TRIP(c.subset({5}), "one");
   CHECK_ROUND_TRIP(c.subset({5, 9}), "two");
 }
+
+// Layered (v3) GPS time: a time that jumps away (a new sequence) and comes back to a sequence's
+// last time. v3 has no "unchanged" code; the encoder coded one anyway after the switch: with the
+// sequence's last difference 0 it encoded symbol -1 (a write past the model: a crash in
+// ChunkWriter), otherwise symbol 511, which v3 decoders (ours, LASzip, laz-perf) read as "new
+// sequence". Found by e2e_laz_differential (generated PF6-8 files with GPS-time jumps and repeats).
+TEST_CASE("LAZ write: layered GPS time back to a sequence's last value after a jump") {
+  setLogLevel(LogLevel::Error);
+  for (const int pf : {6, 7, 8, 1, 3}) {
+    PointCloud c = readLas(lazDir() + "pdal__lone-star.copc.laz").subset({0, 1, 2, 3, 4, 5, 6, 7, 8, 9});
+    if (pf != 6) {
+      WriteOptions w;
+      w.lasPointFormat = pf;
+      writeCloud(c, tmp("gps-base.las"), w);
+      c = readLas(tmp("gps-base.las"));
+    }
+    double* t = c.attribute(attr::GpsTime).data<double>();
+    const double times[] = {100.0, 1e9, 100.0,             // zero last difference: jump, back
+                            200.0, 200.5, 4e9, 200.5, 201.0, // a difference, jump, back to the last
+                            201.0, 201.0};
+    for (std::size_t i = 0; i < c.size(); ++i) t[i] = times[i];
+    CHECK_ROUND_TRIP(c, "gps-back-pf" + std::to_string(pf));
+  }
+}
