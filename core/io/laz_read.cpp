@@ -39,6 +39,53 @@ ChunkPlan sequentialPlan(ChunkPlan plan, std::uint64_t start, std::uint64_t coun
   return plan;
 }
 
+// COPC (copc.io 1.0): the "copc" info VLR points at the root page of the octree hierarchy, whose
+// entries give every node's chunk (offset, bytes, points) or a child page: a variable chunk table
+// in other words, and the one COPC readers use. Empty when the file has no info VLR.
+std::vector<Chunk> copcChunks(const std::string& path, las::InputFile& file, const las::Header& h) {
+  const auto info = std::find_if(h.source.vlrs.begin(), h.source.vlrs.end(), [](const Vlr& v) {
+    return v.userId == "copc" && v.recordId == 1 && !v.extended && v.data.size() >= 56;
+  });
+  if (info == h.source.vlrs.end()) return {};
+  const std::uint64_t fileSize = file.size();
+  const auto lies = [&](const std::string& why) { throwFileError(path, "COPC hierarchy lies: " + why); };
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> pages{
+      {las::load<std::uint64_t>(info->data.data() + 40), las::load<std::uint64_t>(info->data.data() + 48)}};
+  std::vector<Chunk> chunks;
+  std::uint64_t entriesRead = 0;
+  for (std::size_t k = 0; k < pages.size(); ++k) {
+    const auto [at, size] = pages[k];
+    if (size % 32 != 0 || at > fileSize || size > fileSize - at)
+      lies("page " + std::to_string(k) + " of " + std::to_string(size) + " bytes at byte " + std::to_string(at) +
+           " (a page is whole 32-byte entries inside the file)");
+    entriesRead += size / 32;
+    if (entriesRead > fileSize / 32) lies("more entries than the file can hold (a page listed twice?)");
+    std::vector<std::uint8_t> page(static_cast<std::size_t>(size));
+    file.readAt(at, page.data(), page.size());
+    for (std::size_t e = 0; e < page.size(); e += 32) {
+      const std::uint64_t offset = las::load<std::uint64_t>(&page[e + 16]);
+      const std::int32_t bytes = las::load<std::int32_t>(&page[e + 24]);
+      const std::int32_t points = las::load<std::int32_t>(&page[e + 28]);
+      if (points == -1) {
+        pages.push_back({offset, std::uint64_t(std::uint32_t(bytes))});
+      } else if (points > 0 && bytes > 0) {
+        chunks.push_back({offset, std::uint64_t(bytes), 0, std::uint64_t(points)});
+      } else if (points < 0 || bytes < 0) {
+        lies("an entry of " + std::to_string(points) + " points in " + std::to_string(bytes) + " bytes");
+      }
+    }
+  }
+  std::sort(chunks.begin(), chunks.end(), [](const Chunk& a, const Chunk& b) { return a.offset < b.offset; });
+  std::uint64_t first = 0;
+  for (Chunk& c : chunks) {
+    c.first = first;
+    first += c.points;
+  }
+  if (first != h.pointCount)
+    lies("its chunks hold " + std::to_string(first) + " points, the header says " + std::to_string(h.pointCount));
+  return chunks;
+}
+
 }  // namespace
 
 std::uint64_t maxChunkBytes(std::uint64_t points, int recordLength) {
@@ -74,9 +121,38 @@ ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header&
     checkPlausible(path, n, length, plan.dataEnd - h.offsetToPoints, "the header's point count");
     return sequentialPlan(plan, h.offsetToPoints, n, n);
   }
-  if (chunkSize == 0) throwFileError(path, "laszip VLR: chunk size 0");
-
+  // Chunks must tile the point data from `start` to the table (or to `end`): no gap, no overlap.
+  const auto checkTiling = [&](const std::vector<Chunk>& chunks, std::uint64_t from, std::uint64_t end,
+                               const std::string& who) {
+    std::uint64_t offset = from;
+    for (std::size_t i = 0; i < chunks.size(); ++i) {
+      const Chunk& c = chunks[i];
+      if (c.offset != offset || c.bytes > end - std::min(end, offset))
+        throwFileError(path, who + " lies about chunk " + std::to_string(i) + ": " + std::to_string(c.points) +
+                                 " points in " + std::to_string(c.bytes) + " bytes from byte " +
+                                 std::to_string(c.offset) + " (expected from byte " + std::to_string(offset) +
+                                 ", the point data end at byte " + std::to_string(end) + ")");
+      offset += c.bytes;
+    }
+  };
   const std::uint64_t start = h.offsetToPoints + 8;  // after the chunk table's offset
+  // COPC writers that leave the chunk size 0 (or the table out) still list every chunk in the
+  // COPC hierarchy, which is what COPC readers (copc.js with laz-perf, PDAL) go by.
+  const auto fromCopc = [&](const std::string& why) -> bool {
+    std::vector<Chunk> chunks = copcChunks(path, file, h);
+    if (chunks.empty()) return false;
+    checkTiling(chunks, start, plan.dataEnd, "COPC hierarchy");
+    checkPlausible(path, n, length, plan.dataEnd - start, "the COPC hierarchy");
+    h.warnings.push_back(why + "; the chunks are those of the COPC hierarchy");
+    plan.chunks = std::move(chunks);
+    return true;
+  };
+  if (chunkSize == 0) {
+    if (fromCopc("laszip VLR: chunk size 0")) return plan;
+    throwFileError(path, "laszip VLR: chunk size 0 (neither fixed nor variable, and no COPC hierarchy "
+                         "lists the chunks)");
+  }
+
   if (start > plan.dataEnd)
     throwFileError(path, "LAZ point data truncated: no room for the chunk table offset at byte " +
                              std::to_string(h.offsetToPoints));
@@ -85,6 +161,7 @@ ChunkPlan planChunks(const std::string& path, las::InputFile& file, las::Header&
   if ((tableAt == -1 || tableAt == 0) && fileSize >= start + 8)  // a writer that could not seek back puts it last
     file.readAt(fileSize - 8, &tableAt, 8);
   const auto fallBack = [&](const std::string& why) {
+    if (variable && fromCopc("LAZ chunk table " + why)) return plan;
     if (variable)
       throwFileError(path, "LAZ chunk table " + why + ", and with variable chunk sizes the chunks "
                            "cannot be found without it");

@@ -57,6 +57,16 @@ void ChunkWriter::flush() {
   pending_.clear();
 }
 
+void ChunkWriter::writeChunk(const std::uint8_t* records, std::size_t n) {
+  if (!pending_.empty()) flush();
+  if (n == 0) return;
+  std::vector<std::uint8_t> compressed;
+  makeEncoder(vlr_, int(stride_))->encode(records, n, compressed);
+  out_.write(reinterpret_cast<const char*>(compressed.data()), std::streamsize(compressed.size()));
+  table_.points.push_back(n);
+  table_.bytes.push_back(compressed.size());
+}
+
 void ChunkWriter::finish() {
   if (!pending_.empty()) flush();
   const std::streamoff tableAt = out_.tellp();

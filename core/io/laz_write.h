@@ -16,6 +16,9 @@ class ChunkWriter {
   ChunkWriter(std::ostream& out, const LaszipVlr& vlr, int recordLength);
   // Appends `n` records (buffered until a batch of chunks is full).
   void write(const std::uint8_t* records, std::size_t n);
+  // With variable chunk sizes (the VLR's chunk size kVariableChunkSize, as COPC writes them):
+  // `n` records as one chunk of their own, after what is buffered.
+  void writeChunk(const std::uint8_t* records, std::size_t n);
   // Writes what is buffered and the chunk table, patches the table's offset; the stream is left
   // at the end of the table (where LAS 1.4 EVLRs go).
   void finish();

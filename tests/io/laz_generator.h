@@ -149,8 +149,8 @@ inline GeneratedLas generateLas(std::uint64_t seed, std::size_t maxPoints = 3000
   g.extraBytes = pick(rng, 3) == 0 ? 0 : int(1 + pick(rng, 12));
   const int base = dc3dcd::las::layoutOf(g.pointFormat).size;
   g.recordLength = base + g.extraBytes;
-  const std::uint32_t chunks[] = {dc3dcd::laz::kDefaultChunkSize, 1, 2, 7, 100, 1000};
-  g.chunkSize = chunks[pick(rng, 6)];
+  const std::uint32_t chunks[] = {dc3dcd::laz::kDefaultChunkSize, 1, 2, 7, 100, 1000, dc3dcd::laz::kVariableChunkSize};
+  g.chunkSize = chunks[pick(rng, 7)];
   const double scales[] = {1e-9, 1.8e-9, 1e-8, 1e-7, 1.16e-6, 1e-3, 0.01, 1.0, 1000.0};
   for (int d = 0; d < 3; ++d) {
     g.scale[d] = scales[pick(rng, 9)];
@@ -158,6 +158,7 @@ inline GeneratedLas generateLas(std::uint64_t seed, std::size_t maxPoints = 3000
   }
   g.points = pick(rng, 10) == 0 ? pick(rng, 3) : 1 + pick(rng, maxPoints);
   // Tiny chunks test the chunk boundaries; each costs a codec start, so they come with few points.
+  // kVariableChunkSize: chunks of 1 to 600 points, listed with their counts in the chunk table.
   if (g.chunkSize < 100) g.points = std::min<std::size_t>(g.points, 40 * std::size_t(g.chunkSize));
   g.records.assign(g.points * std::size_t(g.recordLength), 0);
 
@@ -313,7 +314,17 @@ inline std::vector<std::uint8_t> lasFileOf(const GeneratedLas& g, bool compresse
   dc3dcd::laz::LaszipVlr v = dc3dcd::laz::writerVlr(g.pointFormat, g.recordLength);
   v.chunkSize = g.chunkSize;
   dc3dcd::laz::ChunkWriter w(out, v, g.recordLength);
-  w.write(g.records.data(), g.points);
+  if (g.chunkSize == dc3dcd::laz::kVariableChunkSize) {
+    // Chunks of 1 to 600 points, drawn from the seed (as a COPC writer's octree nodes).
+    dc3dcd::Rng rng(dc3dcd::deriveSeed(g.seed, 0xC4));
+    for (std::size_t first = 0; first < g.points;) {
+      const std::size_t m = std::min<std::size_t>(g.points - first, 1 + gen::pick(rng, 600));
+      w.writeChunk(g.records.data() + first * std::size_t(g.recordLength), m);
+      first += m;
+    }
+  } else {
+    w.write(g.records.data(), g.points);
+  }
   w.finish();
   const std::string s = out.str();
   return std::vector<std::uint8_t>(s.begin(), s.end());

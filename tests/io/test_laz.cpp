@@ -53,3 +53,36 @@ TEST_CASE("LAZ: files without a twin read with the header's count, inside the he
     for (const Vlr& v : c.header().vlrs) CHECK(v.userId != "laszip encoded");
   }
 }
+
+// COPC writers that leave the laszip VLR's chunk size at 0, or the chunk table out, still list
+// every chunk (offset, bytes, points) in the COPC hierarchy: the chunks come from there, with a
+// warning, and decode to the same records as through the chunk table.
+TEST_CASE("LAZ: COPC with chunk size 0 or without a chunk table reads its chunks from the COPC hierarchy") {
+  const std::string copc = lazDir() + "pdal__lone-star.copc.laz";
+  const auto good = lastest::readBytes(copc);
+  const auto records = lazRecords(copc);
+  // The laszip VLR's payload (chunk size at +12) follows its 54-byte header.
+  std::size_t vlr = lastest::get<std::uint16_t>(good, 94);
+  while (std::string(reinterpret_cast<const char*>(&good[vlr + 2])) != "laszip encoded")
+    vlr += 54 + lastest::get<std::uint16_t>(good, vlr + 20);
+  const std::size_t points = lastest::get<std::uint32_t>(good, 96);
+  for (const std::string variant : {"chunk-size-0", "no-table"}) {
+    auto b = good;
+    if (variant == "chunk-size-0")
+      lastest::put<std::uint32_t>(b, vlr + 54 + 12, 0);
+    else
+      lastest::put<std::int64_t>(b, points, -1);  // the table's offset never patched
+    const std::string path = test::tempDir() + "/copc-" + variant + ".laz";
+    lastest::writeBytes(path, b);
+    las::InputFile file(path);
+    las::Header h = las::readHeader(path, file, true);
+    const laz::ChunkPlan plan = laz::planChunks(path, file, h);
+    CHECK(!plan.sequential);
+    CHECK(plan.chunks.size() > 10);  // octree nodes, of many sizes
+    bool warned = false;
+    for (const std::string& w : h.warnings) warned = warned || w.find("COPC hierarchy") != std::string::npos;
+    CHECK(warned);
+    CHECK(lazRecords(path) == records);
+    CHECK_EQ(readLas(path).size(), std::size_t(518862));
+  }
+}

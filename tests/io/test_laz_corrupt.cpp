@@ -266,3 +266,26 @@ TEST_CASE("LAZ corrupt: an empty first layer is refused, not decoded from the pr
   std::vector<std::uint8_t> in(b.begin() + long(c1.offset), b.begin() + long(c1.offset + c1.bytes));
   CHECK_THROWS_WITH(dec->decode(in.data(), in.size(), std::size_t(c1.points), out.data()), "first layer");
 }
+
+TEST_CASE("LAZ corrupt: a COPC hierarchy that lies about its chunks") {
+  auto good = bytesOf(kLayered);
+  const std::size_t vlr = laszipVlrAt(good);
+  put<std::uint32_t>(good, vlr + 12, 0);  // chunk size 0: the chunks come from the hierarchy
+  // The root page (its offset in the copc info VLR at byte 375 + 54 + 40).
+  const auto root = std::size_t(get<std::uint64_t>(good, 375 + 54 + 40));
+  {
+    auto b = good;
+    put<std::int32_t>(b, root + 28, get<std::int32_t>(b, root + 28) + 1);  // one point too many
+    EXPECT_ERROR(variant("copc-count", b), "COPC hierarchy lies", "the header says 518862");
+  }
+  {
+    auto b = good;
+    put<std::int32_t>(b, root + 24, get<std::int32_t>(b, root + 24) - 1);  // a byte short: a gap
+    EXPECT_ERROR(variant("copc-gap", b), "COPC hierarchy lies about chunk");
+  }
+  {
+    auto b = good;
+    put<std::uint64_t>(b, 375 + 54 + 48, 1u << 30);  // a root page past the end of the file
+    EXPECT_ERROR(variant("copc-page", b), "COPC hierarchy lies", "page 0");
+  }
+}
