@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -218,6 +219,30 @@ Eigen::Vector3d chooseOrigin(const las::Header& h, const std::uint8_t* firstReco
   return inside ? Eigen::Vector3d(box.min.array().floor()) : Eigen::Vector3d(first.array().floor());
 }
 
+// Positions are float32 offsets from the origin: exact on the file's integer grid only while the
+// float spacing at the farthest point stays below the scale. A grid finer than that (scale 1e-8
+// over metres, int32 extremes at scale 1) cannot come back unchanged from this cloud (a convert
+// to LAS/LAZ re-quantises each point to the nearest grid step of its float): say so, once.
+void checkFloatPrecision(const std::string& path, const las::Header& h, const RawBox& raw,
+                         const Eigen::Vector3d& origin) {
+  const SourceHeader& s = h.source;
+  std::string lossy;
+  for (int d = 0; d < 3; ++d) {
+    const double far = std::max(std::fabs(double(raw.lo[d]) * s.scale[d] + s.offset[d] - origin[d]),
+                                std::fabs(double(raw.hi[d]) * s.scale[d] + s.offset[d] - origin[d]));
+    const double spacing = far > 0 ? std::ldexp(1.0, std::ilogb(far) - 23) : 0.0;  // float32 ulp
+    if (spacing >= std::fabs(s.scale[d])) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s%c to %.3g (%.3g steps of the scale %.3g)", lossy.empty() ? "" : ", ",
+                    char('x' + d), spacing / 2, spacing / 2 / std::fabs(s.scale[d]), s.scale[d]);
+      lossy += buf;
+    }
+  }
+  if (!lossy.empty())
+    logWarning(path + ": coordinates finer than float32 offsets from the origin can hold: kept " + lossy +
+               " (the cloud and any file written from it round points to that)");
+}
+
 void checkHeaderBounds(const std::string& path, const las::Header& h, const RawBox& raw) {
   const SourceHeader& s = h.source;
   Box3d points;
@@ -394,7 +419,10 @@ PointCloud readLazPoints(const std::string& path, las::InputFile& file, const la
   } else {
     readChunksByTable(path, file, plan, sink, raw, progress);
   }
-  if (cloud.size() > 0) checkHeaderBounds(path, h, raw);
+  if (cloud.size() > 0) {
+    checkHeaderBounds(path, h, raw);
+    checkFloatPrecision(path, h, raw, cloud.origin());
+  }
   return cloud;
 }
 
@@ -448,8 +476,10 @@ PointCloud readLas(const std::string& path, Progress& progress) {
   }
   if (n == 0)
     cloud.setOrigin(chooseOrigin(h, nullptr));
-  else
+  else {
     checkHeaderBounds(path, h, raw);
+    checkFloatPrecision(path, h, raw, cloud.origin());
+  }
   return cloud;
 }
 

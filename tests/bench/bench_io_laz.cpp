@@ -1,6 +1,7 @@
 // LAZ decode and encode throughput (points/s), single-threaded, ours against laz-perf's WASM
-// decoder under node (tests/io/js/read_laz.mjs) on the same files in one run. The npm laz-perf
-// exposes no encoder, so encoding is ours alone (with the compressed size against the source's).
+// decoder under node (tests/io/js/read_laz.mjs) on the same files in one run. No npm laz-perf
+// build exposes an encoder (0.0.5-0.0.7 bind only LASZip and ChunkDecoder), so encoding is ours
+// alone, with its compressed size against the source's (files written by LASzip, PDAL, laz-perf).
 // One JSON line per file:
 //   {"bench":"laz","file":..,"points":..,"point_format":..,"decode_points_per_s":..,
 //    "lazperf_decode_points_per_s":..,"decode_ratio_to_lazperf":..,"encode_points_per_s":..,
@@ -38,15 +39,9 @@ double bestOf3(F f) {
 }
 
 double lazperfSeconds(const std::string& file) {
-  const std::string cmd = "node '" + test::copcJsDir() + "/read_laz.mjs' '" + file + "' - 3";
-  std::FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return -1;
-  std::string text;
-  char buf[4096];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, got);
-  if (pclose(p) != 0) return -1;
-  return nlohmann::json::parse(text)["seconds"].get<double>();
+  int rc = 0;
+  const std::string text = test::commandOutput("node '" + test::copcJsDir() + "/read_laz.mjs' '" + file + "' - 3", rc);
+  return rc == 0 ? nlohmann::json::parse(text)["seconds"].get<double>() : -1;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 //
 // CI runs DC3DCD_LAZ_DIFF_FILES=200 files (the default) from DC3DCD_LAZ_DIFF_SEED=1. A long
 // campaign: DC3DCD_LAZ_DIFF_FILES=100000 DC3DCD_LAZ_DIFF_SEED=1000000 nice -n 19 e2e_laz_differential.
+// DC3DCD_LAZ_DIFF_KEEP=DIR keeps the generated LAZ files there (seeds for fuzz_laz).
 // Without node or node_modules the cases print "skipped" and pass, unless CI=true.
 #include <cstdlib>
 #include <filesystem>
@@ -30,14 +31,6 @@ namespace {
 std::uint64_t envNumber(const char* name, std::uint64_t fallback) {
   const char* v = std::getenv(name);
   return v && *v ? std::strtoull(v, nullptr, 10) : fallback;
-}
-
-bool haveLazperf() {
-  if (!test::haveCopc()) return false;
-  if (std::filesystem::exists(test::copcJsDir() + "/node_modules/laz-perf/package.json")) return true;
-  if (test::onCi()) test::recordFailure(__FILE__, __LINE__, "laz-perf missing from tests/io/js/node_modules");
-  std::printf("skipped: laz-perf missing from tests/io/js/node_modules\n");
-  return false;
 }
 
 // The record field a byte offset belongs to (for a difference's message).
@@ -91,14 +84,8 @@ std::vector<nlohmann::json> lazperfBatch(const std::vector<std::pair<std::string
     std::ofstream l(list);
     for (const auto& [file, out] : jobs) l << file << '\t' << out << '\n';
   }
-  const std::string cmd = "node '" + test::copcJsDir() + "/read_laz.mjs' --list '" + list + "'";
-  std::FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string text;
-  char buf[65536];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, got);
-  const int rc = pclose(p);
+  int rc = 0;
+  const std::string text = test::commandOutput("node '" + test::copcJsDir() + "/read_laz.mjs' --list '" + list + "'", rc);
   if (rc != 0) test::recordFailure(__FILE__, __LINE__, "laz-perf failed: " + text.substr(0, 2000));
   std::vector<nlohmann::json> results;
   std::istringstream lines(text);
@@ -149,6 +136,9 @@ void runGenerated(std::uint64_t first, std::uint64_t count, std::size_t maxPoint
       ++t.files;
       t.points += g.points;
       ++t.byFormat[g.pointFormat];
+      if (const char* keep = std::getenv("DC3DCD_LAZ_DIFF_KEEP"))  // e.g. seeds for fuzz_laz
+        std::filesystem::copy_file(jobs[i].first, std::string(keep) + "/" + std::filesystem::path(jobs[i].first).filename().string(),
+                                   std::filesystem::copy_options::overwrite_existing);
       std::filesystem::remove(jobs[i].first);
       std::filesystem::remove(jobs[i].second);
     }
@@ -165,7 +155,7 @@ std::string summary(const Tally& t) {
 }  // namespace
 
 TEST_CASE("LAZ differential: generated files, compressed by us, decode in laz-perf and in our reader to every field") {
-  if (!haveLazperf()) return;
+  if (!test::haveLazperf()) return;
   setLogLevel(LogLevel::Error);
   const std::uint64_t files = envNumber("DC3DCD_LAZ_DIFF_FILES", 200);
   const std::uint64_t seed = envNumber("DC3DCD_LAZ_DIFF_SEED", 1);
@@ -180,7 +170,7 @@ TEST_CASE("LAZ differential: generated files, compressed by us, decode in laz-pe
 }
 
 TEST_CASE("LAZ differential: every LAZ file in ../shared, decoded by both; its records re-encoded by us decode in laz-perf") {
-  if (!haveLazperf()) return;
+  if (!test::haveLazperf()) return;
   setLogLevel(LogLevel::Error);
   std::vector<std::string> files;
   for (const auto& e : std::filesystem::recursive_directory_iterator(test::sharedDir() + "/data"))

@@ -21,14 +21,9 @@ namespace {
 std::vector<std::uint8_t> lazperfRecords(const std::string& file, nlohmann::json& summary) {
   const std::string out = test::tempDir() + "/lazperf.records";
   std::remove(out.c_str());
-  const std::string cmd = "node '" + test::copcJsDir() + "/read_laz.mjs' '" + file + "' '" + out + "'";
-  std::FILE* p = popen(cmd.c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::string text;
-  char buf[4096];
-  std::size_t got;
-  while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) text.append(buf, got);
-  const int rc = pclose(p);
+  int rc = 0;
+  const std::string text =
+      test::commandOutput("node '" + test::copcJsDir() + "/read_laz.mjs' '" + file + "' '" + out + "'", rc);
   if (rc != 0) test::recordFailure(__FILE__, __LINE__, "laz-perf failed on " + file + ": " + text);
   REQUIRE(rc == 0);
   summary = nlohmann::json::parse(text);
@@ -57,25 +52,17 @@ void checkSameAsLazperf(const std::string& file, int line) {
 }
 #define CHECK_SAME_AS_LAZPERF(file) checkSameAsLazperf(file, __LINE__)
 
-bool haveLazperf() {
-  if (!test::haveCopc()) return false;
-  if (std::filesystem::exists(test::copcJsDir() + "/node_modules/laz-perf/package.json")) return true;
-  if (test::onCi()) test::recordFailure(__FILE__, __LINE__, "laz-perf missing from tests/io/js/node_modules");
-  std::printf("skipped: laz-perf missing from tests/io/js/node_modules\n");
-  return false;
-}
-
 }  // namespace
 
 TEST_CASE("laz-perf decodes every LAZ file we have to the records we decode") {
-  if (!haveLazperf()) return;
+  if (!test::haveLazperf()) return;
   setLogLevel(LogLevel::Error);
   for (const LazFile& f : lazFiles()) CHECK_SAME_AS_LAZPERF(f.laz);
   CHECK_SAME_AS_LAZPERF(ttpLaz());
 }
 
 TEST_CASE("laz-perf decodes the LAZ we write: PF0-3 (point10 v2), PF6-8 (layered), extra bytes") {
-  if (!haveLazperf()) return;
+  if (!test::haveLazperf()) return;
   setLogLevel(LogLevel::Error);
   int k = 0;
   for (const LazFile& f : lazFiles()) {

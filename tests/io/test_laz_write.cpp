@@ -5,6 +5,7 @@
 #include "common/rng.h"
 #include "io/cloud_io.h"
 #include "io/las.h"
+#include "laz_generator.h"
 #include "test_laz_util.h"
 
 using namespace dc3dcd;
@@ -108,4 +109,60 @@ TEST_CASE("LAZ write: layered GPS time back to a sequence's last value after a j
     for (std::size_t i = 0; i < c.size(); ++i) t[i] = times[i];
     CHECK_ROUND_TRIP(c, "gps-back-pf" + std::to_string(pf));
   }
+}
+
+// Read into a cloud (float32 offsets from a double origin) and written again, X/Y/Z come back on
+// the same integer grid only while float32 can hold it: the generated files of the differential
+// test with their coordinates brought to a 2 km box at 1 mm keep every byte of every record
+// through readLas + writeCloud (.laz); int32 extremes at scale 1 cannot, and the reader says so.
+TEST_CASE("LAZ write: readLas + writeCloud keep every record where float32 holds the grid, and warn where not") {
+  setLogLevel(LogLevel::Warning);
+  std::vector<std::string> warnings;
+  setLogSink([&](LogLevel level, const std::string& m) {
+    if (level == LogLevel::Warning) warnings.push_back(m);
+  });
+  int converted = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    GeneratedLas g = generateLas(seed, 400);
+    if (g.points == 0 || g.extraBytes) continue;  // undocumented extra bytes are read as raw channels
+    for (int d = 0; d < 3; ++d) g.scale[d] = 0.001, g.offset[d] = 500000.0;
+    for (std::size_t i = 0; i < g.points; ++i)
+      for (int d = 0; d < 3; ++d) {
+        std::uint8_t* p = g.records.data() + i * std::size_t(g.recordLength) + 4 * d;
+        std::int32_t v;
+        std::memcpy(&v, p, 4);
+        v = std::int32_t(std::uint32_t(v) % 2000000u) - 1000000;  // within +-1 km
+        std::memcpy(p, &v, 4);
+      }
+    const std::string in = tmp("grid-" + std::to_string(seed) + ".laz"), out = tmp("grid-out-" + std::to_string(seed) + ".laz");
+    lastest::writeBytes(in, lasFileOf(g, true));
+    warnings.clear();
+    writeCloud(readLas(in), out);
+    for (const std::string& w : warnings) CHECK(w.find("float32") == std::string::npos);
+    const auto back = lazRecords(out);
+    if (back != g.records) {
+      std::size_t i = 0;
+      while (i < back.size() && i < g.records.size() && back[i] == g.records[i]) ++i;
+      test::recordFailure(__FILE__, __LINE__, "seed " + std::to_string(seed) + " (PF" + std::to_string(g.pointFormat) +
+                                                  "): record byte " + std::to_string(i % std::size_t(g.recordLength)) +
+                                                  " of point " + std::to_string(i / std::size_t(g.recordLength)) + " changed");
+    }
+    ++converted;
+  }
+  CHECK(converted >= 10);
+  // int32 extremes at scale 1, offset 0: float32 spacing 256 at 2^31 from the origin.
+  GeneratedLas g = generateLas(3, 10);
+  g.pointFormat = 6, g.recordLength = 30, g.extraBytes = 0, g.points = 3;
+  g.records.assign(90, 0);
+  for (int d = 0; d < 3; ++d) g.scale[d] = 1.0, g.offset[d] = 0.0;
+  const std::int32_t xs[] = {INT32_MIN + 5, 0, INT32_MAX - 7};
+  for (int i = 0; i < 3; ++i)
+    for (int d = 0; d < 3; ++d) std::memcpy(&g.records[std::size_t(30 * i + 4 * d)], &xs[i], 4);
+  lastest::writeBytes(tmp("extremes.laz"), lasFileOf(g, true));
+  warnings.clear();
+  readLas(tmp("extremes.laz"));
+  bool warned = false;
+  for (const std::string& w : warnings) warned = warned || w.find("float32") != std::string::npos;
+  CHECK(warned);
+  setLogSink(nullptr);
 }

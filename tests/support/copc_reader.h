@@ -37,16 +37,33 @@ inline bool haveCopc() {
   return false;
 }
 
-// Header, VLRs, extra-bytes descriptors and the first `points` points of `file` as copc.js reads them.
-inline nlohmann::json copcView(const std::string& file, int points) {
-  const std::string cmd = "node '" + copcJsDir() + "/read_las.mjs' '" + file + "' " + std::to_string(points);
+// True when laz-perf is installed beside copc (tests/io/js/node_modules); otherwise fails on CI,
+// skips elsewhere.
+inline bool haveLazperf() {
+  if (!haveCopc()) return false;
+  if (std::filesystem::exists(copcJsDir() + "/node_modules/laz-perf/package.json")) return true;
+  if (onCi()) recordFailure(__FILE__, __LINE__, "laz-perf missing from tests/io/js/node_modules");
+  std::printf("skipped: laz-perf missing from tests/io/js/node_modules\n");
+  return false;
+}
+
+// The standard output of a shell command, and its exit status in `rc`.
+inline std::string commandOutput(const std::string& cmd, int& rc) {
   std::FILE* p = popen(cmd.c_str(), "r");
   REQUIRE(p != nullptr);
   std::string out;
-  char buf[4096];
+  char buf[65536];
   std::size_t got;
   while ((got = std::fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, got);
-  const int rc = pclose(p);
+  rc = pclose(p);
+  return out;
+}
+
+// Header, VLRs, extra-bytes descriptors and the first `points` points of `file` as copc.js reads them.
+inline nlohmann::json copcView(const std::string& file, int points) {
+  int rc = 0;
+  const std::string out =
+      commandOutput("node '" + copcJsDir() + "/read_las.mjs' '" + file + "' " + std::to_string(points), rc);
   if (rc != 0) recordFailure(__FILE__, __LINE__, "node failed on " + file + ": " + out);
   REQUIRE(rc == 0);
   return nlohmann::json::parse(out);
