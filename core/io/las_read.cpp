@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#include <cstdio>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -218,6 +219,30 @@ Eigen::Vector3d chooseOrigin(const las::Header& h, const std::uint8_t* firstReco
   return inside ? Eigen::Vector3d(box.min.array().floor()) : Eigen::Vector3d(first.array().floor());
 }
 
+// Positions are float32 offsets from the origin: exact on the file's integer grid only while the
+// float spacing at the farthest point stays below the scale. A grid finer than that (scale 1e-8
+// over metres, int32 extremes at scale 1) cannot come back unchanged from this cloud (a convert
+// to LAS/LAZ re-quantises each point to the nearest grid step of its float): say so, once.
+void checkFloatPrecision(const std::string& path, const las::Header& h, const RawBox& raw,
+                         const Eigen::Vector3d& origin) {
+  const SourceHeader& s = h.source;
+  std::string lossy;
+  for (int d = 0; d < 3; ++d) {
+    const double far = std::max(std::fabs(double(raw.lo[d]) * s.scale[d] + s.offset[d] - origin[d]),
+                                std::fabs(double(raw.hi[d]) * s.scale[d] + s.offset[d] - origin[d]));
+    const double spacing = far > 0 ? std::ldexp(1.0, std::ilogb(far) - 23) : 0.0;  // float32 ulp
+    if (spacing >= std::fabs(s.scale[d])) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s%c to %.3g (%.3g steps of the scale %.3g)", lossy.empty() ? "" : ", ",
+                    char('x' + d), spacing / 2, spacing / 2 / std::fabs(s.scale[d]), s.scale[d]);
+      lossy += buf;
+    }
+  }
+  if (!lossy.empty())
+    logWarning(path + ": coordinates finer than float32 offsets from the origin can hold: kept " + lossy +
+               " (the cloud and any file written from it round points to that)");
+}
+
 void checkHeaderBounds(const std::string& path, const las::Header& h, const RawBox& raw) {
   const SourceHeader& s = h.source;
   Box3d points;
@@ -326,8 +351,9 @@ void readChunksByTable(const std::string& path, las::InputFile& file, const laz:
   }
 }
 
-// Without a chunk table each chunk starts where the previous one's stream ended. Reads as far as
-// the data is valid; returns the number of points decoded.
+// Without a chunk table each chunk starts where the previous one's stream ended. A file cut short
+// keeps the chunks before the cut (with a warning); a chunk whose data is impossible is an error,
+// as with a table. Returns the number of points decoded.
 std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
                                  const laz::ChunkPlan& plan, const RecordSink& sink, RawBox& raw,
                                  Progress& progress) {
@@ -338,16 +364,19 @@ std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
     progress.checkCancel();
     laz::Chunk c = plan.chunks[i];
     c.offset = offset;
-    const std::uint64_t window = std::min(laz::maxChunkBytes(c.points, int(sink.stride)),
-                                          plan.dataEnd > offset ? plan.dataEnd - offset : 0);
+    const std::uint64_t most = laz::maxChunkBytes(c.points, int(sink.stride));
+    const std::uint64_t window = std::min(most, plan.dataEnd > offset ? plan.dataEnd - offset : 0);
     in.resize(std::size_t(window));
     if (window) file.readAt(offset, in.data(), in.size());
     out.resize(std::size_t(c.points) * sink.stride);
     try {
       const std::size_t used = dec->decode(in.data(), in.size(), std::size_t(c.points), out.data());
-      if (used > in.size()) throw laz::CorruptData("the file ends inside the chunk");
+      if (used > in.size()) throw laz::CorruptData("the file ends inside the chunk", true);
       offset += used;
     } catch (const laz::CorruptData& e) {
+      if (!e.truncated || window == most)
+        throwFileError(path, chunkWhere(c, i) + " (read in sequence: no chunk table): " + e.what() +
+                                 " (corrupt LAZ data)");
       logWarning(path + ": " + chunkWhere(c, i) + ": " + e.what() + "; kept the " +
                  std::to_string(c.first) + " points before it");
       return std::size_t(c.first);
@@ -390,7 +419,10 @@ PointCloud readLazPoints(const std::string& path, las::InputFile& file, const la
   } else {
     readChunksByTable(path, file, plan, sink, raw, progress);
   }
-  if (cloud.size() > 0) checkHeaderBounds(path, h, raw);
+  if (cloud.size() > 0) {
+    checkHeaderBounds(path, h, raw);
+    checkFloatPrecision(path, h, raw, cloud.origin());
+  }
   return cloud;
 }
 
@@ -444,8 +476,10 @@ PointCloud readLas(const std::string& path, Progress& progress) {
   }
   if (n == 0)
     cloud.setOrigin(chooseOrigin(h, nullptr));
-  else
+  else {
     checkHeaderBounds(path, h, raw);
+    checkFloatPrecision(path, h, raw, cloud.origin());
+  }
   return cloud;
 }
 

@@ -305,8 +305,11 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
     enc.encodeSymbol(multi_, layered_ && s > std::uint32_t(kMultiUnchanged) ? s - 1 : s);
   };
   for (;;) {
+    // An unchanged time has a code in v2 only. A layered point never brings its last time (it
+    // says "GPS time unchanged" in the returns layer), but after a switch to another sequence the
+    // time may equal that sequence's last: v3 then codes a difference of 0, as LASzip does.
     if (lastDiff_[last_] == 0) {
-      if (t == lastTime_[last_]) {
+      if (!layered_ && t == lastTime_[last_]) {
         zeroDiffCode(0);
         return;
       }
@@ -329,7 +332,7 @@ void GpsTime11v2::encode(Encoder& enc, const std::uint8_t* item) {
       if (switched) continue;
       zeroDiffCode(2);
     } else {
-      if (t == lastTime_[last_]) {
+      if (!layered_ && t == lastTime_[last_]) {
         multiCode(kMultiUnchanged);
         return;
       }
@@ -476,11 +479,13 @@ void Rgb12v2::encodeFrom(Encoder& enc, const std::uint16_t* last_, const std::ui
 
 // --- BYTE ----------------------------------------------------------------------------------------
 
-Bytev2::Bytev2(std::size_t count, bool forDecoding) : last_(count) {
-  for (std::size_t i = 0; i < count; ++i) models_.emplace_back(256, forDecoding);
-}
+Bytev2::Bytev2(std::size_t count, bool forDecoding) : forDecoding_(forDecoding), last_(count) {}
 
 void Bytev2::init(const std::uint8_t* item) {
+  // The models come with the first chunk, not with the codec: the reader makes a decoder to check
+  // the items before it reads anything, and the count is the file's (up to 65,515 bytes a point).
+  if (models_.empty())
+    for (std::size_t i = 0; i < last_.size(); ++i) models_.emplace_back(256, forDecoding_);
   for (SymbolModel& m : models_) m.reset();
   std::memcpy(last_.data(), item, last_.size());
 }
