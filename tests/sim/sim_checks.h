@@ -1,5 +1,5 @@
-// Measurements on simulated clouds shared by the simulator's tests: channels, bit identity, plan
-// grids, a ground model, label counts, the point density on open ground.
+// Measurements on simulated clouds shared by the simulator's tests: channels, bit identity (also
+// across thread counts), plan grids, a ground model, label counts, the density on open ground.
 #pragma once
 
 #include <algorithm>
@@ -8,7 +8,10 @@
 #include <cstring>
 #include <vector>
 
+#include <omp.h>
+
 #include "cloud/point_cloud.h"
+#include "sim/city_simulator.h"
 
 namespace dc3dcd::test {
 
@@ -117,6 +120,17 @@ inline OpenGround openGround(const PointCloud& c, double size) {
   out.area = cells * g.cell * g.cell;
   out.density = cells > 0 ? points / out.area : 0.0;
   return out;
+}
+
+// Whether the pair comes out bit-identical on one thread and on several.
+inline bool sameOnAnyThreads(const CitySimOptions& o) {
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const SimulatedPair serial = simulateCityPair(o);
+  omp_set_num_threads(std::max(2, threads));
+  const SimulatedPair parallel = simulateCityPair(o);
+  omp_set_num_threads(threads);
+  return identical(serial.epoch1, parallel.epoch1) && identical(serial.epoch2, parallel.epoch2);
 }
 
 }  // namespace dc3dcd::test

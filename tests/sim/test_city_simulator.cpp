@@ -1,6 +1,5 @@
 // The synthetic city: determinism, Urb3DCD label semantics and proportions, airborne sampling
 // (densities, facades, canopy penetration), LAS-like attributes, option checks.
-#include <omp.h>
 
 #include <algorithm>
 #include <atomic>
@@ -48,14 +47,7 @@ TEST_CASE("same seed gives bit-identical clouds, another seed another city") {
 TEST_CASE("the result does not depend on the number of threads") {
   CitySimOptions o = defaultOptions(9);
   o.size = 100;
-  const int threads = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const SimulatedPair serial = simulateCityPair(o);
-  omp_set_num_threads(std::max(2, threads));
-  const SimulatedPair parallel = simulateCityPair(o);
-  omp_set_num_threads(threads);
-  CHECK(identical(serial.epoch1, parallel.epoch1));
-  CHECK(identical(serial.epoch2, parallel.epoch2));
+  CHECK(sameOnAnyThreads(o));
 }
 
 TEST_CASE("label_ch: epoch 1 all unchanged, epoch 2 has every change class in sane proportions") {

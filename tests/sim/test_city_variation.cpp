@@ -2,7 +2,6 @@
 // clouds or on the city model), --vary draws them deterministically within their ranges and keeps
 // every change class, --target-points sizes the tile, out-of-range values are refused by name.
 #include <Eigen/Cholesky>
-#include <omp.h>
 
 #include <algorithm>
 #include <cmath>
@@ -385,6 +384,25 @@ TEST_CASE("relief and slope: a tilted plane of the gradient asked, flat without 
   std::printf("  ground plane: gradient %.4f towards %.1f deg (asked 0.06, 30)\n", gradient, azimuth);
   CHECK_NEAR(gradient, 0.06, 0.003);
   CHECK_NEAR(azimuth, 30, 3);
+  // The steepest accepted, seen at the widest angle: the ground returns still lie on the ground.
+  CitySimOptions steep = options(5, 150);
+  steep.relief = 3;
+  steep.slope = 0.15;
+  steep.scanAngle1 = 40;
+  steep.altitude1 = 150;
+  steep.noise1 = 0;
+  const SimulatedPair sp = simulateCityPair(steep);
+  const sim::CityModel steepModel = sim::buildCityModel(steep);
+  const auto* surface = channel<std::uint8_t>(sp.epoch1, "sim_surface");
+  const float* q = sp.epoch1.positions();
+  double ground = 0, off = 0;
+  for (std::size_t i = 0; i < sp.epoch1.size(); ++i) {
+    if (surface[i] != 0) continue;
+    ground += 1;
+    off += std::fabs(q[3 * i + 2] - steepModel.terrain.height(q[3 * i], q[3 * i + 1])) > 0.01;
+  }
+  std::printf("  steepest terrain: %.2f%% of %.0f ground returns off it by more than 1 cm\n", 100 * off / ground, ground);
+  CHECK(off < 0.01 * ground);  // curbs: a ray may stop on either side
   // No relief, no slope: only the curbs are left.
   CitySimOptions flat = options(5, 120);
   flat.relief = 0;
@@ -592,14 +610,7 @@ TEST_CASE("cross strips, side-lap and jitter: still the same whatever the number
   o.sideLap2 = 0.3;
   o.jitter2 = 0.05;
   o.stripOffset2 = 0.05;
-  const int threads = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const SimulatedPair serial = simulateCityPair(o);
-  omp_set_num_threads(std::max(2, threads));
-  const SimulatedPair parallel = simulateCityPair(o);
-  omp_set_num_threads(threads);
-  CHECK(identical(serial.epoch1, parallel.epoch1));
-  CHECK(identical(serial.epoch2, parallel.epoch2));
+  CHECK(sameOnAnyThreads(o));
 }
 
 TEST_CASE("the description names every survey and city parameter as the option that gives it") {
