@@ -79,10 +79,13 @@ EvalReport scored(const std::vector<std::int32_t>& clusters, const std::vector<s
   return evaluateClustering(clusters, truth, ClassSchema::urb3dcd(), {k, true, 1, {}});
 }
 
+// mIoU_ch (%), with mAcc and the per-class IoU (%) when asked.
 double miouOf(const std::vector<std::int32_t>& clusters, const std::vector<std::int32_t>& truth, int k,
-              double* macc = nullptr) {
+              double* macc = nullptr, std::vector<double>* iou = nullptr) {
   const EvalReport r = scored(clusters, truth, k);
   if (macc) *macc = 100 * r.metrics.mAcc;
+  if (iou)
+    for (double x : r.metrics.iou) iou->push_back(100 * x);
   return 100 * r.metrics.mIoUChange;
 }
 
@@ -213,7 +216,8 @@ TEST_CASE("DC3DCD vs k-means at the same K on simulated pairs") {
   std::map<std::string, std::vector<double>> deltas, scores, ward50Deltas;
   for (std::uint64_t pairSeed : a.pairs) {
     const BenchPair b = simulatedPair(pairSeed);
-    const double km = miouOf(kmeansClusters(b.pair, a.k, pairSeed), b.truth, a.k);
+    std::vector<double> kmIou;
+    const double km = miouOf(kmeansClusters(b.pair, a.k, pairSeed), b.truth, a.k, nullptr, &kmIou);
     const double km50 = miouOf(kmeansClusters(b.pair, 50, pairSeed), b.truth, 50);
     for (const std::string& preset : a.presets)
       for (const std::string& variant : a.variants)
@@ -226,7 +230,8 @@ TEST_CASE("DC3DCD vs k-means at the same K on simulated pairs") {
           const std::vector<std::int32_t> cluster = predictClusters(model, b.pair);
           const double predictSeconds = seconds(t0);
           double macc = 0;
-          const double miou = miouOf(cluster, b.truth, a.k, &macc);
+          std::vector<double> iou;
+          const double miou = miouOf(cluster, b.truth, a.k, &macc, &iou);
           const double ward50 =
               miouOf(wardGroups(model.prototypes(), cluster, a.k, t.config.network.headWidth, 50), b.truth, 50);
           nlohmann::json line{{"bench", "dc3dcd_quality"}, {"pair_seed", pairSeed}, {"points_epoch2", b.truth.size()},
@@ -237,6 +242,8 @@ TEST_CASE("DC3DCD vs k-means at the same K on simulated pairs") {
                               {"monitor_last_epoch_miou_ch", 100 * t.result.training.log.back().miouChange},
                               {"predict_s", predictSeconds}};
           line.update(phaseSeconds(t.result));
+          line["iou"] = iou;  // per class, schema order (urb3dcd: unchanged first)
+          line["kmeans_iou"] = kmIou;
           line["pair"] = b.parameters;
           std::printf("%s\n", line.dump().c_str());
           std::fflush(stdout);
