@@ -7,6 +7,8 @@
 #include <functional>
 #include <map>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -93,24 +95,26 @@ Field choice(std::string& target, std::vector<std::string> words) {
           [&target] { return json(target); }};
 }
 
-Field backboneField(Backbone& target) {
-  return {[&target](const json& v) {
+// An enum spelt as one of a few words in the file.
+template <class E>
+Field wordField(E& target, std::vector<std::pair<std::string, E>> words) {
+  return {[&target, words](const json& v) {
             const std::string w = as<std::string>(v);
-            if (w == "siamkpconv") target = Backbone::Siamese;
-            else if (w == "efskpconv") target = Backbone::EncoderFusion;
-            else throw "expected \"siamkpconv\" or \"efskpconv\", found \"" + w + "\"";
+            std::string known;
+            for (const auto& [word, value] : words) {
+              if (w == word) {
+                target = value;
+                return;
+              }
+              known += (known.empty() ? "\"" : " or \"") + word + "\"";
+            }
+            throw "expected " + known + ", found \"" + w + "\"";
           },
-          [&target] { return json(backboneName(target)); }};
-}
-
-Field blocksField(EncoderBlocks& target) {
-  return {[&target](const json& v) {
-            const std::string w = as<std::string>(v);
-            if (w == "bottleneck") target = EncoderBlocks::Bottleneck;
-            else if (w == "plain") target = EncoderBlocks::Plain;
-            else throw "expected \"bottleneck\" or \"plain\", found \"" + w + "\"";
-          },
-          [&target] { return json(target == EncoderBlocks::Plain ? "plain" : "bottleneck"); }};
+          [&target, words] {
+            for (const auto& [word, value] : words)
+              if (value == target) return json(word);
+            return json();
+          }};
 }
 
 struct Schema {
@@ -122,9 +126,9 @@ Schema schemaOf(ModelConfig& c) {
   s.top["name"] = text(c.name);
   s.top["description"] = text(c.description);
   NetworkConfig& n = c.network;
-  s.network["backbone"] = backboneField(n.backbone);
+  s.network["backbone"] = wordField(n.backbone, {{"siamkpconv", Backbone::Siamese}, {"efskpconv", Backbone::EncoderFusion}});
   s.network["inputFeatures"] = flag(n.inputFeatures);
-  s.network["blocks"] = blocksField(n.blocks);
+  s.network["blocks"] = wordField(n.blocks, {{"bottleneck", EncoderBlocks::Bottleneck}, {"plain", EncoderBlocks::Plain}});
   s.network["levels"] = number(n.levels, 1, 8);
   s.network["encoderWidths"] = intList(n.encoderWidths, 4, 1 << 16);
   s.network["simpleWidth"] = number(n.simpleWidth, 1, 1 << 16);
