@@ -18,15 +18,27 @@ std::string Box3d::toString() const {
 void PointCloud::resize(std::size_t count) {
   positions_.resize(3 * count);
   for (auto& a : attributes_) a.resize(count);
+  if (!grid_.empty()) grid_.xyz.resize(3 * count);
 }
 
 void PointCloud::reserve(std::size_t count) { positions_.reserve(3 * count); }
 
 void PointCloud::rebase(const Eigen::Vector3d& newOrigin) {
   const Eigen::Vector3d shift = origin_ - newOrigin;
-  for (std::size_t i = 0; i < size(); ++i)
-    for (int d = 0; d < 3; ++d)
-      positions_[3 * i + d] = float(double(positions_[3 * i + d]) + shift[d]);
+  if (!hasSourceGrid()) {
+    for (std::size_t i = 0; i < size(); ++i)
+      for (int d = 0; d < 3; ++d)
+        positions_[3 * i + d] = float(double(positions_[3 * i + d]) + shift[d]);
+  } else {
+    // Shifting a float that was already rounded rounds twice: it could leave its record's
+    // rounding. A point still on its record is rounded once, from the record (as readLas does).
+    for (std::size_t i = 0; i < size(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        float& f = positions_[3 * i + d];
+        f = onSourceGrid(i, d) ? float(double(grid_.xyz[3 * i + d]) * grid_.scale[d] + (grid_.offset[d] - newOrigin[d]))
+                               : float(double(f) + shift[d]);
+      }
+  }
   origin_ = newOrigin;
 }
 
@@ -39,6 +51,7 @@ void PointCloud::appendPoint(const Eigen::Vector3d& absolute) {
   positions_.resize(3 * (n + 1));
   setPosition(n, absolute);
   for (auto& a : attributes_) a.resize(n + 1);
+  if (!grid_.empty()) grid_.xyz.resize(3 * (n + 1));
 }
 
 Box3d PointCloud::bounds() const {
@@ -96,6 +109,15 @@ void PointCloud::addAttributes(const std::vector<AttributeInfo>& infos) {
   }
 }
 
+std::int32_t* PointCloud::keepSourceGrid(const std::array<double, 3>& scale, const std::array<double, 3>& offset) {
+  grid_.scale = scale;
+  grid_.offset = offset;
+  grid_.xyz.assign(positions_.size(), 0);
+  return grid_.xyz.data();
+}
+
+void PointCloud::dropSourceGrid() { grid_ = SourceGrid(); }
+
 void PointCloud::removeAttribute(const std::string& name) {
   for (auto it = attributes_.begin(); it != attributes_.end(); ++it)
     if (it->name() == name) {
@@ -112,6 +134,13 @@ PointCloud PointCloud::subset(const std::vector<std::uint32_t>& indices) const {
   for (std::size_t k = 0; k < indices.size(); ++k)
     for (int d = 0; d < 3; ++d) out.positions_[3 * k + d] = positions_[3 * std::size_t(indices[k]) + d];
   for (const auto& a : attributes_) out.attributes_.push_back(a.gather(indices));
+  if (hasSourceGrid()) {
+    out.grid_.scale = grid_.scale;
+    out.grid_.offset = grid_.offset;
+    out.grid_.xyz.resize(3 * indices.size());
+    for (std::size_t k = 0; k < indices.size(); ++k)
+      for (int d = 0; d < 3; ++d) out.grid_.xyz[3 * k + d] = grid_.xyz[3 * std::size_t(indices[k]) + d];
+  }
   return out;
 }
 

@@ -7,7 +7,10 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -35,6 +38,32 @@ struct Box3d {
   std::string toString() const;  // "[xmin, xmax] x [ymin, ymax] x [zmin, zmax]"
 };
 
+// The integer X, Y, Z records of a LAS/LAZ source, kept beside the float positions only when the
+// source's grid is finer than float32 offsets from the origin can hold (readLas decides; scale
+// 1e-8 over metres, int32 extremes at scale 1): a LAS/LAZ writer at the same scale and offset
+// writes each point whose float is still a float32 rounding of its record from the record, so
+// such files come back bit-exact while moved points are written from their floats. Empty (no
+// memory) for every other cloud; follows the points through resize, append and subset.
+struct SourceGrid {
+  std::array<double, 3> scale{1, 1, 1}, offset{0, 0, 0};
+  std::vector<std::int32_t> xyz;  // interleaved like the positions; empty: none kept
+  bool empty() const { return xyz.empty(); }
+};
+
+// True while `f`, a float32 offset from a cloud's origin, is still a float32 rounding of the grid
+// value `record * scale + shift` (shift = grid offset - origin): within half the float spacing
+// at f, so a point moved by a float step or more no longer is.
+inline bool roundsFromRecord(float f, std::int32_t record, double scale, double shift) {
+  std::uint32_t bits;
+  std::memcpy(&bits, &f, 4);
+  bits &= 0x7f800000u;  // 2^exponent of f (0 for denormals: then only equality holds)
+  float power;
+  std::memcpy(&power, &bits, 4);
+  const double halfSpacing = double(power) * 0x1p-24;
+  const double exact = double(record) * scale + shift;
+  return std::abs(double(f) - exact) <= halfSpacing;
+}
+
 class PointCloud {
  public:
   PointCloud() = default;
@@ -46,7 +75,8 @@ class PointCloud {
   void reserve(std::size_t count);
 
   const Eigen::Vector3d& origin() const { return origin_; }
-  // Sets the origin without moving points in space (offsets are recomputed in double).
+  // Sets the origin without moving points in space (offsets are recomputed in double; a point
+  // still on its source grid record is rounded afresh from it, so it stays on it).
   void rebase(const Eigen::Vector3d& newOrigin);
   // Sets the origin as a plain value (for a cloud being filled: offsets are relative to it).
   void setOrigin(const Eigen::Vector3d& origin) { origin_ = origin; }
@@ -63,7 +93,8 @@ class PointCloud {
     return origin_ + offsetAt(i).cast<double>();
   }
   void setPosition(std::size_t i, const Eigen::Vector3d& absolute);
-  // Appends one point at an absolute position; attribute channels are extended with zeros.
+  // Appends one point at an absolute position; attribute channels (and source grid records) are
+  // extended with zeros.
   void appendPoint(const Eigen::Vector3d& absolute);
 
   // Absolute bounding box of the points (empty for an empty cloud).
@@ -108,7 +139,20 @@ class PointCloud {
   SourceHeader& header() { return header_; }
   const SourceHeader& header() const { return header_; }
 
-  // The points at `indices` (positions, attributes, origin and header kept).
+  // The source's integer records (see SourceGrid), empty unless a reader kept them.
+  const SourceGrid& sourceGrid() const { return grid_; }
+  // Records kept, one triple per point (not after positionVector() was resized directly).
+  bool hasSourceGrid() const { return !grid_.xyz.empty() && grid_.xyz.size() == positions_.size(); }
+  // Keeps records on this grid: zero-filled, one triple per point; returns them for the reader.
+  std::int32_t* keepSourceGrid(const std::array<double, 3>& scale, const std::array<double, 3>& offset);
+  void dropSourceGrid();
+  // True when point i's coordinate d is still a float32 rounding of its kept record (only
+  // where hasSourceGrid()).
+  bool onSourceGrid(std::size_t i, int d) const {
+    return roundsFromRecord(positions_[3 * i + d], grid_.xyz[3 * i + d], grid_.scale[d], grid_.offset[d] - origin_[d]);
+  }
+
+  // The points at `indices` (positions, attributes, source grid records, origin and header kept).
   PointCloud subset(const std::vector<std::uint32_t>& indices) const;
 
   // Throws Error naming `sourceName` if any coordinate is NaN or infinite.
@@ -119,6 +163,7 @@ class PointCloud {
   std::vector<float> positions_;
   std::vector<AttributeChannel> attributes_;
   SourceHeader header_;
+  SourceGrid grid_;
 };
 
 }  // namespace dc3dcd

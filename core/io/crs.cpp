@@ -256,7 +256,9 @@ void reprojectCloud(PointCloud& cloud, const std::string& from, const std::strin
                                crsDisplayName(from) + " to " + crsDisplayName(to));
     lo = lo.cwiseMin(q);
   }
-  // A new origin near the new coordinates: float offsets stay small.
+  // A new origin near the new coordinates: float offsets stay small. Every point moved: the
+  // source's integer records no longer apply.
+  cloud.dropSourceGrid();
   cloud.setOrigin(n ? Eigen::Vector3d(lo.array().floor()) : Eigen::Vector3d::Zero());
   for (std::size_t i = 0; i < n; ++i) cloud.setPosition(i, Eigen::Vector3d(x[i], y[i], z[i]));
   cloud.header().crs = to;

@@ -220,38 +220,41 @@ Eigen::Vector3d chooseOrigin(const las::Header& h, const std::uint8_t* firstReco
 }
 
 // Positions are float32 offsets from the origin: exact on the file's integer grid only while the
-// float spacing at the farthest point stays below the scale. A grid finer than that (scale 1e-8
-// over metres, int32 extremes at scale 1) cannot come back unchanged from this cloud (a convert
-// to LAS/LAZ re-quantises each point to the nearest grid step of its float): say so, once.
-void checkFloatPrecision(const std::string& path, const las::Header& h, const RawBox& raw,
-                         const Eigen::Vector3d& origin) {
-  const SourceHeader& s = h.source;
-  std::string lossy;
+// float spacing at the farthest point stays below the scale. The axes where it does not (scale
+// 1e-8 over metres, int32 extremes at scale 1), for coordinates over [lo, hi]: "x to 128 (128
+// steps of the scale 1)", empty when float32 holds every axis.
+std::string finerThanFloat(const SourceHeader& s, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                           const Eigen::Vector3d& origin) {
+  std::string finer;
   for (int d = 0; d < 3; ++d) {
-    const double far = std::max(std::fabs(double(raw.lo[d]) * s.scale[d] + s.offset[d] - origin[d]),
-                                std::fabs(double(raw.hi[d]) * s.scale[d] + s.offset[d] - origin[d]));
+    const double far = std::max(std::fabs(lo[d] - origin[d]), std::fabs(hi[d] - origin[d]));
     const double spacing = far > 0 ? std::ldexp(1.0, std::ilogb(far) - 23) : 0.0;  // float32 ulp
     if (spacing >= std::fabs(s.scale[d])) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%s%c to %.3g (%.3g steps of the scale %.3g)", lossy.empty() ? "" : ", ",
+      std::snprintf(buf, sizeof buf, "%s%c to %.3g (%.3g steps of the scale %.3g)", finer.empty() ? "" : ", ",
                     char('x' + d), spacing / 2, spacing / 2 / std::fabs(s.scale[d]), s.scale[d]);
-      lossy += buf;
+      finer += buf;
     }
   }
-  if (!lossy.empty())
-    logWarning(path + ": coordinates finer than float32 offsets from the origin can hold: kept " + lossy +
-               " (the cloud and any file written from it round points to that)");
+  return finer;
+}
+
+// The coordinates the records span, from their integer box.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> extentOf(const SourceHeader& s, const RawBox& raw) {
+  Eigen::Vector3d lo, hi;
+  for (int d = 0; d < 3; ++d) {
+    lo[d] = double(raw.lo[d]) * s.scale[d] + s.offset[d];
+    hi[d] = double(raw.hi[d]) * s.scale[d] + s.offset[d];
+  }
+  return {lo, hi};
 }
 
 void checkHeaderBounds(const std::string& path, const las::Header& h, const RawBox& raw) {
   const SourceHeader& s = h.source;
+  const auto [a, b] = extentOf(s, raw);
   Box3d points;
-  for (int d = 0; d < 3; ++d) {
-    const double a = double(raw.lo[d]) * s.scale[d] + s.offset[d];
-    const double b = double(raw.hi[d]) * s.scale[d] + s.offset[d];
-    points.min[d] = std::min(a, b);  // a negative scale swaps them
-    points.max[d] = std::max(a, b);
-  }
+  points.min = a.cwiseMin(b);  // a negative scale swaps them
+  points.max = a.cwiseMax(b);
   bool ok = !h.bounds.empty();
   for (int d = 0; d < 3 && ok; ++d) {
     const double tol = std::fabs(s.scale[d]) + 1e-9 * std::fabs(points.max[d]);
@@ -275,20 +278,24 @@ ExtraTargets extraTargets(PointCloud& cloud, const las::Header& h) {
   return out;
 }
 
-// Record bytes -> channels for points [first, first + n): the typed fields, then the extra bytes.
+// Record bytes -> channels for points [first, first + n): the typed fields, the extra bytes, and
+// the integer X, Y, Z where the cloud keeps them (SourceGrid). Without decodeChunk only those.
 struct RecordSink {
-  DecodeFn decodeChunk;
+  DecodeFn decodeChunk = nullptr;
   Targets targets;
   Transform transform;
   ExtraTargets extras;
-  std::size_t stride;
+  std::size_t stride = 0;
+  std::int32_t* grid = nullptr;
 
   void operator()(const std::uint8_t* rec, std::size_t n, std::size_t first, RawBox& raw) const {
-    decodeChunk(rec, n, stride, first, targets, transform, raw);
+    if (decodeChunk) decodeChunk(rec, n, stride, first, targets, transform, raw);
     for (auto& [dst, e] : extras) {
       const std::size_t size = scalarSize(e->info.type);
       decodeExtra(rec, n, stride, e->byteOffset, size, dst + first * size);
     }
+    if (grid)
+      for (std::size_t i = 0; i < n; ++i) std::memcpy(grid + 3 * (first + i), rec + i * stride, 12);
   }
 };
 
@@ -387,43 +394,31 @@ std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
   return plan.chunks.empty() ? 0 : std::size_t(plan.chunks.back().first + plan.chunks.back().points);
 }
 
-}  // namespace
+// Uncompressed records, a megabyte at a time. Returns the number of points read.
+std::size_t readRecords(const std::string& path, las::InputFile& file, const las::Header& h,
+                        const RecordSink& sink, RawBox& raw, Progress& progress) {
+  const std::size_t n = std::size_t(h.pointCount), stride = sink.stride;
+  const std::size_t perChunk = std::max<std::size_t>(1, kChunkBytes / stride);
+  std::vector<std::uint8_t> buffer(std::min(n, perChunk) * stride);
+  for (std::size_t first = 0; first < n; first += perChunk) {
+    progress.checkCancel();
+    const std::size_t m = std::min(perChunk, n - first);
+    if (first == 0)
+      file.readAt(h.offsetToPoints, buffer.data(), m * stride);
+    else
+      file.readNext(buffer.data(), m * stride);
+    sink(buffer.data(), m, first, raw);
+    progress.report(double(first + m) / double(n), "reading " + path);
+  }
+  return n;
+}
 
-namespace {
-
-PointCloud readLazPoints(const std::string& path, las::InputFile& file, const las::Header& h,
-                         const laz::ChunkPlan& plan, PointCloud cloud, Progress& progress) {
-  const std::size_t n = std::size_t(h.pointCount);
-  if (n == 0 || plan.chunks.empty()) {
-    cloud.setOrigin(chooseOrigin(h, nullptr));
-    return cloud;
-  }
-  RecordSink sink;
-  sink.stride = std::size_t(h.source.pointRecordLength);
-  sink.decodeChunk = decoderFor(las::layoutOf(h.source.pointFormat));
-  sink.targets = targetsOf(cloud);
-  sink.extras = extraTargets(cloud, h);
-  std::vector<std::uint8_t> first(sink.stride);  // every chunk starts with its first point raw
-  if (plan.chunks.front().offset + sink.stride > file.size())
-    throwFileError(path, "LAZ point data truncated inside the first point");
-  file.readAt(plan.chunks.front().offset, first.data(), first.size());
-  cloud.setOrigin(chooseOrigin(h, first.data()));
-  for (int d = 0; d < 3; ++d) {
-    sink.transform.scale[d] = h.source.scale[d];
-    sink.transform.shift[d] = h.source.offset[d] - cloud.origin()[d];
-  }
-  RawBox raw;
-  if (plan.sequential) {
-    const std::size_t got = readChunksInSequence(path, file, plan, sink, raw, progress);
-    if (got < n) cloud.resize(got);
-  } else {
-    readChunksByTable(path, file, plan, sink, raw, progress);
-  }
-  if (cloud.size() > 0) {
-    checkHeaderBounds(path, h, raw);
-    checkFloatPrecision(path, h, raw, cloud.origin());
-  }
-  return cloud;
+// LAZ records, chunk by chunk. Returns the number of points read (fewer when the file is cut short).
+std::size_t readLazRecords(const std::string& path, las::InputFile& file, const laz::ChunkPlan& plan,
+                           const RecordSink& sink, RawBox& raw, Progress& progress) {
+  if (plan.sequential) return readChunksInSequence(path, file, plan, sink, raw, progress);
+  readChunksByTable(path, file, plan, sink, raw, progress);
+  return std::size_t(plan.chunks.back().first + plan.chunks.back().points);
 }
 
 }  // namespace
@@ -435,51 +430,63 @@ PointCloud readLas(const std::string& path, Progress& progress) {
   if (h.compressed) plan = laz::planChunks(path, file, h);
   for (const std::string& w : h.warnings) logWarning(path + ": " + w);
   const las::FormatLayout layout = las::layoutOf(h.source.pointFormat);
-  const std::size_t n = std::size_t(h.pointCount);
-  const std::size_t stride = std::size_t(h.source.pointRecordLength);
+  const SourceHeader& s = h.source;
+  const std::size_t n = h.compressed && plan.chunks.empty() ? 0 : std::size_t(h.pointCount);
 
   PointCloud cloud;
-  cloud.header() = h.source;
+  cloud.header() = s;
   std::vector<AttributeInfo> channels = las::standardAttributes(layout);
   for (const las::ExtraField& e : h.extras) channels.push_back(e.info);
   cloud.addAttributes(channels);
   allocate(cloud, n);
-  const Targets targets = targetsOf(cloud);
-  const ExtraTargets extras = extraTargets(cloud, h);
-  const DecodeFn decodeChunk = decoderFor(layout);
-  if (h.compressed) return readLazPoints(path, file, h, plan, std::move(cloud), progress);
-
-  const std::size_t perChunk = std::max<std::size_t>(1, kChunkBytes / stride);
-  std::vector<std::uint8_t> buffer(std::min(n, perChunk) * stride);
-  Transform tr{};
-  RawBox raw;
-  for (std::size_t first = 0; first < n; first += perChunk) {
-    progress.checkCancel();
-    const std::size_t m = std::min(perChunk, n - first);
-    if (first == 0)
-      file.readAt(h.offsetToPoints, buffer.data(), m * stride);
-    else
-      file.readNext(buffer.data(), m * stride);
-    if (first == 0) {
-      cloud.setOrigin(chooseOrigin(h, buffer.data()));
-      for (int d = 0; d < 3; ++d) {
-        tr.scale[d] = h.source.scale[d];
-        tr.shift[d] = h.source.offset[d] - cloud.origin()[d];
-      }
-    }
-    decodeChunk(buffer.data(), m, stride, first, targets, tr, raw);
-    for (auto& [dst, e] : extras) {
-      const std::size_t size = scalarSize(e->info.type);
-      decodeExtra(buffer.data(), m, stride, e->byteOffset, size, dst + first * size);
-    }
-    progress.report(double(first + m) / double(n), "reading " + path);
-  }
-  if (n == 0)
+  if (n == 0) {
     cloud.setOrigin(chooseOrigin(h, nullptr));
-  else {
-    checkHeaderBounds(path, h, raw);
-    checkFloatPrecision(path, h, raw, cloud.origin());
+    return cloud;
   }
+  RecordSink sink;
+  sink.stride = std::size_t(s.pointRecordLength);
+  sink.decodeChunk = decoderFor(layout);
+  sink.targets = targetsOf(cloud);
+  sink.extras = extraTargets(cloud, h);
+  // The origin comes from the first record (every LAZ chunk starts with its first point raw).
+  const std::uint64_t firstAt = h.compressed ? plan.chunks.front().offset : h.offsetToPoints;
+  std::vector<std::uint8_t> first(sink.stride);
+  if (firstAt + sink.stride > file.size())
+    throwFileError(path, std::string(h.compressed ? "LAZ " : "") + "point data truncated inside the first point");
+  file.readAt(firstAt, first.data(), first.size());
+  cloud.setOrigin(chooseOrigin(h, first.data()));
+  for (int d = 0; d < 3; ++d) {
+    sink.transform.scale[d] = s.scale[d];
+    sink.transform.shift[d] = s.offset[d] - cloud.origin()[d];
+  }
+  // A grid finer than float32 holds, by the header's bounds: keep the integer records as well.
+  if (!h.bounds.empty() && !finerThanFloat(s, h.bounds.min, h.bounds.max, cloud.origin()).empty())
+    sink.grid = cloud.keepSourceGrid(s.scale, s.offset);
+  RawBox raw;
+  const auto read = [&](const RecordSink& into, RawBox& box) {
+    return h.compressed ? readLazRecords(path, file, plan, into, box, progress)
+                        : readRecords(path, file, h, into, box, progress);
+  };
+  const std::size_t got = read(sink, raw);
+  if (got < n) cloud.resize(got);
+  if (got == 0) return cloud;
+  checkHeaderBounds(path, h, raw);
+  const auto [lo, hi] = extentOf(s, raw);
+  const std::string finer = finerThanFloat(s, lo, hi, cloud.origin());
+  if (finer.empty()) {
+    cloud.dropSourceGrid();  // the header's bounds were wider than the points
+    return cloud;
+  }
+  if (cloud.sourceGrid().empty()) {  // the header's bounds hid it: read the records' X, Y, Z again
+    RecordSink xyz;
+    xyz.stride = sink.stride;
+    xyz.grid = cloud.keepSourceGrid(s.scale, s.offset);
+    RawBox again;
+    read(xyz, again);
+  }
+  logWarning(path + ": coordinates finer than float32 offsets from the origin can hold: positions kept to " + finer +
+             "; the X, Y, Z records are kept too, so LAS/LAZ written at the same scale and offset keep them "
+             "exactly for every point not moved (other formats and computations get the rounded positions)");
   return cloud;
 }
 

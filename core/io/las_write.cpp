@@ -198,12 +198,39 @@ bool fitsInt32(double lo, double hi, double offset, double scale) {
   return std::min(a, b) >= double(INT32_MIN) && std::max(a, b) <= double(INT32_MAX);
 }
 
-// Scale: the option, else the source's, else 1 mm. Offset: the source's while the data fits
-// int32 with it (a round trip keeps it), else the data minimum rounded to the metre, else the
-// centre; beyond that the scale is too fine for the extent (CC#2371).
+// Per axis, the span of the points a writer at the source grid's scale and offset cannot take
+// from their records (moved, or appended) -- every point when the cloud keeps no records.
+struct OffGrid {
+  Box3d box;
+  bool grid = false;  // the cloud keeps its source's records
+};
+
+OffGrid offGrid(const PointCloud& cloud, const Box3d& all) {
+  OffGrid o;
+  o.grid = cloud.hasSourceGrid();
+  if (!o.grid) {
+    o.box = all;
+    return o;
+  }
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    for (int d = 0; d < 3; ++d)
+      if (!cloud.onSourceGrid(i, d)) {
+        const double v = cloud.position(i)[d];
+        o.box.min[d] = std::min(o.box.min[d], v);
+        o.box.max[d] = std::max(o.box.max[d], v);
+      }
+  return o;
+}
+
+// Scale: the option, else the source's, else 1 mm. Offset: the source grid's where the cloud
+// keeps its records at that scale (points on them are written from them, the others must fit),
+// else the source's while the data fits int32 with it (a round trip keeps it), else the data
+// minimum rounded to the metre, else the centre; beyond that the scale is too fine for the
+// extent (CC#2371).
 void chooseScaleOffset(const PointCloud& cloud, const WriteOptions& o, const std::string& path,
-                       const Box3d& box, Plan& plan) {
+                       const Box3d& box, const OffGrid& off, Plan& plan) {
   const SourceHeader& src = cloud.header();
+  const SourceGrid& grid = cloud.sourceGrid();
   const bool srcOk = src.hasScaleOffset && validScale(src.scale);
   plan.scale = o.lasScale ? *o.lasScale : srcOk ? src.scale : std::array<double, 3>{0.001, 0.001, 0.001};
   if (!validScale(plan.scale))
@@ -218,7 +245,10 @@ void chooseScaleOffset(const PointCloud& cloud, const WriteOptions& o, const std
       continue;
     }
     const double lo = box.min[d], hi = box.max[d];
-    if (srcOk && std::isfinite(src.offset[d]) && fitsInt32(lo, hi, src.offset[d], s)) {
+    const bool offFits = off.box.min[d] > off.box.max[d] || fitsInt32(off.box.min[d], off.box.max[d], grid.offset[d], s);
+    if (off.grid && s == grid.scale[d] && offFits) {
+      plan.offset[d] = grid.offset[d];
+    } else if (srcOk && std::isfinite(src.offset[d]) && fitsInt32(lo, hi, src.offset[d], s)) {
       plan.offset[d] = src.offset[d];
     } else if (fitsInt32(lo, hi, std::floor(lo), s)) {
       plan.offset[d] = std::floor(lo);
@@ -503,20 +533,27 @@ struct Accumulator {
   std::uint64_t byReturn[15] = {};
 };
 
-// raw = round((origin - offset + float offset) / scale)
+// raw = round((origin - offset + float offset) / scale), or the point's source record where the
+// cloud keeps them on this grid (record[d]) and the float is still that record's rounding.
 struct ToRaw {
   double base[3], inverse[3];
+  bool record[3] = {false, false, false};
+  double recordScale[3] = {1, 1, 1}, recordShift[3] = {0, 0, 0};
 };
 
 template <bool Ext, bool Gps, bool Rgb, bool Nir>
-void encode(std::uint8_t* out, std::size_t n, std::size_t stride, const float* xyz,
+void encode(std::uint8_t* out, std::size_t n, std::size_t stride, const float* xyz, const std::int32_t* records,
             const ChunkFields& f, const ToRaw& tr, Accumulator& acc) {
   constexpr int gpsAt = Ext ? 22 : 20;
   constexpr int rgbAt = Ext ? 30 : (Gps ? 28 : 20);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint8_t* p = out + i * stride;
     for (int d = 0; d < 3; ++d) {
-      const std::int64_t v = std::int64_t(std::floor((tr.base[d] + double(xyz[3 * i + d])) * tr.inverse[d] + 0.5));
+      const float x = xyz[3 * i + d];
+      const std::int64_t v =
+          records && tr.record[d] && roundsFromRecord(x, records[3 * i + d], tr.recordScale[d], tr.recordShift[d])
+              ? records[3 * i + d]
+              : std::int64_t(std::floor((tr.base[d] + double(x)) * tr.inverse[d] + 0.5));
       acc.lo[d] = std::min(acc.lo[d], v);
       acc.hi[d] = std::max(acc.hi[d], v);
       store<std::int32_t>(p + 4 * d, std::int32_t(v));  // range checked per chunk by the caller
@@ -550,7 +587,7 @@ void encode(std::uint8_t* out, std::size_t n, std::size_t stride, const float* x
   }
 }
 
-using EncodeFn = void (*)(std::uint8_t*, std::size_t, std::size_t, const float*,
+using EncodeFn = void (*)(std::uint8_t*, std::size_t, std::size_t, const float*, const std::int32_t*,
                           const ChunkFields&, const ToRaw&, Accumulator&);
 
 EncodeFn encoderFor(const las::FormatLayout& l) {
@@ -650,7 +687,7 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
   Plan plan;
   choosePointFormat(cloud, options, path, plan);
   chooseVersion(cloud, options, path, plan);
-  chooseScaleOffset(cloud, options, path, box, plan);
+  chooseScaleOffset(cloud, options, path, box, offGrid(cloud, box), plan);
   chooseExtras(cloud, path, plan);
   chooseVlrs(cloud, path, plan);
   if (laz) {  // LAZ: the laszip VLR goes last; a stale one from the source is dropped
@@ -682,9 +719,13 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
   Sources sources(cloud, path, plan.layout.extended);
   const EncodeFn encodeChunk = encoderFor(plan.layout);
   ToRaw tr{};
+  const SourceGrid& grid = cloud.sourceGrid();
   for (int d = 0; d < 3; ++d) {
     tr.base[d] = cloud.origin()[d] - plan.offset[d];
     tr.inverse[d] = 1.0 / plan.scale[d];
+    tr.record[d] = cloud.hasSourceGrid() && plan.scale[d] == grid.scale[d] && plan.offset[d] == grid.offset[d];
+    tr.recordScale[d] = grid.scale[d];
+    tr.recordShift[d] = grid.offset[d] - cloud.origin()[d];
   }
   Accumulator acc;
   std::unique_ptr<laz::ChunkWriter> lazChunks;
@@ -694,7 +735,8 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
     progress.checkCancel();
     const std::size_t m = std::min(kChunkPoints, n - first);
     const ChunkFields f = fieldsFor(sources, plan.layout, first, m);
-    encodeChunk(buffer.data(), m, stride, cloud.positions() + 3 * first, f, tr, acc);
+    encodeChunk(buffer.data(), m, stride, cloud.positions() + 3 * first,
+                cloud.hasSourceGrid() ? grid.xyz.data() + 3 * first : nullptr, f, tr, acc);
     for (int d = 0; d < 3; ++d)
       if (acc.lo[d] < INT32_MIN || acc.hi[d] > INT32_MAX)
         throwFileError(path, "a coordinate does not fit a 32-bit integer at scale " +

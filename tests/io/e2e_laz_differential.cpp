@@ -3,6 +3,9 @@
 // format we write (tests/io/laz_generator.h) are compressed by our writer; laz-perf and our reader
 // must both give back every field of every point, byte for byte. Every LAZ file in ../shared is
 // decoded by both, and its records re-encoded by us decode in laz-perf to the same records.
+// Files on grids finer than float32 offsets hold (int32 extremes at scale 1, scales 1e-7 to
+// 1.8e-9) go through a cloud (readCloud + writeCloud, and `dc3dcd convert` both ways) and must
+// still decode in laz-perf to their records.
 // (No npm build of laz-perf can encode: versions 0.0.5-0.0.7 bind only LASZip and ChunkDecoder,
 // so the other direction, laz-perf's encoder against our decoder, is covered by the files other
 // writers made: ../shared's, decoded by both.)
@@ -17,8 +20,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../cli/cli_runner.h"
 #include "common/log.h"
 #include "copc_reader.h"
+#include "io/cloud_io.h"
 #include "io/las.h"
 #include "laz_generator.h"
 #include "test_laz_util.h"
@@ -211,4 +216,53 @@ TEST_CASE("LAZ differential: every LAZ file in ../shared, decoded by both; its r
   std::printf("laz differential, ../shared: %zu files, %zu points, %zu differing points\n", files.size(), points,
               differing);
   CHECK_EQ(differing, std::size_t(0));
+}
+
+TEST_CASE("LAZ differential: fine grids through a cloud and through dc3dcd convert, decoded by laz-perf, keep every record") {
+  if (!test::haveLazperf()) return;
+  setLogLevel(LogLevel::Error);
+  const std::string dir = test::tempDir() + "/laz-fine";
+  std::filesystem::create_directories(dir);
+  struct Case {
+    GeneratedLas g;
+    std::string what, source, viaCloud, converted, convertedBack;
+  };
+  std::vector<Case> cases;
+  std::vector<std::pair<std::string, std::string>> jobs;
+  for (const FineGrid& grid : kFineGrids)
+    for (int pf : {0, 1, 2, 3, 6, 7, 8}) {
+      Case c;
+      c.g = fineGridLas(pf, grid, std::uint64_t(100 + pf), 3000);
+      c.what = std::string(grid.name) + ", PF" + std::to_string(pf) + ", " + std::to_string(c.g.points) + " points";
+      const std::string base = dir + "/" + std::to_string(cases.size());
+      c.source = base + ".laz", c.viaCloud = base + "-cloud.laz", c.converted = base + "-convert.las",
+      c.convertedBack = base + "-convert-back.laz";
+      lastest::writeBytes(c.source, lasFileOf(c.g, true));
+      writeCloud(readCloud(c.source), c.viaCloud);
+      const test::CliResult to = test::runCli("--quiet convert '" + c.source + "' '" + c.converted + "'");
+      const test::CliResult back = test::runCli("--quiet convert '" + c.converted + "' '" + c.convertedBack + "'");
+      if (to.code != 0 || back.code != 0) test::recordFailure(__FILE__, __LINE__, c.what + ": convert failed: " + to.err + back.err);
+      REQUIRE(to.code == 0 && back.code == 0);
+      for (const std::string* f : {&c.source, &c.viaCloud, &c.convertedBack}) jobs.push_back({*f, *f + ".records"});
+      cases.push_back(std::move(c));
+    }
+  const std::vector<nlohmann::json> res = lazperfBatch(jobs);
+  std::size_t points = 0, differing = 0;
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const Case& c = cases[k];
+    const GeneratedLas& g = c.g;
+    const char* labels[] = {"source", "readCloud + writeCloud", "convert to LAS and back"};
+    for (int j = 0; j < 3; ++j) {
+      REQUIRE(!res[3 * k + std::size_t(j)].contains("error"));
+      differing += differences(c.what + ", " + labels[j] + ", laz-perf", g.pointFormat, g.recordLength, g.records,
+                               lastest::readBytes(jobs[3 * k + std::size_t(j)].second));
+    }
+    // The issue's check: `dc3dcd convert X.laz X.las` against laz-perf's decode of X.laz.
+    differing += differences(c.what + ", convert X.laz X.las against laz-perf", g.pointFormat, g.recordLength,
+                             lastest::readBytes(jobs[3 * k].second), lasRecords(c.converted));
+    points += g.points;
+  }
+  std::printf("laz differential, fine grids: %zu files, %zu points, %zu differing points\n", cases.size(), points, differing);
+  CHECK_EQ(differing, std::size_t(0));
+  CHECK_EQ(cases.size(), std::size_t(28));
 }

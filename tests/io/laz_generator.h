@@ -330,4 +330,38 @@ inline std::vector<std::uint8_t> lasFileOf(const GeneratedLas& g, bool compresse
   return std::vector<std::uint8_t>(s.begin(), s.end());
 }
 
+// Grids finer than float32 offsets from the origin hold (the files): each file made by
+// fineGridLas spans int32's range on every axis, so a cloud's floats cannot hold any of them.
+struct FineGrid {
+  const char* name;
+  double scale, offset;
+};
+inline const FineGrid kFineGrids[] = {{"int32 extremes at scale 1", 1.0, 0.0},
+                                      {"scale 1e-7", 1e-7, 500000.0},
+                                      {"scale 1e-8", 1e-8, 4800000.0},
+                                      {"scale 1.8e-9", 1.8e-9, 100.0}};
+
+// A generated file of point format `pf` on `grid`: its first two points at the int32 limits on
+// every axis, every fourth one near them, the others the generator's (walks, wraps, constants,
+// noise). The same seed gives the same file.
+inline GeneratedLas fineGridLas(int pf, const FineGrid& grid, std::uint64_t seed, std::size_t maxPoints = 600) {
+  GeneratedLas g;
+  for (std::uint64_t s = 1000 * seed;; ++s) {
+    g = generateLas(s, maxPoints);
+    if (g.pointFormat == pf && g.points >= 20) break;
+  }
+  for (int d = 0; d < 3; ++d) g.scale[d] = grid.scale, g.offset[d] = grid.offset;
+  dc3dcd::Rng rng(dc3dcd::deriveSeed(seed, 0xF1));
+  for (std::size_t i = 0; i < g.points; ++i)
+    for (int d = 0; d < 3; ++d) {
+      std::uint8_t* p = g.records.data() + i * std::size_t(g.recordLength) + 4 * d;
+      std::int32_t v;
+      std::memcpy(&v, p, 4);
+      if (i < 2) v = i == 0 ? INT32_MIN + 3 : INT32_MAX - 5;
+      else if (i % 4 == 0) v = gen::extremeInt32(rng);
+      std::memcpy(p, &v, 4);
+    }
+  return g;
+}
+
 }  // namespace laztest
