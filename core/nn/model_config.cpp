@@ -164,6 +164,7 @@ Schema schemaOf(ModelConfig& c) {
   s.training["kmeansInitBatches"] = number(t.kmeansInitBatches, 1, 1 << 20);
   s.training["kmeansChunkBatches"] = number(t.kmeansChunkBatches, 1, 1 << 20);
   s.training["kmeansIterations"] = number(t.kmeansIterations, 1, 1 << 20);
+  s.training["closingClustering"] = flag(t.closingClustering);
   return s;
 }
 

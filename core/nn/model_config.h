@@ -69,6 +69,10 @@ struct TrainingConfig {
   double gradClipValue = 100, l2Penalty = 1e-6;
   double lrDecay = 0.9885;              // exponential, per epoch
   int kmeansInitBatches = 50, kmeansChunkBatches = 50, kmeansIterations = 20;
+  // After the last epoch, cluster once more and set the prototypes to those centroids: the last
+  // epoch's prototypes are centroids of features the network had before that epoch's training
+  // moved them (the reference keeps those: false).
+  bool closingClustering = false;
 };
 
 struct ModelConfig {

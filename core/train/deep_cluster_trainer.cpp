@@ -53,7 +53,7 @@ class RunProgress final : public Progress {
   void report(double fraction, const std::string& message) override {
     const double inEpoch = begin_ + (end_ - begin_) * std::clamp(fraction, 0.0, 1.0);
     const double total = (double(epoch_ - 1) + inEpoch) / double(epochs_);
-    const double doneHere = (double(epoch_ - first_) + inEpoch) / double(epochs_ - first_ + 1);
+    const double doneHere = (double(epoch_ - first_) + inEpoch) / double(std::max(1, epochs_ - first_ + 1));
     std::string eta;
     const double elapsed = secondsSince(start_);
     if (doneHere > 0.02) {
@@ -148,6 +148,16 @@ TrainingResult DeepClusterTrainer::train(bool resume, Progress& progress) {
     log_.push_back(record);
     if (!options_.checkpointPath.empty()) saveCheckpoint(e);
     if (options_.onEpoch) options_.onEpoch(log_);
+  }
+  if (options_.config.training.closingClustering && epochs > 0) {
+    EpochRecord closing;
+    closing.epoch = epochs + 1;
+    run.setPhase(epochs, 1.0, 1.0, "closing clustering");
+    clusterAndLabel(epochs + 1, closing, run);
+    monitor(closing);
+    if (!options_.truthPerTile.empty())
+      logInfo("closing clustering: mIoU_ch " + std::to_string(100 * closing.miouChange) + " (monitoring)");
+    result.closing = closing;
   }
   result.log = log_;
   result.pseudoLabels = labels_;

@@ -25,6 +25,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,9 @@ struct TrainingResult {
   std::vector<EpochRecord> log;                      // every epoch, resumed ones included
   std::vector<std::vector<std::int32_t>> pseudoLabels;  // last epoch's, per tile and dl0 point
   int resumedFromEpoch = 0;                          // epochs taken from the checkpoint
+  // training.closingClustering: the clustering after the last epoch (its pseudo-labels are
+  // `pseudoLabels`, its monitoring scores here; no training fields).
+  std::optional<EpochRecord> closing;
 };
 
 class DeepClusterTrainer {

@@ -227,6 +227,7 @@ TEST_CASE("DC3DCD-V2: the contrastive term on unchanged points enters the loss; 
   TrainerOptions o;
   o.config = tinyConfig();
   o.config.training.epochs = 1;
+  o.config.training.closingClustering = false;  // the prototypes stay those of the first clustering
   o.seed = 9;
   const Run plain = train(pair, o);
   CylinderDataset data(datasetOptionsFor(o.config), o.config.pyramidSpec());
@@ -251,4 +252,43 @@ TEST_CASE("DC3DCD-V2: the contrastive term on unchanged points enters the loss; 
   o.config.network.backbone = Backbone::EncoderFusion;
   o.similarityPerTile[0].pop_back();
   CHECK_THROWS_WITH(train(pair, o), "similarity values");
+}
+
+TEST_CASE("closing clustering: the prototypes become centroids of the final features; the epochs are unchanged") {
+  const EpochPair pair = tinyPair();
+  const std::string dir = test::tempDir();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.seed = 8;
+  o.truthPerTile = {std::vector<std::int32_t>()};
+  for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
+    o.truthPerTile[0].push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
+  o.config.training.closingClustering = false;
+  o.checkpointPath = dir + "/open.checkpoint";
+  const Run open = train(pair, o);
+  o.config.training.closingClustering = true;
+  o.checkpointPath = dir + "/closed.checkpoint";
+  const Run closed = train(pair, o);
+  CHECK(!open.result.closing);
+  REQUIRE(closed.result.closing);
+  CHECK_EQ(closed.result.closing->epoch, 4);
+  CHECK(closed.result.closing->steps == 0);  // no training after it
+  CHECK(closed.result.closing->miouChange >= 0 && closed.result.closing->miouChange <= 1);
+  REQUIRE(closed.result.log.size() == 3);
+  for (std::size_t e = 0; e < 3; ++e) CHECK(closed.result.log[e].loss == open.result.log[e].loss);
+  CHECK(closed.features == open.features);      // the network's weights are the same ...
+  CHECK(closed.prototypes != open.prototypes);  // ... its prototypes come from one more clustering
+  CHECK(closed.result.pseudoLabels != open.result.pseudoLabels);
+  const int dim = o.config.network.headWidth;
+  for (int k = 0; k < o.config.network.clusters; ++k) {  // still L2-normalised centroids (or 0: empty)
+    double norm = 0;
+    for (int d = 0; d < dim; ++d) norm += double(closed.prototypes[std::size_t(k * dim + d)]) * closed.prototypes[std::size_t(k * dim + d)];
+    CHECK(std::fabs(norm - 1.0) < 1e-4 || norm == 0.0);
+  }
+  // Switching it on for a finished checkpoint closes it: the same model as a run with it on.
+  o.checkpointPath = dir + "/open.checkpoint";
+  const Run reopened = train(pair, o, true);
+  CHECK_EQ(reopened.result.resumedFromEpoch, 3);
+  CHECK(reopened.prototypes == closed.prototypes);
+  CHECK(reopened.result.pseudoLabels == closed.result.pseudoLabels);
 }
