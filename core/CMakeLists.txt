@@ -78,7 +78,26 @@ dc3dcd_area(eval DEPS dc3dcd_common nlohmann_json::nlohmann_json)
 dc3dcd_area(compute DEPS OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
 # k-means on OpenBLAS's sgemm (the same GEMM LibTorch called), so the CLI's k-means needs no Torch.
 dc3dcd_area(cluster DEPS dc3dcd_common dc3dcd_compute dc3dcd_blas OpenMP::OpenMP_CXX)
-dc3dcd_area(baselines DEPS dc3dcd_geometry)
+dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_compute ${CMAKE_DL_LIBS})
+# The random forest's trees come from OpenCV's cv::ml::RTrees (libopencv-ml-dev, optional), built
+# as the module dc3dcd-forest.so that baselines/random_forest.cpp loads on first use: linked into
+# the executable, OpenCV's core would cost every command its start-up (baselines/random_forest.h).
+find_path(DC3DCD_OPENCV_INCLUDE_DIR opencv2/ml.hpp PATH_SUFFIXES opencv4)
+find_library(DC3DCD_OPENCV_ML_LIBRARY opencv_ml)
+find_library(DC3DCD_OPENCV_CORE_LIBRARY opencv_core)
+find_package(ZLIB QUIET)
+if(DC3DCD_OPENCV_INCLUDE_DIR AND DC3DCD_OPENCV_ML_LIBRARY AND DC3DCD_OPENCV_CORE_LIBRARY AND ZLIB_FOUND)
+  add_library(dc3dcd-forest MODULE baselines/rtrees/rtrees_forest.cpp)
+  target_include_directories(dc3dcd-forest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${DC3DCD_OPENCV_INCLUDE_DIR})
+  target_compile_options(dc3dcd-forest PRIVATE -Wall -Wextra -Wno-unused-parameter -fvisibility=hidden)
+  target_link_libraries(dc3dcd-forest PRIVATE ${DC3DCD_OPENCV_ML_LIBRARY} ${DC3DCD_OPENCV_CORE_LIBRARY} ZLIB::ZLIB Threads::Threads)
+  set_target_properties(dc3dcd-forest PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/dc3dcd)
+  add_dependencies(dc3dcd_baselines dc3dcd-forest)  # whatever links the baselines finds its forest
+  install(TARGETS dc3dcd-forest LIBRARY DESTINATION lib/dc3dcd COMPONENT cli)
+  message(STATUS "OpenCV ml: random forest baseline (dc3dcd-forest.so)")
+else()
+  message(STATUS "OpenCV ml (libopencv-ml-dev) not found: no random forest baseline (--method rf refused)")
+endif()
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
 dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

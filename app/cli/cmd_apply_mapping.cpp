@@ -1,10 +1,8 @@
 // dc3dcd apply-mapping MAP.json CLUSTERS -o FINAL.las: the studio's export, headless. MAP is a
 // mapping file ({"schema", "mapping"}) or a review session (which has both, and its inputs).
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "cli_support.h"
 #include "io/cloud_io.h"
@@ -12,30 +10,11 @@
 #include "review/cluster_statistics.h"
 #include "workflow/change_map_export.h"
 #include "workflow/epoch_files.h"
+#include "workflow/training_labels.h"
 
 namespace dc3dcd::cli {
 
 namespace {
-
-// A text file whose first data line holds one value: a column of cluster ids, not a cloud.
-bool isValueColumn(const std::string& path) {
-  if (sniffFormat(path) != FileFormat::Xyz) return false;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line) && (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#')) {
-  }
-  std::istringstream tokens(line);
-  std::string a, b;
-  tokens >> a >> b;
-  return b.empty();
-}
-
-// Cluster ids of a cloud (the no-data value of cluster_id as "none") or of a value column.
-std::vector<std::int32_t> clusterIds(const PointCloud& cloud, const std::string& path, const std::string& attribute) {
-  if (attribute == attr::ClusterId) return clusterIdsOf(cloud, path);
-  if (!cloud.has(attribute)) throwFileError(path, "no per-point attribute '" + attribute + "'");
-  return integerValues(cloud, attribute);
-}
 
 // The session's inputs when MAP is a session file (empty strings otherwise).
 struct SessionInputs {
@@ -46,13 +25,9 @@ SessionInputs sessionInputs(const std::string& mapPath) {
   const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
   SessionInputs s;
   if (!j.is_object() || !j.contains("inputs") || !j["inputs"].is_object()) return s;
-  // A relative input is taken from where we run, else from beside the session file.
   auto locate = [&](const char* key) {
     const nlohmann::json& v = j["inputs"].contains(key) ? j["inputs"][key] : nlohmann::json();
-    if (!v.is_string() || v.get<std::string>().empty()) return std::string();
-    const std::filesystem::path p(v.get<std::string>());
-    const std::filesystem::path beside = std::filesystem::path(mapPath).parent_path() / p;
-    return p.is_relative() && !std::filesystem::exists(p) && std::filesystem::exists(beside) ? beside.string() : p.string();
+    return v.is_string() ? locateSessionInput(mapPath, v.get<std::string>()) : std::string();
   };
   s.epoch2 = locate("epoch2");
   s.clusters = locate("clusters");
@@ -100,7 +75,7 @@ void registerApplyMapping(CLI::App& app) {
 
       PointCloud epoch2;
       std::vector<std::int32_t> clusters;
-      if (isValueColumn(clustersPath)) {
+      if (isValueColumnFile(clustersPath)) {
         const std::string e2 = !o->epoch2.empty() ? o->epoch2 : session.epoch2;
         if (e2.empty()) throw UsageError(clustersPath + ": a column of cluster ids: give the epoch-2 cloud with --epoch2");
         clusters = readPerPointValues(clustersPath);
@@ -109,14 +84,14 @@ void registerApplyMapping(CLI::App& app) {
           throwFileError(clustersPath, std::to_string(clusters.size()) + " cluster ids, but " + e2 + " has " +
                                            std::to_string(epoch2.size()) + " points");
       } else if (!o->epoch2.empty()) {
-        clusters = clusterIds(readCloud(clustersPath), clustersPath, o->attribute);
+        clusters = clusterIdsIn(readCloud(clustersPath), clustersPath, o->attribute);
         epoch2 = readCloud(o->epoch2, reading);
         if (clusters.size() != epoch2.size())
           throwFileError(clustersPath, std::to_string(clusters.size()) + " points, but " + o->epoch2 + " has " +
                                            std::to_string(epoch2.size()));
       } else {
         epoch2 = readCloud(clustersPath, reading);
-        clusters = clusterIds(epoch2, clustersPath, o->attribute);
+        clusters = clusterIdsIn(epoch2, clustersPath, o->attribute);
       }
 
       ChangeMapExportOptions x;

@@ -1,10 +1,15 @@
 // dc3dcd baseline E1 E2 --k K: k-means on the hand-crafted features of epoch 2 (the paper's
-// weakly supervised baseline), one cluster id per epoch-2 point.
+// weakly supervised baseline), one cluster id per epoch-2 point; --method rf --labels LABELS: a
+// random forest on the same features trained on labels (the paper's RF baseline), one class per
+// point, on a pair or a directory of pairs.
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 
 #include "cli_support.h"
 #include "workflow/baseline_job.h"
+#include "workflow/change_map_export.h"
+#include "workflow/forest_job.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
 
@@ -26,19 +31,103 @@ std::string sizeSummary(const std::vector<std::int64_t>& sizes) {
 
 }  // namespace
 
+namespace {
+
+// The random forest: trained on the labelled points of the pair (or of every tile), then every
+// epoch-2 point classified; the change map as apply-mapping writes it.
+struct ForestCommand {
+  LabelOptions labels;
+  ForestOptions forest;
+  std::string saveModel, report, truth;
+};
+
+void runForestBaseline(const std::vector<std::string>& inputs, const ForestCommand& rf, const FeatureOptions& features,
+                       const std::string& out, const std::string& txt, bool json, const PairPreparation& preparation,
+                       Progress& bar) {
+  const std::vector<PairFiles> files = epochPairsFromArguments(inputs);
+  const bool tiles = inputs.size() == 1;
+  if (tiles && !rf.truth.empty()) throw UsageError("baseline: --truth is for one pair (score tiles with eval)");
+  if (!tiles && out.empty() && txt.empty() && rf.saveModel.empty())
+    throw UsageError("baseline: give -o FILE, --txt FILE and/or --save-model MODEL");
+  for (const std::string& p : {out, txt})
+    if (tiles && !p.empty() && std::filesystem::path(p).has_extension() && !std::filesystem::is_directory(p))
+      throw UsageError("baseline: with a directory of pairs the outputs are directories, one file per tile; '" + p +
+                       "' looks like a file");
+  SubProgress loading(bar, 0.0, 0.2), training(bar, 0.2, 0.6), predicting(bar, 0.6, 1.0);
+  std::vector<PreparedPair> prepared;
+  std::vector<EpochPair*> pairs;
+  for (std::size_t t = 0; t < files.size(); ++t) {
+    SubProgress one(loading, double(t) / double(files.size()), double(t + 1) / double(files.size()));
+    prepared.push_back(loadPreparedPair(files[t].epoch1, files[t].epoch2, preparation, one));
+  }
+  for (PreparedPair& p : prepared) pairs.push_back(&p.pair);
+  const ForestTrainResult trained = trainForestBaseline(pairs, files, rf.labels, rf.forest, features, training);
+  if (!rf.saveModel.empty()) trained.model.save(rf.saveModel);
+  nlohmann::json summary{{"method", "rf"}, {"library", RandomForest::library()}, {"labels", trained.labels.record},
+                         {"forest", rf.forest.toJson()}, {"training_rows", trained.model.forest.trainingRows()},
+                         {"feature_seconds", trained.featureSeconds}, {"train_seconds", trained.trainSeconds}};
+  if (!json)
+    std::printf("random forest (%s): %d trees on %lld of the %s\n", RandomForest::library().c_str(), rf.forest.trees,
+                (long long)trained.model.forest.trainingRows(), trained.labels.source.c_str());
+  nlohmann::json perTile = nlohmann::json::array();
+  for (std::size_t t = 0; t < files.size() && (!out.empty() || !txt.empty()); ++t) {
+    SubProgress one(predicting, double(t) / double(files.size()), double(t + 1) / double(files.size()));
+    SubProgress predict(one, 0.0, 0.8), write(one, 0.8, 1.0);
+    const ForestPrediction p = predictForest(trained.model, *pairs[t], predict);
+    ChangeMapExportOptions x;
+    x.lasPath = tiles && !out.empty() ? tileOutputPath(out, files[t].name, ".las") : out;
+    x.reportPath = tiles || rf.report.empty() ? "" : rf.report;
+    x.command = "baseline";
+    x.config = {{"method", "rf"}, {"epoch1", files[t].epoch1}, {"epoch2", files[t].epoch2},
+                {"preparation", prepared[t].record}, {"training", summary}};
+    if (!rf.truth.empty()) {
+      x.truth = readPerPointValues(rf.truth);
+      x.truthName = rf.truth;
+    }
+    const ChangeMapExportResult r = exportClassMap(std::move(pairs[t]->epoch2()), p.code, trained.model.schema,
+                                                   {{}, p.confidence}, x, {}, write);
+    const std::string text = tiles && !txt.empty() ? tileOutputPath(txt, files[t].name, ".txt") : txt;
+    if (!text.empty()) writePerPointValues(text, std::vector<std::int32_t>(p.code.begin(), p.code.end()));
+    perTile.push_back({{"tile", files[t].name}, {"points", p.code.size()}, {"report", r.report}});
+    if (json) continue;
+    std::printf("%s: %zu epoch-2 points classified\n", files[t].name.c_str(), p.code.size());
+    for (int c = 0; c < trained.model.schema.size(); ++c)
+      std::printf("  %-20s %10lld points\n", trained.model.schema.names[std::size_t(c)].c_str(),
+                  (long long)r.pointsPerClass[std::size_t(c)]);
+    if (r.report.contains("evaluation") && r.report["evaluation"].contains("mIoU_ch"))
+      std::printf("against %s: mIoU_ch %.2f%%, mAcc %.2f%%\n", rf.truth.c_str(),
+                  100 * r.report["evaluation"]["mIoU_ch"].get<double>(), 100 * r.report["evaluation"]["mAcc"].get<double>());
+    for (const std::string& f : {x.lasPath, text, x.reportPath})
+      if (!f.empty()) std::printf("wrote %s\n", f.c_str());
+  }
+  if (!rf.saveModel.empty() && !json) std::printf("wrote %s\n", rf.saveModel.c_str());
+  if (json) {
+    summary["tiles"] = perTile;
+    std::printf("%s\n", summary.dump().c_str());
+  }
+}
+
+}  // namespace
+
 void registerBaseline(CLI::App& app) {
-  auto* cmd = app.add_subcommand("baseline", "k-means on the hand-crafted features of epoch 2: a cluster_id per epoch-2 point");
+  auto* cmd = app.add_subcommand("baseline",
+                                 "The seed paper's baselines: k-means on the hand-crafted features of epoch 2 (a cluster_id per "
+                                 "point), or a random forest on them trained on labels (a change_class per point)");
   struct Opts {
-    std::string e1, e2, out, txt, init = "random";
+    std::vector<std::string> inputs;
+    std::string out, txt, init = "random", method = "kmeans";
     BaselineOptions baseline;
+    ForestCommand rf;
     bool json = false;
     PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("epoch1", o->e1, "First epoch")->required()->check(CLI::ExistingFile);
-  cmd->add_option("epoch2", o->e2, "Second epoch (f0..f9 reused if present)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("-o,--out", o->out, "Copy of epoch 2 with cluster_id (and f0..f9): .las .ply .txt");
-  cmd->add_option("--txt", o->txt, "cluster_id, one per line in epoch-2 file order");
+  cmd->add_option("inputs", o->inputs, "Epoch 1 and epoch 2 (f0..f9 reused if present); rf: or a directory of pairs")
+      ->required()->expected(1, 2)->check(CLI::ExistingPath);
+  cmd->add_option("-o,--out", o->out, "Copy of epoch 2 with cluster_id (rf: change_class, change_confidence) and f0..f9: .las .ply .txt");
+  cmd->add_option("--txt", o->txt, "cluster_id (rf: change_class), one per line in epoch-2 file order");
+  cmd->add_option("--method", o->method, "kmeans (clusters to name) or rf (a random forest trained on --labels)")
+      ->check(CLI::IsMember({"kmeans", "rf"}))->capture_default_str();
   cmd->add_option("--k", o->baseline.k, "Number of clusters (the paper: 1000)")->capture_default_str()->check(CLI::Range(1, 65534));
   cmd->add_option("--dl0", o->baseline.dl0, "Cluster the points of this voxel grid, m (0: raw points)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -47,15 +136,40 @@ void registerBaseline(CLI::App& app) {
   cmd->add_option("--init", o->init, "Seeding: random (faiss, the reference) or kmeans++")
       ->check(CLI::IsMember({"random", "kmeans++"}))->capture_default_str();
   cmd->add_option("--seed", o->baseline.seed, "Random seed")->capture_default_str();
+  cmd->add_option("--labels", o->rf.labels.labels,
+                  "rf: the training labels: a labels file, a directory of per-tile labels, an epoch-2 attribute "
+                  "(label_ch), a studio session, or a mapping JSON with --clusters");
+  cmd->add_option("--clusters", o->rf.labels.clusters, "rf: with --labels MAPPING.json, its clusters file")->check(CLI::ExistingFile);
+  cmd->add_option("--classes", o->rf.labels.schema, "rf: class schema of the labels: urb3dcd, ahn or a JSON file")
+      ->capture_default_str();
+  cmd->add_option("--save-model", o->rf.saveModel, "rf: keep the forest (apply it with dc3dcd predict MODEL E1 E2)");
+  cmd->add_option("--trees", o->rf.forest.trees, "rf: trees")->capture_default_str()->check(CLI::Range(1, 10000));
+  cmd->add_option("--max-depth", o->rf.forest.maxDepth, "rf: depth of a tree")->capture_default_str()->check(CLI::Range(1, 1000));
+  cmd->add_option("--min-leaf", o->rf.forest.minSamplesLeaf, "rf: fewest points a node is split from")
+      ->capture_default_str()->check(CLI::Range(1, 1000000));
+  cmd->add_option("--max-samples", o->rf.forest.maxSamples, "rf: training points, drawn class-balanced")
+      ->capture_default_str()->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 40));
+  cmd->add_option("--report", o->rf.report, "rf: the change map's report JSON (per-class points, areas; scores with --truth)");
+  cmd->add_option("--truth", o->rf.truth, "rf: ground truth of epoch 2 for the report's scores (never trained on)")
+      ->check(CLI::ExistingFile);
   cmd->add_flag("--json", o->json, "Print the run summary as JSON");
   addFeatureOptions(cmd, o->baseline.features);
   addPairPreparationOptions(cmd, o->prep);
-  cmd->callback([o] {
+  cmd->callback([o, cmd] {
     exitCode() = runGuarded([&] {
+      ProgressBar bar("baseline");
+      if (o->method == "rf") {
+        if (o->rf.labels.labels.empty()) throw UsageError("baseline --method rf: give --labels LABELS (what the forest learns)");
+        o->rf.forest.seed = o->baseline.seed;
+        return runForestBaseline(o->inputs, o->rf, o->baseline.features, o->out, o->txt, o->json,
+                                 resolvePairPreparation(o->prep), bar);
+      }
+      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--report", "--truth"})
+        if (cmd->count(rfOnly)) throw UsageError(std::string("baseline: ") + rfOnly + " is for --method rf");
+      if (o->inputs.size() != 2) throw UsageError("baseline: k-means takes one pair (E1 E2)");
       if (o->out.empty() && o->txt.empty()) throw UsageError("baseline: give -o FILE and/or --txt FILE");
       o->baseline.kmeans.init = o->init == "random" ? KMeansInit::Random : KMeansInit::PlusPlus;
-      ProgressBar bar("baseline");
-      PreparedPair prepared = loadPreparedPair(o->e1, o->e2, resolvePairPreparation(o->prep), bar);
+      PreparedPair prepared = loadPreparedPair(o->inputs[0], o->inputs[1], resolvePairPreparation(o->prep), bar);
       EpochPair& pair = prepared.pair;
       const BaselineResult r = runKMeansBaseline(pair, o->baseline, bar);
       nlohmann::json config = r.config;

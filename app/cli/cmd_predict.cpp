@@ -1,5 +1,6 @@
 // dc3dcd predict MODEL (E1 E2 | DIR): a DC3DCD cluster for every epoch-2 point (overlapping grid
-// cylinders, summed log-probabilities), its confidence, and the per-cluster statistics. A
+// cylinders, summed log-probabilities), its confidence, and the per-cluster statistics; a
+// supervised model's or a random forest's class for every point instead (the change map). A
 // directory of pairs is predicted one tile at a time (one model load, one tile in memory), each
 // tile's outputs under its name.
 #include <cstdio>
@@ -7,18 +8,70 @@
 
 #include "network_commands.h"
 #include "nn/change_segmentation_model.h"
+#include "workflow/change_map_export.h"
+#include "workflow/forest_job.h"
 #include "workflow/run_record.h"
 
 namespace dc3dcd::cli {
 
-void printPrediction(const PredictJobResult& r, std::size_t tile, const std::string& name, const PredictOutputs& out) {
-  const RawPrediction& p = r.tiles[tile];
-  std::printf("%s: predicted %zu epoch-2 points into %zu non-empty clusters; "
-              "%zu points outside every prediction cylinder (flagged covered = 0)\n",
-              name.c_str(), p.cluster.size(), r.stats[tile]["clusters"].size(), p.uncoveredPoints);
+namespace {
+
+// "Unchanged 81234, New building 2345, ..." from a change map's report.
+std::string classCounts(const nlohmann::json& report) {
+  std::string s;
+  for (const nlohmann::json& c : report["classes"])
+    s += (s.empty() ? "" : ", ") + c["name"].get<std::string>() + " " + std::to_string(c["points"].get<std::int64_t>());
+  return s;
+}
+
+void printWritten(const PredictOutputs& out) {
   for (const std::string* f : {&out.cloudPath, &out.textPath, &out.statsPath})
     if (!f->empty()) std::printf("wrote %s\n", f->c_str());
   std::fflush(stdout);
+}
+
+// `predict RF_MODEL`: the forest of `baseline --method rf --save-model`, one pair at a time.
+void predictWithForest(const std::string& modelPath, const std::vector<PairFiles>& pairs, bool tiles,
+                       const PredictOutputs& dirs, const PairPreparation& preparation, Progress& bar) {
+  const ForestModel forest = ForestModel::load(modelPath);
+  double seconds = 0;
+  for (std::size_t t = 0; t < pairs.size(); ++t) {
+    const PairFiles& f = pairs[t];
+    SubProgress tile(bar, double(t) / double(pairs.size()), double(t + 1) / double(pairs.size()));
+    SubProgress prepare(tile, 0.0, 0.2), predict(tile, 0.2, 0.9), write(tile, 0.9, 1.0);
+    PreparedPair prepared = loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare);
+    const ForestPrediction p = predictForest(forest, prepared.pair, predict);
+    seconds += p.featureSeconds + p.predictSeconds;
+    const PredictOutputs out = tiles ? tileOutputs(dirs, f.name) : dirs;
+    ChangeMapExportOptions x;
+    x.lasPath = out.cloudPath;
+    x.reportPath = out.statsPath;
+    x.command = "predict";
+    x.config = {{"model", modelPath}, {"method", "rf"}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2},
+                {"preparation", prepared.record}, {"forest", forest.header.value("forest", nlohmann::json())}};
+    const ChangeMapExportResult r =
+        exportClassMap(std::move(prepared.pair.epoch2()), p.code, forest.schema, {{}, p.confidence}, x, {}, write);
+    if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(p.code.begin(), p.code.end()));
+    std::printf("%s: classified %zu epoch-2 points by the random forest: %s\n",
+                (tiles ? "tile " + f.name : f.epoch2).c_str(), p.code.size(), classCounts(r.report).c_str());
+    printWritten(out);
+  }
+  std::printf("predicted %zu tile%s in %.1f s (features and forest)\n", pairs.size(), pairs.size() == 1 ? "" : "s", seconds);
+}
+
+}  // namespace
+
+void printPrediction(const PredictJobResult& r, std::size_t tile, const std::string& name, const PredictOutputs& out) {
+  const RawPrediction& p = r.tiles[tile];
+  if (r.stats[tile].contains("classes"))  // a supervised model: a class per point
+    std::printf("%s: classified %zu epoch-2 points: %s; %zu points outside every prediction cylinder (flagged "
+                "covered = 0)\n",
+                name.c_str(), p.cluster.size(), classCounts(r.stats[tile]).c_str(), p.uncoveredPoints);
+  else
+    std::printf("%s: predicted %zu epoch-2 points into %zu non-empty clusters; "
+                "%zu points outside every prediction cylinder (flagged covered = 0)\n",
+                name.c_str(), p.cluster.size(), r.stats[tile]["clusters"].size(), p.uncoveredPoints);
+  printWritten(out);
 }
 
 void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds) {
@@ -43,16 +96,21 @@ void registerPredict(CLI::App& app) {
     PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("model", o->model, "A model written by dc3dcd train")->required()->check(CLI::ExistingFile);
+  cmd->add_option("model", o->model,
+                  "A model written by dc3dcd train (DC3DCD: clusters; --supervised: classes) or a random forest "
+                  "(baseline --method rf --save-model)")
+      ->required()->check(CLI::ExistingFile);
   cmd->add_option("inputs", o->inputs, "Epoch 1 and epoch 2 files, or one directory of pairs (tiles)")
       ->required()->expected(1, 2)->check(CLI::ExistingPath);
   cmd->add_option("-o,--out", o->out.cloudPath,
-                  "Copy of epoch 2 with cluster_id, cluster_margin, covered: .las .ply .txt (a directory of "
-                  "pairs: a directory, <tile>.las)");
+                  "Copy of epoch 2 with cluster_id, cluster_margin, covered (a supervised model or a forest: "
+                  "change_class, change_confidence): .las .ply .txt (a directory of pairs: a directory, <tile>.las)");
   cmd->add_option("--txt", o->out.textPath,
-                  "cluster_id, one per line in epoch-2 file order (a directory of pairs: a directory, <tile>.txt)");
+                  "cluster_id (classes: change_class), one per line in epoch-2 file order (a directory of pairs: a "
+                  "directory, <tile>.txt)");
   cmd->add_option("--stats", o->out.statsPath,
-                  "Per-cluster statistics, JSON (a directory of pairs: a directory, <tile>_stats.json)");
+                  "Per-cluster statistics (classes: the change map's report), JSON (a directory of pairs: a "
+                  "directory, <tile>_stats.json)");
   cmd->add_option("--grid-spacing", o->gridSpacing,
                   "Spacing of the prediction cylinders, m (default: the model's; smaller = more votes per point)")
       ->check(CLI::PositiveNumber);
@@ -65,6 +123,10 @@ void registerPredict(CLI::App& app) {
       if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
       const std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
       ProgressBar bar("predict");
+      if (RandomForest::isForestFile(o->model)) {
+        if (o->gridSpacing > 0) throw UsageError("predict: --grid-spacing is for network models, not a random forest");
+        return predictWithForest(o->model, pairs, tiles, o->out, resolvePairPreparation(o->prep), bar);
+      }
       ChangeSegmentationModel model = ChangeSegmentationModel::load(o->model);
       ModelConfig grid = model.config();  // the weights do not depend on the grid of the passes
       if (o->gridSpacing > 0) grid.data.gridSpacing = o->gridSpacing;

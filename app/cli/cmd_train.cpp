@@ -1,5 +1,6 @@
-// dc3dcd train (E1 E2 | DIR): DC3DCD deep-clustering training, a checkpoint after every epoch,
-// --resume; the options are shared with `run`.
+// dc3dcd train (E1 E2 | DIR): DC3DCD deep-clustering training, or with --supervised LABELS the
+// same network and pipeline trained on true classes; a checkpoint after every epoch, --resume; the
+// options are shared with `run`.
 #include <cmath>
 #include <cstdio>
 
@@ -25,7 +26,9 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
       ->capture_default_str();
   cmd->add_option("--truth", o.job.truth,
                   "Ground truth for monitoring only (a labels file, or an epoch-2 attribute such as label_ch)");
-  cmd->add_option("--classes", o.job.truthSchema, "Class schema of --truth: urb3dcd, ahn or a JSON file")->capture_default_str();
+  cmd->add_option("--classes", o.job.truthSchema,
+                  "Class schema of --truth and of --supervised labels: urb3dcd, ahn or a JSON file")
+      ->capture_default_str();
   cmd->add_option("--contrastive", o.job.contrastive,
                   "DC3DCD-V2 (efskpconv): unchanged-similarity term from c2c-otsu, m3c2 or truth (default: off)")
       ->check(CLI::IsMember({"c2c-otsu", "m3c2", "truth"}));
@@ -35,6 +38,9 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
 }
 
 void applyTrainOverrides(TrainCommandOptions& o) {
+  o.job.supervised.schema = o.job.truthSchema;
+  if (!o.job.supervised.clusters.empty() && o.job.supervised.labels.empty())
+    throw UsageError("--clusters goes with --supervised MAPPING.json");
   if (!o.backbone.empty()) o.job.settings.backbone = parseBackbone(o.backbone);
   if (o.withFeatures) o.job.settings.inputFeatures = true;
   if (o.withoutFeatures) o.job.settings.inputFeatures = false;
@@ -45,6 +51,16 @@ void applyTrainOverrides(TrainCommandOptions& o) {
 void printEpoch(const std::vector<EpochRecord>& log) {
   const EpochRecord& r = log.back();
   char line[320];
+  if (std::isfinite(r.trainAccuracy)) {  // supervised: no clustering
+    std::snprintf(line, sizeof line, "epoch %d: loss %.4f, lr %.3g, training accuracy %.3f; training %.1f s%s", r.epoch,
+                  r.loss, r.learningRate, r.trainAccuracy, r.trainSeconds,
+                  std::isfinite(r.miouChange) ? (", monitor mIoU_ch " + std::to_string(100 * r.miouChange).substr(0, 5) +
+                                                 " mAcc " + std::to_string(100 * r.meanAccuracy).substr(0, 5))
+                                                    .c_str()
+                                              : "");
+    logInfo(line);
+    return;
+  }
   std::snprintf(line, sizeof line,
                 "epoch %d: loss %.4f, lr %.3g, NMI(t, t-1) %s, size entropy %.3f, empty %d, largest %lld; "
                 "features %.1f s, k-means %.1f s, labels %.1f s, training %.1f s%s",
@@ -64,6 +80,13 @@ void registerTrain(CLI::App& app) {
   auto* cmd = app.add_subcommand("train", moduleCommandDescription("train"));
   auto o = std::make_shared<TrainCommandOptions>();
   addTrainOptions(cmd, *o);
+  cmd->add_option("--supervised", o->job.supervised.labels,
+                  "Supervised training on these labels instead of deep clustering: a labels file (one class per "
+                  "epoch-2 point), a directory of per-tile labels, an epoch-2 attribute (label_ch), a studio session, "
+                  "or a mapping JSON with --clusters");
+  cmd->add_option("--clusters", o->job.supervised.clusters,
+                  "With --supervised MAPPING.json: the clusters file the mapping names (cluster_id per epoch-2 point)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")
       ->required();
   cmd->callback([o] {
@@ -75,11 +98,13 @@ void registerTrain(CLI::App& app) {
       TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare,
                                               &resolvePairPreparation(o->prep));
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
-      std::printf("trained %s (%s, %s input features, K = %d, %d epochs, seed %llu) in %.1f s; wrote %s\n",
+      const std::string outputs = r.labels ? std::to_string(r.config.network.clusters) + " classes of " + r.labels->schema.name +
+                                                 ", supervised by " + r.labels->source
+                                           : "K = " + std::to_string(r.config.network.clusters);
+      std::printf("trained %s (%s, %s input features, %s, %d epochs, seed %llu) in %.1f s; wrote %s\n",
                   config.name.c_str(), backboneName(config.network.backbone).c_str(),
-                  config.network.inputFeatures ? "with" : "without", config.network.clusters,
-                  config.training.epochs, (unsigned long long)o->job.settings.seed, r.trainSeconds,
-                  o->job.modelPath.c_str());
+                  config.network.inputFeatures ? "with" : "without", outputs.c_str(), config.training.epochs,
+                  (unsigned long long)o->job.settings.seed, r.trainSeconds, o->job.modelPath.c_str());
     });
   });
 }

@@ -17,9 +17,12 @@ const std::vector<CommandModule>& commandModules() {
   static const std::vector<CommandModule> modules = {
       {"dc3dcd-network.so", "dc3dcd_register_network_commands",
        "this build has no network support (the DC3DCD commands need LibTorch)",
-       {{"train", "DC3DCD: train the change-segmentation network by deep clustering"},
-        {"predict", "DC3DCD: a cluster per epoch-2 point from a trained model, per-cluster statistics (a pair or "
-                    "a directory of tiles)"},
+       {{"train", "DC3DCD: train the change-segmentation network by deep clustering (or, with --supervised, on "
+                  "true classes)"},
+        {"predict", "A cluster (DC3DCD) or a class (supervised model, random forest) per epoch-2 point from a trained "
+                    "model (a pair or a directory of tiles)"},
+        {"refine", "Fine-tune DC3DCD on the analyst's names (a session, or a mapping and its clusters): a class per "
+                   "point, mixed clusters split"},
         {"run", "DC3DCD end to end: train, predict, and with --truth the metrics table (a pair or a directory of tiles)"},
         {"demo", "The main job on the embedded default data: simulate, k-means baseline, DC3DCD training and "
                  "prediction, metrics side by side, change map"}}},

@@ -1,4 +1,4 @@
-// The network commands (train, predict, run, demo): built into the dc3dcd-network module, which
+// The network commands (train, predict, run, demo, refine): built into the dc3dcd-network module, which
 // `dc3dcd` loads only when one of them runs (command_modules.h), so that LibTorch is loaded only
 // then. Declarations shared by the module's files.
 #pragma once
@@ -15,6 +15,7 @@ void registerTrain(CLI::App& app);
 void registerPredict(CLI::App& app);
 void registerRun(CLI::App& app);
 void registerDemo(CLI::App& app);
+void registerRefine(CLI::App& app);
 
 // Options of train, shared by run: the raw words, and the job they resolve to.
 struct TrainCommandOptions {

@@ -6,5 +6,5 @@
 extern "C" __attribute__((visibility("default"))) void dc3dcd_register_network_commands(CLI::App* app) {
   using namespace dc3dcd::cli;
   dc3dcd::followComputeThreads();  // LibTorch's pool obeys --threads from now on
-  for (Registrar r : {registerTrain, registerPredict, registerRun, registerDemo}) r(*app);
+  for (Registrar r : {registerTrain, registerPredict, registerRun, registerDemo, registerRefine}) r(*app);
 }

@@ -128,7 +128,7 @@ void CylinderDataset::rebuildTrainingDraw() {
     const std::int32_t* labels = tile.labels2.empty() ? zeros.data() : tile.labels2.data();
     for (const CylinderCentre& c : trainingCandidates(tile.dl0Second.positions(), tile.dl0Second.size(),
                                                       tile.dl0Second.origin(), labels, options_.cylinderRadius))
-      tagged.push_back({c, t});
+      if (c.label >= 0) tagged.push_back({c, t});  // label −1: no label there (supervised), never a centre
   }
   draw_.reset();
   drawTile_.clear();

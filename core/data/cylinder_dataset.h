@@ -87,7 +87,8 @@ class CylinderDataset {
 
   // ---- labels ----
   // Replaces the labels of every tile (one per epoch-2 dl0 point each) and rebuilds the balanced
-  // training draw (§4.6: after every clustering step).
+  // training draw (§4.6: after every clustering step). A label −1 means "no label" (supervised
+  // training on part of the points): candidates whose majority is −1 are never drawn.
   void setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile);
   bool hasLabels() const;
   // The global draw over the candidates of all tiles (throws Error when there is none).

@@ -1,6 +1,7 @@
 #include "data/prediction_accumulator.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 
@@ -25,6 +26,7 @@ PredictionAccumulator::PredictionAccumulator(std::size_t points, int clusters, s
   result_.cluster.assign(points, -1);
   result_.covered.assign(points, 0);
   result_.margin.assign(points, std::numeric_limits<float>::quiet_NaN());
+  result_.confidence.assign(points, std::numeric_limits<float>::quiet_NaN());
 }
 
 PredictionAccumulator::~PredictionAccumulator() = default;
@@ -60,6 +62,7 @@ void PredictionAccumulator::finalise(std::uint32_t point) {
     if (k != best) second = std::max(second, sums[k]);
   result_.cluster[point] = best;
   result_.margin[point] = clusters_ == 1 ? 0.0f : (sums[best] - second) / float(result_.covered[point]);
+  result_.confidence[point] = std::exp(sums[best] / float(result_.covered[point]));
   rowOf_[point] = -1;
   freeRows_.push_back(row);
   --liveRows_;

@@ -25,6 +25,10 @@ struct CloudPrediction {
   // per-cylinder log-probability margin of the winner — a confidence the studio sorts by. 0 when
   // K = 1, NaN when never covered.
   std::vector<float> margin;
+  // Per dl0 point: exp(summed log-probability of the winner / covered), the geometric mean of its
+  // probability over the cylinders (a supervised model's per-point confidence); NaN when never
+  // covered.
+  std::vector<float> confidence;
 };
 
 class PredictionAccumulator {

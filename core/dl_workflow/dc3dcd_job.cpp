@@ -14,6 +14,7 @@
 #include "baselines/otsu.h"
 #include "review/cluster_statistics.h"
 #include "workflow/baseline_job.h"
+#include "workflow/change_map_export.h"
 #include "registration/coverage.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
@@ -161,11 +162,38 @@ std::vector<std::vector<float>> similarityPerTile(TrainingData& data, const std:
   return out;
 }
 
+ModelConfig withClassifierHead(ModelConfig c, const ClassSchema& schema) {
+  c.network.head = HeadKind::Classifier;
+  c.network.clusters = schema.size();
+  c.classes = schema.toJson().dump();
+  return c;
+}
+
+ClassSchema classSchemaOf(const ChangeSegmentationModel& model, const std::string& modelPath) {
+  const ModelConfig& c = model.config();
+  if (c.network.head != HeadKind::Classifier || c.classes.empty())
+    throwFileError(modelPath, "a DC3DCD model (pseudo-clusters), not a supervised one (classes)");
+  const ClassSchema schema = ClassSchema::fromJson(nlohmann::json::parse(c.classes), modelPath + " (classes)");
+  if (schema.size() != c.network.clusters) throwFileError(modelPath, "its classes do not match its classifier head");
+  return schema;
+}
+
 TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, Progress& progress,
                            const std::function<void(const std::vector<EpochRecord>&)>& onEpoch) {
   if (options.modelPath.empty()) throw UsageError("train: give -o MODEL");
   TrainJobResult result;
   result.config = options.settings.resolve();
+  const bool supervised = !options.supervised.labels.empty();
+  if (supervised) {
+    if (options.settings.clusters)
+      throw UsageError("--k is DC3DCD's number of pseudo-clusters; a supervised network has one output per class");
+    if (!options.contrastive.empty()) throw UsageError("--contrastive is a DC3DCD term; not with --supervised");
+    std::vector<const EpochPair*> pairs;
+    for (const EpochPair& p : data.pairs) pairs.push_back(&p);
+    result.labels = readTrainingLabels(options.supervised, data.files, pairs);
+    result.config = withClassifierHead(result.config, result.labels->schema);
+    logInfo("supervised training on " + result.labels->source);
+  }
   result.checkpointPath = options.modelPath + ".checkpoint";
   result.logCsvPath = options.modelPath + ".log.csv";
   result.logJsonPath = options.modelPath + ".log.jsonl";
@@ -174,7 +202,10 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   to.seed = options.settings.seed;
   to.checkpointPath = result.checkpointPath;
   to.truthPerTile = readTruthPerTile(data, options.truth);
-  if (!to.truthPerTile.empty()) to.truthSchema = ClassSchema::load(options.truthSchema);
+  if (!to.truthPerTile.empty()) to.truthSchema = supervised ? result.labels->schema : ClassSchema::load(options.truthSchema);
+  if (supervised)
+    for (std::size_t t = 0; t < data.pairs.size(); ++t)
+      to.classLabelsPerTile.push_back(dl0ClassLabels(data.dataset->tile(t), result.labels->tiles[t].classIndex));
   to.similarityPerTile = similarityPerTile(data, options.contrastive, to.truthPerTile, to.truthSchema, progress);
   to.batchWorkers = options.batchWorkers;
   to.onEpoch = [&](const std::vector<EpochRecord>& log) {
@@ -193,6 +224,8 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   config["resume"] = options.resume;
   config["monitoring_truth"] = options.truth;
   config["contrastive"] = options.contrastive.empty() ? "off" : options.contrastive;
+  config["objective"] = supervised ? "supervised" : "deep-clustering";
+  if (supervised) config["supervised"] = result.labels->record;
   result.record = makeRunRecord("train", options.settings.seed, config);
 
   const auto t0 = std::chrono::steady_clock::now();
@@ -215,6 +248,8 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
     throw Error("prediction: " + std::to_string(outputs.size()) + " sets of outputs for " +
                 std::to_string(data.pairs.size()) + " tiles");
   PredictJobResult result;
+  std::optional<ClassSchema> classes;
+  if (model.config().network.head == HeadKind::Classifier) classes = classSchemaOf(model, "the model");
   for (std::size_t t = 0; t < data.pairs.size(); ++t) {
     const double n = double(data.pairs.size());
     SubProgress tileStep(progress, double(t) / n, double(t + 1) / n);
@@ -226,9 +261,28 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
     const RawPrediction& p = result.tiles.back();
     if (p.uncoveredPoints)
       logWarning(data.files[t].name + ": " + std::to_string(p.uncoveredPoints) +
-                 " epoch-2 points lie in no grid cylinder; they take the cluster of the nearest covered point "
-                 "(flagged covered = 0)");
+                 " epoch-2 points lie in no grid cylinder; they take the " + (classes ? "class" : "cluster") +
+                 " of the nearest covered point (flagged covered = 0)");
     result.predictSeconds += secondsSince(t0);
+
+    if (classes) {  // a supervised model: the change map itself
+      PointCloud e2 = pair.epoch2();
+      e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
+      std::vector<int> code(p.cluster.size());
+      for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(p.cluster[i])];
+      SubProgress writeStep(tileStep, 0.9, 1.0);
+      ChangeMapExportOptions x;
+      x.lasPath = outputs[t].cloudPath;
+      x.reportPath = outputs[t].statsPath;
+      x.command = "predict";
+      x.config = record;
+      const ChangeMapExportResult written =
+          exportClassMap(std::move(e2), code, *classes, {{}, p.confidence}, x,
+                         {{"uncovered_points", p.uncoveredPoints}}, writeStep);
+      if (!outputs[t].textPath.empty()) writePerPointValues(outputs[t].textPath, std::vector<std::int32_t>(code.begin(), code.end()));
+      result.stats.push_back(written.report);
+      continue;
+    }
 
     t0 = std::chrono::steady_clock::now();
     SubProgress statsStep(tileStep, 0.8, 0.9);

@@ -20,6 +20,7 @@
 #include "predict/cloud_prediction.h"
 #include "train/deep_cluster_trainer.h"
 #include "workflow/tile_files.h"
+#include "workflow/training_labels.h"
 
 namespace dc3dcd {
 
@@ -66,11 +67,17 @@ struct TrainJobOptions {
   // threshold = unchanged), "m3c2" (M3C2 change not significant = unchanged), "truth" (the
   // --truth labels' unchanged class: supervision, for experiments only).
   std::string contrastive;
+  // Supervised training (`train --supervised LABELS`, workflow/training_labels.h): the network
+  // gets a classifier head over the labels' schema (--classes, or the session's) and learns the
+  // labelled points' classes (weighted NLL, cylinders balanced over the classes). Empty labels =
+  // DC3DCD. The only truth training ever sees: --truth stays monitoring.
+  LabelOptions supervised;
   int batchWorkers = 1;
 };
 
 struct TrainJobResult {
   ModelConfig config;
+  std::optional<TrainingLabels> labels;  // supervised training: what it learnt from
   TrainingResult training;
   nlohmann::json record;          // run record (version, command, seed, configuration)
   std::string checkpointPath, logCsvPath, logJsonPath;
@@ -88,7 +95,7 @@ struct PredictOutputs {
 };
 
 struct PredictJobResult {
-  std::vector<RawPrediction> tiles;   // per tile of the data, per raw epoch-2 point
+  std::vector<RawPrediction> tiles;   // per tile of the data, per raw epoch-2 point (a class index: supervised)
   std::vector<nlohmann::json> stats;  // per tile: its per-cluster statistics (what --stats writes)
   double predictSeconds = 0, statsSeconds = 0;
 };
@@ -97,6 +104,9 @@ struct PredictJobResult {
 // each tile as it would be alone), and writes tile t's outputs[t] (a copy of epoch 2 with
 // cluster_id, cluster_margin and covered; the text column; the statistics JSON; an empty path is
 // not written). One entry of `outputs` per tile.
+// A supervised model (classifier head) writes the change map instead: change_class (its class
+// codes), change_confidence and covered; the text column holds the class codes, and statsPath
+// receives the change map's report (per-class points and plan areas).
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const std::vector<PredictOutputs>& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());
 // The same for data of exactly one tile.
@@ -113,6 +123,13 @@ PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile);
 std::vector<std::vector<float>> similarityPerTile(TrainingData& data, const std::string& source,
                                                   const std::vector<std::vector<std::int32_t>>& truthPerTile,
                                                   const ClassSchema& schema, Progress& progress = noProgress());
+
+// The class schema of a supervised model (its classifier head's classes); throws Error naming the
+// model for a DC3DCD model.
+ClassSchema classSchemaOf(const ChangeSegmentationModel& model, const std::string& modelPath);
+
+// `base` with a classifier head over `schema` (supervised training, refine).
+ModelConfig withClassifierHead(ModelConfig base, const ClassSchema& schema);
 
 // Ground-truth label ids per tile and raw epoch-2 point (see TrainJobOptions::truth).
 std::vector<std::vector<std::int32_t>> readTruthPerTile(const TrainingData& data, const std::string& truth);

@@ -137,7 +137,38 @@ void ChangeSegmentationModel::setPrototypes(const float* centroids, int clusters
   impl_->net->head->setPrototypes(c);
 }
 
-std::vector<float> ChangeSegmentationModel::prototypes() const { return toVector(impl_->net->head->prototypes); }
+std::vector<float> ChangeSegmentationModel::prototypes() const {
+  const torch::Tensor& p = impl_->net->head->prototypes;
+  return p.defined() ? toVector(p) : std::vector<float>();
+}
+
+ChangeSegmentationModel ChangeSegmentationModel::withClassifier(int classes, const std::string& classesJson,
+                                                                const std::vector<float>& initialWeights) const {
+  ModelConfig config = impl_->config;
+  const int dim = config.network.headWidth;
+  if (classes < 2) throw Error("classifier head: at least 2 classes expected, got " + std::to_string(classes));
+  if (initialWeights.size() != std::size_t(classes) * std::size_t(dim))
+    throw Error("classifier head: " + std::to_string(initialWeights.size()) + " initial weights for " +
+                std::to_string(classes) + " classes × " + std::to_string(dim));
+  config.network.head = HeadKind::Classifier;
+  config.network.clusters = classes;
+  config.classes = classesJson;
+  auto impl = makeImpl(config, impl_->seed, impl_->computeDevice);
+  torch::NoGradGuard noGrad;
+  // Every tensor but the last layer's comes from this model (same names, same shapes).
+  auto copyFrom = [](const torch::OrderedDict<std::string, torch::Tensor>& from,
+                     torch::OrderedDict<std::string, torch::Tensor> to) {
+    for (auto& t : to)
+      if (const torch::Tensor* f = from.find(t.key()); f && f->sizes() == t.value().sizes()) t.value().copy_(*f);
+  };
+  copyFrom(impl_->net->named_parameters(true), impl->net->named_parameters(true));
+  copyFrom(impl_->net->named_buffers(true), impl->net->named_buffers(true));
+  torch::nn::Linear& head = impl->net->head->classifier;
+  head->weight.copy_(torch::from_blob(const_cast<float*>(initialWeights.data()), {classes, dim}, torch::kFloat));
+  head->bias.zero_();
+  impl->dropoutRng = impl_->dropoutRng;
+  return fromImpl(std::move(impl));
+}
 
 torch::optim::SGD& optimiserOf(ChangeSegmentationModel::Impl& m, double learningRate) {
   if (!m.optimiser)
@@ -148,9 +179,11 @@ torch::optim::SGD& optimiserOf(ChangeSegmentationModel::Impl& m, double learning
 TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
                                                    const std::vector<std::int32_t>& pseudoLabels,
                                                    const std::vector<float>& classWeights, const SgdSettings& sgd,
-                                                   const std::vector<float>* similarity) {
+                                                   const std::vector<float>* similarity,
+                                                   const std::vector<float>* pointWeights) {
   Impl& m = *impl_;
   const int k = m.config.network.clusters;
+  const bool classifier = m.config.network.head == HeadKind::Classifier;
   const std::vector<std::int32_t>& labels = pseudoLabels.empty() ? batch.labels2 : pseudoLabels;
   const std::int64_t n2 = batch.epoch2.levels.empty() ? 0 : batch.epoch2.levels[0].size();
   if (std::int64_t(labels.size()) != n2)
@@ -158,17 +191,26 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
                 std::to_string(labels.size()));
   if (int(classWeights.size()) != k)
     throw Error("trainStep: expected " + std::to_string(k) + " class weights, got " + std::to_string(classWeights.size()));
-  std::vector<std::int64_t> target(labels.size());
-  double targetWeight = 0;
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] < 0 || labels[i] >= k)
-      throw Error("trainStep: pseudo-label " + std::to_string(labels[i]) + " of point " + std::to_string(i) +
-                  " out of range [0, " + std::to_string(k - 1) + "]");
-    target[i] = labels[i];
-  }
+  if (pointWeights && !classifier) throw Error("trainStep: point weights need a classifier head");
+  if (pointWeights && std::int64_t(pointWeights->size()) != n2)
+    throw Error("trainStep: expected " + std::to_string(n2) + " point weights, got " + std::to_string(pointWeights->size()));
   for (float w : classWeights)
     if (!(w >= 0) || !std::isfinite(w)) throw Error("trainStep: class weights must be finite and >= 0");
-  for (std::int64_t y : target) targetWeight += classWeights[std::size_t(y)];
+  // Per point: its target (a left-out point, label −1, any valid index) and its weight W_y · w_i.
+  std::vector<std::int64_t> target(labels.size());
+  std::vector<float> rowWeight(labels.size());
+  double targetWeight = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const bool ignored = classifier && labels[i] == -1;
+    if (!ignored && (labels[i] < 0 || labels[i] >= k))
+      throw Error("trainStep: pseudo-label " + std::to_string(labels[i]) + " of point " + std::to_string(i) +
+                  " out of range [0, " + std::to_string(k - 1) + "]");
+    target[i] = ignored ? 0 : labels[i];
+    const float w = pointWeights ? (*pointWeights)[i] : 1.0f;
+    if (!(w >= 0) || !std::isfinite(w)) throw Error("trainStep: point weights must be finite and >= 0");
+    rowWeight[i] = ignored ? 0.0f : classWeights[std::size_t(target[i])] * w;
+    targetWeight += rowWeight[i];
+  }
   if (!(targetWeight > 0)) throw Error("trainStep: every point of the batch has class weight 0 (the loss is undefined)");
 
   for (auto& group : optimiserOf(m, sgd.learningRate).param_groups()) {
@@ -178,13 +220,23 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
 
   const nn::BatchTensors t = nn::toTensors(batch, m.config.network, m.device);
   const bool cpu = m.device.is_cpu();
-  const nn::HeadOutput out = m.run(t, true, !cpu);
+  const nn::HeadOutput out = m.run(t, true, classifier || !cpu);
   const torch::Tensor y = torch::from_blob(target.data(), {std::int64_t(target.size())}, torch::kLong).to(m.device);
   const torch::Tensor w = torch::from_blob(const_cast<float*>(classWeights.data()), {k}, torch::kFloat).to(m.device);
-  // Σ W_y (−log p_y) / Σ W_y (§4.7): tile by tile on CPU (nn/prototype_loss.h), Torch's weighted
-  // nll_loss (mean reduction = the same formula) elsewhere.
-  const torch::Tensor nll = cpu ? nn::prototypeWeightedNll(out.features, m.net->head->prototypes, y, w)
-                                : torch::nll_loss(out.logProbs, y, w);
+  torch::Tensor nll;
+  TrainStepResult result;
+  if (classifier) {
+    // A few classes: the n × C log-probabilities are small, Torch's autograd takes them whole.
+    const torch::Tensor rw = torch::from_blob(rowWeight.data(), {n2}, torch::kFloat).to(m.device);
+    nll = -(rw * out.logProbs.gather(1, y.unsqueeze(1)).squeeze(1)).sum() / rw.sum();
+    const torch::Tensor labelled = rw > 0;
+    result.labelled = labelled.sum().item<std::int64_t>();
+    result.correct = (labelled & (out.logProbs.argmax(1) == y)).sum().item<std::int64_t>();
+  } else {
+    // Σ W_y (−log p_y) / Σ W_y (§4.7): tile by tile on CPU (nn/prototype_loss.h), Torch's
+    // weighted nll_loss (mean reduction = the same formula) elsewhere.
+    nll = cpu ? nn::prototypeWeightedNll(out.features, m.net->head->prototypes, y, w) : torch::nll_loss(out.logProbs, y, w);
+  }
   torch::Tensor loss, contrastive;
   if (similarity) {
     if (std::int64_t(similarity->size()) != n2)
@@ -202,7 +254,10 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   loss.backward();
   torch::nn::utils::clip_grad_value_(m.net->parameters(), sgd.gradClipValue);
   m.optimiser->step();
-  return {loss.item<double>(), nll.item<double>(), similarity ? contrastive.item<double>() : 0.0};
+  result.loss = loss.item<double>();
+  result.nll = nll.item<double>();
+  result.contrastive = similarity ? contrastive.item<double>() : 0.0;
+  return result;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -39,6 +39,9 @@ struct TrainStepResult {
   double loss = 0;  // nll + λ·Σw² (V2: 0.5·nll + 0.5·contrastive)
   double nll = 0;   // Σ W_y (−log p_y) / Σ W_y
   double contrastive = 0;  // V2 only: mean(0.5 · y_sim · ‖F‖²)
+  // Classifier head: the labelled points of the batch and those whose argmax is their label
+  // (training accuracy, after dropout). 0 for the prototype head.
+  std::int64_t labelled = 0, correct = 0;
 };
 
 class ChangeSegmentationModel {
@@ -63,7 +66,14 @@ class ChangeSegmentationModel {
 
   // K × dim centroids (dim = headWidth); rows are L2-normalised into the frozen prototype layer.
   void setPrototypes(const float* centroids, int clusters, int dim);
-  std::vector<float> prototypes() const;  // K × headWidth as stored (normalised)
+  std::vector<float> prototypes() const;  // K × headWidth as stored (normalised); empty for a classifier
+
+  // A classifier model that starts from this (DC3DCD) model: the same weights everywhere but in
+  // the last layer, which becomes a trainable linear classifier over `classes` (the class schema
+  // as JSON, ModelConfig::classes) with rows `initialWeights` (classes × headWidth) and bias 0.
+  // The refine step's starting point.
+  ChangeSegmentationModel withClassifier(int classes, const std::string& classesJson,
+                                         const std::vector<float>& initialWeights) const;
 
   // One SGD step on L = Σ W_y (−log p_y) / Σ W_y + λ Σ w² with y = pseudoLabels (one per epoch-2
   // dl0 point; empty → batch.labels2) and W = classWeights (K entries). Momentum buffers persist
@@ -72,9 +82,14 @@ class ChangeSegmentationModel {
   // DC3DCD-V2 (reference-method.md §4.7, EFS only): with `similarity` (one y_sim in [0, 1] per
   // epoch-2 dl0 point, 1 = unchanged) the loss is 0.5 · NLL_W + 0.5 · mean(0.5 · y_sim · ‖F‖²),
   // F the head features, and — as in the reference — without the L2 penalty.
+  //
+  // Classifier head (supervised training, refine): a label −1 leaves the point out of the loss,
+  // and `pointWeights` (one w_i ≥ 0 per epoch-2 dl0 point, e.g. a cluster margin) multiplies its
+  // class weight: L = Σ W_y w_i (−log p_y) / Σ W_y w_i + λ Σ w².
   TrainStepResult trainStep(const NetworkBatch& batch, const std::vector<std::int32_t>& pseudoLabels,
                             const std::vector<float>& classWeights, const SgdSettings& sgd,
-                            const std::vector<float>* similarity = nullptr);
+                            const std::vector<float>* similarity = nullptr,
+                            const std::vector<float>* pointWeights = nullptr);
 
   // One file (weights, BN statistics, kernel points, prototypes, the preset, the seed), written
   // atomically. load() throws Error naming the file when it is not a dc3dcd model, is truncated or

@@ -117,6 +117,16 @@ Field wordField(E& target, std::vector<std::pair<std::string, E>> words) {
           }};
 }
 
+Field headField(HeadKind& target) {
+  return {[&target](const json& v) {
+            const std::string w = as<std::string>(v);
+            if (w == "prototypes") target = HeadKind::Prototypes;
+            else if (w == "classifier") target = HeadKind::Classifier;
+            else throw "expected \"prototypes\" or \"classifier\", found \"" + w + "\"";
+          },
+          [&target] { return json(target == HeadKind::Classifier ? "classifier" : "prototypes"); }};
+}
+
 struct Schema {
   Section top, network, data, training;
 };
@@ -134,6 +144,7 @@ Schema schemaOf(ModelConfig& c) {
   s.network["simpleWidth"] = number(n.simpleWidth, 1, 1 << 16);
   s.network["decoderWidths"] = intList(n.decoderWidths, 1, 1 << 16);
   s.network["headWidth"] = number(n.headWidth, 1, 1 << 16);
+  s.network["head"] = headField(n.head);
   s.network["clusters"] = number(n.clusters, 1, 1 << 20);
   s.network["kernelPoints"] = number(n.kernelPoints, 2, 200);
   s.network["maxNeighbours"] = intList(n.maxNeighbours, 1, 1000);
@@ -202,6 +213,10 @@ void checkConsistency(const ModelConfig& c, const std::string& source) {
   if (int(n.decoderWidths.size()) != n.levels - 1)
     fail("network.decoderWidths", "expected " + std::to_string(n.levels - 1) +
                                       " entries (network.levels - 1), found " + std::to_string(n.decoderWidths.size()));
+  if (n.head == HeadKind::Classifier && c.classes.empty())
+    fail("classes", "a classifier head needs its classes (the class schema)");
+  if (n.head == HeadKind::Prototypes && !c.classes.empty())
+    fail("classes", "only a classifier head has classes");
   if (int(n.maxNeighbours.size()) != n.levels)
     fail("network.maxNeighbours", "expected " + levels + " entries (network.levels), found " +
                                       std::to_string(n.maxNeighbours.size()));
@@ -236,6 +251,7 @@ std::string ModelConfig::toJson() const {
   j["network"] = writeSection(s.network);
   j["data"] = writeSection(s.data);
   j["training"] = writeSection(s.training);
+  if (!classes.empty()) j["classes"] = json::parse(classes);
   return j.dump(2);
 }
 
@@ -254,6 +270,10 @@ ModelConfig ModelConfig::fromJson(const std::string& textIn, const std::string& 
     if (key == "network") readSection(it.value(), s.network, "network", source);
     else if (key == "data") readSection(it.value(), s.data, "data", source);
     else if (key == "training") readSection(it.value(), s.training, "training", source);
+    else if (key == "classes") {
+      if (!it.value().is_object()) throwFileError(source, "key 'classes': expected a class schema object");
+      c.classes = it.value().dump();
+    }
     else if (s.top.count(key)) readSection(json{{key, it.value()}}, s.top, "", source);
     else throwFileError(source, "unknown key '" + key + "'");
   }
@@ -286,6 +306,7 @@ std::string ModelConfig::firstArchitectureDifference(const ModelConfig& other) c
   for (auto it = a["network"].begin(); it != a["network"].end(); ++it)
     if (b["network"][it.key()] != it.value()) return "network." + it.key();
   if (a["data"]["firstGridSize"] != b["data"]["firstGridSize"]) return "data.firstGridSize";
+  if (a.value("classes", json()) != b.value("classes", json())) return "classes";
   return {};
 }
 

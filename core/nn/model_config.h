@@ -18,6 +18,10 @@ enum class Backbone { Siamese, EncoderFusion };
 // first of each level l ≥ 1 strided): ~10x the KPConv FLOPs of a bottleneck network of the same
 // widths, and a network that the CPU budget can afford at 32/64/128.
 enum class EncoderBlocks { Bottleneck, Plain };
+// The last layer: "prototypes" (DC3DCD: K frozen, L2-normalised rows set from k-means centroids
+// every epoch) or "classifier" (supervised training and refine: a trainable linear layer with
+// bias, one output per class of ModelConfig::classes).
+enum class HeadKind { Prototypes, Classifier };
 // "siamkpconv" / "efskpconv" (the CLI's --backbone words).
 std::string backboneName(Backbone b);
 Backbone parseBackbone(const std::string& word);  // throws UsageError
@@ -31,7 +35,8 @@ struct NetworkConfig {
   int simpleWidth = 64;                 // level-0 first block (SimpleBlock) output
   std::vector<int> decoderWidths{64, 128, 256, 512};  // decoder output at levels 0..levels-2
   int headWidth = 64;                   // the clustered feature dimension
-  int clusters = 1000;                  // K, prototype rows
+  HeadKind head = HeadKind::Prototypes;
+  int clusters = 1000;                  // K, prototype rows (classifier: the number of classes)
   int kernelPoints = 25;
   std::vector<int> maxNeighbours{25, 30, 38, 38, 38};  // per level (PyramidSpec convention)
   float kpExtentFactor = 1.0f;          // σ = factor × grid size of the support points
@@ -77,6 +82,9 @@ struct ModelConfig {
   NetworkConfig network;
   DataConfig data;
   TrainingConfig training;
+  // A classifier head's classes: the class schema as JSON (eval/class_schema.h; output c is the
+  // schema's class index c). Empty for DC3DCD (prototype) models. Written into the model file.
+  std::string classes;
 
   // The per-level search parameters the data pipeline needs to build NetworkBatch.
   PyramidSpec pyramidSpec() const;

@@ -176,8 +176,21 @@ torch::Tensor DecoderImpl::forward(const std::vector<torch::Tensor>& skips, cons
 HeadImpl::HeadImpl(int cin, const NetworkConfig& c, Initialiser& init) : dropout(c.dropout) {
   fc = register_module("fc", UnaryBlock(cin, c.headWidth, c, c.decoderSlope, true, init));
   Rng rng = init.next();
-  // Overwritten by setPrototypes after each clustering; until then PyTorch's Linear default.
-  prototypes = register_buffer("prototypes", uniformTensor({c.clusters, c.headWidth}, 1.0 / std::sqrt(double(c.headWidth)), rng));
+  const double bound = 1.0 / std::sqrt(double(c.headWidth));  // PyTorch's Linear default
+  if (c.head == HeadKind::Classifier) {
+    classifier = register_module("classifier", torch::nn::Linear(torch::nn::LinearOptions(c.headWidth, c.clusters)));
+    torch::NoGradGuard noGrad;
+    classifier->weight.copy_(uniformTensor({c.clusters, c.headWidth}, bound, rng));
+    classifier->bias.copy_(uniformTensor({c.clusters}, bound, rng));
+    return;
+  }
+  // Overwritten by setPrototypes after each clustering.
+  prototypes = register_buffer("prototypes", uniformTensor({c.clusters, c.headWidth}, bound, rng));
+}
+
+torch::Tensor HeadImpl::logits(const torch::Tensor& f) {
+  // Prototype layer: logits = f · c_k/‖c_k‖, no bias, no temperature; frozen (a buffer).
+  return classifier ? classifier(f) : f.mm(prototypes.t());
 }
 
 HeadOutput HeadImpl::forward(const torch::Tensor& x, Rng* dropoutRng, bool withLogProbs) {
@@ -188,12 +201,12 @@ HeadOutput HeadImpl::forward(const torch::Tensor& x, Rng* dropoutRng, bool withL
     torch::Tensor keep = torch::empty(f.sizes(), torch::kFloat).bernoulli_(1.0 - dropout, gen);
     f = f * keep.to(f.device()) / (1.0 - dropout);
   }
-  // Prototype layer: logits = f · c_k/‖c_k‖, no bias, no temperature; frozen (a buffer).
   if (!withLogProbs) return {f, torch::Tensor()};
-  return {f, torch::log_softmax(f.mm(prototypes.t()), 1)};
+  return {f, torch::log_softmax(logits(f), 1)};
 }
 
 void HeadImpl::setPrototypes(const torch::Tensor& centroids) {
+  if (classifier) throw Error("setPrototypes: this model has a classifier head, not prototypes");
   if (centroids.sizes() != prototypes.sizes())
     throw Error("setPrototypes: expected " + std::to_string(prototypes.size(0)) + " × " +
                 std::to_string(prototypes.size(1)) + " centroids, got " + std::to_string(centroids.size(0)) +

@@ -125,16 +125,20 @@ struct HeadOutput {
   torch::Tensor logProbs;  // [n2, K]
 };
 
-// FC(no bias) → BN → LeakyReLU(decoder slope) → Dropout → features; prototype layer (frozen
-// buffer, rows L2-normalised) → log-softmax.
+// FC(no bias) → BN → LeakyReLU(decoder slope) → Dropout → features; then either the prototype
+// layer (frozen buffer, rows L2-normalised; DC3DCD) or a trainable linear classifier with bias
+// (supervised, refine) → log-softmax.
 class HeadImpl : public torch::nn::Module {
  public:
   HeadImpl(int cin, const NetworkConfig& c, Initialiser& init);
   // `withLogProbs` false: features only (the training loss computes its own, tile by tile).
   HeadOutput forward(const torch::Tensor& x, Rng* dropoutRng, bool withLogProbs = true);
+  // The logits of head features (prototype or classifier layer).
+  torch::Tensor logits(const torch::Tensor& features);
   void setPrototypes(const torch::Tensor& centroids);
   UnaryBlock fc{nullptr};
-  torch::Tensor prototypes;
+  torch::Tensor prototypes;                // prototype head only
+  torch::nn::Linear classifier{nullptr};   // classifier head only
   float dropout;
 };
 TORCH_MODULE(Head);

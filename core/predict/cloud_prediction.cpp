@@ -54,12 +54,14 @@ RawPrediction toRawPoints(const CloudPrediction& dl0, const DatasetTile& tile, c
   RawPrediction r;
   r.cluster = transferToRawPoints(dl0, tile.dl0Second.positions(), rawEpoch2.positions(), tile.voxelOfRaw2);
   r.margin.resize(r.cluster.size());
+  r.confidence.resize(r.cluster.size());
   r.covered.resize(r.cluster.size());
   for (std::size_t i = 0; i < r.cluster.size(); ++i) {
     if (r.cluster[i] < 0) throw Error("prediction: tile " + tile.name + ": no grid cylinder covered any point");
     const std::uint32_t v = tile.voxelOfRaw2[i];
     r.covered[i] = dl0.covered[v] > 0;
     r.margin[i] = dl0.margin[v];
+    r.confidence[i] = dl0.confidence[v];
     r.uncoveredPoints += !r.covered[i];
   }
   return r;

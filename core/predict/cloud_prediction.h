@@ -29,6 +29,7 @@ std::vector<CloudPrediction> predictDl0Clusters(ChangeSegmentationModel& model, 
 struct RawPrediction {
   std::vector<std::int32_t> cluster;   // per raw epoch-2 point, always in [0, K)
   std::vector<float> margin;           // per raw point: its voxel's mean log-probability margin (NaN: uncovered)
+  std::vector<float> confidence;       // per raw point: its voxel's CloudPrediction::confidence (NaN: uncovered)
   std::vector<std::uint8_t> covered;   // 1 when its voxel lay in a grid cylinder, 0 when filled from the nearest
   std::size_t uncoveredPoints = 0;     // raw points with covered = 0
 };

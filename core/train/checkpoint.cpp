@@ -48,7 +48,9 @@ void DeepClusterTrainer::saveCheckpoint(int epochsDone) const {
   nlohmann::json header{{"format", kCheckpointFormat}, {"version", kCheckpointVersion},
                         {"epochs_done", epochsDone}, {"seed", options_.seed}, {"threads", computeThreads()},
                         {"config", stateRelevantConfig(options_.config)},
-                        {"contrastive", !options_.similarityPerTile.empty()}};
+                        {"contrastive", !options_.similarityPerTile.empty()},
+                        {"objective", supervised() ? "supervised" : "deep-clustering"}};
+  if (supervised()) header["labels"] = labelChecksum();
   std::ostringstream rng;
   rng << m.dropoutRng;
   header["dropout_rng"] = rng.str();
@@ -98,9 +100,23 @@ int DeepClusterTrainer::loadCheckpoint() {
     throwFileError(path, "cannot resume: the checkpoint was trained with seed " +
                              std::to_string(header.value("seed", std::uint64_t(0))) + ", not " +
                              std::to_string(options_.seed) + " (give the same --seed)");
-  if (header.value("config", nlohmann::json()) != stateRelevantConfig(options_.config))
+  // Read back through the parser, so that a key added since (with its default) compares equal.
+  bool sameConfig = false;
+  try {
+    sameConfig = stateRelevantConfig(ModelConfig::fromJson(header.value("config", nlohmann::json()).dump(), path)) ==
+                 stateRelevantConfig(options_.config);
+  } catch (const Error&) {
+  }
+  if (!sameConfig)
     throwFileError(path, "cannot resume: the checkpoint was trained with another configuration (preset, backbone, "
                          "input features or K differ; only --epochs may change)");
+  const std::string objective = header.value("objective", std::string("deep-clustering"));
+  if (objective != (supervised() ? "supervised" : "deep-clustering"))
+    throwFileError(path, "cannot resume: the checkpoint is of " + objective + " training, not " +
+                             (supervised() ? "supervised" : "deep-clustering") + " training");
+  if (supervised() && header.value("labels", std::string()) != labelChecksum())
+    throwFileError(path, "cannot resume: the checkpoint was trained on other labels (give the same --supervised "
+                         "labels and options)");
   if (header.value("contrastive", false) != !options_.similarityPerTile.empty())
     throwFileError(path, std::string("cannot resume: the checkpoint was trained ") +
                              (header.value("contrastive", false) ? "with" : "without") +

@@ -15,6 +15,7 @@
 #include "data/prediction_accumulator.h"
 #include "eval/clustering_metrics.h"
 #include "eval/eval_report.h"
+#include "predict/cloud_prediction.h"
 #include "predict/grid_pass.h"
 #include "train/pseudo_label_votes.h"
 
@@ -96,8 +97,50 @@ DatasetOptions datasetOptionsFor(const ModelConfig& config) {
 
 double learningRateOfEpoch(const TrainingConfig& t, int epoch) { return t.learningRate * std::pow(t.lrDecay, epoch); }
 
-DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions options)
-    : data_(data), options_(std::move(options)), model_(options_.config, options_.seed) {
+std::vector<std::int32_t> dl0ClassLabels(const DatasetTile& tile, const std::vector<std::int32_t>& rawClass,
+                                         const std::vector<float>& rawWeight, std::vector<float>* dl0Weight) {
+  if (rawClass.size() != tile.voxelOfRaw2.size())
+    throw Error("labels: tile " + tile.name + ": " + std::to_string(rawClass.size()) + " labels for " +
+                std::to_string(tile.voxelOfRaw2.size()) + " epoch-2 points");
+  if (!rawWeight.empty() && rawWeight.size() != rawClass.size())
+    throw Error("labels: tile " + tile.name + ": " + std::to_string(rawWeight.size()) + " weights for " +
+                std::to_string(rawClass.size()) + " epoch-2 points");
+  const std::size_t n = tile.dl0Second.size();
+  std::int32_t classes = 0;
+  for (std::int32_t c : rawClass) classes = std::max(classes, c + 1);
+  // Votes per (voxel, class), voxel-major: few classes, so a dense table.
+  std::vector<std::uint32_t> votes(n * std::size_t(classes), 0);
+  for (std::size_t i = 0; i < rawClass.size(); ++i)
+    if (rawClass[i] >= 0) ++votes[std::size_t(tile.voxelOfRaw2[i]) * std::size_t(classes) + std::size_t(rawClass[i])];
+  std::vector<std::int32_t> label(n, -1);
+  for (std::size_t v = 0; v < n; ++v) {
+    std::uint32_t best = 0;
+    for (std::int32_t c = 0; c < classes; ++c)
+      if (votes[v * std::size_t(classes) + std::size_t(c)] > best) {
+        best = votes[v * std::size_t(classes) + std::size_t(c)];
+        label[v] = c;
+      }
+  }
+  if (dl0Weight) {
+    std::vector<double> sum(n, 0.0), count(n, 0.0);
+    for (std::size_t i = 0; i < rawClass.size(); ++i) {
+      const std::uint32_t v = tile.voxelOfRaw2[i];
+      if (rawClass[i] < 0 || rawClass[i] != label[v]) continue;
+      sum[v] += rawWeight.empty() ? 1.0 : double(rawWeight[i]);
+      count[v] += 1;
+    }
+    dl0Weight->assign(n, 0.0f);
+    for (std::size_t v = 0; v < n; ++v) (*dl0Weight)[v] = count[v] > 0 ? float(sum[v] / count[v]) : 0.0f;
+  }
+  return label;
+}
+
+DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions options, ChangeSegmentationModel* initial)
+    : data_(data),
+      options_(std::move(options)),
+      model_(initial ? std::move(*initial) : ChangeSegmentationModel(options_.config, options_.seed)) {
+  if (const std::string diff = options_.config.firstArchitectureDifference(model_.config()); !diff.empty())
+    throw Error("training: the initial network differs from the preset '" + options_.config.name + "' in " + diff);
   const DatasetOptions expected = datasetOptionsFor(options_.config);
   const DatasetOptions& got = data_.options();
   if (got.firstGridSize != expected.firstGridSize || got.cylinderRadius != expected.cylinderRadius ||
@@ -118,6 +161,46 @@ DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions opt
       if (options_.similarityPerTile[t].size() != data_.tile(t).dl0Second.size())
         throw Error("training: tile " + data_.tile(t).name + ": " + std::to_string(options_.similarityPerTile[t].size()) +
                     " similarity values for " + std::to_string(data_.tile(t).dl0Second.size()) + " epoch-2 dl0 points");
+  }
+  const bool classifier = options_.config.network.head == HeadKind::Classifier;
+  if (supervised() != classifier)
+    throw Error(supervised() ? "training: supervised training needs a network with a classifier head"
+                             : "training: a classifier network needs class labels (supervised training)");
+  if (supervised()) {
+    const int classes = options_.config.network.clusters;
+    if (!options_.similarityPerTile.empty())
+      throw UsageError("the DC3DCD-V2 contrastive term belongs to deep clustering, not to supervised training");
+    if (options_.classLabelsPerTile.size() != data_.tileCount())
+      throw Error("training: class labels for " + std::to_string(options_.classLabelsPerTile.size()) +
+                  " tiles, the dataset has " + std::to_string(data_.tileCount()));
+    if (!options_.pointWeightsPerTile.empty() && options_.pointWeightsPerTile.size() != data_.tileCount())
+      throw Error("training: point weights for " + std::to_string(options_.pointWeightsPerTile.size()) +
+                  " tiles, the dataset has " + std::to_string(data_.tileCount()));
+    std::int64_t labelled = 0;
+    for (std::size_t t = 0; t < data_.tileCount(); ++t) {
+      const std::vector<std::int32_t>& l = options_.classLabelsPerTile[t];
+      if (l.size() != data_.tile(t).dl0Second.size())
+        throw Error("training: tile " + data_.tile(t).name + ": " + std::to_string(l.size()) + " class labels for " +
+                    std::to_string(data_.tile(t).dl0Second.size()) + " epoch-2 dl0 points");
+      for (std::int32_t c : l) {
+        if (c < -1 || c >= classes)
+          throw Error("training: tile " + data_.tile(t).name + ": class index " + std::to_string(c) + " outside 0.." +
+                      std::to_string(classes - 1));
+        labelled += c >= 0;
+      }
+      if (!options_.pointWeightsPerTile.empty()) {
+        const std::vector<float>& w = options_.pointWeightsPerTile[t];
+        if (w.size() != l.size())
+          throw Error("training: tile " + data_.tile(t).name + ": " + std::to_string(w.size()) + " point weights for " +
+                      std::to_string(l.size()) + " epoch-2 dl0 points");
+        for (float x : w)
+          if (!(x >= 0) || !std::isfinite(x)) throw Error("training: point weights must be finite and >= 0");
+      }
+    }
+    if (labelled == 0) throw Error("training: no epoch-2 point has a class label");
+    if (!options_.truthPerTile.empty() && options_.truthSchema.size() != classes)
+      throw Error("training: the monitoring truth's schema has " + std::to_string(options_.truthSchema.size()) +
+                  " classes, the network " + std::to_string(classes));
   }
   if (!options_.truthPerTile.empty()) {
     if (options_.truthPerTile.size() != data_.tileCount())
@@ -141,6 +224,7 @@ TrainingResult DeepClusterTrainer::train(bool resume, Progress& progress) {
     result.resumedFromEpoch = done;
     logInfo("resumed from " + options_.checkpointPath + " after epoch " + std::to_string(done));
   }
+  if (supervised()) useClassLabels();
   const int epochs = options_.config.training.epochs;
   RunProgress run(progress, done + 1, std::max(epochs, 1));
   for (int e = done + 1; e <= epochs; ++e) {
@@ -159,6 +243,17 @@ EpochRecord DeepClusterTrainer::runEpoch(int epoch, Progress& progress) {
   const auto t0 = Clock::now();
   EpochRecord record;
   record.epoch = epoch;
+  if (supervised()) {
+    const bool monitoring = !options_.truthPerTile.empty();
+    run.setPhase(epoch, 0.0, monitoring ? 0.8 : 1.0, "training");
+    trainOneEpoch(epoch, record, run);
+    if (monitoring) {
+      run.setPhase(epoch, 0.8, 1.0, "monitoring");
+      monitorPredictions(record);
+    }
+    record.totalSeconds = secondsSince(t0);
+    return record;
+  }
   run.setPhase(epoch, 0.0, 0.3, "clustering");
   clusterAndLabel(epoch, record, run);
   monitor(record);
@@ -309,18 +404,25 @@ void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress&
   const auto t0 = Clock::now();
   BatchQueue queue([&](std::uint64_t i) { return data_.trainingBatch(seed, i, batchSize); }, steps, queueOptions);
   double loss = 0, nll = 0, contrastive = 0;
-  const bool v2 = !options_.similarityPerTile.empty();
-  std::vector<float> similarity;
+  std::int64_t labelled = 0, correct = 0;
+  const bool v2 = !options_.similarityPerTile.empty(), weighted = !options_.pointWeightsPerTile.empty();
+  // Per row of a batch, the value of a per-tile, per-dl0-point table.
+  auto perRow = [](const NetworkBatch& batch, const std::vector<std::vector<float>>& table) {
+    const std::vector<std::uint32_t> tile = tileOfRows(batch);
+    std::vector<float> out(tile.size());
+    for (std::size_t r = 0; r < tile.size(); ++r) out[r] = table[tile[r]][batch.sourceIndex2[r]];
+    return out;
+  };
+  std::vector<float> similarity, pointWeights;
   while (std::optional<NetworkBatch> batch = queue.next()) {
     progress.checkCancel();
-    if (v2) {
-      const std::vector<std::uint32_t> tile = tileOfRows(*batch);
-      similarity.resize(tile.size());
-      for (std::size_t r = 0; r < tile.size(); ++r)
-        similarity[r] = options_.similarityPerTile[tile[r]][batch->sourceIndex2[r]];
-    }
-    const TrainStepResult r = model_.trainStep(*batch, {}, weights_, sgd, v2 ? &similarity : nullptr);
+    if (v2) similarity = perRow(*batch, options_.similarityPerTile);
+    if (weighted) pointWeights = perRow(*batch, options_.pointWeightsPerTile);
+    const TrainStepResult r =
+        model_.trainStep(*batch, {}, weights_, sgd, v2 ? &similarity : nullptr, weighted ? &pointWeights : nullptr);
     contrastive += r.contrastive;
+    labelled += r.labelled;
+    correct += r.correct;
     if (!std::isfinite(r.loss))
       throw Error("training diverged at epoch " + std::to_string(epoch) + ", step " + std::to_string(record.steps + 1) +
                   " (loss is not finite)");
@@ -336,8 +438,57 @@ void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress&
     record.loss = loss / record.steps;
     record.nll = nll / record.steps;
     if (v2) record.contrastive = contrastive / record.steps;
+    if (supervised() && labelled) record.trainAccuracy = double(correct) / double(labelled);
   }
   record.trainSeconds = secondsSince(t0);
+}
+
+void DeepClusterTrainer::useClassLabels() {
+  labels_ = options_.classLabelsPerTile;
+  previousLabels_.clear();
+  const int classes = options_.config.network.clusters;
+  std::vector<std::int64_t> counts(std::size_t(classes), 0);
+  for (const std::vector<std::int32_t>& tile : labels_)
+    for (std::int32_t c : tile)
+      if (c >= 0) ++counts[std::size_t(c)];
+  std::int64_t absent = 0;
+  const std::vector<double> w = inverseSqrtFrequencyWeights(counts, &absent);
+  weights_.assign(w.begin(), w.end());
+  if (absent) logInfo("supervised training: " + std::to_string(absent) + " of " + std::to_string(classes) +
+                      " classes have no labelled point (loss weight 0)");
+  data_.setPseudoLabels(labels_);  // the cylinder draw, balanced over the classes
+}
+
+void DeepClusterTrainer::monitorPredictions(EpochRecord& record) {
+  const std::vector<CloudPrediction> dl0 = predictDl0Clusters(model_, data_, 0);
+  std::vector<std::int32_t> predicted, truth;
+  for (std::size_t t = 0; t < data_.tileCount(); ++t) {
+    // A point no grid cylinder covered scores as the first class (no change), for monitoring only.
+    for (std::uint32_t v : data_.tile(t).voxelOfRaw2) predicted.push_back(std::max(dl0[t].cluster[v], 0));
+    truth.insert(truth.end(), options_.truthPerTile[t].begin(), options_.truthPerTile[t].end());
+  }
+  EvalOptions eo;
+  eo.clusters = options_.config.network.clusters;
+  eo.seed = options_.seed;
+  eo.mapping = options_.truthSchema.ids;  // output c is class c: no majority mapping
+  const EvalReport r = evaluateClustering(predicted, truth, options_.truthSchema, eo);
+  record.miouChange = r.metrics.mIoUChange;
+  record.meanAccuracy = r.metrics.mAcc;
+  record.overallAccuracy = r.metrics.overallAccuracy;
+  record.nmiTruth = r.nmi;
+}
+
+std::string DeepClusterTrainer::labelChecksum() const {
+  std::uint64_t h = 0xCBF29CE484222325ull;
+  auto add = [&](const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 0x100000001B3ull;
+  };
+  for (const auto& t : options_.classLabelsPerTile) add(t.data(), t.size() * sizeof(std::int32_t));
+  for (const auto& t : options_.pointWeightsPerTile) add(t.data(), t.size() * sizeof(float));
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h));
+  return text;
 }
 
 void DeepClusterTrainer::monitor(EpochRecord& record) const {

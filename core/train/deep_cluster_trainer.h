@@ -10,6 +10,12 @@
 //   5. one training epoch: pseudo-label-balanced, augmented cylinders, weighted NLL + L2, SGD,
 //      learning rate lr · γ^e in epoch e (1-based: the reference's scheduler steps after the
 //      first iteration of epoch 1 already).
+// Supervised training (train --supervised, refine) is the same loop with another label source:
+// the classes come from TrainerOptions::classLabelsPerTile (truth given explicitly by the command
+// or the analyst's session, fixed for the run), the network has a classifier head, and each epoch
+// is step 5 alone, with class weights sqrt(mean/n_c) over the labelled dl0 points, cylinders drawn
+// balanced over the classes, and optional per-point weights (refine: the cluster margin). With
+// monitoring truth, the classes predicted after each epoch are scored (never used for training).
 // A checkpoint is written atomically after every epoch; resume() continues from it and gives
 // exactly the result of an uninterrupted run with the same seed and thread count. Cancelling
 // (Progress) between steps throws Cancelled and leaves the last complete checkpoint intact.
@@ -50,6 +56,11 @@ struct TrainerOptions {
   // the share of a voxel's raw points that C2C + Otsu call unchanged). Empty = plain DC3DCD.
   // The loss becomes 0.5 · NLL_W + 0.5 · mean(0.5 · y_sim · ‖F‖²) (trainStep).
   std::vector<std::vector<float>> similarityPerTile;
+  // Supervised: per tile, the class index (0..C−1 of the classifier head) of every epoch-2 dl0
+  // point, −1 = no label (left out of the loss and of the cylinder draw). Empty = DC3DCD.
+  std::vector<std::vector<std::int32_t>> classLabelsPerTile;
+  // Supervised: per tile and dl0 point, a weight >= 0 on its loss term; empty = 1 everywhere.
+  std::vector<std::vector<float>> pointWeightsPerTile;
   int batchWorkers = 1;               // threads building batches beside the network
   std::size_t maxCachedFeatureBytes = std::size_t(1) << 30;
   // Called after every completed (and checkpointed) epoch with the whole log so far (resumed
@@ -67,7 +78,10 @@ class DeepClusterTrainer {
  public:
   // The dataset must have been built with the options of `options.config` (dl0, radius, grid,
   // input features); its tiles must outlive the trainer. Throws Error on a mismatch.
-  DeepClusterTrainer(CylinderDataset& data, TrainerOptions options);
+  // `initial` (optional): the network to start from instead of a fresh one from the seed (refine
+  // starts from a DC3DCD model given a classifier head); it must have the architecture of
+  // options.config.
+  DeepClusterTrainer(CylinderDataset& data, TrainerOptions options, ChangeSegmentationModel* initial = nullptr);
   ~DeepClusterTrainer();
 
   // Fresh network from the seed (or, with resume, the state of the checkpoint), then epochs until
@@ -81,6 +95,10 @@ class DeepClusterTrainer {
   void clusterAndLabel(int epoch, EpochRecord& record, Progress& progress);
   void trainOneEpoch(int epoch, EpochRecord& record, Progress& progress);
   void monitor(EpochRecord& record) const;
+  bool supervised() const { return !options_.classLabelsPerTile.empty(); }
+  void useClassLabels();
+  void monitorPredictions(EpochRecord& record);
+  std::string labelChecksum() const;
   void saveCheckpoint(int epochsDone) const;
   int loadCheckpoint();
 
@@ -91,6 +109,14 @@ class DeepClusterTrainer {
   std::vector<std::vector<std::int32_t>> labels_, previousLabels_;  // per tile, per dl0 point
   std::vector<float> weights_;  // K loss weights of the current epoch
 };
+
+// Per dl0 point of `tile`, the class of its raw epoch-2 points (`rawClass`: class index or −1 per
+// raw point): the majority among the labelled ones (ties to the smallest index), −1 when none is
+// labelled; with `rawWeight` (one per raw point, or empty), `dl0Weight` receives the mean weight
+// of the raw points that carry the voxel's class.
+std::vector<std::int32_t> dl0ClassLabels(const DatasetTile& tile, const std::vector<std::int32_t>& rawClass,
+                                         const std::vector<float>& rawWeight = {},
+                                         std::vector<float>* dl0Weight = nullptr);
 
 // Builds the dataset options of a preset (dl0, radius, grid centres, input features).
 DatasetOptions datasetOptionsFor(const ModelConfig& config);

@@ -40,6 +40,7 @@ void forEachField(Record& r, const std::function<void(const char*, double&)>& re
   real("macc", r.meanAccuracy);
   real("oa", r.overallAccuracy);
   real("nmi_truth", r.nmiTruth);
+  real("train_accuracy", r.trainAccuracy);
   r.epoch = int(epoch);
   r.steps = int(steps);
   r.emptyClusters = int(empty);

@@ -34,6 +34,9 @@ struct EpochRecord {
   double featureSeconds = 0, kmeansSeconds = 0, assignSeconds = 0, trainSeconds = 0, totalSeconds = 0;
   // Monitoring against ground truth (raw epoch-2 points, majority mapping); NaN without truth.
   double miouChange = kNone, meanAccuracy = kNone, overallAccuracy = kNone, nmiTruth = kNone;
+  // Supervised training: the share of the training batches' labelled points whose argmax is
+  // their class (after dropout); NaN for DC3DCD.
+  double trainAccuracy = kNone;
 
   nlohmann::json toJson() const;
   static EpochRecord fromJson(const nlohmann::json& j);

@@ -1,6 +1,7 @@
 #include "workflow/change_map_export.h"
 
 #include <algorithm>
+#include <functional>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -144,6 +145,61 @@ nlohmann::json classTable(const ClassSchema& schema, const ChangeMapExportResult
 
 }  // namespace
 
+namespace {
+
+// What exportChangeMap and exportClassMap share once every point has its class code: the
+// change_class column (and the optional ones), the tallies, the report, the files.
+ChangeMapExportResult writeMap(PointCloud epoch2, const std::vector<int>& code, const ClassSchema& schema,
+                               const ClassMapColumns& columns, const nlohmann::json& evaluation,
+                               ChangeMapExportResult r, const std::function<nlohmann::json(const ChangeMapExportResult&)>& classes,
+                               nlohmann::json config, nlohmann::json report, const ChangeMapExportOptions& o,
+                               Progress& progress) {
+  std::vector<std::uint8_t> changeClass(code.size(), kUnassignedChangeClass);
+  std::vector<std::int32_t> classIndex(code.size(), -1);
+  r.pointsPerClass.assign(std::size_t(schema.size()), 0);
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    if (code[i] == kUnassigned) {
+      ++r.unassignedPoints;
+      continue;
+    }
+    changeClass[i] = std::uint8_t(code[i]);
+    classIndex[i] = schema.indexOf(code[i]);
+    ++r.pointsPerClass[std::size_t(classIndex[i])];
+  }
+  r.planAreaPerClass = planAreaByGroup(epoch2, classIndex, schema.size(), o.cellSize);
+  AttributeInfo info{attr::ChangeClass, ScalarType::UInt8, "change class (255: unassigned)", 1.0, 0.0,
+                     double(kUnassignedChangeClass)};
+  std::copy(changeClass.begin(), changeClass.end(), epoch2.addAttribute(info).data<std::uint8_t>());
+  if (!columns.confidence.empty())
+    epoch2.add("change_confidence", columns.confidence, "probability of the change class (mean over the votes)");
+  if (!columns.clusters.empty()) ensureClusterChannel(epoch2, columns.clusters);
+  if (o.rewriteClassification) rewriteClassification(epoch2, code, schema);
+
+  config["schema"] = schema.name;
+  config["rewrite_classification"] = o.rewriteClassification;
+  config["allow_unassigned"] = o.allowUnassigned;
+  const nlohmann::json record = makeRunRecord(o.command, 0, config);
+  attachRunRecord(epoch2, record);
+
+  report.update({{"run", record},
+                 {"change_map", o.lasPath},
+                 {"schema", schema.toJson()},
+                 {"points", epoch2.size()},
+                 {"unassigned_points", r.unassignedPoints},
+                 {"cell_size_m", o.cellSize},
+                 {"classes", classes(r)}});
+  if (!evaluation.is_null()) report["evaluation"] = evaluation;
+  r.report = std::move(report);
+
+  SubProgress writing(progress, 0.0, 0.95);
+  if (!o.lasPath.empty()) writeCloud(epoch2, o.lasPath, {}, writing);
+  if (!o.reportPath.empty()) writeJsonFile(o.reportPath, r.report);
+  progress.report(1.0, "change map written");
+  return r;
+}
+
+}  // namespace
+
 ChangeMapExportResult exportChangeMap(PointCloud epoch2, const std::vector<std::int32_t>& clusterOfPoint,
                                       const ChangeMapping& mapping, const ChangeMapExportOptions& o,
                                       Progress& progress) {
@@ -170,56 +226,55 @@ ChangeMapExportResult exportChangeMap(PointCloud epoch2, const std::vector<std::
   if (!o.truth.empty()) evaluation = evaluate(clusterOfPoint, code, o, schema);  // before any file is written
   progress.checkCancel();
 
-  // change_class, and the per-class tallies of the report.
-  std::vector<std::uint8_t> changeClass(code.size(), kUnassignedChangeClass);
-  std::vector<std::int32_t> classIndex(code.size(), -1);
-  r.pointsPerClass.assign(std::size_t(schema.size()), 0);
-  for (std::size_t i = 0; i < code.size(); ++i) {
-    if (code[i] == kUnassigned) {
-      ++r.unassignedPoints;
-      continue;
-    }
-    changeClass[i] = std::uint8_t(code[i]);
-    classIndex[i] = schema.indexOf(code[i]);
-    ++r.pointsPerClass[std::size_t(classIndex[i])];
-  }
-  r.planAreaPerClass = planAreaByGroup(epoch2, classIndex, schema.size(), o.cellSize);
-  AttributeInfo info{attr::ChangeClass, ScalarType::UInt8, "change class (255: unassigned)", 1.0, 0.0,
-                     double(kUnassignedChangeClass)};
-  std::copy(changeClass.begin(), changeClass.end(), epoch2.addAttribute(info).data<std::uint8_t>());
-  ensureClusterChannel(epoch2, clusterOfPoint);
-  if (o.rewriteClassification) rewriteClassification(epoch2, code, schema);
-
   nlohmann::json config = o.config;
-  config["schema"] = schema.name;
-  config["rewrite_classification"] = o.rewriteClassification;
-  config["allow_unassigned"] = o.allowUnassigned;
   config["named_clusters"] = mapping.classOfCluster.size();
-  const nlohmann::json record = makeRunRecord(o.command, 0, config);
-  attachRunRecord(epoch2, record);
-
-  r.report = {{"run", record},
-              {"change_map", o.lasPath},
-              {"schema", schema.toJson()},
-              {"points", epoch2.size()},
-              {"clusters", present.size()},
-              {"named_clusters", present.size() - r.unnamedClusters.size()},
-              {"unnamed_clusters", r.unnamedClusters},
-              {"unassigned_points", r.unassignedPoints},
-              {"cell_size_m", o.cellSize},
-              {"classes", classTable(schema, r, mapping, present)}};
-  if (!evaluation.is_null()) r.report["evaluation"] = evaluation;
-
-  SubProgress writing(progress, 0.0, 0.95);
-  writeCloud(epoch2, o.lasPath, {}, writing);
+  const nlohmann::json report{{"clusters", present.size()},
+                              {"named_clusters", present.size() - r.unnamedClusters.size()},
+                              {"unnamed_clusters", r.unnamedClusters}};
+  ClassMapColumns columns;
+  columns.clusters = clusterOfPoint;
+  r = writeMap(std::move(epoch2), code, schema, columns, evaluation, std::move(r),
+               [&](const ChangeMapExportResult& done) { return classTable(schema, done, mapping, present); }, config,
+               report, o, progress);
   if (!o.mappingPath.empty()) {
     nlohmann::json m = mapping.toJson();
-    m["run"] = record;
+    m["run"] = r.report["run"];
     writeJsonFile(o.mappingPath, m);
   }
-  if (!o.reportPath.empty()) writeJsonFile(o.reportPath, r.report);
-  progress.report(1.0, "change map written");
   return r;
+}
+
+ChangeMapExportResult exportClassMap(PointCloud epoch2, const std::vector<int>& codeOfPoint, const ClassSchema& schema,
+                                     const ClassMapColumns& columns, const ChangeMapExportOptions& o,
+                                     const nlohmann::json& report, Progress& progress) {
+  const std::size_t n = epoch2.size();
+  if (codeOfPoint.size() != n || (!columns.confidence.empty() && columns.confidence.size() != n) ||
+      (!columns.clusters.empty() && columns.clusters.size() != n))
+    throw Error("export: per-point columns of another length than epoch 2's " + std::to_string(n) + " points");
+  // Each class is a "cluster" named by its own code: the scores are those of the classes as given.
+  std::vector<std::int32_t> classIndex(n, -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (codeOfPoint[i] == kUnassigned) continue;
+    classIndex[i] = schema.indexOf(codeOfPoint[i]);
+    if (classIndex[i] < 0 || codeOfPoint[i] > kMaxChangeClass)
+      throw Error("export: point " + std::to_string(i) + " has class " + std::to_string(codeOfPoint[i]) +
+                  ", not a class of schema '" + schema.name + "' that fits change_class (codes " + schema.idList() + ")");
+  }
+  const nlohmann::json evaluation = o.truth.empty() ? nlohmann::json() : evaluate(classIndex, codeOfPoint, o, schema);
+  progress.checkCancel();
+  auto classes = [&](const ChangeMapExportResult& done) {
+    nlohmann::json table = nlohmann::json::array();
+    for (int c = 0; c < schema.size(); ++c)
+      table.push_back({{"id", schema.ids[std::size_t(c)]},
+                       {"name", schema.names[std::size_t(c)]},
+                       {"las_code", schema.lasCode(c)},
+                       {"colour", schema.colour(c)},
+                       {"points", done.pointsPerClass[std::size_t(c)]},
+                       {"plan_area_m2", done.planAreaPerClass[std::size_t(c)]}});
+    return table;
+  };
+  return writeMap(std::move(epoch2), codeOfPoint, schema, columns, evaluation, ChangeMapExportResult(), classes, o.config,
+                  report, o, progress);
 }
 
 }  // namespace dc3dcd

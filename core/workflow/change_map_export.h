@@ -46,6 +46,12 @@ struct ChangeMapExportResult {
   nlohmann::json report;                      // what reportPath receives
 };
 
+// The optional per-point columns of a change map.
+struct ClassMapColumns {
+  std::vector<std::int32_t> clusters;  // cluster_id (empty: not written)
+  std::vector<float> confidence;       // change_confidence in [0, 1] (empty: not written)
+};
+
 // `epoch2` is the cloud written (taken by value: the studio passes a copy, the CLI moves it);
 // `clusterOfPoint[i]` the cluster of point i (< 0: none). Throws Error on a length mismatch, a
 // class code that does not fit change_class (0..254), unnamed clusters without allowUnassigned,
@@ -53,5 +59,16 @@ struct ChangeMapExportResult {
 ChangeMapExportResult exportChangeMap(PointCloud epoch2, const std::vector<std::int32_t>& clusterOfPoint,
                                       const ChangeMapping& mapping, const ChangeMapExportOptions& options,
                                       Progress& progress = noProgress());
+
+// The change map of a per-point classifier (a supervised model, refine, the random forest): every
+// point has its own class code (`codeOfPoint`, kUnassigned → 255), not its cluster's. Written as
+// exportChangeMap writes (change_class, classification on request, the run record), with the
+// optional columns, and the same report (per-class points and plan areas, the scores of these
+// classes with a truth) plus the keys of `report`. options.mappingPath is not used; an empty
+// lasPath writes no cloud (the report only).
+ChangeMapExportResult exportClassMap(PointCloud epoch2, const std::vector<int>& codeOfPoint, const ClassSchema& schema,
+                                     const ClassMapColumns& columns, const ChangeMapExportOptions& options,
+                                     const nlohmann::json& report = nlohmann::json::object(),
+                                     Progress& progress = noProgress());
 
 }  // namespace dc3dcd

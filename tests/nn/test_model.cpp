@@ -3,6 +3,7 @@
 // steps on a fixed target reduce the loss, prototypes are L2-normalised and frozen, the model
 // saves and loads in one file (same eval outputs), and wrong-preset / corrupt / truncated files
 // and bad batches are clear Errors.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -293,4 +294,113 @@ TEST_CASE("bad batches and devices are clear Errors") {
   CHECK_THROWS_WITH(plainModel.forward(batch), "expected 1 input feature channels");
   CHECK_THROWS_WITH(parseComputeDevice("gpu"), "--device: expected cpu or cuda");
   if (!cudaAvailable()) CHECK_THROWS_WITH(ChangeSegmentationModel(c, 1, ComputeDevice::Cuda), "--device cuda: no CUDA device");
+}
+
+namespace {
+
+ModelConfig classifierConfig(int classes) {
+  ModelConfig c = smallConfig(Backbone::EncoderFusion);
+  c.network.dropout = 0;
+  c.network.head = HeadKind::Classifier;
+  c.network.clusters = classes;
+  c.classes = R"({"name": "three", "classes": [{"id": 0, "name": "a"}, {"id": 4, "name": "b"}, {"id": 9, "name": "c"}]})";
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("classifier head: weighted NLL over labelled points, -1 left out, point weights, accuracy") {
+  const ModelConfig c = classifierConfig(3);
+  ChangeSegmentationModel model(c, 9), twin(c, 9);
+  CHECK(model.prototypes().empty());
+  CHECK_THROWS_WITH(model.setPrototypes(randomCentroids(3, 64, 1).data(), 3, 64), "classifier head");
+  const NetworkBatch batch = batchFor(c, 4, 1);
+  const std::size_t n = batch.labels2.size();
+  std::vector<std::int32_t> labels(n);
+  std::vector<float> pointWeight(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    labels[i] = i % 4 == 3 ? -1 : std::int32_t(i % 3);  // a quarter without a label
+    pointWeight[i] = 0.5f + float(i % 5);
+  }
+  const std::vector<float> w{0.2f, 0.3f, 0.5f};
+  const ModelOutput out = twin.forward(batch, true);
+  CHECK_EQ(out.clusters, 3);
+  double num = 0, den = 0;
+  std::int64_t labelled = 0, correct = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (labels[i] < 0) continue;
+    const int y = labels[i];
+    const double rw = double(w[y]) * pointWeight[i];
+    num += rw * -out.logProbs[i * 3 + y];
+    den += rw;
+    ++labelled;
+    const float* p = &out.logProbs[i * 3];
+    correct += int(std::max_element(p, p + 3) - p) == y;
+  }
+  SgdSettings sgd;
+  const TrainStepResult r = model.trainStep(batch, labels, w, sgd, nullptr, &pointWeight);
+  CHECK_NEAR(r.nll, num / den, 1e-4 * std::fabs(num / den));
+  CHECK_EQ(r.labelled, labelled);
+  CHECK_EQ(r.correct, correct);
+  // A few steps on these labels raise the training accuracy.
+  sgd.learningRate = 1e-2;
+  TrainStepResult last = r;
+  for (int step = 0; step < 15; ++step) last = model.trainStep(batch, labels, w, sgd, nullptr, &pointWeight);
+  CHECK(last.nll < 0.8 * r.nll);
+  CHECK(last.correct > r.correct);
+  // Bad labels and weights.
+  std::vector<std::int32_t> bad = labels;
+  bad[0] = 3;
+  CHECK_THROWS_WITH(model.trainStep(batch, bad, w, sgd), "out of range");
+  std::vector<float> negative = pointWeight;
+  negative[1] = -1;
+  CHECK_THROWS_WITH(model.trainStep(batch, labels, w, sgd, nullptr, &negative), "point weights");
+  std::vector<std::int32_t> none(n, -1);
+  CHECK_THROWS_WITH(model.trainStep(batch, none, w, sgd), "weight 0");
+}
+
+TEST_CASE("prototype head: no -1 labels, no point weights") {
+  ModelConfig c = smallConfig(Backbone::Siamese);
+  ChangeSegmentationModel model(c, 2);
+  const NetworkBatch batch = batchFor(c, 6, 1);
+  std::vector<std::int32_t> labels(batch.labels2.begin(), batch.labels2.end());
+  labels[0] = -1;
+  CHECK_THROWS_WITH(model.trainStep(batch, labels, uniformWeights(8), SgdSettings()), "out of range");
+  const std::vector<float> ones(batch.labels2.size(), 1.0f);
+  CHECK_THROWS_WITH(model.trainStep(batch, {}, uniformWeights(8), SgdSettings(), nullptr, &ones), "classifier head");
+}
+
+TEST_CASE("withClassifier: the DC3DCD model's features, logits f·W; saved and loaded with its classes") {
+  ModelConfig c = smallConfig(Backbone::EncoderFusion);
+  ChangeSegmentationModel dc(c, 3);
+  dc.setPrototypes(randomCentroids(8, 64, 5).data(), 8, 64);
+  const ModelConfig target = classifierConfig(3);
+  const std::vector<float> rows = randomCentroids(3, 64, 7);
+  ChangeSegmentationModel refined = dc.withClassifier(3, target.classes, rows);
+  CHECK(refined.config().network.head == HeadKind::Classifier);
+  CHECK_EQ(refined.config().network.clusters, 3);
+  const NetworkBatch batch = batchFor(c, 8, 1);
+  const ModelOutput a = dc.forward(batch, false), b = refined.forward(batch, false);
+  CHECK(maxAbsDifference(a.features, b.features) < 1e-6);
+  // logits = f · W (bias 0): the log-softmax of that.
+  for (std::int64_t i = 0; i < b.points; i += 17) {
+    double l[3], mx = -1e30, s = 0;
+    for (int k = 0; k < 3; ++k) {
+      l[k] = 0;
+      for (int d = 0; d < 64; ++d) l[k] += double(b.features[std::size_t(i) * 64 + d]) * rows[std::size_t(k) * 64 + d];
+      mx = std::max(mx, l[k]);
+    }
+    for (double x : l) s += std::exp(x - mx);
+    for (int k = 0; k < 3; ++k) CHECK_NEAR(b.logProbs[std::size_t(i) * 3 + k], l[k] - mx - std::log(s), 1e-4);
+  }
+  const std::string path = test::tempDir() + "/classifier.dc3dcd";
+  refined.save(path);
+  ChangeSegmentationModel back = ChangeSegmentationModel::load(path);
+  CHECK(back.config().classes == refined.config().classes);
+  CHECK(maxAbsDifference(back.forward(batch, false).logProbs, b.logProbs) < 1e-6);
+  // A model file's config without its classes is refused (a classifier head needs them).
+  ModelConfig noClasses = refined.config();
+  noClasses.classes.clear();
+  CHECK_THROWS_WITH(ModelConfig::fromJson(noClasses.toJson(), "x.json"), "classes");
+  CHECK_THROWS_WITH(dc.withClassifier(3, target.classes, std::vector<float>(5)), "initial weights");
 }

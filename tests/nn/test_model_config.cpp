@@ -115,3 +115,23 @@ TEST_CASE("strict parsing: errors name the file and the key") {
   CHECK_THROWS_WITH(ModelConfig::preset("laptop"), "--preset: unknown preset 'laptop'");
   CHECK_THROWS_WITH(parseBackbone("kpconv"), "--backbone: expected siamkpconv or efskpconv");
 }
+
+TEST_CASE("head: 'prototypes' (older models: no key) or 'classifier' with its classes; architecture includes both") {
+  CHECK(ModelConfig::fromJson("{}", "<old model>").network.head == HeadKind::Prototypes);
+  const std::string classifier = R"({"network": {"head": "classifier", "clusters": 2},
+      "classes": {"name": "two", "classes": [{"id": 0, "name": "same"}, {"id": 1, "name": "other"}]}})";
+  const ModelConfig c = ModelConfig::fromJson(classifier, "<s>");
+  CHECK(c.network.head == HeadKind::Classifier);
+  CHECK(c.classes.find("\"other\"") != std::string::npos);
+  CHECK_EQ(ModelConfig::fromJson(c.toJson(), "<round trip>").toJson(), c.toJson());
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"head": "classifier"}})", "h.json"),
+                    "h.json: key 'classes': a classifier head needs its classes");
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"head": "linear"}})", "h.json"),
+                    "key 'network.head': expected \"prototypes\" or \"classifier\"");
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"classes": {"name": "x"}})", "h.json"), "only a classifier head");
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"classes": 3})", "h.json"), "expected a class schema object");
+  ModelConfig other = c;
+  other.classes = R"({"name": "two", "classes": [{"id": 0, "name": "same"}, {"id": 2, "name": "other"}]})";
+  CHECK_EQ(c.firstArchitectureDifference(other), std::string("classes"));
+  CHECK_EQ(c.firstArchitectureDifference(ModelConfig::fromJson("{}", "<s>")).substr(0, 8), std::string("network."));
+}

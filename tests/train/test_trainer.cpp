@@ -10,6 +10,7 @@
 #include "testing.h"
 #include "train/deep_cluster_trainer.h"
 #include "train/pseudo_label_votes.h"
+#include <nlohmann/json.hpp>
 
 using namespace dc3dcd;
 
@@ -251,4 +252,124 @@ TEST_CASE("DC3DCD-V2: the contrastive term on unchanged points enters the loss; 
   o.config.network.backbone = Backbone::EncoderFusion;
   o.similarityPerTile[0].pop_back();
   CHECK_THROWS_WITH(train(pair, o), "similarity values");
+}
+
+namespace {
+
+// The tiny network with a classifier over the synthetic scene's 3 labels (0, 1, 2).
+ModelConfig tinyClassifier() {
+  ModelConfig c = tinyConfig();
+  c.network.head = HeadKind::Classifier;
+  c.network.clusters = 3;
+  c.network.dropout = 0;
+  c.training.epochs = 4;
+  c.data.samplesPerEpoch = 10;
+  c.training.learningRate = 1e-2;
+  c.classes = R"({"name": "scene", "classes": [{"id": 0, "name": "unchanged"}, {"id": 1, "name": "new building"},
+                  {"id": 2, "name": "demolition"}]})";
+  return c;
+}
+
+std::vector<std::int32_t> rawLabels(const EpochPair& pair) {
+  std::vector<std::int32_t> l;
+  for (std::size_t i = 0; i < pair.epoch2().size(); ++i) l.push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
+  return l;
+}
+
+}  // namespace
+
+TEST_CASE("dl0 class labels: majority of the labelled raw points, -1 where none, mean weight of the winners") {
+  DatasetTile tile;
+  tile.name = "t";
+  tile.dl0Second.resize(3);
+  tile.voxelOfRaw2 = {0, 0, 0, 1, 1, 2};
+  const std::vector<std::int32_t> raw{2, 2, 1, -1, 0, -1};
+  const std::vector<float> w{1, 3, 9, 5, 4, 7};
+  std::vector<float> dl0w;
+  const std::vector<std::int32_t> l = dl0ClassLabels(tile, raw, w, &dl0w);
+  CHECK(l == std::vector<std::int32_t>({2, 0, -1}));
+  CHECK_NEAR(dl0w[0], 2.0, 1e-6);  // the two points of class 2
+  CHECK_NEAR(dl0w[1], 4.0, 1e-6);
+  CHECK_EQ(dl0w[2], 0.0f);
+  CHECK_THROWS_WITH(dl0ClassLabels(tile, {0, 1}), "2 labels for 6");
+}
+
+TEST_CASE("supervised: the same trainer learns the classes; unlabelled points are never drawn; resume equals") {
+  const EpochPair pair = tinyPair();
+  const std::string dir = test::tempDir();
+  TrainerOptions o;
+  o.config = tinyClassifier();
+  o.seed = 4;
+  CylinderDataset data(datasetOptionsFor(o.config), o.config.pyramidSpec());
+  data.addTile(pair, "tiny");
+  // Half of the points keep their label: the left half of the tile.
+  std::vector<std::int32_t> raw = rawLabels(pair);
+  const float* xyz = pair.epoch2().positions();
+  for (std::size_t i = 0; i < raw.size(); ++i)
+    if (xyz[3 * i] > 20) raw[i] = -1;
+  o.classLabelsPerTile = {dl0ClassLabels(data.tile(0), raw)};
+  o.truthPerTile = {rawLabels(pair)};
+  o.truthSchema = ClassSchema::fromJson(nlohmann::json::parse(o.config.classes));
+  o.checkpointPath = dir + "/sup-straight.checkpoint";
+  std::vector<double> loss;
+  {
+    DeepClusterTrainer trainer(data, o);
+    const TrainingResult r = trainer.train(false);
+    REQUIRE(r.log.size() == 4);
+    for (const EpochRecord& e : r.log) {
+      CHECK(e.trainAccuracy >= 0 && e.trainAccuracy <= 1);
+      CHECK(e.miouChange >= 0 && e.miouChange <= 1);  // monitoring: the predicted classes scored
+      CHECK_EQ(e.featureRows, 0);                     // no clustering pass
+      loss.push_back(e.loss);
+    }
+    CHECK(loss.back() < loss.front());
+    CHECK(r.log.back().trainAccuracy > r.log.front().trainAccuracy - 1e-9);
+    // The cylinder draw holds the labelled classes only, from the labelled half.
+    for (std::int32_t l : data.trainingDraw().labels()) CHECK(l >= 0 && l < 3);
+    for (const CylinderCentre& c : data.trainingDraw().candidates()) CHECK(c.x <= 21);
+  }
+  // Resume after 2 epochs gives the uninterrupted run.
+  TrainerOptions half = o;
+  half.checkpointPath = dir + "/sup-resumed.checkpoint";
+  half.config.training.epochs = 2;
+  { DeepClusterTrainer(data, half).train(false); }
+  half.config.training.epochs = 4;
+  DeepClusterTrainer resumed(data, half);
+  const TrainingResult r = resumed.train(true);
+  CHECK_EQ(r.resumedFromEpoch, 2);
+  CHECK(r.log[3].loss == loss[3]);
+  // Other labels: refused by the checkpoint.
+  TrainerOptions other = half;
+  other.classLabelsPerTile[0][0] = other.classLabelsPerTile[0][0] == 0 ? 1 : 0;
+  CHECK_THROWS_WITH(DeepClusterTrainer(data, other).train(true), "other labels");
+  // A DC3DCD checkpoint is not a supervised one.
+  TrainerOptions dc;
+  dc.config = tinyConfig();
+  dc.seed = 4;
+  dc.checkpointPath = half.checkpointPath;
+  CylinderDataset dcData(datasetOptionsFor(dc.config), dc.config.pyramidSpec());
+  dcData.addTile(pair, "tiny");
+  CHECK_THROWS_WITH(DeepClusterTrainer(dcData, dc).train(true), "cannot resume");
+}
+
+TEST_CASE("supervised: bad set-ups are clear errors") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o;
+  o.config = tinyClassifier();
+  CylinderDataset data(datasetOptionsFor(o.config), o.config.pyramidSpec());
+  data.addTile(pair, "tiny");
+  CHECK_THROWS_WITH((void)DeepClusterTrainer(data, o), "needs class labels");
+  o.classLabelsPerTile = {std::vector<std::int32_t>(data.tile(0).dl0Second.size(), -1)};
+  CHECK_THROWS_WITH((void)DeepClusterTrainer(data, o), "no epoch-2 point has a class label");
+  o.classLabelsPerTile[0][0] = 3;
+  CHECK_THROWS_WITH((void)DeepClusterTrainer(data, o), "class index 3");
+  o.classLabelsPerTile[0][0] = 1;
+  o.pointWeightsPerTile = {std::vector<float>(5, 1.0f)};
+  CHECK_THROWS_WITH((void)DeepClusterTrainer(data, o), "point weights for");
+  TrainerOptions dc;
+  dc.config = tinyConfig();
+  dc.classLabelsPerTile = o.classLabelsPerTile;
+  CylinderDataset dcData(datasetOptionsFor(dc.config), dc.config.pyramidSpec());
+  dcData.addTile(pair, "tiny");
+  CHECK_THROWS_WITH((void)DeepClusterTrainer(dcData, dc), "classifier head");
 }

@@ -202,3 +202,54 @@ TEST_CASE("export errors: lengths, truth labels, codes that do not fit change_cl
   CHECK_THROWS_WITH(exportChangeMap(f.epoch2, f.clusters, f.mapping, o), "missing-dir/final.las: cannot open for writing");
   CHECK(!fs::exists(o.reportPath));
 }
+
+TEST_CASE("class map: each point its own class, confidence, no cluster_id unless given; scores as given") {
+  const Fixture& f = fixture();
+  const ClassSchema schema = ClassSchema::urb3dcd();
+  // The truth, except every 7th point called "Unchanged", and every 11th unassigned.
+  std::vector<int> code(f.truth.begin(), f.truth.end());
+  std::vector<float> confidence(code.size());
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    if (i % 7 == 0) code[i] = 0;
+    if (i % 11 == 0) code[i] = kUnassigned;
+    confidence[i] = float(i % 100) / 100.0f;
+  }
+  const std::string path = test::tempDir() + "/classmap.las";
+  ChangeMapExportOptions o;
+  o.lasPath = path;
+  o.reportPath = test::tempDir() + "/classmap.json";
+  o.truth = f.truth;
+  o.command = "predict";
+  const ChangeMapExportResult r = exportClassMap(f.epoch2, code, schema, {{}, confidence}, o, {{"extra", 5}});
+  const PointCloud back = readLas(path);
+  REQUIRE(back.size() == code.size());
+  CHECK(!back.has(attr::ClusterId));
+  const std::vector<std::int32_t> written = integerValues(back, attr::ChangeClass);
+  std::int64_t unassigned = 0;
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    CHECK_EQ(written[i], code[i] == kUnassigned ? 255 : code[i]);
+    CHECK_NEAR(back.find("change_confidence")->value(i), confidence[i], 1e-6);
+    unassigned += code[i] == kUnassigned;
+  }
+  CHECK_EQ(r.unassignedPoints, unassigned);
+  CHECK_EQ(r.report["extra"].get<int>(), 5);
+  CHECK(fs::exists(o.reportPath));
+  // The scores are those of the codes on the assigned points: recall of "Unchanged" is 1.
+  const nlohmann::json& e = r.report["evaluation"];
+  CHECK_EQ(e["evaluated_points"].get<std::int64_t>(), std::int64_t(code.size()) - unassigned);
+  double unchangedRecall = -1;
+  for (const nlohmann::json& c : e["classes"])
+    if (c["name"] == "Unchanged") unchangedRecall = c["recall"].get<double>();
+  CHECK_NEAR(unchangedRecall, 1.0, 1e-12);
+  CHECK(e["mIoU_ch"].get<double>() < 1.0);
+  // With cluster ids, they are written too; a code outside the schema is refused, nothing written.
+  std::vector<std::int32_t> clusters(code.size(), 4);
+  o.truth.clear();
+  o.reportPath.clear();
+  exportClassMap(f.epoch2, code, schema, {clusters, {}}, o);
+  CHECK(readLas(path).has(attr::ClusterId));
+  code[3] = 9;
+  o.lasPath = test::tempDir() + "/refused.las";
+  CHECK_THROWS_WITH(exportClassMap(f.epoch2, code, schema, {}, o), "class 9");
+  CHECK(!fs::exists(o.lasPath));
+}

@@ -1,0 +1,333 @@
+// Benchmark (label bench): the whole table of issue 17 — learning from labels and from the
+// analyst's names against DC3DCD and the paper's baselines — on randomised simulated pairs
+// (dc3dcd simulate --vary SEED, ~125 k epoch-2 points each): the first half of the pairs are the
+// labelled training tiles, the others the test tiles. Methods:
+//   kmeans                   k-means at K on each test tile, majority mapping on that tile (the
+//                            weakly supervised baseline, an oracle mapping)
+//   rf                       random forest on the 10 hand-crafted features, trained on the
+//                            training tiles' label_ch, applied to the test tiles
+//   sup-siamkpconv           train --supervised label_ch, Siamese KPConv (the preset's network)
+//   sup-efskpconv            the same, Encoder-Fusion SiamKPConv
+//   dc3dcd                   DC3DCD (EFS + features, K) trained on the training tiles, used on the
+//                            test tiles; scored by the K-cluster majority mapping on each tile
+//                            (the oracle the review loop reaches)
+//   dc3dcd+analyst           the same clusters named by the simulated analyst (simulated_analyst.h)
+//                            with DC3DCD_SUP_DECISIONS decisions
+//   dc3dcd+analyst+refine    refine on each test tile from those names (refine_job.h)
+// Per method and test tile one JSON line {"bench":"supervised","method":..,"pair_seed":..,
+// "miou_ch":..,"macc":..,"train_s":..,"predict_s":..}, then one summary line per method:
+// {"bench":"supervised_summary","method":..,"tiles":..,"mean_miou_ch":..,"worst_miou_ch":..,
+// "mean_macc":..,"worst_macc":..,"train_s":..,"mean_predict_s":..}, and one line with the
+// issue's targets (refine - oracle, supervised EFS, the order supervised > RF > k-means).
+// Truth: the training tiles' label_ch trains rf and sup-*; the analyst reads the test tile's
+// truth as an analyst's eyes would; no monitoring score feeds a loss.
+//
+// Environment (the harness reads argv as a case filter):
+//   DC3DCD_SUP_PAIRS (1,2,3,4,5,6,7,8)  pair seeds; DC3DCD_SUP_TRAIN: how many train (half)
+//   DC3DCD_SUP_TARGET (125000)  epoch-2 points per pair
+//   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's), DC3DCD_SUP_K (1000)
+//   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
+//   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "compute/compute_threads.h"
+#include "dl_workflow/dc3dcd_job.h"
+#include "dl_workflow/refine_job.h"
+#include "eval/eval_report.h"
+#include "nn/torch_threads.h"
+#include "review/cluster_statistics.h"
+#include "sim/city_simulator.h"
+#include "simulated_analyst.h"
+#include "testing.h"
+#include "workflow/baseline_job.h"
+#include "workflow/epoch_files.h"
+#include "workflow/forest_job.h"
+
+using namespace dc3dcd;
+
+namespace {
+
+std::string env(const char* name, const std::string& fallback = "") {
+  const char* v = std::getenv(name);
+  return v && *v ? v : fallback;
+}
+
+template <class T>
+std::vector<T> list(const std::string& s) {
+  std::vector<T> out;
+  std::stringstream in(s);
+  for (std::string item; std::getline(in, item, ',');) {
+    std::stringstream v(item);
+    T x;
+    v >> x;
+    out.push_back(x);
+  }
+  return out;
+}
+
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct Tile {
+  std::uint64_t seed = 0;
+  EpochPair pair;
+  std::vector<std::int32_t> truth;
+  PairFiles files;
+};
+
+Tile simulatedTile(std::uint64_t seed, double target) {
+  CitySimOptions sim;
+  sim.seed = seed;
+  sim.targetPoints2 = target;
+  SimulatedPair s = simulateCityPair(variedCitySimOptions(seed, sim));
+  Tile t{seed, EpochPair(std::move(s.epoch1), std::move(s.epoch2)), {}, {"e1", "e2", "vary" + std::to_string(seed)}};
+  t.truth = integerValues(t.pair.epoch2(), attr::ChangeLabel);
+  ensureFeatureChannels(t.pair, {});
+  return t;
+}
+
+struct Score {
+  double miou = 0, macc = 0;
+};
+
+Score scoreOf(const EvalReport& r) { return {100 * r.metrics.mIoUChange, 100 * r.metrics.mAcc}; }
+
+// Class codes per point (urb3dcd) against the truth, as given (no mapping).
+Score scoreCodes(const std::vector<int>& code, const std::vector<std::int32_t>& truth) {
+  const ClassSchema schema = ClassSchema::urb3dcd();
+  std::vector<std::int32_t> cls(code.size());
+  for (std::size_t i = 0; i < code.size(); ++i) cls[i] = schema.indexOf(code[i]);
+  EvalOptions eo;
+  eo.clusters = schema.size();
+  eo.mapping = schema.ids;
+  return scoreOf(evaluateClustering(cls, truth, schema, eo));
+}
+
+// Clusters against the truth under their majority mapping on this tile (the oracle).
+Score scoreClusters(const std::vector<std::int32_t>& cluster, const std::vector<std::int32_t>& truth, int k) {
+  EvalOptions eo;
+  eo.clusters = k;
+  return scoreOf(evaluateClustering(cluster, truth, ClassSchema::urb3dcd(), eo));
+}
+
+struct Results {
+  std::map<std::string, std::vector<Score>> scores;
+  std::map<std::string, double> trainSeconds;
+  std::map<std::string, std::vector<double>> predictSeconds;
+  void add(const std::string& method, const Tile& t, Score s, double predictS) {
+    scores[method].push_back(s);
+    predictSeconds[method].push_back(predictS);
+    std::printf("%s\n", nlohmann::json{{"bench", "supervised"}, {"method", method}, {"pair_seed", t.seed},
+                                       {"points_epoch2", t.truth.size()}, {"miou_ch", s.miou}, {"macc", s.macc},
+                                       {"train_s", trainSeconds[method]}, {"predict_s", predictS}}
+                            .dump()
+                            .c_str());
+    std::fflush(stdout);
+    CHECK(std::isfinite(s.miou));
+  }
+  double mean(const std::string& m) const {
+    double x = 0;
+    for (const Score& s : scores.at(m)) x += s.miou / double(scores.at(m).size());
+    return x;
+  }
+};
+
+TrainingData dataOf(std::vector<const Tile*> tiles, const ModelConfig& config) {
+  std::vector<EpochPair> pairs;
+  std::vector<PairFiles> files;
+  for (const Tile* t : tiles) {
+    pairs.push_back(t->pair);
+    files.push_back(t->files);
+  }
+  return trainingDataFromPairs(std::move(pairs), files, config);
+}
+
+RawPrediction predictRaw(ChangeSegmentationModel& model, const Tile& t) {
+  TrainingData data = dataOf({&t}, model.config());
+  return toRawPoints(predictTileDl0Clusters(model, *data.dataset, 0), data.dataset->tile(0), data.pairs[0].epoch2());
+}
+
+// A network trained on the training tiles (DC3DCD, or supervised by their label_ch).
+struct Trained {
+  ChangeSegmentationModel model;
+  double seconds = 0;
+};
+Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settings, bool supervised, const std::string& name) {
+  TrainJobOptions job;
+  job.settings = settings;
+  job.modelPath = test::tempDir() + "/" + name + ".dc3dcd";
+  if (supervised) {
+    job.settings.clusters.reset();
+    job.supervised.labels = attr::ChangeLabel;
+  }
+  TrainingData data = dataOf(train, job.settings.resolve());
+  const auto t0 = std::chrono::steady_clock::now();
+  runTrainJob(data, job);
+  return {ChangeSegmentationModel::load(job.modelPath), seconds(t0)};
+}
+
+bool wanted(const std::vector<std::string>& methods, const std::string& m) {
+  return std::find(methods.begin(), methods.end(), m) != methods.end();
+}
+
+}  // namespace
+
+TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles") {
+  setComputeThreads(env("DC3DCD_SUP_THREADS").empty() ? 0 : std::stoi(env("DC3DCD_SUP_THREADS")));
+  followComputeThreads();
+  const std::vector<std::uint64_t> seeds = list<std::uint64_t>(env("DC3DCD_SUP_PAIRS", "1,2,3,4,5,6,7,8"));
+  const std::size_t trainCount = env("DC3DCD_SUP_TRAIN").empty() ? seeds.size() / 2 : std::stoul(env("DC3DCD_SUP_TRAIN"));
+  REQUIRE(trainCount >= 1 && trainCount < seeds.size());
+  const double target = std::stod(env("DC3DCD_SUP_TARGET", "125000"));
+  const int k = std::stoi(env("DC3DCD_SUP_K", "1000")), decisions = std::stoi(env("DC3DCD_SUP_DECISIONS", "50"));
+  const std::vector<std::string> methods = list<std::string>(env(
+      "DC3DCD_SUP_METHODS", "kmeans,rf,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine"));
+  TrainSettings settings;
+  settings.preset = env("DC3DCD_SUP_PRESET", "cpu");
+  settings.clusters = k;
+  settings.inputFeatures = true;
+  if (!env("DC3DCD_SUP_EPOCHS").empty()) settings.epochs = std::stoi(env("DC3DCD_SUP_EPOCHS"));
+  settings.seed = 1;
+
+  std::vector<Tile> tiles;
+  for (std::uint64_t s : seeds) tiles.push_back(simulatedTile(s, target));
+  std::vector<const Tile*> train, test;
+  for (std::size_t i = 0; i < tiles.size(); ++i) (i < trainCount ? train : test).push_back(&tiles[i]);
+  Results results;
+
+  if (wanted(methods, "kmeans"))
+    for (const Tile* t : test) {
+      const auto t0 = std::chrono::steady_clock::now();
+      BaselineOptions o;
+      o.k = k;
+      o.seed = t->seed;
+      EpochPair copy = t->pair;
+      const std::vector<std::int32_t> cluster = runKMeansBaseline(copy, o).clusterOfPoint;
+      results.add("kmeans", *t, scoreClusters(cluster, t->truth, k), seconds(t0));
+    }
+
+  if (wanted(methods, "rf")) {
+    std::vector<EpochPair> copies;
+    std::vector<EpochPair*> pairs;
+    std::vector<PairFiles> files;
+    for (const Tile* t : train) copies.push_back(t->pair), files.push_back(t->files);
+    for (EpochPair& p : copies) pairs.push_back(&p);
+    LabelOptions labels;
+    labels.labels = attr::ChangeLabel;
+    ForestOptions fo;
+    fo.trees = std::stoi(env("DC3DCD_SUP_RF_TREES", "100"));
+    const auto t0 = std::chrono::steady_clock::now();
+    const ForestTrainResult forest = trainForestBaseline(pairs, files, labels, fo, {});
+    results.trainSeconds["rf"] = seconds(t0);
+    for (const Tile* t : test) {
+      EpochPair copy = t->pair;
+      const ForestPrediction p = predictForest(forest.model, copy);
+      results.add("rf", *t, scoreCodes(p.code, t->truth), p.predictSeconds);
+    }
+  }
+
+  for (const Backbone b : {Backbone::Siamese, Backbone::EncoderFusion}) {
+    const std::string method = "sup-" + backboneName(b);
+    if (!wanted(methods, method)) continue;
+    TrainSettings s = settings;
+    s.backbone = b;
+    Trained net = trainNetwork(train, s, true, method);
+    results.trainSeconds[method] = net.seconds;
+    for (const Tile* t : test) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const RawPrediction p = predictRaw(net.model, *t);
+      std::vector<int> code(p.cluster.begin(), p.cluster.end());  // urb3dcd: code = index
+      results.add(method, *t, scoreCodes(code, t->truth), seconds(t0));
+    }
+  }
+
+  const bool analyst = wanted(methods, "dc3dcd+analyst"), refine = wanted(methods, "dc3dcd+analyst+refine");
+  if (wanted(methods, "dc3dcd") || analyst || refine) {
+    TrainSettings s = settings;
+    s.backbone = Backbone::EncoderFusion;
+    Trained net = trainNetwork(train, s, false, "dc3dcd");
+    for (const char* m : {"dc3dcd", "dc3dcd+analyst", "dc3dcd+analyst+refine"}) results.trainSeconds[m] = net.seconds;
+    const ClassSchema schema = ClassSchema::urb3dcd();
+    for (const Tile* t : test) {
+      auto t0 = std::chrono::steady_clock::now();
+      const RawPrediction p = predictRaw(net.model, *t);
+      const double predictS = seconds(t0);
+      if (wanted(methods, "dc3dcd")) results.add("dc3dcd", *t, scoreClusters(p.cluster, t->truth, k), predictS);
+      if (!analyst && !refine) continue;
+      // The analyst on this tile's clusters (groups from the data, the studio's default).
+      t0 = std::chrono::steady_clock::now();
+      const ClusterStatsTable table = computeClusterStatistics(t->pair, p.cluster);
+      test::Truth truth;
+      truth.classes = schema.size();
+      for (std::size_t i = 0; i < p.cluster.size(); ++i) {
+        auto& row = truth.counts[p.cluster[i]];
+        row.resize(std::size_t(truth.classes), 0);
+        ++row[std::size_t(t->truth[i])];
+      }
+      int accepted = 0, groups = 0;
+      std::map<int, int> looks;
+      std::map<std::int32_t, int> mapping;
+      test::simulateAnalyst(false, table, truth, 0, {decisions}, accepted, groups, looks, &mapping);
+      std::vector<int> code(p.cluster.size());
+      for (std::size_t i = 0; i < code.size(); ++i) {
+        const auto it = mapping.find(p.cluster[i]);
+        code[i] = it == mapping.end() ? 0 : it->second;  // unnamed scores as unchanged
+      }
+      const double analystS = seconds(t0);
+      if (analyst) results.add("dc3dcd+analyst", *t, scoreCodes(code, t->truth), predictS + analystS);
+      if (!refine) continue;
+      TrainingLabels labels;
+      labels.schema = schema;
+      labels.mapping = ChangeMapping{schema, mapping};
+      PointLabels points;
+      points.cluster = p.cluster;
+      points.margin = p.margin;
+      for (std::size_t i = 0; i < code.size(); ++i)
+        points.classIndex.push_back(mapping.count(p.cluster[i]) ? schema.indexOf(mapping.at(p.cluster[i])) : -1);
+      labels.tiles.push_back(std::move(points));
+      RefineOptions ro;
+      ro.epochs = std::stoi(env("DC3DCD_SUP_REFINE_EPOCHS", "5"));
+      TrainingData data = dataOf({t}, net.model.config());
+      t0 = std::chrono::steady_clock::now();
+      const RefineResult r = refineModel(net.model, data, std::move(labels), ro, {});
+      results.add("dc3dcd+analyst+refine", *t, scoreCodes(r.code, t->truth), predictS + analystS + seconds(t0));
+    }
+  }
+
+  for (const auto& [method, scores] : results.scores) {
+    double meanMiou = 0, worstMiou = 1e9, meanMacc = 0, worstMacc = 1e9, predict = 0;
+    for (const Score& s : scores) {
+      meanMiou += s.miou / double(scores.size());
+      meanMacc += s.macc / double(scores.size());
+      worstMiou = std::min(worstMiou, s.miou);
+      worstMacc = std::min(worstMacc, s.macc);
+    }
+    for (double x : results.predictSeconds[method]) predict += x / double(scores.size());
+    std::printf("%s\n", nlohmann::json{{"bench", "supervised_summary"}, {"method", method}, {"tiles", scores.size()},
+                                       {"train_pairs", std::vector<std::uint64_t>(seeds.begin(), seeds.begin() + long(trainCount))},
+                                       {"mean_miou_ch", meanMiou}, {"worst_miou_ch", worstMiou}, {"mean_macc", meanMacc},
+                                       {"worst_macc", worstMacc}, {"train_s", results.trainSeconds[method]},
+                                       {"mean_predict_s", predict}, {"k", k}, {"preset", settings.preset}}
+                            .dump()
+                            .c_str());
+  }
+  // The issue's targets, as measured (not asserted: quality lives in the figures).
+  nlohmann::json targets{{"bench", "supervised_targets"}};
+  auto has = [&](const char* m) { return results.scores.count(m) > 0; };
+  if (has("dc3dcd+analyst+refine") && has("dc3dcd"))
+    targets["refine_minus_oracle_miou_ch"] = results.mean("dc3dcd+analyst+refine") - results.mean("dc3dcd");
+  if (has("sup-efskpconv")) targets["sup_efskpconv_miou_ch"] = results.mean("sup-efskpconv");
+  if (has("rf") && has("kmeans")) targets["rf_minus_kmeans_miou_ch"] = results.mean("rf") - results.mean("kmeans");
+  if (has("rf") && has("sup-efskpconv") && has("sup-siamkpconv"))
+    targets["supervised_minus_rf_miou_ch"] =
+        std::min(results.mean("sup-efskpconv"), results.mean("sup-siamkpconv")) - results.mean("rf");
+  std::printf("%s\n", targets.dump().c_str());
+}

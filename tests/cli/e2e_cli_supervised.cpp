@@ -1,0 +1,248 @@
+// End-to-end: learning from labels and from the analyst's names through the command line —
+// train --supervised (an attribute, a labels file) then predict a class per point, --resume;
+// baseline --method rf with --save-model, then predict with the forest; refine from a mapping
+// JSON and from a studio session (the model and the pair found from the clusters' run record),
+// with --holdout and --truth; one-line errors for bad labels, options and models.
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "baselines/random_forest.h"
+#include "cli_runner.h"
+#include "cloud/epoch_pair.h"
+#include "io/cloud_io.h"
+#include "review/cluster_statistics.h"
+#include "review/review_session.h"
+#include "workflow/epoch_files.h"
+
+using namespace dc3dcd;
+using namespace dc3dcd::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string simDir() { return simulatedPairDir(2, 60); }
+std::string pairOf(const std::string& d) { return d + "/epoch1.las " + d + "/epoch2.las"; }
+
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream s(text);
+  for (std::string l; std::getline(s, l);) if (!l.empty()) out.push_back(l);
+  return out;
+}
+
+std::vector<int> ints(const std::string& path) {
+  std::vector<int> v;
+  for (const std::string& l : lines(slurp(path))) v.push_back(std::stoi(l));
+  return v;
+}
+
+// `dc3dcd run` with the tiny preset on the pair, once: clusters.las, clusters.txt, model.dc3dcd.
+std::string dc3dcdRun() {
+  static const std::string dir = [] {
+    const std::string d = simDir(), t = tempDir() + "/run";
+    const CliResult r = runCli("--quiet run " + pairOf(d) + " --preset " + tinyPresetFile() + " --seed 2 -o " + t +
+                               " --txt " + t + "/clusters.txt");
+    if (r.code != 0) recordFailure(__FILE__, __LINE__, "run failed: " + r.err);
+    return t;
+  }();
+  return dir;
+}
+
+// The majority class of every cluster, but the smallest cluster left unnamed.
+std::map<int, int> majorityMapping(const std::vector<int>& clusters, const std::vector<int>& truth, int* unnamed) {
+  std::map<int, std::map<int, int>> votes;
+  for (std::size_t i = 0; i < clusters.size(); ++i) ++votes[clusters[i]][truth[i]];
+  std::map<int, int> mapping;
+  int smallest = -1, smallestSize = 1 << 30;
+  for (const auto& [c, v] : votes) {
+    int best = -1, n = 0, size = 0;
+    for (const auto& [cls, k] : v) {
+      size += k;
+      if (k > n) best = cls, n = k;
+    }
+    mapping[c] = best;
+    if (size < smallestSize) smallest = c, smallestSize = size;
+  }
+  mapping.erase(smallest);
+  *unnamed = smallest;
+  return mapping;
+}
+
+}  // namespace
+
+TEST_CASE("train --supervised label_ch, then predict: a class and a confidence per point; --resume") {
+  const std::string d = simDir(), t = tempDir(), m = t + "/sup.dc3dcd";
+  const CliResult tr = runCli("--quiet train " + pairOf(d) + " --supervised label_ch --preset " + tinyPresetFile() +
+                              " --seed 3 --truth label_ch -o " + m);
+  REQUIRE(tr.code == 0);
+  CHECK(tr.out.find("supervised by label_ch") != std::string::npos);
+  CHECK(tr.out.find("7 classes of urb3dcd") != std::string::npos);
+  const std::vector<std::string> csv = lines(slurp(m + ".log.csv"));
+  REQUIRE(csv.size() == 3);
+  CHECK(csv[0].find("train_accuracy") != std::string::npos);
+  const nlohmann::json record = nlohmann::json::parse(slurp(m + ".json"));
+  CHECK_EQ(record["config"]["objective"].get<std::string>(), std::string("supervised"));
+  CHECK_EQ(record["config"]["supervised"]["kind"].get<std::string>(), std::string("attribute"));
+  CHECK(record["log"][1]["train_accuracy"].is_number());
+  CHECK(record["log"][1]["miou_ch"].is_number());  // monitoring with --truth: the predicted classes scored
+
+  const CliResult pr = runCli("--quiet predict " + m + " " + pairOf(d) + " -o " + t + "/sup.las --txt " + t +
+                              "/sup.txt --stats " + t + "/sup.json");
+  REQUIRE(pr.code == 0);
+  CHECK(pr.out.find("classified") != std::string::npos);
+  const std::vector<int> codes = ints(t + "/sup.txt");
+  CHECK_EQ(codes.size(), lines(slurp(d + "/truth_epoch2.txt")).size());
+  for (int c : codes) CHECK(c >= 0 && c <= 6);
+  const CliResult info = runCli("info " + t + "/sup.las");
+  for (const char* name : {"change_class", "change_confidence", "covered"}) CHECK(info.out.find(name) != std::string::npos);
+  CHECK(info.out.find("cluster_id") == std::string::npos);
+  const nlohmann::json report = nlohmann::json::parse(slurp(t + "/sup.json"));
+  CHECK_EQ(report["classes"].size(), std::size_t(7));
+  const PointCloud map = readCloud(t + "/sup.las");
+  const std::vector<std::int32_t> written = integerValues(map, "change_class");
+  CHECK(std::vector<int>(written.begin(), written.end()) == codes);
+  for (std::size_t i = 0; i < map.size(); i += 97) {
+    const double c = map.find("change_confidence")->value(i);
+    CHECK(!(c < 0) && !(c > 1));
+  }
+
+  // --resume to 3 epochs; other labels are refused.
+  REQUIRE(runCli("--quiet train " + pairOf(d) + " --supervised label_ch --preset " + tinyPresetFile() +
+                 " --seed 3 --epochs 3 --resume -o " + m).code == 0);
+  CHECK_EQ(lines(slurp(m + ".log.csv")).size(), std::size_t(4));
+  std::vector<std::int32_t> other = readPerPointValues(d + "/truth_epoch2.txt");
+  other[0] = other[0] == 1 ? 2 : 1;
+  writePerPointValues(t + "/other.txt", other);
+  const CliResult refused = runCli("--quiet train " + pairOf(d) + " --supervised " + t + "/other.txt --preset " +
+                                   tinyPresetFile() + " --seed 3 --epochs 4 --resume -o " + m);
+  CHECK_EQ(refused.code, 1);
+  CHECK_EQ(refused.errLines(), 1);
+  CHECK(refused.err.find("other labels") != std::string::npos);
+}
+
+TEST_CASE("baseline --method rf: trained on labels, saved, and predict applies the forest to the pair") {
+  const std::string d = simDir(), t = tempDir();
+  if (std::string why; !RandomForest::available(&why)) {
+    const CliResult r = runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch -o " + t + "/rf.las");
+    CHECK_EQ(r.code, 1);
+    CHECK(r.err.find("OpenCV") != std::string::npos);
+    return;
+  }
+  const CliResult r = runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch --trees 20 --save-model " +
+                             t + "/rf.model -o " + t + "/rf.las --txt " + t + "/rf.txt --report " + t + "/rf.json --truth " +
+                             d + "/truth_epoch2.txt");
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("RTrees") != std::string::npos);
+  CHECK(r.out.find("mIoU_ch") != std::string::npos);
+  const nlohmann::json report = nlohmann::json::parse(slurp(t + "/rf.json"));
+  // Trained and scored on the same points: the forest fits them well.
+  CHECK(report["evaluation"]["OA"].get<double>() > 0.8);
+  const CliResult p = runCli("--quiet predict " + t + "/rf.model " + pairOf(d) + " -o " + t + "/rf2.las --txt " + t + "/rf2.txt");
+  REQUIRE(p.code == 0);
+  CHECK(ints(t + "/rf2.txt") == ints(t + "/rf.txt"));
+  CHECK(runCli("info " + t + "/rf2.las").out.find("change_confidence") != std::string::npos);
+  // A truncated forest is one clear error.
+  fs::copy_file(t + "/rf.model", t + "/cut.model");
+  fs::resize_file(t + "/cut.model", fs::file_size(t + "/cut.model") / 2);
+  const CliResult cut = runCli("--quiet predict " + t + "/cut.model " + pairOf(d) + " --txt " + t + "/x.txt");
+  CHECK_EQ(cut.code, 1);
+  CHECK_EQ(cut.errLines(), 1);
+  CHECK(cut.err.find("cut.model") != std::string::npos);
+}
+
+TEST_CASE("refine MAPPING CLUSTERS: a class per point, unnamed clusters left out, the report compares") {
+  const std::string d = simDir(), run = dc3dcdRun(), t = tempDir();
+  const std::vector<int> clusters = ints(run + "/clusters.txt"), truth = ints(d + "/truth_epoch2.txt");
+  int unnamed = -1;
+  const std::map<int, int> mapping = majorityMapping(clusters, truth, &unnamed);
+  nlohmann::json m{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
+  for (const auto& [c, cls] : mapping) m["mapping"][std::to_string(c)] = cls;
+  std::ofstream(t + "/mapping.json") << m.dump();
+  std::int64_t named = 0;
+  for (int c : clusters) named += c != unnamed;
+
+  const CliResult r = runCli("--quiet refine " + t + "/mapping.json " + run + "/clusters.las --epochs 2 -o " + t +
+                             "/refined.las --txt " + t + "/refined.txt --report " + t + "/report.json --truth label_ch");
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("keep the mapping's class") != std::string::npos);
+  CHECK(r.out.find("mIoU_ch refined") != std::string::npos);
+  const std::vector<int> codes = ints(t + "/refined.txt");
+  REQUIRE(codes.size() == clusters.size());
+  for (int c : codes) CHECK(c >= 0 && c <= 6);
+  const nlohmann::json report = nlohmann::json::parse(slurp(t + "/report.json"));
+  const nlohmann::json& c = report["refine"];
+  CHECK_EQ(c["named_points"].get<std::int64_t>(), named);
+  std::int64_t agree = 0;
+  for (std::size_t i = 0; i < codes.size(); ++i)
+    if (clusters[i] != unnamed) agree += codes[i] == mapping.at(clusters[i]);
+  CHECK_NEAR(c["agreement"].get<double>(), double(agree) / double(named), 1e-12);
+  CHECK(c["mapping_evaluation"].contains("mIoU_ch"));
+  CHECK(report["evaluation"].contains("mIoU_ch"));
+  CHECK_EQ(report["run"]["command"].get<std::string>(), std::string("refine"));
+  const CliResult info = runCli("info " + t + "/refined.las");
+  for (const char* name : {"change_class", "change_confidence", "cluster_id"}) CHECK(info.out.find(name) != std::string::npos);
+
+  // --holdout: the least confident share of the named points is left out of training.
+  const CliResult h = runCli("--quiet refine " + t + "/mapping.json " + run + "/clusters.las --epochs 1 --holdout 0.3 --txt " +
+                             t + "/held.txt --report " + t + "/held.json --save-model " + t + "/refined.dc3dcd");
+  REQUIRE(h.code == 0);
+  const nlohmann::json held = nlohmann::json::parse(slurp(t + "/held.json"))["refine"];
+  CHECK_NEAR(double(held["held_out_points"].get<std::int64_t>()), 0.3 * double(named), 1.0);
+  CHECK(fs::exists(t + "/refined.dc3dcd"));
+  // The refined model is a supervised model: predict gives classes; refine refuses to start from it.
+  REQUIRE(runCli("--quiet predict " + t + "/refined.dc3dcd " + pairOf(d) + " --txt " + t + "/again.txt").code == 0);
+  CHECK(ints(t + "/again.txt") == ints(t + "/held.txt"));
+  const CliResult wrong = runCli("--quiet refine " + t + "/mapping.json " + run + "/clusters.las --model " + t +
+                                 "/refined.dc3dcd --txt " + t + "/w.txt");
+  CHECK_EQ(wrong.code, 1);
+  CHECK_EQ(wrong.errLines(), 1);
+  CHECK(wrong.err.find("supervised model") != std::string::npos);
+}
+
+TEST_CASE("refine SESSION: the session's pair and clusters, the model from their run record") {
+  const std::string d = simDir(), run = dc3dcdRun(), t = tempDir();
+  const std::vector<int> clusters = ints(run + "/clusters.txt"), truth = ints(d + "/truth_epoch2.txt");
+  int unnamed = -1;
+  const std::map<int, int> mapping = majorityMapping(clusters, truth, &unnamed);
+  const std::string session = t + "/e2.session.json";
+  {
+    EpochPair pair(readCloud(d + "/epoch1.las"), readCloud(d + "/epoch2.las"));
+    const std::vector<std::int32_t> ids(clusters.begin(), clusters.end());
+    ReviewSession s = ReviewSession::create({d + "/epoch1.las", d + "/epoch2.las", run + "/clusters.las", "cluster_id"},
+                                            ClassSchema::urb3dcd(), computeClusterStatistics(pair, ids), session);
+    for (const auto& [c, cls] : mapping) s.assign(c, cls);
+  }
+  const CliResult r = runCli("--quiet refine " + session + " --epochs 1 -o " + t + "/refined.las --txt " + t + "/r.txt");
+  REQUIRE(r.code == 0);
+  CHECK_EQ(ints(t + "/r.txt").size(), clusters.size());
+  // The forest learns from the same session.
+  if (RandomForest::available())
+    CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf --trees 10 --labels " + session + " --txt " + t +
+                    "/rf.txt").code, 0);
+}
+
+TEST_CASE("supervised errors: bad labels name their file; option clashes are usage errors") {
+  const std::string d = simDir(), t = tempDir();
+  const std::string train = "--quiet train " + pairOf(d) + " --preset " + tinyPresetFile() + " -o " + t + "/x.dc3dcd ";
+  CliResult r = runCli(train + "--supervised no_such_attribute");
+  CHECK_EQ(r.code, 1);
+  CHECK_EQ(r.errLines(), 1);
+  CHECK(r.err.find("no_such_attribute") != std::string::npos);
+  std::vector<std::int32_t> nine = readPerPointValues(d + "/truth_epoch2.txt");
+  nine[3] = 9;
+  writePerPointValues(t + "/nine.txt", nine);
+  r = runCli(train + "--supervised " + t + "/nine.txt");
+  CHECK_EQ(r.code, 1);
+  CHECK(r.err.find("nine.txt: point 3 has class id 9") != std::string::npos);
+  CHECK_EQ(runCli(train + "--supervised label_ch --k 10").code, 2);
+  CHECK_EQ(runCli(train + "--supervised label_ch --contrastive c2c-otsu").code, 2);
+  CHECK_EQ(runCli(train + "--clusters " + d + "/epoch2.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf -o " + t + "/rf.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --labels label_ch -o " + t + "/km.las").code, 2);
+  r = runCli("--quiet refine " + t + "/nine.txt -o " + t + "/r.las");
+  CHECK(r.code != 0);
+  CHECK_EQ(r.errLines(), 1);
+}
