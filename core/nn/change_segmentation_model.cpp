@@ -152,7 +152,10 @@ ChangeSegmentationModel ChangeSegmentationModel::withClassifier(int classes, con
                 std::to_string(classes) + " classes × " + std::to_string(dim));
   config.network.head = HeadKind::Classifier;
   config.network.clusters = classes;
-  config.classes = classesJson;
+  // Kept as the model file will give it back (compact JSON), so that a saved model compares equal.
+  const nlohmann::json schema = nlohmann::json::parse(classesJson, nullptr, false);
+  if (!schema.is_object()) throw Error("classifier head: the classes are not a class schema (JSON object)");
+  config.classes = schema.dump();
   auto impl = makeImpl(config, impl_->seed, impl_->computeDevice);
   torch::NoGradGuard noGrad;
   // Every tensor but the last layer's comes from this model (same names, same shapes).

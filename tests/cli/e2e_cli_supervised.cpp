@@ -109,12 +109,13 @@ TEST_CASE("train --supervised label_ch, then predict: a class and a confidence p
     CHECK(!(c < 0) && !(c > 1));
   }
 
-  // --resume to 3 epochs; other labels are refused.
+  // --resume to 3 epochs; other labels are refused. (The checkpoint keeps what training sees, the
+  // labels of the dl0 voxels: one point in five relabelled changes many of them.)
   REQUIRE(runCli("--quiet train " + pairOf(d) + " --supervised label_ch --preset " + tinyPresetFile() +
                  " --seed 3 --epochs 3 --resume -o " + m).code == 0);
   CHECK_EQ(lines(slurp(m + ".log.csv")).size(), std::size_t(4));
   std::vector<std::int32_t> other = readPerPointValues(d + "/truth_epoch2.txt");
-  other[0] = other[0] == 1 ? 2 : 1;
+  for (std::size_t i = 0; i < other.size(); i += 5) other[i] = other[i] == 1 ? 2 : 1;
   writePerPointValues(t + "/other.txt", other);
   const CliResult refused = runCli("--quiet train " + pairOf(d) + " --supervised " + t + "/other.txt --preset " +
                                    tinyPresetFile() + " --seed 3 --epochs 4 --resume -o " + m);
