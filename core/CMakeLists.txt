@@ -82,11 +82,14 @@ dc3dcd_area(baselines DEPS dc3dcd_geometry dc3dcd_compute ${CMAKE_DL_LIBS})
 # The random forest's trees come from OpenCV's cv::ml::RTrees (libopencv-ml-dev, optional), built
 # as the module dc3dcd-forest.so that baselines/random_forest.cpp loads on first use: linked into
 # the executable, OpenCV's core would cost every command its start-up (baselines/random_forest.h).
-find_path(DC3DCD_OPENCV_INCLUDE_DIR opencv2/ml.hpp PATH_SUFFIXES opencv4)
-find_library(DC3DCD_OPENCV_ML_LIBRARY opencv_ml)
-find_library(DC3DCD_OPENCV_CORE_LIBRARY opencv_core)
-find_package(ZLIB QUIET)
-if(DC3DCD_OPENCV_INCLUDE_DIR AND DC3DCD_OPENCV_ML_LIBRARY AND DC3DCD_OPENCV_CORE_LIBRARY AND ZLIB_FOUND)
+option(DC3DCD_BUILD_FOREST "The random forest baseline (needs libopencv-ml-dev; OFF: --method rf refused)" ON)
+if(DC3DCD_BUILD_FOREST)
+  find_path(DC3DCD_OPENCV_INCLUDE_DIR opencv2/ml.hpp PATH_SUFFIXES opencv4)
+  find_library(DC3DCD_OPENCV_ML_LIBRARY opencv_ml)
+  find_library(DC3DCD_OPENCV_CORE_LIBRARY opencv_core)
+  find_package(ZLIB QUIET)
+endif()
+if(DC3DCD_BUILD_FOREST AND DC3DCD_OPENCV_INCLUDE_DIR AND DC3DCD_OPENCV_ML_LIBRARY AND DC3DCD_OPENCV_CORE_LIBRARY AND ZLIB_FOUND)
   add_library(dc3dcd-forest MODULE baselines/rtrees/rtrees_forest.cpp)
   target_include_directories(dc3dcd-forest PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${DC3DCD_OPENCV_INCLUDE_DIR})
   target_compile_options(dc3dcd-forest PRIVATE -Wall -Wextra -Wno-unused-parameter -fvisibility=hidden)
@@ -96,7 +99,7 @@ if(DC3DCD_OPENCV_INCLUDE_DIR AND DC3DCD_OPENCV_ML_LIBRARY AND DC3DCD_OPENCV_CORE
   install(TARGETS dc3dcd-forest LIBRARY DESTINATION lib/dc3dcd COMPONENT cli)
   message(STATUS "OpenCV ml: random forest baseline (dc3dcd-forest.so)")
 else()
-  message(STATUS "OpenCV ml (libopencv-ml-dev) not found: no random forest baseline (--method rf refused)")
+  message(STATUS "No random forest baseline (DC3DCD_BUILD_FOREST off, or libopencv-ml-dev not found): --method rf refused")
 endif()
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
