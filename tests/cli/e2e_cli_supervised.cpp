@@ -201,6 +201,20 @@ TEST_CASE("refine MAPPING CLUSTERS: a class per point, unnamed clusters left out
   CHECK_EQ(wrong.code, 1);
   CHECK_EQ(wrong.errLines(), 1);
   CHECK(wrong.err.find("supervised model") != std::string::npos);
+
+  // The same names train a supervised network from scratch (train --supervised MAPPING --clusters):
+  // the unnamed cluster's points have no label, so the record counts only the named ones.
+  const std::string sup = t + "/from_mapping.dc3dcd";
+  REQUIRE(runCli("--quiet train " + pairOf(d) + " --supervised " + t + "/mapping.json --clusters " + run +
+                 "/clusters.las --preset " + tinyPresetFile() + " --epochs 1 -o " + sup).code == 0);
+  const nlohmann::json sr = nlohmann::json::parse(slurp(sup + ".json"))["config"]["supervised"];
+  CHECK_EQ(sr["kind"].get<std::string>(), std::string("mapping"));
+  CHECK_EQ(sr["labelled_points"].get<std::int64_t>(), named);
+  REQUIRE(runCli("--quiet predict " + sup + " " + pairOf(d) + " --txt " + t + "/sup.txt").code == 0);
+  for (int code : ints(t + "/sup.txt")) CHECK(code >= 0 && code <= 6);
+  // Without its clusters file a mapping is a usage error.
+  CHECK_EQ(runCli("--quiet train " + pairOf(d) + " --supervised " + t + "/mapping.json --preset " + tinyPresetFile() +
+                  " -o " + t + "/y.dc3dcd").code, 2);
 }
 
 TEST_CASE("refine SESSION: the session's pair and clusters, the model from their run record") {
