@@ -30,6 +30,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench_env.h"
 #include "cluster/ward_merge.h"
 #include "compute/compute_threads.h"
 #include "nn/torch_threads.h"
@@ -41,6 +42,7 @@
 #include "workflow/epoch_files.h"
 
 using namespace dc3dcd;
+using test::commaList;
 
 namespace {
 
@@ -56,19 +58,6 @@ struct Args {
 Args& args() {
   static Args a;
   return a;
-}
-
-template <class T>
-std::vector<T> list(const std::string& s) {
-  std::vector<T> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');) {
-    std::stringstream v(item);
-    T x;
-    v >> x;
-    out.push_back(x);
-  }
-  return out;
 }
 
 double seconds(std::chrono::steady_clock::time_point t0) {
@@ -308,10 +297,10 @@ struct ArgsFromEnvironment {
     Args& a = args();
     setComputeThreads(env("DC3DCD_BENCH_THREADS").empty() ? 0 : std::stoi(env("DC3DCD_BENCH_THREADS")));
     followComputeThreads();  // LibTorch's pool too, as the CLI's network module does
-    if (!env("DC3DCD_BENCH_PAIRS").empty()) a.pairs = list<std::uint64_t>(env("DC3DCD_BENCH_PAIRS"));
-    if (!env("DC3DCD_BENCH_TRAIN_SEEDS").empty()) a.trainSeeds = list<std::uint64_t>(env("DC3DCD_BENCH_TRAIN_SEEDS"));
-    if (!env("DC3DCD_BENCH_VARIANTS").empty()) a.variants = list<std::string>(env("DC3DCD_BENCH_VARIANTS"));
-    if (!env("DC3DCD_BENCH_PRESETS").empty()) a.presets = list<std::string>(env("DC3DCD_BENCH_PRESETS"));
+    if (!env("DC3DCD_BENCH_PAIRS").empty()) a.pairs = commaList<std::uint64_t>(env("DC3DCD_BENCH_PAIRS"));
+    if (!env("DC3DCD_BENCH_TRAIN_SEEDS").empty()) a.trainSeeds = commaList<std::uint64_t>(env("DC3DCD_BENCH_TRAIN_SEEDS"));
+    if (!env("DC3DCD_BENCH_VARIANTS").empty()) a.variants = commaList<std::string>(env("DC3DCD_BENCH_VARIANTS"));
+    if (!env("DC3DCD_BENCH_PRESETS").empty()) a.presets = commaList<std::string>(env("DC3DCD_BENCH_PRESETS"));
     if (!env("DC3DCD_BENCH_VARY").empty()) a.vary = env("DC3DCD_BENCH_VARY") != "0";
     if (!env("DC3DCD_BENCH_TARGET").empty()) a.target = std::stod(env("DC3DCD_BENCH_TARGET"));
     if (!env("DC3DCD_BENCH_SIZE").empty()) a.size = std::stod(env("DC3DCD_BENCH_SIZE"));
@@ -323,8 +312,8 @@ struct ArgsFromEnvironment {
     if (!env("DC3DCD_BENCH_NOISE2").empty()) a.sim.noise2 = std::stod(env("DC3DCD_BENCH_NOISE2"));
     const std::string transfer = env("DC3DCD_BENCH_TRANSFER");
     if (const std::size_t colon = transfer.find(':'); colon != std::string::npos) {
-      a.transferTrain = list<std::uint64_t>(transfer.substr(0, colon));
-      a.transferTest = list<std::uint64_t>(transfer.substr(colon + 1));
+      a.transferTrain = commaList<std::uint64_t>(transfer.substr(0, colon));
+      a.transferTest = commaList<std::uint64_t>(transfer.substr(colon + 1));
     }
   }
 } argsFromEnvironment;

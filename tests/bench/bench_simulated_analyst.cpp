@@ -49,28 +49,15 @@
 #include "testing.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
+#include "bench_env.h"
 #include "simulated_analyst.h"
 
 using namespace dc3dcd;
 using test::simulateAnalyst;
 using test::Truth;
+using test::envList;
 
 namespace {
-
-template <class T>
-std::vector<T> envList(const char* name, std::vector<T> fallback) {
-  const char* v = std::getenv(name);
-  if (!v || !*v) return fallback;
-  std::vector<T> out;
-  std::stringstream in(v);
-  for (std::string item; std::getline(in, item, ',');) {
-    std::stringstream s(item);
-    T x;
-    s >> x;
-    out.push_back(x);
-  }
-  return out;
-}
 
 // CPU seconds of the calling thread: what a single-threaded step costs whatever else runs.
 double threadCpuSeconds() {

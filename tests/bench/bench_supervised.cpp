@@ -37,6 +37,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "bench_env.h"
+#include "common/stopwatch.h"
 #include "compute/compute_threads.h"
 #include "dl_workflow/dc3dcd_job.h"
 #include "dl_workflow/refine_job.h"
@@ -51,30 +53,10 @@
 #include "workflow/forest_job.h"
 
 using namespace dc3dcd;
+using test::commaList;
+using test::envText;
 
 namespace {
-
-std::string env(const char* name, const std::string& fallback = "") {
-  const char* v = std::getenv(name);
-  return v && *v ? v : fallback;
-}
-
-template <class T>
-std::vector<T> list(const std::string& s) {
-  std::vector<T> out;
-  std::stringstream in(s);
-  for (std::string item; std::getline(in, item, ',');) {
-    std::stringstream v(item);
-    T x;
-    v >> x;
-    out.push_back(x);
-  }
-  return out;
-}
-
-double seconds(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 struct Tile {
   std::uint64_t seed = 0;
@@ -171,7 +153,7 @@ Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settin
   TrainingData data = dataOf(train, job.settings.resolve());
   const auto t0 = std::chrono::steady_clock::now();
   runTrainJob(data, job);
-  return {ChangeSegmentationModel::load(job.modelPath), seconds(t0)};
+  return {ChangeSegmentationModel::load(job.modelPath), secondsSince(t0)};
 }
 
 bool wanted(const std::vector<std::string>& methods, const std::string& m) {
@@ -181,20 +163,20 @@ bool wanted(const std::vector<std::string>& methods, const std::string& m) {
 }  // namespace
 
 TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles") {
-  setComputeThreads(env("DC3DCD_SUP_THREADS").empty() ? 0 : std::stoi(env("DC3DCD_SUP_THREADS")));
+  setComputeThreads(envText("DC3DCD_SUP_THREADS").empty() ? 0 : std::stoi(envText("DC3DCD_SUP_THREADS")));
   followComputeThreads();
-  const std::vector<std::uint64_t> seeds = list<std::uint64_t>(env("DC3DCD_SUP_PAIRS", "1,2,3,4,5,6,7,8"));
-  const std::size_t trainCount = env("DC3DCD_SUP_TRAIN").empty() ? seeds.size() / 2 : std::stoul(env("DC3DCD_SUP_TRAIN"));
+  const std::vector<std::uint64_t> seeds = commaList<std::uint64_t>(envText("DC3DCD_SUP_PAIRS", "1,2,3,4,5,6,7,8"));
+  const std::size_t trainCount = envText("DC3DCD_SUP_TRAIN").empty() ? seeds.size() / 2 : std::stoul(envText("DC3DCD_SUP_TRAIN"));
   REQUIRE(trainCount >= 1 && trainCount < seeds.size());
-  const double target = std::stod(env("DC3DCD_SUP_TARGET", "125000"));
-  const int k = std::stoi(env("DC3DCD_SUP_K", "1000")), decisions = std::stoi(env("DC3DCD_SUP_DECISIONS", "50"));
-  const std::vector<std::string> methods = list<std::string>(env(
+  const double target = std::stod(envText("DC3DCD_SUP_TARGET", "125000"));
+  const int k = std::stoi(envText("DC3DCD_SUP_K", "1000")), decisions = std::stoi(envText("DC3DCD_SUP_DECISIONS", "50"));
+  const std::vector<std::string> methods = commaList<std::string>(envText(
       "DC3DCD_SUP_METHODS", "kmeans,rf,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine"));
   TrainSettings settings;
-  settings.preset = env("DC3DCD_SUP_PRESET", "cpu");
+  settings.preset = envText("DC3DCD_SUP_PRESET", "cpu");
   settings.clusters = k;
   settings.inputFeatures = true;
-  if (!env("DC3DCD_SUP_EPOCHS").empty()) settings.epochs = std::stoi(env("DC3DCD_SUP_EPOCHS"));
+  if (!envText("DC3DCD_SUP_EPOCHS").empty()) settings.epochs = std::stoi(envText("DC3DCD_SUP_EPOCHS"));
   settings.seed = 1;
 
   std::vector<Tile> tiles;
@@ -211,7 +193,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       o.seed = t->seed;
       EpochPair copy = t->pair;
       const std::vector<std::int32_t> cluster = runKMeansBaseline(copy, o).clusterOfPoint;
-      results.add("kmeans", *t, scoreClusters(cluster, t->truth, k), seconds(t0));
+      results.add("kmeans", *t, scoreClusters(cluster, t->truth, k), secondsSince(t0));
     }
 
   if (wanted(methods, "rf")) {
@@ -223,10 +205,10 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     LabelOptions labels;
     labels.labels = attr::ChangeLabel;
     ForestOptions fo;
-    fo.trees = std::stoi(env("DC3DCD_SUP_RF_TREES", "100"));
+    fo.trees = std::stoi(envText("DC3DCD_SUP_RF_TREES", "100"));
     const auto t0 = std::chrono::steady_clock::now();
     const ForestTrainResult forest = trainForestBaseline(pairs, files, labels, fo, {});
-    results.trainSeconds["rf"] = seconds(t0);
+    results.trainSeconds["rf"] = secondsSince(t0);
     for (const Tile* t : test) {
       EpochPair copy = t->pair;
       const ForestPrediction p = predictForest(forest.model, copy);
@@ -245,7 +227,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       const auto t0 = std::chrono::steady_clock::now();
       const RawPrediction p = predictRaw(net.model, *t);
       std::vector<int> code(p.cluster.begin(), p.cluster.end());  // urb3dcd: code = index
-      results.add(method, *t, scoreCodes(code, t->truth), seconds(t0));
+      results.add(method, *t, scoreCodes(code, t->truth), secondsSince(t0));
     }
   }
 
@@ -259,7 +241,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     for (const Tile* t : test) {
       auto t0 = std::chrono::steady_clock::now();
       const RawPrediction p = predictRaw(net.model, *t);
-      const double predictS = seconds(t0);
+      const double predictS = secondsSince(t0);
       if (wanted(methods, "dc3dcd")) results.add("dc3dcd", *t, scoreClusters(p.cluster, t->truth, k), predictS);
       if (!analyst && !refine) continue;
       // The analyst on this tile's clusters (groups from the data, the studio's default).
@@ -281,7 +263,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
         const auto it = mapping.find(p.cluster[i]);
         code[i] = it == mapping.end() ? 0 : it->second;  // unnamed scores as unchanged
       }
-      const double analystS = seconds(t0);
+      const double analystS = secondsSince(t0);
       if (analyst) results.add("dc3dcd+analyst", *t, scoreCodes(code, t->truth), predictS + analystS);
       if (!refine) continue;
       TrainingLabels labels;
@@ -294,11 +276,11 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
         points.classIndex.push_back(mapping.count(p.cluster[i]) ? schema.indexOf(mapping.at(p.cluster[i])) : -1);
       labels.tiles.push_back(std::move(points));
       RefineOptions ro;
-      ro.epochs = std::stoi(env("DC3DCD_SUP_REFINE_EPOCHS", "5"));
+      ro.epochs = std::stoi(envText("DC3DCD_SUP_REFINE_EPOCHS", "5"));
       TrainingData data = dataOf({t}, net.model.config());
       t0 = std::chrono::steady_clock::now();
       const RefineResult r = refineModel(net.model, data, std::move(labels), ro, {});
-      results.add("dc3dcd+analyst+refine", *t, scoreCodes(r.code, t->truth), predictS + analystS + seconds(t0));
+      results.add("dc3dcd+analyst+refine", *t, scoreCodes(r.code, t->truth), predictS + analystS + secondsSince(t0));
     }
   }
 
