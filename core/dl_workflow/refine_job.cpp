@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include "common/atomic_file.h"
@@ -31,6 +32,12 @@ struct RefineInputs {
   std::string epoch1, epoch2, clusters, model, registration;
 };
 
+bool isMappingFile(const std::string& path) {
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  return j.is_object() && j.contains("mapping");
+}
+
 std::string existingBeside(const std::string& base, const std::string& path) {
   if (path.empty() || fs::exists(path)) return path;
   const fs::path beside = fs::path(base).parent_path() / path;
@@ -46,6 +53,8 @@ RefineInputs resolveInputs(const RefineOptions& o) {
     in.clusters = locateSessionInput(o.mapping, session.inputs().clusters);
     in.registration = session.inputs().registration;
   }
+  else if (!isMappingFile(o.mapping))
+    throwFileError(o.mapping, "neither a studio session nor a mapping JSON {\"schema\", \"mapping\"}");
   if (!o.clusters.empty()) in.clusters = o.clusters;
   if (in.clusters.empty())
     throw UsageError("refine: " + o.mapping + " is a mapping: give its clusters file (refine MAPPING.json CLUSTERS.las)");

@@ -258,6 +258,7 @@ TEST_CASE("supervised errors: bad labels name their file; option clashes are usa
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf -o " + t + "/rf.las").code, 2);
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --labels label_ch -o " + t + "/km.las").code, 2);
   r = runCli("--quiet refine " + t + "/nine.txt -o " + t + "/r.las");
-  CHECK(r.code != 0);
+  CHECK_EQ(r.code, 1);
   CHECK_EQ(r.errLines(), 1);
+  CHECK(r.err.find("nine.txt: neither a studio session nor a mapping") != std::string::npos);
 }
