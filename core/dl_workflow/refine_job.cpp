@@ -71,7 +71,7 @@ RefineInputs resolveInputs(const RefineOptions& o) {
     if (in.epoch2.empty()) in.epoch2 = config["inputs"][0].value("epoch2", std::string());
   }
   if (command == "train")
-    for (const fs::path dir : {fs::path(in.clusters).parent_path(), fs::path(in.clusters).parent_path().parent_path()})
+    for (const fs::path& dir : {fs::path(in.clusters).parent_path(), fs::path(in.clusters).parent_path().parent_path()})
       if (in.model.empty() && fs::exists(dir / "model.dc3dcd")) in.model = (dir / "model.dc3dcd").string();
   if (!o.epoch1.empty()) in.epoch1 = o.epoch1;
   if (!o.epoch2.empty()) in.epoch2 = o.epoch2;
