@@ -76,7 +76,7 @@ struct TrainingConfig {
   int kmeansInitBatches = 50, kmeansChunkBatches = 50, kmeansIterations = 20;
   // After the last epoch, cluster once more and set the prototypes to those centroids: the last
   // epoch's prototypes are centroids of features the network had before that epoch's training
-  // moved them (the reference keeps those: false).
+  // moved them (the reference keeps those: false). DC3DCD training only (supervised: no prototypes).
   bool closingClustering = false;
 };
 

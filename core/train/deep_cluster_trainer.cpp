@@ -233,7 +233,7 @@ TrainingResult DeepClusterTrainer::train(bool resume, Progress& progress) {
     if (!options_.checkpointPath.empty()) saveCheckpoint(e);
     if (options_.onEpoch) options_.onEpoch(log_);
   }
-  if (options_.config.training.closingClustering && epochs > 0) {
+  if (options_.config.training.closingClustering && epochs > 0 && !supervised()) {  // a classifier has no prototypes
     EpochRecord closing;
     closing.epoch = epochs + 1;
     run.setPhase(epochs, 1.0, 1.0, "closing clustering");

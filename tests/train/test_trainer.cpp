@@ -49,6 +49,14 @@ EpochPair tinyPair() {
   return test::syntheticCity(o);
 }
 
+// The scene's change labels, one per epoch-2 point (monitoring truth, or the supervised labels).
+std::vector<std::int32_t> truthOf(const EpochPair& pair) {
+  std::vector<std::int32_t> truth;
+  for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
+    truth.push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
+  return truth;
+}
+
 struct Run {
   TrainingResult result;
   std::vector<float> prototypes;
@@ -126,9 +134,7 @@ TEST_CASE("trainer: pseudo-labels cover every point, the log has each epoch, LR 
   TrainerOptions o;
   o.config = tinyConfig();
   o.seed = 5;
-  o.truthPerTile = {std::vector<std::int32_t>()};
-  for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
-    o.truthPerTile[0].push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
+  o.truthPerTile = {truthOf(pair)};
   int calls = 0;
   o.onEpoch = [&](const std::vector<EpochRecord>& log) { CHECK_EQ(int(log.size()), ++calls); };
   const Run r = train(pair, o);
@@ -261,9 +267,7 @@ TEST_CASE("closing clustering: the prototypes become centroids of the final feat
   TrainerOptions o;
   o.config = tinyConfig();
   o.seed = 8;
-  o.truthPerTile = {std::vector<std::int32_t>()};
-  for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
-    o.truthPerTile[0].push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
+  o.truthPerTile = {truthOf(pair)};
   o.config.training.closingClustering = false;
   o.checkpointPath = dir + "/open.checkpoint";
   const Run open = train(pair, o);
@@ -310,12 +314,6 @@ ModelConfig tinyClassifier() {
   return c;
 }
 
-std::vector<std::int32_t> rawLabels(const EpochPair& pair) {
-  std::vector<std::int32_t> l;
-  for (std::size_t i = 0; i < pair.epoch2().size(); ++i) l.push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
-  return l;
-}
-
 }  // namespace
 
 TEST_CASE("dl0 class labels: majority of the labelled raw points, -1 where none, mean weight of the winners") {
@@ -343,12 +341,12 @@ TEST_CASE("supervised: the same trainer learns the classes; unlabelled points ar
   CylinderDataset data(datasetOptionsFor(o.config), o.config.pyramidSpec());
   data.addTile(pair, "tiny");
   // Half of the points keep their label: the left half of the tile.
-  std::vector<std::int32_t> raw = rawLabels(pair);
+  std::vector<std::int32_t> raw = truthOf(pair);
   const float* xyz = pair.epoch2().positions();
   for (std::size_t i = 0; i < raw.size(); ++i)
     if (xyz[3 * i] > 20) raw[i] = -1;
   o.classLabelsPerTile = {dl0ClassLabels(data.tile(0), raw)};
-  o.truthPerTile = {rawLabels(pair)};
+  o.truthPerTile = {truthOf(pair)};
   o.truthSchema = ClassSchema::fromJson(nlohmann::json::parse(o.config.classes));
   o.checkpointPath = dir + "/sup-straight.checkpoint";
   std::vector<double> loss;
