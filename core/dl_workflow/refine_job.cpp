@@ -52,6 +52,7 @@ RefineInputs resolveInputs(const RefineOptions& o) {
     in.epoch2 = locateSessionInput(o.mapping, session.inputs().epoch2);
     in.clusters = locateSessionInput(o.mapping, session.inputs().clusters);
     in.registration = session.inputs().registration;
+    if (!session.inputs().model.empty()) in.model = locateSessionInput(o.mapping, session.inputs().model);
   }
   else if (!isMappingFile(o.mapping))
     throwFileError(o.mapping, "neither a studio session nor a mapping JSON {\"schema\", \"mapping\"}");
@@ -65,12 +66,12 @@ RefineInputs resolveInputs(const RefineOptions& o) {
   if (command == "predict") {
     if (in.epoch1.empty()) in.epoch1 = config.value("epoch1", std::string());
     if (in.epoch2.empty()) in.epoch2 = config.value("epoch2", std::string());
-    in.model = existingBeside(in.clusters, config.value("model", std::string()));
+    if (in.model.empty()) in.model = existingBeside(in.clusters, config.value("model", std::string()));
   } else if (command == "train" && config.contains("inputs") && config["inputs"].size() == 1) {
     if (in.epoch1.empty()) in.epoch1 = config["inputs"][0].value("epoch1", std::string());
     if (in.epoch2.empty()) in.epoch2 = config["inputs"][0].value("epoch2", std::string());
   }
-  if (command == "train")
+  if (command == "train" && in.model.empty())
     for (const fs::path& dir : {fs::path(in.clusters).parent_path(), fs::path(in.clusters).parent_path().parent_path()})
       if (in.model.empty() && fs::exists(dir / "model.dc3dcd")) in.model = (dir / "model.dc3dcd").string();
   if (!o.epoch1.empty()) in.epoch1 = o.epoch1;
@@ -340,6 +341,7 @@ RefineResult runRefineJob(const RefineOptions& o, Progress& progress,
                               {"margin_weights", o.marginWeights}, {"labels", labels.record},
                               {"preparation", data.preparations[0]}, {"monitoring_truth", o.truth}};
   RefineResult result = refineModel(model, data, std::move(labels), o, truth, refining, onEpoch);
+  result.model = in.model;
   const nlohmann::json record = makeRunRecord("refine", o.seed, config);
   if (!o.modelOut.empty()) {
     nlohmann::json r = record;

@@ -35,7 +35,8 @@ namespace dc3dcd {
 struct RefineOptions {
   std::string mapping;        // a session file, or a mapping JSON
   std::string clusters;       // the clusters file (a session names its own)
-  std::string model;          // the DC3DCD model; default: the one the clusters file's run record names
+  std::string model;          // the DC3DCD model; default: the session's (ReviewInputs::model), else the
+                              // one the clusters file's run record names
   std::string epoch1, epoch2; // default: the session's, else the clusters file's run record's
   std::string outPath;        // the refined change map (.las)
   std::string textPath, reportPath;
@@ -60,6 +61,7 @@ struct RefineResult {
   nlohmann::json report;          // what reportPath receives
   double agreement = 0;           // share of the named points whose refined class is the mapping's
   double trainSeconds = 0, predictSeconds = 0;
+  std::string model;              // the DC3DCD model refine started from (runRefineJob)
 };
 
 RefineResult runRefineJob(const RefineOptions& options, Progress& progress = noProgress(),

@@ -85,6 +85,9 @@ struct ReviewInputs {
   // "" or the method epoch 2 was aligned on epoch 1 with when the clusters were reviewed
   // ("vertical", "icp", "gicp"): resuming registers again, so the views show what was judged.
   std::string registration;
+  // "" or the DC3DCD model whose predictions the clusters derive from when the clusters file's own
+  // run record cannot say (a refined session's class-map clusters): what refine starts from.
+  std::string model;
 };
 
 // One undoable action. Label kinds: every listed cluster goes from its `before` class to

@@ -199,14 +199,15 @@ nlohmann::json ReviewSession::stateJson() const {
   nlohmann::json undo = nlohmann::json::array(), redo = nlohmann::json::array();
   for (const LabelCommand& c : undo_) undo.push_back(commandToJson(c));
   for (const LabelCommand& c : redo_) redo.push_back(commandToJson(c));
+  nlohmann::json inputs{{"epoch1", inputs_.epoch1},
+                        {"epoch2", inputs_.epoch2},
+                        {"clusters", inputs_.clusters},
+                        {"clusters_attribute", inputs_.clustersAttribute},
+                        {"registration", inputs_.registration}};
+  if (!inputs_.model.empty()) inputs["model"] = inputs_.model;  // sessions without one stay as they were
   return {{"format", kFormat},
           {"version", kVersion},
-          {"inputs",
-           {{"epoch1", inputs_.epoch1},
-            {"epoch2", inputs_.epoch2},
-            {"clusters", inputs_.clusters},
-            {"clusters_attribute", inputs_.clustersAttribute},
-            {"registration", inputs_.registration}}},
+          {"inputs", inputs},
           {"schema", schema_.toJson()},
           {"mapping", mappingToJson(mapping_)},
           {"review",
@@ -246,6 +247,7 @@ ReviewSession ReviewSession::load(const std::string& path) try {
   s.inputs_.clusters = inputString(inputs, "clusters", path);
   if (inputs.contains("clusters_attribute")) s.inputs_.clustersAttribute = inputString(inputs, "clusters_attribute", path);
   s.inputs_.registration = inputString(inputs, "registration", path);
+  if (inputs.contains("model")) s.inputs_.model = inputString(inputs, "model", path);
   if (!s.inputs_.registration.empty()) {
     try {
       registrationMethodNamed(s.inputs_.registration, "inputs.registration");

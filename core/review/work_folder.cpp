@@ -64,4 +64,13 @@ std::string workFolderFor(const std::string& epoch2Path) {
   return folder;
 }
 
+std::string firstFreeNumbered(const std::string& stem, const std::vector<std::string>& extensions) {
+  for (int n = 1;; ++n) {
+    const std::string candidate = stem + "-" + std::to_string(n);
+    bool taken = false;
+    for (const auto& ext : extensions) taken = taken || fs::exists(candidate + ext);
+    if (!taken) return candidate;
+  }
+}
+
 }  // namespace dc3dcd

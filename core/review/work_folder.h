@@ -5,6 +5,7 @@
 // per-user folder keyed by epoch 2's absolute path, so a campaign on a read-only share is reviewed
 // (and resumed) all the same.
 #include <string>
+#include <vector>
 
 namespace dc3dcd {
 
@@ -18,5 +19,10 @@ std::string workFolderFor(const std::string& epoch2Path, bool besideWritable, co
 // $DC3DCD_WORK_DIR, else $XDG_DATA_HOME/dc3dcd/work, else $HOME/.local/share/dc3dcd/work, else
 // <temp>/dc3dcd-work.
 std::string perUserWorkRoot();
+
+// "<stem>-N" for the smallest N >= 1 such that no "<stem>-N<ext>" exists for any of `extensions`:
+// outputs that must never overwrite earlier work (refined maps and their sessions, archived
+// sessions of an earlier run).
+std::string firstFreeNumbered(const std::string& stem, const std::vector<std::string>& extensions);
 
 }  // namespace dc3dcd

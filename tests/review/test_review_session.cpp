@@ -185,6 +185,19 @@ TEST_CASE("listeners are told what changed; removed listeners are not") {
   CHECK_EQ(seen.size(), std::size_t(3));
 }
 
+TEST_CASE("a session's model input is kept when set and absent from the file otherwise") {
+  const std::string plain = freshPath("plain.session.json"), withModel = freshPath("model.session.json");
+  ReviewSession::create(someInputs(), ClassSchema::urb3dcd(), tableOf({10, 50}), plain);
+  ReviewInputs in = someInputs();
+  in.model = "/runs/a/model.dc3dcd";
+  ReviewSession::create(in, ClassSchema::urb3dcd(), tableOf({10, 50}), withModel);
+  CHECK(ReviewSession::load(withModel).inputs().model == "/runs/a/model.dc3dcd");
+  CHECK(ReviewSession::load(plain).inputs().model.empty());
+  std::ifstream f(plain);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  CHECK(!j["inputs"].contains("model"));
+}
+
 TEST_CASE("autosave after every action; load resumes exactly") {
   const std::string path = freshPath("autosave.session.json");
   ReviewSession s = ReviewSession::create(someInputs(), ClassSchema::urb3dcd(), tableOf({10, 50, 50, 5, 70}), path);

@@ -81,3 +81,15 @@ TEST_CASE("an epoch 2 in a folder that does not exist falls back and the folder 
   CHECK(fs::path(f).parent_path() == t.path / "mine");
   CHECK(fs::is_directory(f));
 }
+
+TEST_CASE("numbered outputs take the first number no file of theirs uses") {
+  TempDir t;
+  const std::string stem = (t.path / "a" / "tile.refined").string();
+  CHECK(firstFreeNumbered(stem, {".las", ".session.json"}) == stem + "-1");
+  std::ofstream(stem + "-1.session.json") << "{}";  // a session alone takes its number
+  CHECK(firstFreeNumbered(stem, {".las", ".session.json"}) == stem + "-2");
+  std::ofstream(stem + "-2.las") << "x";
+  std::ofstream(stem + "-4.las") << "x";
+  CHECK(firstFreeNumbered(stem, {".las", ".session.json"}) == stem + "-3");
+  CHECK(firstFreeNumbered(stem, {".txt"}) == stem + "-1");
+}

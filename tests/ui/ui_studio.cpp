@@ -412,7 +412,7 @@ class StudioTest : public QObject {
       r.allowUnassigned = false;
       r.scoreAgainstTruth = true;
       w->startExport(r);
-      QVERIFY(!uitest::waitJob(*w));
+      QVERIFY(uitest::waitJobFailed(*w));
       QVERIFY(!QFile::exists(las));
       QVERIFY(!w->lastError().isEmpty());
       // Name every cluster from the keyboard: cycle through the digits 0..6.
@@ -475,7 +475,7 @@ class StudioTest : public QObject {
     w2->setDialogsEnabled(false);
     w2->show();
     w2->open(sim_.epoch1, sim_.epoch2, other, sessionPath);
-    QVERIFY(!uitest::waitJob(*w2));
+    QVERIFY(uitest::waitJobFailed(*w2));
     QVERIFY2(w2->lastError().contains("clustered again"), qPrintable(w2->lastError()));
     QVERIFY(!w2->session());
     QVERIFY(sessionFile.open(QIODevice::ReadOnly));
@@ -492,7 +492,7 @@ class StudioTest : public QObject {
     f.write("LASF this is not a LAS file at all");
     f.close();
     w->open(bad, sim_.epoch2, sim_.clusters, sim_.dir + "/bad.session.json");
-    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(uitest::waitJobFailed(*w));
     QVERIFY(w->lastError().contains("broken.las"));
     QVERIFY(!w->session());
     QVERIFY(w->isVisible());
@@ -503,7 +503,7 @@ class StudioTest : public QObject {
     g.write("1\n2\n3\n");
     g.close();
     w->open(sim_.epoch1, sim_.epoch2, shortIds, sim_.dir + "/short.session.json");
-    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(uitest::waitJobFailed(*w));
     QVERIFY(w->lastError().contains("short.txt"));
   }
 
@@ -552,7 +552,7 @@ class StudioTest : public QObject {
     ReviewSession* before = w->session();
     w->runKMeans(11, 4);
     w->cancelJob();
-    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(uitest::waitJobFailed(*w));
     QCOMPARE(w->session(), before);
   }
 

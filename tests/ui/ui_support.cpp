@@ -100,10 +100,23 @@ QString compareWithBaseline(const QString& png, const QString& name) {
   return QString("%1 differs from its baseline on %2 % of pixels (> 2 %): see %3").arg(name).arg(100 * diff, 0, 'f', 2).arg(kept);
 }
 
-bool waitJob(ui::StudioWindow& w, int timeoutMs) {
+JobEnd waitJobEnd(ui::StudioWindow& w, int timeoutMs, QString* message) {
   QSignalSpy spy(&w, &ui::StudioWindow::jobFinished);
-  if (!spy.wait(timeoutMs)) return false;
-  return spy.at(0).at(0).toBool();
+  if (!spy.wait(timeoutMs)) {
+    qWarning("no job ended within %d ms", timeoutMs);
+    return JobEnd::TimedOut;
+  }
+  if (message) *message = spy.at(0).at(1).toString();
+  return spy.at(0).at(0).toBool() ? JobEnd::Done : JobEnd::Failed;
 }
+
+bool waitJob(ui::StudioWindow& w, int timeoutMs) {
+  QString message;
+  const JobEnd end = waitJobEnd(w, timeoutMs, &message);
+  if (end == JobEnd::Failed) qWarning("job ended without success: %s", qPrintable(message));
+  return end == JobEnd::Done;
+}
+
+bool waitJobFailed(ui::StudioWindow& w, int timeoutMs) { return waitJobEnd(w, timeoutMs) == JobEnd::Failed; }
 
 }  // namespace dc3dcd::uitest

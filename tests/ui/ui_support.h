@@ -35,7 +35,14 @@ QString tinyPresetFile();
 double differingPixels(const QString& a, const QString& b);
 QString compareWithBaseline(const QString& png, const QString& name);
 
-// Waits for the window's next jobFinished(); returns its ok flag (false on timeout too).
+// How the window's next job ended: Done (jobFinished ok), Failed (jobFinished not ok: an error or
+// a cancel; the message says which) or TimedOut (no jobFinished at all: a hang is never taken for a
+// cancel).
+enum class JobEnd { Done, Failed, TimedOut };
+JobEnd waitJobEnd(ui::StudioWindow& w, int timeoutMs = 120000, QString* message = nullptr);
+// waitJobEnd() == Done (a failure's message and a timeout are printed as warnings).
 bool waitJob(ui::StudioWindow& w, int timeoutMs = 120000);
+// waitJobEnd() == Failed: the job ended, and not well (a timeout is false).
+bool waitJobFailed(ui::StudioWindow& w, int timeoutMs = 120000);
 
 }  // namespace dc3dcd::uitest

@@ -2,7 +2,9 @@
 // pair, cancelled after its first epoch, resumed from the checkpoint, the curves showing one point
 // per epoch (the values of the run's own log file), the predicted clusters opened for review, and
 // the event loop's longest stall while the worker trains; progress from a worker reaches the GUI
-// coalesced (at most 20 deliveries a second, the last report always delivered).
+// coalesced (at most 20 deliveries a second, the last report always delivered). Then Refine from
+// my names (Ctrl+R) on the trained clusters: cancelled, then run twice, each time a second session
+// (numbered files, the first session untouched) that draws refine's map exactly.
 #include <QApplication>
 #include <QFile>
 #include <QSurfaceFormat>
@@ -21,6 +23,9 @@
 
 #include "jobs/qt_progress.h"
 #include "jobs/train_job.h"
+#include "review/change_mapping.h"
+#include "io/cloud_io.h"
+#include "workflow/epoch_files.h"
 #include "render/point_scene.h"
 #include "ui_support.h"
 #include "views/training_curves.h"
@@ -105,7 +110,7 @@ class TrainTest : public QObject {
     const qint64 panelMs = clock.elapsed();
     last = panelMs;
     QVERIFY(w->busy());
-    QVERIFY(!uitest::waitJob(*w, 300000));
+    QVERIFY(uitest::waitJobFailed(*w, 300000));
     const qint64 firstMs = clock.elapsed();
     QVERIFY2(w->lastError().isEmpty(), qPrintable(w->lastError()));
     QVERIFY(!w->session());
@@ -166,6 +171,82 @@ class TrainTest : public QObject {
     std::int64_t total = 0;
     for (const auto& cs : w->session()->clusters().clusters) total += cs.points;
     QCOMPARE(std::size_t(total), w->pair()->pair->epoch2().size());
+
+    refineFromNames(*w);
+  }
+
+  // Names every cluster with the epoch-2 truth's most common class in it (the analyst's names).
+  static void nameByTruth(StudioWindow& w) {
+    const std::vector<std::int32_t> truth = integerValues(w.pair()->pair->epoch2(), "label_ch");
+    const auto& ids = w.clusters()->clusterOfPoint;
+    std::map<std::int32_t, std::map<int, int>> votes;
+    for (std::size_t i = 0; i < ids.size(); ++i)
+      if (ids[i] >= 0) ++votes[ids[i]][truth[i]];
+    for (const auto& [id, v] : votes) {
+      const auto best = std::max_element(v.begin(), v.end(), [](auto& a, auto& b) { return a.second < b.second; });
+      w.session()->assign(id, best->first);
+    }
+  }
+
+  static QByteArray fileBytes(const std::string& path) {
+    QFile f(QString::fromStdString(path));
+    return f.open(QIODevice::ReadOnly) ? f.readAll() : QByteArray();
+  }
+
+  void refineFromNames(StudioWindow& w) {
+    // The training part's epoch watcher would cancel refine's first epoch too.
+    QObject::disconnect(&w, &StudioWindow::trainingEpoch, nullptr, nullptr);
+    nameByTruth(w);
+    const std::string first = w.session()->path();
+    QVERIFY(w.refinedClasses().empty());
+    ui::RefineRequest r;
+    r.epochs = 1;
+    r.seed = 3;
+    // Cancelled at once: nothing opens, the first session stays current.
+    w.refineFromNames(r);
+    QVERIFY(w.busy());
+    w.cancelJob();
+    QVERIFY(uitest::waitJobFailed(w, 300000));
+    QVERIFY2(w.lastError().isEmpty(), qPrintable(w.lastError()));
+    QCOMPARE(w.session()->path(), first);
+    QVERIFY(w.refinedClasses().empty());
+
+    const QByteArray before = fileBytes(first);
+    for (int run = 1; run <= 2; ++run) {
+      if (run == 2) QVERIFY(w.session()->path() != first);  // the second refine starts from the first's
+      const std::string from = w.session()->path();
+      const QByteArray fromBytes = fileBytes(from);
+      w.refineFromNames(r);
+      QVERIFY2(uitest::waitJob(w, 300000), qPrintable(w.lastError()));
+      // The session it came from is as it was; the new one has its own numbered files.
+      QCOMPARE(fileBytes(from), fromBytes);
+      const std::string s = w.session()->path();
+      QVERIFY2(s != from && s.find(".refined-") != std::string::npos, s.c_str());
+      QVERIFY(QFile::exists(QString::fromStdString(s)));
+      const std::string base = s.substr(0, s.size() - std::string(".session.json").size());
+      for (const char* ext : {".las", ".report.json", ".dc3dcd", ".clusters.txt"})
+        QVERIFY2(QFile::exists(QString::fromStdString(base + ext)), (base + ext).c_str());
+      // The new session draws refine's map exactly: every point's class through its cluster's name.
+      const auto& refined = w.refinedClasses();
+      const auto& ids = w.clusters()->clusterOfPoint;
+      QCOMPARE(refined.size(), ids.size());
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < ids.size(); ++i) {
+        const int through = ids[i] < 0 ? kUnassigned : w.session()->classOf(ids[i]);
+        differ += through != (refined[i] < 0 || refined[i] == 255 ? kUnassigned : refined[i]);
+      }
+      QCOMPARE(differ, std::size_t(0));
+      QCOMPARE(w.colorMode(), render::ColorMode::RefinedClass);
+      // The refined LAS holds the same classes, as `dc3dcd refine -o` writes them.
+      const std::vector<std::int32_t> written = integerValues(readCloud(base + ".las"), "change_class");
+      QCOMPARE(written.size(), refined.size());
+      auto none = [](std::int32_t c) { return c < 0 || c == 255 ? -1 : c; };
+      std::size_t mismatches = 0;
+      for (std::size_t i = 0; i < written.size(); ++i) mismatches += none(written[i]) != none(refined[i]);
+      QCOMPARE(mismatches, std::size_t(0));
+    }
+    QCOMPARE(fileBytes(first), before);
+    QVERIFY(QFile::exists(QString::fromStdString(first)));
   }
 
   // The four curves of a fixed 5-epoch log, drawn in the widget the Training panel shows.
@@ -240,12 +321,12 @@ class TrainTest : public QObject {
     ui::TrainRequest r = tinyRequest(runs_.path() + "/bad");
     r.preset = (runs_.path() + "/missing.json").toStdString();
     w->train(r);
-    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(uitest::waitJobFailed(*w));
     QVERIFY2(w->lastError().contains("missing.json"), qPrintable(w->lastError()));
     r = tinyRequest(runs_.path() + "/bad");
     r.resume = true;  // nothing to resume from
     w->train(r);
-    QVERIFY(!uitest::waitJob(*w));
+    QVERIFY(uitest::waitJobFailed(*w));
     QVERIFY2(w->lastError().contains("checkpoint"), qPrintable(w->lastError()));
     QVERIFY(!w->session());
   }

@@ -21,6 +21,7 @@ const ModeInfo kModes[] = {
     {ColorMode::ClusterId, "cluster_id", "Cluster id"},
     {ColorMode::ChangeClass, "change_class", "Change class"},
     {ColorMode::HeightChange, "height_change", "Height change"},
+    {ColorMode::RefinedClass, "refined_class", "Refined class (network)"},
 };
 
 std::uint8_t lerp8(std::uint8_t a, std::uint8_t b, double t) {
@@ -197,6 +198,31 @@ Rgb defaultClassColor(int index) {
   return index >= 0 && index < n ? palette[index] : clusterColor(index + 500);
 }
 
+namespace {
+// Class codes per point (< 0: none) in the schema's colours, and their legend.
+template <class Put>
+void classColors(const ColorInputs& in, const std::vector<std::int32_t>& cls, const char* title, Put put, ColorScale* scale) {
+  std::map<int, Rgb> colors;
+  for (std::size_t k = 0; k < in.classes.size(); ++k) colors[in.classes[k].code] = in.classes[k].color;
+  const Rgb unassigned{95, 95, 105};
+  std::set<int> seen;
+  forDisplayed(in, [&](std::size_t j, std::size_t i) {
+    const int code = cls[i];
+    seen.insert(code);
+    auto it = colors.find(code);
+    put(j, code < 0 ? unassigned : it != colors.end() ? it->second : defaultClassColor(code));
+  });
+  if (scale) {
+    *scale = ColorScale{title, true, 0, 1, {}, {}};
+    for (const ClassStyle& s : in.classes) scale->entries.push_back({s.name, s.color, double(s.code)});
+    if (in.classes.empty())
+      for (int code : seen)
+        if (code >= 0) scale->entries.push_back({"class " + std::to_string(code), defaultClassColor(code), double(code)});
+    if (seen.count(-1)) scale->entries.push_back({"Unassigned", unassigned, -1});
+  }
+}
+}  // namespace
+
 std::vector<ColorMode> availableModes(const ColorInputs& in) {
   std::vector<ColorMode> r{ColorMode::Elevation};
   if (!in.cloud) return r;
@@ -209,6 +235,7 @@ std::vector<ColorMode> availableModes(const ColorInputs& in) {
   if ((in.classOfPoint && in.classOfPoint->size() == c.size()) || c.has(attr::ChangeClass))
     r.push_back(ColorMode::ChangeClass);
   if (in.heightChange && in.heightChange->size() == c.size()) r.push_back(ColorMode::HeightChange);
+  if (in.refinedClassOfPoint && in.refinedClassOfPoint->size() == c.size()) r.push_back(ColorMode::RefinedClass);
   return r;
 }
 
@@ -293,26 +320,12 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
         }
         cls = &fromAttr;
       }
-      std::map<int, Rgb> colors;
-      for (std::size_t k = 0; k < in.classes.size(); ++k) colors[in.classes[k].code] = in.classes[k].color;
-      const Rgb unassigned{95, 95, 105};
-      std::set<int> seen;
-      forDisplayed(in, [&](std::size_t j, std::size_t i) {
-        const int code = (*cls)[i];
-        seen.insert(code);
-        auto it = colors.find(code);
-        put(j, code < 0 ? unassigned : it != colors.end() ? it->second : defaultClassColor(code));
-      });
-      if (scale) {
-        *scale = ColorScale{"Change class", true, 0, 1, {}, {}};
-        for (const ClassStyle& s : in.classes) scale->entries.push_back({s.name, s.color, double(s.code)});
-        if (in.classes.empty())
-          for (int code : seen)
-            if (code >= 0) scale->entries.push_back({"class " + std::to_string(code), defaultClassColor(code), double(code)});
-        if (seen.count(-1)) scale->entries.push_back({"Unassigned", unassigned, -1});
-      }
+      classColors(in, *cls, "Change class", put, scale);
       break;
     }
+    case ColorMode::RefinedClass:
+      classColors(in, *in.refinedClassOfPoint, "Refined class", put, scale);
+      break;
     case ColorMode::HeightChange: {
       const std::vector<float>& dz = *in.heightChange;
       double r = percentiles(dz.size(), [&](std::size_t i) { return std::fabs(double(dz[i])); }, 0.0, 0.98).second;

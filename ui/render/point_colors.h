@@ -16,11 +16,14 @@
 
 namespace dc3dcd::render {
 
-enum class ColorMode { Elevation, Rgb, Intensity, Classification, ClusterId, ChangeClass, HeightChange };
+// RefinedClass: the network's own class per point after Refine from my names (what refine
+// predicted, beside ChangeClass: the session's names as they stand).
+enum class ColorMode { Elevation, Rgb, Intensity, Classification, ClusterId, ChangeClass, HeightChange, RefinedClass };
 
 using Rgb = std::array<std::uint8_t, 3>;
 
-// "elevation", "rgb", "intensity", "classification", "cluster_id", "change_class", "height_change".
+// "elevation", "rgb", "intensity", "classification", "cluster_id", "change_class", "height_change",
+// "refined_class".
 const char* colorModeName(ColorMode mode);
 // Human label: "Elevation", "Height change", ...
 const char* colorModeLabel(ColorMode mode);
@@ -55,8 +58,9 @@ struct ColorInputs {
   const PointCloud* cloud = nullptr;
   const std::vector<std::int32_t>* clusterOfPoint = nullptr;  // per point; < 0: none
   const std::vector<std::int32_t>* classOfPoint = nullptr;    // per point change class code; < 0: unassigned
+  const std::vector<std::int32_t>* refinedClassOfPoint = nullptr;  // per point, refine's class code; < 0: none
   const std::vector<float>* heightChange = nullptr;           // per point, m; NaN: no data
-  std::vector<ClassStyle> classes;                            // for ChangeClass
+  std::vector<ClassStyle> classes;                            // for ChangeClass, RefinedClass
   // Only these points (display decimation); empty: all points.
   const std::vector<std::uint32_t>* displayIndex = nullptr;
 };

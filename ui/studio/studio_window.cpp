@@ -108,6 +108,7 @@ class ShortcutOverlay : public QWidget {
         "<tr><td><b>L</b></td><td>eye-dome lighting on / off</td></tr>"
         "<tr><td><b>Ctrl+S</b></td><td>save the session (it also saves after every action)</td></tr>"
         "<tr><td><b>Ctrl+E</b></td><td>export the change map</td></tr>"
+        "<tr><td><b>Ctrl+R</b></td><td>refine from my names: the network learns them, a second session shows its map</td></tr>"
         "<tr><td><b>Ctrl+O</b></td><td>open two epochs</td></tr>"
         "<tr><td><b>?</b>, <b>F1</b>, <b>Esc</b></td><td>show / hide this card</td></tr>"
         "<tr><td colspan=2><i>Mouse: left drag orbit (Z up), middle / Shift+left pan, wheel / right drag zoom.<br>"
@@ -580,6 +581,8 @@ void StudioWindow::buildActions() {
     TrainDialog dlg(initial, this);
     if (dlg.exec() == QDialog::Accepted) train(dlg.request());
   });
+  refineAct_ = make("&Refine from my names", {QKeySequence("Ctrl+R")}, [this] { refineFromNames(); });
+  refineAct_->setStatusTip("Fine-tune the DC3DCD network on the named clusters and review its per-point map as a second session");
   saveAct_ = make("&Save session", {QKeySequence::Save}, [this] {
     if (!session_) return;
     try {
@@ -687,6 +690,8 @@ void StudioWindow::buildActions() {
   for (QAction* a : {undoAct_, redoAct_, nextAct_, prevAct_, nextUnnamedAct_, unassignAct_, frameAct_}) review->addAction(a);
   review->addSeparator();
   for (QAction* a : {acceptAct_, acceptAllAct_, openGroupAct_, splitAct_, mergeAct_}) review->addAction(a);
+  review->addSeparator();
+  review->addAction(refineAct_);
   review->addSeparator();
   schemaAct_ = review->addAction("Edit &classes…", this, [this] {
     if (!session_) return;
@@ -1060,6 +1065,47 @@ void StudioWindow::train(const TrainRequest& request) {
   });
 }
 
+void StudioWindow::refineFromNames(const RefineRequest& request) {
+  if (!session_ || !pair_) {
+    showError("No session", "Open a pair with its clusters and name some of them first.");
+    return;
+  }
+  if (busy()) {
+    showError("Busy", "Wait for \"" + jobTitle_ + "\" to finish or cancel it.");
+    return;
+  }
+  RefineRequest r = request;
+  r.sessionPath = session_->path();
+  try {
+    session_->save();  // refine reads the names from the file, as `dc3dcd refine SESSION` does
+  } catch (const std::exception& e) {
+    showError("Refine", e.what());
+    return;
+  }
+  std::shared_ptr<const LoadedPair> pair = pair_;
+  curves_->clear();
+  trainDock_->show();
+  auto onEpoch = [this](const std::vector<EpochRecord>& log) {
+    QMetaObject::invokeMethod(this, [this, log] {
+      curves_->setLog(log);
+      emit trainingEpoch(int(log.size()));
+    }, Qt::QueuedConnection);
+  };
+  startJob("Refining from the names", [this, pair, r, onEpoch](Progress& p) -> Apply {
+    auto refined = std::make_shared<RefinedReview>(refineReviewJob(*pair, r, p, onEpoch));
+    return [this, refined] {
+      refinedClass2_ = std::move(refined->networkClass);
+      curves_->setLog(refined->log);
+      installData(std::nullopt, std::move(refined->clusters), std::move(refined->session));
+      setColorMode(render::ColorMode::RefinedClass);
+      statusBar()->showMessage(QString("Refined: %1 % of the named points kept their class, %2 clusters split; "
+                                       "reviewing %3 (the first session is unchanged)")
+                                   .arg(100.0 * refined->agreement, 0, 'f', 1).arg(refined->splitClusters)
+                                   .arg(QString::fromStdString(refined->base + ".session.json")), 15000);
+    };
+  });
+}
+
 void StudioWindow::startExport(const ExportRequest& req) {
   if (!session_ || !pair_ || !clusters_) return;
   int unnamed = 0;
@@ -1156,6 +1202,7 @@ void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<Loa
     }
     setWindowTitle(QString("dc3dcd studio — %1").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()));
     clusters_.reset();
+    refinedClass2_.clear();
   }
   // The model goes first: the table stops observing the old session before it dies.
   model_->setSession(nullptr);
@@ -1272,11 +1319,13 @@ void StudioWindow::recolor() {
   in2.cloud = &pair.epoch2();
   in2.clusterOfPoint = clusters_ ? &clusters_->clusterOfPoint : nullptr;
   in2.classOfPoint = classOf2_.empty() ? nullptr : &classOf2_;
+  in2.refinedClassOfPoint = refinedClass2_.empty() ? nullptr : &refinedClass2_;
   in2.heightChange = &pair_->heightChange2;
   in2.classes = styles;
   in2.displayIndex = &view2_->scene()->displayIndex();
   render::ColorInputs in1 = in2;
   in1.cloud = &pair.epoch1();
+  in1.refinedClassOfPoint = nullptr;  // refine classes epoch-2 points only
   in1.clusterOfPoint = clusterOf1_.empty() ? nullptr : &clusterOf1_;
   in1.classOfPoint = classOf1_.empty() ? nullptr : &classOf1_;
   in1.heightChange = &pair_->heightChange1;
@@ -1479,6 +1528,7 @@ void StudioWindow::updateActions() {
   for (QAction* a : classActions_ + groupActions_) a->setEnabled(s);
   for (QAction* a : {acceptAct_, acceptAllAct_, openGroupAct_, mergeAct_}) a->setEnabled(s);
   splitAct_->setEnabled(s && !b);
+  refineAct_->setEnabled(s && !b);
   exportAct_->setEnabled(s && !b);
   undoAct_->setEnabled(s && session_->canUndo());
   redoAct_->setEnabled(s && session_->canRedo());

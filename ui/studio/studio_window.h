@@ -8,7 +8,7 @@
 // Keys (application-wide: they win wherever the focus is, VTK's own key bindings are off):
 // digit = class with that hotkey + next, N/Space next, P/Backspace previous, Shift+N next unnamed,
 // U unassign, Ctrl+Z / Ctrl+Shift+Z undo / redo, F frame, C next colour mode, Ctrl+S save,
-// Ctrl+E export, Ctrl+O open, ? / F1 shortcut overlay.
+// Ctrl+E export, Ctrl+O open, Ctrl+R refine from my names, ? / F1 shortcut overlay.
 #pragma once
 
 #include <QElapsedTimer>
@@ -20,6 +20,7 @@
 
 #include "eval/class_schema.h"
 #include "jobs/qt_progress.h"
+#include "jobs/refine_review_job.h"
 #include "jobs/studio_jobs.h"
 #include "jobs/train_job.h"
 #include "render/point_colors.h"
@@ -86,6 +87,12 @@ class StudioWindow : public QMainWindow {
   // after every epoch; when it ends, the predicted clusters open for review.
   void train(const TrainRequest& request);
   void startExport(const ExportRequest& request);
+  // Review > Refine from my names (Ctrl+R): fine-tunes the model behind the clusters on the
+  // session's names (jobs/refine_review_job.h), then opens the refined map as a second session
+  // (its files numbered beside the first, which stays as it was) in the Refined class colours.
+  void refineFromNames(const RefineRequest& request = {});
+  // Refine's class per epoch-2 point since the last refine of this pair (empty: none).
+  const std::vector<std::int32_t>& refinedClasses() const { return refinedClass2_; }
   void cancelJob();
 
   bool busy() const;
@@ -217,6 +224,8 @@ class StudioWindow : public QMainWindow {
   QMenu* recentMenu_ = nullptr;
   QList<QAction*> classActions_;
   QAction* trainAct_ = nullptr;
+  QAction* refineAct_ = nullptr;
+  std::vector<std::int32_t> refinedClass2_;  // refine's class per epoch-2 point (empty: none)
   QTabWidget* tabs_ = nullptr;
   QTreeView* tree_ = nullptr;
   GroupTreeModel* groupModel_ = nullptr;
