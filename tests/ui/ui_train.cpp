@@ -23,6 +23,9 @@
 
 #include "jobs/qt_progress.h"
 #include "jobs/train_job.h"
+#include "studio/train_dialog.h"
+#include <QComboBox>
+#include <set>
 #include "review/change_mapping.h"
 #include "io/cloud_io.h"
 #include "workflow/epoch_files.h"
@@ -247,6 +250,46 @@ class TrainTest : public QObject {
     }
     QCOMPARE(fileBytes(first), before);
     QVERIFY(QFile::exists(QString::fromStdString(first)));
+  }
+
+  // Supervised training from the studio (Train dialog, "Learn from" epoch 2's label_ch): the class
+  // map opens as named clusters, one per class, in the Network class colours.
+  void supervisedTrainingOpensItsClassMap() {
+    {  // the dialog offers the choice only when epoch 2 has labels, and hands it on
+      ui::TrainDialog without(tinyRequest(runs_.path() + "/x"));
+      QVERIFY(without.request().supervised.empty());
+      ui::TrainDialog with(tinyRequest(runs_.path() + "/x"), {"label_ch"});
+      auto* learn = with.findChildren<QComboBox*>().front();
+      QCOMPARE(learn->count(), 2);
+      learn->setCurrentIndex(1);
+      QCOMPARE(with.request().supervised, std::string("label_ch"));
+      QCOMPARE(with.request().clusters, 0);  // K is DC3DCD's: not sent for a supervised network
+    }
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->resize(1200, 800);
+    w->show();
+    w->open(sim_.epoch1, sim_.epoch2);
+    QVERIFY(uitest::waitJob(*w));
+    ui::TrainRequest r = tinyRequest(runs_.path() + "/supervised");
+    r.supervised = "label_ch";
+    r.clusters = 0;
+    r.epochs = 2;
+    w->train(r);
+    QVERIFY2(uitest::waitJob(*w, 300000), qPrintable(w->lastError()));
+    QVERIFY(w->session());
+    QVERIFY(QFile::exists(QString::fromStdString(ui::trainChangeMapPath(r.outDir))));
+    QCOMPARE(w->colorMode(), render::ColorMode::RefinedClass);
+    const auto& net = w->refinedClasses();
+    const auto& ids = w->clusters()->clusterOfPoint;
+    QCOMPARE(net.size(), ids.size());
+    std::set<int> classes(net.begin(), net.end());
+    QCOMPARE(int(w->session()->reviewOrder().size()), int(classes.size()));  // one cluster per class
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < ids.size(); ++i) differ += w->session()->classOf(ids[i]) != net[i];
+    QCOMPARE(differ, std::size_t(0));
+    const std::vector<std::int32_t> written = integerValues(readCloud(ui::trainChangeMapPath(r.outDir)), "change_class");
+    QVERIFY(written == net);
   }
 
   // The four curves of a fixed 5-epoch log, drawn in the widget the Training panel shows.

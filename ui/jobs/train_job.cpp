@@ -6,6 +6,7 @@
 #include "common/error.h"
 #include "nn/model_config.h"
 #include "dl_workflow/dc3dcd_job.h"
+#include "review/class_map_clusters.h"
 #include "review/work_folder.h"
 #include "workflow/epoch_files.h"
 
@@ -20,6 +21,7 @@ std::string defaultTrainDir(const std::string& epoch2Path) {
 
 std::string trainModelPath(const std::string& outDir) { return (fs::path(outDir) / "model.dc3dcd").string(); }
 std::string trainClustersPath(const std::string& outDir) { return (fs::path(outDir) / "clusters.las").string(); }
+std::string trainChangeMapPath(const std::string& outDir) { return (fs::path(outDir) / "change_map.las").string(); }
 bool hasTrainCheckpoint(const std::string& outDir) { return fs::exists(trainModelPath(outDir) + ".checkpoint"); }
 
 namespace {
@@ -35,6 +37,10 @@ TrainJobOptions jobOptions(const TrainRequest& r) {
   job.settings.seed = r.seed;
   job.resume = r.resume;
   job.modelPath = trainModelPath(r.outDir);
+  if (!r.supervised.empty()) {
+    job.supervised.labels = r.supervised;
+    job.supervised.schema = r.schema;
+  }
   if (r.resume && !hasTrainCheckpoint(r.outDir))
     throwFileError(job.modelPath + ".checkpoint", "no checkpoint to resume from (train without resume first)");
   return job;
@@ -55,10 +61,27 @@ TrainedClusters trainJob(const LoadedPair& pair, const TrainRequest& request, Pr
   const TrainJobResult trained = runTrainJob(data, job, train, onEpoch);
   progress.checkCancel();
   ChangeSegmentationModel model = ChangeSegmentationModel::load(job.modelPath);
-  const std::string clustersPath = trainClustersPath(request.outDir);
-  PredictJobResult predicted = runPredictJob(model, data, {clustersPath, "", (fs::path(request.outDir) / "clusters_stats.json").string()}, trained.record, predict);
   TrainedClusters out;
-  out.clusters = clustersFromIds(pair, std::move(predicted.tiles[0].cluster), clustersPath, stats);
+  if (request.supervised.empty()) {
+    const std::string clustersPath = trainClustersPath(request.outDir);
+    PredictJobResult predicted = runPredictJob(model, data, {clustersPath, "", (fs::path(request.outDir) / "clusters_stats.json").string()}, trained.record, predict);
+    out.clusters = clustersFromIds(pair, std::move(predicted.tiles[0].cluster), clustersPath, stats);
+  } else {
+    // The class map, reviewable: one cluster per class, each named (the split key cuts them).
+    const std::string mapPath = trainChangeMapPath(request.outDir);
+    PredictJobResult predicted = runPredictJob(model, data, {mapPath, "", (fs::path(request.outDir) / "change_map.report.json").string()}, trained.record, predict);
+    const ClassSchema schema = classSchemaOf(model, job.modelPath);
+    const std::vector<std::int32_t>& index = predicted.tiles[0].cluster;
+    std::vector<int> code(index.size());
+    for (std::size_t i = 0; i < index.size(); ++i) code[i] = schema.ids[std::size_t(index[i])];
+    ClassMapClusters map = clustersOfClassMap(std::vector<std::int32_t>(index.size(), 0), code);
+    const std::string idsPath = (fs::path(request.outDir) / "change_map.clusters.txt").string();
+    writePerPointValues(idsPath, map.clusterOfPoint);
+    out.clusters = clustersFromIds(pair, std::move(map.clusterOfPoint), idsPath, stats);
+    out.networkClass.assign(code.begin(), code.end());
+    out.classOf = std::move(map.classOf);
+    out.schema = schema;
+  }
   out.log = trained.training.log;
   out.resumedFromEpoch = trained.training.resumedFromEpoch;
   out.trainSeconds = trained.trainSeconds;

@@ -21,7 +21,7 @@ const ModeInfo kModes[] = {
     {ColorMode::ClusterId, "cluster_id", "Cluster id"},
     {ColorMode::ChangeClass, "change_class", "Change class"},
     {ColorMode::HeightChange, "height_change", "Height change"},
-    {ColorMode::RefinedClass, "refined_class", "Refined class (network)"},
+    {ColorMode::RefinedClass, "refined_class", "Network class (refine, supervised)"},
 };
 
 std::uint8_t lerp8(std::uint8_t a, std::uint8_t b, double t) {
@@ -324,7 +324,7 @@ std::vector<std::uint8_t> computeColors(ColorMode mode, const ColorInputs& in, C
       break;
     }
     case ColorMode::RefinedClass:
-      classColors(in, *in.refinedClassOfPoint, "Refined class", put, scale);
+      classColors(in, *in.refinedClassOfPoint, "Network class", put, scale);
       break;
     case ColorMode::HeightChange: {
       const std::vector<float>& dz = *in.heightChange;

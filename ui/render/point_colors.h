@@ -16,8 +16,8 @@
 
 namespace dc3dcd::render {
 
-// RefinedClass: the network's own class per point after Refine from my names (what refine
-// predicted, beside ChangeClass: the session's names as they stand).
+// RefinedClass: the network's own class per point after Refine from my names or a supervised
+// training (what the network predicted, beside ChangeClass: the session's names as they stand).
 enum class ColorMode { Elevation, Rgb, Intensity, Classification, ClusterId, ChangeClass, HeightChange, RefinedClass };
 
 using Rgb = std::array<std::uint8_t, 3>;

@@ -53,6 +53,7 @@
 #endif
 
 #include "common/error.h"
+#include "review/class_map_clusters.h"
 #include "review/work_folder.h"
 #include "studio/cluster_table_model.h"
 #include "studio/export_dialog.h"
@@ -578,7 +579,9 @@ void StudioWindow::buildActions() {
     TrainRequest initial = lastTrain_ ? *lastTrain_ : TrainRequest{};
     if (!lastTrain_) initial.outDir = defaultTrainDir(pair_->path2);
     initial.resume = hasTrainCheckpoint(initial.outDir);
-    TrainDialog dlg(initial, this);
+    QStringList labels;
+    if (pair_->pair->epoch2().has(attr::ChangeLabel)) labels << QString::fromStdString(attr::ChangeLabel);
+    TrainDialog dlg(initial, labels, this);
     if (dlg.exec() == QDialog::Accepted) train(dlg.request());
   });
   refineAct_ = make("&Refine from my names", {QKeySequence("Ctrl+R")}, [this] { refineFromNames(); });
@@ -1042,8 +1045,11 @@ void StudioWindow::train(const TrainRequest& request) {
   startJob(request.resume ? "Training (resumed)" : "Training", [this, pair, request, schema, onEpoch](Progress& p) -> Apply {
     auto trained = std::make_shared<TrainedClusters>(trainJob(*pair, request, p, onEpoch));
     auto clusters = std::make_shared<LoadedClusters>(std::move(trained->clusters));
-    // The session beside the clusters; a session of an earlier run's clusters is kept aside.
-    const std::string sessionPath = (fs::path(request.outDir) / "clusters.session.json").string();
+    const bool supervised = !request.supervised.empty();
+    // The session beside the clusters; a session of an earlier run's clusters is kept aside,
+    // numbered (never overwritten).
+    const std::string sessionPath =
+        (fs::path(request.outDir) / (supervised ? "change_map.session.json" : "clusters.session.json")).string();
     std::unique_ptr<ReviewSession> s;
     if (fs::exists(sessionPath)) {
       try {
@@ -1051,16 +1057,21 @@ void StudioWindow::train(const TrainRequest& request) {
         clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size(), clusters->source);
       } catch (const Error&) {
         s.reset();
-        fs::rename(sessionPath, sessionPath + ".earlier-run");
+        fs::rename(sessionPath, firstFreeNumbered(sessionPath + ".earlier-run", {""}));
       }
     }
-    if (!s)
+    if (!s) {
       s = std::make_unique<ReviewSession>(ReviewSession::create(
-          {pair->path1, pair->path2, clusters->source, "cluster_id", pair->registration}, schema, clusters->stats, sessionPath));
+          {pair->path1, pair->path2, clusters->source, "cluster_id", pair->registration},
+          trained->schema ? *trained->schema : schema, clusters->stats, sessionPath));
+      nameClassMapClusters(*s, trained->classOf);  // supervised: each class cluster named
+    }
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, clusters, shared, trained] {
       curves_->setLog(trained->log);
+      refinedClass2_ = std::move(trained->networkClass);
       installData(std::nullopt, *clusters, std::move(*shared));
+      if (!refinedClass2_.empty()) setColorMode(render::ColorMode::RefinedClass);
     };
   });
 }

@@ -30,10 +30,18 @@ QWidget* withBrowse(QLineEdit* edit, QWidget* parent, std::function<QString()> p
 }
 }  // namespace
 
-TrainDialog::TrainDialog(const TrainRequest& r, QWidget* parent) : QDialog(parent) {
+TrainDialog::TrainDialog(const TrainRequest& r, const QStringList& labelAttributes, QWidget* parent) : QDialog(parent) {
   setWindowTitle("Train DC3DCD");
   auto* layout = new QVBoxLayout(this);
   auto* form = new QFormLayout;
+  learnFrom_ = new QComboBox;
+  learnFrom_->addItem("no labels: DC3DCD clusters, then you name them", "");
+  for (const QString& a : labelAttributes)
+    learnFrom_->addItem(QString("epoch 2's %1: supervised, the network learns those classes").arg(a), a);
+  learnFrom_->setCurrentIndex(std::max(0, learnFrom_->findData(QString::fromStdString(r.supervised))));
+  learnFrom_->setToolTip("Supervised training needs every class you want in the labels; its class map opens for review");
+  if (!labelAttributes.isEmpty()) form->addRow("Learn from", learnFrom_);
+  else learnFrom_->hide();
   preset_ = new QComboBox;
   preset_->addItem("cpu (small network, minutes on a laptop)", "cpu");
   preset_->addItem("paper (the paper's hyper-parameters)", "paper");
@@ -61,8 +69,12 @@ TrainDialog::TrainDialog(const TrainRequest& r, QWidget* parent) : QDialog(paren
   k_->setRange(0, 65534);
   k_->setSpecialValueText("preset's");
   k_->setValue(r.clusters);
-  k_->setToolTip("Pseudo-clusters K (the clusters you will name)");
+  k_->setToolTip("Pseudo-clusters K (the clusters you will name; supervised: the classes instead)");
   form->addRow("Clusters K", k_);
+  // A supervised network has one output per class: K does not apply.
+  auto kApplies = [this] { k_->setEnabled(learnFrom_->currentData().toString().isEmpty()); };
+  connect(learnFrom_, QOverload<int>::of(&QComboBox::currentIndexChanged), this, kApplies);
+  kApplies();
   epochs_ = new QSpinBox;
   epochs_->setRange(0, 1000);
   epochs_->setSpecialValueText("preset's");
@@ -92,7 +104,8 @@ TrainDialog::TrainDialog(const TrainRequest& r, QWidget* parent) : QDialog(paren
   resume_->setChecked(r.resume && resume_->isEnabled());
   layout->addLayout(form);
   layout->addWidget(new QLabel("Writes model.dc3dcd (+ checkpoint and log) and clusters.las in the run folder,\n"
-                               "as `dc3dcd run -o FOLDER` does; then opens the clusters for review."));
+                               "as `dc3dcd run -o FOLDER` does; then opens the clusters for review.\n"
+                               "Supervised: change_map.las instead, its classes open as named clusters."));
   auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel);
   buttons->button(QDialogButtonBox::Ok)->setText("Train");
   connect(buttons, &QDialogButtonBox::accepted, this, &QDialog::accept);
@@ -111,12 +124,13 @@ TrainRequest TrainDialog::request() const {
   const QString p = preset_->currentData().toString();
   r.preset = (p == "file" ? presetFile_->text() : p).toStdString();
   r.backbone = backbone_->currentData().toString().toStdString();
-  r.clusters = k_->value();
+  r.clusters = k_->isEnabled() ? k_->value() : 0;
   r.epochs = epochs_->value();
   r.seed = std::uint64_t(seed_->value());
   r.inputFeatures = features_->currentData().toInt();
   r.outDir = dir_->text().toStdString();
   r.resume = resume_->isChecked();
+  r.supervised = learnFrom_->currentData().toString().toStdString();
   return r;
 }
 
