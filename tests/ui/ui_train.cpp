@@ -224,7 +224,9 @@ class TrainTest : public QObject {
       // The session it came from is as it was; the new one has its own numbered files.
       QCOMPARE(fileBytes(from), fromBytes);
       const std::string s = w.session()->path();
-      QVERIFY2(s != from && s.find(".refined-") != std::string::npos, s.c_str());
+      const std::string tail = ".refined-" + std::to_string(run) + ".session.json";  // numbered on, not nested
+      QVERIFY2(s != from && s.size() > tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0 &&
+                   s.find(".refined-1.refined") == std::string::npos, s.c_str());
       QVERIFY(QFile::exists(QString::fromStdString(s)));
       const std::string base = s.substr(0, s.size() - std::string(".session.json").size());
       for (const char* ext : {".las", ".report.json", ".dc3dcd", ".clusters.txt"})
@@ -250,6 +252,11 @@ class TrainTest : public QObject {
     }
     QCOMPARE(fileBytes(first), before);
     QVERIFY(QFile::exists(QString::fromStdString(first)));
+    // DC3DCD_UI_SHOT=FILE.png: the window as the analyst sees it after the refine (to look at).
+    if (const char* shot = std::getenv("DC3DCD_UI_SHOT")) {
+      QTest::qWait(1500);
+      w.grab().save(shot);
+    }
   }
 
   // Supervised training from the studio (Train dialog, "Learn from" epoch 2's label_ch): the class

@@ -17,6 +17,12 @@ std::string nextRefineBase(const std::string& sessionPath) {
   const std::string suffix = ".session.json";
   if (stem.size() > suffix.size() && stem.compare(stem.size() - suffix.size(), suffix.size(), suffix) == 0)
     stem.resize(stem.size() - suffix.size());
+  // A refine of a refined session numbers on in the same family (tile.refined-2, not
+  // tile.refined-1.refined-1).
+  const std::size_t at = stem.rfind(".refined-");
+  if (at != std::string::npos && at + 9 < stem.size() &&
+      stem.find_first_not_of("0123456789", at + 9) == std::string::npos)
+    stem.resize(at);
   return firstFreeNumbered(stem + ".refined", {".las", ".session.json", ".dc3dcd", ".clusters.txt"});
 }
 

@@ -39,7 +39,8 @@ struct RefinedReview {
   std::vector<EpochRecord> log;
 };
 
-// The stem for the next refine of `sessionPath`'s outputs: <stem>.refined-N, N the first free.
+// The stem for the next refine of `sessionPath`'s outputs: <stem>.refined-N, N the first free
+// (<stem> without a .refined-M of its own: refines of refines number on).
 std::string nextRefineBase(const std::string& sessionPath);
 
 // Throws Error (no model behind the clusters, nothing named, files) or Cancelled. `pair` is the
