@@ -8,6 +8,7 @@
 #include "io/cloud_io.h"
 #include "review/change_mapping.h"
 #include "review/cluster_statistics.h"
+#include "review/session_files.h"
 #include "workflow/change_map_export.h"
 #include "workflow/epoch_files.h"
 #include "workflow/training_labels.h"
@@ -16,24 +17,11 @@ namespace dc3dcd::cli {
 
 namespace {
 
-// The session's inputs when MAP is a session file (empty strings otherwise).
-struct SessionInputs {
-  std::string epoch2, clusters, attribute;
-};
-SessionInputs sessionInputs(const std::string& mapPath) {
-  std::ifstream in(mapPath);
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-  SessionInputs s;
-  if (!j.is_object() || !j.contains("inputs") || !j["inputs"].is_object()) return s;
-  auto locate = [&](const char* key) {
-    const nlohmann::json& v = j["inputs"].contains(key) ? j["inputs"][key] : nlohmann::json();
-    return v.is_string() ? locateSessionInput(mapPath, v.get<std::string>()) : std::string();
-  };
-  s.epoch2 = locate("epoch2");
-  s.clusters = locate("clusters");
-  if (j["inputs"].contains("clusters_attribute") && j["inputs"]["clusters_attribute"].is_string())
-    s.attribute = j["inputs"]["clusters_attribute"].get<std::string>();
-  return s;
+// The session's inputs when MAP is a session file, found as the studio and refine find them
+// (review/session_files.h); empty otherwise.
+ReviewInputs sessionInputs(const std::string& mapPath) {
+  if (!isSessionFile(mapPath)) return {"", "", "", ""};
+  return locatedInputs(ReviewSession::load(mapPath));
 }
 
 }  // namespace
@@ -68,10 +56,10 @@ void registerApplyMapping(CLI::App& app) {
       std::optional<ClassSchema> schema;
       if (!o->schema.empty()) schema = ClassSchema::load(o->schema);
       const ChangeMapping mapping = readChangeMapping(o->map, schema);
-      const SessionInputs session = sessionInputs(o->map);
+      const ReviewInputs session = sessionInputs(o->map);
       std::string clustersPath = o->clusters.empty() ? session.clusters : o->clusters;
       if (clustersPath.empty()) throw UsageError("apply-mapping: give CLUSTERS (MAP is not a session with inputs)");
-      if (o->clusters.empty() && !session.attribute.empty()) o->attribute = session.attribute;
+      if (o->clusters.empty() && !session.clustersAttribute.empty()) o->attribute = session.clustersAttribute;
 
       PointCloud epoch2;
       std::vector<std::int32_t> clusters;

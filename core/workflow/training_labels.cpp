@@ -83,13 +83,6 @@ std::vector<std::int64_t> TrainingLabels::pointsPerClass() const {
   return n;
 }
 
-std::string locateSessionInput(const std::string& sessionPath, const std::string& input) {
-  if (input.empty()) return input;
-  const fs::path p(input);
-  const fs::path beside = fs::path(sessionPath).parent_path() / p;
-  return p.is_relative() && !fs::exists(p) && fs::exists(beside) ? beside.string() : p.string();
-}
-
 bool isValueColumnFile(const std::string& path) {
   if (sniffFormat(path) != FileFormat::Xyz) return false;
   std::ifstream in(path);
@@ -106,13 +99,6 @@ std::vector<std::int32_t> clusterIdsIn(const PointCloud& cloud, const std::strin
   if (attribute == attr::ClusterId) return clusterIdsOf(cloud, path);
   if (!cloud.has(attribute)) throwFileError(path, "no per-point attribute '" + attribute + "'");
   return integerValues(cloud, attribute);
-}
-
-bool isSessionFile(const std::string& path) {
-  if (!fs::is_regular_file(path)) return false;
-  std::ifstream in(path);
-  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-  return j.is_object() && j.value("format", std::string()) == "dc3dcd-session";
 }
 
 TrainingLabels readTrainingLabels(const LabelOptions& o, const std::vector<PairFiles>& files,

@@ -24,6 +24,7 @@
 #include "cloud/epoch_pair.h"
 #include "eval/class_schema.h"
 #include "review/change_mapping.h"
+#include "review/session_files.h"  // isSessionFile, locateSessionInput
 #include "workflow/tile_files.h"
 
 namespace dc3dcd {
@@ -62,10 +63,6 @@ struct TrainingLabels {
 TrainingLabels readTrainingLabels(const LabelOptions& options, const std::vector<PairFiles>& files,
                                   const std::vector<const EpochPair*>& pairs);
 
-// A session input as the session names it: a relative path is taken from where we run, else from
-// beside the session file (the studio writes them relative to nothing in particular).
-std::string locateSessionInput(const std::string& sessionPath, const std::string& input);
-
 // True when `path` is a text file whose first data line holds one value: a column of per-point
 // values (cluster ids, labels), not a cloud.
 bool isValueColumnFile(const std::string& path);
@@ -73,8 +70,5 @@ bool isValueColumnFile(const std::string& path);
 // The cluster ids of a cloud's `attribute` (cluster_id: its no-data value and negative ids as -1,
 // clusterIdsOf); throws Error naming `path` when the cloud has no such attribute.
 std::vector<std::int32_t> clusterIdsIn(const PointCloud& cloud, const std::string& path, const std::string& attribute);
-
-// True when `path` is a review session file (JSON whose "format" is "dc3dcd-session").
-bool isSessionFile(const std::string& path);
 
 }  // namespace dc3dcd

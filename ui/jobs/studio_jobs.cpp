@@ -9,6 +9,7 @@
 #include "common/stopwatch.h"
 #include "geometry/kd_tree.h"
 #include "geometry/planar_grid.h"
+#include "review/session_files.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
 
@@ -94,8 +95,7 @@ LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t>
   if (ids.size() != n)
     throwFileError(source, std::to_string(ids.size()) + " cluster ids for the " + std::to_string(n) +
                                " points of epoch 2 (" + pair.path2 + ")");
-  for (auto& v : ids)
-    if (v < 0 || v == 65535) v = -1;
+  normaliseClusterIds(ids);
   LoadedClusters out;
   auto step = t0;
   out.stats = pair.change2.heightChange.size() == n
@@ -107,6 +107,15 @@ LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t>
   out.source = std::move(source);
   out.seconds = since(t0);
   return out;
+}
+
+LoadedClusters resumedClusters(const ReviewSession& session, std::vector<std::int32_t> ids, std::size_t epoch2Points,
+                               const std::string& path) {
+  LoadedClusters c;
+  c.clusterOfPoint = resumedClusterIds(session, std::move(ids), epoch2Points, path);
+  c.stats = session.clusters();
+  c.source = path;
+  return c;
 }
 
 LoadedClusters loadClustersJob(const LoadedPair& pair, const std::string& path, Progress& progress) {

@@ -13,6 +13,7 @@
 #include "cloud/epoch_pair.h"
 #include "common/progress.h"
 #include "review/cluster_statistics.h"
+#include "review/review_session.h"
 
 namespace dc3dcd::ui {
 
@@ -52,6 +53,11 @@ LoadedClusters loadClustersJob(const LoadedPair& pair, const std::string& path, 
 
 // The k-means baseline on a private copy of the pair (the GUI keeps drawing the original).
 LoadedClusters kmeansJob(const LoadedPair& pair, int k, std::uint64_t seed, Progress& progress);
+
+// The clusters of a resumed session: `ids` read again from `path` (its clusters file), checked
+// (review/session_files.h: resumedClusterIds), with the session's own table.
+LoadedClusters resumedClusters(const ReviewSession& session, std::vector<std::int32_t> ids, std::size_t epoch2Points,
+                               const std::string& path);
 
 // Statistics of given cluster ids (the session resumes with ids from its own clusters file).
 LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t> ids, std::string source,

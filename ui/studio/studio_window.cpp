@@ -54,6 +54,7 @@
 
 #include "common/error.h"
 #include "review/class_map_clusters.h"
+#include "review/session_files.h"
 #include "review/work_folder.h"
 #include "studio/cluster_table_model.h"
 #include "studio/export_dialog.h"
@@ -157,59 +158,14 @@ std::vector<render::ClassStyle> stylesOf(const ClassSchema& schema) {
   return out;
 }
 
-// The cluster ids of a resumed session, read again from its clusters file and checked against the
-// session's table (same ids, same sizes), so a mapping never lands on a re-run clustering.
-std::shared_ptr<LoadedClusters> resumedClusters(const ReviewSession& s, std::vector<std::int32_t> ids,
-                                                std::size_t epoch2Points, std::string path = {}) {
-  if (path.empty()) path = s.inputs().clusters;
-  if (ids.size() != epoch2Points)
-    throwFileError(path, std::to_string(ids.size()) + " cluster ids for " + std::to_string(epoch2Points) + " epoch-2 points");
-  std::map<std::int32_t, std::int64_t> counts;
-  for (auto& v : ids) {
-    if (v < 0 || v == 65535) v = -1;
-    else ++counts[v];
-  }
-  ClusterStatsTable fresh;
-  for (const auto& [id, n] : counts) {
-    ClusterStats c;
-    c.id = id;
-    c.points = n;
-    fresh.clusters.push_back(c);
-  }
-  s.checkSameClusters(fresh);
-  auto c = std::make_shared<LoadedClusters>();
-  c->clusterOfPoint = std::move(ids);
-  c->stats = s.clusters();
-  c->source = path;
-  return c;
-}
-
-// The session path for a pair and clusters: the explicit one; else the default beside epoch 2 when
-// it is absent or reviews these clusters; else one named after the clusters file. Returns the
-// loaded session when the chosen file exists (a bad file throws: it is never overwritten).
-std::string chooseSessionPath(const std::string& explicitPath, const std::string& epoch2, const std::string& clusters,
-                              std::unique_ptr<ReviewSession>& existing) {
-  auto tryLoad = [&](const std::string& p) {
-    if (fs::exists(p)) existing = std::make_unique<ReviewSession>(ReviewSession::load(p));
-  };
-  if (!explicitPath.empty()) {
-    tryLoad(explicitPath);
-    return explicitPath;
-  }
-  const std::string def = ReviewSession::defaultPath(epoch2);
-  tryLoad(def);
-  if (!existing) return def;
-  std::error_code ec;
-  if (existing->inputs().clusters == clusters ||
-      (fs::exists(existing->inputs().clusters) && fs::exists(clusters) &&
-       fs::equivalent(existing->inputs().clusters, clusters, ec)))
-    return def;
-  existing.reset();
-  const std::string alt = (fs::path(workFolderFor(epoch2)) /
-                           (fs::path(epoch2).stem().string() + "." + fs::path(clusters).stem().string() + ".session.json"))
-                              .string();
-  tryLoad(alt);
-  return alt;
+// A new session's inputs: the loaded pair (as registered) and its clusters file's cluster_id.
+ReviewInputs inputsOf(const LoadedPair& pair, const std::string& clusters) {
+  ReviewInputs in;
+  in.epoch1 = pair.path1;
+  in.epoch2 = pair.path2;
+  in.clusters = clusters;
+  in.registration = pair.registration;
+  return in;
 }
 
 }  // namespace
@@ -931,7 +887,11 @@ void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QStr
   startJob("Loading", [this, e1, e2, cl, sp, schema, registration](Progress& p) -> Apply {
     std::unique_ptr<ReviewSession> s;
     std::string sessionPath;
-    if (!cl.empty()) sessionPath = chooseSessionPath(sp, e2, cl, s);
+    if (!cl.empty()) {
+      SessionChoice choice = chooseSession(sp, e2, cl);
+      sessionPath = choice.path;
+      if (choice.existing) s = std::make_unique<ReviewSession>(std::move(*choice.existing));
+    }
     SubProgress pairP(p, 0.0, cl.empty() ? 1.0 : 0.7);
     // A resumed session registers as it was reviewed; a new one as the window is set (--register).
     auto pair = std::make_shared<LoadedPair>(loadPairJob(e1, e2, pairP, s ? s->inputs().registration : registration));
@@ -940,12 +900,11 @@ void StudioWindow::open(const QString& epoch1, const QString& epoch2, const QStr
       SubProgress clP(p, 0.7, 1.0);
       if (s) {  // resume: the ids again (checked), the table from the session
         // The clusters asked for (they must be those the session was made on), else the session's.
-        const std::string path = cl.empty() ? s->inputs().clusters : cl;
-        clusters = resumedClusters(*s, readPerPointValues(path, s->inputs().clustersAttribute),
-                                   pair->pair->epoch2().size(), path);
+        clusters = std::make_shared<LoadedClusters>(
+            resumedClusters(*s, readPerPointValues(cl, s->inputs().clustersAttribute), pair->pair->epoch2().size(), cl));
       } else {
         clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, clP));
-        ReviewInputs in{e1, e2, cl, "cluster_id", pair->registration};
+        const ReviewInputs in = inputsOf(*pair, cl);
         s = std::make_unique<ReviewSession>(ReviewSession::create(in, schema, clusters->stats, sessionPath));
       }
     }
@@ -962,10 +921,11 @@ void StudioWindow::openSession(const QString& sessionPath) {
   const std::string sp = sessionPath.toStdString();
   startJob("Resuming", [this, sp](Progress& p) -> Apply {
     auto s = std::make_shared<std::unique_ptr<ReviewSession>>(std::make_unique<ReviewSession>(ReviewSession::load(sp)));
-    const ReviewInputs in = (*s)->inputs();
+    const ReviewInputs in = locatedInputs(**s);  // as apply-mapping and refine find them
     SubProgress pairP(p, 0.0, 0.9);
     auto pair = std::make_shared<LoadedPair>(loadPairJob(in.epoch1, in.epoch2, pairP, in.registration));
-    auto c = resumedClusters(**s, readPerPointValues(in.clusters, in.clustersAttribute), pair->pair->epoch2().size());
+    auto c = std::make_shared<LoadedClusters>(
+        resumedClusters(**s, readPerPointValues(in.clusters, in.clustersAttribute), pair->pair->epoch2().size(), in.clusters));
     return [this, pair, c, s] { installData(std::move(*pair), std::move(*c), std::move(*s)); };
   });
 }
@@ -979,14 +939,16 @@ void StudioWindow::openClusters(const QString& clustersPath) {
   std::shared_ptr<const LoadedPair> pair = pair_;
   const ClassSchema schema = schema_;
   startJob("Clusters", [this, pair, cl, schema](Progress& p) -> Apply {
-    std::unique_ptr<ReviewSession> s;
-    const std::string sessionPath = chooseSessionPath("", pair->path2, cl, s);
+    SessionChoice choice = chooseSession("", pair->path2, cl);
     auto clusters = std::make_shared<LoadedClusters>(loadClustersJob(*pair, cl, p));
-    if (!s)
-      s = std::make_unique<ReviewSession>(
-          ReviewSession::create({pair->path1, pair->path2, cl, "cluster_id", pair->registration}, schema, clusters->stats, sessionPath));
-    else
-      clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size());
+    std::unique_ptr<ReviewSession> s;
+    if (choice.existing) {
+      s = std::make_unique<ReviewSession>(std::move(*choice.existing));
+      *clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size(), cl);
+    } else {
+      s = std::make_unique<ReviewSession>(ReviewSession::create(
+          inputsOf(*pair, cl), schema, clusters->stats, choice.path));
+    }
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, clusters, shared] { installData(std::nullopt, *clusters, std::move(*shared)); };
   });
@@ -1011,10 +973,10 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
     std::unique_ptr<ReviewSession> s;
     if (fs::exists(sessionPath)) {
       s = std::make_unique<ReviewSession>(ReviewSession::load(sessionPath));  // same seed, same clusters
-      clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size());
+      *clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size(), idsPath);
     } else {
       s = std::make_unique<ReviewSession>(
-          ReviewSession::create({pair->path1, pair->path2, idsPath, "cluster_id", pair->registration}, schema, clusters->stats, sessionPath));
+          ReviewSession::create(inputsOf(*pair, idsPath), schema, clusters->stats, sessionPath));
     }
     auto shared = std::make_shared<std::unique_ptr<ReviewSession>>(std::move(s));
     return [this, clusters, shared] { installData(std::nullopt, *clusters, std::move(*shared)); };
@@ -1054,7 +1016,7 @@ void StudioWindow::train(const TrainRequest& request) {
     if (fs::exists(sessionPath)) {
       try {
         s = std::make_unique<ReviewSession>(ReviewSession::load(sessionPath));
-        clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size(), clusters->source);
+        *clusters = resumedClusters(*s, clusters->clusterOfPoint, pair->pair->epoch2().size(), clusters->source);
       } catch (const Error&) {
         s.reset();
         fs::rename(sessionPath, firstFreeNumbered(sessionPath + ".earlier-run", {""}));
@@ -1062,7 +1024,7 @@ void StudioWindow::train(const TrainRequest& request) {
     }
     if (!s) {
       s = std::make_unique<ReviewSession>(ReviewSession::create(
-          {pair->path1, pair->path2, clusters->source, "cluster_id", pair->registration},
+          inputsOf(*pair, clusters->source),
           trained->schema ? *trained->schema : schema, clusters->stats, sessionPath));
       nameClassMapClusters(*s, trained->classOf);  // supervised: each class cluster named
     }
