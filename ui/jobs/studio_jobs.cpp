@@ -2,13 +2,11 @@
 
 #include <chrono>
 #include <cmath>
-#include <future>
 
 #include "common/error.h"
 #include "common/log.h"
 #include "common/stopwatch.h"
-#include "geometry/kd_tree.h"
-#include "geometry/planar_grid.h"
+#include "review/pair_change_view.h"
 #include "review/session_files.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
@@ -49,39 +47,13 @@ LoadedPair loadPairJob(const std::string& path1, const std::string& path2, Progr
   auto pair = std::make_shared<EpochPair>(loadRegisteredPair(path1, path2, registration, readP, out));
   logStep("read both epochs", step);
   progress.checkCancel();
-  const PointCloud& e1 = pair->epoch1();
-  const PointCloud& e2 = pair->epoch2();
-
-  // One planar grid per epoch, built side by side (a counting sort each; no k-d tree).
-  progress.report(0.82, "planar grids of both epochs");
-  auto grid2Built = std::async(std::launch::async, [&e2] { return PlanarGrid(e2.positions(), e2.size()); });
-  const PlanarGrid grid1(e1.positions(), e1.size());
-  const PlanarGrid grid2 = grid2Built.get();
-  logStep("planar grids of both epochs", step);
-  progress.checkCancel();
-  progress.report(0.86, "height change: the epoch-1 point below each epoch-2 point");
-  std::vector<float> planarSq;
-  out.change2 = pointChangeOf(*pair, grid1, {}, &planarSq);
-  out.heightChange2 = out.change2.heightChange;
-  for (std::size_t i = 0; i < e2.size(); ++i)
-    if (!(planarSq[i] <= 4.0f)) out.heightChange2[i] = std::nanf("");
-  const float* p1 = e1.positions();
-  const float* p2 = e2.positions();
-  logStep("epoch-1 point below each epoch-2 point", step);
-  progress.checkCancel();
-  progress.report(0.93, "height change: the epoch-2 point above each epoch-1 point");
-  {
-    std::vector<float> sq;
-    const std::vector<std::uint32_t> nn = grid2.nearestInPlanBatch(p1, e1.size(), 2.0f, &sq);
-    out.heightChange1.resize(e1.size());
-    out.epoch2Under1.resize(e1.size());
-    for (std::size_t i = 0; i < e1.size(); ++i) {
-      const bool ok = nn[i] != kNoNeighbour;
-      out.heightChange1[i] = ok ? p2[3 * std::size_t(nn[i]) + 2] - p1[3 * i + 2] : std::nanf("");
-      out.epoch2Under1[i] = ok && sq[i] <= 2.25f ? std::int32_t(nn[i]) : -1;
-    }
-  }
-  logStep("epoch-2 point above each epoch-1 point", step);
+  SubProgress viewP(progress, 0.8, 1.0);
+  PairChangeView view = pairChangeView(*pair, {}, viewP);
+  out.change2 = std::move(view.change2);
+  out.heightChange2 = std::move(view.heightChange2);
+  out.heightChange1 = std::move(view.heightChange1);
+  out.epoch2Under1 = std::move(view.epoch2Under1);
+  logStep("height change of both epochs", step);
   out.pair = std::move(pair);
   out.seconds = since(t0);
   progress.report(1.0, "loaded");
