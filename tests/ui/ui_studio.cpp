@@ -28,6 +28,7 @@
 #include <QTreeView>
 #include "studio/schema_dialog.h"
 #include <QPushButton>
+#include "studio/shortcut_overlay.h"
 #include "ui_support.h"
 #include "views/cloud_view.h"
 #include "workflow/epoch_files.h"
@@ -123,10 +124,25 @@ class StudioTest : public QObject {
     QCOMPARE(onDisk.classOf(order[0]), code1);
     QCOMPARE(onDisk.classOf(order[1]), 2);
 
-    // The overlay.
+    // The overlay: a card over the views that leaves them where they are.
     QVERIFY(!w->overlayVisible());
+    const QRect view1Before = w->view1()->geometry(), view2Before = w->view2()->geometry();
     QTest::keyClick(w.get(), Qt::Key_Question);
     QVERIFY(w->overlayVisible());
+    QCoreApplication::processEvents();
+    QCOMPARE(w->view1()->geometry(), view1Before);
+    QCOMPARE(w->view2()->geometry(), view2Before);
+    {
+      QWidget* card = w->findChild<ui::ShortcutOverlay*>();
+      QVERIFY(card && card->isVisible());
+      QVERIFY2(card->width() <= w->width() && card->height() <= w->height() && card->x() >= 0 && card->y() >= 0,
+               qPrintable(QString("card %1 x %2 at %3, %4 in a window of %5 x %6").arg(card->width()).arg(card->height())
+                              .arg(card->x()).arg(card->y()).arg(w->width()).arg(w->height())));
+      const QString png = QDir::temp().filePath("shortcut_overlay.png");
+      QVERIFY(card->grab().save(png));
+      const QString failure = uitest::compareWithBaseline(png, "shortcut_overlay");
+      if (!failure.isEmpty()) QFAIL(qPrintable(failure));
+    }
     QTest::keyClick(w.get(), Qt::Key_Escape);
     QVERIFY(!w->overlayVisible());
 

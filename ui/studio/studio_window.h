@@ -9,10 +9,15 @@
 // digit = class with that hotkey + next, N/Space next, P/Backspace previous, Shift+N next unnamed,
 // U unassign, Ctrl+Z / Ctrl+Shift+Z undo / redo, F frame, C next colour mode, Ctrl+S save,
 // Ctrl+E export, Ctrl+O open, Ctrl+R refine from my names, ? / F1 shortcut overlay.
+//
+// Where things live (one room per concern): studio_window.cpp composition and data install;
+// studio_actions.cpp every action and key (what "3" does: assignHotkey); studio_session.cpp
+// open/resume/k-means/train/refine/export; studio_groups.cpp the Groups tab and splits;
+// studio_colors.cpp colour modes, highlight and drawing; job_runner.h the worker; shortcut_overlay.h
+// the '?' card; session policy in core (review/session_files.h).
 #pragma once
 
 #include <QElapsedTimer>
-#include <QFutureWatcher>
 #include <QMainWindow>
 #include <functional>
 #include <memory>
@@ -23,6 +28,7 @@
 #include "jobs/refine_review_job.h"
 #include "jobs/studio_jobs.h"
 #include "jobs/train_job.h"
+#include "studio/job_runner.h"
 #include "render/point_colors.h"
 #include "review/review_session.h"
 
@@ -145,14 +151,9 @@ class StudioWindow : public QMainWindow {
   void resizeEvent(QResizeEvent* event) override;
 
  private:
-  using Apply = std::function<void()>;
-  struct JobResult {
-    Apply apply;
-    QString error;
-    bool cancelled = false;
-  };
+  using Apply = JobRunner::Apply;
   void startJob(const QString& title, std::function<Apply(Progress&)> work);
-  void jobDone();
+  void jobDone(const JobRunner::Result& result);
 
   void buildUi();
   void buildActions();
@@ -181,8 +182,7 @@ class StudioWindow : public QMainWindow {
   void restoreViewFromSession();
   void assignHotkey(int classCode);
   void followRow(int clusterId);
-  template <class F>
-  void act(F&& f);  // runs a session command, times the redraw, reports errors
+  void act(const std::function<void()>& f);  // runs a session command, times the redraw, reports errors
 
   // Data (GUI thread only).
   // Shared with the jobs that read it (k-means, a clusters file, training): its per-point vectors
@@ -201,10 +201,7 @@ class StudioWindow : public QMainWindow {
   bool autoFrame_ = true;
 
   // Jobs.
-  QtProgress* progress_ = nullptr;
-  QFutureWatcher<JobResult>* watcher_ = nullptr;
-  QString jobTitle_;
-  QElapsedTimer jobClock_;
+  JobRunner* jobs_ = nullptr;
 
   // Widgets.
   CloudView *view1_ = nullptr, *view2_ = nullptr;
