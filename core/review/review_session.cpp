@@ -1,6 +1,7 @@
 #include "review/review_session.h"
 
 #include <algorithm>
+#include <utility>
 #include <filesystem>
 #include <set>
 
@@ -350,19 +351,38 @@ void ReviewSession::changed(ReviewChange change) {
     }
   }
   // A copy: a listener may remove itself (or add another) while being told.
-  const std::vector<std::pair<int, Listener>> listeners = listeners_;
-  for (const auto& [token, listener] : listeners) listener(change);
+  const std::vector<Observer> listeners = listeners_;
+  int failed = 0;
+  std::string last;
+  for (ListenerRole role : {ListenerRole::Model, ListenerRole::View})
+    for (const Observer& o : listeners) {
+      if (o.role != role) continue;
+      try {
+        o.listener(change);
+      } catch (const std::exception& e) {
+        ++failed;
+        last = e.what();
+      } catch (...) {
+        ++failed;
+        last = "unknown error";
+      }
+    }
+  if (failed)
+    listenerError_ = (failed > 1 ? std::to_string(failed) + " observers of the session failed, the last: "
+                                 : std::string("an observer of the session failed: ")) + last;
 }
 
-int ReviewSession::addListener(Listener listener) {
-  listeners_.emplace_back(nextToken_, std::move(listener));
+int ReviewSession::addListener(Listener listener, ListenerRole role) {
+  listeners_.push_back({nextToken_, role, std::move(listener)});
   return nextToken_++;
 }
 
 void ReviewSession::removeListener(int token) {
   listeners_.erase(std::remove_if(listeners_.begin(), listeners_.end(),
-                                  [&](const auto& l) { return l.first == token; }),
+                                  [&](const Observer& o) { return o.token == token; }),
                    listeners_.end());
 }
+
+std::string ReviewSession::takeListenerError() { return std::exchange(listenerError_, std::string()); }
 
 }  // namespace dc3dcd

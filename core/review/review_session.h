@@ -325,8 +325,14 @@ class ReviewSession {
   nlohmann::json toJson() const;
 
   // ---- Observers ---------------------------------------------------------------------------------
-  int addListener(Listener listener);  // returns a token for removeListener
+  // Models (a table over the session) are told before views (the window that reads those models),
+  // so a view never reads a model that has not seen the change yet.
+  enum class ListenerRole { Model, View };
+  int addListener(Listener listener, ListenerRole role = ListenerRole::View);  // a token for removeListener
   void removeListener(int token);
+  // Every listener is told, whatever another one throws; what a listener threw (the last, with how
+  // many failed) waits here for the UI to show as a message, and is cleared by taking it.
+  std::string takeListenerError();
 
  private:
   void apply(LabelCommand command);  // records, applies, saves, notifies
@@ -368,7 +374,13 @@ class ReviewSession {
   nlohmann::json view_ = nlohmann::json::object();
   std::string path_, saveError_;
   std::string tableText_;  // the cluster table's JSON, made once: it never changes in a session
-  std::vector<std::pair<int, Listener>> listeners_;
+  struct Observer {
+    int token;
+    ListenerRole role;
+    Listener listener;
+  };
+  std::vector<Observer> listeners_;
+  std::string listenerError_;
   int nextToken_ = 1;
 };
 

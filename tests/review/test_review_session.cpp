@@ -185,6 +185,27 @@ TEST_CASE("listeners are told what changed; removed listeners are not") {
   CHECK_EQ(seen.size(), std::size_t(3));
 }
 
+TEST_CASE("models are told before views; a listener that throws neither stops the others nor the action") {
+  const std::string path = freshPath("listeners.session.json");
+  ReviewSession s = ReviewSession::create(someInputs(), ClassSchema::urb3dcd(), tableOf({10, 50, 50, 5, 70}), path);
+  std::vector<std::string> order;
+  s.addListener([&](const ReviewChange&) { order.push_back("view"); });  // registered first
+  s.addListener([&](const ReviewChange&) {
+    order.push_back("failing view");
+    throw Error("the view broke");
+  });
+  s.addListener([&](const ReviewChange&) { order.push_back("model"); }, ReviewSession::ListenerRole::Model);
+  s.assignCurrentAndAdvance(1);
+  CHECK(order == (std::vector<std::string>{"model", "view", "failing view"}));
+  CHECK(s.classOf(4) == 1);                               // the action happened
+  CHECK(ReviewSession::load(path).classOf(4) == 1);       // and was saved
+  CHECK(s.takeListenerError() == "an observer of the session failed: the view broke");
+  CHECK(s.takeListenerError().empty());                   // taken once
+  s.addListener([](const ReviewChange&) { throw 42; });
+  s.next();
+  CHECK(s.takeListenerError() == "2 observers of the session failed, the last: unknown error");
+}
+
 TEST_CASE("a session's model input is kept when set and absent from the file otherwise") {
   const std::string plain = freshPath("plain.session.json"), withModel = freshPath("model.session.json");
   ReviewSession::create(someInputs(), ClassSchema::urb3dcd(), tableOf({10, 50}), plain);

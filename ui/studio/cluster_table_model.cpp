@@ -19,7 +19,7 @@ void ClusterTableModel::setSession(ReviewSession* session) {
   rowOfCluster_.clear();
   if (session_) {
     indexRows();
-    token_ = session_->addListener([this](const ReviewChange& c) { onChange(c); });
+    token_ = session_->addListener([this](const ReviewChange& c) { onChange(c); }, ReviewSession::ListenerRole::Model);
   }
   endResetModel();
 }

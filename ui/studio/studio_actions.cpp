@@ -382,6 +382,13 @@ void StudioWindow::act(const std::function<void()>& f) {
   } catch (const std::exception& e) {
     statusBar()->showMessage(e.what(), 6000);
     lastError_ = e.what();
+  } catch (...) {
+    showError("Review", "unexpected error");
+  }
+  // An observer's failure (the table, the views) is a message, never a half-updated window.
+  if (session_) {
+    const std::string failed = session_->takeListenerError();
+    if (!failed.empty()) showError("Display", QString::fromStdString(failed));
   }
   timing_ = false;
   quickRender_ = false;
