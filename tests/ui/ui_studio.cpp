@@ -188,7 +188,9 @@ class StudioTest : public QObject {
     auto w = openWindow(sessionPath);
     QVERIFY(w);
     ReviewSession* s = w->session();
-    w->groupClusters(4);
+    w->groupClusters(4);  // the tree is built in the worker
+    QVERIFY(w->busy());
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
     QVERIFY(s->hasTree());
     QCOMPARE(int(s->groups().size()), 4);
     auto* model = w->groupModel();
@@ -287,6 +289,7 @@ class StudioTest : public QObject {
       if (b->text() == "Group") group = b;
     QVERIFY(group);
     group->click();
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));  // the tree is built in the worker
     ReviewSession* s = w->session();
     QVERIFY(s->hasTree());
     const int chosen = int(s->groups().size());

@@ -49,6 +49,8 @@
 #include <map>
 
 #include "common/error.h"
+#include "review/cluster_split.h"
+#include "review/cluster_tree.h"
 #include "review/class_map_clusters.h"
 #include "review/session_files.h"
 #include "review/work_folder.h"
@@ -152,12 +154,28 @@ void StudioWindow::followRow(int clusterId) {
 
 void StudioWindow::groupClusters(int groups) {
   if (!session_) return;
-  act([&] {
-    if (session_->hasTree()) session_->setGroupCount(groups);
-    else session_->buildTree(nullptr, groups);
+  auto cut = [this, groups] {
+    refreshGroupTree();
+    tabs_->setCurrentIndex(1);
+  };
+  if (session_->hasTree()) {  // a new cut of the tree there is: cheap
+    act([&] { session_->setGroupCount(groups); });
+    cut();
+    return;
+  }
+  // The first time, the tree itself (Ward over K clusters: ~0.45 s at K = 1000) is built in the
+  // worker, on a copy of the table; the session takes it on the GUI thread.
+  auto table = std::make_shared<const ClusterStatsTable>(session_->baseClusters());
+  ReviewSession* expected = session_.get();
+  startJob("Grouping the clusters", [this, table, groups, expected, cut](Progress& p) -> Apply {
+    p.report(0.0, "tree of the clusters");
+    auto tree = std::make_shared<ClusterTree>(ClusterTree::build(*table));
+    return [this, tree, groups, expected, cut] {
+      if (session_.get() != expected) return;  // another session opened meanwhile
+      act([&] { session_->setTree(std::move(*tree), groups); });
+      cut();
+    };
   });
-  refreshGroupTree();
-  tabs_->setCurrentIndex(1);
 }
 
 void StudioWindow::nameCurrentGroup(int classCode) {
@@ -212,8 +230,21 @@ void StudioWindow::applySplitsToPoints() {
   if (!baseIds_) {
     if (session_->splits().empty()) return;
     baseIds_ = std::make_shared<const std::vector<std::int32_t>>(clusters_->clusterOfPoint);
+    appliedSplits_.clear();
   }
-  clusters_->clusterOfPoint = session_->refinedClusterIds(*pair_->pair, *baseIds_);
+  const std::vector<const ClusterSplit*> splits = session_->splits();
+  // A new split on top of those drawn (the S key): only its points move, the other splits are not
+  // replayed over every point. Undo, redo and resume replay them all.
+  const bool onTop = splits.size() == appliedSplits_.size() + 1 &&
+                     std::equal(appliedSplits_.begin(), appliedSplits_.end(), splits.begin(),
+                                [](const ClusterSplit& a, const ClusterSplit* b) { return a.ids == b->ids; });
+  if (onTop)
+    clusters_->clusterOfPoint = applySplits(*pair_->pair, std::move(clusters_->clusterOfPoint), {*splits.back()},
+                                            session_->baseClusters().options);
+  else
+    clusters_->clusterOfPoint = session_->refinedClusterIds(*pair_->pair, *baseIds_);
+  appliedSplits_.clear();
+  for (const ClusterSplit* s : splits) appliedSplits_.push_back(*s);
   mapClustersToEpoch1();
 }
 

@@ -234,6 +234,7 @@ class StudioWindow : public QMainWindow {
   // The clusters file's per-point ids, kept once the session has splits (clusters_ holds the
   // refined ids the views draw).
   std::shared_ptr<const std::vector<std::int32_t>> baseIds_;
+  std::vector<ClusterSplit> appliedSplits_;  // the splits clusters_ has applied, in order
   QDockWidget* trainDock_ = nullptr;
   TrainingCurves* curves_ = nullptr;
   std::optional<TrainRequest> lastTrain_;
