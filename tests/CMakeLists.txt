@@ -27,12 +27,12 @@ function(dc3dcd_add_test file label)
   set(env "DC3DCD_SHARED_DIR=${DC3DCD_SHARED_DIR};DC3DCD_SOURCE_DIR=${PROJECT_SOURCE_DIR};DC3DCD_BINARY_DIR=${PROJECT_BINARY_DIR};DC3DCD_CLI=$<TARGET_FILE:dc3dcd>")
   if(NOT DC3DCD_TEST_PER_CASE OR label STREQUAL "bench" OR name IN_LIST DC3DCD_ONE_PROCESS_TESTS)
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 900 ENVIRONMENT "${env}")
+    set_tests_properties(${name} PROPERTIES LABELS ${label} TIMEOUT 900 SKIP_RETURN_CODE 77 ENVIRONMENT "${env}")
     return()
   endif()
   set(cases ${CMAKE_CURRENT_BINARY_DIR}/${name}_cases.cmake)
   file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/${name}_props.txt
-    CONTENT "LABELS ${label} TIMEOUT 900 ENVIRONMENT [==[${env}]==]")
+    CONTENT "LABELS ${label} TIMEOUT 900 SKIP_RETURN_CODE 77 ENVIRONMENT [==[${env}]==]")
   add_custom_command(TARGET ${name} POST_BUILD BYPRODUCTS ${cases}
     COMMAND ${CMAKE_COMMAND} -D EXE=$<TARGET_FILE:${name}> -D NAME=${name}
       -D PROPS=${CMAKE_CURRENT_BINARY_DIR}/${name}_props.txt -D OUT=${cases}

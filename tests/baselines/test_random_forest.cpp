@@ -52,9 +52,8 @@ TEST_CASE("balanced training rows: rare classes whole, the rest an equal share, 
 TEST_CASE("random forest: learns a disc and a quadrant, confidence, save/load predicts the same") {
   std::string why;
   if (!RandomForest::available(&why)) {
-    std::printf("skipped: %s\n", why.c_str());
-    CHECK_THROWS_WITH(RandomForest::library(), "random forest");
-    return;
+    CHECK_THROWS_WITH(RandomForest::library(), "random forest");  // a build without it says so
+    SKIP(why);
   }
   CHECK(RandomForest::library().find("RTrees") != std::string::npos);
   std::vector<float> x, tx;

@@ -1,6 +1,6 @@
 // Our LAS files as an independent reader sees them: copc.js (PDAL authors, npm "copc") via
 // tests/io/js/read_las.mjs (support/copc_reader.h). Without node or node_modules the cases print
-// "skipped" and pass, unless CI=true, where they fail.
+// skipped (CTest's skip status), unless CI=true, where they fail.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

@@ -13,7 +13,7 @@
 // CI runs DC3DCD_LAZ_DIFF_FILES=200 files (the default) from DC3DCD_LAZ_DIFF_SEED=1. A long
 // campaign: DC3DCD_LAZ_DIFF_FILES=100000 DC3DCD_LAZ_DIFF_SEED=1000000 nice -n 19 e2e_laz_differential.
 // DC3DCD_LAZ_DIFF_KEEP=DIR keeps the generated LAZ files there (seeds for fuzz_laz).
-// Without node or node_modules the cases print "skipped" and pass, unless CI=true.
+// Without node or node_modules the cases are skipped (CTest's skip status), unless CI=true.
 #include <cstdlib>
 #include <filesystem>
 #include <map>

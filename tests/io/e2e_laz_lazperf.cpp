@@ -2,7 +2,7 @@
 // "laz-perf", pulled in by copc) through tests/io/js/read_laz.mjs. Every LAZ file we have, and
 // files we write (point formats 0-3 and 6-8, extra bytes, scanner channels switching), must decode
 // in laz-perf to exactly the records we decode. Without node or node_modules the cases print
-// "skipped" and pass, unless CI=true, where they fail.
+// skipped (CTest's skip status), unless CI=true, where they fail.
 #include <nlohmann/json.hpp>
 
 #include "common/log.h"

@@ -1,6 +1,6 @@
 // Our LAS files as an independent reader sees them: copc.js (PDAL authors, npm "copc") via
 // tests/io/js/read_las.mjs. Install once with `npm ci --prefix tests/io/js`. Without node or
-// node_modules a check prints "skipped" and passes, unless CI=true, where it fails.
+// node_modules the case is skipped (CTest's skip status), unless CI=true, where it fails.
 #pragma once
 
 #include <cstdio>
@@ -24,27 +24,20 @@ inline bool onCi() {
   return ci && std::string(ci) == "true";
 }
 
-// True when node and the installed package are there; otherwise fails on CI, skips elsewhere.
+// True when node and the installed package are there; otherwise the case is skipped (a failure on
+// CI: SKIP). Callers keep their `if (!haveCopc()) return;`.
 inline bool haveCopc() {
   const bool modules = std::filesystem::exists(copcJsDir() + "/node_modules/copc/package.json");
   const bool node = std::system("node --version > /dev/null 2>&1") == 0;
   if (modules && node) return true;
-  const std::string why = !node ? "node not found" : "tests/io/js/node_modules missing (run: npm ci --prefix tests/io/js)";
-  if (onCi())
-    recordFailure(__FILE__, __LINE__, "copc check required on CI: " + why);
-  else
-    std::printf("skipped: %s\n", why.c_str());
-  return false;
+  SKIP(!node ? "node not found" : "tests/io/js/node_modules missing (run: npm ci --prefix tests/io/js)");
 }
 
-// True when laz-perf is installed beside copc (tests/io/js/node_modules); otherwise fails on CI,
-// skips elsewhere.
+// True when laz-perf is installed beside copc (tests/io/js/node_modules); otherwise as haveCopc.
 inline bool haveLazperf() {
   if (!haveCopc()) return false;
   if (std::filesystem::exists(copcJsDir() + "/node_modules/laz-perf/package.json")) return true;
-  if (onCi()) recordFailure(__FILE__, __LINE__, "laz-perf missing from tests/io/js/node_modules");
-  std::printf("skipped: laz-perf missing from tests/io/js/node_modules\n");
-  return false;
+  SKIP("laz-perf missing from tests/io/js/node_modules (run: npm ci --prefix tests/io/js)");
 }
 
 // The standard output of a shell command, and its exit status in `rc`.

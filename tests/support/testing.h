@@ -22,6 +22,13 @@ struct Registrar {
   Registrar(const char* name, std::function<void()> body) { registry().push_back({name, std::move(body)}); }
 };
 struct RequireFailed {};
+// SKIP(why): the case cannot run here (its data or tool is absent). The executable then exits 77,
+// CTest's skip status (SKIP_RETURN_CODE), unless a case failed; under CI=true a skip is a failure,
+// so a CI machine that lost its data never passes vacuously.
+struct SkipCase {
+  std::string why;
+};
+[[noreturn]] void skipCase(const std::string& why);
 void recordFailure(const char* file, int line, const std::string& what);
 
 // The shared/ folder beside the clone (env DC3DCD_SHARED_DIR overrides the configured path).
@@ -49,6 +56,8 @@ std::string describeEq(const char* ea, const char* eb, const A& a, const B& b) {
   static void DC3DCD_CAT(test_fn_, __LINE__)();                                          \
   static ::dc3dcd::test::Registrar DC3DCD_CAT(test_reg_, __LINE__)(name, DC3DCD_CAT(test_fn_, __LINE__)); \
   static void DC3DCD_CAT(test_fn_, __LINE__)()
+
+#define SKIP(why) ::dc3dcd::test::skipCase(why)
 
 #define CHECK(cond)                                                      \
   do {                                                                   \

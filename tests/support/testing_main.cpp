@@ -88,6 +88,17 @@ int usage(const char* argv0) {
 }
 }  // namespace
 
+namespace dc3dcd::test {
+void skipCase(const std::string& why) {
+  const char* ci = std::getenv("CI");
+  if (ci && std::string(ci) == "true") {
+    recordFailure("?", 0, "skipped under CI=true (nothing may pass vacuously there): " + why);
+    throw RequireFailed{};
+  }
+  throw SkipCase{why};
+}
+}  // namespace dc3dcd::test
+
 int main(int argc, char** argv) {
   using namespace dc3dcd::test;
   const std::string arg = argc > 1 ? argv[1] : "";
@@ -98,7 +109,7 @@ int main(int argc, char** argv) {
   const bool exact = arg == "--case";
   if ((exact && argc != 3) || (!exact && (argc > 2 || arg.rfind("--", 0) == 0))) return usage(argv[0]);
   const std::string filter = exact ? argv[2] : arg;
-  int passed = 0, failed = 0;
+  int passed = 0, failed = 0, skipped = 0;
   for (const auto& c : registry()) {
     const std::string name = c.name;
     if (exact ? name != filter : name.find(filter) == std::string::npos) continue;
@@ -106,6 +117,12 @@ int main(int argc, char** argv) {
     try {
       c.body();
     } catch (const RequireFailed&) {
+    } catch (const SkipCase& s) {
+      if (g_failures == before) {
+        std::fprintf(stderr, "[skip] %s: %s\n", c.name, s.why.c_str());
+        ++skipped;
+        continue;
+      }
     } catch (const std::exception& e) {
       recordFailure("?", 0, std::string("unexpected exception: ") + e.what());
     }
@@ -113,8 +130,10 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s %s\n", ok ? "[ ok ]" : "[FAIL]", c.name);
     (ok ? passed : failed)++;
   }
-  if (passed + failed == 0)
+  if (passed + failed + skipped == 0)
     std::fprintf(stderr, "no test case %s \"%s\" (--list shows them)\n", exact ? "named" : "matching", filter.c_str());
-  std::printf("%d passed, %d failed\n", passed, failed);
-  return failed == 0 && passed > 0 ? 0 : 1;
+  std::printf("%d passed, %d failed%s\n", passed, failed, skipped ? (", " + std::to_string(skipped) + " skipped").c_str() : "");
+  if (failed) return 1;
+  if (skipped) return 77;  // CTest: SKIP_RETURN_CODE
+  return passed > 0 ? 0 : 1;
 }
