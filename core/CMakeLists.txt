@@ -44,7 +44,7 @@ file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share)
 file(CREATE_LINK ${PROJECT_SOURCE_DIR}/resources ${PROJECT_BINARY_DIR}/share/dc3dcd SYMBOLIC)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION share/dc3dcd COMPONENT cli)
 
-dc3dcd_area(common DEPS Eigen3::Eigen Threads::Threads)
+dc3dcd_area(common DEPS Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS})
 dc3dcd_area(cloud DEPS dc3dcd_common)
 dc3dcd_area(io DEPS dc3dcd_cloud nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # PROJ (CRS comparison, reprojection, WKT from EPSG codes) is optional: its header at build time,
@@ -101,6 +101,26 @@ if(DC3DCD_BUILD_FOREST AND DC3DCD_OPENCV_INCLUDE_DIR AND DC3DCD_OPENCV_ML_LIBRAR
 else()
   message(STATUS "No random forest baseline (DC3DCD_BUILD_FOREST off, or libopencv-ml-dev not found): --method rf refused")
 endif()
+# DSM rasters (highest point per cell) and their GeoTIFF / PNG output. GDAL (libgdal-dev, optional)
+# lives in the module dc3dcd-gdal.so that raster/geotiff.cpp loads on first use, as the forest's
+# OpenCV: linked into the executable it would load ~100 libraries into every command's start-up.
+dc3dcd_area(raster DEPS dc3dcd_geometry ${CMAKE_DL_LIBS})
+option(DC3DCD_BUILD_GDAL "GeoTIFF output (needs libgdal-dev; OFF: dc3dcd dsm writes its PNG previews only)" ON)
+if(DC3DCD_BUILD_GDAL)
+  find_package(GDAL QUIET)
+endif()
+if(DC3DCD_BUILD_GDAL AND GDAL_FOUND)
+  add_library(dc3dcd-gdal MODULE raster/gdal/gdal_geotiff.cpp)
+  target_include_directories(dc3dcd-gdal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(dc3dcd-gdal PRIVATE -Wall -Wextra -Wno-unused-parameter -fvisibility=hidden)
+  target_link_libraries(dc3dcd-gdal PRIVATE GDAL::GDAL)
+  set_target_properties(dc3dcd-gdal PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/dc3dcd)
+  add_dependencies(dc3dcd_raster dc3dcd-gdal)
+  install(TARGETS dc3dcd-gdal LIBRARY DESTINATION lib/dc3dcd COMPONENT cli)
+  message(STATUS "GDAL ${GDAL_VERSION}: GeoTIFF output (dc3dcd-gdal.so)")
+else()
+  message(STATUS "No GDAL (DC3DCD_BUILD_GDAL off, or libgdal-dev not found): dc3dcd dsm writes no GeoTIFF")
+endif()
 dc3dcd_area(data DEPS dc3dcd_geometry)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
 dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
@@ -121,7 +141,7 @@ if(PCL_FOUND)
 endif()
 # Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs)
 # that need no network: epoch files, run records, the k-means baseline, simulation, change maps.
-dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster
+dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_raster
   dc3dcd_review dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # --- the network side (LibTorch): what `dc3dcd` loads from its network module on first use ------
@@ -137,12 +157,12 @@ dc3dcd_area(dl_workflow TORCH PIC DEPS dc3dcd_workflow dc3dcd_baselines dc3dcd_d
 
 # The areas without Torch (what the `dc3dcd` executable holds whole) and those with it.
 set(DC3DCD_LIGHT_AREAS dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim dc3dcd_geometry
-  dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_review dc3dcd_registration dc3dcd_workflow
-  PARENT_SCOPE)
+  dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_raster dc3dcd_data dc3dcd_review dc3dcd_registration
+  dc3dcd_workflow PARENT_SCOPE)
 set(DC3DCD_NETWORK_AREAS dc3dcd_dl_workflow dc3dcd_train dc3dcd_predict dc3dcd_nn PARENT_SCOPE)
 
 add_library(dc3dcd_core INTERFACE)
 target_link_libraries(dc3dcd_core INTERFACE dc3dcd_common dc3dcd_compute dc3dcd_cloud dc3dcd_io dc3dcd_sim
-  dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_data dc3dcd_nn
+  dc3dcd_geometry dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_baselines dc3dcd_raster dc3dcd_data dc3dcd_nn
   dc3dcd_predict dc3dcd_train dc3dcd_review dc3dcd_registration dc3dcd_workflow dc3dcd_dl_workflow)
 target_compile_definitions(dc3dcd_core INTERFACE DC3DCD_VERSION="${PROJECT_VERSION}")

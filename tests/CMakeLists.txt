@@ -104,3 +104,10 @@ if(DC3DCD_BUILD_BENCH AND TARGET dc3dcd_ui AND TARGET bench_studio_train)
     VTK::RenderingCore VTK::InteractionStyle VTK::GUISupportQt)
   set_property(TEST bench_studio_train APPEND PROPERTY ENVIRONMENT "QT_QPA_PLATFORM=xcb")
 endif()
+
+# test_dsm reads its GeoTIFFs and PNGs back through GDAL when the build has the GDAL module.
+if(TARGET test_dsm AND TARGET dc3dcd-gdal)
+  find_package(GDAL REQUIRED)
+  target_link_libraries(test_dsm PRIVATE GDAL::GDAL)
+  target_compile_definitions(test_dsm PRIVATE DC3DCD_TEST_GDAL=1)
+endif()

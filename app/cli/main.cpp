@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", g.threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   for (cli::Registrar r : {cli::registerInfo, cli::registerConvert, cli::registerSimulate, cli::registerFeatures,
                             cli::registerBaseline, cli::registerEval, cli::registerDistance, cli::registerRegister,
-                            cli::registerApplyMapping}) r(app);
+                            cli::registerApplyMapping, cli::registerDsm}) r(app);
   // The network commands and render: their module is loaded only when one of them runs.
   for (const cli::CommandModule& m : cli::commandModules()) {
     bool wanted = false;

@@ -1,7 +1,5 @@
 #include "baselines/random_forest.h"
 
-#include <dlfcn.h>
-
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -10,8 +8,8 @@
 
 #include "baselines/forest_backend.h"
 #include "common/atomic_file.h"
+#include "common/engine_module.h"
 #include "common/error.h"
-#include "common/resources.h"
 #include "compute/compute_threads.h"
 
 namespace dc3dcd {
@@ -30,23 +28,17 @@ struct Loaded {
 const Loaded& module() {
   static const Loaded loaded = [] {
     Loaded l;
-    const std::string path =
-        (std::filesystem::path(executableDir()) / ".." / "lib" / "dc3dcd" / forest::kModuleFile).lexically_normal().string();
-    if (!std::filesystem::exists(path)) {
-      l.why = "this dc3dcd was built without OpenCV's machine-learning module (install libopencv-ml-dev and "
-              "rebuild; packaging/install-deps.sh does): no " + path;
+    const EngineModule m = openEngineModule(forest::kModuleFile, forest::kEntry,
+                                            "this dc3dcd was built without OpenCV's machine-learning module (install "
+                                            "libopencv-ml-dev and rebuild; packaging/install-deps.sh does)");
+    if (!m.entry) {
+      l.why = m.why;
       return l;
     }
-    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (!handle) {
-      l.why = path + ": " + dlerror();
-      return l;
-    }
-    auto entry = reinterpret_cast<const forest::ForestBackend* (*)()>(dlsym(handle, forest::kEntry));
-    const forest::ForestBackend* b = entry ? entry() : nullptr;
+    const forest::ForestBackend* b = reinterpret_cast<const forest::ForestBackend* (*)()>(m.entry)();
     if (!b || b->version() != forest::kBackendVersion) {
-      l.why = path + ": not a forest module of this dc3dcd (no " + std::string(forest::kEntry) + " of version " +
-              std::to_string(forest::kBackendVersion) + ")";
+      l.why = std::string(forest::kModuleFile) + ": not a forest module of this dc3dcd (no " + forest::kEntry +
+              " of version " + std::to_string(forest::kBackendVersion) + ")";
       return l;
     }
     l.backend = b;
