@@ -5,9 +5,10 @@
 #   --bench        also the yardsticks the benchmarks compare against (faiss, CloudCompare)
 set -euo pipefail
 
-# libopencv-ml-dev: the random forest's trees (the dc3dcd-forest module; optional at build time).
+# libopencv-ml-dev: the random forest's trees (the dc3dcd-forest module), libgdal-dev: GeoTIFF output (the
+# dc3dcd-gdal module); both optional at build time.
 engine=(g++ cmake ninja-build ccache pkg-config libeigen3-dev libnanoflann-dev nlohmann-json3-dev libproj-dev
-        libcli11-dev libtorch-dev libopenblas-dev libopencv-ml-dev)
+        libcli11-dev libtorch-dev libopenblas-dev libopencv-ml-dev libgdal-dev)
 ui=(qtbase5-dev libvtk9-qt-dev libpcl-dev xvfb xauth imagemagick)
 bench=(libfaiss-dev python3-faiss python3-numpy cloudcompare)
 

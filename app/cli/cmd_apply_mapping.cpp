@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.h"
+#include "eval/binary_change.h"
 #include "io/cloud_io.h"
 #include "review/change_mapping.h"
 #include "review/cluster_statistics.h"
@@ -31,7 +32,7 @@ void registerApplyMapping(CLI::App& app) {
                                  "Name the clusters with a mapping (or a review session): the change map as LAS with change_class");
   struct Opts {
     std::string map, clusters, out, epoch2, attribute = attr::ClusterId, report, mappingOut, truth, truthAttr, schema;
-    bool classification = false, allowUnassigned = false, json = false;
+    bool classification = false, allowUnassigned = false, json = false, binary = false;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("map", o->map, "Mapping JSON {\"schema\", \"mapping\": {\"<cluster id>\": class}}, or a session file")
@@ -48,6 +49,9 @@ void registerApplyMapping(CLI::App& app) {
   cmd->add_option("--truth", o->truth, "Ground truth of epoch 2: a text column or a cloud with label_ch")->check(CLI::ExistingFile);
   cmd->add_option("--truth-attribute", o->truthAttr, "Attribute of a --truth cloud (default label_ch, ...)");
   cmd->add_option("--schema", o->schema, "Class schema (urb3dcd, ahn, FILE.json) instead of the mapping's");
+  cmd->add_flag("--binary", o->binary,
+                "With --truth: also the binary scores (every change class collapsed to changed): mAcc, IoU unchanged, "
+                "IoU changed");
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
@@ -95,6 +99,8 @@ void registerApplyMapping(CLI::App& app) {
         x.truthName = o->truth;
         x.config["truth"] = o->truth;
       }
+      if (o->binary && o->truth.empty()) throw UsageError("apply-mapping: --binary scores against --truth: give it");
+      x.binary = o->binary;
       const ChangeMapExportResult r = exportChangeMap(std::move(epoch2), clusters, mapping, x, writing);
       if (o->json) {
         std::printf("%s\n", r.report.dump().c_str());
@@ -111,6 +117,8 @@ void registerApplyMapping(CLI::App& app) {
         std::printf("against %s: mIoU_ch %.2f%%, OA %.2f%%\n", o->truth.c_str(),
                     100 * r.report["evaluation"]["mIoU_ch"].get<double>(),
                     100 * r.report["evaluation"]["OA"].get<double>());
+      if (r.report.contains("evaluation") && r.report["evaluation"].contains("binary"))
+        std::printf("%s\n", binaryScoresLine(r.report["evaluation"]["binary"]).c_str());
     });
   });
 }

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.h"
+#include "eval/binary_change.h"
 #include "eval/tile_eval.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
@@ -19,7 +20,7 @@ void registerEval(CLI::App& app) {
   struct Opts {
     std::string pred, truth, classes = "urb3dcd", predAttr, truthAttr, reportJson;
     EvalOptions eval;
-    bool json = false, allPointsNmi = false;
+    bool json = false, allPointsNmi = false, binary = false;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("--pred", o->pred,
@@ -36,6 +37,9 @@ void registerEval(CLI::App& app) {
   cmd->add_option("--k", o->eval.clusters, "Number of clusters K (default: 1 + the largest id)")->check(CLI::NonNegativeNumber);
   cmd->add_flag("--nmi-all-points", o->allPointsNmi, "NMI on every point instead of a class-balanced subsample");
   cmd->add_option("--seed", o->eval.seed, "Seed of the class-balanced NMI subsample")->capture_default_str();
+  cmd->add_flag("--binary", o->binary,
+                "Binary change (the paper's AHN experiment): truth collapsed to unchanged / changed, clusters mapped "
+                "onto those two by majority; mAcc, IoU unchanged, IoU changed");
   cmd->add_flag("--json", o->json, "Print the report as JSON");
   cmd->add_option("--report", o->reportJson, "Also write the JSON report to this file");
   cmd->callback([o] {
@@ -55,12 +59,19 @@ void registerEval(CLI::App& app) {
                       " has " + std::to_string(tiles[0].truthIds.size()) + " labels");
       }
       o->eval.classBalancedNmi = !o->allPointsNmi;
-      const TiledEvalReport report = evaluateTiles(std::move(tiles), ClassSchema::load(o->classes), o->eval);
+      ClassSchema schema = ClassSchema::load(o->classes);
+      if (o->binary) {
+        for (TileLabels& t : tiles) t.truthIds = binaryIds(t.truthIds, schema, o->truth.c_str());
+        schema = binarySchema();
+      }
+      const TiledEvalReport report = evaluateTiles(std::move(tiles), schema, o->eval);
       nlohmann::json j = predTiles ? report.toJson() : report.cumulative.toJson();
+      if (o->binary) j["binary"] = binaryScores(report.cumulative);
       j["run"] = makeRunRecord("eval", o->eval.seed, {{"pred", o->pred}, {"truth", o->truth}, {"classes", o->classes}});
       if (!o->reportJson.empty()) writeJsonFile(o->reportJson, j);
       if (o->json) std::printf("%s\n", j.dump().c_str());
       else std::printf("%s", report.table().c_str());
+      if (o->binary && !o->json) std::printf("%s\n", binaryScoresLine(j["binary"]).c_str());
     });
   });
 }

@@ -6,6 +6,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "eval/binary_change.h"
 #include "eval/eval_report.h"
 #include "io/cloud_io.h"
 #include "review/cluster_statistics.h"
@@ -119,6 +120,10 @@ nlohmann::json evaluate(const std::vector<std::int32_t>& clusterOf, const std::v
     eo.clusters = int(mapping.size());
     eo.mapping = mapping;
     j = evaluateClustering(clusters, truth, schema, eo).toJson();
+    if (o.binary) {
+      eo.mapping = binaryIds(mapping, schema, "change map");
+      j["binary"] = binaryScores(evaluateClustering(clusters, binaryIds(truth, schema, "ground truth"), binarySchema(), eo));
+    }
   }
   j["truth"] = o.truthName;
   j["evaluated_points"] = clusters.size();

@@ -32,6 +32,9 @@ struct ChangeMapExportOptions {
   // Per-point ground-truth label ids (schema ids), or empty; named `truthName` in messages.
   std::vector<std::int32_t> truth;
   std::string truthName = "ground truth";
+  // With a truth: also the binary scores (every change class collapsed to "changed", the classes
+  // of the map likewise; eval/binary_change.h) under the report's "evaluation"/"binary".
+  bool binary = false;
   std::string mappingName = "mapping";    // the mapping's file (or "session"), in messages
   std::string command = "apply-mapping";  // recorded in the run record
   nlohmann::json config = nlohmann::json::object();  // recorded in the run record
