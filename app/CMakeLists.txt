@@ -4,7 +4,7 @@
 # on first use (cli/command_modules.h) and that take the engine from it: `dc3dcd info` does not
 # pay LibTorch's ~0.7 s of loading and relocation.
 set(DC3DCD_NETWORK_CLI_SOURCES cli/cmd_train.cpp cli/cmd_predict.cpp cli/cmd_run.cpp cli/cmd_demo.cpp
-  cli/cmd_refine.cpp cli/network_module.cpp)
+  cli/cmd_refine.cpp cli/cmd_dsm_network.cpp cli/network_module.cpp)
 set(DC3DCD_RENDER_CLI_SOURCES cli/cmd_render.cpp cli/render_module.cpp)
 file(GLOB DC3DCD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 foreach(f ${DC3DCD_NETWORK_CLI_SOURCES} ${DC3DCD_RENDER_CLI_SOURCES})

@@ -7,6 +7,8 @@
 #include <filesystem>
 
 #include "cli_support.h"
+#include "common/engine_module.h"
+#include "trained_baseline.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
 #include "workflow/forest_job.h"
@@ -33,17 +35,20 @@ std::string sizeSummary(const std::vector<std::int64_t>& sizes) {
 
 namespace {
 
-// The random forest: trained on the labelled points of the pair (or of every tile), then every
-// epoch-2 point classified; the change map as apply-mapping writes it.
-struct ForestCommand {
+// A baseline trained on labels (the forest, a DSM network): trained on the labelled points of the
+// pair (or of every tile), then every epoch-2 point classified; the change map as apply-mapping
+// writes it.
+struct TrainedCommand {
+  std::string method = "rf";
   LabelOptions labels;
   ForestOptions forest;
+  DsmNetworkOptions dsm;
   std::string saveModel, report, truth;
 };
 
-void runForestBaseline(const std::vector<std::string>& inputs, const ForestCommand& rf, const FeatureOptions& features,
-                       const std::string& out, const std::string& txt, bool json, const PairPreparation& preparation,
-                       Progress& bar) {
+void runTrainedBaseline(const std::vector<std::string>& inputs, const TrainedCommand& rf, const BaselineTrainer& train,
+                        const std::string& out, const std::string& txt, bool json, const PairPreparation& preparation,
+                        Progress& bar) {
   const std::vector<PairFiles> files = epochPairsFromArguments(inputs);
   const bool tiles = inputs.size() == 1;
   if (tiles && !rf.truth.empty()) throw UsageError("baseline: --truth is for one pair (score tiles with eval)");
@@ -61,38 +66,34 @@ void runForestBaseline(const std::vector<std::string>& inputs, const ForestComma
     prepared.push_back(loadPreparedPair(files[t].epoch1, files[t].epoch2, preparation, one));
   }
   for (PreparedPair& p : prepared) pairs.push_back(&p.pair);
-  const ForestTrainResult trained = trainForestBaseline(pairs, files, rf.labels, rf.forest, features, training);
-  if (!rf.saveModel.empty()) trained.model.save(rf.saveModel);
-  nlohmann::json summary{{"method", "rf"}, {"library", RandomForest::library()}, {"labels", trained.labels.record},
-                         {"forest", rf.forest.toJson()}, {"training_rows", trained.model.forest.trainingRows()},
-                         {"feature_seconds", trained.featureSeconds}, {"train_seconds", trained.trainSeconds}};
-  if (!json)
-    std::printf("random forest (%s): %d trees on %lld of the %s\n", RandomForest::library().c_str(), rf.forest.trees,
-                (long long)trained.model.forest.trainingRows(), trained.labels.source.c_str());
+  TrainedBaseline trained = train(pairs, files, training);
+  if (!rf.saveModel.empty()) trained.save(rf.saveModel);
+  nlohmann::json summary = trained.summary;
+  if (!json) std::printf("%s\n", trained.line.c_str());
   nlohmann::json perTile = nlohmann::json::array();
   for (std::size_t t = 0; t < files.size() && (!out.empty() || !txt.empty()); ++t) {
     SubProgress one(predicting, double(t) / double(files.size()), double(t + 1) / double(files.size()));
     SubProgress predict(one, 0.0, 0.8), write(one, 0.8, 1.0);
-    const ForestPrediction p = predictForest(trained.model, *pairs[t], predict);
+    const ClassMapPrediction p = trained.classify(*pairs[t], predict);
     ChangeMapExportOptions x;
     x.lasPath = tiles && !out.empty() ? tileOutputPath(out, files[t].name, ".las") : out;
     x.reportPath = tiles || rf.report.empty() ? "" : rf.report;
     x.command = "baseline";
-    x.config = {{"method", "rf"}, {"epoch1", files[t].epoch1}, {"epoch2", files[t].epoch2},
+    x.config = {{"method", rf.method}, {"epoch1", files[t].epoch1}, {"epoch2", files[t].epoch2},
                 {"preparation", prepared[t].record}, {"training", summary}};
     if (!rf.truth.empty()) {
       x.truth = readPerPointValues(rf.truth);
       x.truthName = rf.truth;
     }
-    const ChangeMapExportResult r = exportClassMap(std::move(pairs[t]->epoch2()), p.code, trained.model.schema,
+    const ChangeMapExportResult r = exportClassMap(std::move(pairs[t]->epoch2()), p.code, trained.schema,
                                                    {{}, p.confidence}, x, {}, write);
     const std::string text = tiles && !txt.empty() ? tileOutputPath(txt, files[t].name, ".txt") : txt;
     if (!text.empty()) writePerPointValues(text, std::vector<std::int32_t>(p.code.begin(), p.code.end()));
     perTile.push_back({{"tile", files[t].name}, {"points", p.code.size()}, {"report", r.report}});
     if (json) continue;
     std::printf("%s: %zu epoch-2 points classified\n", files[t].name.c_str(), p.code.size());
-    for (int c = 0; c < trained.model.schema.size(); ++c)
-      std::printf("  %-20s %10lld points\n", trained.model.schema.names[std::size_t(c)].c_str(),
+    for (int c = 0; c < trained.schema.size(); ++c)
+      std::printf("  %-20s %10lld points\n", trained.schema.names[std::size_t(c)].c_str(),
                   (long long)r.pointsPerClass[std::size_t(c)]);
     if (r.report.contains("evaluation") && r.report["evaluation"].contains("mIoU_ch"))
       std::printf("against %s: mIoU_ch %.2f%%, mAcc %.2f%%\n", rf.truth.c_str(),
@@ -107,6 +108,38 @@ void runForestBaseline(const std::vector<std::string>& inputs, const ForestComma
   }
 }
 
+// The random forest (baseline/random_forest.h) as a trained baseline.
+BaselineTrainer forestTrainer(const TrainedCommand& rf, const FeatureOptions& features) {
+  return [&rf, &features](const std::vector<EpochPair*>& pairs, const std::vector<PairFiles>& files, Progress& progress) {
+    auto trained = std::make_shared<ForestTrainResult>(trainForestBaseline(pairs, files, rf.labels, rf.forest, features, progress));
+    TrainedBaseline b;
+    b.schema = trained->model.schema;
+    b.summary = {{"method", "rf"}, {"library", RandomForest::library()}, {"labels", trained->labels.record},
+                 {"forest", rf.forest.toJson()}, {"training_rows", trained->model.forest.trainingRows()},
+                 {"feature_seconds", trained->featureSeconds}, {"train_seconds", trained->trainSeconds}};
+    char line[512];
+    std::snprintf(line, sizeof line, "random forest (%s): %d trees on %lld of the %s", RandomForest::library().c_str(),
+                  rf.forest.trees, (long long)trained->model.forest.trainingRows(), trained->labels.source.c_str());
+    b.line = line;
+    b.classify = [trained](EpochPair& pair, Progress& p) {
+      ForestPrediction f = predictForest(trained->model, pair, p);
+      return ClassMapPrediction{std::move(f.code), std::move(f.confidence)};
+    };
+    b.save = [trained](const std::string& path) { trained->model.save(path); };
+    return b;
+  };
+}
+
+// A DSM network's trainer, from the network module (LibTorch is loaded only now).
+BaselineTrainer dsmTrainer(const TrainedCommand& c) {
+  static const EngineModule network = openEngineModule("dc3dcd-network.so", kDsmTrainerEntry,
+                                                       "the DSM networks need LibTorch, and this build has no network support");
+  if (!network.entry) throw Error(network.why);
+  BaselineTrainer t;
+  reinterpret_cast<DsmTrainerEntry>(network.entry)(c.dsm, c.labels, &t);
+  return t;
+}
+
 }  // namespace
 
 void registerBaseline(CLI::App& app) {
@@ -117,17 +150,19 @@ void registerBaseline(CLI::App& app) {
     std::vector<std::string> inputs;
     std::string out, txt, init = "random", method = "kmeans";
     BaselineOptions baseline;
-    ForestCommand rf;
+    TrainedCommand rf;
     bool json = false;
     PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
-  cmd->add_option("inputs", o->inputs, "Epoch 1 and epoch 2 (f0..f9 reused if present); rf: or a directory of pairs")
+  cmd->add_option("inputs", o->inputs, "Epoch 1 and epoch 2 (f0..f9 reused if present); rf, dsm-*: or a directory of pairs")
       ->required()->expected(1, 2)->check(CLI::ExistingPath);
-  cmd->add_option("-o,--out", o->out, "Copy of epoch 2 with cluster_id (rf: change_class, change_confidence) and f0..f9: .las .ply .txt");
-  cmd->add_option("--txt", o->txt, "cluster_id (rf: change_class), one per line in epoch-2 file order");
-  cmd->add_option("--method", o->method, "kmeans (clusters to name) or rf (a random forest trained on --labels)")
-      ->check(CLI::IsMember({"kmeans", "rf"}))->capture_default_str();
+  cmd->add_option("-o,--out", o->out, "Copy of epoch 2 with cluster_id (rf, dsm-*: change_class, change_confidence) and f0..f9: .las .ply .txt");
+  cmd->add_option("--txt", o->txt, "cluster_id (rf, dsm-*: change_class), one per line in epoch-2 file order");
+  cmd->add_option("--method", o->method,
+                  "kmeans (clusters to name); trained on --labels: rf (a random forest on the features), dsm-siamese "
+                  "(FC-Siam-conc) or dsm-fc-ef (FC-EF) on the epochs' DSMs")
+      ->check(CLI::IsMember({"kmeans", "rf", "dsm-siamese", "dsm-fc-ef"}))->capture_default_str();
   cmd->add_option("--k", o->baseline.k, "Number of clusters (the paper: 1000)")->capture_default_str()->check(CLI::Range(1, 65534));
   cmd->add_option("--dl0", o->baseline.dl0, "Cluster the points of this voxel grid, m (0: raw points)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -137,18 +172,22 @@ void registerBaseline(CLI::App& app) {
       ->check(CLI::IsMember({"random", "kmeans++"}))->capture_default_str();
   cmd->add_option("--seed", o->baseline.seed, "Random seed")->capture_default_str();
   cmd->add_option("--labels", o->rf.labels.labels,
-                  "rf: the training labels: a labels file, a directory of per-tile labels, an epoch-2 attribute "
+                  "rf, dsm-*: the training labels: a labels file, a directory of per-tile labels, an epoch-2 attribute "
                   "(label_ch), a studio session, or a mapping JSON with --clusters");
-  cmd->add_option("--clusters", o->rf.labels.clusters, "rf: with --labels MAPPING.json, its clusters file")->check(CLI::ExistingFile);
-  cmd->add_option("--classes", o->rf.labels.schema, "rf: class schema of the labels: urb3dcd, ahn or a JSON file")
+  cmd->add_option("--clusters", o->rf.labels.clusters, "rf, dsm-*: with --labels MAPPING.json, its clusters file")->check(CLI::ExistingFile);
+  cmd->add_option("--classes", o->rf.labels.schema, "rf, dsm-*: class schema of the labels: urb3dcd, ahn or a JSON file")
       ->capture_default_str();
-  cmd->add_option("--save-model", o->rf.saveModel, "rf: keep the forest (apply it with dc3dcd predict MODEL E1 E2)");
+  cmd->add_option("--save-model", o->rf.saveModel, "rf, dsm-*: keep the forest or network (apply it with dc3dcd predict MODEL E1 E2)");
   cmd->add_option("--trees", o->rf.forest.trees, "rf: trees")->capture_default_str()->check(CLI::Range(1, 10000));
   cmd->add_option("--max-depth", o->rf.forest.maxDepth, "rf: depth of a tree")->capture_default_str()->check(CLI::Range(1, 1000));
   cmd->add_option("--min-leaf", o->rf.forest.minSamplesLeaf, "rf: fewest points a node is split from")
       ->capture_default_str()->check(CLI::Range(1, 1000000));
   cmd->add_option("--max-samples", o->rf.forest.maxSamples, "rf: training points, drawn class-balanced")
       ->capture_default_str()->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 40));
+  cmd->add_option("--resolution", o->rf.dsm.resolution, "dsm-*: DSM cell size, m")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--steps", o->rf.dsm.steps, "dsm-*: training steps")->capture_default_str()->check(CLI::Range(1, 1000000));
+  cmd->add_option("--batch", o->rf.dsm.batch, "dsm-*: tiles per step")->capture_default_str()->check(CLI::Range(1, 1024));
+  cmd->add_option("--tile", o->rf.dsm.tile, "dsm-*: training tile, pixels")->capture_default_str()->check(CLI::Range(16, 4096));
   cmd->add_option("--report", o->rf.report, "rf: the change map's report JSON (per-class points, areas; scores with --truth)");
   cmd->add_option("--truth", o->rf.truth, "rf: ground truth of epoch 2 for the report's scores (never trained on)")
       ->check(CLI::ExistingFile);
@@ -158,14 +197,17 @@ void registerBaseline(CLI::App& app) {
   cmd->callback([o, cmd] {
     exitCode() = runGuarded([&] {
       ProgressBar bar("baseline");
-      if (o->method == "rf") {
-        if (o->rf.labels.labels.empty()) throw UsageError("baseline --method rf: give --labels LABELS (what the forest learns)");
-        o->rf.forest.seed = o->baseline.seed;
-        return runForestBaseline(o->inputs, o->rf, o->baseline.features, o->out, o->txt, o->json,
-                                 resolvePairPreparation(o->prep), bar);
+      if (o->method != "kmeans") {
+        if (o->rf.labels.labels.empty())
+          throw UsageError("baseline --method " + o->method + ": give --labels LABELS (what it learns)");
+        o->rf.method = o->method;
+        o->rf.forest.seed = o->rf.dsm.seed = o->baseline.seed;
+        o->rf.dsm.architecture = o->method == "dsm-siamese" ? DsmArchitecture::Siamese : DsmArchitecture::EarlyFusion;
+        return runTrainedBaseline(o->inputs, o->rf, o->method == "rf" ? forestTrainer(o->rf, o->baseline.features) : dsmTrainer(o->rf),
+                                  o->out, o->txt, o->json, resolvePairPreparation(o->prep), bar);
       }
-      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--report", "--truth"})
-        if (cmd->count(rfOnly)) throw UsageError(std::string("baseline: ") + rfOnly + " is for --method rf");
+      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--report", "--truth", "--steps", "--tile"})
+        if (cmd->count(rfOnly)) throw UsageError(std::string("baseline: ") + rfOnly + " is for a method trained on --labels");
       if (o->inputs.size() != 2) throw UsageError("baseline: k-means takes one pair (E1 E2)");
       if (o->out.empty() && o->txt.empty()) throw UsageError("baseline: give -o FILE and/or --txt FILE");
       o->baseline.kmeans.init = o->init == "random" ? KMeansInit::Random : KMeansInit::PlusPlus;

@@ -3,10 +3,15 @@
 // supervised model's or a random forest's class for every point instead (the change map). A
 // directory of pairs is predicted one tile at a time (one model load, one tile in memory), each
 // tile's outputs under its name.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 
+#include "common/stopwatch.h"
+#include "dl_workflow/dsm_network_job.h"
 #include "network_commands.h"
+#include "trained_baseline.h"
 #include "nn/change_segmentation_model.h"
 #include "workflow/change_map_export.h"
 #include "workflow/forest_job.h"
@@ -30,33 +35,56 @@ void printWritten(const PredictOutputs& out) {
   std::fflush(stdout);
 }
 
-// `predict RF_MODEL`: the forest of `baseline --method rf --save-model`, one pair at a time.
-void predictWithForest(const std::string& modelPath, const std::vector<PairFiles>& pairs, bool tiles,
-                       const PredictOutputs& dirs, const PairPreparation& preparation, Progress& bar) {
-  const ForestModel forest = ForestModel::load(modelPath);
-  double seconds = 0;
+// `predict MODEL` of a model that gives classes outside the KPConv path (a random forest, a DSM
+// network), one pair at a time.
+void predictClassMaps(const std::string& modelPath, const std::string& method, const ClassSchema& schema,
+                      const nlohmann::json& trainedWith, const std::function<ClassMapPrediction(EpochPair&, Progress&)>& classify,
+                      const std::vector<PairFiles>& pairs, bool tiles, const PredictOutputs& dirs,
+                      const PairPreparation& preparation, Progress& bar) {
+  const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t t = 0; t < pairs.size(); ++t) {
     const PairFiles& f = pairs[t];
     SubProgress tile(bar, double(t) / double(pairs.size()), double(t + 1) / double(pairs.size()));
     SubProgress prepare(tile, 0.0, 0.2), predict(tile, 0.2, 0.9), write(tile, 0.9, 1.0);
     PreparedPair prepared = loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare);
-    const ForestPrediction p = predictForest(forest, prepared.pair, predict);
-    seconds += p.featureSeconds + p.predictSeconds;
+    const ClassMapPrediction p = classify(prepared.pair, predict);
     const PredictOutputs out = tiles ? tileOutputs(dirs, f.name) : dirs;
     ChangeMapExportOptions x;
     x.lasPath = out.cloudPath;
     x.reportPath = out.statsPath;
     x.command = "predict";
-    x.config = {{"model", modelPath}, {"method", "rf"}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2},
-                {"preparation", prepared.record}, {"forest", forest.header.value("forest", nlohmann::json())}};
-    const ChangeMapExportResult r =
-        exportClassMap(std::move(prepared.pair.epoch2()), p.code, forest.schema, {{}, p.confidence}, x, {}, write);
+    x.config = {{"model", modelPath}, {"method", method}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2},
+                {"preparation", prepared.record}, {"trained_with", trainedWith}};
+    const ChangeMapExportResult r = exportClassMap(std::move(prepared.pair.epoch2()), p.code, schema, {{}, p.confidence}, x, {}, write);
     if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(p.code.begin(), p.code.end()));
-    std::printf("%s: classified %zu epoch-2 points by the random forest: %s\n",
-                (tiles ? "tile " + f.name : f.epoch2).c_str(), p.code.size(), classCounts(r.report).c_str());
+    std::printf("%s: classified %zu epoch-2 points by the %s: %s\n", (tiles ? "tile " + f.name : f.epoch2).c_str(),
+                p.code.size(), method.c_str(), classCounts(r.report).c_str());
     printWritten(out);
   }
-  std::printf("predicted %zu tile%s in %.1f s (features and forest)\n", pairs.size(), pairs.size() == 1 ? "" : "s", seconds);
+  std::printf("predicted %zu tile%s in %.1f s\n", pairs.size(), pairs.size() == 1 ? "" : "s", secondsSince(t0));
+}
+
+void predictWithForest(const std::string& modelPath, const std::vector<PairFiles>& pairs, bool tiles,
+                       const PredictOutputs& dirs, const PairPreparation& preparation, Progress& bar) {
+  const ForestModel forest = ForestModel::load(modelPath);
+  predictClassMaps(modelPath, "random forest", forest.schema, forest.header.value("forest", nlohmann::json()),
+                   [&](EpochPair& pair, Progress& p) {
+                     ForestPrediction f = predictForest(forest, pair, p);
+                     return ClassMapPrediction{std::move(f.code), std::move(f.confidence)};
+                   },
+                   pairs, tiles, dirs, preparation, bar);
+}
+
+void predictWithDsmNetwork(const std::string& modelPath, const std::vector<PairFiles>& pairs, bool tiles,
+                           const PredictOutputs& dirs, const PairPreparation& preparation, Progress& bar) {
+  DsmNetworkModel model = DsmNetworkModel::load(modelPath);
+  predictClassMaps(modelPath, dsmArchitectureName(model.options.architecture) + " network", model.schema,
+                   model.header.value("options", nlohmann::json()),
+                   [&](EpochPair& pair, Progress&) {
+                     DsmPrediction d = predictDsmNetwork(model, pair);
+                     return ClassMapPrediction{std::move(d.code), std::move(d.confidence)};
+                   },
+                   pairs, tiles, dirs, preparation, bar);
 }
 
 }  // namespace
@@ -97,8 +125,8 @@ void registerPredict(CLI::App& app) {
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("model", o->model,
-                  "A model written by dc3dcd train (DC3DCD: clusters; --supervised: classes) or a random forest "
-                  "(baseline --method rf --save-model)")
+                  "A model written by dc3dcd train (DC3DCD: clusters; --supervised: classes), a random forest "
+                  "or a DSM network (baseline --method rf|dsm-siamese|dsm-fc-ef --save-model)")
       ->required()->check(CLI::ExistingFile);
   cmd->add_option("inputs", o->inputs, "Epoch 1 and epoch 2 files, or one directory of pairs (tiles)")
       ->required()->expected(1, 2)->check(CLI::ExistingPath);
@@ -126,6 +154,10 @@ void registerPredict(CLI::App& app) {
       if (RandomForest::isForestFile(o->model)) {
         if (o->gridSpacing > 0) throw UsageError("predict: --grid-spacing is for network models, not a random forest");
         return predictWithForest(o->model, pairs, tiles, o->out, resolvePairPreparation(o->prep), bar);
+      }
+      if (DsmChangeNetwork::isDsmNetworkFile(o->model)) {
+        if (o->gridSpacing > 0) throw UsageError("predict: --grid-spacing is for KPConv models, not a DSM network");
+        return predictWithDsmNetwork(o->model, pairs, tiles, o->out, resolvePairPreparation(o->prep), bar);
       }
       ChangeSegmentationModel model = ChangeSegmentationModel::load(o->model);
       ModelConfig grid = model.config();  // the weights do not depend on the grid of the passes
