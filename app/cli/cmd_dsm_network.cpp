@@ -13,7 +13,8 @@ extern "C" __attribute__((visibility("default"))) void dc3dcd_dsm_baseline_train
   using namespace dc3dcd;
   followComputeThreads();  // LibTorch's pool obeys --threads
   *out = [options, labels](const std::vector<EpochPair*>& pairs, const std::vector<PairFiles>& files, Progress& progress) {
-    auto trained = std::make_shared<DsmTrainResult>(trainDsmNetwork(pairs, files, labels, options, progress));
+    auto trained = std::make_shared<DsmTrainResult>(
+        trainDsmNetwork(std::vector<const EpochPair*>(pairs.begin(), pairs.end()), files, labels, options, progress));
     cli::TrainedBaseline b;
     b.schema = trained->model.schema;
     b.summary = {{"method", dsmArchitectureName(options.architecture)}, {"network", trained->model.header["options"]},

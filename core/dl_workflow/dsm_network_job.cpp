@@ -90,13 +90,12 @@ std::vector<std::int64_t> pixelClasses(const std::vector<std::int64_t>& cellOfPo
   return label;
 }
 
-DsmTrainResult trainDsmNetwork(const std::vector<EpochPair*>& pairs, const std::vector<PairFiles>& files,
+DsmTrainResult trainDsmNetwork(const std::vector<const EpochPair*>& pairs, const std::vector<PairFiles>& files,
                                const LabelOptions& labelOptions, const DsmNetworkOptions& o, Progress& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   if (o.tile < 16 || o.steps < 1 || o.batch < 1 || !(o.learningRate > 0) || !(o.heightScale > 0))
     throw UsageError("DSM network: tile >= 16 px, steps, batch, learning rate and height scale > 0");
-  const std::vector<const EpochPair*> constPairs(pairs.begin(), pairs.end());
-  TrainingLabels labels = readTrainingLabels(labelOptions, files, constPairs);
+  TrainingLabels labels = readTrainingLabels(labelOptions, files, pairs);
   const int classes = labels.schema.size();
   std::vector<PairRasters> rasters;
   std::vector<std::int64_t> pixelCounts(std::size_t(classes), 0);

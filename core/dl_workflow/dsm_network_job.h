@@ -26,7 +26,7 @@ struct DsmNetworkOptions {
   DsmArchitecture architecture = DsmArchitecture::Siamese;
   double resolution = 0.5;   // m, the paper's
   int tile = 64;             // training tiles, pixels (32 m at 0.5 m)
-  int steps = 300;
+  int steps = 600;
   int batch = 4;
   double learningRate = 1e-3;
   double heightScale = 10;   // m: heights are (z − median of epoch 1) / heightScale
@@ -54,7 +54,7 @@ struct DsmTrainResult {
   double seconds = 0, finalLoss = 0;  // mean loss of the last 10% of the steps
 };
 
-DsmTrainResult trainDsmNetwork(const std::vector<EpochPair*>& pairs, const std::vector<PairFiles>& files,
+DsmTrainResult trainDsmNetwork(const std::vector<const EpochPair*>& pairs, const std::vector<PairFiles>& files,
                                const LabelOptions& labels, const DsmNetworkOptions& options, Progress& progress = noProgress());
 
 struct DsmPrediction {

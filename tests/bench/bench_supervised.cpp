@@ -6,6 +6,8 @@
 //                            weakly supervised baseline, an oracle mapping)
 //   rf                       random forest on the 10 hand-crafted features, trained on the
 //                            training tiles' label_ch, applied to the test tiles
+//   dsm-siamese, dsm-fc-ef   the 2-D baselines: FC-Siam-conc / FC-EF on the DSMs at 0.5 m, trained
+//                            on the training tiles' label_ch (per-pixel majority), projected back
 //   sup-siamkpconv           train --supervised label_ch, Siamese KPConv (the preset's network)
 //   sup-efskpconv            the same, Encoder-Fusion SiamKPConv
 //   dc3dcd                   DC3DCD (EFS + features, K) trained on the training tiles, used on the
@@ -27,6 +29,7 @@
 //   DC3DCD_SUP_TARGET (125000)  epoch-2 points per pair
 //   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's), DC3DCD_SUP_K (1000)
 //   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
+//   DC3DCD_SUP_DSM_STEPS (600)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 #include <algorithm>
 #include <chrono>
@@ -41,6 +44,7 @@
 #include "common/stopwatch.h"
 #include "compute/compute_threads.h"
 #include "dl_workflow/dc3dcd_job.h"
+#include "dl_workflow/dsm_network_job.h"
 #include "dl_workflow/refine_job.h"
 #include "eval/eval_report.h"
 #include "nn/torch_threads.h"
@@ -171,7 +175,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   const double target = std::stod(envText("DC3DCD_SUP_TARGET", "125000"));
   const int k = std::stoi(envText("DC3DCD_SUP_K", "1000")), decisions = std::stoi(envText("DC3DCD_SUP_DECISIONS", "50"));
   const std::vector<std::string> methods = commaList<std::string>(envText(
-      "DC3DCD_SUP_METHODS", "kmeans,rf,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine"));
+      "DC3DCD_SUP_METHODS", "kmeans,rf,dsm-siamese,dsm-fc-ef,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine"));
   TrainSettings settings;
   settings.preset = envText("DC3DCD_SUP_PRESET", "cpu");
   settings.clusters = k;
@@ -213,6 +217,25 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       EpochPair copy = t->pair;
       const ForestPrediction p = predictForest(forest.model, copy);
       results.add("rf", *t, scoreCodes(p.code, t->truth), p.predictSeconds);
+    }
+  }
+
+  for (const DsmArchitecture a : {DsmArchitecture::Siamese, DsmArchitecture::EarlyFusion}) {
+    const std::string method = dsmArchitectureName(a);
+    if (!wanted(methods, method)) continue;
+    std::vector<const EpochPair*> pairs;
+    std::vector<PairFiles> files;
+    for (const Tile* t : train) pairs.push_back(&t->pair), files.push_back(t->files);
+    LabelOptions labels;
+    labels.labels = attr::ChangeLabel;
+    DsmNetworkOptions o;
+    o.architecture = a;
+    o.steps = std::stoi(envText("DC3DCD_SUP_DSM_STEPS", "600"));
+    DsmTrainResult net = trainDsmNetwork(pairs, files, labels, o);
+    results.trainSeconds[method] = net.seconds;
+    for (const Tile* t : test) {
+      const DsmPrediction p = predictDsmNetwork(net.model, t->pair);
+      results.add(method, *t, scoreCodes(p.code, t->truth), p.seconds);
     }
   }
 
@@ -311,5 +334,10 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   if (has("rf") && has("sup-efskpconv") && has("sup-siamkpconv"))
     targets["supervised_minus_rf_miou_ch"] =
         std::min(results.mean("sup-efskpconv"), results.mean("sup-siamkpconv")) - results.mean("rf");
+  for (const char* dsm : {"dsm-siamese", "dsm-fc-ef"}) {
+    if (has(dsm) && has("kmeans")) targets[std::string(dsm) + "_minus_kmeans_miou_ch"] = results.mean(dsm) - results.mean("kmeans");
+    if (has(dsm) && has("sup-efskpconv"))
+      targets["sup_efskpconv_minus_" + std::string(dsm) + "_miou_ch"] = results.mean("sup-efskpconv") - results.mean(dsm);
+  }
   std::printf("%s\n", targets.dump().c_str());
 }

@@ -102,7 +102,7 @@ TEST_CASE("FC-Siam-conc and FC-EF learn new buildings from one scene and find th
   LabelOptions labels;
   labels.labels = dir + "/train_truth.txt";
   for (DsmArchitecture a : {DsmArchitecture::Siamese, DsmArchitecture::EarlyFusion}) {
-    DsmTrainResult r = trainDsmNetwork({const_cast<EpochPair*>(&trainPair)}, {{"a.las", "b.las", "train"}}, labels, quick(a));
+    DsmTrainResult r = trainDsmNetwork({&trainPair}, {{"a.las", "b.las", "train"}}, labels, quick(a));
     const DsmPrediction p = predictDsmNetwork(r.model, testPair);
     REQUIRE(p.code.size() == testTruth.size());
     // Chance for "new building" (~10 % of the points) is an IoU near 0.1; a constant "unchanged" is 0.
