@@ -19,31 +19,14 @@ namespace {
 constexpr char kMagic[8] = {'D', 'C', '3', 'D', 'C', 'D', 'R', 'F'};
 constexpr std::uint32_t kFileVersion = 1;
 
-struct Loaded {
-  const forest::ForestBackend* backend = nullptr;
-  std::string why;
-};
+using Loaded = LoadedBackend<forest::ForestBackend>;
 
 // The module, loaded once: <exe>/../lib/dc3dcd/dc3dcd-forest.so (the build tree and an install).
 const Loaded& module() {
-  static const Loaded loaded = [] {
-    Loaded l;
-    const EngineModule m = openEngineModule(forest::kModuleFile, forest::kEntry,
-                                            "this dc3dcd was built without OpenCV's machine-learning module (install "
-                                            "libopencv-ml-dev and rebuild; packaging/install-deps.sh does)");
-    if (!m.entry) {
-      l.why = m.why;
-      return l;
-    }
-    const forest::ForestBackend* b = reinterpret_cast<const forest::ForestBackend* (*)()>(m.entry)();
-    if (!b || b->version() != forest::kBackendVersion) {
-      l.why = std::string(forest::kModuleFile) + ": not a forest module of this dc3dcd (no " + forest::kEntry +
-              " of version " + std::to_string(forest::kBackendVersion) + ")";
-      return l;
-    }
-    l.backend = b;
-    return l;
-  }();
+  static const Loaded loaded = loadBackend<forest::ForestBackend>(
+      forest::kModuleFile, forest::kEntry, forest::kBackendVersion,
+      "this dc3dcd was built without OpenCV's machine-learning module (install libopencv-ml-dev and rebuild; "
+      "packaging/install-deps.sh does)");
   return loaded;
 }
 

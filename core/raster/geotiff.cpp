@@ -10,30 +10,13 @@ namespace dc3dcd {
 
 namespace {
 
-struct Loaded {
-  const geotiff::GeoTiffBackend* backend = nullptr;
-  std::string why;
-};
+using Loaded = LoadedBackend<geotiff::GeoTiffBackend>;
 
 const Loaded& module() {
-  static const Loaded loaded = [] {
-    Loaded l;
-    const EngineModule m = openEngineModule(geotiff::kModuleFile, geotiff::kEntry,
-                                            "GeoTIFF needs GDAL, and this dc3dcd was built without it (install "
-                                            "libgdal-dev and rebuild; packaging/install-deps.sh does)");
-    if (!m.entry) {
-      l.why = m.why;
-      return l;
-    }
-    const geotiff::GeoTiffBackend* b = reinterpret_cast<const geotiff::GeoTiffBackend* (*)()>(m.entry)();
-    if (!b || b->version() != geotiff::kBackendVersion) {
-      l.why = std::string(geotiff::kModuleFile) + ": not a GeoTIFF module of this dc3dcd (version " +
-              std::to_string(geotiff::kBackendVersion) + " wanted)";
-      return l;
-    }
-    l.backend = b;
-    return l;
-  }();
+  static const Loaded loaded = loadBackend<geotiff::GeoTiffBackend>(
+      geotiff::kModuleFile, geotiff::kEntry, geotiff::kBackendVersion,
+      "GeoTIFF needs GDAL, and this dc3dcd was built without it (install libgdal-dev and rebuild; "
+      "packaging/install-deps.sh does)");
   return loaded;
 }
 
