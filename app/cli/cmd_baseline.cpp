@@ -8,6 +8,7 @@
 
 #include "cli_support.h"
 #include "common/engine_module.h"
+#include "eval/binary_change.h"
 #include "trained_baseline.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
@@ -43,7 +44,7 @@ struct TrainedCommand {
   LabelOptions labels;
   ForestOptions forest;
   DsmNetworkOptions dsm;
-  std::string saveModel, report, truth;
+  std::string saveModel, report, truth, model;
 };
 
 void runTrainedBaseline(const std::vector<std::string>& inputs, const TrainedCommand& rf, const BaselineTrainer& train,
@@ -67,6 +68,7 @@ void runTrainedBaseline(const std::vector<std::string>& inputs, const TrainedCom
   }
   for (PreparedPair& p : prepared) pairs.push_back(&p.pair);
   TrainedBaseline trained = train(pairs, files, training);
+  if (!rf.saveModel.empty() && !trained.save) throw UsageError("baseline --method " + rf.method + ": nothing to save (--save-model)");
   if (!rf.saveModel.empty()) trained.save(rf.saveModel);
   nlohmann::json summary = trained.summary;
   if (!json) std::printf("%s\n", trained.line.c_str());
@@ -83,6 +85,7 @@ void runTrainedBaseline(const std::vector<std::string>& inputs, const TrainedCom
                 {"preparation", prepared[t].record}, {"training", summary}};
     if (!rf.truth.empty()) {
       x.truth = readPerPointValues(rf.truth);
+      if (trained.truthSchema) x.truth = binaryIds(x.truth, *trained.truthSchema, rf.truth.c_str());
       x.truthName = rf.truth;
     }
     const ChangeMapExportResult r = exportClassMap(std::move(pairs[t]->epoch2()), p.code, trained.schema,
@@ -95,9 +98,16 @@ void runTrainedBaseline(const std::vector<std::string>& inputs, const TrainedCom
     for (int c = 0; c < trained.schema.size(); ++c)
       std::printf("  %-20s %10lld points\n", trained.schema.names[std::size_t(c)].c_str(),
                   (long long)r.pointsPerClass[std::size_t(c)]);
-    if (r.report.contains("evaluation") && r.report["evaluation"].contains("mIoU_ch"))
-      std::printf("against %s: mIoU_ch %.2f%%, mAcc %.2f%%\n", rf.truth.c_str(),
-                  100 * r.report["evaluation"]["mIoU_ch"].get<double>(), 100 * r.report["evaluation"]["mAcc"].get<double>());
+    if (r.report.contains("evaluation") && r.report["evaluation"].contains("mIoU_ch")) {
+      const nlohmann::json& e = r.report["evaluation"];
+      if (trained.truthSchema)  // binary: the paper's three scores
+        std::printf("against %s: %s\n", rf.truth.c_str(),
+                    binaryScoresLine({{"mAcc", e["mAcc"]}, {"IoU_unchanged", e["classes"][0]["iou"]},
+                                      {"IoU_changed", e["classes"][1]["iou"]}}).c_str());
+      else
+        std::printf("against %s: mIoU_ch %.2f%%, mAcc %.2f%%\n", rf.truth.c_str(), 100 * e["mIoU_ch"].get<double>(),
+                    100 * e["mAcc"].get<double>());
+    }
     for (const std::string& f : {x.lasPath, text, x.reportPath})
       if (!f.empty()) std::printf("wrote %s\n", f.c_str());
   }
@@ -128,6 +138,16 @@ BaselineTrainer forestTrainer(const TrainedCommand& rf, const FeatureOptions& fe
     b.save = [trained](const std::string& path) { trained->model.save(path); };
     return b;
   };
+}
+
+// DCVA on a DC3DCD model's features, from the network module.
+BaselineTrainer dcvaTrainer(const TrainedCommand& c) {
+  static const EngineModule network = openEngineModule("dc3dcd-network.so", kDcvaEntry,
+                                                       "DCVA needs LibTorch, and this build has no network support");
+  if (!network.entry) throw Error(network.why);
+  BaselineTrainer t;
+  reinterpret_cast<DcvaEntry>(network.entry)(c.model, ClassSchema::load(c.labels.schema), &t);
+  return t;
 }
 
 // A DSM network's trainer, from the network module (LibTorch is loaded only now).
@@ -161,8 +181,10 @@ void registerBaseline(CLI::App& app) {
   cmd->add_option("--txt", o->txt, "cluster_id (rf, dsm-*: change_class), one per line in epoch-2 file order");
   cmd->add_option("--method", o->method,
                   "kmeans (clusters to name); trained on --labels: rf (a random forest on the features), dsm-siamese "
-                  "(FC-Siam-conc) or dsm-fc-ef (FC-EF) on the epochs' DSMs")
-      ->check(CLI::IsMember({"kmeans", "rf", "dsm-siamese", "dsm-fc-ef"}))->capture_default_str();
+                  "(FC-Siam-conc) or dsm-fc-ef (FC-EF) on the epochs' DSMs; dcva: binary change by deep change vector "
+                  "analysis on the features of --model")
+      ->check(CLI::IsMember({"kmeans", "rf", "dsm-siamese", "dsm-fc-ef", "dcva"}))->capture_default_str();
+  cmd->add_option("--model", o->rf.model, "dcva: the DC3DCD model whose features are compared")->check(CLI::ExistingFile);
   cmd->add_option("--k", o->baseline.k, "Number of clusters (the paper: 1000)")->capture_default_str()->check(CLI::Range(1, 65534));
   cmd->add_option("--dl0", o->baseline.dl0, "Cluster the points of this voxel grid, m (0: raw points)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -197,6 +219,14 @@ void registerBaseline(CLI::App& app) {
   cmd->callback([o, cmd] {
     exitCode() = runGuarded([&] {
       ProgressBar bar("baseline");
+      if (o->method == "dcva") {
+        if (o->rf.model.empty()) throw UsageError("baseline --method dcva: give --model MODEL (a DC3DCD model)");
+        if (!o->rf.labels.labels.empty()) throw UsageError("baseline --method dcva: unsupervised, no --labels");
+        if (o->inputs.size() != 2) throw UsageError("baseline --method dcva: one pair (E1 E2)");
+        o->rf.method = o->method;
+        return runTrainedBaseline(o->inputs, o->rf, dcvaTrainer(o->rf), o->out, o->txt, o->json, resolvePairPreparation(o->prep), bar);
+      }
+      if (cmd->count("--model")) throw UsageError("baseline: --model is for --method dcva");
       if (o->method != "kmeans") {
         if (o->rf.labels.labels.empty())
           throw UsageError("baseline --method " + o->method + ": give --labels LABELS (what it learns)");

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,11 +30,19 @@ struct TrainedBaseline {
   nlohmann::json summary;  // the run record's "training" (method, library, options, labels, times)
   std::string line;        // what stdout says about the training
   std::function<ClassMapPrediction(EpochPair&, Progress&)> classify;
-  std::function<void(const std::string&)> save;
+  std::function<void(const std::string&)> save;  // empty: nothing to keep (--save-model refused)
+  // Set for a binary baseline (schema {unchanged, changed}): --truth holds ids of this schema and is
+  // collapsed to binary before scoring.
+  std::optional<ClassSchema> truthSchema;
 };
 
 using BaselineTrainer =
     std::function<TrainedBaseline(const std::vector<EpochPair*>&, const std::vector<PairFiles>&, Progress&)>;
+
+// DCVA on the features of the DC3DCD model at `modelPath` (dl_workflow/dcva_job.h): nothing to
+// train; `truthSchema` names the ids of --truth (collapsed to unchanged / changed).
+using DcvaEntry = void (*)(const std::string& modelPath, const ClassSchema& truthSchema, BaselineTrainer* out);
+inline constexpr const char* kDcvaEntry = "dc3dcd_dcva_baseline";
 
 // The network module's entry: the trainer of a DSM network (`options.architecture`) on `labels`.
 using DsmTrainerEntry = void (*)(const DsmNetworkOptions& options, const LabelOptions& labels, BaselineTrainer* out);

@@ -1,12 +1,15 @@
 // End-to-end: `dc3dcd dsm` on a simulated pair (files, grid, previews; a bad resolution is a
 // usage error) and the binary scores of `eval --binary` and `apply-mapping --binary`, checked
 // against a 2 × 2 confusion counted here from the files.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
 
 #include "cli_runner.h"
+#include "io/cloud_io.h"
 #include "workflow/epoch_files.h"
 
 using namespace dc3dcd;
@@ -90,4 +93,53 @@ TEST_CASE("eval --binary and apply-mapping --binary: mAcc and the two IoUs of th
   const CliResult noTruth = runCli("apply-mapping " + t + "/map.json " + t + "/km.las -o " + t + "/x.las --binary");
   CHECK_EQ(noTruth.code, 2);
   CHECK(noTruth.err.find("--truth") != std::string::npos);
+}
+
+TEST_CASE("baseline --method dsm-fc-ef: --save-model then predict gives the same classes; --labels is required") {
+  const std::string d = simulatedPairDir(3, 60), t = tempDir(), pair = d + "/epoch1.las " + d + "/epoch2.las";
+  const CliResult trained = runCli("--quiet --threads 2 baseline " + pair + " --method dsm-fc-ef --labels " + d +
+                                   "/truth_epoch2.txt --steps 5 --batch 2 --tile 32 --save-model " + t + "/ef.net --txt " + t +
+                                   "/ef.txt -o " + t + "/ef.las");
+  REQUIRE(trained.code == 0);
+  const CliResult predicted = runCli("--quiet --threads 2 predict " + t + "/ef.net " + pair + " --txt " + t + "/ef_predict.txt");
+  REQUIRE(predicted.code == 0);
+  const std::vector<std::int32_t> a = readPerPointValues(t + "/ef.txt"), b = readPerPointValues(t + "/ef_predict.txt");
+  CHECK_EQ(a.size(), readPerPointValues(d + "/truth_epoch2.txt").size());
+  CHECK(a == b);
+  const CliResult noLabels = runCli("baseline " + pair + " --method dsm-siamese -o " + t + "/x.las");
+  CHECK_EQ(noLabels.code, 2);
+  CHECK(noLabels.err.find("--labels") != std::string::npos);
+}
+
+TEST_CASE("baseline --method dcva: Otsu splits the change-vector magnitude; epoch 2 against itself has no change") {
+  const std::string d = simulatedPairDir(3, 60), t = tempDir(), e2 = d + "/epoch2.las";
+  REQUIRE(runCli("--quiet --threads 2 train " + d + "/epoch1.las " + e2 + " --preset " + tinyPresetFile() + " -o " + t +
+                 "/tiny.dc3dcd").code == 0);
+  const CliResult r = runCli("--quiet --threads 2 baseline " + d + "/epoch1.las " + e2 + " --method dcva --model " + t +
+                             "/tiny.dc3dcd -o " + t + "/dcva.las --txt " + t + "/dcva.txt --truth " + d + "/truth_epoch2.txt");
+  REQUIRE(r.code == 0);
+  const PointCloud map = readCloud(t + "/dcva.las");
+  const std::vector<std::int32_t> changed = readPerPointValues(t + "/dcva.txt");
+  REQUIRE(map.has("dcva_magnitude"));
+  const AttributeChannel& m = map.attribute("dcva_magnitude");
+  double maxUnchanged = -1, minChanged = 1e30;
+  std::size_t nChanged = 0;
+  for (std::size_t i = 0; i < changed.size(); ++i) {
+    const double v = m.value(i);
+    REQUIRE(changed[i] == 0 || changed[i] == 1);
+    if (changed[i]) minChanged = std::min(minChanged, v), ++nChanged;
+    else if (std::isfinite(v)) maxUnchanged = std::max(maxUnchanged, v);
+  }
+  CHECK(nChanged > 0 && nChanged < changed.size());
+  CHECK(maxUnchanged < minChanged);
+  // The pair (E2, E2): F(E2, E2) − F(E2, E2) = 0 everywhere, nothing above the threshold.
+  REQUIRE(runCli("--quiet --threads 2 baseline " + e2 + " " + e2 + " --method dcva --model " + t + "/tiny.dc3dcd -o " + t +
+                 "/self.las --txt " + t + "/self.txt").code == 0);
+  const std::vector<std::int32_t> self = readPerPointValues(t + "/self.txt");
+  CHECK_EQ(std::size_t(std::count(self.begin(), self.end(), 0)), self.size());
+  const PointCloud selfMap = readCloud(t + "/self.las");
+  double largestSelf = 0;
+  for (std::size_t i = 0; i < selfMap.size(); ++i) largestSelf = std::max(largestSelf, selfMap.attribute("dcva_magnitude").value(i));
+  CHECK(largestSelf * 100 < minChanged);
+  CHECK_EQ(runCli("baseline " + d + "/epoch1.las " + e2 + " --method dcva --txt " + t + "/x.txt").code, 2);
 }
