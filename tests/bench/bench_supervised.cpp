@@ -16,6 +16,10 @@
 //   dc3dcd+analyst           the same clusters named by the simulated analyst (simulated_analyst.h)
 //                            with DC3DCD_SUP_DECISIONS decisions
 //   dc3dcd+analyst+refine    refine on each test tile from those names (refine_job.h)
+//   dc3dcd-binary, dcva      binary change (the paper's binary table; miou_ch is then the IoU of
+//                            "changed", macc the binary mAcc): DC3DCD's clusters mapped onto
+//                            unchanged / changed by majority, and DCVA on the DC3DCD model's
+//                            features (dcva_job.h, Otsu, no mapping)
 // Per method and test tile one JSON line {"bench":"supervised","method":..,"pair_seed":..,
 // "miou_ch":..,"macc":..,"train_s":..,"predict_s":..}, then one summary line per method:
 // {"bench":"supervised_summary","method":..,"tiles":..,"mean_miou_ch":..,"worst_miou_ch":..,
@@ -44,8 +48,10 @@
 #include "common/stopwatch.h"
 #include "compute/compute_threads.h"
 #include "dl_workflow/dc3dcd_job.h"
+#include "dl_workflow/dcva_job.h"
 #include "dl_workflow/dsm_network_job.h"
 #include "dl_workflow/refine_job.h"
+#include "eval/binary_change.h"
 #include "eval/eval_report.h"
 #include "nn/torch_threads.h"
 #include "review/cluster_statistics.h"
@@ -102,6 +108,15 @@ Score scoreClusters(const std::vector<std::int32_t>& cluster, const std::vector<
   EvalOptions eo;
   eo.clusters = k;
   return scoreOf(evaluateClustering(cluster, truth, ClassSchema::urb3dcd(), eo));
+}
+
+// Binary change: `cluster` mapped by majority onto binary truth (`mapping` empty) or taken as it is
+// (0 unchanged, 1 changed).
+Score scoreBinary(const std::vector<std::int32_t>& cluster, const std::vector<std::int32_t>& truth, int k, bool asIs) {
+  EvalOptions eo;
+  eo.clusters = k;
+  if (asIs) eo.mapping = {0, 1};
+  return scoreOf(evaluateClustering(cluster, binaryIds(truth, ClassSchema::urb3dcd(), "truth"), binarySchema(), eo));
 }
 
 struct Results {
@@ -175,7 +190,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   const double target = std::stod(envText("DC3DCD_SUP_TARGET", "125000"));
   const int k = std::stoi(envText("DC3DCD_SUP_K", "1000")), decisions = std::stoi(envText("DC3DCD_SUP_DECISIONS", "50"));
   const std::vector<std::string> methods = commaList<std::string>(envText(
-      "DC3DCD_SUP_METHODS", "kmeans,rf,dsm-siamese,dsm-fc-ef,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine"));
+      "DC3DCD_SUP_METHODS", "kmeans,rf,dsm-siamese,dsm-fc-ef,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine,dc3dcd-binary,dcva"));
   TrainSettings settings;
   settings.preset = envText("DC3DCD_SUP_PRESET", "cpu");
   settings.clusters = k;
@@ -255,7 +270,8 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   }
 
   const bool analyst = wanted(methods, "dc3dcd+analyst"), refine = wanted(methods, "dc3dcd+analyst+refine");
-  if (wanted(methods, "dc3dcd") || analyst || refine) {
+  const bool binary = wanted(methods, "dc3dcd-binary"), dcva = wanted(methods, "dcva");
+  if (wanted(methods, "dc3dcd") || analyst || refine || binary || dcva) {
     TrainSettings s = settings;
     s.backbone = Backbone::EncoderFusion;
     Trained net = trainNetwork(train, s, false, "dc3dcd");
@@ -266,6 +282,12 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       const RawPrediction p = predictRaw(net.model, *t);
       const double predictS = secondsSince(t0);
       if (wanted(methods, "dc3dcd")) results.add("dc3dcd", *t, scoreClusters(p.cluster, t->truth, k), predictS);
+      if (binary) results.add("dc3dcd-binary", *t, scoreBinary(p.cluster, t->truth, k, false), predictS);
+      if (dcva) {
+        const DcvaResult d = runDcva(net.model, t->pair);
+        results.add("dcva", *t, scoreBinary(std::vector<std::int32_t>(d.changed.begin(), d.changed.end()), t->truth, 2, true),
+                    d.seconds);
+      }
       if (!analyst && !refine) continue;
       // The analyst on this tile's clusters (groups from the data, the studio's default).
       t0 = std::chrono::steady_clock::now();
