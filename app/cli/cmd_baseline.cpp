@@ -140,23 +140,26 @@ BaselineTrainer forestTrainer(const TrainedCommand& rf, const FeatureOptions& fe
   };
 }
 
-// DCVA on a DC3DCD model's features, from the network module.
-BaselineTrainer dcvaTrainer(const TrainedCommand& c) {
-  static const EngineModule network = openEngineModule("dc3dcd-network.so", kDcvaEntry,
-                                                       "DCVA needs LibTorch, and this build has no network support");
+// An entry of the network module (LibTorch is loaded only now); `what` names the method.
+template <class Entry>
+Entry networkEntry(const char* symbol, const std::string& what) {
+  const EngineModule network =
+      openEngineModule("dc3dcd-network.so", symbol, what + " needs LibTorch, and this build has no network support");
   if (!network.entry) throw Error(network.why);
+  return reinterpret_cast<Entry>(network.entry);
+}
+
+// DCVA on a DC3DCD model's features.
+BaselineTrainer dcvaTrainer(const TrainedCommand& c) {
   BaselineTrainer t;
-  reinterpret_cast<DcvaEntry>(network.entry)(c.model, ClassSchema::load(c.labels.schema), &t);
+  networkEntry<DcvaEntry>(kDcvaEntry, "DCVA")(c.model, ClassSchema::load(c.labels.schema), &t);
   return t;
 }
 
-// A DSM network's trainer, from the network module (LibTorch is loaded only now).
+// A DSM network's trainer.
 BaselineTrainer dsmTrainer(const TrainedCommand& c) {
-  static const EngineModule network = openEngineModule("dc3dcd-network.so", kDsmTrainerEntry,
-                                                       "the DSM networks need LibTorch, and this build has no network support");
-  if (!network.entry) throw Error(network.why);
   BaselineTrainer t;
-  reinterpret_cast<DsmTrainerEntry>(network.entry)(c.dsm, c.labels, &t);
+  networkEntry<DsmTrainerEntry>(kDsmTrainerEntry, "the DSM networks")(c.dsm, c.labels, &t);
   return t;
 }
 
