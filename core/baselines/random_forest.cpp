@@ -1,7 +1,5 @@
 #include "baselines/random_forest.h"
 
-#include <dlfcn.h>
-
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -10,8 +8,8 @@
 
 #include "baselines/forest_backend.h"
 #include "common/atomic_file.h"
+#include "common/engine_module.h"
 #include "common/error.h"
-#include "common/resources.h"
 #include "compute/compute_threads.h"
 
 namespace dc3dcd {
@@ -21,37 +19,14 @@ namespace {
 constexpr char kMagic[8] = {'D', 'C', '3', 'D', 'C', 'D', 'R', 'F'};
 constexpr std::uint32_t kFileVersion = 1;
 
-struct Loaded {
-  const forest::ForestBackend* backend = nullptr;
-  std::string why;
-};
+using Loaded = LoadedBackend<forest::ForestBackend>;
 
 // The module, loaded once: <exe>/../lib/dc3dcd/dc3dcd-forest.so (the build tree and an install).
 const Loaded& module() {
-  static const Loaded loaded = [] {
-    Loaded l;
-    const std::string path =
-        (std::filesystem::path(executableDir()) / ".." / "lib" / "dc3dcd" / forest::kModuleFile).lexically_normal().string();
-    if (!std::filesystem::exists(path)) {
-      l.why = "this dc3dcd was built without OpenCV's machine-learning module (install libopencv-ml-dev and "
-              "rebuild; packaging/install-deps.sh does): no " + path;
-      return l;
-    }
-    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
-    if (!handle) {
-      l.why = path + ": " + dlerror();
-      return l;
-    }
-    auto entry = reinterpret_cast<const forest::ForestBackend* (*)()>(dlsym(handle, forest::kEntry));
-    const forest::ForestBackend* b = entry ? entry() : nullptr;
-    if (!b || b->version() != forest::kBackendVersion) {
-      l.why = path + ": not a forest module of this dc3dcd (no " + std::string(forest::kEntry) + " of version " +
-              std::to_string(forest::kBackendVersion) + ")";
-      return l;
-    }
-    l.backend = b;
-    return l;
-  }();
+  static const Loaded loaded = loadBackend<forest::ForestBackend>(
+      forest::kModuleFile, forest::kEntry, forest::kBackendVersion,
+      "this dc3dcd was built without OpenCV's machine-learning module (install libopencv-ml-dev and rebuild; "
+      "packaging/install-deps.sh does)");
   return loaded;
 }
 

@@ -6,6 +6,8 @@
 //                            weakly supervised baseline, an oracle mapping)
 //   rf                       random forest on the 10 hand-crafted features, trained on the
 //                            training tiles' label_ch, applied to the test tiles
+//   dsm-siamese, dsm-fc-ef   the 2-D baselines: FC-Siam-conc / FC-EF on the DSMs at 0.5 m, trained
+//                            on the training tiles' label_ch (per-pixel majority), projected back
 //   sup-siamkpconv           train --supervised label_ch, Siamese KPConv (the preset's network)
 //   sup-efskpconv            the same, Encoder-Fusion SiamKPConv
 //   dc3dcd                   DC3DCD (EFS + features, K) trained on the training tiles, used on the
@@ -14,6 +16,10 @@
 //   dc3dcd+analyst           the same clusters named by the simulated analyst (simulated_analyst.h)
 //                            with DC3DCD_SUP_DECISIONS decisions
 //   dc3dcd+analyst+refine    refine on each test tile from those names (refine_job.h)
+//   dc3dcd-binary, dcva      binary change (the paper's binary table; miou_ch is then the IoU of
+//                            "changed", macc the binary mAcc): DC3DCD's clusters mapped onto
+//                            unchanged / changed by majority, and DCVA on the DC3DCD model's
+//                            features (dcva_job.h, Otsu, no mapping)
 // Per method and test tile one JSON line {"bench":"supervised","method":..,"pair_seed":..,
 // "miou_ch":..,"macc":..,"train_s":..,"predict_s":..}, then one summary line per method:
 // {"bench":"supervised_summary","method":..,"tiles":..,"mean_miou_ch":..,"worst_miou_ch":..,
@@ -27,6 +33,7 @@
 //   DC3DCD_SUP_TARGET (125000)  epoch-2 points per pair
 //   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's), DC3DCD_SUP_K (1000)
 //   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
+//   DC3DCD_SUP_DSM_STEPS (600)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 #include <algorithm>
 #include <chrono>
@@ -41,7 +48,10 @@
 #include "common/stopwatch.h"
 #include "compute/compute_threads.h"
 #include "dl_workflow/dc3dcd_job.h"
+#include "dl_workflow/dcva_job.h"
+#include "dl_workflow/dsm_network_job.h"
 #include "dl_workflow/refine_job.h"
+#include "eval/binary_change.h"
 #include "eval/eval_report.h"
 #include "nn/torch_threads.h"
 #include "review/cluster_statistics.h"
@@ -98,6 +108,15 @@ Score scoreClusters(const std::vector<std::int32_t>& cluster, const std::vector<
   EvalOptions eo;
   eo.clusters = k;
   return scoreOf(evaluateClustering(cluster, truth, ClassSchema::urb3dcd(), eo));
+}
+
+// Binary change: `cluster` mapped by majority onto binary truth (`mapping` empty) or taken as it is
+// (0 unchanged, 1 changed).
+Score scoreBinary(const std::vector<std::int32_t>& cluster, const std::vector<std::int32_t>& truth, int k, bool asIs) {
+  EvalOptions eo;
+  eo.clusters = k;
+  if (asIs) eo.mapping = {0, 1};
+  return scoreOf(evaluateClustering(cluster, binaryIds(truth, ClassSchema::urb3dcd(), "truth"), binarySchema(), eo));
 }
 
 struct Results {
@@ -171,7 +190,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   const double target = std::stod(envText("DC3DCD_SUP_TARGET", "125000"));
   const int k = std::stoi(envText("DC3DCD_SUP_K", "1000")), decisions = std::stoi(envText("DC3DCD_SUP_DECISIONS", "50"));
   const std::vector<std::string> methods = commaList<std::string>(envText(
-      "DC3DCD_SUP_METHODS", "kmeans,rf,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine"));
+      "DC3DCD_SUP_METHODS", "kmeans,rf,dsm-siamese,dsm-fc-ef,sup-siamkpconv,sup-efskpconv,dc3dcd,dc3dcd+analyst,dc3dcd+analyst+refine,dc3dcd-binary,dcva"));
   TrainSettings settings;
   settings.preset = envText("DC3DCD_SUP_PRESET", "cpu");
   settings.clusters = k;
@@ -216,6 +235,25 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     }
   }
 
+  for (const DsmArchitecture a : {DsmArchitecture::Siamese, DsmArchitecture::EarlyFusion}) {
+    const std::string method = dsmArchitectureName(a);
+    if (!wanted(methods, method)) continue;
+    std::vector<const EpochPair*> pairs;
+    std::vector<PairFiles> files;
+    for (const Tile* t : train) pairs.push_back(&t->pair), files.push_back(t->files);
+    LabelOptions labels;
+    labels.labels = attr::ChangeLabel;
+    DsmNetworkOptions o;
+    o.architecture = a;
+    o.steps = std::stoi(envText("DC3DCD_SUP_DSM_STEPS", "600"));
+    DsmTrainResult net = trainDsmNetwork(pairs, files, labels, o);
+    results.trainSeconds[method] = net.seconds;
+    for (const Tile* t : test) {
+      const DsmPrediction p = predictDsmNetwork(net.model, t->pair);
+      results.add(method, *t, scoreCodes(p.code, t->truth), p.seconds);
+    }
+  }
+
   for (const Backbone b : {Backbone::Siamese, Backbone::EncoderFusion}) {
     const std::string method = "sup-" + backboneName(b);
     if (!wanted(methods, method)) continue;
@@ -232,7 +270,8 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   }
 
   const bool analyst = wanted(methods, "dc3dcd+analyst"), refine = wanted(methods, "dc3dcd+analyst+refine");
-  if (wanted(methods, "dc3dcd") || analyst || refine) {
+  const bool binary = wanted(methods, "dc3dcd-binary"), dcva = wanted(methods, "dcva");
+  if (wanted(methods, "dc3dcd") || analyst || refine || binary || dcva) {
     TrainSettings s = settings;
     s.backbone = Backbone::EncoderFusion;
     Trained net = trainNetwork(train, s, false, "dc3dcd");
@@ -243,6 +282,12 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       const RawPrediction p = predictRaw(net.model, *t);
       const double predictS = secondsSince(t0);
       if (wanted(methods, "dc3dcd")) results.add("dc3dcd", *t, scoreClusters(p.cluster, t->truth, k), predictS);
+      if (binary) results.add("dc3dcd-binary", *t, scoreBinary(p.cluster, t->truth, k, false), predictS);
+      if (dcva) {
+        const DcvaResult d = runDcva(net.model, t->pair);
+        results.add("dcva", *t, scoreBinary(std::vector<std::int32_t>(d.changed.begin(), d.changed.end()), t->truth, 2, true),
+                    d.seconds);
+      }
       if (!analyst && !refine) continue;
       // The analyst on this tile's clusters (groups from the data, the studio's default).
       t0 = std::chrono::steady_clock::now();
@@ -311,5 +356,10 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   if (has("rf") && has("sup-efskpconv") && has("sup-siamkpconv"))
     targets["supervised_minus_rf_miou_ch"] =
         std::min(results.mean("sup-efskpconv"), results.mean("sup-siamkpconv")) - results.mean("rf");
+  for (const char* dsm : {"dsm-siamese", "dsm-fc-ef"}) {
+    if (has(dsm) && has("kmeans")) targets[std::string(dsm) + "_minus_kmeans_miou_ch"] = results.mean(dsm) - results.mean("kmeans");
+    if (has(dsm) && has("sup-efskpconv"))
+      targets["sup_efskpconv_minus_" + std::string(dsm) + "_miou_ch"] = results.mean("sup-efskpconv") - results.mean(dsm);
+  }
   std::printf("%s\n", targets.dump().c_str());
 }
