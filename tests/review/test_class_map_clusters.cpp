@@ -3,6 +3,7 @@
 // drawing exactly the class map.
 #include "review/class_map_clusters.h"
 #include "review/review_session.h"
+#include "cluster_tables.h"
 #include "testing.h"
 
 using namespace dc3dcd;
@@ -15,24 +16,6 @@ std::vector<int> classesThroughSession(const ReviewSession& s, const std::vector
   return out;
 }
 
-ClusterStatsTable tableOfIds(const std::vector<std::int32_t>& ids) {
-  std::map<std::int32_t, std::int64_t> sizes;
-  for (auto id : ids)
-    if (id >= 0) ++sizes[id];
-  ClusterStatsTable t;
-  for (const auto& [id, n] : sizes) {
-    ClusterStats s;
-    s.id = id;
-    s.points = n;
-    s.planArea = double(n);
-    s.bounds.extend(Eigen::Vector3d(id, 0, 0));
-    s.bounds.extend(Eigen::Vector3d(id + 1.0, 1, 1));
-    s.centroid = Eigen::Vector3d(id + 0.5, 0.5, 0.5);
-    t.clusters.push_back(s);
-    t.points += n;
-  }
-  return t;
-}
 }  // namespace
 
 TEST_CASE("a cluster the map splits keeps its id for its majority class, the rest get new ids") {
@@ -73,7 +56,7 @@ TEST_CASE("a session named from the map's clusters draws exactly the class map")
   const std::vector<int> code{1, 2, 1, 3, 3, 0, 0, 4, 255, 1};
   const ClassMapClusters m = clustersOfClassMap(cluster, code);
   ReviewSession s = ReviewSession::create({"/d/e1.las", "/d/e2.las", "/d/refined.txt", "cluster_id"},
-                                          ClassSchema::urb3dcd(), tableOfIds(m.clusterOfPoint));
+                                          ClassSchema::urb3dcd(), reviewtest::tableOfIds(m.clusterOfPoint));
   const int named = nameClassMapClusters(s, m.classOf);
   CHECK(named == 5);  // parts: 0/1, 0/2, 1/3, 2/0, 2/4 named; 2/none stays unnamed
   std::vector<int> expected;

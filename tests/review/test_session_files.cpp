@@ -7,6 +7,7 @@
 #include "common/error.h"
 #include "review/session_files.h"
 #include "review/work_folder.h"
+#include "cluster_tables.h"
 #include "testing.h"
 
 using namespace dc3dcd;
@@ -31,22 +32,6 @@ struct Folder {
   }
 };
 
-// Clusters with the given ids and sizes.
-ClusterStatsTable tableOf(const std::vector<std::pair<std::int32_t, std::int64_t>>& rows) {
-  ClusterStatsTable t;
-  for (const auto& [id, n] : rows) {
-    ClusterStats s;
-    s.id = id;
-    s.points = n;
-    s.planArea = double(n);
-    s.bounds.extend(Eigen::Vector3d(id, 0, 0));
-    s.bounds.extend(Eigen::Vector3d(id + 1.0, 1, 1));
-    t.clusters.push_back(s);
-    t.points += n;
-  }
-  return t;
-}
-
 }  // namespace
 
 TEST_CASE("cluster ids: negatives and the uint16 no-data value are no cluster") {
@@ -61,7 +46,7 @@ TEST_CASE("session inputs: as written when they exist, else beside the session f
   const std::string e1 = f.file("moved/e1.las"), e2 = f.file("moved/e2.las"), ids = f.file("moved/ids.txt");
   const std::string session = (f.path / "moved" / "s.session.json").string();
   ReviewSession s = ReviewSession::create({"e1.las", "e2.las", "ids.txt", "cluster_id", "", "model.dc3dcd"},
-                                          ClassSchema::urb3dcd(), tableOf({{0, 3}}), session);
+                                          ClassSchema::urb3dcd(), reviewtest::tableOfRows({{0, 3}}), session);
   const ReviewInputs in = locatedInputs(s);
   CHECK(fs::equivalent(in.epoch1, e1));
   CHECK(fs::equivalent(in.epoch2, e2));
@@ -75,7 +60,7 @@ TEST_CASE("session inputs: as written when they exist, else beside the session f
 TEST_CASE("resume: the ids must be the clusters the session was made on") {
   Folder f;
   ReviewSession s = ReviewSession::create({"/d/e1.las", "/d/e2.las", "/d/ids.txt", "cluster_id"}, ClassSchema::urb3dcd(),
-                                          tableOf({{0, 2}, {3, 1}}));
+                                          reviewtest::tableOfRows({{0, 2}, {3, 1}}));
   CHECK(resumedClusterIds(s, {0, 3, 0, 65535}, 4) == (std::vector<std::int32_t>{0, 3, 0, -1}));
   CHECK_THROWS_WITH(resumedClusterIds(s, {0, 3, 0}, 4), "/d/ids.txt: 3 cluster ids for 4 epoch-2 points");
   // A re-run clustering: other sizes.
@@ -91,7 +76,7 @@ TEST_CASE("which session file: explicit, the default for the same clusters, else
   SessionChoice c = chooseSession("", e2, a);
   CHECK(c.path == def);
   CHECK(!c.existing);
-  ReviewSession::create({e1, e2, a, "cluster_id"}, ClassSchema::urb3dcd(), tableOf({{0, 1}}), def);
+  ReviewSession::create({e1, e2, a, "cluster_id"}, ClassSchema::urb3dcd(), reviewtest::tableOfRows({{0, 1}}), def);
   // The same clusters (said another way): the default, loaded.
   c = chooseSession("", e2, (f.path / "." / "km.txt").string());
   CHECK(c.path == def);

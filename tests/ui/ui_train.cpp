@@ -54,6 +54,17 @@ class TrainTest : public QObject {
     return r;
   }
 
+  // A window (dialogs off) with the simulated pair open, or null when it did not open.
+  std::unique_ptr<StudioWindow> windowOnThePair() const {
+    auto w = std::make_unique<StudioWindow>();
+    w->setDialogsEnabled(false);
+    w->resize(1200, 800);
+    w->show();
+    w->open(sim_.epoch1, sim_.epoch2);
+    if (!uitest::waitJob(*w)) return nullptr;
+    return w;
+  }
+
   static std::vector<nlohmann::json> readLog(const std::string& path) {
     std::vector<nlohmann::json> out;
     std::ifstream in(path);
@@ -66,12 +77,8 @@ class TrainTest : public QObject {
   void initTestCase() { sim_ = uitest::makeSimPair(60, 12); }
 
   void trainCancelResumeAndReview() {
-    auto w = std::make_unique<StudioWindow>();
-    w->setDialogsEnabled(false);
-    w->resize(1200, 800);
-    w->show();
-    w->open(sim_.epoch1, sim_.epoch2);
-    QVERIFY(uitest::waitJob(*w));
+    auto w = windowOnThePair();
+    QVERIFY(w);
     QVERIFY(!w->session());
     const QString dir = runs_.path() + "/run";
     ui::TrainRequest request = tinyRequest(dir);
@@ -272,12 +279,8 @@ class TrainTest : public QObject {
       QCOMPARE(with.request().supervised, std::string("label_ch"));
       QCOMPARE(with.request().clusters, 0);  // K is DC3DCD's: not sent for a supervised network
     }
-    auto w = std::make_unique<StudioWindow>();
-    w->setDialogsEnabled(false);
-    w->resize(1200, 800);
-    w->show();
-    w->open(sim_.epoch1, sim_.epoch2);
-    QVERIFY(uitest::waitJob(*w));
+    auto w = windowOnThePair();
+    QVERIFY(w);
     ui::TrainRequest r = tinyRequest(runs_.path() + "/supervised");
     r.supervised = "label_ch";
     r.clusters = 0;

@@ -185,6 +185,18 @@ void StudioWindow::runKMeans(int k, quint64 seed) {
   });
 }
 
+std::function<void(const std::vector<EpochRecord>&)> StudioWindow::curvesFollowEpochs() {
+  curves_->clear();
+  trainDock_->show();
+  // Each epoch's log, from the worker to the GUI thread (queued; dropped if the window is gone).
+  return [this](const std::vector<EpochRecord>& log) {
+    QMetaObject::invokeMethod(this, [this, log] {
+      curves_->setLog(log);
+      emit trainingEpoch(int(log.size()));
+    }, Qt::QueuedConnection);
+  };
+}
+
 void StudioWindow::train(const TrainRequest& request) {
   if (!pair_) {
     showError("No epochs", "Open two epochs first (Ctrl+O).");
@@ -197,15 +209,7 @@ void StudioWindow::train(const TrainRequest& request) {
   lastTrain_ = request;
   std::shared_ptr<const LoadedPair> pair = pair_;
   const ClassSchema schema = schema_;
-  curves_->clear();
-  trainDock_->show();
-  // Each epoch's log, from the worker to the GUI thread (queued; dropped if the window is gone).
-  auto onEpoch = [this](const std::vector<EpochRecord>& log) {
-    QMetaObject::invokeMethod(this, [this, log] {
-      curves_->setLog(log);
-      emit trainingEpoch(int(log.size()));
-    }, Qt::QueuedConnection);
-  };
+  const auto onEpoch = curvesFollowEpochs();
   startJob(request.resume ? "Training (resumed)" : "Training", [this, pair, request, schema, onEpoch](Progress& p) -> Apply {
     auto trained = std::make_shared<TrainedClusters>(trainJob(*pair, request, p, onEpoch));
     auto clusters = std::make_shared<LoadedClusters>(std::move(trained->clusters));
@@ -258,14 +262,7 @@ void StudioWindow::refineFromNames(const RefineRequest& request) {
     return;
   }
   std::shared_ptr<const LoadedPair> pair = pair_;
-  curves_->clear();
-  trainDock_->show();
-  auto onEpoch = [this](const std::vector<EpochRecord>& log) {
-    QMetaObject::invokeMethod(this, [this, log] {
-      curves_->setLog(log);
-      emit trainingEpoch(int(log.size()));
-    }, Qt::QueuedConnection);
-  };
+  const auto onEpoch = curvesFollowEpochs();
   startJob("Refining from the names", [this, pair, r, onEpoch](Progress& p) -> Apply {
     auto refined = std::make_shared<RefinedReview>(refineReviewJob(*pair, r, p, onEpoch));
     return [this, refined] {

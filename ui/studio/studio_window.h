@@ -154,6 +154,9 @@ class StudioWindow : public QMainWindow {
   using Apply = JobRunner::Apply;
   void startJob(const QString& title, std::function<Apply(Progress&)> work);
   void jobDone(const JobRunner::Result& result);
+  // Clears and shows the Training panel; the returned callback (for a worker's onEpoch) redraws
+  // its curves on the GUI thread after every epoch.
+  std::function<void(const std::vector<EpochRecord>&)> curvesFollowEpochs();
 
   void buildUi();
   void buildActions();
