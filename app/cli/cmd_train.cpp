@@ -22,6 +22,10 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
   cmd->add_flag("--no-input-features", o.withoutFeatures, "Feed only the constant 1 channel")->excludes("--input-features");
   cmd->add_option("--k", o.clusters, "Number of pseudo-clusters K (default: the preset's, 1000)")->check(CLI::Range(2, 65534));
   cmd->add_option("--epochs", o.epochs, "Training epochs (default: the preset's)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--cluster-cylinders", o.clusterCylinders,
+                  "Grid cylinders of each epoch's clustering pass, a random sample drawn every epoch (default: the "
+                  "preset's; 0: all, as the reference)")
+      ->check(CLI::Range(0, 1 << 30));
   cmd->add_option("--seed", o.job.settings.seed, "Random seed (weights, k-means, sampling, augmentation, dropout)")
       ->capture_default_str();
   cmd->add_option("--truth", o.job.truth,
@@ -46,6 +50,7 @@ void applyTrainOverrides(TrainCommandOptions& o) {
   if (o.withoutFeatures) o.job.settings.inputFeatures = false;
   if (o.clusters) o.job.settings.clusters = o.clusters;
   if (o.epochs) o.job.settings.epochs = o.epochs;
+  if (o.clusterCylinders >= 0) o.job.settings.clusterCylinders = o.clusterCylinders;
 }
 
 void printEpoch(const std::vector<EpochRecord>& log) {

@@ -22,7 +22,7 @@ struct TrainCommandOptions {
   std::vector<std::string> inputs;
   std::string backbone;
   bool withFeatures = false, withoutFeatures = false;
-  int clusters = 0, epochs = 0;
+  int clusters = 0, epochs = 0, clusterCylinders = -1;
   dc3dcd::TrainJobOptions job;
   PairPreparationOptions prep;  // --register [METHOD] & co
 };

@@ -80,6 +80,10 @@ ModelConfig TrainSettings::resolve() const {
     if (*epochs < 1) throw UsageError("--epochs must be >= 1");
     c.training.epochs = *epochs;
   }
+  if (clusterCylinders) {
+    if (*clusterCylinders < 0) throw UsageError("--cluster-cylinders must be >= 0 (0: every grid cylinder)");
+    c.training.clusterCylinders = *clusterCylinders;
+  }
   return c;
 }
 

@@ -49,6 +49,7 @@ struct TrainSettings {
   std::optional<Backbone> backbone;
   std::optional<bool> inputFeatures;
   std::optional<int> clusters, epochs;
+  std::optional<int> clusterCylinders;  // training.clusterCylinders (0 = every grid cylinder)
   std::uint64_t seed = kDefaultSeed;
   FeatureOptions features;
   ModelConfig resolve() const;  // throws UsageError on a bad override

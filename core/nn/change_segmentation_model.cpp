@@ -1,5 +1,6 @@
 #include "nn/change_segmentation_model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -204,7 +205,7 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   std::vector<float> rowWeight(labels.size());
   double targetWeight = 0;
   for (std::size_t i = 0; i < labels.size(); ++i) {
-    const bool ignored = classifier && labels[i] == -1;
+    const bool ignored = labels[i] == -1;  // no label: supervised, or outside a sampled clustering pass
     if (!ignored && (labels[i] < 0 || labels[i] >= k))
       throw Error("trainStep: pseudo-label " + std::to_string(labels[i]) + " of point " + std::to_string(i) +
                   " out of range [0, " + std::to_string(k - 1) + "]");
@@ -238,7 +239,18 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   } else {
     // Σ W_y (−log p_y) / Σ W_y (§4.7): tile by tile on CPU (nn/prototype_loss.h), Torch's
     // weighted nll_loss (mean reduction = the same formula) elsewhere.
-    nll = cpu ? nn::prototypeWeightedNll(out.features, m.net->head->prototypes, y, w) : torch::nll_loss(out.logProbs, y, w);
+    // Points without a label (−1, outside a sampled clustering pass) are left out of both.
+    torch::Tensor features = out.features, logProbs = out.logProbs, targets = y;
+    if (std::count(labels.begin(), labels.end(), -1) > 0) {
+      std::vector<std::int64_t> kept;
+      for (std::size_t i = 0; i < labels.size(); ++i)
+        if (labels[i] != -1) kept.push_back(std::int64_t(i));
+      const torch::Tensor rows = torch::tensor(kept, torch::kLong).to(m.device);
+      features = features.index_select(0, rows);
+      if (logProbs.defined()) logProbs = logProbs.index_select(0, rows);
+      targets = targets.index_select(0, rows);
+    }
+    nll = cpu ? nn::prototypeWeightedNll(features, m.net->head->prototypes, targets, w) : torch::nll_loss(logProbs, targets, w);
   }
   torch::Tensor loss, contrastive;
   if (similarity) {

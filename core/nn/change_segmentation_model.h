@@ -76,15 +76,14 @@ class ChangeSegmentationModel {
                                          const std::vector<float>& initialWeights) const;
 
   // One SGD step on L = Σ W_y (−log p_y) / Σ W_y + λ Σ w² with y = pseudoLabels (one per epoch-2
-  // dl0 point; empty → batch.labels2) and W = classWeights (K entries). Momentum buffers persist
-  // across calls; the prototype layer never changes.
+  // dl0 point; empty → batch.labels2; −1 = no label, left out of the loss) and W = classWeights
+  // (K entries). Momentum buffers persist across calls; the prototype layer never changes.
   //
   // DC3DCD-V2 (reference-method.md §4.7, EFS only): with `similarity` (one y_sim in [0, 1] per
   // epoch-2 dl0 point, 1 = unchanged) the loss is 0.5 · NLL_W + 0.5 · mean(0.5 · y_sim · ‖F‖²),
   // F the head features, and — as in the reference — without the L2 penalty.
   //
-  // Classifier head (supervised training, refine): a label −1 leaves the point out of the loss,
-  // and `pointWeights` (one w_i ≥ 0 per epoch-2 dl0 point, e.g. a cluster margin) multiplies its
+  // Classifier head (supervised training, refine): `pointWeights` (one w_i ≥ 0 per epoch-2 dl0 point, e.g. a cluster margin) multiplies its
   // class weight: L = Σ W_y w_i (−log p_y) / Σ W_y w_i + λ Σ w².
   TrainStepResult trainStep(const NetworkBatch& batch, const std::vector<std::int32_t>& pseudoLabels,
                             const std::vector<float>& classWeights, const SgdSettings& sgd,

@@ -176,6 +176,7 @@ Schema schemaOf(ModelConfig& c) {
   s.training["kmeansChunkBatches"] = number(t.kmeansChunkBatches, 1, 1 << 20);
   s.training["kmeansIterations"] = number(t.kmeansIterations, 1, 1 << 20);
   s.training["closingClustering"] = flag(t.closingClustering);
+  s.training["clusterCylinders"] = number(t.clusterCylinders, 0, 1 << 30);
   return s;
 }
 

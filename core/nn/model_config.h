@@ -78,6 +78,11 @@ struct TrainingConfig {
   // epoch's prototypes are centroids of features the network had before that epoch's training
   // moved them (the reference keeps those: false). DC3DCD training only (supervised: no prototypes).
   bool closingClustering = false;
+  // Grid cylinders of each epoch's clustering pass (features, k-means, pseudo-label votes): a
+  // random sample of this many, drawn afresh every epoch, so that the pass does not grow with the
+  // area; the dl0 points outside the sample have no pseudo-label that epoch (left out of the loss
+  // and of the cylinder draw). 0 = every grid cylinder (the reference).
+  int clusterCylinders = 400;
 };
 
 struct ModelConfig {

@@ -82,6 +82,19 @@ std::vector<std::int32_t> concatenate(const std::vector<std::vector<std::int32_t
   return all;
 }
 
+// NMI over the points labelled in both (a sampled clustering pass leaves points at −1).
+double nmiOfLabelled(std::vector<std::int32_t> a, std::vector<std::int32_t> b) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i] >= 0 && b[i] >= 0) {
+      a[n] = a[i];
+      b[n++] = b[i];
+    }
+  a.resize(n);
+  b.resize(n);
+  return n ? nmi(a, b) : EpochRecord::kNone;
+}
+
 }  // namespace
 
 DatasetOptions datasetOptionsFor(const ModelConfig& config) {
@@ -318,8 +331,13 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   pass.workers = options_.batchWorkers;
   const auto t0 = Clock::now();
   SubProgress featureProgress(progress, 0.0, 0.75);
-  runGridPass(model_, data_, shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kOrderStream, epoch)),
-              pass,
+  // The pass visits every grid cylinder in a fresh random order, or the first clusterCylinders of
+  // that order: a sample whose size, and so the pass's time, does not grow with the area.
+  std::vector<std::size_t> order = shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kOrderStream, epoch));
+  const bool sampled = c.training.clusterCylinders > 0 && order.size() > std::size_t(c.training.clusterCylinders);
+  if (sampled) order.resize(std::size_t(c.training.clusterCylinders));
+  record.clusterCylinders = std::int64_t(order.size());
+  runGridPass(model_, data_, order, pass,
               [&](const NetworkBatch& batch, const ModelOutput& out) {
                 const std::vector<std::uint32_t> tile = tileOfRows(batch);
                 chunk.insert(chunk.end(), out.features.begin(), out.features.end());
@@ -353,8 +371,10 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   } else {
     record.secondPass = true;
     SubProgress assignProgress(progress, 0.75, 1.0);
+    // Votes do not depend on the order; a sample is revisited as it is.
     runGridPass(model_, data_,
-                shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch)), pass,
+                sampled ? order : shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch)),
+                pass,
                 [&](const NetworkBatch& batch, const ModelOutput& out) {
                   const std::vector<std::uint32_t> tile = tileOfRows(batch);
                   std::vector<std::uint64_t> ids(tile.size());
@@ -370,6 +390,16 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     const DatasetTile& tile = data_.tile(t);
     CloudPrediction voted;
     voted.cluster = votes[t].labels();
+    if (sampled) {
+      // Outside the sample, no pseudo-label this epoch (−1: left out of the loss and the draw);
+      // the next epoch's sample covers other places.
+      labels_[t] = std::move(voted.cluster);
+      for (std::int32_t l : labels_[t]) {
+        if (l < 0) ++record.unlabelledPoints;
+        else ++counts[std::size_t(l)];
+      }
+      continue;
+    }
     for (std::int32_t l : voted.cluster) record.unvotedPoints += l < 0;
     // Unvoted points: the label of the nearest voted dl0 point (transfer onto the dl0 points themselves).
     std::vector<std::uint32_t> self(voted.cluster.size());
@@ -392,7 +422,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     record.largestCluster = std::max(record.largestCluster, n);
   }
   record.sizeEntropyRatio = K > 1 ? record.sizeEntropy / std::log(double(K)) : 1.0;
-  if (!previousLabels_.empty()) record.nmiPrevious = nmi(concatenate(labels_), concatenate(previousLabels_));
+  if (!previousLabels_.empty()) record.nmiPrevious = nmiOfLabelled(concatenate(labels_), concatenate(previousLabels_));
   if (empty) logInfo("epoch " + std::to_string(epoch) + ": " + std::to_string(empty) + " of " + std::to_string(K) +
                      " clusters are empty (loss weight 0)");
 
@@ -506,8 +536,11 @@ void DeepClusterTrainer::monitor(EpochRecord& record) const {
   std::vector<std::int32_t> clusters, truth;
   for (std::size_t t = 0; t < data_.tileCount(); ++t) {
     const DatasetTile& tile = data_.tile(t);
-    for (std::uint32_t v : tile.voxelOfRaw2) clusters.push_back(labels_[t][v]);
-    truth.insert(truth.end(), options_.truthPerTile[t].begin(), options_.truthPerTile[t].end());
+    for (std::size_t i = 0; i < tile.voxelOfRaw2.size(); ++i)
+      if (const std::int32_t l = labels_[t][tile.voxelOfRaw2[i]]; l >= 0) {  // a sampled pass: the labelled points
+        clusters.push_back(l);
+        truth.push_back(options_.truthPerTile[t][i]);
+      }
   }
   EvalOptions eo;
   eo.clusters = options_.config.network.clusters;

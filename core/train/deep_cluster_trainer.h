@@ -2,8 +2,11 @@
 // tiles. Every epoch:
 //   1. eval-mode pass over the grid cylinders (shuffled) → the 64-d head feature of every epoch-2
 //      dl0 point occurrence; mini-batch k-means on them (full k-means on the first chunk, then
-//      count-weighted running means per chunk, a fresh k-means seed per epoch);
-//   2. pseudo-label per dl0 point by integer votes over the cylinders that cover it (the features
+//      count-weighted running means per chunk, a fresh k-means seed per epoch); with
+//      training.clusterCylinders, on a random sample of that many grid cylinders, drawn afresh
+//      every epoch (the pass then takes the same time whatever the area);
+//   2. pseudo-label per dl0 point by integer votes over the cylinders that cover it (a sampled
+//      pass: the points outside the sample get none, −1, and are left out of this epoch; the features
 //      of pass 1 are kept for this while they fit `maxCachedFeatureBytes`, else a second pass);
 //   3. loss weights sqrt(mean/n_k), normalised; empty clusters weight 0 (counted);
 //   4. prototype layer ← the L2-normalised centroids (frozen);
@@ -71,7 +74,7 @@ struct TrainerOptions {
 
 struct TrainingResult {
   std::vector<EpochRecord> log;                      // every epoch, resumed ones included
-  std::vector<std::vector<std::int32_t>> pseudoLabels;  // last epoch's, per tile and dl0 point
+  std::vector<std::vector<std::int32_t>> pseudoLabels;  // last epoch's, per tile and dl0 point (−1: outside a sample)
   int resumedFromEpoch = 0;                          // epochs taken from the checkpoint
   // training.closingClustering: the clustering after the last epoch (its pseudo-labels are
   // `pseudoLabels`, its monitoring scores here; no training fields).

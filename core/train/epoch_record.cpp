@@ -30,6 +30,8 @@ void forEachField(Record& r, const std::function<void(const char*, double&)>& re
   integer("feature_rows", r.featureRows);
   integer("kmeans_init_rows", r.kmeansInitRows);
   integer("unvoted_points", r.unvotedPoints);
+  integer("cluster_cylinders", r.clusterCylinders);
+  integer("unlabelled_points", r.unlabelledPoints);
   flag("second_pass", r.secondPass);
   real("feature_seconds", r.featureSeconds);
   real("kmeans_seconds", r.kmeansSeconds);

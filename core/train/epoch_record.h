@@ -30,6 +30,8 @@ struct EpochRecord {
   std::int64_t featureRows = 0;    // clustered feature vectors (point occurrences in grid cylinders)
   std::int64_t kmeansInitRows = 0; // rows of the full k-means on the first chunk
   std::int64_t unvotedPoints = 0;  // dl0 points no grid cylinder covered (nearest voted label)
+  std::int64_t clusterCylinders = 0;  // grid cylinders of the clustering pass (training.clusterCylinders)
+  std::int64_t unlabelledPoints = 0;  // dl0 points outside that sample: no pseudo-label this epoch
   bool secondPass = false;         // features recomputed for the assignment (cache over its cap)
   double featureSeconds = 0, kmeansSeconds = 0, assignSeconds = 0, trainSeconds = 0, totalSeconds = 0;
   // Monitoring against ground truth (raw epoch-2 points, majority mapping); NaN without truth.

@@ -137,6 +137,41 @@ TEST_CASE("weighted NLL: Σ W_y (−log p_y) / Σ W_y plus the L2 term") {
   CHECK_THROWS_WITH(model.setPrototypes(zeros.data(), 8, 1), "8 prototypes of dimension 64");
 }
 
+TEST_CASE("weighted NLL: points labelled -1 are left out (a sampled clustering pass)") {
+  ModelConfig c = smallConfig(Backbone::EncoderFusion);
+  c.network.dropout = 0;
+  ChangeSegmentationModel model(c, 9), twin(c, 9);
+  const NetworkBatch batch = batchFor(c, 4, 1);
+  std::vector<float> w(8);
+  for (int k = 0; k < 8; ++k) w[k] = float(k + 1);
+  const ModelOutput out = twin.forward(batch, true);
+  std::vector<std::int32_t> labels = batch.labels2;
+  double num = 0, den = 0;
+  std::size_t left = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (i % 3 == 0) {  // every third point without a label
+      labels[i] = -1;
+      ++left;
+      continue;
+    }
+    num += w[labels[i]] * -out.logProbs[i * 8 + labels[i]];
+    den += w[labels[i]];
+  }
+  REQUIRE(left > 0);
+  const TrainStepResult r = model.trainStep(batch, labels, w, SgdSettings{});
+  CHECK_NEAR(r.nll, num / den, 1e-4 * std::fabs(num / den));
+  // Not the loss with those points in cluster 0.
+  double all = 0, allDen = 0;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const int y = std::max(labels[i], 0);
+    all += w[y] * -out.logProbs[i * 8 + y];
+    allDen += w[y];
+  }
+  CHECK(std::fabs(r.nll - all / allDen) > 1e-3 * std::fabs(num / den));
+  CHECK_THROWS_WITH(model.trainStep(batch, std::vector<std::int32_t>(labels.size(), -2), w, SgdSettings{}),
+                    "out of range [0, 7]");
+}
+
 TEST_CASE("tiled prototype NLL = log_softmax + weighted nll_loss, value and feature gradient") {
   at::set_num_threads(2);
   torch::manual_seed(3);
@@ -359,13 +394,10 @@ TEST_CASE("classifier head: weighted NLL over labelled points, -1 left out, poin
   CHECK_THROWS_WITH(model.trainStep(batch, none, w, sgd), "weight 0");
 }
 
-TEST_CASE("prototype head: no -1 labels, no point weights") {
+TEST_CASE("prototype head: no point weights") {  // -1 labels: "points labelled -1 are left out"
   ModelConfig c = smallConfig(Backbone::Siamese);
   ChangeSegmentationModel model(c, 2);
   const NetworkBatch batch = batchFor(c, 6, 1);
-  std::vector<std::int32_t> labels(batch.labels2.begin(), batch.labels2.end());
-  labels[0] = -1;
-  CHECK_THROWS_WITH(model.trainStep(batch, labels, uniformWeights(8), SgdSettings()), "out of range");
   const std::vector<float> ones(batch.labels2.size(), 1.0f);
   CHECK_THROWS_WITH(model.trainStep(batch, {}, uniformWeights(8), SgdSettings(), nullptr, &ones), "classifier head");
 }

@@ -178,6 +178,46 @@ TEST_CASE("trainer: same seed, same result; another seed, another") {
   CHECK(a.prototypes != c.prototypes);
 }
 
+TEST_CASE("sampled clustering pass: a bounded sample of the grid; points outside it left out; a bound above the grid changes nothing") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.seed = 6;
+  o.truthPerTile = {truthOf(pair)};
+  o.config.training.clusterCylinders = 0;  // every grid cylinder: the reference
+  const Run all = train(pair, o);
+  o.config.training.clusterCylinders = 1000;  // more than the grid holds: the same run
+  const Run bounded = train(pair, o);
+  CHECK(bounded.result.pseudoLabels == all.result.pseudoLabels);
+  CHECK(bounded.prototypes == all.prototypes);
+  CHECK(bounded.features == all.features);
+  const std::int64_t grid = all.result.log[0].clusterCylinders;
+  REQUIRE(grid > 6);
+  CHECK_EQ(all.result.log[0].unlabelledPoints, 0);
+
+  o.config.training.clusterCylinders = 4;
+  const Run sampled = train(pair, o);
+  REQUIRE(sampled.result.log.size() == 3);
+  const std::int64_t points = std::int64_t(sampled.result.pseudoLabels[0].size());
+  for (const EpochRecord& e : sampled.result.log) {
+    CHECK_EQ(e.clusterCylinders, 4);
+    CHECK(e.featureRows < all.result.log[0].featureRows);  // the pass saw the sample only
+    CHECK(e.unlabelledPoints > 0 && e.unlabelledPoints < points);
+    CHECK(std::isfinite(e.loss) && e.loss > 0);  // training learnt from the labelled points alone
+    CHECK(e.miouChange >= 0 && e.miouChange <= 1);  // monitoring on the labelled points
+  }
+  CHECK(std::isfinite(sampled.result.log[1].nmiPrevious));  // over the points labelled both times
+  std::int64_t unlabelled = 0;
+  for (std::int32_t l : sampled.result.pseudoLabels[0]) unlabelled += l == -1;
+  REQUIRE(sampled.result.closing);  // the cpu preset's closing clustering samples too
+  CHECK_EQ(unlabelled, sampled.result.closing->unlabelledPoints);
+  CHECK_EQ(sampled.result.closing->clusterCylinders, 4);
+  // A fresh sample every epoch: the labelled points change from one epoch to the next.
+  CHECK(sampled.result.log[0].unlabelledPoints != sampled.result.log[1].unlabelledPoints ||
+        sampled.result.log[1].unlabelledPoints != sampled.result.log[2].unlabelledPoints);
+  CHECK(train(pair, o).prototypes == sampled.prototypes);  // same seed, same sample
+}
+
 TEST_CASE("checkpoint: cancel mid-epoch keeps the last checkpoint; resume equals the uninterrupted run") {
   const EpochPair pair = tinyPair();
   const std::string dir = test::tempDir();
