@@ -21,4 +21,11 @@ EpochPair::EpochPair(PointCloud epoch1, PointCloud epoch2, std::string name1, st
   e2_.rebase(centre);
 }
 
+EpochPair::EpochPair(PointCloud epoch1, PointCloud epoch2, std::string name1, std::string name2, KeepOrigin)
+    : e1_(std::move(epoch1)), e2_(std::move(epoch2)), n1_(std::move(name1)), n2_(std::move(name2)) {
+  if (e1_.empty()) throwFileError(n1_, "the epoch has no points");
+  if (e2_.empty()) throwFileError(n2_, "the epoch has no points");
+  if (e1_.origin() != e2_.origin()) throw Error("epoch pair: " + n1_ + " and " + n2_ + " are on different origins");
+}
+
 }  // namespace dc3dcd

@@ -15,6 +15,10 @@ class EpochPair {
   // bounding boxes when they don't (a usual sign of different CRSs), or when one is empty.
   EpochPair(PointCloud epoch1, PointCloud epoch2, std::string name1 = "epoch 1",
             std::string name2 = "epoch 2");
+  // Two clouds already on one origin (a tile cut out of a pair) keep it: same offsets, same
+  // results as in the whole pair. Throws Error when the origins differ or an epoch is empty.
+  struct KeepOrigin {};
+  EpochPair(PointCloud epoch1, PointCloud epoch2, std::string name1, std::string name2, KeepOrigin);
 
   PointCloud& epoch1() { return e1_; }
   PointCloud& epoch2() { return e2_; }

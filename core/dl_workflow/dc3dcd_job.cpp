@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 
 #include "common/error.h"
@@ -262,6 +263,10 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
     const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, predictStep);
     EpochPair& pair = data.pairs[t];
     result.tiles.push_back(toRawPoints(dl0, data.dataset->tile(t), pair.epoch2()));
+    if (t < data.core2.size() && !data.core2[t].empty()) {  // a cut tile: its buffer is not its output
+      result.tiles.back() = result.tiles.back().subset(data.core2[t]);
+      pair.epoch2() = pair.epoch2().subset(data.core2[t]);
+    }
     const RawPrediction& p = result.tiles.back();
     if (p.uncoveredPoints)
       logWarning(data.files[t].name + ": " + std::to_string(p.uncoveredPoints) +
@@ -317,6 +322,28 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
   if (data.pairs.size() != 1)
     throw Error("prediction: one set of outputs for " + std::to_string(data.pairs.size()) + " tiles");
   return runPredictJob(model, data, std::vector<PredictOutputs>{outputs}, record, progress);
+}
+
+double predictionBuffer(const ModelConfig& config) {
+  const double r = config.data.cylinderRadius, d = config.data.firstGridSize;
+  const double s = config.data.gridSpacing > 0 ? config.data.gridSpacing : r / 2;
+  return std::ceil(std::max(2 * r, r + s * std::sqrt(2.0)) + d * std::sqrt(2.0));
+}
+
+TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, const ModelConfig& config,
+                                const PairFiles& files, Progress& progress, std::vector<std::uint32_t>* coreSource2) {
+  if (config.network.inputFeatures && (!whole.epoch1().has("f0") || !whole.epoch2().has("f0")))
+    throw Error("tiles: the input features must be computed on the whole pair before it is cut (internal)");
+  CutTile cut = cutTile(whole, tile, predictionBuffer(config));
+  std::vector<EpochPair> pairs;
+  pairs.push_back(std::move(cut.pair));
+  TrainingData data = trainingDataFromPairs(std::move(pairs), {files}, config, {}, progress);
+  if (coreSource2) {
+    coreSource2->clear();
+    for (const std::uint32_t i : cut.core2) coreSource2->push_back(cut.source2[i]);
+  }
+  data.core2 = {std::move(cut.core2)};
+  return data;
 }
 
 PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile) {

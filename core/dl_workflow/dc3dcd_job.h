@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cloud/epoch_pair.h"
+#include "cloud/pair_tiles.h"
 #include "common/progress.h"
 #include "data/cylinder_dataset.h"
 #include "features/hand_crafted.h"
@@ -30,6 +31,9 @@ struct TrainingData {
   std::vector<PairFiles> files;
   std::unique_ptr<CylinderDataset> dataset;
   std::vector<nlohmann::json> preparations;  // per pair: what the preparation did ({} when none)
+  // Per pair, when it is a tile cut out of a larger pair (cloud/pair_tiles.h): the epoch-2 points
+  // inside the tile (its core), the only ones prediction writes; none or empty = every point.
+  std::vector<std::vector<std::uint32_t>> core2;
   double loadSeconds = 0, featureSeconds = 0, indexSeconds = 0;
 };
 struct PairPreparation;
@@ -42,6 +46,19 @@ TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const Mode
 TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vector<PairFiles>& files,
                                    const ModelConfig& config, const FeatureOptions& features = {},
                                    Progress& progress = noProgress());
+
+// How far a point's prediction reaches in plan (m): the grid cylinders that hold it (radius r)
+// reach 2r, their centres are means over a grid cell (spacing s) within r of it, and dl0 voxels
+// (d) must be whole: max(2r, r + s√2) + d√2, rounded up. A tile with this buffer predicts its core
+// points exactly as the whole pair does (the 10 input features computed on the whole pair).
+double predictionBuffer(const ModelConfig& config);
+
+// Tile `tile` of `whole` (whose features the model needs are already there) with its prediction
+// buffer, indexed for prediction; core2 set. `files` names it (files.name = the tile's name).
+// `coreSource2` (optional) receives, per core point, its index in `whole`'s epoch 2.
+TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, const ModelConfig& config,
+                                const PairFiles& files, Progress& progress = noProgress(),
+                                std::vector<std::uint32_t>* coreSource2 = nullptr);
 
 // A preset with the command-line overrides applied.
 struct TrainSettings {
@@ -110,6 +127,7 @@ struct PredictJobResult {
 // receives the change map's report (per-class points and plan areas).
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const std::vector<PredictOutputs>& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());
+// A pair with core2 writes, and returns in `tiles`, its core points only.
 // The same for data of exactly one tile.
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());

@@ -67,4 +67,16 @@ RawPrediction toRawPoints(const CloudPrediction& dl0, const DatasetTile& tile, c
   return r;
 }
 
+RawPrediction RawPrediction::subset(const std::vector<std::uint32_t>& indices) const {
+  RawPrediction r;
+  for (const std::uint32_t i : indices) {
+    r.cluster.push_back(cluster.at(i));
+    r.margin.push_back(margin.at(i));
+    r.confidence.push_back(confidence.at(i));
+    r.covered.push_back(covered.at(i));
+    r.uncoveredPoints += !covered[i];
+  }
+  return r;
+}
+
 }  // namespace dc3dcd

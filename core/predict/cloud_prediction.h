@@ -32,6 +32,9 @@ struct RawPrediction {
   std::vector<float> confidence;       // per raw point: its voxel's CloudPrediction::confidence (NaN: uncovered)
   std::vector<std::uint8_t> covered;   // 1 when its voxel lay in a grid cylinder, 0 when filled from the nearest
   std::size_t uncoveredPoints = 0;     // raw points with covered = 0
+
+  // The points at `indices` (a tile's core out of its buffered cloud).
+  RawPrediction subset(const std::vector<std::uint32_t>& indices) const;
 };
 
 // Brings one tile's dl0 prediction to its raw epoch-2 points (the cloud the tile was built from).

@@ -1,0 +1,120 @@
+// A pair cut into tiles with buffers (cloud/pair_tiles.h, predictionBuffer): the tile grid, the
+// parts of a job array, and seamless prediction — the same points get the same clusters whether
+// the pair is predicted whole or tile by tile, under two different tilings.
+#include <algorithm>
+#include <set>
+
+#include "../data/synthetic_scene.h"
+#include "common/error.h"
+#include "dl_workflow/dc3dcd_job.h"
+#include "testing.h"
+
+using namespace dc3dcd;
+
+namespace {
+
+// A small network on the 10 input features (the scene carries f0..f9), 8 m cylinders.
+ModelConfig tinyConfig() {
+  ModelConfig c = ModelConfig::preset("cpu");
+  c.name = "tiny";
+  NetworkConfig& n = c.network;
+  n.levels = 2;
+  n.encoderWidths = {8, 16};
+  n.simpleWidth = 8;
+  n.decoderWidths = {8};
+  n.headWidth = 8;
+  n.clusters = 12;
+  n.maxNeighbours = {12, 12};
+  c.data.cylinderRadius = 8;
+  c.data.gridCentres = "column2d";
+  c.data.gridSpacing = 10;
+  c.data.batchSize = 3;
+  return c;
+}
+
+EpochPair scene() {
+  test::SceneOptions o;
+  o.size = 110;
+  o.density = 1.5;
+  o.buildings = 14;
+  o.handCrafted = true;
+  return test::syntheticCity(o);
+}
+
+// Per point of the whole pair's epoch 2, its cluster, predicted tile by tile (tiles of `size`).
+std::vector<std::int32_t> predictTiled(ChangeSegmentationModel& model, const EpochPair& whole, double size) {
+  std::vector<std::int32_t> cluster(whole.epoch2().size(), -1);
+  for (const PlanTile& tile : planTiles(whole, size)) {
+    std::vector<std::uint32_t> source;
+    TrainingData data = tilePredictionData(whole, tile, model.config(), {"e1", "e2", tile.name}, noProgress(), &source);
+    const PredictJobResult r = runPredictJob(model, data, PredictOutputs{}, nlohmann::json::object());
+    REQUIRE(r.tiles[0].cluster.size() == source.size());
+    for (std::size_t j = 0; j < source.size(); ++j) {
+      CHECK_EQ(cluster[source[j]], -1);  // in one core only
+      cluster[source[j]] = r.tiles[0].cluster[j];
+    }
+  }
+  return cluster;
+}
+
+}  // namespace
+
+TEST_CASE("tile grid: aligned on multiples of the size, every epoch-2 point in one core, buffers around") {
+  const EpochPair pair = scene();
+  const std::vector<PlanTile> tiles = planTiles(pair, 40);
+  REQUIRE(tiles.size() >= 9);
+  std::set<std::string> names;
+  std::size_t cores = 0;
+  for (const PlanTile& t : tiles) {
+    CHECK_EQ(std::fmod(t.x0, 40.0), 0.0);
+    CHECK_EQ(std::fmod(t.y0, 40.0), 0.0);
+    names.insert(t.name);
+    const CutTile cut = cutTile(pair, t, 12);
+    CHECK(cut.pair.origin() == pair.origin());  // the same offsets as in the whole pair
+    CHECK(cut.pair.epoch2().size() > cut.core2.size());  // a buffer around the core
+    CHECK(std::is_sorted(cut.core2.begin(), cut.core2.end()));
+    for (std::size_t k = 0; k < 3 && k < cut.core2.size(); ++k) {
+      const std::uint32_t i = cut.core2[k];
+      CHECK(cut.pair.epoch2().offsetAt(i) == pair.epoch2().offsetAt(cut.source2[i]));
+    }
+    cores += cut.core2.size();
+  }
+  CHECK_EQ(names.size(), tiles.size());
+  CHECK_EQ(cores, pair.epoch2().size());
+  CHECK_EQ(tiles[0].name, std::to_string(std::int64_t(tiles[0].x0)) + "_" + std::to_string(std::int64_t(tiles[0].y0)));
+  CHECK_THROWS_WITH(planTiles(pair, 0), "tile size must be > 0");
+}
+
+TEST_CASE("tile parts: I/N round-robin, the parts partition the tiles; bad parts are usage errors") {
+  std::vector<int> seen(10, 0);
+  for (int part = 1; part <= 3; ++part)
+    for (std::size_t t : tilesOfPart(10, part, 3)) ++seen[t];
+  CHECK(std::all_of(seen.begin(), seen.end(), [](int n) { return n == 1; }));
+  CHECK((tilesOfPart(10, 2, 3) == std::vector<std::size_t>{1, 4, 7}));
+  CHECK(tilesOfPart(2, 3, 3).empty());
+  CHECK((parseTilePart("3/10") == std::pair<int, int>{3, 10}));
+  for (const char* bad : {"0/3", "4/3", "3", "a/b", "1/0", "1/3x", ""})
+    CHECK_THROWS_WITH(parseTilePart(bad), "expected I/N");
+}
+
+TEST_CASE("seamless tiles: predicted whole or under two tilings, every point gets the same cluster") {
+  const EpochPair whole = scene();
+  const ModelConfig config = tinyConfig();
+  ChangeSegmentationModel model(config, 4);
+  CHECK_EQ(predictionBuffer(config), 24.0);  // max(16, 8 + 14.14) + 1.41, rounded up
+  std::vector<EpochPair> one;
+  one.push_back(whole);
+  TrainingData data = trainingDataFromPairs(std::move(one), {{"e1", "e2", "whole"}}, config);
+  const std::vector<std::int32_t> reference =
+      runPredictJob(model, data, PredictOutputs{}, nlohmann::json::object()).tiles[0].cluster;
+  const std::set<std::int32_t> used(reference.begin(), reference.end());
+  REQUIRE(used.size() >= 3);  // a prediction with something to get wrong
+  const std::vector<std::int32_t> a = predictTiled(model, whole, 30), b = predictTiled(model, whole, 45);
+  std::size_t differA = 0, differB = 0;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    differA += a[i] != reference[i];
+    differB += b[i] != reference[i];
+  }
+  CHECK_EQ(differA, std::size_t(0));
+  CHECK_EQ(differB, std::size_t(0));
+}
