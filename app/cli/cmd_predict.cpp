@@ -12,7 +12,9 @@
 #include "dl_workflow/dsm_network_job.h"
 #include "network_commands.h"
 #include "trained_baseline.h"
+#include "cloud/pair_tiles.h"
 #include "nn/change_segmentation_model.h"
+#include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
 #include "workflow/forest_job.h"
 #include "workflow/run_record.h"
@@ -87,6 +89,38 @@ void predictWithDsmNetwork(const std::string& modelPath, const std::vector<PairF
                    pairs, tiles, dirs, preparation, bar);
 }
 
+// `predict --tile-size`: the pair read once (its input features computed whole), then cut into
+// tiles with buffers, one tile indexed and predicted at a time; part `part` of the tiles only.
+void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPath, const ModelConfig& grid,
+                     const PairFiles& f, double tileSize, std::pair<int, int> part, const PredictOutputs& dirs,
+                     const PairPreparation& preparation, Progress& bar) {
+  SubProgress prepare(bar, 0.0, 0.2), rest(bar, 0.2, 1.0);
+  PreparedPair whole = loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare);
+  if (grid.network.inputFeatures) ensureFeatureChannels(whole.pair, {}, prepare);
+  const std::vector<PlanTile> all = planTiles(whole.pair, tileSize);
+  const std::vector<std::size_t> mine = tilesOfPart(all.size(), part.first, part.second);
+  const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
+  const double buffer = predictionBuffer(grid);
+  double predictSeconds = 0, statsSeconds = 0;
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    const PlanTile& tile = all[mine[k]];
+    SubProgress step(rest, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
+    SubProgress index(step, 0.0, 0.2), predict(step, 0.2, 1.0);
+    TrainingData data = tilePredictionData(whole.pair, tile, grid, {f.epoch1, f.epoch2, tile.name}, index);
+    const nlohmann::json record = makeRunRecord(
+        "predict", model.seed(),
+        {{"model", modelPath}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", tile.name},
+         {"tile_size_m", tileSize}, {"tile_buffer_m", buffer}, {"tiles_part", std::to_string(part.first) + "/" + std::to_string(part.second)},
+         {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", whole.record}, {"config", config}});
+    const PredictOutputs out = tileOutputs(dirs, tile.name);
+    const PredictJobResult r = runPredictJob(model, data, out, record, predict);
+    printPrediction(r, 0, "tile " + std::to_string(mine[k] + 1) + "/" + std::to_string(all.size()) + " " + tile.name, out);
+    predictSeconds += r.predictSeconds;
+    statsSeconds += r.statsSeconds;
+  }
+  printPredictionTime(mine.size(), predictSeconds, statsSeconds);
+}
+
 }  // namespace
 
 void printPrediction(const PredictJobResult& r, std::size_t tile, const std::string& name, const PredictOutputs& out) {
@@ -121,6 +155,8 @@ void registerPredict(CLI::App& app) {
     std::vector<std::string> inputs;
     PredictOutputs out;
     float gridSpacing = 0;
+    double tileSize = 0;
+    std::string tilePart;
     PairPreparationOptions prep;
   };
   auto o = std::make_shared<Opts>();
@@ -142,21 +178,41 @@ void registerPredict(CLI::App& app) {
   cmd->add_option("--grid-spacing", o->gridSpacing,
                   "Spacing of the prediction cylinders, m (default: the model's; smaller = more votes per point)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--tile-size", o->tileSize,
+                  "Cut the pair E1 E2 into square tiles of this side (m, aligned on its multiples), each predicted "
+                  "with a buffer as wide as the network reaches: the outputs are directories, one file per tile "
+                  "(<x0>_<y0>), and the clusters are those of the whole pair")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--tiles", o->tilePart,
+                  "I/N: predict only part I of N of the tiles (the directory's, or --tile-size's), tiles I, I + N, ... "
+                  "(job arrays: the N parts together write what one process writes)");
   addPairPreparationOptions(cmd, o->prep);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       if (o->out.cloudPath.empty() && o->out.textPath.empty() && o->out.statsPath.empty())
         throw UsageError("predict: give -o FILE, --txt FILE and/or --stats FILE (directories for a directory of pairs)");
-      const bool tiles = o->inputs.size() == 1;
+      const bool tiles = o->inputs.size() == 1 || o->tileSize > 0;
+      if (o->tileSize > 0 && o->inputs.size() != 2)
+        throw UsageError("predict: --tile-size cuts one pair E1 E2; a directory of pairs is tiles already");
       if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
-      const std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
+      const auto [part, parts] = o->tilePart.empty() ? std::pair<int, int>{1, 1} : parseTilePart(o->tilePart);
+      std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
+      if (o->inputs.size() == 1) {
+        std::vector<PairFiles> mine;
+        for (std::size_t t : tilesOfPart(pairs.size(), part, parts)) mine.push_back(pairs[t]);
+        pairs = std::move(mine);
+      } else if (!o->tilePart.empty() && o->tileSize <= 0) {
+        throw UsageError("predict: --tiles I/N shares tiles: give a directory of pairs, or --tile-size");
+      }
       ProgressBar bar("predict");
       if (RandomForest::isForestFile(o->model)) {
         if (o->gridSpacing > 0) throw UsageError("predict: --grid-spacing is for network models, not a random forest");
+        if (o->tileSize > 0) throw UsageError("predict: --tile-size is for network models, not a random forest");
         return predictWithForest(o->model, pairs, tiles, o->out, resolvePairPreparation(o->prep), bar);
       }
       if (DsmChangeNetwork::isDsmNetworkFile(o->model)) {
         if (o->gridSpacing > 0) throw UsageError("predict: --grid-spacing is for KPConv models, not a DSM network");
+        if (o->tileSize > 0) throw UsageError("predict: --tile-size is for KPConv models, not a DSM network");
         return predictWithDsmNetwork(o->model, pairs, tiles, o->out, resolvePairPreparation(o->prep), bar);
       }
       ChangeSegmentationModel model = ChangeSegmentationModel::load(o->model);
@@ -164,6 +220,8 @@ void registerPredict(CLI::App& app) {
       if (o->gridSpacing > 0) grid.data.gridSpacing = o->gridSpacing;
       const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
       const PairPreparation& preparation = resolvePairPreparation(o->prep);
+      if (o->tileSize > 0)
+        return predictCutTiles(model, o->model, grid, pairs[0], o->tileSize, {part, parts}, o->out, preparation, bar);
       double predictSeconds = 0, statsSeconds = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {
         // One tile in memory at a time: its data goes when the next one is read.

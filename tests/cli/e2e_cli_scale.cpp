@@ -1,0 +1,98 @@
+// End-to-end: a pair predicted tile by tile (predict --tile-size) gives the clusters of the whole
+// pair, tile by tile files; the parts of a job array (--tiles I/N) together write exactly what one
+// process writes, for a cut pair and for a directory of tiles.
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <tuple>
+
+#include "cli_runner.h"
+#include "io/cloud_io.h"
+
+using namespace dc3dcd::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+using Point = std::tuple<long long, long long, long long, int>;  // x, y, z in mm (the LAS grid), cluster_id
+
+// Every point of the LAS files given, with its cluster, sorted. Each file is read on an origin of
+// its own (near its points), so positions are compared on the files' millimetre grid.
+std::vector<Point> pointsOf(const std::vector<std::string>& files) {
+  std::vector<Point> out;
+  for (const std::string& f : files) {
+    const dc3dcd::PointCloud c = dc3dcd::readCloud(f);
+    const dc3dcd::AttributeChannel* id = c.find("cluster_id");
+    REQUIRE(id != nullptr);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      const Eigen::Vector3d p = c.position(i);
+      out.emplace_back(std::llround(p.x() * 1000), std::llround(p.y() * 1000), std::llround(p.z() * 1000), int(id->value(i)));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<std::string> filesIn(const std::string& dir, const std::string& extension) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == extension) out.push_back(e.path().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// The text columns of a directory, by file name.
+std::vector<std::pair<std::string, std::string>> columnsIn(const std::string& dir) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const std::string& f : filesIn(dir, ".txt")) out.emplace_back(fs::path(f).filename().string(), slurp(f));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; --tiles I/N parts add up to one process") {
+  const std::string sim = simulatedPairDir(3, 80), root = tempDir() + "/scale";
+  fs::create_directories(root);
+  const std::string pair = sim + "/epoch1.las " + sim + "/epoch2.las", model = root + "/model.dc3dcd";
+  REQUIRE(runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --epochs 1 -o " + model).code == 0);
+
+  REQUIRE(runCli("--quiet predict " + model + " " + pair + " -o " + root + "/whole.las").code == 0);
+  const CliResult cut = runCli("--quiet predict " + model + " " + pair + " --tile-size 30 -o " + root + "/tiles --txt " + root + "/tiles");
+  REQUIRE(cut.code == 0);
+  const std::vector<std::string> tileFiles = filesIn(root + "/tiles", ".las");
+  CHECK(tileFiles.size() >= 9);  // 80 m on a 30 m grid
+  CHECK(fs::exists(root + "/tiles/" + fs::path(tileFiles[0]).stem().string() + ".txt"));
+  const std::vector<Point> whole = pointsOf({root + "/whole.las"}), tiled = pointsOf(tileFiles);
+  CHECK_EQ(tiled.size(), whole.size());
+  CHECK(tiled == whole);  // every point once, with the cluster of the whole pair
+
+  // Two parts of a job array into one folder: the same tiles and columns as one process.
+  for (const char* part : {"1/2", "2/2"})
+    REQUIRE(runCli("--quiet predict " + model + " " + pair + " --tile-size 30 --tiles " + part + " --txt " + root + "/parts").code == 0);
+  CHECK(columnsIn(root + "/parts") == columnsIn(root + "/tiles"));
+  const CliResult first = runCli("--quiet predict " + model + " " + pair + " --tile-size 30 --tiles 1/2 --txt " + root + "/first");
+  REQUIRE(first.code == 0);
+  CHECK(columnsIn(root + "/first").size() == (tileFiles.size() + 1) / 2);  // tiles 1, 3, 5, ...
+
+  // A directory of tiles: each part predicts its own tiles.
+  const std::string dir = root + "/campaign";
+  for (const char* t : {"a", "b", "c"}) {
+    fs::create_directories(dir + "/" + t);
+    for (const char* f : {"epoch1.las", "epoch2.las"}) fs::copy_file(sim + "/" + f, dir + "/" + t + "/" + f);
+  }
+  REQUIRE(runCli("--quiet predict " + model + " " + dir + " --txt " + root + "/dir_one").code == 0);
+  for (const char* part : {"1/3", "2/3", "3/3"})
+    REQUIRE(runCli("--quiet predict " + model + " " + dir + " --tiles " + part + " --txt " + root + "/dir_parts").code == 0);
+  CHECK_EQ(columnsIn(root + "/dir_one").size(), std::size_t(3));
+  CHECK(columnsIn(root + "/dir_parts") == columnsIn(root + "/dir_one"));
+
+  // Bad requests are usage errors naming the option.
+  const CliResult bad = runCli("--quiet predict " + model + " " + pair + " --tile-size 30 --tiles 3/2 --txt " + root + "/x");
+  CHECK_EQ(bad.code, 2);
+  CHECK(bad.err.find("--tiles") != std::string::npos);
+  const CliResult pairParts = runCli("--quiet predict " + model + " " + pair + " --tiles 1/2 --txt " + root + "/y.txt");
+  CHECK_EQ(pairParts.code, 2);
+  CHECK(pairParts.err.find("--tile-size") != std::string::npos);
+  const CliResult dirCut = runCli("--quiet predict " + model + " " + dir + " --tile-size 30 --txt " + root + "/z");
+  CHECK_EQ(dirCut.code, 2);
+}
