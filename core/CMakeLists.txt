@@ -45,6 +45,22 @@ file(CREATE_LINK ${PROJECT_SOURCE_DIR}/resources ${PROJECT_BINARY_DIR}/share/dc3
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/resources/ DESTINATION share/dc3dcd COMPONENT cli)
 
 dc3dcd_area(common DEPS Eigen3::Eigen Threads::Threads ${CMAKE_DL_LIBS})
+# MPI (OpenMPI's libopenmpi-dev, optional): the module dc3dcd-mpi.so that common/process_group.cpp
+# loads under mpirun only; the executable, the .deb and the studio never link MPI (not installed).
+option(DC3DCD_BUILD_MPI "The MPI module for mpirun (needs libopenmpi-dev; OFF or absent: one process)" ON)
+if(DC3DCD_BUILD_MPI)
+  find_package(MPI QUIET COMPONENTS C)
+endif()
+if(DC3DCD_BUILD_MPI AND MPI_C_FOUND)
+  add_library(dc3dcd-mpi MODULE common/mpi/mpi_module.cpp)
+  target_compile_options(dc3dcd-mpi PRIVATE -Wall -Wextra -fvisibility=hidden)
+  target_link_libraries(dc3dcd-mpi PRIVATE MPI::MPI_C)
+  set_target_properties(dc3dcd-mpi PROPERTIES PREFIX "" LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib/dc3dcd)
+  add_dependencies(dc3dcd_common dc3dcd-mpi)  # whatever links the engine finds its MPI module
+  message(STATUS "MPI ${MPI_C_VERSION}: mpirun -np N dc3dcd predict (dc3dcd-mpi.so)")
+else()
+  message(STATUS "No MPI module (DC3DCD_BUILD_MPI off, or libopenmpi-dev not found): mpirun with several ranks refused")
+endif()
 dc3dcd_area(cloud DEPS dc3dcd_common)
 dc3dcd_area(io DEPS dc3dcd_cloud nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # PROJ (CRS comparison, reprojection, WKT from EPSG codes) is optional: its header at build time,

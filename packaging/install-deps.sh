@@ -6,9 +6,10 @@
 set -euo pipefail
 
 # libopencv-ml-dev: the random forest's trees (the dc3dcd-forest module), libgdal-dev: GeoTIFF output (the
-# dc3dcd-gdal module); both optional at build time.
+# dc3dcd-gdal module), libopenmpi-dev + openmpi-bin: mpirun -np N dc3dcd (the dc3dcd-mpi module, never in
+# the .deb); all optional at build time.
 engine=(g++ cmake ninja-build ccache pkg-config libeigen3-dev libnanoflann-dev nlohmann-json3-dev libproj-dev
-        libcli11-dev libtorch-dev libopenblas-dev libopencv-ml-dev libgdal-dev)
+        libcli11-dev libtorch-dev libopenblas-dev libopencv-ml-dev libgdal-dev libopenmpi-dev openmpi-bin)
 ui=(qtbase5-dev libvtk9-qt-dev libpcl-dev xvfb xauth imagemagick)
 bench=(libfaiss-dev python3-faiss python3-numpy cloudcompare)
 

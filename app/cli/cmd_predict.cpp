@@ -2,7 +2,8 @@
 // cylinders, summed log-probabilities), its confidence, and the per-cluster statistics; a
 // supervised model's or a random forest's class for every point instead (the change map). A
 // directory of pairs is predicted one tile at a time (one model load, one tile in memory), each
-// tile's outputs under its name.
+// tile's outputs under its name; --tile-size cuts one pair into tiles with buffers the same way.
+// --tiles I/N, or the ranks of mpirun, share the tiles out (cloud/pair_tiles.h: tilesOfPart).
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,7 @@
 #include "network_commands.h"
 #include "trained_baseline.h"
 #include "cloud/pair_tiles.h"
+#include "common/process_group.h"
 #include "nn/change_segmentation_model.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
@@ -195,13 +197,21 @@ void registerPredict(CLI::App& app) {
       if (o->tileSize > 0 && o->inputs.size() != 2)
         throw UsageError("predict: --tile-size cuts one pair E1 E2; a directory of pairs is tiles already");
       if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
-      const auto [part, parts] = o->tilePart.empty() ? std::pair<int, int>{1, 1} : parseTilePart(o->tilePart);
+      // Under mpirun, rank r takes part r + 1 of N, as --tiles would.
+      const ProcessGroup& ranks = ProcessGroup::world();
+      if (ranks.size() > 1 && !o->tilePart.empty())
+        throw UsageError("predict: under mpirun the ranks share the tiles; --tiles is for one process");
+      if (ranks.size() > 1 && !tiles)
+        throw UsageError("predict: under mpirun give a directory of pairs or --tile-size (the ranks share tiles)");
+      const auto [part, parts] = ranks.size() > 1      ? std::pair<int, int>{ranks.rank() + 1, ranks.size()}
+                                 : o->tilePart.empty() ? std::pair<int, int>{1, 1}
+                                                       : parseTilePart(o->tilePart);
       std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
       if (o->inputs.size() == 1) {
         std::vector<PairFiles> mine;
         for (std::size_t t : tilesOfPart(pairs.size(), part, parts)) mine.push_back(pairs[t]);
         pairs = std::move(mine);
-      } else if (!o->tilePart.empty() && o->tileSize <= 0) {
+      } else if (parts > 1 && o->tileSize <= 0) {
         throw UsageError("predict: --tiles I/N shares tiles: give a directory of pairs, or --tile-size");
       }
       ProgressBar bar("predict");

@@ -2,6 +2,8 @@
 // pair, tile by tile files; the parts of a job array (--tiles I/N) together write exactly what one
 // process writes, for a cut pair and for a directory of tiles.
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <tuple>
@@ -48,13 +50,31 @@ std::vector<std::pair<std::string, std::string>> columnsIn(const std::string& di
   return out;
 }
 
-}  // namespace
-
-TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; --tiles I/N parts add up to one process") {
-  const std::string sim = simulatedPairDir(3, 80), root = tempDir() + "/scale";
+// A tiny model trained on the simulated pair; returns {pair arguments, model path}.
+std::pair<std::string, std::string> trainedTinyModel(const std::string& root) {
+  const std::string sim = simulatedPairDir(3, 80);
   fs::create_directories(root);
   const std::string pair = sim + "/epoch1.las " + sim + "/epoch2.las", model = root + "/model.dc3dcd";
   REQUIRE(runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --epochs 1 -o " + model).code == 0);
+  return {pair, model};
+}
+
+// A directory of three tiles (copies of the simulated pair).
+std::string campaignDir(const std::string& root) {
+  const std::string sim = simulatedPairDir(3, 80), dir = root + "/campaign";
+  for (const char* t : {"a", "b", "c"}) {
+    fs::create_directories(dir + "/" + t);
+    for (const char* f : {"epoch1.las", "epoch2.las"})
+      fs::copy_file(sim + "/" + f, dir + "/" + t + "/" + f, fs::copy_options::overwrite_existing);
+  }
+  return dir;
+}
+
+}  // namespace
+
+TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; --tiles I/N parts add up to one process") {
+  const std::string root = tempDir() + "/scale";
+  const auto [pair, model] = trainedTinyModel(root);
 
   REQUIRE(runCli("--quiet predict " + model + " " + pair + " -o " + root + "/whole.las").code == 0);
   const CliResult cut = runCli("--quiet predict " + model + " " + pair + " --tile-size 30 -o " + root + "/tiles --txt " + root + "/tiles");
@@ -75,11 +95,7 @@ TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; 
   CHECK(columnsIn(root + "/first").size() == (tileFiles.size() + 1) / 2);  // tiles 1, 3, 5, ...
 
   // A directory of tiles: each part predicts its own tiles.
-  const std::string dir = root + "/campaign";
-  for (const char* t : {"a", "b", "c"}) {
-    fs::create_directories(dir + "/" + t);
-    for (const char* f : {"epoch1.las", "epoch2.las"}) fs::copy_file(sim + "/" + f, dir + "/" + t + "/" + f);
-  }
+  const std::string dir = campaignDir(root);
   REQUIRE(runCli("--quiet predict " + model + " " + dir + " --txt " + root + "/dir_one").code == 0);
   for (const char* part : {"1/3", "2/3", "3/3"})
     REQUIRE(runCli("--quiet predict " + model + " " + dir + " --tiles " + part + " --txt " + root + "/dir_parts").code == 0);
@@ -95,4 +111,37 @@ TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; 
   CHECK(pairParts.err.find("--tile-size") != std::string::npos);
   const CliResult dirCut = runCli("--quiet predict " + model + " " + dir + " --tile-size 30 --txt " + root + "/z");
   CHECK_EQ(dirCut.code, 2);
+}
+
+TEST_CASE("mpirun -np 2 predict: the ranks share the tiles and write what one process writes; -np 1 is one process") {
+  // Skipped (CTest's skip status) where this build has no MPI module or the machine no mpirun.
+  if (!fs::exists(binaryDir() + "/lib/dc3dcd/dc3dcd-mpi.so") || std::system("command -v mpirun >/dev/null 2>&1") != 0) {
+    std::printf("skipped: no dc3dcd-mpi.so or no mpirun\n");
+    std::exit(77);
+  }
+  const std::string root = tempDir() + "/mpi";
+  const auto [pair, model] = trainedTinyModel(root);
+  const std::string dir = campaignDir(root);
+  // As root (CI), OpenMPI wants to be told; --oversubscribe: 2 ranks on however many cores.
+  const std::string mpirun = "mpirun --allow-run-as-root --oversubscribe -np ";
+  auto underMpi = [&](int ranks, const std::string& args) {
+    const std::string base = root + "/mpirun" + std::to_string(ranks);
+    const int status = std::system((mpirun + std::to_string(ranks) + " " + cliPath() + " --quiet --threads 1 " + args +
+                                    " </dev/null >" + base + ".out 2>" + base + ".err").c_str());
+    if (status != 0) std::printf("%s\n", slurp(base + ".err").c_str());
+    return status;
+  };
+  REQUIRE(runCli("--quiet predict " + model + " " + pair + " --tile-size 30 --txt " + root + "/one").code == 0);
+  REQUIRE(underMpi(2, "predict " + model + " " + pair + " --tile-size 30 --txt " + root + "/two") == 0);
+  CHECK(columnsIn(root + "/two").size() >= 9);
+  CHECK(columnsIn(root + "/two") == columnsIn(root + "/one"));
+  REQUIRE(underMpi(1, "predict " + model + " " + pair + " --tile-size 30 --txt " + root + "/single") == 0);
+  CHECK(columnsIn(root + "/single") == columnsIn(root + "/one"));
+
+  REQUIRE(runCli("--quiet predict " + model + " " + dir + " --txt " + root + "/dir_one").code == 0);
+  REQUIRE(underMpi(2, "predict " + model + " " + dir + " --txt " + root + "/dir_two") == 0);
+  CHECK(columnsIn(root + "/dir_two") == columnsIn(root + "/dir_one"));
+  // One pair without --tile-size has nothing to share: a usage error, not two ranks writing one file.
+  CHECK(underMpi(2, "predict " + model + " " + pair + " --txt " + root + "/x.txt") != 0);
+  CHECK(slurp(root + "/mpirun2.err").find("--tile-size") != std::string::npos);
 }
