@@ -102,6 +102,7 @@ void registerTrain(CLI::App& app) {
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
       TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare,
                                               &resolvePairPreparation(o->prep));
+      o->job.releaseClouds = true;  // nothing predicts on them here
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
       const std::string outputs = r.labels ? std::to_string(r.config.network.clusters) + " classes of " + r.labels->schema.name +
                                                  ", supervised by " + r.labels->source

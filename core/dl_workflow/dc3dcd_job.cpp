@@ -233,6 +233,11 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   if (supervised) config["supervised"] = result.labels->record;
   result.record = makeRunRecord("train", options.settings.seed, config);
 
+  if (options.releaseClouds)
+    for (EpochPair& pair : data.pairs) {
+      pair.epoch1() = PointCloud();  // the moved-from buffers go with the temporary
+      pair.epoch2() = PointCloud();
+    }
   const auto t0 = std::chrono::steady_clock::now();
   DeepClusterTrainer trainer(*data.dataset, to);
   result.training = trainer.train(options.resume, progress);

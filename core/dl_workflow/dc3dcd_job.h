@@ -91,6 +91,9 @@ struct TrainJobOptions {
   // DC3DCD. The only truth training ever sees: --truth stays monitoring.
   LabelOptions supervised;
   int batchWorkers = 1;
+  // Free the raw clouds once the labels, the truth and the similarity are read (the trainer needs
+  // only the dataset's dl0 clouds): `train`, where no prediction follows on the same data.
+  bool releaseClouds = false;
 };
 
 struct TrainJobResult {
