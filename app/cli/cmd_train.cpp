@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "common/log.h"
+#include "common/process_group.h"
 #include "network_commands.h"
 
 namespace dc3dcd::cli {
@@ -42,6 +43,10 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
 }
 
 void applyTrainOverrides(TrainCommandOptions& o) {
+  // Several ranks would each train the whole model and write the same files.
+  if (ProcessGroup::launchedRanks() > 1)
+    throw UsageError("train and run under mpirun with several ranks: data-parallel training is not implemented yet; "
+                     "train in one process (mpirun -np N is for predict)");
   o.job.supervised.schema = o.job.truthSchema;
   if (!o.job.supervised.clusters.empty() && o.job.supervised.labels.empty())
     throw UsageError("--clusters goes with --supervised MAPPING.json");

@@ -144,4 +144,7 @@ TEST_CASE("mpirun -np 2 predict: the ranks share the tiles and write what one pr
   // One pair without --tile-size has nothing to share: a usage error, not two ranks writing one file.
   CHECK(underMpi(2, "predict " + model + " " + pair + " --txt " + root + "/x.txt") != 0);
   CHECK(slurp(root + "/mpirun2.err").find("--tile-size") != std::string::npos);
+  // Training is one process for now: refused under several ranks rather than run twice.
+  CHECK(underMpi(2, "train " + pair + " --preset " + tinyPresetFile() + " -o " + root + "/m2.dc3dcd") != 0);
+  CHECK(slurp(root + "/mpirun2.err").find("not implemented") != std::string::npos);
 }
