@@ -5,6 +5,7 @@
 #include <set>
 
 #include "../data/synthetic_scene.h"
+#include "../train/tiny_network.h"
 #include "common/error.h"
 #include "dl_workflow/dc3dcd_job.h"
 #include "testing.h"
@@ -13,21 +14,10 @@ using namespace dc3dcd;
 
 namespace {
 
-// A small network on the 10 input features (the scene carries f0..f9), 8 m cylinders.
+// The tiny network on the 10 input features (the scene carries f0..f9), batches of 3.
 ModelConfig tinyConfig() {
-  ModelConfig c = ModelConfig::preset("cpu");
-  c.name = "tiny";
-  NetworkConfig& n = c.network;
-  n.levels = 2;
-  n.encoderWidths = {8, 16};
-  n.simpleWidth = 8;
-  n.decoderWidths = {8};
-  n.headWidth = 8;
-  n.clusters = 12;
-  n.maxNeighbours = {12, 12};
-  c.data.cylinderRadius = 8;
-  c.data.gridCentres = "column2d";
-  c.data.gridSpacing = 10;
+  ModelConfig c = test::tinyNetworkConfig();
+  c.network.inputFeatures = true;
   c.data.batchSize = 3;
   return c;
 }

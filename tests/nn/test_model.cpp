@@ -104,71 +104,63 @@ TEST_CASE("both backbones: output shapes and a few SGD steps on a fixed target r
   }
 }
 
-TEST_CASE("weighted NLL: Σ W_y (−log p_y) / Σ W_y plus the L2 term") {
-  ModelConfig c = smallConfig(Backbone::EncoderFusion);
-  c.network.dropout = 0;
-  ChangeSegmentationModel model(c, 9), twin(c, 9);
-  const NetworkBatch batch = batchFor(c, 4, 1);
-  std::vector<float> w(8);
-  for (int k = 0; k < 8; ++k) w[k] = float(k + 1);
-  // The loss of a step is computed before the update: a twin in training mode gives the same
-  // log-probabilities (dropout off, batch statistics), so the NLL can be recomputed by hand.
-  const ModelOutput out = twin.forward(batch, true);
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < batch.labels2.size(); ++i) {
-    const int y = batch.labels2[i];
-    num += w[y] * -out.logProbs[i * 8 + y];
-    den += w[y];
+// A model and its twin (the same weights), a batch, class weights W_k = k + 1, and the twin's
+// training-mode output: the loss of a step is computed before the update, and a twin in training
+// mode gives the same log-probabilities (dropout off, batch statistics), so the NLL can be
+// recomputed by hand.
+struct NllCase {
+  ModelConfig config = [] {
+    ModelConfig c = smallConfig(Backbone::EncoderFusion);
+    c.network.dropout = 0;
+    return c;
+  }();
+  ChangeSegmentationModel model{config, 9}, twin{config, 9};
+  NetworkBatch batch = batchFor(config, 4, 1);
+  std::vector<float> w = {1, 2, 3, 4, 5, 6, 7, 8};
+  ModelOutput out = twin.forward(batch, true);
+
+  // Σ W_y (−log p_y) / Σ W_y over the points whose label is not −1 (a label < 0: cluster 0).
+  double handNll(const std::vector<std::int32_t>& labels, bool leaveOut = true) const {
+    double num = 0, den = 0;
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      if (leaveOut && labels[i] == -1) continue;
+      const int y = std::max(labels[i], 0);
+      num += w[y] * -out.logProbs[i * 8 + y];
+      den += w[y];
+    }
+    return num / den;
   }
+};
+
+TEST_CASE("weighted NLL: Σ W_y (−log p_y) / Σ W_y plus the L2 term") {
+  NllCase t;
+  const double nll = t.handNll(t.batch.labels2);
   SgdSettings sgd;
-  const TrainStepResult r = model.trainStep(batch, {}, w, sgd);
-  CHECK_NEAR(r.nll, num / den, 1e-4 * std::fabs(num / den));
+  const TrainStepResult r = t.model.trainStep(t.batch, {}, t.w, sgd);
+  CHECK_NEAR(r.nll, nll, 1e-4 * std::fabs(nll));
   double l2 = 0;
-  for (const torch::Tensor& p : nn::l2PenaltyParameters(*twin.impl().net)) l2 += p.pow(2).sum().item<double>();
+  for (const torch::Tensor& p : nn::l2PenaltyParameters(*t.twin.impl().net)) l2 += p.pow(2).sum().item<double>();
   // The loss is a float32 sum (nll + λ·Σw²): its difference with the nll is good to a few of the
   // loss's ulps (~2.4e-7 at a loss of 2), against a term of ~3e-4 here.
   CHECK_NEAR(r.loss - r.nll, 1e-6 * l2, 8 * 1.2e-7 * std::max(1.0, std::fabs(r.loss)) + 1e-4 * 1e-6 * l2);
   // Bad targets are Errors, not NaNs.
   std::vector<float> zeros(8, 0.0f);
-  CHECK_THROWS_WITH(model.trainStep(batch, {}, zeros, sgd), "class weight 0");
-  CHECK_THROWS_WITH(model.trainStep(batch, {}, std::vector<float>(3, 1.0f), sgd), "expected 8 class weights");
-  std::vector<std::int32_t> bad(batch.labels2.size(), 8);
-  CHECK_THROWS_WITH(model.trainStep(batch, bad, w, sgd), "out of range [0, 7]");
-  CHECK_THROWS_WITH(model.setPrototypes(zeros.data(), 8, 1), "8 prototypes of dimension 64");
+  CHECK_THROWS_WITH(t.model.trainStep(t.batch, {}, zeros, sgd), "class weight 0");
+  CHECK_THROWS_WITH(t.model.trainStep(t.batch, {}, std::vector<float>(3, 1.0f), sgd), "expected 8 class weights");
+  std::vector<std::int32_t> bad(t.batch.labels2.size(), 8);
+  CHECK_THROWS_WITH(t.model.trainStep(t.batch, bad, t.w, sgd), "out of range [0, 7]");
+  CHECK_THROWS_WITH(t.model.setPrototypes(zeros.data(), 8, 1), "8 prototypes of dimension 64");
 }
 
 TEST_CASE("weighted NLL: points labelled -1 are left out (a sampled clustering pass)") {
-  ModelConfig c = smallConfig(Backbone::EncoderFusion);
-  c.network.dropout = 0;
-  ChangeSegmentationModel model(c, 9), twin(c, 9);
-  const NetworkBatch batch = batchFor(c, 4, 1);
-  std::vector<float> w(8);
-  for (int k = 0; k < 8; ++k) w[k] = float(k + 1);
-  const ModelOutput out = twin.forward(batch, true);
-  std::vector<std::int32_t> labels = batch.labels2;
-  double num = 0, den = 0;
-  std::size_t left = 0;
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    if (i % 3 == 0) {  // every third point without a label
-      labels[i] = -1;
-      ++left;
-      continue;
-    }
-    num += w[labels[i]] * -out.logProbs[i * 8 + labels[i]];
-    den += w[labels[i]];
-  }
-  REQUIRE(left > 0);
-  const TrainStepResult r = model.trainStep(batch, labels, w, SgdSettings{});
-  CHECK_NEAR(r.nll, num / den, 1e-4 * std::fabs(num / den));
-  // Not the loss with those points in cluster 0.
-  double all = 0, allDen = 0;
-  for (std::size_t i = 0; i < labels.size(); ++i) {
-    const int y = std::max(labels[i], 0);
-    all += w[y] * -out.logProbs[i * 8 + y];
-    allDen += w[y];
-  }
-  CHECK(std::fabs(r.nll - all / allDen) > 1e-3 * std::fabs(num / den));
-  CHECK_THROWS_WITH(model.trainStep(batch, std::vector<std::int32_t>(labels.size(), -2), w, SgdSettings{}),
+  NllCase t;
+  std::vector<std::int32_t> labels = t.batch.labels2;
+  for (std::size_t i = 0; i < labels.size(); i += 3) labels[i] = -1;  // every third point without a label
+  const double nll = t.handNll(labels);
+  const TrainStepResult r = t.model.trainStep(t.batch, labels, t.w, SgdSettings{});
+  CHECK_NEAR(r.nll, nll, 1e-4 * std::fabs(nll));
+  CHECK(std::fabs(r.nll - t.handNll(labels, false)) > 1e-3 * std::fabs(nll));  // not as if in cluster 0
+  CHECK_THROWS_WITH(t.model.trainStep(t.batch, std::vector<std::int32_t>(labels.size(), -2), t.w, SgdSettings{}),
                     "out of range [0, 7]");
 }
 

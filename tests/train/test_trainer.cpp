@@ -5,6 +5,7 @@
 #include <set>
 
 #include "../data/synthetic_scene.h"
+#include "tiny_network.h"
 #include "common/error.h"
 #include "eval/clustering_metrics.h"
 #include "testing.h"
@@ -16,22 +17,10 @@ using namespace dc3dcd;
 
 namespace {
 
-// A network of a few thousand weights: 2 levels, 15 kernel points, K = 12, 3 short epochs.
+// The tiny network without input features, batches of 2, 3 short epochs.
 ModelConfig tinyConfig() {
-  ModelConfig c = ModelConfig::preset("cpu");
-  c.name = "tiny";
-  NetworkConfig& n = c.network;
-  n.inputFeatures = false;
-  n.levels = 2;
-  n.encoderWidths = {8, 16};
-  n.simpleWidth = 8;
-  n.decoderWidths = {8};
-  n.headWidth = 8;
-  n.clusters = 12;
-  n.maxNeighbours = {12, 12};
-  c.data.cylinderRadius = 8;
-  c.data.gridCentres = "column2d";
-  c.data.gridSpacing = 10;
+  ModelConfig c = test::tinyNetworkConfig();
+  c.network.inputFeatures = false;
   c.data.batchSize = 2;
   c.data.samplesPerEpoch = 6;
   c.training.epochs = 3;
@@ -55,6 +44,15 @@ std::vector<std::int32_t> truthOf(const EpochPair& pair) {
   for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
     truth.push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
   return truth;
+}
+
+// The tiny configuration, `seed`, and the scene's truth for monitoring.
+TrainerOptions monitoredOptions(const EpochPair& pair, std::uint64_t seed) {
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.seed = seed;
+  o.truthPerTile = {truthOf(pair)};
+  return o;
 }
 
 struct Run {
@@ -131,10 +129,7 @@ TEST_CASE("epoch record: JSON and CSV carry every field, NaN as null / empty cel
 
 TEST_CASE("trainer: pseudo-labels cover every point, the log has each epoch, LR decays") {
   const EpochPair pair = tinyPair();
-  TrainerOptions o;
-  o.config = tinyConfig();
-  o.seed = 5;
-  o.truthPerTile = {truthOf(pair)};
+  TrainerOptions o = monitoredOptions(pair, 5);
   int calls = 0;
   o.onEpoch = [&](const std::vector<EpochRecord>& log) { CHECK_EQ(int(log.size()), ++calls); };
   const Run r = train(pair, o);
@@ -180,10 +175,7 @@ TEST_CASE("trainer: same seed, same result; another seed, another") {
 
 TEST_CASE("sampled clustering pass: a bounded sample of the grid; points outside it left out; a bound above the grid changes nothing") {
   const EpochPair pair = tinyPair();
-  TrainerOptions o;
-  o.config = tinyConfig();
-  o.seed = 6;
-  o.truthPerTile = {truthOf(pair)};
+  TrainerOptions o = monitoredOptions(pair, 6);
   o.config.training.clusterCylinders = 0;  // every grid cylinder: the reference
   const Run all = train(pair, o);
   o.config.training.clusterCylinders = 1000;  // more than the grid holds: the same run
@@ -304,10 +296,7 @@ TEST_CASE("DC3DCD-V2: the contrastive term on unchanged points enters the loss; 
 TEST_CASE("closing clustering: the prototypes become centroids of the final features; the epochs are unchanged") {
   const EpochPair pair = tinyPair();
   const std::string dir = test::tempDir();
-  TrainerOptions o;
-  o.config = tinyConfig();
-  o.seed = 8;
-  o.truthPerTile = {truthOf(pair)};
+  TrainerOptions o = monitoredOptions(pair, 8);
   o.config.training.closingClustering = false;
   o.checkpointPath = dir + "/open.checkpoint";
   const Run open = train(pair, o);
