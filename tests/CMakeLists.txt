@@ -9,7 +9,6 @@
 # every case (e2e_cli_pipeline: 225 s in one process, 393 s as one process per case, contended).
 # No absolute path is compiled in (ccache then hits in another clone): the tests get the source,
 # build and shared folders from the environment CTest sets (testing.h: sourceDir() & co).
-# A test that exits 77 is skipped (what it needs, e.g. mpirun, is absent from this machine).
 option(DC3DCD_TEST_PER_CASE "One CTest entry per test case (OFF: one per executable)" ON)
 set(DC3DCD_ONE_PROCESS_TESTS e2e_apply_mapping e2e_cli_pipeline test_change_map_export test_city_simulator)
 add_library(dc3dcd_testing STATIC support/testing_main.cpp)

@@ -114,11 +114,9 @@ TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; 
 }
 
 TEST_CASE("mpirun -np 2 predict: the ranks share the tiles and write what one process writes; -np 1 is one process") {
-  // Skipped (CTest's skip status) where this build has no MPI module or the machine no mpirun.
-  if (!fs::exists(binaryDir() + "/lib/dc3dcd/dc3dcd-mpi.so") || std::system("command -v mpirun >/dev/null 2>&1") != 0) {
-    std::printf("skipped: no dc3dcd-mpi.so or no mpirun\n");
-    std::exit(77);
-  }
+  // Skipped where this build has no MPI module or the machine no mpirun (a failure under CI=true).
+  if (!fs::exists(binaryDir() + "/lib/dc3dcd/dc3dcd-mpi.so") || std::system("command -v mpirun >/dev/null 2>&1") != 0)
+    SKIP("no dc3dcd-mpi.so (libopenmpi-dev at build time) or no mpirun (openmpi-bin)");
   const std::string root = tempDir() + "/mpi";
   const auto [pair, model] = trainedTinyModel(root);
   const std::string dir = campaignDir(root);
