@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "common/log.h"
+#include "common/process_group.h"
 #include "network_commands.h"
 
 namespace dc3dcd::cli {
@@ -22,6 +23,10 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
   cmd->add_flag("--no-input-features", o.withoutFeatures, "Feed only the constant 1 channel")->excludes("--input-features");
   cmd->add_option("--k", o.clusters, "Number of pseudo-clusters K (default: the preset's, 1000)")->check(CLI::Range(2, 65534));
   cmd->add_option("--epochs", o.epochs, "Training epochs (default: the preset's)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--cluster-cylinders", o.clusterCylinders,
+                  "Grid cylinders of each epoch's clustering pass, a random sample drawn every epoch (default: the "
+                  "preset's; 0: all, as the reference)")
+      ->check(CLI::Range(0, 1 << 30));
   cmd->add_option("--seed", o.job.settings.seed, "Random seed (weights, k-means, sampling, augmentation, dropout)")
       ->capture_default_str();
   cmd->add_option("--truth", o.job.truth,
@@ -38,6 +43,10 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
 }
 
 void applyTrainOverrides(TrainCommandOptions& o) {
+  // Several ranks would each train the whole model and write the same files.
+  if (ProcessGroup::launchedRanks() > 1)
+    throw UsageError("train and run under mpirun with several ranks: data-parallel training is not implemented yet; "
+                     "train in one process (mpirun -np N is for predict)");
   o.job.supervised.schema = o.job.truthSchema;
   if (!o.job.supervised.clusters.empty() && o.job.supervised.labels.empty())
     throw UsageError("--clusters goes with --supervised MAPPING.json");
@@ -46,6 +55,7 @@ void applyTrainOverrides(TrainCommandOptions& o) {
   if (o.withoutFeatures) o.job.settings.inputFeatures = false;
   if (o.clusters) o.job.settings.clusters = o.clusters;
   if (o.epochs) o.job.settings.epochs = o.epochs;
+  if (o.clusterCylinders >= 0) o.job.settings.clusterCylinders = o.clusterCylinders;
 }
 
 void printEpoch(const std::vector<EpochRecord>& log) {
@@ -97,6 +107,7 @@ void registerTrain(CLI::App& app) {
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
       TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare,
                                               &resolvePairPreparation(o->prep));
+      o->job.releaseClouds = true;  // nothing predicts on them here
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
       const std::string outputs = r.labels ? std::to_string(r.config.network.clusters) + " classes of " + r.labels->schema.name +
                                                  ", supervised by " + r.labels->source

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cloud/epoch_pair.h"
+#include "cloud/pair_tiles.h"
 #include "common/progress.h"
 #include "data/cylinder_dataset.h"
 #include "features/hand_crafted.h"
@@ -30,6 +31,9 @@ struct TrainingData {
   std::vector<PairFiles> files;
   std::unique_ptr<CylinderDataset> dataset;
   std::vector<nlohmann::json> preparations;  // per pair: what the preparation did ({} when none)
+  // Per pair, when it is a tile cut out of a larger pair (cloud/pair_tiles.h): the epoch-2 points
+  // inside the tile (its core), the only ones prediction writes; none or empty = every point.
+  std::vector<std::vector<std::uint32_t>> core2;
   double loadSeconds = 0, featureSeconds = 0, indexSeconds = 0;
 };
 struct PairPreparation;
@@ -43,12 +47,26 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
                                    const ModelConfig& config, const FeatureOptions& features = {},
                                    Progress& progress = noProgress());
 
+// How far a point's prediction reaches in plan (m): the grid cylinders that hold it (radius r)
+// reach 2r, their centres are means over a grid cell (spacing s) within r of it, and dl0 voxels
+// (d) must be whole: max(2r, r + s√2) + d√2, rounded up. A tile with this buffer predicts its core
+// points exactly as the whole pair does (the 10 input features computed on the whole pair).
+double predictionBuffer(const ModelConfig& config);
+
+// Tile `tile` of `whole` (whose features the model needs are already there) with its prediction
+// buffer, indexed for prediction; core2 set. `files` names it (files.name = the tile's name).
+// `coreSource2` (optional) receives, per core point, its index in `whole`'s epoch 2.
+TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, const ModelConfig& config,
+                                const PairFiles& files, Progress& progress = noProgress(),
+                                std::vector<std::uint32_t>* coreSource2 = nullptr);
+
 // A preset with the command-line overrides applied.
 struct TrainSettings {
   std::string preset = "cpu";
   std::optional<Backbone> backbone;
   std::optional<bool> inputFeatures;
   std::optional<int> clusters, epochs;
+  std::optional<int> clusterCylinders;  // training.clusterCylinders (0 = every grid cylinder)
   std::uint64_t seed = kDefaultSeed;
   FeatureOptions features;
   ModelConfig resolve() const;  // throws UsageError on a bad override
@@ -73,6 +91,9 @@ struct TrainJobOptions {
   // DC3DCD. The only truth training ever sees: --truth stays monitoring.
   LabelOptions supervised;
   int batchWorkers = 1;
+  // Free the raw clouds once the labels, the truth and the similarity are read (the trainer needs
+  // only the dataset's dl0 clouds): `train`, where no prediction follows on the same data.
+  bool releaseClouds = false;
 };
 
 struct TrainJobResult {
@@ -109,6 +130,7 @@ struct PredictJobResult {
 // receives the change map's report (per-class points and plan areas).
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const std::vector<PredictOutputs>& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());
+// A pair with core2 writes, and returns in `tiles`, its core points only.
 // The same for data of exactly one tile.
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "../data/synthetic_scene.h"
+#include "tiny_network.h"
 #include "common/error.h"
 #include "eval/clustering_metrics.h"
 #include "testing.h"
@@ -16,22 +17,10 @@ using namespace dc3dcd;
 
 namespace {
 
-// A network of a few thousand weights: 2 levels, 15 kernel points, K = 12, 3 short epochs.
+// The tiny network without input features, batches of 2, 3 short epochs.
 ModelConfig tinyConfig() {
-  ModelConfig c = ModelConfig::preset("cpu");
-  c.name = "tiny";
-  NetworkConfig& n = c.network;
-  n.inputFeatures = false;
-  n.levels = 2;
-  n.encoderWidths = {8, 16};
-  n.simpleWidth = 8;
-  n.decoderWidths = {8};
-  n.headWidth = 8;
-  n.clusters = 12;
-  n.maxNeighbours = {12, 12};
-  c.data.cylinderRadius = 8;
-  c.data.gridCentres = "column2d";
-  c.data.gridSpacing = 10;
+  ModelConfig c = test::tinyNetworkConfig();
+  c.network.inputFeatures = false;
   c.data.batchSize = 2;
   c.data.samplesPerEpoch = 6;
   c.training.epochs = 3;
@@ -55,6 +44,15 @@ std::vector<std::int32_t> truthOf(const EpochPair& pair) {
   for (std::size_t i = 0; i < pair.epoch2().size(); ++i)
     truth.push_back(std::int32_t(std::lround(pair.epoch2().find("label_ch")->value(i))));
   return truth;
+}
+
+// The tiny configuration, `seed`, and the scene's truth for monitoring.
+TrainerOptions monitoredOptions(const EpochPair& pair, std::uint64_t seed) {
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.seed = seed;
+  o.truthPerTile = {truthOf(pair)};
+  return o;
 }
 
 struct Run {
@@ -131,10 +129,7 @@ TEST_CASE("epoch record: JSON and CSV carry every field, NaN as null / empty cel
 
 TEST_CASE("trainer: pseudo-labels cover every point, the log has each epoch, LR decays") {
   const EpochPair pair = tinyPair();
-  TrainerOptions o;
-  o.config = tinyConfig();
-  o.seed = 5;
-  o.truthPerTile = {truthOf(pair)};
+  TrainerOptions o = monitoredOptions(pair, 5);
   int calls = 0;
   o.onEpoch = [&](const std::vector<EpochRecord>& log) { CHECK_EQ(int(log.size()), ++calls); };
   const Run r = train(pair, o);
@@ -176,6 +171,43 @@ TEST_CASE("trainer: same seed, same result; another seed, another") {
   o.seed = 12;
   const Run c = train(pair, o);
   CHECK(a.prototypes != c.prototypes);
+}
+
+TEST_CASE("sampled clustering pass: a bounded sample of the grid; points outside it left out; a bound above the grid changes nothing") {
+  const EpochPair pair = tinyPair();
+  TrainerOptions o = monitoredOptions(pair, 6);
+  o.config.training.clusterCylinders = 0;  // every grid cylinder: the reference
+  const Run all = train(pair, o);
+  o.config.training.clusterCylinders = 1000;  // more than the grid holds: the same run
+  const Run bounded = train(pair, o);
+  CHECK(bounded.result.pseudoLabels == all.result.pseudoLabels);
+  CHECK(bounded.prototypes == all.prototypes);
+  CHECK(bounded.features == all.features);
+  const std::int64_t grid = all.result.log[0].clusterCylinders;
+  REQUIRE(grid > 6);
+  CHECK_EQ(all.result.log[0].unlabelledPoints, 0);
+
+  o.config.training.clusterCylinders = 4;
+  const Run sampled = train(pair, o);
+  REQUIRE(sampled.result.log.size() == 3);
+  const std::int64_t points = std::int64_t(sampled.result.pseudoLabels[0].size());
+  for (const EpochRecord& e : sampled.result.log) {
+    CHECK_EQ(e.clusterCylinders, 4);
+    CHECK(e.featureRows < all.result.log[0].featureRows);  // the pass saw the sample only
+    CHECK(e.unlabelledPoints > 0 && e.unlabelledPoints < points);
+    CHECK(std::isfinite(e.loss) && e.loss > 0);  // training learnt from the labelled points alone
+    CHECK(e.miouChange >= 0 && e.miouChange <= 1);  // monitoring on the labelled points
+  }
+  CHECK(std::isfinite(sampled.result.log[1].nmiPrevious));  // over the points labelled both times
+  std::int64_t unlabelled = 0;
+  for (std::int32_t l : sampled.result.pseudoLabels[0]) unlabelled += l == -1;
+  REQUIRE(sampled.result.closing);  // the cpu preset's closing clustering samples too
+  CHECK_EQ(unlabelled, sampled.result.closing->unlabelledPoints);
+  CHECK_EQ(sampled.result.closing->clusterCylinders, 4);
+  // A fresh sample every epoch: the labelled points change from one epoch to the next.
+  CHECK(sampled.result.log[0].unlabelledPoints != sampled.result.log[1].unlabelledPoints ||
+        sampled.result.log[1].unlabelledPoints != sampled.result.log[2].unlabelledPoints);
+  CHECK(train(pair, o).prototypes == sampled.prototypes);  // same seed, same sample
 }
 
 TEST_CASE("checkpoint: cancel mid-epoch keeps the last checkpoint; resume equals the uninterrupted run") {
@@ -264,10 +296,7 @@ TEST_CASE("DC3DCD-V2: the contrastive term on unchanged points enters the loss; 
 TEST_CASE("closing clustering: the prototypes become centroids of the final features; the epochs are unchanged") {
   const EpochPair pair = tinyPair();
   const std::string dir = test::tempDir();
-  TrainerOptions o;
-  o.config = tinyConfig();
-  o.seed = 8;
-  o.truthPerTile = {truthOf(pair)};
+  TrainerOptions o = monitoredOptions(pair, 8);
   o.config.training.closingClustering = false;
   o.checkpointPath = dir + "/open.checkpoint";
   const Run open = train(pair, o);
