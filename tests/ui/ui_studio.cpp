@@ -254,9 +254,32 @@ class StudioTest : public QObject {
     QCOMPARE(w->table()->model()->rowCount(), sim_.k + 1);
     QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
     QVERIFY(s->cluster(big));
+    // Undo replays the remaining splits over every point in the worker, not on the GUI thread:
+    // the window is busy (export and split wait) until the ids are in.
+    QVERIFY(w->busy());
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
+    QVERIFY(!w->busy());
     std::int64_t back = 0;
     for (auto id : w->clusters()->clusterOfPoint) back += id == big;
     QCOMPARE(back, bigPoints);
+    // Redo puts the split back on top of those drawn: only its points move, at once (as S does).
+    // A window resuming the session then draws the split (replayed in the loading worker), point
+    // for point as this one does.
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier | Qt::ShiftModifier);
+    QVERIFY(!w->busy());
+    const std::vector<std::int32_t> splitIds = w->clusters()->clusterOfPoint;
+    QCOMPARE(std::count(splitIds.begin(), splitIds.end(), big), std::ptrdiff_t(0));
+    s->save();
+    {
+      auto resumed = openWindow(sessionPath);
+      QVERIFY(resumed);
+      QCOMPARE(int(resumed->session()->splits().size()), 1);
+      QVERIFY(resumed->clusters()->clusterOfPoint == splitIds);
+    }
+    activate(*w);  // the keys are application-wide: they go to the active window
+    QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
+    QVERIFY2(uitest::waitJob(*w), qPrintable(w->lastError()));
+    QVERIFY(s->cluster(big));
 
     // The review order selector.
     auto* combo = w->findChild<QComboBox*>();

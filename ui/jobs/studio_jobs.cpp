@@ -90,6 +90,15 @@ LoadedClusters resumedClusters(const ReviewSession& session, std::vector<std::in
   return c;
 }
 
+void applySessionSplits(const ReviewSession& session, const EpochPair& pair, LoadedClusters& clusters) {
+  const std::vector<const ClusterSplit*> splits = session.splits();
+  if (splits.empty()) return;
+  for (const ClusterSplit* s : splits) clusters.appliedSplits.push_back(*s);
+  auto unsplit = std::make_shared<const std::vector<std::int32_t>>(std::move(clusters.clusterOfPoint));
+  clusters.clusterOfPoint = applySplits(pair, *unsplit, clusters.appliedSplits, session.baseClusters().options);
+  clusters.unsplitIds = std::move(unsplit);
+}
+
 LoadedClusters loadClustersJob(const LoadedPair& pair, const std::string& path, Progress& progress) {
   const auto t0 = std::chrono::steady_clock::now();
   progress.report(0.0, "reading clusters");

@@ -39,6 +39,10 @@ struct LoadedClusters {
   std::vector<std::int32_t> clusterOfPoint;  // per epoch-2 point; -1: none
   ClusterStatsTable stats;
   std::string source;                        // a file path, or "k-means K=50 seed=1"
+  // A resumed session's splits applied to clusterOfPoint (applySessionSplits): the clusters
+  // file's own ids, and the splits in the order applied (empty: no splits).
+  std::shared_ptr<const std::vector<std::int32_t>> unsplitIds;
+  std::vector<ClusterSplit> appliedSplits;
   double seconds = 0;
 };
 
@@ -58,6 +62,10 @@ LoadedClusters kmeansJob(const LoadedPair& pair, int k, std::uint64_t seed, Prog
 // (review/session_files.h: resumedClusterIds), with the session's own table.
 LoadedClusters resumedClusters(const ReviewSession& session, std::vector<std::int32_t> ids, std::size_t epoch2Points,
                                const std::string& path);
+
+// A resumed session with splits: `clusters` drawn as the session sees them (its splits applied
+// over every point, in the worker that loads them), the file's ids kept in unsplitIds.
+void applySessionSplits(const ReviewSession& session, const EpochPair& pair, LoadedClusters& clusters);
 
 // Statistics of given cluster ids (the session resumes with ids from its own clusters file).
 LoadedClusters clustersFromIds(const LoadedPair& pair, std::vector<std::int32_t> ids, std::string source,

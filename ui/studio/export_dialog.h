@@ -5,7 +5,7 @@
 
 #include <QDialog>
 
-#include "studio/studio_window.h"
+#include "studio/session_controller.h"
 
 class QLineEdit;
 class QCheckBox;

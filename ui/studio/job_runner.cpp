@@ -24,12 +24,15 @@ void lowerWorkerPriority() {
 
 JobRunner::JobRunner(QObject* parent)
     : QObject(parent), progress_(new QtProgress(this)), watcher_(new QFutureWatcher<Result>(this)) {
-  connect(watcher_, &QFutureWatcher<Result>::finished, this, [this] { emit finished(watcher_->result()); });
+  connect(watcher_, &QFutureWatcher<Result>::finished, this, [this] {
+    running_ = false;
+    emit finished(watcher_->result());
+  });
 }
 
 JobRunner::~JobRunner() { cancelAndWait(); }
 
-bool JobRunner::busy() const { return watcher_->isRunning(); }
+bool JobRunner::busy() const { return running_; }
 
 void JobRunner::cancel() { progress_->cancel(); }
 
@@ -41,6 +44,7 @@ void JobRunner::cancelAndWait() {
 
 bool JobRunner::start(const QString& title, std::function<Apply(Progress&)> work) {
   if (busy()) return false;
+  running_ = true;
   title_ = title;
   progress_->reset();
   clock_.start();

@@ -30,6 +30,8 @@ class JobRunner : public QObject {
 
   // Starts `work` on a worker thread; false (nothing started) while another job runs.
   bool start(const QString& title, std::function<Apply(Progress&)> work);
+  // From start() until finished() is emitted (a job whose worker is done but whose result has not
+  // reached the GUI thread yet is still running: nothing else may start before it is installed).
   bool busy() const;
   void cancel();
   void cancelAndWait();
@@ -47,6 +49,7 @@ class JobRunner : public QObject {
   QFutureWatcher<Result>* watcher_;
   QString title_;
   QElapsedTimer clock_;
+  bool running_ = false;
 };
 
 }  // namespace dc3dcd::ui

@@ -1,74 +1,36 @@
-// StudioWindow: the composition (widgets, docks, the job bar), installing loaded data and sessions,
-// the status line, the view state kept in the session, recent files, drag and drop, closing.
-// The other rooms: studio_actions.cpp (actions, menus, keys), studio_session.cpp (open, resume,
-// k-means, train, refine, export), studio_groups.cpp (groups tab, splits), studio_colors.cpp
-// (colour modes, highlight, framing, drawing), job_runner.h, shortcut_overlay.h.
+// StudioWindow: the composition of the studio's parts (studio_window.h names each), the install
+// of a job's result, the session's changes fanned out to the parts, and the status bar.
 #include "studio/studio_window.h"
 
-#include <QAction>
-#include <QApplication>
-#include <QCheckBox>
 #include <QCloseEvent>
-#include <QComboBox>
 #include <QDockWidget>
-#include <QDoubleSpinBox>
 #include <QDragEnterEvent>
-#include <QFileDialog>
+#include <QElapsedTimer>
 #include <QFileInfo>
-#include <QGridLayout>
-#include <QHBoxLayout>
-#include <QHeaderView>
+#include <QGuiApplication>
 #include <QLabel>
-#include <QMenu>
-#include <QMenuBar>
 #include <QMessageBox>
-#include <QIcon>
-#include <QPixmap>
 #include <QMimeData>
 #include <QProgressBar>
 #include <QPushButton>
 #include <QScreen>
-#include <QSettings>
-#include <QStandardItemModel>
-#include <QTimer>
-#include <QSortFilterProxyModel>
-#include <QSpinBox>
 #include <QSplitter>
 #include <QStatusBar>
 #include <QTableView>
-#include <QTabWidget>
-#include <QTreeView>
-#include <QToolBar>
-#include <QToolButton>
-#include <QVBoxLayout>
 
-#include <vtkCamera.h>
-#include <vtkPoints.h>
-#include <vtkPolyData.h>
-#include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkRenderer.h>
 
-#include <filesystem>
-#include <map>
+#include <algorithm>
 
-#include "common/error.h"
-#include "review/class_map_clusters.h"
-#include "review/session_files.h"
-#include "review/work_folder.h"
-#include "studio/cluster_table_model.h"
-#include "studio/export_dialog.h"
-#include "studio/group_tree_model.h"
-#include "studio/schema_dialog.h"
+#include "studio/clusters_panel.h"
+#include "studio/groups_panel.h"
 #include "studio/shortcut_overlay.h"
-#include "studio/studio_parts.h"
-#include "studio/train_dialog.h"
+#include "studio/studio_actions.h"
+#include "studio/view_painter.h"
 #include "views/cloud_view.h"
 #include "views/training_curves.h"
-#include "workflow/change_map_export.h"
-#include "workflow/epoch_files.h"
-namespace dc3dcd::ui {
 
-namespace fs = std::filesystem;
+namespace dc3dcd::ui {
 
 StudioWindow::StudioWindow(QWidget* parent) : QMainWindow(parent) {
   setWindowTitle("dc3dcd studio");
@@ -76,7 +38,6 @@ StudioWindow::StudioWindow(QWidget* parent) : QMainWindow(parent) {
   jobs_ = new JobRunner(this);
   connect(jobs_, &JobRunner::finished, this, &StudioWindow::jobDone);
   buildUi();
-  buildActions();
   updateActions();
   updateStatus();
   // Most of the screen: two 3-D views and a table want room.
@@ -92,9 +53,9 @@ StudioWindow::~StudioWindow() {
   jobs_->cancelAndWait();
   // Both models forget the session before it goes: QWidget's destructor, which runs after the
   // members are gone, hides the views, and a tree view asks its model for size hints while hiding.
-  model_->setSession(nullptr);
-  groupModel_->setSession(nullptr);
-  if (session_ && sessionToken_) session_->removeListener(sessionToken_);
+  clustersPanel_->setSession(nullptr);
+  groups_->setSession(nullptr);
+  if (doc_.session && sessionToken_) doc_.session->removeListener(sessionToken_);
 }
 
 void StudioWindow::buildUi() {
@@ -103,89 +64,56 @@ void StudioWindow::buildUi() {
   view2_->setCamera(view1_->renderer()->GetActiveCamera());  // one camera, two views
   connect(view1_, &CloudView::cameraInteracted, view2_, &CloudView::renderNow);
   connect(view2_, &CloudView::cameraInteracted, view1_, &CloudView::renderNow);
-  // Big clouds: both views draw their previews while the mouse moves the shared camera.
-  for (CloudView* v : {view1_, view2_}) {
-    connect(v, &CloudView::interactionStarted, this, [this] { setPreview(true); });
-    connect(v, &CloudView::interactionEnded, this, [this] {
-      setPreview(false);
-      renderViews();
-    });
-  }
-  settleTimer_ = new QTimer(this);
-  settleTimer_->setSingleShot(true);
-  settleTimer_->setInterval(300);
-  connect(settleTimer_, &QTimer::timeout, this, [this] {
-    setPreview(false);
-    renderViews();
-  });
   auto* views = new QSplitter(Qt::Horizontal);
   views->addWidget(view1_);
   views->addWidget(view2_);
   views->setChildrenCollapsible(false);
   setCentralWidget(views);
+  painter_ = new ViewPainter(doc_, *this, view1_, view2_, this);
+  connect(painter_, &ViewPainter::redrawn, this, &StudioWindow::redrawn);
   // The keys card floats over the window, outside every layout (a child of the QSplitter, as it
   // was, became a third pane and squeezed the views beside it).
   overlay_ = new ShortcutOverlay(this);
 
-  // Right: cluster table + class buttons.
+  // Right: the cluster table and the Groups tab, the class buttons.
+  groups_ = new GroupsPanel(doc_, *this);
+  clustersPanel_ = new ClustersPanel(doc_, groups_);
+  connect(groups_, &GroupsPanel::clusterChosen, this, &StudioWindow::followRow);
+  connect(clustersPanel_, &ClustersPanel::clusterChosen, this, &StudioWindow::followRow);
+  connect(groups_, &GroupsPanel::shown, clustersPanel_, &ClustersPanel::showGroupsTab);
+  connect(groups_, &GroupsPanel::pointIdsChanged, this, [this] {
+    painter_->recolor();
+    painter_->highlight(false);
+    updateActions();
+  });
   auto* dock = new QDockWidget("Clusters", this);
   dock->setObjectName("clusters");
   dock->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable);
-  auto* side = new QWidget;
-  auto* sl = new QVBoxLayout(side);
-  sl->setContentsMargins(4, 4, 4, 4);
-  clusterLabel_ = new QLabel("Open two epochs (Ctrl+O) or drop them here.");
-  clusterLabel_->setWordWrap(true);
-  clusterLabel_->setStyleSheet("font-size: 13px; padding: 4px;");
-  sl->addWidget(clusterLabel_);
-  model_ = new ClusterTableModel(this);
-  proxy_ = new QSortFilterProxyModel(this);
-  proxy_->setSourceModel(model_);
-  proxy_->setSortRole(ClusterTableModel::SortRole);
-  table_ = new QTableView;
-  table_->setModel(proxy_);
-  table_->setSortingEnabled(true);
-  table_->sortByColumn(ClusterTableModel::Position, Qt::AscendingOrder);
-  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
-  table_->setSelectionMode(QAbstractItemView::SingleSelection);
-  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
-  table_->verticalHeader()->hide();
-  table_->verticalHeader()->setDefaultSectionSize(22);
-  table_->horizontalHeader()->setStretchLastSection(true);
-  table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
-  table_->horizontalHeader()->setSectionResizeMode(ClusterTableModel::Class, QHeaderView::Stretch);
-  table_->horizontalHeader()->setHighlightSections(false);
-  table_->setAlternatingRowColors(true);
-  table_->setToolTip("Click a row to review that cluster; click a header to sort");
-  tabs_ = new QTabWidget;
-  tabs_->addTab(table_, "Clusters");
-  auto* groupsPage = new QWidget;
-  auto* gl = new QVBoxLayout(groupsPage);
-  gl->setContentsMargins(0, 4, 0, 0);
-  buildGroupsTab(gl);
-  tabs_->addTab(groupsPage, "Groups");
-  sl->addWidget(tabs_, 1);
-  connect(table_->selectionModel(), &QItemSelectionModel::currentRowChanged, this, [this](const QModelIndex& idx) {
-    if (idx.isValid()) followRow(proxy_->data(idx, ClusterTableModel::ClusterIdRole).toInt());
-  });
-  connect(model_, &ClusterTableModel::currentClusterChanged, this, [this](int id) {
-    const QModelIndex src = model_->index(model_->rowOf(id), 0);
-    const QModelIndex idx = proxy_->mapFromSource(src);
-    if (!idx.isValid()) return;
-    QSignalBlocker block(table_->selectionModel());
-    table_->selectionModel()->setCurrentIndex(idx, QItemSelectionModel::ClearAndSelect | QItemSelectionModel::Rows);
-    table_->scrollTo(idx);
-  });
-  classPanel_ = new QWidget;
-  classLayout_ = new QVBoxLayout(classPanel_);
-  classLayout_->setContentsMargins(0, 0, 0, 0);
-  classLayout_->setSpacing(2);
-  sl->addWidget(classPanel_);
-  dock->setWidget(side);
+  dock->setWidget(clustersPanel_);
   dock->setMinimumWidth(520);
   addDockWidget(Qt::RightDockWidgetArea, dock);
 
-  // Status bar: progress line, job progress, cancel.
+  // Bottom: the training curves, shown when a training's first epoch ends.
+  trainDock_ = new QDockWidget("Training", this);
+  trainDock_->setObjectName("training");
+  trainDock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
+                          QDockWidget::DockWidgetClosable);
+  curves_ = new TrainingCurves;
+  curves_->setMinimumHeight(260);
+  trainDock_->setWidget(curves_);
+  addDockWidget(Qt::BottomDockWidgetArea, trainDock_);
+  trainDock_->hide();
+
+  sessions_ = new SessionController(doc_, *this, *painter_, curves_, trainDock_, this);
+  connect(sessions_, &SessionController::trainingEpoch, this, &StudioWindow::trainingEpoch);
+  connect(sessions_, &SessionController::exportRefused, this, [this](const QString& m) { emit jobFinished(false, m); });
+  actions_ = new StudioActions(this, {doc_, *this, *painter_, *groups_, *sessions_, *overlay_,
+                                      [this](const ClassSchema& s) { return applySchema(s); }});
+  buildStatusBar();
+}
+
+// The status bar: the review's progress line, the running job's bar and Cancel.
+void StudioWindow::buildStatusBar() {
   progressLabel_ = new QLabel;
   progressLabel_->setStyleSheet("font-weight: bold; padding: 0 8px;");
   jobLabel_ = new QLabel;
@@ -202,7 +130,7 @@ void StudioWindow::buildUi() {
   statusBar()->addPermanentWidget(cancelButton_);
   jobBar_->hide();
   cancelButton_->hide();
-  connect(jobs_->progress(), &QtProgress::progressed, this, [this](double f, const QString& m) {
+  connect(jobs_->progress(), &QtProgress::progressed, this, [this](double f, const QString&) {
     // QProgressBar::setValue repaints at once, and in a window of OpenGL views every paint
     // composes the whole window (~20 ms on llvmpipe): with its updates held, the bar's and the
     // label's changes reach the screen in one composition, on the next pass of the event loop.
@@ -212,180 +140,210 @@ void StudioWindow::buildUi() {
     jobBar_->setUpdatesEnabled(true);  // schedules the bar's paint
     jobLabel_->setText(jobText());
   });
-
-  // Bottom: the training curves, shown when a training starts.
-  trainDock_ = new QDockWidget("Training", this);
-  trainDock_->setObjectName("training");
-  trainDock_->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
-                          QDockWidget::DockWidgetClosable);
-  curves_ = new TrainingCurves;
-  curves_->setMinimumHeight(260);
-  trainDock_->setWidget(curves_);
-  addDockWidget(Qt::BottomDockWidgetArea, trainDock_);
-  trainDock_->hide();
 }
 
-void StudioWindow::installData(std::optional<LoadedPair> pair, std::optional<LoadedClusters> clusters,
-                               std::unique_ptr<ReviewSession> session) {
-  const bool newPair = pair.has_value();
+// The facade the CLI's studio main() and the tests drive: each call goes to its part.
+void StudioWindow::open(const QString& e1, const QString& e2, const QString& cl, const QString& s) { sessions_->open(e1, e2, cl, s); }
+void StudioWindow::openSession(const QString& path) { sessions_->openSession(path); }
+void StudioWindow::openClusters(const QString& path) { sessions_->openClusters(path); }
+void StudioWindow::runKMeans(int k, quint64 seed) { sessions_->runKMeans(k, seed); }
+void StudioWindow::train(const TrainRequest& request) { sessions_->train(request); }
+void StudioWindow::startExport(const ExportRequest& request) { sessions_->startExport(request); }
+void StudioWindow::refineFromNames(const RefineRequest& request) { sessions_->refineFromNames(request); }
+void StudioWindow::groupClusters(int groups) { groups_->groupClusters(groups); }
+void StudioWindow::splitCurrent(int parts) { groups_->splitCurrent(parts); }
+void StudioWindow::mergeSelectedGroups() { groups_->mergeSelectedGroups(); }
+QTableView* StudioWindow::table() const { return clustersPanel_->table(); }
+QTreeView* StudioWindow::groupTree() const { return groups_->tree(); }
+GroupTreeModel* StudioWindow::groupModel() const { return groups_->model(); }
+render::ColorMode StudioWindow::colorMode() const { return painter_->mode(); }
+void StudioWindow::setColorMode(render::ColorMode mode) { painter_->setMode(mode); }
+double StudioWindow::lastRedrawMs() const { return painter_->lastRedrawMs(); }
+std::vector<std::uint8_t> StudioWindow::highlightMask2() const { return painter_->highlightMask2(); }
+std::vector<std::uint8_t> StudioWindow::highlightMask1() const { return painter_->highlightMask1(); }
+void StudioWindow::saveSnapshots(const QString& p1, const QString& p2) { painter_->saveSnapshots(p1, p2); }
+bool StudioWindow::overlayVisible() const { return overlay_->isVisible(); }
+
+bool StudioWindow::applySchema(const ClassSchema& schema) {
+  if (!doc_.session) return false;
+  try {
+    doc_.session->setSchema(schema);
+  } catch (const std::exception& e) {
+    showError("Classes not changed", e.what());
+    return false;
+  }
+  doc_.schema = doc_.session->schema();
+  clustersPanel_->setClassButtons(actions_->rebuildClassActions());
+  painter_->recolor();
+  painter_->highlight(false);
+  updateActions();
+  updateStatus();
+  return true;
+}
+
+void StudioWindow::install(std::optional<LoadedPair> pair, std::optional<LoadedClusters> clusters,
+                           std::unique_ptr<ReviewSession> session) {
+  const bool newPair = pair.has_value(), newClusters = clusters.has_value();
+  queuedJob_.reset();  // a split replay asked for the data this replaces
   if (newPair) {
-    pair_ = std::make_shared<const LoadedPair>(std::move(*pair));
-    const PointCloud& e1 = pair_->pair->epoch1();
-    const PointCloud& e2 = pair_->pair->epoch2();
-    // With clusters, the views are built once, below (a decimation that keeps every cluster).
-    if (!clusters) {
-      view1_->setCloud(e1, render::decimationIndex(e1.size(), render::kDefaultDisplayBudget));
-      view2_->setCloud(e2, render::decimationIndex(e2.size(), render::kDefaultDisplayBudget));
-    }
-    view1_->setTitle(QString("Epoch 1 — %1 (%L2 points)").arg(QFileInfo(QString::fromStdString(pair_->path1)).fileName()).arg(qlonglong(e1.size())));
-    view2_->setTitle(QString("Epoch 2 — %1 (%L2 points)").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()).arg(qlonglong(e2.size())));
+    doc_.pair = std::make_shared<const LoadedPair>(std::move(*pair));
+    doc_.clusters.reset();
+    doc_.refinedClass2.clear();
+    showPair(!newClusters);
+    const PointCloud& e2 = doc_.pair->pair->epoch2();
     const Box3d box = e2.bounds();
-    double b[6];
-    for (int k = 0; k < 3; ++k) {  // scene coordinates: offsets from the pair's origin
-      b[2 * k] = box.empty() ? 0.0 : box.min[k] - e2.origin()[k];
-      b[2 * k + 1] = box.empty() ? 0.0 : box.max[k] - e2.origin()[k];
-    }
-    render::setObliqueView(view1_->renderer()->GetActiveCamera(), b);
-    // Sparse clouds (airborne at < 2 points / m^2) read better with bigger points.
-    const double area = std::max(1.0, (b[1] - b[0]) * (b[3] - b[2]));
-    const double density = double(e2.size()) / area;
-    if (!session || !session->view().contains("point_size")) {
-      QSignalBlocker block(pointSizeSpin_);
-      pointSize_ = density < 2.0 ? 3.0f : 2.0f;
-      pointSizeSpin_->setValue(pointSize_);
-      view1_->setPointSize(pointSize_);
-      view2_->setPointSize(pointSize_);
-    }
-    // Eye-dome lighting shades a pixel by the depth of its neighbours: on a sparse airborne cloud
-    // (Toronto: 1.5 points / m^2) most neighbours of a point are background, every point gets a
-    // dark rim and the whole view turns near black; it helps from ~4 points / m^2 (L toggles).
-    if (!session || !session->view().contains("eye_dome_lighting")) {
-      const bool on = density >= 4.0;
-      QSignalBlocker block(edlCheck_);
-      edlCheck_->setChecked(on);
-      view1_->setEyeDomeLighting(on);
-      view2_->setEyeDomeLighting(on);
-    }
-    // Reviewing changes: the height change tells most at a glance (the analyst switches with C).
-    if (!session || !session->view().contains("color")) {
-      mode_ = render::ColorMode::HeightChange;
-      QSignalBlocker block(colorCombo_);
-      colorCombo_->setCurrentIndex(colorCombo_->findData(int(mode_)));
-    }
-    setWindowTitle(QString("dc3dcd studio — %1").arg(QFileInfo(QString::fromStdString(pair_->path2)).fileName()));
-    clusters_.reset();
-    refinedClass2_.clear();
+    const double area = box.empty() ? 1.0 : std::max(1.0, (box.max.x() - box.min.x()) * (box.max.y() - box.min.y()));
+    painter_->adoptPairDefaults(double(e2.size()) / area, session ? session->view() : nlohmann::json::object());
   }
-  // The model goes first: the table stops observing the old session before it dies.
-  model_->setSession(nullptr);
-  groupModel_->setSession(nullptr);
-  if (session_ && sessionToken_) session_->removeListener(sessionToken_);
+  // The models go first: the table stops observing the old session before it dies.
+  clustersPanel_->setSession(nullptr);
+  groups_->setSession(nullptr);
+  if (doc_.session && sessionToken_) doc_.session->removeListener(sessionToken_);
   sessionToken_ = 0;
-  if (clusters) clusters_ = std::move(clusters);
-  session_ = std::move(session);
-  if (clusters) baseIds_.reset();
-  // A resumed session with splits: the views draw the sub-clusters.
-  if (session_ && !baseIds_) applySplitsToPoints();
-  mapClustersToEpoch1();
-  if (clusters_ && pair_) {
-    // Big clouds: the decimated display and the drag preview keep every cluster represented (a
-    // geometry rebuild once per clustering; highlighting only rewrites colours).
-    if (clusters) {
-      const PointCloud& e1 = pair_->pair->epoch1();
-      const PointCloud& e2 = pair_->pair->epoch2();
-      if (newPair || (view2_->scene() && view2_->scene()->previewActor()))
-        view2_->setCloud(e2, render::representativeIndex(clusters_->clusterOfPoint, render::kDefaultDisplayBudget),
-                         clusters_->clusterOfPoint);
-      if (newPair || (view1_->scene() && view1_->scene()->previewActor()))
-        view1_->setCloud(e1, render::representativeIndex(clusterOf1_, render::kDefaultDisplayBudget), clusterOf1_);
-    }
+  if (newClusters) {
+    doc_.baseIds = clusters->unsplitIds;  // a resumed session's splits were applied in the worker
+    doc_.appliedSplits = std::move(clusters->appliedSplits);
+    doc_.clusters = std::move(clusters);
   }
-  if (session_) {
-    sessionToken_ = session_->addListener([this](const ReviewChange& c) { onSessionChange(c); });
-    model_->setSession(session_.get());
-    groupModel_->setSession(session_.get());
-    refreshGroupTree();
-    buildClassButtons();
-    restoreViewFromSession();
-    if (mode_ == render::ColorMode::Elevation && !session_->view().contains("color")) {
-      // Default for review: keep elevation (shape reads best); the analyst switches with C.
-    }
-    if (session_->current()) emit model_->currentClusterChanged(*session_->current());
-    rememberRecent();
-  } else if (newPair) {
-    buildClassButtons();
-  }
-  recolor();
+  doc_.session = std::move(session);
+  ++doc_.installs;
+  doc_.mapClustersToEpoch1();
+  if (newClusters) showClusters(newPair);
+  observeSession();
+  painter_->recolor();
   // The first frame draws the previews (50 k points a view, like a key press): the full clouds'
   // first frame uploads 2 M points a view (1.2 s at 10 M points on llvmpipe); it follows when the
   // settle timer fires, as after keys.
-  quickRender_ = clusters.has_value() || newPair;
-  highlight(true);
+  if (newClusters || newPair) painter_->drawPreviewFirst();
+  painter_->highlight(true);
   updateActions();
   updateStatus();
-  if (session_) emit sessionStarted();
+  if (doc_.session) emit sessionStarted();
+}
+
+void StudioWindow::showPair(bool buildViews) {
+  const PointCloud& e1 = doc_.pair->pair->epoch1();
+  const PointCloud& e2 = doc_.pair->pair->epoch2();
+  // With clusters, the views are built once, in showClusters (a decimation that keeps every cluster).
+  if (buildViews) {
+    view1_->setCloud(e1, render::decimationIndex(e1.size(), render::kDefaultDisplayBudget));
+    view2_->setCloud(e2, render::decimationIndex(e2.size(), render::kDefaultDisplayBudget));
+  }
+  auto name = [](const std::string& p) { return QFileInfo(QString::fromStdString(p)).fileName(); };
+  view1_->setTitle(QString("Epoch 1 — %1 (%L2 points)").arg(name(doc_.pair->path1)).arg(qlonglong(e1.size())));
+  view2_->setTitle(QString("Epoch 2 — %1 (%L2 points)").arg(name(doc_.pair->path2)).arg(qlonglong(e2.size())));
+  const Box3d box = e2.bounds();
+  double b[6];
+  for (int k = 0; k < 3; ++k) {  // scene coordinates: offsets from the pair's origin
+    b[2 * k] = box.empty() ? 0.0 : box.min[k] - e2.origin()[k];
+    b[2 * k + 1] = box.empty() ? 0.0 : box.max[k] - e2.origin()[k];
+  }
+  render::setObliqueView(view1_->renderer()->GetActiveCamera(), b);
+  setWindowTitle(QString("dc3dcd studio — %1").arg(name(doc_.pair->path2)));
+}
+
+void StudioWindow::showClusters(bool newPair) {
+  if (!doc_.clusters || !doc_.pair) return;
+  // Big clouds: the decimated display and the drag preview keep every cluster represented (a
+  // geometry rebuild once per clustering; highlighting only rewrites colours).
+  const PointCloud& e1 = doc_.pair->pair->epoch1();
+  const PointCloud& e2 = doc_.pair->pair->epoch2();
+  const auto& ids2 = doc_.clusters->clusterOfPoint;
+  if (newPair || (view2_->scene() && view2_->scene()->previewActor()))
+    view2_->setCloud(e2, render::representativeIndex(ids2, render::kDefaultDisplayBudget), ids2);
+  if (newPair || (view1_->scene() && view1_->scene()->previewActor()))
+    view1_->setCloud(e1, render::representativeIndex(doc_.clusterOf1, render::kDefaultDisplayBudget), doc_.clusterOf1);
+}
+
+// The parts observe the installed session: models first (ReviewSession::ListenerRole), then the
+// window's fan-out below.
+void StudioWindow::observeSession() {
+  ReviewSession* s = doc_.session.get();
+  if (!s) {
+    if (doc_.pair) clustersPanel_->setClassButtons(actions_->rebuildClassActions());
+    return;
+  }
+  sessionToken_ = s->addListener([this](const ReviewChange& c) { onSessionChange(c); });
+  clustersPanel_->setSession(s);
+  groups_->setSession(s);
+  groups_->refresh();
+  clustersPanel_->setClassButtons(actions_->rebuildClassActions());
+  painter_->restoreFromSession();
+  sessions_->rememberRecent();
 }
 
 void StudioWindow::onSessionChange(const ReviewChange& change) {
   if (change.has(ReviewChange::SaveFailed))
-    statusBar()->showMessage("autosave failed: " + QString::fromStdString(session_->saveError()), 10000);
+    showMessage("autosave failed: " + QString::fromStdString(doc_.session->saveError()), 10000);
   bool redraw = false;
-  if (change.has(ReviewChange::Clusters)) {  // a split or its undo: new per-point ids
-    applySplitsToPoints();
-    recolor();
-    redraw = true;
-  } else if (change.has(ReviewChange::Mapping) &&
-      (mode_ == render::ColorMode::ChangeClass)) {
-    recolor();
+  if (change.has(ReviewChange::Clusters)) {  // a split or its undo: new per-point ids (pointIdsChanged)
+    groups_->followSplits();
+  } else if (change.has(ReviewChange::Mapping) && painter_->mode() == render::ColorMode::ChangeClass) {
+    painter_->recolor();
     redraw = true;
   }
   if (change.has(ReviewChange::Groups) || change.has(ReviewChange::Order) || change.has(ReviewChange::Clusters) ||
       change.has(ReviewChange::Mapping))
-    refreshGroupTree();
+    groups_->refresh();
   else if (change.has(ReviewChange::Cursor))
-    refreshGroupTree(false);
+    groups_->refresh(false);
+  const ReviewSession* s = doc_.session.get();
   if (change.has(ReviewChange::Cursor) || redraw) {
-    highlight(change.has(ReviewChange::Cursor) && autoFrame_);
-  } else if (change.has(ReviewChange::Mapping) && session_->current() &&
-             std::count(change.clusters.begin(), change.clusters.end(), *session_->current())) {
-    updateViewInfo();  // the current cluster was named without the cursor moving (a group, the rest)
-    renderViews();
+    painter_->highlight(change.has(ReviewChange::Cursor) && painter_->autoFrame());
+  } else if (change.has(ReviewChange::Mapping) && s->current() &&
+             std::count(change.clusters.begin(), change.clusters.end(), *s->current())) {
+    painter_->updateInfo();  // the current cluster was named without the cursor moving (a group, the rest)
+    painter_->render();
   }
   updateActions();
   updateStatus();
 }
 
-bool StudioWindow::overlayVisible() const { return overlay_->isVisible(); }
-
-QString StudioWindow::progressLine() const {
-  return session_ ? QString::fromStdString(session_->progressText()) : QString();
+// A row chosen in the table or the tree: its cluster becomes the current one (once, not again
+// when the table follows the cursor back).
+void StudioWindow::followRow(int clusterId) {
+  if (!doc_.session || (doc_.session->current() && *doc_.session->current() == clusterId)) return;
+  act([&] { doc_.session->setCurrent(clusterId); });
 }
 
+void StudioWindow::act(const std::function<void()>& command) {
+  if (!doc_.session) return;
+  painter_->beginCommand(true);
+  try {
+    command();
+  } catch (const std::exception& e) {
+    showMessage(e.what(), 6000);
+    lastError_ = e.what();
+  } catch (...) {
+    showError("Review", "unexpected error");
+  }
+  // An observer's failure (the table, the views) is a message, never a half-updated window.
+  if (doc_.session) {
+    const std::string failed = doc_.session->takeListenerError();
+    if (!failed.empty()) showError("Display", QString::fromStdString(failed));
+  }
+  painter_->endCommand();
+}
+
+QString StudioWindow::progressLine() const {
+  return doc_.session ? QString::fromStdString(doc_.session->progressText()) : QString();
+}
+
+void StudioWindow::updateActions() { actions_->update(busy()); }
+
 void StudioWindow::updateStatus() {
-  if (session_) {
+  QString hint;
+  if (doc_.session) {
     QString line = progressLine();
-    if (!session_->saveError().empty()) line += "   ⚠ autosave failed";
+    if (!doc_.session->saveError().empty()) line += "   ⚠ autosave failed";
     progressLabel_->setText(line);
-    const auto cur = session_->current();
-    QString text = QString("<b>%1</b><br>clusters: %2<br>session: %3")
-                       .arg(QString::fromStdString(session_->progressText()).toHtmlEscaped(),
-                            QString::fromStdString(clusters_ ? clusters_->source : std::string()).toHtmlEscaped(),
-                            QString::fromStdString(session_->path()).toHtmlEscaped());
-    if (cur) {
-      const int code = session_->classOf(*cur);
-      text += QString("<br>current: cluster <b>%1</b> → <b>%2</b>")
-                  .arg(*cur)
-                  .arg(code == kUnassigned ? QString("unnamed") : QString::fromStdString(session_->schema().nameOf(code)).toHtmlEscaped());
-    }
-    if (pair_ && !pair_->registrationSummary.empty())
-      text += "<br>" + QString::fromStdString(pair_->registrationSummary).toHtmlEscaped();
-    clusterLabel_->setText(text);
-  } else if (pair_) {
-    progressLabel_->setText("no clusters: open a clusters file (Ctrl+Shift+O) or run k-means (Ctrl+K)");
-    clusterLabel_->setText(progressLabel_->text());
+  } else if (doc_.pair) {
+    hint = "no clusters: open a clusters file (Ctrl+Shift+O) or run k-means (Ctrl+K)";
+    progressLabel_->setText(hint);
   } else {
     progressLabel_->setText("Open two epochs (Ctrl+O) or drop them on the window.  ? shows the keys.");
   }
+  clustersPanel_->updateSummary(hint);
 }
 
 void StudioWindow::showError(const QString& title, const QString& message) {
@@ -397,63 +355,7 @@ void StudioWindow::showError(const QString& title, const QString& message) {
   box->open();  // window-modal, does not block the event loop
 }
 
-void StudioWindow::saveViewToSession() {
-  if (!session_) return;
-  nlohmann::json v = session_->view();
-  v["color"] = render::colorModeName(mode_);
-  v["point_size"] = pointSize_;
-  v["eye_dome_lighting"] = edlCheck_->isChecked();
-  if (v != session_->view()) {
-    try {
-      session_->setView(v);
-    } catch (const std::exception& e) {
-      statusBar()->showMessage(e.what(), 6000);
-    }
-  }
-}
-
-void StudioWindow::restoreViewFromSession() {
-  const nlohmann::json& v = session_->view();
-  if (v.contains("color") && v["color"].is_string())
-    if (auto m = render::colorModeFromName(v["color"].get<std::string>())) {
-      mode_ = *m;
-      QSignalBlocker b(colorCombo_);
-      colorCombo_->setCurrentIndex(colorCombo_->findData(int(*m)));
-    }
-  if (v.contains("point_size") && v["point_size"].is_number()) {
-    QSignalBlocker b(pointSizeSpin_);
-    pointSize_ = v["point_size"].get<float>();
-    pointSizeSpin_->setValue(pointSize_);
-    view1_->setPointSize(pointSize_);
-    view2_->setPointSize(pointSize_);
-  }
-  if (v.contains("eye_dome_lighting") && v["eye_dome_lighting"].is_boolean()) {
-    QSignalBlocker b(edlCheck_);
-    const bool on = v["eye_dome_lighting"].get<bool>();
-    edlCheck_->setChecked(on);
-    view1_->setEyeDomeLighting(on);
-    view2_->setEyeDomeLighting(on);
-  }
-}
-
-void StudioWindow::rememberRecent() {
-  if (!session_ || session_->path().empty()) return;
-  QSettings settings;  // organisation and application names from main() (tests use their own)
-  QStringList recent = settings.value("recentSessions").toStringList();
-  const QString p = QFileInfo(QString::fromStdString(session_->path())).absoluteFilePath();
-  recent.removeAll(p);
-  recent.prepend(p);
-  while (recent.size() > 10) recent.removeLast();
-  settings.setValue("recentSessions", recent);
-  rebuildRecentMenu();
-}
-
-void StudioWindow::rebuildRecentMenu() {
-  recentMenu_->clear();
-  const QStringList recent = QSettings().value("recentSessions").toStringList();
-  for (const QString& p : recent) recentMenu_->addAction(p, this, [this, p] { openSession(p); });
-  recentMenu_->setEnabled(!recent.isEmpty());
-}
+void StudioWindow::showMessage(const QString& text, int milliseconds) { statusBar()->showMessage(text, milliseconds); }
 
 void StudioWindow::dragEnterEvent(QDragEnterEvent* event) {
   if (event->mimeData()->hasUrls()) event->acceptProposedAction();
@@ -464,7 +366,7 @@ void StudioWindow::dropEvent(QDropEvent* event) {
   for (const QUrl& u : event->mimeData()->urls())
     if (u.isLocalFile()) files << u.toLocalFile();
   if (files.size() == 1 && files[0].endsWith(".json", Qt::CaseInsensitive)) openSession(files[0]);
-  else if (files.size() == 1 && pair_) openClusters(files[0]);
+  else if (files.size() == 1 && doc_.pair) openClusters(files[0]);
   else if (files.size() == 2) open(files[0], files[1]);
   else if (files.size() == 3) open(files[0], files[1], files[2]);
   else showError("Drop", "Drop two epochs (and optionally a clusters file), a clusters file, or a session (.json).");
@@ -473,12 +375,12 @@ void StudioWindow::dropEvent(QDropEvent* event) {
 
 void StudioWindow::closeEvent(QCloseEvent* event) {
   jobs_->cancelAndWait();
-  if (session_ && !session_->path().empty()) {
+  if (doc_.session && !doc_.session->path().empty()) {
     try {
-      session_->save();
+      doc_.session->save();
     } catch (const std::exception& e) {
-      if (dialogs_ && QMessageBox::question(this, "Save failed",
-                                            QString("%1\nQuit anyway?").arg(e.what())) != QMessageBox::Yes) {
+      if (dialogs_ && QMessageBox::question(this, "Save failed", QString("%1\nQuit anyway?").arg(e.what())) !=
+                          QMessageBox::Yes) {
         event->ignore();
         return;
       }
@@ -489,21 +391,26 @@ void StudioWindow::closeEvent(QCloseEvent* event) {
 
 void StudioWindow::resizeEvent(QResizeEvent* event) {
   QMainWindow::resizeEvent(event);
-  if (overlay_ && overlay_->isVisible())
-    overlay_->centreInParent();
+  if (overlay_ && overlay_->isVisible()) overlay_->centreInParent();
 }
 
-bool StudioWindow::busy() const { return jobs_->busy(); }
+bool StudioWindow::busy() const { return jobs_->busy() || queuedJob_.has_value(); }
 
-QString StudioWindow::jobText() const { return busy() ? jobs_->phaseText() : jobLabel_->text(); }
+QString StudioWindow::jobText() const { return jobs_->busy() ? jobs_->phaseText() : jobLabel_->text(); }
 
-void StudioWindow::cancelJob() { jobs_->cancel(); }
+void StudioWindow::cancelJob() {
+  queuedJob_.reset();
+  jobs_->cancel();
+}
+
+bool StudioWindow::refuseWhileBusy() {
+  if (!busy()) return false;
+  showError("Busy", "Wait for \"" + jobs_->title() + "\" to finish or cancel it.");
+  return true;
+}
 
 void StudioWindow::startJob(const QString& title, std::function<Apply(Progress&)> work) {
-  if (busy()) {
-    showError("Busy", "Wait for \"" + jobs_->title() + "\" to finish or cancel it.");
-    return;
-  }
+  if (refuseWhileBusy()) return;
   jobBar_->setValue(0);
   jobBar_->setFormat(title + " %p%");
   jobLabel_->setText(title + "…");
@@ -511,6 +418,16 @@ void StudioWindow::startJob(const QString& title, std::function<Apply(Progress&)
   cancelButton_->show();
   jobs_->start(title, std::move(work));
   updateActions();
+}
+
+void StudioWindow::startJobWhenFree(const QString& title, std::function<Apply(Progress&)> work) {
+  if (jobs_->busy()) {
+    queuedJob_.emplace(title, std::move(work));  // the latest ask replaces an earlier one
+    updateActions();
+    return;
+  }
+  queuedJob_.reset();
+  startJob(title, std::move(work));
 }
 
 void StudioWindow::jobDone(const JobRunner::Result& r) {
@@ -545,6 +462,11 @@ void StudioWindow::jobDone(const JobRunner::Result& r) {
   updateActions();
   updateStatus();
   emit jobFinished(ok, message);
+  if (queuedJob_ && !jobs_->busy()) {
+    auto [queuedTitle, work] = std::move(*queuedJob_);
+    queuedJob_.reset();
+    startJob(queuedTitle, std::move(work));
+  }
 }
 
 }  // namespace dc3dcd::ui

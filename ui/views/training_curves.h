@@ -6,6 +6,7 @@
 
 #include <QVTKOpenGLNativeWidget.h>
 #include <vector>
+#include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkSmartPointer.h>
 
 #include "train/epoch_record.h"
