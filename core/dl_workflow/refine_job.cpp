@@ -80,7 +80,7 @@ RefineInputs resolveInputs(const RefineOptions& o) {
   if (in.epoch1.empty() || in.epoch2.empty())
     throw UsageError("refine: the pair of " + in.clusters + " is unknown: give --epoch1 E1 --epoch2 E2");
   if (in.model.empty())
-    throw UsageError("refine: give --model MODEL, the DC3DCD model that predicted " + in.clusters +
+    throw RefineModelMissing("refine: give --model MODEL, the DC3DCD model that predicted " + in.clusters +
                      " (its run record names none)");
   return in;
 }

@@ -24,6 +24,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/error.h"
 #include "common/progress.h"
 #include "common/rng.h"
 #include "eval/class_schema.h"
@@ -31,6 +32,13 @@
 #include "workflow/epoch_files.h"
 
 namespace dc3dcd {
+
+// The clusters' model is known neither from the session, the run record nor --model (the studio
+// words this its own way: it has no --model).
+class RefineModelMissing : public UsageError {
+ public:
+  using UsageError::UsageError;
+};
 
 struct RefineOptions {
   std::string mapping;        // a session file, or a mapping JSON

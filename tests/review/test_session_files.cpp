@@ -21,8 +21,7 @@ struct Folder {
     path = fs::temp_directory_path() / ("dc3dcd-sessionfiles-" + std::to_string(::getpid()));
     fs::remove_all(path);
     fs::create_directories(path);
-    ::setenv("DC3DCD_WORK_DIR", "", 1);
-    ::unsetenv("DC3DCD_WORK_DIR");
+    ::unsetenv("DC3DCD_WORK_DIR");  // the default work folder: beside epoch 2
   }
   ~Folder() { fs::remove_all(path); }
   std::string file(const std::string& name, const std::string& text = "x") const {

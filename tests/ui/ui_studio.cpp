@@ -25,6 +25,7 @@
 #include "studio/cluster_table_model.h"
 #include "studio/group_tree_model.h"
 #include <QComboBox>
+#include <QDockWidget>
 #include <QTreeView>
 #include "studio/schema_dialog.h"
 #include <QPushButton>
@@ -299,6 +300,24 @@ class StudioTest : public QObject {
     for (const auto& c : s->clusters().clusters) QCOMPARE(s->classOf(c.id), c.id == first ? code2 : code);
     QTest::keyClick(w.get(), Qt::Key_Z, Qt::ControlModifier);
     for (const auto& c : s->clusters().clusters) QCOMPARE(s->classOf(c.id), c.id == first ? code2 : kUnassigned);
+  }
+
+  // Ctrl+R on clusters no model made (k-means): a message in the studio's words (no --model
+  // here), the first session left current, and no empty Training panel left behind.
+  void refineWithoutAModelSaysWhatToDo() {
+    const QString sessionPath = sim_.dir + "/refine-kmeans.session.json";
+    QFile::remove(sessionPath);
+    auto w = openWindow(sessionPath);
+    QVERIFY(w);
+    ReviewSession* before = w->session();
+    before->assign(before->reviewOrder()[0], before->schema().ids[0]);
+    QTest::keyClick(w.get(), Qt::Key_R, Qt::ControlModifier);
+    QVERIFY(uitest::waitJobFailed(*w));
+    QVERIFY2(w->lastError().contains("Ctrl+T") && !w->lastError().contains("--model"), qPrintable(w->lastError()));
+    QCOMPARE(w->session(), before);
+    auto* training = w->findChild<QDockWidget*>("training");
+    QVERIFY(training);
+    QVERIFY(!training->isVisible());
   }
 
   // The Groups box starts at "from the data": the tree chooses the cut, and says how many.

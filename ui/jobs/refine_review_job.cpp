@@ -40,7 +40,14 @@ RefinedReview refineReviewJob(const LoadedPair& pair, const RefineRequest& reque
   o.holdout = request.holdout;
   o.seed = request.seed;
   SubProgress refine(progress, 0.0, 0.9), stats(progress, 0.9, 1.0);
-  RefineResult r = runRefineJob(o, refine, onEpoch);
+  RefineResult r;
+  try {
+    r = runRefineJob(o, refine, onEpoch);
+  } catch (const RefineModelMissing&) {
+    throw Error("Refine needs the DC3DCD model behind the clusters, and " + request.sessionPath +
+                "'s clusters name none: train DC3DCD on this pair (Ctrl+T) or open the clusters of a "
+                "`dc3dcd run` folder (its model.dc3dcd beside them)");
+  }
   progress.checkCancel();
   if (r.cluster.size() != pair.pair->epoch2().size())
     throw Error(o.outPath + ": refine gave " + std::to_string(r.cluster.size()) + " points, the studio's epoch 2 has " +
