@@ -74,7 +74,9 @@ QVariant GroupTreeModel::data(const QModelIndex& index, int role) const {
   if (!session_ || !index.isValid()) return {};
   const bool isGroup = index.internalId() == 0;
   const ReviewGroup* g = groupAt(isGroup ? index.row() : int(index.internalId() - 1));
-  if (!g) return {};
+  // A view may ask for a row the session no longer has (between its change and the reset).
+  if (!g || g->members.empty() || (!isGroup && (index.row() < 0 || std::size_t(index.row()) >= g->members.size())))
+    return {};
   const std::int32_t cluster = isGroup ? g->members.front() : g->members[std::size_t(index.row())];
   const bool single = g->members.size() == 1;
   if (role == ClusterIdRole) {
