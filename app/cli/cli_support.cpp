@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "common/error.h"
+#include "common/process_group.h"
 
 namespace dc3dcd::cli {
 
@@ -56,7 +57,9 @@ void ProgressBar::report(double fraction, const std::string& message) {
 
 bool ProgressBar::cancelRequested() const { return g_interrupted.load(); }
 
-int runGuarded(const std::function<void()>& body) {
+namespace {
+
+int runCaught(const std::function<void()>& body) {
   try {
     body();
     return 0;
@@ -76,6 +79,15 @@ int runGuarded(const std::function<void()>& body) {
     std::fprintf(stderr, "dc3dcd: internal error: %s\n", e.what());
     return 1;
   }
+}
+
+}  // namespace
+
+int runGuarded(const std::function<void()>& body) {
+  const int code = runCaught(body);
+  // One rank of several failed: the others may wait in a collective for it; end them all.
+  if (code != 0) ProcessGroup::abortJob(code);
+  return code;
 }
 
 void addPairPreparationOptions(CLI::App* cmd, PairPreparationOptions& o, bool registerCommand) {

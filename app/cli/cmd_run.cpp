@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "common/process_group.h"
 #include "eval/tile_eval.h"
 #include "network_commands.h"
 #include "workflow/epoch_files.h"
@@ -35,11 +36,16 @@ void registerRun(CLI::App& app) {
       job.modelPath = outputPath(o->dir, "model.dc3dcd");
       ProgressBar bar("run");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 0.9), predict(bar, 0.9, 1.0);
-      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->train.inputs), config, job.settings.features, prepare,
+      TrainingData data = prepareTrainingData(trainingPairsOfThisRank(o->train), config, job.settings.features, prepare,
                                               &resolvePairPreparation(o->train.prep));
       const std::vector<std::vector<std::int32_t>> truth = readTruthPerTile(data, job.truth);
       const TrainJobResult trained = runTrainJob(data, job, train, printEpoch);
       std::printf("trained in %.1f s: %s\n", trained.trainSeconds, job.modelPath.c_str());
+      if (job.ranks) {
+        // Rank 0 wrote the model; each rank then predicts its own tiles (one pair: rank 0 alone).
+        ProcessGroup::world().barrier();
+        if (job.sharedTiles && job.ranks->rank() > 0) return;
+      }
       ChangeSegmentationModel model = ChangeSegmentationModel::load(job.modelPath);
       const std::string tileDir = (std::filesystem::path(o->dir) / "clusters").string();
       std::vector<PredictOutputs> out;

@@ -43,10 +43,6 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
 }
 
 void applyTrainOverrides(TrainCommandOptions& o) {
-  // Several ranks would each train the whole model and write the same files.
-  if (ProcessGroup::launchedRanks() > 1)
-    throw UsageError("train and run under mpirun with several ranks: data-parallel training is not implemented yet; "
-                     "train in one process (mpirun -np N is for predict)");
   o.job.supervised.schema = o.job.truthSchema;
   if (!o.job.supervised.clusters.empty() && o.job.supervised.labels.empty())
     throw UsageError("--clusters goes with --supervised MAPPING.json");
@@ -56,6 +52,30 @@ void applyTrainOverrides(TrainCommandOptions& o) {
   if (o.clusters) o.job.settings.clusters = o.clusters;
   if (o.epochs) o.job.settings.epochs = o.epochs;
   if (o.clusterCylinders >= 0) o.job.settings.clusterCylinders = o.clusterCylinders;
+}
+
+std::vector<PairFiles> trainingPairsOfThisRank(TrainCommandOptions& o) {
+  std::vector<PairFiles> pairs = epochPairsFromArguments(o.inputs);
+  ProcessGroup& ranks = ProcessGroup::world();
+  if (ranks.size() <= 1) return pairs;
+  // The scores would be rank 0's tiles' alone (--resume: the trainer refuses it).
+  if (!o.job.truth.empty())
+    throw UsageError("--truth under mpirun with several ranks is not supported (each rank sees its own tiles): "
+                     "score the model with predict and eval");
+  o.job.ranks = &ranks;
+  o.job.sharedTiles = pairs.size() < std::size_t(ranks.size());
+  if (ranks.rank() > 0) {
+    setLogLevel(LogLevel::Warning);
+    if (!std::freopen("/dev/null", "w", stdout)) throw Error("rank " + std::to_string(ranks.rank()) + ": cannot silence stdout");
+  } else {
+    logInfo("data-parallel training on " + std::to_string(ranks.size()) + " ranks: " +
+            (o.job.sharedTiles ? "every rank holds all " + std::to_string(pairs.size()) + " pair(s) and clusters its part of the grid"
+                               : std::to_string(pairs.size()) + " tiles shared round robin"));
+  }
+  if (o.job.sharedTiles) return pairs;
+  std::vector<PairFiles> mine;
+  for (std::size_t t : tilesOfPart(pairs.size(), ranks.rank() + 1, ranks.size())) mine.push_back(pairs[t]);
+  return mine;
 }
 
 void printEpoch(const std::vector<EpochRecord>& log) {
@@ -105,7 +125,7 @@ void registerTrain(CLI::App& app) {
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
-      TrainingData data = prepareTrainingData(epochPairsFromArguments(o->inputs), config, o->job.settings.features, prepare,
+      TrainingData data = prepareTrainingData(trainingPairsOfThisRank(*o), config, o->job.settings.features, prepare,
                                               &resolvePairPreparation(o->prep));
       o->job.releaseClouds = true;  // nothing predicts on them here
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);

@@ -28,6 +28,11 @@ struct TrainCommandOptions {
 };
 void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
 void applyTrainOverrides(TrainCommandOptions& o);
+// The pairs of `train`/`run` this process trains on: all of them, or under mpirun with several
+// ranks its own (the tiles of a directory round robin over the ranks; fewer tiles than ranks:
+// every rank all of them, sharing the grid) with o.job set for data-parallel training; ranks
+// other than 0 then print nothing but warnings and errors.
+std::vector<dc3dcd::PairFiles> trainingPairsOfThisRank(TrainCommandOptions& o);
 // One tile's prediction: its counts and the files written (stdout); then the time of all tiles.
 void printPrediction(const dc3dcd::PredictJobResult& r, std::size_t tile, const std::string& name,
                      const dc3dcd::PredictOutputs& out);

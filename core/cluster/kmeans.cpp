@@ -50,10 +50,10 @@ std::vector<std::int64_t> sizesOf(const std::vector<std::int32_t>& labels, int k
 
 }  // namespace
 
-void updateCentroids(const float* data, std::int64_t n, int d, const std::int32_t* labels, int k,
-                     std::vector<float>& centroids, std::vector<double>& counts, int threads) {
-  std::vector<double> sums(std::size_t(k) * d, 0.0);
-  std::vector<std::int64_t> sizes(k, 0);
+void clusterSums(const float* data, std::int64_t n, int d, const std::int32_t* labels, int k,
+                 std::vector<double>& sums, std::vector<double>& sizes, int threads) {
+  sums.assign(std::size_t(k) * d, 0.0);
+  sizes.assign(k, 0.0);
   // faiss's scheme: thread t owns clusters [k·t/T, k·(t+1)/T) and scans all points, so every sum
   // runs in point order whatever T is.
 #pragma omp parallel num_threads(std::max(1, threads))
@@ -63,20 +63,30 @@ void updateCentroids(const float* data, std::int64_t n, int d, const std::int32_
     for (std::int64_t i = 0; i < n; ++i) {
       const int c = labels[i];
       if (c < c0 || c >= c1) continue;
-      ++sizes[c];
+      sizes[c] += 1.0;
       double* s = &sums[std::size_t(c) * d];
       const float* x = data + i * d;
       for (int j = 0; j < d; ++j) s[j] += x[j];
     }
   }
+}
+
+void centroidsFromSums(const std::vector<double>& sums, const std::vector<double>& sizes, int d,
+                       std::vector<float>& centroids, std::vector<double>& counts) {
+  const int k = int(sizes.size());
   centroids.assign(std::size_t(k) * d, 0.f);
-  counts.assign(k, 0.0);
+  counts = sizes;
   for (int c = 0; c < k; ++c) {
-    counts[c] = double(sizes[c]);
     if (sizes[c] == 0) continue;
-    for (int j = 0; j < d; ++j)
-      centroids[std::size_t(c) * d + j] = float(sums[std::size_t(c) * d + j] / double(sizes[c]));
+    for (int j = 0; j < d; ++j) centroids[std::size_t(c) * d + j] = float(sums[std::size_t(c) * d + j] / sizes[c]);
   }
+}
+
+void updateCentroids(const float* data, std::int64_t n, int d, const std::int32_t* labels, int k,
+                     std::vector<float>& centroids, std::vector<double>& counts, int threads) {
+  std::vector<double> sums, sizes;
+  clusterSums(data, n, d, labels, k, sums, sizes, threads);
+  centroidsFromSums(sums, sizes, d, centroids, counts);
 }
 
 std::int64_t splitEmptyClusters(std::vector<float>& centroids, std::vector<double>& counts, int d,
@@ -110,7 +120,26 @@ std::int64_t splitEmptyClusters(std::vector<float>& centroids, std::vector<doubl
 }
 
 KMeansResult kmeans(const float* data, std::int64_t n, int d, const KMeansOptions& o, Progress& progress) {
-  validate(n, d, o);
+  return kmeans(data, n, d, o, nullptr, progress);
+}
+
+KMeansResult kmeans(const float* data, std::int64_t n, int d, const KMeansOptions& o, Collectives* ranks,
+                    Progress& progress) {
+  if (ranks && ranks->size() <= 1) ranks = nullptr;  // alone: the one-process code path, bit for bit
+  // Across ranks: the rows of all ranks are one data set, rank 0's first.
+  std::int64_t total = n, offset = 0;
+  if (ranks) {
+    std::vector<double> rows(std::size_t(ranks->size()), 0.0);
+    rows[std::size_t(ranks->rank())] = double(n);
+    ranks->allreduceSum(rows.data(), rows.size());
+    total = 0;
+    for (int r = 0; r < ranks->size(); ++r) {
+      if (r == ranks->rank()) offset = total;
+      total += std::int64_t(rows[std::size_t(r)]);
+    }
+    if (o.init != KMeansInit::Random) throw Error("k-means across ranks: only the random seeding is distributed");
+  }
+  validate(total, d, o);
   requireFinite(data, n, d, "k-means input");
   const int threads = resolveThreads(o.tiling);
   const int steps = o.iterations + (o.finalAssignment ? 1 : 0);
@@ -119,25 +148,49 @@ KMeansResult kmeans(const float* data, std::int64_t n, int d, const KMeansOption
   KMeansResult r;
   r.k = o.k;
   r.d = d;
-  {
+  if (!ranks) {
     SubProgress seeding(progress, 0.0, seedShare);
     r.centroids = initialCentroids(data, n, d, o, seeding);
+  } else {
+    // The same K rows of the whole on every rank; each rank puts in those it holds.
+    Rng rng(deriveSeed(o.seed, kSeedingStream));
+    const std::vector<std::int64_t> rows = randomSeedRows(total, o.k, rng);
+    r.centroids.assign(std::size_t(o.k) * d, 0.f);
+    for (std::size_t c = 0; c < rows.size(); ++c)
+      if (rows[c] >= offset && rows[c] < offset + n)
+        std::copy(data + (rows[c] - offset) * d, data + (rows[c] - offset + 1) * d, r.centroids.begin() + c * d);
+    ranks->allreduceSum(r.centroids.data(), r.centroids.size());
   }
   r.assignments.resize(n);
   Rng splitRng(deriveSeed(o.seed, kSplitStream));
-  std::vector<double> counts;
+  std::vector<double> counts, sums, sizes;
   auto stepProgress = [&](int step) {
     const double span = (1.0 - seedShare) / std::max(1, steps);
     return SubProgress(progress, seedShare + span * step, seedShare + span * (step + 1));
   };
+  // This rank's rows to the current centroids; their objective.
+  auto assign = [&](SubProgress& sub) {
+    return assignToNearestCentroid(data, n, d, r.centroids.data(), o.k, r.assignments.data(), nullptr, o.tiling, sub);
+  };
   for (int it = 0; it < o.iterations; ++it) {
     SubProgress sub = stepProgress(it);
-    const double obj = assignToNearestCentroid(data, n, d, r.centroids.data(), o.k,
-                                               r.assignments.data(), nullptr, o.tiling, sub);
+    double obj = assign(sub);
+    if (!ranks) {
+      updateCentroids(data, n, d, r.assignments.data(), o.k, r.centroids, counts, threads);
+    } else {
+      // One buffer: per-cluster sums, sizes, then the objective.
+      clusterSums(data, n, d, r.assignments.data(), o.k, sums, sizes, threads);
+      sums.insert(sums.end(), sizes.begin(), sizes.end());
+      sums.push_back(obj);
+      ranks->allreduceSum(sums.data(), sums.size());
+      obj = sums.back();
+      sizes.assign(sums.end() - 1 - o.k, sums.end() - 1);
+      sums.resize(std::size_t(o.k) * d);
+      centroidsFromSums(sums, sizes, d, r.centroids, counts);
+    }
     r.iterationInertia.push_back(obj);
     r.inertia = obj;
-    updateCentroids(data, n, d, r.assignments.data(), o.k, r.centroids, counts, threads);
-    const std::int64_t split = splitEmptyClusters(r.centroids, counts, d, n, splitRng);
+    const std::int64_t split = splitEmptyClusters(r.centroids, counts, d, total, splitRng);
     r.splits += split;
     std::ostringstream msg;
     msg << "k-means iteration " << it + 1 << "/" << o.iterations << ": objective " << obj;
@@ -147,10 +200,16 @@ KMeansResult kmeans(const float* data, std::int64_t n, int d, const KMeansOption
   }
   if (o.finalAssignment || o.iterations == 0) {
     SubProgress sub = stepProgress(o.iterations);
-    r.inertia = assignToNearestCentroid(data, n, d, r.centroids.data(), o.k, r.assignments.data(),
-                                        nullptr, o.tiling, sub);
+    r.inertia = assign(sub);
   }
   r.counts = sizesOf(r.assignments, o.k);
+  if (ranks) {
+    std::vector<double> all(r.counts.begin(), r.counts.end());
+    all.push_back(r.inertia);
+    ranks->allreduceSum(all.data(), all.size());
+    r.inertia = all.back();
+    for (int c = 0; c < o.k; ++c) r.counts[std::size_t(c)] = std::int64_t(all[std::size_t(c)]);
+  }
   progress.report(1.0, "k-means done");
   return r;
 }

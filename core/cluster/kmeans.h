@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cluster/nearest_centroid.h"
+#include "common/process_group.h"
 #include "common/progress.h"
 #include "common/rng.h"
 
@@ -48,6 +49,23 @@ struct KMeansResult {
 // input, or on bad options. Reports per iteration; cancellable (throws Cancelled).
 KMeansResult kmeans(const float* data, std::int64_t n, int d, const KMeansOptions& options,
                     Progress& progress = noProgress());
+
+// The same k-means over the rows of all members of `ranks` together (data-parallel training:
+// each rank holds the features of its own cylinders), `data` being this member's n rows. Every
+// member calls it with the same options. The seeding draws K rows of the whole (rank 0's rows
+// first, then rank 1's...) and sums them into place; each Lloyd iteration sums per-cluster sums,
+// sizes and the objective over the ranks: every member gets the centroids one process gets on
+// the concatenated rows (to the rounding of the sums' order) and the assignments of its own rows.
+// Random seeding only. `ranks` null or of one member: exactly kmeans() above.
+KMeansResult kmeans(const float* data, std::int64_t n, int d, const KMeansOptions& options, Collectives* ranks,
+                    Progress& progress = noProgress());
+
+// Per cluster, the sum (in double, in point order; k × d) and the number of its points.
+void clusterSums(const float* data, std::int64_t n, int d, const std::int32_t* labels, int k,
+                 std::vector<double>& sums, std::vector<double>& sizes, int threads = 1);
+// centroid = sum / size in float (a zero centroid for an empty cluster), counts = sizes.
+void centroidsFromSums(const std::vector<double>& sums, const std::vector<double>& sizes, int d,
+                       std::vector<float>& centroids, std::vector<double>& counts);
 
 // Centroid update by accumulation: centroid = mean of its points (in double), sizes in `counts`;
 // clusters without points get a zero centroid (splitEmptyClusters replaces it). Parallel over

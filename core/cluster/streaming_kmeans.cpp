@@ -4,12 +4,13 @@
 
 namespace dc3dcd {
 
-StreamingKMeans::StreamingKMeans(KMeansOptions options) : options_(std::move(options)) {
+StreamingKMeans::StreamingKMeans(KMeansOptions options, Collectives* ranks)
+    : options_(std::move(options)), ranks_(ranks && ranks->size() > 1 ? ranks : nullptr) {
   options_.finalAssignment = true;
 }
 
 void StreamingKMeans::init(const float* chunk, std::int64_t n, int d, Progress& progress) {
-  initial_ = kmeans(chunk, n, d, options_, progress);
+  initial_ = kmeans(chunk, n, d, options_, ranks_, progress);
   centroids_ = initial_.centroids;
   counts_ = initial_.counts;
   initial_.assignments.clear();  // not needed any more; the caller can assign() again
@@ -32,8 +33,15 @@ void StreamingKMeans::update(const float* chunk, std::int64_t n, int d, Progress
   const int k = options_.k;
   const std::vector<std::int32_t> labels = assign(chunk, n, d, progress);
   std::vector<float> means;
-  std::vector<double> sizes;
-  updateCentroids(chunk, n, d, labels.data(), k, means, sizes, resolveThreads(options_.tiling));
+  std::vector<double> sums, sizes;
+  clusterSums(chunk, n, d, labels.data(), k, sums, sizes, resolveThreads(options_.tiling));
+  if (ranks_) {  // the chunks of all ranks: one buffer of sums and sizes
+    sums.insert(sums.end(), sizes.begin(), sizes.end());
+    ranks_->allreduceSum(sums.data(), sums.size());
+    sizes.assign(sums.end() - k, sums.end());
+    sums.resize(std::size_t(k) * d);
+  }
+  centroidsFromSums(sums, sizes, d, means, sizes);
   for (int c = 0; c < k; ++c) {
     if (sizes[c] == 0.0) continue;
     counts_[c] += std::int64_t(sizes[c]);

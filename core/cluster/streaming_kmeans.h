@@ -13,7 +13,10 @@ namespace dc3dcd {
 
 class StreamingKMeans {
  public:
-  explicit StreamingKMeans(KMeansOptions options = {});
+  // `ranks` (optional, must outlive this): the chunks of all its members are one chunk, each
+  // member calling init() and update() with its own rows (0 rows too) in the same order; every
+  // member then holds the same centroids and counts (kmeans() across ranks).
+  explicit StreamingKMeans(KMeansOptions options = {}, Collectives* ranks = nullptr);
 
   // §4.3 step 2: k-means on the first chunk (n × d, row-major); N_k = sizes of its final
   // assignment (finalAssignment is forced on). Starts afresh if called again (the reference
@@ -42,6 +45,7 @@ class StreamingKMeans {
   void requireDimension(int d, const char* what) const;
 
   KMeansOptions options_;
+  Collectives* ranks_ = nullptr;
   int d_ = 0;
   std::vector<float> centroids_;
   std::vector<std::int64_t> counts_;

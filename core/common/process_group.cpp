@@ -16,6 +16,8 @@ namespace {
 
 struct Module {
   mpi::AllreduceFn allreduce = nullptr;
+  mpi::AllreduceFloatFn allreduceFloat = nullptr;
+  mpi::AbortFn abort = nullptr;
   mpi::BarrierFn barrier = nullptr;
   mpi::FinalizeFn finalize = nullptr;
 };
@@ -57,9 +59,11 @@ ProcessGroup& ProcessGroup::world() {
     if (!handle) throw Error(std::string("MPI module: ") + dlerror());
     auto init = reinterpret_cast<mpi::InitFn>(dlsym(handle, mpi::kInit));
     g_module.allreduce = reinterpret_cast<mpi::AllreduceFn>(dlsym(handle, mpi::kAllreduce));
+    g_module.allreduceFloat = reinterpret_cast<mpi::AllreduceFloatFn>(dlsym(handle, mpi::kAllreduceFloat));
+    g_module.abort = reinterpret_cast<mpi::AbortFn>(dlsym(handle, mpi::kAbort));
     g_module.barrier = reinterpret_cast<mpi::BarrierFn>(dlsym(handle, mpi::kBarrier));
     g_module.finalize = reinterpret_cast<mpi::FinalizeFn>(dlsym(handle, mpi::kFinalize));
-    if (!init || !g_module.allreduce || !g_module.barrier || !g_module.finalize)
+    if (!init || !g_module.allreduce || !g_module.allreduceFloat || !g_module.abort || !g_module.barrier || !g_module.finalize)
       throw Error(path + ": not the MPI module of this dc3dcd");
     check(init(&g.rank_, &g.size_), "MPI_Init");
     std::atexit(finalizeAtExit);
@@ -70,6 +74,14 @@ ProcessGroup& ProcessGroup::world() {
 
 void ProcessGroup::allreduceSum(double* values, std::size_t n) {
   if (size_ > 1) check(g_module.allreduce(values, static_cast<long long>(n)), "MPI_Allreduce");
+}
+
+void ProcessGroup::allreduceSum(float* values, std::size_t n) {
+  if (size_ > 1) check(g_module.allreduceFloat(values, static_cast<long long>(n)), "MPI_Allreduce");
+}
+
+void ProcessGroup::abortJob(int code) {
+  if (g_module.abort) g_module.abort(code);
 }
 
 void ProcessGroup::barrier() {

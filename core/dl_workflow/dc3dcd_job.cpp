@@ -202,10 +202,14 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   result.checkpointPath = options.modelPath + ".checkpoint";
   result.logCsvPath = options.modelPath + ".log.csv";
   result.logJsonPath = options.modelPath + ".log.jsonl";
+  // Under mpirun, rank 0 writes the files; the others train alike and write nothing.
+  const bool writes = !options.ranks || options.ranks->rank() == 0;
   TrainerOptions to;
   to.config = result.config;
   to.seed = options.settings.seed;
-  to.checkpointPath = result.checkpointPath;
+  to.ranks = options.ranks;
+  to.sharedTiles = options.sharedTiles;
+  if (writes) to.checkpointPath = result.checkpointPath;
   to.truthPerTile = readTruthPerTile(data, options.truth);
   if (!to.truthPerTile.empty()) to.truthSchema = supervised ? result.labels->schema : ClassSchema::load(options.truthSchema);
   if (supervised)
@@ -214,6 +218,7 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   to.similarityPerTile = similarityPerTile(data, options.contrastive, to.truthPerTile, to.truthSchema, progress);
   to.batchWorkers = options.batchWorkers;
   to.onEpoch = [&](const std::vector<EpochRecord>& log) {
+    if (!writes) return;
     writeTextFileAtomically(result.logCsvPath, epochLogCsv(log));
     writeTextFileAtomically(result.logJsonPath, epochLogJsonLines(log));
     if (onEpoch) onEpoch(log);
@@ -227,6 +232,8 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   config["inputs"] = inputs;
   config["features"] = {{"knn", options.settings.features.knn}, {"radius_m", options.settings.features.radius}};
   config["resume"] = options.resume;
+  if (options.ranks && options.ranks->size() > 1)  // data-parallel: "inputs" are rank 0's tiles
+    config["mpi"] = {{"ranks", options.ranks->size()}, {"shared_tiles", options.sharedTiles}};
   config["monitoring_truth"] = options.truth;
   config["contrastive"] = options.contrastive.empty() ? "off" : options.contrastive;
   config["objective"] = supervised ? "supervised" : "deep-clustering";
@@ -242,6 +249,7 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   DeepClusterTrainer trainer(*data.dataset, to);
   result.training = trainer.train(options.resume, progress);
   result.trainSeconds = secondsSince(t0);
+  if (!writes) return result;
   trainer.model().save(options.modelPath);
   nlohmann::json record = result.record;
   nlohmann::json log = nlohmann::json::array();

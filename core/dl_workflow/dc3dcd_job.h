@@ -94,6 +94,10 @@ struct TrainJobOptions {
   // Free the raw clouds once the labels, the truth and the similarity are read (the trainer needs
   // only the dataset's dl0 clouds): `train`, where no prediction follows on the same data.
   bool releaseClouds = false;
+  // Data-parallel training (TrainerOptions::ranks, sharedTiles): `data` holds this rank's tiles
+  // (or, shared, every tile). Only rank 0 writes the model, checkpoint, log and record.
+  Collectives* ranks = nullptr;
+  bool sharedTiles = false;
 };
 
 struct TrainJobResult {

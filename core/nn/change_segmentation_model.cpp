@@ -110,6 +110,16 @@ const ModelConfig& ChangeSegmentationModel::config() const { return impl_->confi
 std::uint64_t ChangeSegmentationModel::seed() const { return impl_->seed; }
 ComputeDevice ChangeSegmentationModel::device() const { return impl_->computeDevice; }
 
+std::uint64_t ChangeSegmentationModel::stateChecksum() const {
+  std::uint64_t h = 0xCBF29CE484222325ull;
+  auto add = [&](const std::string& text) {
+    for (unsigned char c : text) h = (h ^ c) * 0x100000001B3ull;
+  };
+  for (const auto& p : impl_->net->named_parameters(true)) add(checksum(p.value()));
+  for (const auto& b : impl_->net->named_buffers(true)) add(checksum(b.value()));
+  return h;
+}
+
 std::int64_t ChangeSegmentationModel::parameterCount() const {
   std::int64_t n = 0;
   for (const torch::Tensor& p : impl_->net->parameters()) n += p.numel();
@@ -179,6 +189,57 @@ torch::optim::SGD& optimiserOf(ChangeSegmentationModel::Impl& m, double learning
     m.optimiser = std::make_unique<torch::optim::SGD>(m.net->parameters(), torch::optim::SGDOptions(learningRate));
   return *m.optimiser;
 }
+
+namespace {
+
+bool isRunningStatistic(const std::string& name) {
+  auto endsWith = [&](const char* tail) {
+    const std::size_t n = std::strlen(tail);
+    return name.size() >= n && name.compare(name.size() - n, n, tail) == 0;
+  };
+  return endsWith("running_mean") || endsWith("running_var");
+}
+
+// SgdSettings::ranks: one float buffer [Σ_r S_r·g_r | Σ_r BN running statistics | S_r, S_r·loss,
+// S_r·nll, S_r·contrastive] summed over the ranks; g ← Σ S_r g_r / Σ S_r, statistics ← their mean.
+void averageOverRanks(ChangeSegmentationModel::Impl& m, Collectives& ranks, double weight, TrainStepResult& result) {
+  std::vector<torch::Tensor> grads, stats;
+  for (torch::Tensor& p : m.net->parameters()) {
+    if (!p.requires_grad()) continue;
+    if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);  // the same layout on every rank
+    grads.push_back(p.grad());
+  }
+  for (const auto& b : m.net->named_buffers(true))
+    if (isRunningStatistic(b.key())) stats.push_back(b.value());
+  std::vector<torch::Tensor> parts;
+  for (const torch::Tensor& g : grads) parts.push_back(g.reshape(-1) * weight);
+  for (const torch::Tensor& s : stats) parts.push_back(s.reshape(-1));
+  parts.push_back(torch::tensor({weight, weight * result.loss, weight * result.nll, weight * result.contrastive},
+                                torch::kDouble).to(m.device));
+  for (torch::Tensor& t : parts) t = t.to(torch::kFloat);
+  torch::Tensor flat = torch::cat(parts).to(torch::kCPU).contiguous();
+  ranks.allreduceSum(flat.data_ptr<float>(), std::size_t(flat.numel()));
+  const float* v = flat.data_ptr<float>();
+  const std::int64_t tail = flat.numel() - 4;
+  const double total = v[tail];
+  if (!(total > 0)) throw Error("trainStep: every point of the whole batch has class weight 0 (the loss is undefined)");
+  result.loss = v[tail + 1] / total;
+  result.nll = v[tail + 2] / total;
+  result.contrastive = v[tail + 3] / total;
+  flat = flat.to(m.device);
+  std::int64_t at = 0;
+  torch::NoGradGuard noGrad;
+  for (torch::Tensor& g : grads) {
+    g.copy_((flat.slice(0, at, at + g.numel()) / total).view_as(g));
+    at += g.numel();
+  }
+  for (torch::Tensor& s : stats) {
+    s.copy_((flat.slice(0, at, at + s.numel()) / double(ranks.size())).view_as(s));
+    at += s.numel();
+  }
+}
+
+}  // namespace
 
 TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
                                                    const std::vector<std::int32_t>& pseudoLabels,
@@ -267,11 +328,12 @@ TrainStepResult ChangeSegmentationModel::trainStep(const NetworkBatch& batch,
   }
   m.optimiser->zero_grad();
   loss.backward();
-  torch::nn::utils::clip_grad_value_(m.net->parameters(), sgd.gradClipValue);
-  m.optimiser->step();
   result.loss = loss.item<double>();
   result.nll = nll.item<double>();
   result.contrastive = similarity ? contrastive.item<double>() : 0.0;
+  if (sgd.ranks && sgd.ranks->size() > 1) averageOverRanks(m, *sgd.ranks, targetWeight, result);
+  torch::nn::utils::clip_grad_value_(m.net->parameters(), sgd.gradClipValue);
+  m.optimiser->step();
   return result;
 }
 

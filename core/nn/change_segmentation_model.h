@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "common/process_group.h"
 #include "common/rng.h"
 #include "data/network_batch.h"
 #include "nn/model_config.h"
@@ -32,10 +33,17 @@ struct SgdSettings {
   double learningRate = 1e-3, momentum = 0.98, weightDecay = 1e-3;
   double gradClipValue = 100;   // element-wise clip before the step
   double l2Penalty = 1e-6;      // λ of the extra λ·Σw² loss term (§2.8)
+  // Data-parallel training (optional): every member takes its step on its own part of the
+  // batch, the gradients are averaged over them (weighted by each part's Σ W_y, so that the NLL is
+  // the whole batch's) and the batch-norm running statistics too, in one buffer per step, before
+  // the clip and the step: all members keep the same weights. Null or alone: no exchange.
+  Collectives* ranks = nullptr;
   static SgdSettings from(const TrainingConfig& t);
 };
 
 struct TrainStepResult {
+  // With SgdSettings::ranks: loss, nll and contrastive are the whole batch's (the Σ W_y-weighted
+  // mean of the members'), labelled and correct this member's.
   double loss = 0;  // nll + λ·Σw² (V2: 0.5·nll + 0.5·contrastive)
   double nll = 0;   // Σ W_y (−log p_y) / Σ W_y
   double contrastive = 0;  // V2 only: mean(0.5 · y_sim · ‖F‖²)
@@ -57,6 +65,9 @@ class ChangeSegmentationModel {
   std::uint64_t seed() const;
   ComputeDevice device() const;
   std::int64_t parameterCount() const;
+  // A hash of every weight and buffer (BN statistics, prototypes): data-parallel ranks compare
+  // theirs after each epoch.
+  std::uint64_t stateChecksum() const;
 
   // training = true: batch-norm batch statistics (and running-stat updates) and dropout;
   // false: eval mode (the clustering features). No gradients are kept either way.

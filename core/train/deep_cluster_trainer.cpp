@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 
 // Independent random streams of one training run, each further split per epoch.
 enum Stream : std::uint64_t { kOrderStream = 0x0D0E, kAssignOrderStream = 0xA551, kKMeansStream = 0x4B4D,
-                              kTrainStream = 0x7241 };
+                              kTrainStream = 0x7241, kRankStream = 0x52414E4B };
 std::uint64_t epochSeed(std::uint64_t seed, Stream stream, int epoch) {
   return deriveSeed(deriveSeed(seed, stream), std::uint64_t(epoch));
 }
@@ -162,6 +162,9 @@ DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions opt
     throw Error("training: the dataset was built with other options than the preset '" + options_.config.name +
                 "' (dl0, cylinder radius, grid or input features)");
   if (data_.tileCount() == 0) throw Error("training: the dataset has no tile");
+  if (parallel() && options_.config.data.batchSize < options_.ranks->size())
+    throw Error("training: " + std::to_string(options_.ranks->size()) + " ranks share a batch of only " +
+                std::to_string(options_.config.data.batchSize) + " cylinders (use fewer ranks)");
   if (data_.gridCylinders().empty())
     throw Error("training: no grid cylinder holds points of both epochs (do the epochs overlap?)");
   if (!options_.similarityPerTile.empty()) {
@@ -232,6 +235,8 @@ TrainingResult DeepClusterTrainer::train(bool resume, Progress& progress) {
   TrainingResult result;
   int done = 0;
   if (resume) {
+    if (parallel())  // the checkpoint holds rank 0's pseudo-labels alone
+      throw UsageError("--resume under mpirun with several ranks is not supported: train again, or resume in one process");
     if (options_.checkpointPath.empty()) throw UsageError("--resume needs a checkpoint path");
     done = loadCheckpoint();
     result.resumedFromEpoch = done;
@@ -242,6 +247,7 @@ TrainingResult DeepClusterTrainer::train(bool resume, Progress& progress) {
   RunProgress run(progress, done + 1, std::max(epochs, 1));
   for (int e = done + 1; e <= epochs; ++e) {
     EpochRecord record = runEpoch(e, run);
+    if (parallel()) requireSameWeights(e);
     log_.push_back(record);
     if (!options_.checkpointPath.empty()) saveCheckpoint(e);
     if (options_.onEpoch) options_.onEpoch(log_);
@@ -286,6 +292,58 @@ EpochRecord DeepClusterTrainer::runEpoch(int epoch, Progress& progress) {
   return record;
 }
 
+void DeepClusterTrainer::sumOverRanks(std::vector<double>& values) const {
+  if (parallel()) options_.ranks->allreduceSum(values.data(), values.size());
+}
+
+void DeepClusterTrainer::requireSameWeights(int epoch) const {
+  const int ranks = options_.ranks->size(), me = options_.ranks->rank();
+  std::vector<double> halves(2 * std::size_t(ranks), 0.0);  // 32-bit halves: exact in doubles
+  const std::uint64_t h = model_.stateChecksum();
+  halves[2 * std::size_t(me)] = double(h >> 32);
+  halves[2 * std::size_t(me) + 1] = double(h & 0xFFFFFFFFu);
+  sumOverRanks(halves);
+  for (int r = 1; r < ranks; ++r)
+    if (halves[2 * std::size_t(r)] != halves[0] || halves[2 * std::size_t(r) + 1] != halves[1])
+      throw Error("training: after epoch " + std::to_string(epoch) + " the weights of rank " + std::to_string(r) +
+                  " differ from rank 0's (the data-parallel ranks diverged)");
+}
+
+std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, bool& sampled) const {
+  // The pass visits every grid cylinder in a fresh random order, or the first clusterCylinders of
+  // that order: a sample whose size, and so the pass's time, does not grow with the area.
+  const std::size_t cap = std::size_t(std::max(0, options_.config.training.clusterCylinders));
+  const std::size_t grid = data_.gridCylinders().size();
+  const std::uint64_t seed = epochSeed(options_.seed, kOrderStream, epoch);
+  if (!parallel() || options_.sharedTiles) {
+    std::vector<std::size_t> order = shuffledOrder(grid, seed);
+    sampled = cap > 0 && order.size() > cap;
+    if (sampled) order.resize(cap);
+    if (!parallel()) return order;
+    // The same tiles and order on every rank: rank r takes its slice of the positions.
+    const std::size_t n = order.size(), r = std::size_t(options_.ranks->rank()), N = std::size_t(options_.ranks->size());
+    return std::vector<std::size_t>(order.begin() + std::ptrdiff_t(n * r / N), order.begin() + std::ptrdiff_t(n * (r + 1) / N));
+  }
+  // Own tiles: the sample's share of each rank is proportional to its grid cylinders.
+  const int r = options_.ranks->rank();
+  std::vector<double> grids(std::size_t(options_.ranks->size()), 0.0);
+  grids[std::size_t(r)] = double(grid);
+  sumOverRanks(grids);
+  double before = 0, total = 0;
+  for (std::size_t i = 0; i < grids.size(); ++i) {
+    if (int(i) < r) before += grids[i];
+    total += grids[i];
+  }
+  std::vector<std::size_t> order = shuffledOrder(grid, deriveSeed(seed, kRankStream + std::uint64_t(r)));
+  sampled = cap > 0 && total > double(cap);
+  if (sampled) {
+    const auto share = std::size_t(std::floor(double(cap) * (before + double(grid)) / total) -
+                                   std::floor(double(cap) * before / total));
+    order.resize(std::min(order.size(), share));
+  }
+  return order;
+}
+
 void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progress& progress) {
   const ModelConfig& c = options_.config;
   const int K = c.network.clusters, dim = c.network.headWidth;
@@ -295,7 +353,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   km.iterations = c.training.kmeansIterations;
   km.init = KMeansInit::Random;
   km.seed = epochSeed(options_.seed, kKMeansStream, epoch);
-  StreamingKMeans kmeans(km);
+  StreamingKMeans kmeans(km, options_.ranks);
 
   std::vector<float> chunk, cache;
   std::vector<std::uint64_t> chunkIds, cacheIds;
@@ -307,7 +365,8 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     const std::int64_t n = std::int64_t(chunkIds.size());
     if (!kmeans.initialised()) {
       kmeans.init(chunk.data(), n, dim);
-      record.kmeansInitRows = n;
+      record.kmeansInitRows = std::accumulate(kmeans.counts().begin(), kmeans.counts().end(), std::int64_t(0));  // all ranks'
+
     } else {
       kmeans.update(chunk.data(), n, dim);
     }
@@ -331,26 +390,43 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   pass.workers = options_.batchWorkers;
   const auto t0 = Clock::now();
   SubProgress featureProgress(progress, 0.0, 0.75);
-  // The pass visits every grid cylinder in a fresh random order, or the first clusterCylinders of
-  // that order: a sample whose size, and so the pass's time, does not grow with the area.
-  std::vector<std::size_t> order = shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kOrderStream, epoch));
-  const bool sampled = c.training.clusterCylinders > 0 && order.size() > std::size_t(c.training.clusterCylinders);
-  if (sampled) order.resize(std::size_t(c.training.clusterCylinders));
+  bool sampled = false;
+  const std::vector<std::size_t> order = clusteringOrder(epoch, sampled);
   record.clusterCylinders = std::int64_t(order.size());
+  // Only part of the grid voted here: the points outside it get no pseudo-label (−1).
+  const bool partial = sampled || (parallel() && options_.sharedTiles);
+  // Several ranks flush their chunks together, batch round by batch round: a rank whose part
+  // has fewer batches goes on with empty ones until the last rank's last batch.
+  std::vector<double> batches(std::size_t(parallel() ? options_.ranks->size() : 1), 0.0);
+  batches[parallel() ? std::size_t(options_.ranks->rank()) : 0] = double(CylinderDataset::batchCount(order.size(), pass.batchSize));
+  sumOverRanks(batches);
+  const double rounds = *std::max_element(batches.begin(), batches.end());
+  double roundsDone = 0;
+  // The rows of the current chunk on all ranks (asked only where it decides something).
+  auto chunkRows = [&] {
+    std::vector<double> n{double(chunkIds.size())};
+    sumOverRanks(n);
+    return std::int64_t(n[0]);
+  };
+  auto endOfRound = [&] {
+    ++roundsDone;
+    const int limit = kmeans.initialised() ? c.training.kmeansChunkBatches : c.training.kmeansInitBatches;
+    // The first chunk must hold at least K rows for a full k-means.
+    if (++batchesInChunk >= limit && (kmeans.initialised() || chunkRows() >= K)) flush();
+  };
   runGridPass(model_, data_, order, pass,
               [&](const NetworkBatch& batch, const ModelOutput& out) {
                 const std::vector<std::uint32_t> tile = tileOfRows(batch);
                 chunk.insert(chunk.end(), out.features.begin(), out.features.end());
                 for (std::size_t r = 0; r < tile.size(); ++r) chunkIds.push_back(rowId(tile[r], batch.sourceIndex2[r]));
                 record.featureRows += std::int64_t(tile.size());
-                const int limit = kmeans.initialised() ? c.training.kmeansChunkBatches : c.training.kmeansInitBatches;
-                // The first chunk must hold at least K rows for a full k-means.
-                if (++batchesInChunk >= limit && (kmeans.initialised() || std::int64_t(chunkIds.size()) >= K)) flush();
+                endOfRound();
               },
               featureProgress);
-  if (!chunkIds.empty()) {
-    if (!kmeans.initialised() && std::int64_t(chunkIds.size()) < K)
-      throw Error("training: the k-means pass has only " + std::to_string(chunkIds.size()) +
+  while (roundsDone < rounds) endOfRound();
+  if (const std::int64_t rows = chunkRows(); rows > 0) {
+    if (!kmeans.initialised() && rows < K)
+      throw Error("training: the k-means pass has only " + std::to_string(rows) +
                   " epoch-2 point features (dl0 points × covering cylinders), fewer than K = " + std::to_string(K) +
                   " clusters; use a smaller --k, a finer dl0 or more data");
     flush();
@@ -373,7 +449,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     SubProgress assignProgress(progress, 0.75, 1.0);
     // Votes do not depend on the order; a sample is revisited as it is.
     runGridPass(model_, data_,
-                sampled ? order : shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch)),
+                partial ? order : shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch)),
                 pass,
                 [&](const NetworkBatch& batch, const ModelOutput& out) {
                   const std::vector<std::uint32_t> tile = tileOfRows(batch);
@@ -390,7 +466,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     const DatasetTile& tile = data_.tile(t);
     CloudPrediction voted;
     voted.cluster = votes[t].labels();
-    if (sampled) {
+    if (partial) {
       // Outside the sample, no pseudo-label this epoch (−1: left out of the loss and the draw);
       // the next epoch's sample covers other places.
       labels_[t] = std::move(voted.cluster);
@@ -409,6 +485,19 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
       if (l < 0) l = 0;  // a tile without any covered point (its grid was empty): nothing to learn there
       ++counts[std::size_t(l)];
     }
+  }
+  if (parallel()) {  // the loss weights of all ranks' points; the log's counts too
+    std::vector<double> all(counts.begin(), counts.end());
+    all.push_back(double(record.unlabelledPoints));
+    all.push_back(double(record.unvotedPoints));
+    all.push_back(double(record.featureRows));
+    all.push_back(double(record.clusterCylinders));
+    sumOverRanks(all);
+    for (int k = 0; k < K; ++k) counts[std::size_t(k)] = std::int64_t(all[std::size_t(k)]);
+    record.unlabelledPoints = std::int64_t(all[std::size_t(K)]);
+    record.unvotedPoints = std::int64_t(all[std::size_t(K) + 1]);
+    record.featureRows = std::int64_t(all[std::size_t(K) + 2]);
+    record.clusterCylinders = std::int64_t(all[std::size_t(K) + 3]);
   }
   std::int64_t empty = 0;
   const std::vector<double> w = inverseSqrtFrequencyWeights(counts, &empty);
@@ -433,12 +522,20 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
 
 void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress& progress) {
   const ModelConfig& c = options_.config;
-  const int batchSize = c.data.batchSize;
-  const std::uint64_t steps = CylinderDataset::batchCount(std::size_t(c.data.samplesPerEpoch), batchSize);
+  const std::uint64_t steps = CylinderDataset::batchCount(std::size_t(c.data.samplesPerEpoch), c.data.batchSize);
   SgdSettings sgd = SgdSettings::from(c.training);
   sgd.learningRate = learningRateOfEpoch(c.training, epoch);
+  sgd.ranks = options_.ranks;
   record.learningRate = sgd.learningRate;
-  const std::uint64_t seed = epochSeed(options_.seed, kTrainStream, epoch);
+  std::uint64_t seed = epochSeed(options_.seed, kTrainStream, epoch);
+  // Several ranks: each draws its share of the batch from its own tiles, from its own stream;
+  // the steps per epoch are the one process's.
+  int batchSize = c.data.batchSize;
+  if (parallel()) {
+    const int r = options_.ranks->rank(), N = options_.ranks->size();
+    batchSize = c.data.batchSize / N + (r < c.data.batchSize % N ? 1 : 0);
+    seed = deriveSeed(seed, kRankStream + std::uint64_t(r));
+  }
   BatchQueueOptions queueOptions;
   queueOptions.workers = std::max(1, options_.batchWorkers);
   const auto t0 = Clock::now();
@@ -491,6 +588,11 @@ void DeepClusterTrainer::useClassLabels() {
   for (const std::vector<std::int32_t>& tile : labels_)
     for (std::int32_t c : tile)
       if (c >= 0) ++counts[std::size_t(c)];
+  if (parallel()) {  // the class weights of all ranks' points
+    std::vector<double> all(counts.begin(), counts.end());
+    sumOverRanks(all);
+    for (int c = 0; c < classes; ++c) counts[std::size_t(c)] = std::int64_t(all[std::size_t(c)]);
+  }
   std::int64_t absent = 0;
   const std::vector<double> w = inverseSqrtFrequencyWeights(counts, &absent);
   weights_.assign(w.begin(), w.end());

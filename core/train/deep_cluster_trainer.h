@@ -66,6 +66,19 @@ struct TrainerOptions {
   // Supervised: per tile and dl0 point, a weight >= 0 on its loss term; empty = 1 everywhere.
   std::vector<std::vector<float>> pointWeightsPerTile;
   int batchWorkers = 1;               // threads building batches beside the network
+  // Data-parallel training (mpirun; optional, must outlive the trainer): this process is one
+  // rank of `ranks`, holding its own tiles. Each rank draws its share of every step's batch from
+  // its tiles and the gradients are averaged (SgdSettings::ranks); each epoch's clustering pass
+  // takes the rank's share of the sample (proportional to its grid cylinders), k-means runs
+  // across the ranks (the same centroids everywhere), the loss weights come from the counts of
+  // all ranks, and the ranks' weights are compared after every epoch (an Error if they differ).
+  // The pseudo-labels, the monitoring and the checkpoint are each rank's own tiles'.
+  // Null or one rank: training as one process, bit for bit.
+  Collectives* ranks = nullptr;
+  // With ranks: every rank holds the same tiles (fewer tiles than ranks, e.g. one pair). The
+  // clustering sample, drawn alike on every rank, is then split by position, each rank voting
+  // on its part only (the points outside it have no pseudo-label there, −1).
+  bool sharedTiles = false;
   std::size_t maxCachedFeatureBytes = std::size_t(1) << 30;
   // Called after every completed (and checkpointed) epoch with the whole log so far (resumed
   // epochs included): the CLI prints the last line and rewrites its log files, the studio plots.
@@ -103,6 +116,13 @@ class DeepClusterTrainer {
   void trainOneEpoch(int epoch, EpochRecord& record, Progress& progress);
   void monitor(EpochRecord& record) const;
   bool supervised() const { return !options_.classLabelsPerTile.empty(); }
+  bool parallel() const { return options_.ranks && options_.ranks->size() > 1; }
+  // Element-wise sums over the ranks (the values themselves alone).
+  void sumOverRanks(std::vector<double>& values) const;
+  void requireSameWeights(int epoch) const;
+  // This rank's grid cylinders for the clustering pass of `epoch`, in pass order; `sampled`:
+  // the pass is a sample of the grid (of all ranks' grids).
+  std::vector<std::size_t> clusteringOrder(int epoch, bool& sampled) const;
   void useClassLabels();
   void monitorPredictions(EpochRecord& record);
   std::string labelChecksum() const;

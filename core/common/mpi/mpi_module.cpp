@@ -6,6 +6,21 @@
 
 #include <climits>
 
+namespace {
+
+template <typename T>
+int allreduceSum(T* values, long long n, MPI_Datatype type) {
+  for (long long done = 0; done < n;) {  // MPI counts are int
+    const int count = int(n - done < INT_MAX ? n - done : INT_MAX);
+    if (const int rc = MPI_Allreduce(MPI_IN_PLACE, values + done, count, type, MPI_SUM, MPI_COMM_WORLD); rc != MPI_SUCCESS)
+      return rc;
+    done += count;
+  }
+  return MPI_SUCCESS;
+}
+
+}  // namespace
+
 extern "C" {
 
 __attribute__((visibility("default"))) int dc3dcd_mpi_init(int* rank, int* size) {
@@ -20,14 +35,14 @@ __attribute__((visibility("default"))) int dc3dcd_mpi_init(int* rank, int* size)
 }
 
 __attribute__((visibility("default"))) int dc3dcd_mpi_allreduce_sum(double* values, long long n) {
-  for (long long done = 0; done < n;) {  // MPI counts are int
-    const int count = int(n - done < INT_MAX ? n - done : INT_MAX);
-    if (const int rc = MPI_Allreduce(MPI_IN_PLACE, values + done, count, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD); rc != MPI_SUCCESS)
-      return rc;
-    done += count;
-  }
-  return MPI_SUCCESS;
+  return allreduceSum(values, n, MPI_DOUBLE);
 }
+
+__attribute__((visibility("default"))) int dc3dcd_mpi_allreduce_sum_float(float* values, long long n) {
+  return allreduceSum(values, n, MPI_FLOAT);
+}
+
+__attribute__((visibility("default"))) int dc3dcd_mpi_abort(int code) { return MPI_Abort(MPI_COMM_WORLD, code); }
 
 __attribute__((visibility("default"))) int dc3dcd_mpi_barrier() { return MPI_Barrier(MPI_COMM_WORLD); }
 
