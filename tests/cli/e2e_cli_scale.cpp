@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <tuple>
 
 #include "cli_runner.h"
@@ -142,7 +143,84 @@ TEST_CASE("mpirun -np 2 predict: the ranks share the tiles and write what one pr
   // One pair without --tile-size has nothing to share: a usage error, not two ranks writing one file.
   CHECK(underMpi(2, "predict " + model + " " + pair + " --txt " + root + "/x.txt") != 0);
   CHECK(slurp(root + "/mpirun2.err").find("--tile-size") != std::string::npos);
-  // Training is one process for now: refused under several ranks rather than run twice.
-  CHECK(underMpi(2, "train " + pair + " --preset " + tinyPresetFile() + " -o " + root + "/m2.dc3dcd") != 0);
-  CHECK(slurp(root + "/mpirun2.err").find("not implemented") != std::string::npos);
+}
+
+namespace {
+
+// The loss column of a MODEL.log.csv, one value per epoch.
+std::vector<double> lossesOf(const std::string& csv) {
+  std::vector<double> out;
+  std::istringstream in(slurp(csv));
+  std::string line;
+  std::getline(in, line);  // header: epoch,learning_rate,loss,...
+  while (std::getline(in, line)) {
+    std::istringstream row(line);
+    std::string epoch, lr, loss;
+    std::getline(row, epoch, ',');
+    std::getline(row, lr, ',');
+    std::getline(row, loss, ',');
+    out.push_back(std::stod(loss));
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("mpirun -np 2 train: data-parallel on the tiles, rank 0 writes one model; -np 1 is one process bit for bit") {
+  if (!fs::exists(binaryDir() + "/lib/dc3dcd/dc3dcd-mpi.so") || std::system("command -v mpirun >/dev/null 2>&1") != 0)
+    SKIP("no dc3dcd-mpi.so (libopenmpi-dev at build time) or no mpirun (openmpi-bin)");
+  const std::string root = tempDir() + "/mpitrain";
+  fs::create_directories(root);
+  const std::string dir = campaignDir(root);  // 3 tiles: rank 0 trains on a and c, rank 1 on b
+  const std::string mpirun = "mpirun --allow-run-as-root --oversubscribe -np ";
+  auto underMpi = [&](int ranks, const std::string& args, const std::string& base) {
+    const int status = std::system((mpirun + std::to_string(ranks) + " " + cliPath() + " --threads 1 " + args +
+                                    " </dev/null >" + base + ".out 2>" + base + ".err").c_str());
+    if (status != 0) std::printf("%s\n", slurp(base + ".err").c_str());
+    return status;
+  };
+  const std::string train = "train " + dir + " --preset " + tinyPresetFile() + " --epochs 3 --seed 11 -o ";
+  REQUIRE(runCli("--threads 1 " + train + root + "/one.dc3dcd").code == 0);
+  REQUIRE(underMpi(2, train + root + "/two.dc3dcd", root + "/two") == 0);
+  // Rank 1 prints nothing: one summary line; the ranks' weights were compared after every epoch
+  // (the job fails when they differ), and rank 0's model predicts.
+  const std::string out = slurp(root + "/two.out");
+  CHECK_EQ(out.find("trained tiny"), out.rfind("trained tiny"));
+  CHECK(slurp(root + "/two.err").find("data-parallel training on 2 ranks: 3 tiles shared round robin") != std::string::npos);
+  REQUIRE(runCli("--quiet predict " + root + "/two.dc3dcd " + dir + " --txt " + root + "/two_clusters").code == 0);
+  CHECK_EQ(columnsIn(root + "/two_clusters").size(), std::size_t(3));
+  // Not the same run as one process (each rank draws its half of the batch from its own tiles, with
+  // batch norm over that half), so the stated tolerance: every epoch's loss (the whole batch's,
+  // allreduced) within 5 % of the one process's. Measured: 1.0, 2.0, 1.8 % (the tiny preset: K = 40,
+  // losses near ln 40 = 3.69).
+  const std::vector<double> one = lossesOf(root + "/one.dc3dcd.log.csv"), two = lossesOf(root + "/two.dc3dcd.log.csv");
+  REQUIRE(two.size() == 3);
+  REQUIRE(one.size() == two.size());
+  for (std::size_t e = 0; e < one.size(); ++e) CHECK(std::abs(two[e] - one[e]) <= 0.05 * one[e]);
+
+  // One rank is one process: the same model file, byte for byte.
+  REQUIRE(underMpi(1, train + root + "/single.dc3dcd", root + "/single") == 0);
+  CHECK(slurp(root + "/single.dc3dcd") == slurp(root + "/one.dc3dcd"));
+
+  // One pair, two ranks: both hold it and cluster their halves of the sample.
+  const std::string sim = simulatedPairDir(3, 80);
+  REQUIRE(underMpi(2, "train " + sim + "/epoch1.las " + sim + "/epoch2.las --preset " + tinyPresetFile() + " -o " + root + "/pair.dc3dcd",
+                   root + "/pair") == 0);
+  CHECK(slurp(root + "/pair.err").find("every rank holds all 1 pair(s)") != std::string::npos);
+  CHECK(fs::exists(root + "/pair.dc3dcd"));
+
+  // An error on one rank (rank 1's tile is truncated) ends the job, naming the file; no hang.
+  fs::create_directories(root + "/bad/a");
+  fs::create_directories(root + "/bad/b");
+  for (const char* f : {"epoch1.las", "epoch2.las"}) {
+    fs::copy_file(sim + "/" + f, root + "/bad/a/" + f, fs::copy_options::overwrite_existing);
+    fs::copy_file(sim + "/" + f, root + "/bad/b/" + f, fs::copy_options::overwrite_existing);
+  }
+  fs::resize_file(root + "/bad/b/epoch1.las", 500);
+  CHECK(underMpi(2, "train " + root + "/bad --preset " + tinyPresetFile() + " -o " + root + "/bad.dc3dcd", root + "/bad") != 0);
+  CHECK(slurp(root + "/bad.err").find("bad/b/epoch1.las") != std::string::npos);
+  CHECK(!fs::exists(root + "/bad.dc3dcd"));
+  // Monitoring would score rank 0's tiles alone: refused.
+  CHECK(underMpi(2, train + root + "/t.dc3dcd --truth label_ch", root + "/truth") != 0);
+  CHECK(slurp(root + "/truth.err").find("--truth") != std::string::npos);
 }
