@@ -1,6 +1,6 @@
 // Campaign scale: time and peak memory of `train` and `predict --tile-size` against the area of a
 // simulated pair (should be linear in time and flat in memory once the area exceeds a tile), and
-// `mpirun -np 1` against `-np 2` on predict. Each step runs the dc3dcd executable as a child;
+// `mpirun -np 1` against `-np 2` on predict and on training (a directory of 2 tiles, time per epoch). Each step runs the dc3dcd executable as a child;
 // its wall time and peak resident memory (wait4's ru_maxrss) are one JSON line, with bytes per
 // point of both epochs. Environment:
 //   DC3DCD_SCALE_SIZES   (500,1000,2000) tile sides in m: 0.25, 1 and 4 km²
@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -114,5 +115,31 @@ TEST_CASE("scale: train and tiled predict against the area; mpirun 1 -> N ranks"
                                firstModel + " " + firstPair + " --tile-size " + tile + " --txt " + firstOut + "/mpi" + n);
     line("mpirun -np " + n + " predict --tile-size " + tile, firstSize, 0, m);
     CHECK_EQ(m.code, 0);
+  }
+  // Data-parallel training on a directory of 2 tiles of the first size (seeds 7 and 8): 1 rank
+  // against N, the same cores in all (threads = cores / ranks); the mean epoch from the log.
+  const std::string campaign = root + "/campaign";
+  for (int t = 0; t < 2; ++t)
+    REQUIRE(measure(cli() + " --quiet simulate --seed " + std::to_string(7 + t) + " --size " + std::to_string(firstSize) +
+                    " -o " + campaign + "/t" + std::to_string(t)).code == 0);
+  const int cores = std::max(1, int(std::thread::hardware_concurrency()));
+  for (const std::string& n : {std::string("1"), ranks}) {
+    const std::string model = root + "/mpi_train" + n + ".dc3dcd";
+    const Measured m = measure("mpirun --allow-run-as-root --oversubscribe -np " + n + " " + cli() + " --quiet --threads " +
+                               std::to_string(std::max(1, cores / std::stoi(n))) + " train " + campaign +
+                               " --preset cpu --epochs " + epochs + " -o " + model);
+    CHECK_EQ(m.code, 0);
+    const nlohmann::json record = nlohmann::json::parse(std::ifstream(model + ".json"), nullptr, false);
+    double epochSeconds = 0, steps = 0;
+    if (record.is_object() && record.contains("log"))
+      for (const nlohmann::json& e : record["log"]) {
+        epochSeconds += e.value("total_seconds", 0.0) / double(record["log"].size());
+        steps = e.value("steps", 0.0);
+      }
+    nlohmann::json j = {{"step", "mpirun -np " + n + " train (2 tiles)"}, {"size_m", firstSize}, {"seconds", m.seconds},
+                        {"epoch_seconds", epochSeconds}, {"steps_per_epoch", steps},
+                        {"exit", m.code}};
+    std::printf("%s\n", j.dump().c_str());
+    std::fflush(stdout);
   }
 }
