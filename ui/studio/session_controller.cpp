@@ -149,11 +149,13 @@ void SessionController::runKMeans(int k, quint64 seed) {
 
 std::function<void(const std::vector<EpochRecord>&)> SessionController::curvesFollowEpochs() {
   curves_->clear();
+  // Shown now, before the worker starts: showing a dock re-lays the window out (~250 ms with two
+  // OpenGL views on llvmpipe), which at the first epoch would stall the event loop mid-training
+  // (bench_studio_train). A job that ends before its first epoch hides it again (endOfJob).
+  trainingPanel_->show();
   // Each epoch's log, from the worker to the GUI thread (queued; dropped if the window is gone).
-  // The panel shows at the first epoch: a job that fails before it leaves no empty panel behind.
   return [this](const std::vector<EpochRecord>& log) {
     QMetaObject::invokeMethod(this, [this, log] {
-      trainingPanel_->show();
       curves_->setLog(log);
       emit trainingEpoch(int(log.size()));
     }, Qt::QueuedConnection);
@@ -283,6 +285,10 @@ void SessionController::startExport(const ExportRequest& req) {
     const QString summary = QString("Wrote %1 (%2 points unassigned)").arg(QString::fromStdString(o.lasPath)).arg(qlonglong(r.unassignedPoints));
     return [this, summary] { commands_.showMessage(summary, 8000); };
   });
+}
+
+void SessionController::endOfJob(bool ok) {
+  if (!ok && curves_->epochs() == 0) trainingPanel_->hide();  // nothing to show: no empty panel left
 }
 
 void SessionController::save() {

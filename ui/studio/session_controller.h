@@ -48,6 +48,9 @@ class SessionController : public QObject {
   void refineFromNames(const RefineRequest& request = {});
   void startExport(const ExportRequest& request);
   void save();
+  // A worker job ended (ok or not): a training or refine that failed before its first epoch
+  // leaves no empty Training panel.
+  void endOfJob(bool ok);
 
   // The File menu's recent sessions (filled now and after every session opened).
   void setRecentMenu(QMenu* menu);
@@ -61,8 +64,8 @@ class SessionController : public QObject {
 
  private:
   bool needsPair();
-  // The Training panel follows the worker's epochs (cleared now, shown at the first epoch): the
-  // callback for the worker's onEpoch.
+  // The Training panel follows the worker's epochs (cleared and shown now): the callback for the
+  // worker's onEpoch.
   std::function<void(const std::vector<EpochRecord>&)> curvesFollowEpochs();
   void rebuildRecentMenu();
 

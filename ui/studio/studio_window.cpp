@@ -459,6 +459,7 @@ void StudioWindow::jobDone(const JobRunner::Result& r) {
       showError(title + " failed", message);
     }
   }
+  sessions_->endOfJob(ok);
   updateActions();
   updateStatus();
   emit jobFinished(ok, message);
