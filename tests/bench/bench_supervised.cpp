@@ -33,7 +33,7 @@
 //   DC3DCD_SUP_TARGET (125000)  epoch-2 points per pair
 //   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's), DC3DCD_SUP_K (1000)
 //   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
-//   DC3DCD_SUP_DSM_STEPS (600)
+//   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 #include <algorithm>
 #include <chrono>
@@ -225,6 +225,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     labels.labels = attr::ChangeLabel;
     ForestOptions fo;
     fo.trees = std::stoi(envText("DC3DCD_SUP_RF_TREES", "100"));
+    fo.maxSamples = std::stoll(envText("DC3DCD_SUP_RF_SAMPLES", std::to_string(fo.maxSamples)));
     const auto t0 = std::chrono::steady_clock::now();
     const ForestTrainResult forest = trainForestBaseline(pairs, files, labels, fo, {});
     results.trainSeconds["rf"] = secondsSince(t0);
