@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include "common/atomic_file.h"
 #include "common/error.h"
@@ -15,6 +16,7 @@
 #include "eval/eval_report.h"
 #include "io/cloud_io.h"
 #include "review/review_session.h"
+#include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
 #include "workflow/run_record.h"
 #include "workflow/training_labels.h"
@@ -88,6 +90,8 @@ RefineInputs resolveInputs(const RefineOptions& o) {
 void checkOptions(const RefineOptions& o) {
   if (!(o.holdout >= 0 && o.holdout <= 0.95)) throw UsageError("--holdout must be in [0, 0.95]");
   if (o.epochs < 1) throw UsageError("--epochs must be >= 1");
+  if (!(o.filterConfidence >= 0 && o.filterConfidence <= 1)) throw UsageError("refine: the agreement filter's confidence must be in [0, 1]");
+  if (!(o.learningRate >= 0 && o.learningRate <= 10)) throw UsageError("refine: the learning rate must be in [0, 10]");
   if (o.resume && o.modelOut.empty()) throw UsageError("--resume needs --save-model MODEL (where the checkpoint is)");
 }
 
@@ -239,6 +243,16 @@ nlohmann::json compareWithMapping(const std::vector<int>& refined, const std::ve
   return j;
 }
 
+void writeRefinedClusters(const std::string& path, PointCloud epoch2, const std::vector<std::int32_t>& clusters,
+                          const std::vector<float>& margin) {
+  if (clusters.size() != epoch2.size() || margin.size() != epoch2.size())
+    throw Error("refine: " + path + ": clusters and margins for " + std::to_string(clusters.size()) + " and " +
+                std::to_string(margin.size()) + " of " + std::to_string(epoch2.size()) + " epoch-2 points");
+  addClusterChannel(epoch2, clusters);
+  epoch2.add("cluster_margin", margin, "the refined network's mean log-probability margin (confidence)");
+  writeCloud(epoch2, path);
+}
+
 RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& data, TrainingLabels labels,
                          const RefineOptions& o, const std::vector<std::int32_t>& truth, Progress& progress,
                          const std::function<void(const std::vector<EpochRecord>&)>& onEpoch) {
@@ -266,6 +280,7 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
   TrainerOptions to;
   to.config = withClassifierHead(model.config(), schema);
   to.config.training.epochs = o.epochs;
+  if (o.learningRate > 0) to.config.training.learningRate = o.learningRate;
   to.seed = o.seed;
   to.classLabelsPerTile = {dl0ClassLabels(tile, points.classIndex, rawWeight, &dl0Weight)};
   if (o.marginWeights) to.pointWeightsPerTile = {dl0Weight};
@@ -275,30 +290,69 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
     to.truthPerTile = {truth};
     to.truthSchema = schema;
   }
+  // With the agreement filter the run has two stages; the log the callers see is one.
+  std::vector<EpochRecord> firstStage;
   to.onEpoch = [&](const std::vector<EpochRecord>& log) {
-    if (!o.modelOut.empty()) {
-      writeTextFileAtomically(o.modelOut + ".log.csv", epochLogCsv(log));
-      writeTextFileAtomically(o.modelOut + ".log.jsonl", epochLogJsonLines(log));
+    std::vector<EpochRecord> all = firstStage;
+    for (EpochRecord e : log) {
+      e.epoch += int(firstStage.size());
+      all.push_back(e);
     }
-    if (onEpoch) onEpoch(log);
+    if (!o.modelOut.empty()) {
+      writeTextFileAtomically(o.modelOut + ".log.csv", epochLogCsv(all));
+      writeTextFileAtomically(o.modelOut + ".log.jsonl", epochLogJsonLines(all));
+    }
+    if (onEpoch) onEpoch(all);
   };
   const int dim = model.config().network.headWidth, k = model.config().network.clusters;
   ChangeSegmentationModel initial =
       model.withClassifier(schema.size(), to.config.classes, initialClassifier(model.prototypes(), k, dim, points, schema.size()));
   auto t0 = std::chrono::steady_clock::now();
-  DeepClusterTrainer trainer(*data.dataset, to, &initial);
-  const TrainingResult trained = trainer.train(o.resume, training);
-  result.log = trained.log;
+  const bool filtering = o.filterConfidence > 0 && o.epochs > 1;
+  std::optional<DeepClusterTrainer> trainer;
+  if (filtering) {
+    // Stage 1: the first half of the epochs on every name.
+    TrainerOptions first = to;
+    first.config.training.epochs = o.epochs / 2;
+    if (!o.modelOut.empty()) first.checkpointPath = o.modelOut + ".stage1.checkpoint";
+    SubProgress stage1(training, 0.0, 0.5);
+    DeepClusterTrainer t1(*data.dataset, first, &initial);
+    firstStage = t1.train(o.resume, stage1).log;
+    // Stage 2 on the names the network agrees with: a named point it gives another class with
+    // at least filterConfidence loses its name (a mixed cluster's minority, named by the majority).
+    const CloudPrediction p1 = predictTileDl0Clusters(t1.model(), *data.dataset, 0);
+    std::vector<std::int32_t>& names = to.classLabelsPerTile[0];
+    for (std::size_t v = 0; v < names.size(); ++v)
+      if (names[v] >= 0 && p1.cluster[v] >= 0 && p1.cluster[v] != names[v] && p1.confidence[v] >= o.filterConfidence) {
+        names[v] = -1;
+        ++result.filteredPoints;
+      }
+    to.config.training.epochs = o.epochs - o.epochs / 2;
+    to.seed = deriveSeed(o.seed, 2);
+    initial = std::move(t1.model());
+    training.report(0.5, "agreement filter: " + std::to_string(result.filteredPoints) + " dl0 points lose their name");
+  }
+  SubProgress stage2(training, filtering ? 0.5 : 0.0, 1.0);
+  trainer.emplace(*data.dataset, to, &initial);
+  // An interrupted stage 1 resumes above; stage 2 only when it had begun.
+  const bool resumeStage2 = o.resume && (!filtering || fs::exists(to.checkpointPath));
+  const TrainingResult trained = trainer->train(resumeStage2, stage2);
+  result.log = firstStage;
+  for (EpochRecord e : trained.log) {
+    e.epoch += int(firstStage.size());
+    result.log.push_back(e);
+  }
   result.trainSeconds = secondsSince(t0);
-  if (!o.modelOut.empty()) trainer.model().save(o.modelOut);
+  if (!o.modelOut.empty()) trainer->model().save(o.modelOut);
 
   t0 = std::chrono::steady_clock::now();
-  const CloudPrediction dl0 = predictTileDl0Clusters(trainer.model(), *data.dataset, 0, 0, predicting);
+  const CloudPrediction dl0 = predictTileDl0Clusters(trainer->model(), *data.dataset, 0, 0, predicting);
   const RawPrediction p = toRawPoints(dl0, tile, data.pairs[0].epoch2());
   result.predictSeconds = secondsSince(t0);
   result.code.resize(p.cluster.size());
   for (std::size_t i = 0; i < p.cluster.size(); ++i) result.code[i] = schema.ids[std::size_t(p.cluster[i])];
   result.confidence = p.confidence;
+  result.margin = p.margin;
   result.covered = p.covered;
   result.cluster = points.cluster;
 
@@ -306,6 +360,7 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
   result.agreement = comparison["agreement"].get<double>();
   comparison["labelled_points"] = labels.labelledPoints();  // the held-out ones have lost theirs
   comparison["epochs"] = result.log.size();
+  if (filtering) comparison["agreement_filtered_dl0_points"] = result.filteredPoints;
   if (!truth.empty()) {
     comparison["mapping_evaluation"] = scoreCodes(result.mappedCode, truth, schema);
     comparison["refined_evaluation_on_named_points"] = scoreCodes(result.code, truth, schema, &result.mappedCode);
@@ -357,6 +412,9 @@ RefineResult runRefineJob(const RefineOptions& o, Progress& progress,
   x.config = config;
   x.truth = truth;
   x.truthName = o.truth;
+  result.reviewClusters = clustersOfClassMap(result.cluster, result.code);
+  if (!o.reviewClustersPath.empty())
+    writeRefinedClusters(o.reviewClustersPath, data.pairs[0].epoch2(), result.reviewClusters.clusterOfPoint, result.margin);
   PointCloud epoch2 = data.pairs[0].epoch2();
   epoch2.add("covered", result.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
   const ChangeMapExportResult written =

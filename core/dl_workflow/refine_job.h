@@ -24,10 +24,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cloud/point_cloud.h"
 #include "common/error.h"
 #include "common/progress.h"
 #include "common/rng.h"
 #include "eval/class_schema.h"
+#include "review/class_map_clusters.h"
 #include "train/epoch_record.h"
 #include "workflow/epoch_files.h"
 
@@ -49,11 +51,18 @@ struct RefineOptions {
   std::string outPath;        // the refined change map (.las)
   std::string textPath, reportPath;
   std::string modelOut;       // the refined model (+ .checkpoint, .log.csv/.jsonl); empty: not kept
+  std::string reviewClustersPath;  // the clusters file of a session over the refined map (writeRefinedClusters);
+                                  // empty: not written
   bool resume = false;        // continue from modelOut + ".checkpoint"
   std::string truth;          // per-point truth of epoch 2 (a file, or an epoch-2 attribute): scores only
   double holdout = 0;         // share of the labelled points, least confident first, left out [0, 0.95]
   bool marginWeights = true;  // weigh the points by cluster_margin
   int epochs = 5;             // fine-tuning epochs (the preset's schedule otherwise)
+  double learningRate = 0;    // the fine-tuning's initial learning rate; 0: the preset's
+  // Agreement filter (0: off): after the first half of the epochs, a named point the network gives
+  // another class with at least this confidence loses its name for the second half (the names of
+  // mixed clusters are their majority's; the minority is what refine should split off).
+  double filterConfidence = 0;
   std::uint64_t seed = kDefaultSeed;
   int batchWorkers = 1;
   PairPreparation preparation;  // a session's registration is added to it
@@ -63,13 +72,16 @@ struct RefineResult {
   std::vector<int> code;          // refined class code per epoch-2 point
   std::vector<int> mappedCode;    // the mapping's (kUnassigned for unnamed clusters)
   std::vector<float> confidence;
+  std::vector<float> margin;      // per point: the refined network's log-probability margin (NaN: uncovered)
   std::vector<std::uint8_t> covered, heldOut;  // per point: in a prediction cylinder; left out by --holdout
   std::vector<std::int32_t> cluster;           // the clusters file's ids (splits applied)
   std::vector<EpochRecord> log;
   nlohmann::json report;          // what reportPath receives
   double agreement = 0;           // share of the named points whose refined class is the mapping's
   double trainSeconds = 0, predictSeconds = 0;
+  std::int64_t filteredPoints = 0;  // dl0 points the agreement filter took the name from
   std::string model;              // the DC3DCD model refine started from (runRefineJob)
+  ClassMapClusters reviewClusters;  // the refined map as clusters to review (runRefineJob)
 };
 
 RefineResult runRefineJob(const RefineOptions& options, Progress& progress = noProgress(),
@@ -87,6 +99,13 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
                          const RefineOptions& options, const std::vector<std::int32_t>& truth,
                          Progress& progress = noProgress(),
                          const std::function<void(const std::vector<EpochRecord>&)>& onEpoch = {});
+
+// The clusters file of a review session over a refined map (the studio's "second session"):
+// `epoch2` with `clusters` (clustersOfClassMap's) as cluster_id and the refined network's margin
+// as cluster_margin, so that a refine of that session weighs its points and can --holdout as the
+// first one could. Written atomically (writeCloud).
+void writeRefinedClusters(const std::string& path, PointCloud epoch2, const std::vector<std::int32_t>& clusters,
+                          const std::vector<float>& margin);
 
 // The comparison of a refined map with the mapping it came from (the report's "refine" part):
 // per class the points of each, their confusion matrix (rows: the mapping, "unnamed" last;

@@ -35,16 +35,22 @@
 //   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
 //   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
+//   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
+//   DC3DCD_SUP_MODEL_DIR: keep the trained networks there and reuse them (cachedModelPath below)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
 #include "bench_env.h"
+#include "common/atomic_file.h"
 #include "common/stopwatch.h"
 #include "compute/compute_threads.h"
 #include "dl_workflow/dc3dcd_job.h"
@@ -161,18 +167,80 @@ struct Trained {
   ChangeSegmentationModel model;
   double seconds = 0;
 };
-Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settings, bool supervised, const std::string& name) {
+// With DC3DCD_SUP_MODEL_DIR, a network trained once is kept there under a name made of what it was
+// trained from (method, training pairs, points per pair, preset, epochs, K, seed) and loaded on
+// the next run instead of trained again (its train_s is the recorded one): a sweep over refine's
+// settings then pays DC3DCD's training once.
+std::string cachedModelPath(const std::vector<const Tile*>& train, const TrainSettings& s, const std::string& name,
+                            double target) {
+  const std::string dir = envText("DC3DCD_SUP_MODEL_DIR");
+  if (dir.empty()) return {};
+  std::ostringstream key;
+  key << name << "-pairs";
+  for (const Tile* t : train) key << "_" << t->seed;
+  key << "-n" << std::llround(target) << "-" << s.preset << "-e" << (s.epochs ? std::to_string(*s.epochs) : "preset") << "-k"
+      << (s.clusters ? std::to_string(*s.clusters) : "none") << "-s" << s.seed << ".dc3dcd";
+  std::filesystem::create_directories(dir);
+  return (std::filesystem::path(dir) / key.str()).string();
+}
+
+Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settings, bool supervised, const std::string& name,
+                     double target) {
   TrainJobOptions job;
   job.settings = settings;
-  job.modelPath = test::tempDir() + "/" + name + ".dc3dcd";
   if (supervised) {
     job.settings.clusters.reset();
     job.supervised.labels = attr::ChangeLabel;
   }
+  const std::string cached = cachedModelPath(train, job.settings, name, target);
+  if (!cached.empty() && std::filesystem::exists(cached) && std::filesystem::exists(cached + ".seconds")) {
+    std::ifstream in(cached + ".seconds");
+    double seconds = 0;
+    in >> seconds;
+    std::fprintf(stderr, "bench_supervised: %s from %s\n", name.c_str(), cached.c_str());
+    return {ChangeSegmentationModel::load(cached), seconds};
+  }
+  job.modelPath = cached.empty() ? test::tempDir() + "/" + name + ".dc3dcd" : cached;
   TrainingData data = dataOf(train, job.settings.resolve());
   const auto t0 = std::chrono::steady_clock::now();
   runTrainJob(data, job);
-  return {ChangeSegmentationModel::load(job.modelPath), secondsSince(t0)};
+  const double seconds = secondsSince(t0);
+  if (!cached.empty()) writeTextFileAtomically(cached + ".seconds", std::to_string(seconds) + "\n");
+  return {ChangeSegmentationModel::load(job.modelPath), seconds};
+}
+
+// DC3DCD_SUP_REFINE_VARIANTS: refine settings measured side by side on the same clusters and names,
+// ';'-separated, each ','-separated key=value (epochs, holdout, lr, margin 0/1, filter); the method is
+// then "dc3dcd+analyst+refine[<variant>]". Unset: the one default refine.
+struct RefineVariant {
+  std::string method;
+  RefineOptions options;
+};
+std::vector<RefineVariant> refineVariants() {
+  RefineOptions base;
+  base.epochs = std::stoi(envText("DC3DCD_SUP_REFINE_EPOCHS", std::to_string(base.epochs)));
+  const std::string text = envText("DC3DCD_SUP_REFINE_VARIANTS");
+  if (text.empty()) return {{"dc3dcd+analyst+refine", base}};
+  std::vector<RefineVariant> out;
+  std::stringstream variants(text);
+  for (std::string v; std::getline(variants, v, ';');) {
+    RefineVariant r{"dc3dcd+analyst+refine[" + v + "]", base};
+    std::stringstream items(v);
+    for (std::string item; std::getline(items, item, ',');) {
+      const std::size_t eq = item.find('=');
+      REQUIRE(eq != std::string::npos);
+      const std::string key = item.substr(0, eq);
+      const double value = std::stod(item.substr(eq + 1));
+      if (key == "epochs") r.options.epochs = int(value);
+      else if (key == "holdout") r.options.holdout = value;
+      else if (key == "lr") r.options.learningRate = value;
+      else if (key == "margin") r.options.marginWeights = value != 0;
+      else if (key == "filter") r.options.filterConfidence = value;
+      else throw std::runtime_error("DC3DCD_SUP_REFINE_VARIANTS: unknown key " + key);
+    }
+    out.push_back(r);
+  }
+  return out;
 }
 
 bool wanted(const std::vector<std::string>& methods, const std::string& m) {
@@ -260,7 +328,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     if (!wanted(methods, method)) continue;
     TrainSettings s = settings;
     s.backbone = b;
-    Trained net = trainNetwork(train, s, true, method);
+    Trained net = trainNetwork(train, s, true, method, target);
     results.trainSeconds[method] = net.seconds;
     for (const Tile* t : test) {
       const auto t0 = std::chrono::steady_clock::now();
@@ -275,8 +343,9 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   if (wanted(methods, "dc3dcd") || analyst || refine || binary || dcva) {
     TrainSettings s = settings;
     s.backbone = Backbone::EncoderFusion;
-    Trained net = trainNetwork(train, s, false, "dc3dcd");
-    for (const char* m : {"dc3dcd", "dc3dcd+analyst", "dc3dcd+analyst+refine"}) results.trainSeconds[m] = net.seconds;
+    Trained net = trainNetwork(train, s, false, "dc3dcd", target);
+    for (const char* m : {"dc3dcd", "dc3dcd+analyst"}) results.trainSeconds[m] = net.seconds;
+    const std::vector<RefineVariant> variants = refineVariants();
     const ClassSchema schema = ClassSchema::urb3dcd();
     for (const Tile* t : test) {
       auto t0 = std::chrono::steady_clock::now();
@@ -321,12 +390,13 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       for (std::size_t i = 0; i < code.size(); ++i)
         points.classIndex.push_back(mapping.count(p.cluster[i]) ? schema.indexOf(mapping.at(p.cluster[i])) : -1);
       labels.tiles.push_back(std::move(points));
-      RefineOptions ro;
-      ro.epochs = std::stoi(envText("DC3DCD_SUP_REFINE_EPOCHS", "5"));
       TrainingData data = dataOf({t}, net.model.config());
-      t0 = std::chrono::steady_clock::now();
-      const RefineResult r = refineModel(net.model, data, std::move(labels), ro, {});
-      results.add("dc3dcd+analyst+refine", *t, scoreCodes(r.code, t->truth), predictS + analystS + secondsSince(t0));
+      for (const RefineVariant& v : variants) {
+        t0 = std::chrono::steady_clock::now();
+        const RefineResult r = refineModel(net.model, data, labels, v.options, {});
+        results.trainSeconds[v.method] = net.seconds;
+        results.add(v.method, *t, scoreCodes(r.code, t->truth), predictS + analystS + secondsSince(t0));
+      }
     }
   }
 
@@ -352,6 +422,9 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   auto has = [&](const char* m) { return results.scores.count(m) > 0; };
   if (has("dc3dcd+analyst+refine") && has("dc3dcd"))
     targets["refine_minus_oracle_miou_ch"] = results.mean("dc3dcd+analyst+refine") - results.mean("dc3dcd");
+  for (const auto& [method, scores] : results.scores)
+    if (method.rfind("dc3dcd+analyst+refine[", 0) == 0 && has("dc3dcd"))
+      targets["refine_minus_oracle_miou_ch" + method.substr(21)] = results.mean(method) - results.mean("dc3dcd");
   if (has("sup-efskpconv")) targets["sup_efskpconv_miou_ch"] = results.mean("sup-efskpconv");
   if (has("rf") && has("kmeans")) targets["rf_minus_kmeans_miou_ch"] = results.mean("rf") - results.mean("kmeans");
   if (has("rf") && has("sup-efskpconv") && has("sup-siamkpconv"))

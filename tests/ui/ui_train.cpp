@@ -226,6 +226,9 @@ class TrainTest : public QObject {
       if (run == 2) QVERIFY(w.session()->path() != first);  // the second refine starts from the first's
       const std::string from = w.session()->path();
       const QByteArray fromBytes = fileBytes(from);
+      // The second refine holds the least confident fifth out: the first one's clusters file
+      // carries the refined network's cluster_margin.
+      if (run == 2) r.holdout = 0.2;
       w.refineFromNames(r);
       QVERIFY2(uitest::waitJob(w, 300000), qPrintable(w.lastError()));
       // The session it came from is as it was; the new one has its own numbered files.
@@ -236,8 +239,20 @@ class TrainTest : public QObject {
                    s.find(".refined-1.refined") == std::string::npos, s.c_str());
       QVERIFY(QFile::exists(QString::fromStdString(s)));
       const std::string base = s.substr(0, s.size() - std::string(".session.json").size());
-      for (const char* ext : {".las", ".report.json", ".dc3dcd", ".clusters.txt"})
+      for (const char* ext : {".las", ".report.json", ".dc3dcd", ".clusters.las"})
         QVERIFY2(QFile::exists(QString::fromStdString(base + ext)), (base + ext).c_str());
+      // Its clusters file: the session's cluster ids and a finite margin on every covered point.
+      const PointCloud clusterFile = readCloud(base + ".clusters.las");
+      QCOMPARE(integerValues(clusterFile, "cluster_id"), w.clusters()->clusterOfPoint);
+      const AttributeChannel* margin = clusterFile.find("cluster_margin");
+      QVERIFY(margin != nullptr);
+      std::size_t finite = 0;
+      for (std::size_t i = 0; i < clusterFile.size(); ++i) finite += std::isfinite(margin->value(i)) && margin->value(i) >= 0;
+      QVERIFY(finite > clusterFile.size() / 2);
+      if (run == 2) {
+        const nlohmann::json report = nlohmann::json::parse(fileBytes(base + ".report.json").toStdString());
+        QVERIFY(report["refine"]["held_out_points"].get<std::int64_t>() > 0);
+      }
       // The new session draws refine's map exactly: every point's class through its cluster's name.
       const auto& refined = w.refinedClasses();
       const auto& ids = w.clusters()->clusterOfPoint;

@@ -23,7 +23,7 @@ std::string nextRefineBase(const std::string& sessionPath) {
   if (at != std::string::npos && at + 9 < stem.size() &&
       stem.find_first_not_of("0123456789", at + 9) == std::string::npos)
     stem.resize(at);
-  return firstFreeNumbered(stem + ".refined", {".las", ".session.json", ".dc3dcd", ".clusters.txt"});
+  return firstFreeNumbered(stem + ".refined", {".las", ".session.json", ".dc3dcd", ".clusters.las"});
 }
 
 RefinedReview refineReviewJob(const LoadedPair& pair, const RefineRequest& request, Progress& progress,
@@ -36,6 +36,9 @@ RefinedReview refineReviewJob(const LoadedPair& pair, const RefineRequest& reque
   o.outPath = out.base + ".las";
   o.reportPath = out.base + ".report.json";
   o.modelOut = out.base + ".dc3dcd";
+  // The second session's clusters, with the refined network's margins: its own refine can weigh
+  // them and hold the least confident out.
+  o.reviewClustersPath = out.base + ".clusters.las";
   o.epochs = request.epochs;
   o.holdout = request.holdout;
   o.seed = request.seed;
@@ -52,9 +55,8 @@ RefinedReview refineReviewJob(const LoadedPair& pair, const RefineRequest& reque
   if (r.cluster.size() != pair.pair->epoch2().size())
     throw Error(o.outPath + ": refine gave " + std::to_string(r.cluster.size()) + " points, the studio's epoch 2 has " +
                 std::to_string(pair.pair->epoch2().size()));
-  ClassMapClusters map = clustersOfClassMap(r.cluster, r.code);
-  const std::string idsPath = out.base + ".clusters.txt";
-  writePerPointValues(idsPath, map.clusterOfPoint);
+  ClassMapClusters& map = r.reviewClusters;
+  const std::string& idsPath = o.reviewClustersPath;
   out.clusters = clustersFromIds(pair, std::move(map.clusterOfPoint), idsPath, stats);
   const ReviewSession first = ReviewSession::load(request.sessionPath);
   ReviewInputs inputs = first.inputs();

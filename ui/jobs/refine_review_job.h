@@ -5,8 +5,9 @@
 // refined map, a cluster refine split shows as several, and every name stays open to change. The
 // first session is left as it was. Files, numbered so that no earlier refine is overwritten
 // (<session stem>.refined-N): .las (the refined change map, as `refine -o`), .report.json,
-// .dc3dcd (the fine-tuned model: `dc3dcd predict` applies it to other tiles), .clusters.txt (the
-// new session's cluster ids) and .session.json. No Torch header here (plain structs only).
+// .dc3dcd (the fine-tuned model: `dc3dcd predict` applies it to other tiles), .clusters.las (the
+// new session's cluster ids with the refined network's cluster_margin, so that refining the second
+// session weighs and can hold out as the first) and .session.json. No Torch header here (plain structs only).
 #pragma once
 
 #include <cstdint>
@@ -30,7 +31,7 @@ struct RefineRequest {
 };
 
 struct RefinedReview {
-  LoadedClusters clusters;                 // the class map's clusters (source: the .clusters.txt)
+  LoadedClusters clusters;                 // the class map's clusters (source: the .clusters.las)
   std::unique_ptr<ReviewSession> session;  // the second session, named from the refined map
   std::vector<std::int32_t> networkClass;  // refined class code per epoch-2 point (-1: none)
   std::string base;                        // <session stem>.refined-N (the files' common stem)
