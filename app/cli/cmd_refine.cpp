@@ -30,6 +30,12 @@ void registerRefine(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(0.0, 0.95));
   cmd->add_flag("--no-margin-weights", *noWeights, "Every named point weighs the same (default: its cluster_margin)");
   cmd->add_option("--epochs", o->epochs, "Fine-tuning epochs")->capture_default_str()->check(CLI::Range(1, 100000));
+  cmd->add_option("--agreement-filter", o->filterConfidence,
+                  "After half the epochs, a named point the network gives another class with at least this confidence "
+                  "loses its name (0: off)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--learning-rate", o->learningRate, "The fine-tuning's initial learning rate (0: the preset's)")
+      ->capture_default_str()->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--seed", o->seed, "Random seed (cylinder draws, augmentation, dropout)")->capture_default_str();
   cmd->add_option("--save-model", o->modelOut, "Keep the refined model (a supervised model for predict; also .checkpoint, .log.csv/.jsonl)");
   cmd->add_flag("--resume", o->resume, "Continue from the --save-model checkpoint (same seed and options)");

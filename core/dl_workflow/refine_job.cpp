@@ -91,6 +91,7 @@ void checkOptions(const RefineOptions& o) {
   if (!(o.holdout >= 0 && o.holdout <= 0.95)) throw UsageError("--holdout must be in [0, 0.95]");
   if (o.epochs < 1) throw UsageError("--epochs must be >= 1");
   if (!(o.filterConfidence >= 0 && o.filterConfidence <= 1)) throw UsageError("refine: the agreement filter's confidence must be in [0, 1]");
+  if (!(o.priorCorrection >= 0 && o.priorCorrection <= 4)) throw UsageError("refine: the prior correction must be in [0, 4]");
   if (!(o.learningRate >= 0 && o.learningRate <= 10)) throw UsageError("refine: the learning rate must be in [0, 10]");
   if (o.resume && o.modelOut.empty()) throw UsageError("--resume needs --save-model MODEL (where the checkpoint is)");
 }
@@ -243,6 +244,17 @@ nlohmann::json compareWithMapping(const std::vector<int>& refined, const std::ve
   return j;
 }
 
+std::vector<float> namePriorShift(const std::vector<std::int32_t>& classIndex, int classes, double tau) {
+  std::vector<double> count(std::size_t(classes), 0.0);
+  double total = 0;
+  for (std::int32_t c : classIndex)
+    if (c >= 0 && c < classes) count[std::size_t(c)] += 1, total += 1;
+  std::vector<float> shift(std::size_t(classes), 0.0f);
+  if (total == 0) return shift;
+  for (int c = 0; c < classes; ++c) shift[std::size_t(c)] = float(tau * std::log(std::max(count[std::size_t(c)] / total, 1e-4)));
+  return shift;
+}
+
 void writeRefinedClusters(const std::string& path, PointCloud epoch2, const std::vector<std::int32_t>& clusters,
                           const std::vector<float>& margin) {
   if (clusters.size() != epoch2.size() || margin.size() != epoch2.size())
@@ -342,6 +354,7 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
     e.epoch += int(firstStage.size());
     result.log.push_back(e);
   }
+  if (o.priorCorrection > 0) trainer->model().addToClassifierBias(namePriorShift(points.classIndex, schema.size(), o.priorCorrection));
   result.trainSeconds = secondsSince(t0);
   if (!o.modelOut.empty()) trainer->model().save(o.modelOut);
 

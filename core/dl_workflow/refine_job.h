@@ -63,6 +63,11 @@ struct RefineOptions {
   // another class with at least this confidence loses its name for the second half (the names of
   // mixed clusters are their majority's; the minority is what refine should split off).
   double filterConfidence = 0;
+  // Prior correction (0: off): the classifier's bias gains tau · log(share of the class among the
+  // named points) after training. The training draws cylinders balanced over the classes and weighs
+  // the rare ones up, which teaches a balanced prior; this gives the names' own prior back, so that
+  // rare classes are not painted over common ground (post-hoc logit adjustment).
+  double priorCorrection = 0;
   std::uint64_t seed = kDefaultSeed;
   int batchWorkers = 1;
   PairPreparation preparation;  // a session's registration is added to it
@@ -99,6 +104,10 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
                          const RefineOptions& options, const std::vector<std::int32_t>& truth,
                          Progress& progress = noProgress(),
                          const std::function<void(const std::vector<EpochRecord>&)>& onEpoch = {});
+
+// refine's prior correction: per class, tau · log(its share among the points with a class index
+// >= 0 of `classIndex`), a share of 0 taken as 1e-4.
+std::vector<float> namePriorShift(const std::vector<std::int32_t>& classIndex, int classes, double tau);
 
 // The clusters file of a review session over a refined map (the studio's "second session"):
 // `epoch2` with `clusters` (clustersOfClassMap's) as cluster_id and the refined network's margin

@@ -153,6 +153,17 @@ std::vector<float> ChangeSegmentationModel::prototypes() const {
   return p.defined() ? toVector(p) : std::vector<float>();
 }
 
+void ChangeSegmentationModel::addToClassifierBias(const std::vector<float>& delta) {
+  if (impl_->config.network.head != HeadKind::Classifier) throw Error("classifier bias: the model has no classifier head");
+  torch::nn::Linear& head = impl_->net->head->classifier;
+  if (std::int64_t(delta.size()) != head->bias.size(0))
+    throw Error("classifier bias: " + std::to_string(delta.size()) + " values for " + std::to_string(head->bias.size(0)) +
+                " classes");
+  torch::NoGradGuard noGrad;
+  head->bias.add_(torch::from_blob(const_cast<float*>(delta.data()), {std::int64_t(delta.size())}, torch::kFloat)
+                      .to(head->bias.device()));
+}
+
 ChangeSegmentationModel ChangeSegmentationModel::withClassifier(int classes, const std::string& classesJson,
                                                                 const std::vector<float>& initialWeights) const {
   ModelConfig config = impl_->config;

@@ -86,6 +86,9 @@ class ChangeSegmentationModel {
   ChangeSegmentationModel withClassifier(int classes, const std::string& classesJson,
                                          const std::vector<float>& initialWeights) const;
 
+  // Adds `delta` (one value per class) to the classifier's bias (refine's prior correction).
+  void addToClassifierBias(const std::vector<float>& delta);
+
   // One SGD step on L = Σ W_y (−log p_y) / Σ W_y + λ Σ w² with y = pseudoLabels (one per epoch-2
   // dl0 point; empty → batch.labels2; −1 = no label, left out of the loss) and W = classWeights
   // (K entries). Momentum buffers persist across calls; the prototype layer never changes.

@@ -36,6 +36,7 @@
 //   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
+//   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)
 //   DC3DCD_SUP_MODEL_DIR: keep the trained networks there and reuse them (cachedModelPath below)
 #include <algorithm>
 #include <chrono>
@@ -209,6 +210,12 @@ Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settin
   return {ChangeSegmentationModel::load(job.modelPath), seconds};
 }
 
+std::vector<std::int32_t> withoutHeldOut(std::vector<std::int32_t> classIndex, const std::vector<std::uint8_t>& heldOut) {
+  for (std::size_t i = 0; i < classIndex.size(); ++i)
+    if (heldOut[i]) classIndex[i] = -1;
+  return classIndex;
+}
+
 // DC3DCD_SUP_REFINE_VARIANTS: refine settings measured side by side on the same clusters and names,
 // ';'-separated, each ','-separated key=value (epochs, holdout, lr, margin 0/1, filter); the method is
 // then "dc3dcd+analyst+refine[<variant>]". Unset: the one default refine.
@@ -236,6 +243,7 @@ std::vector<RefineVariant> refineVariants() {
       else if (key == "lr") r.options.learningRate = value;
       else if (key == "margin") r.options.marginWeights = value != 0;
       else if (key == "filter") r.options.filterConfidence = value;
+      else if (key == "prior") r.options.priorCorrection = value;
       else throw std::runtime_error("DC3DCD_SUP_REFINE_VARIANTS: unknown key " + key);
     }
     out.push_back(r);
@@ -346,6 +354,9 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     Trained net = trainNetwork(train, s, false, "dc3dcd", target);
     for (const char* m : {"dc3dcd", "dc3dcd+analyst"}) results.trainSeconds[m] = net.seconds;
     const std::vector<RefineVariant> variants = refineVariants();
+    // DC3DCD_SUP_REFINE_PRIORS: each refined network scored again under these prior corrections
+    // (RefineOptions::priorCorrection, added to the variant's), by a prediction pass alone.
+    const std::vector<double> priors = test::envList<double>("DC3DCD_SUP_REFINE_PRIORS", {});
     const ClassSchema schema = ClassSchema::urb3dcd();
     for (const Tile* t : test) {
       auto t0 = std::chrono::steady_clock::now();
@@ -392,10 +403,26 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       labels.tiles.push_back(std::move(points));
       TrainingData data = dataOf({t}, net.model.config());
       for (const RefineVariant& v : variants) {
+        RefineOptions ro = v.options;
+        if (!priors.empty()) ro.modelOut = test::tempDir() + "/refined.dc3dcd";
         t0 = std::chrono::steady_clock::now();
-        const RefineResult r = refineModel(net.model, data, labels, v.options, {});
+        const RefineResult r = refineModel(net.model, data, labels, ro, {});
+        const double refineS = secondsSince(t0);
         results.trainSeconds[v.method] = net.seconds;
-        results.add(v.method, *t, scoreCodes(r.code, t->truth), predictS + analystS + secondsSince(t0));
+        results.add(v.method, *t, scoreCodes(r.code, t->truth), predictS + analystS + refineS);
+        // The same refined network under other prior corrections (on top of the variant's own).
+        for (double tau : priors) {
+          ChangeSegmentationModel refined = ChangeSegmentationModel::load(ro.modelOut);
+          refined.addToClassifierBias(namePriorShift(r.heldOut.empty() ? labels.tiles[0].classIndex : withoutHeldOut(labels.tiles[0].classIndex, r.heldOut), schema.size(), tau));
+          t0 = std::chrono::steady_clock::now();
+          const RawPrediction p2 = predictRaw(refined, *t);
+          const std::vector<int> code2(p2.cluster.begin(), p2.cluster.end());  // urb3dcd: code = index
+          std::ostringstream name;
+          name << v.method.substr(0, v.method.size() - (v.method.back() == ']' ? 1 : 0)) << (v.method.back() == ']' ? "," : "[")
+               << "prior+=" << tau << "]";
+          results.trainSeconds[name.str()] = net.seconds;
+          results.add(name.str(), *t, scoreCodes(code2, t->truth), predictS + analystS + refineS + secondsSince(t0));
+        }
       }
     }
   }
