@@ -91,7 +91,7 @@ void checkOptions(const RefineOptions& o) {
   if (!(o.holdout >= 0 && o.holdout <= 0.95)) throw UsageError("--holdout must be in [0, 0.95]");
   if (o.epochs < 1) throw UsageError("--epochs must be >= 1");
   if (!(o.filterConfidence >= 0 && o.filterConfidence <= 1)) throw UsageError("refine: the agreement filter's confidence must be in [0, 1]");
-  if (!(o.priorCorrection >= 0 && o.priorCorrection <= 4)) throw UsageError("refine: the prior correction must be in [0, 4]");
+  if (!(o.priorCorrection >= -2 && o.priorCorrection <= 2)) throw UsageError("refine: the prior correction must be in [-2, 2]");
   if (!(o.learningRate >= 0 && o.learningRate <= 10)) throw UsageError("refine: the learning rate must be in [0, 10]");
   if (o.resume && o.modelOut.empty()) throw UsageError("--resume needs --save-model MODEL (where the checkpoint is)");
 }
@@ -354,7 +354,7 @@ RefineResult refineModel(const ChangeSegmentationModel& model, TrainingData& dat
     e.epoch += int(firstStage.size());
     result.log.push_back(e);
   }
-  if (o.priorCorrection > 0) trainer->model().addToClassifierBias(namePriorShift(points.classIndex, schema.size(), o.priorCorrection));
+  if (o.priorCorrection != 0) trainer->model().addToClassifierBias(namePriorShift(points.classIndex, schema.size(), o.priorCorrection));
   result.trainSeconds = secondsSince(t0);
   if (!o.modelOut.empty()) trainer->model().save(o.modelOut);
 

@@ -63,10 +63,11 @@ struct RefineOptions {
   // another class with at least this confidence loses its name for the second half (the names of
   // mixed clusters are their majority's; the minority is what refine should split off).
   double filterConfidence = 0;
-  // Prior correction (0: off): the classifier's bias gains tau · log(share of the class among the
-  // named points) after training. The training draws cylinders balanced over the classes and weighs
-  // the rare ones up, which teaches a balanced prior; this gives the names' own prior back, so that
-  // rare classes are not painted over common ground (post-hoc logit adjustment).
+  // Prior correction (0: off; an engine option, not on the CLI): the classifier's bias gains
+  // tau · log(share of the class among the named points) after training (post-hoc logit
+  // adjustment: tau > 0 gives back the names' prior that the balanced draw and class weights take
+  // away, tau < 0 favours the classes the names under-state). Measured on simulated pairs, every
+  // tau tried in [-1, 1] lowered mIoU_ch (docs/benchmarks.md): the balanced training is the better prior.
   double priorCorrection = 0;
   std::uint64_t seed = kDefaultSeed;
   int batchWorkers = 1;

@@ -2,7 +2,8 @@
 // train --supervised (an attribute, a labels file) then predict a class per point, --resume;
 // baseline --method rf with --save-model, then predict with the forest; refine from a mapping
 // JSON and from a studio session (the model and the pair found from the clusters' run record),
-// with --holdout and --truth; one-line errors for bad labels, options and models.
+// with --holdout and --truth, the agreement filter, the prior correction and the refined map's
+// review clusters (their margins let a second refine hold out); one-line errors for bad labels, options and models.
 #include <filesystem>
 #include <map>
 #include <set>
@@ -12,6 +13,7 @@
 #include "baselines/random_forest.h"
 #include "cli_runner.h"
 #include "cloud/epoch_pair.h"
+#include "dl_workflow/refine_job.h"
 #include "io/cloud_io.h"
 #include "review/cluster_statistics.h"
 #include "review/review_session.h"
@@ -215,6 +217,70 @@ TEST_CASE("refine MAPPING CLUSTERS: a class per point, unnamed clusters left out
   // Without its clusters file a mapping is a usage error.
   CHECK_EQ(runCli("--quiet train " + pairOf(d) + " --supervised " + t + "/mapping.json --preset " + tinyPresetFile() +
                   " -o " + t + "/y.dc3dcd").code, 2);
+}
+
+TEST_CASE("refine's agreement filter and prior correction; the refined map's review clusters carry its margins") {
+  const std::string d = simDir(), run = dc3dcdRun(), t = tempDir();
+  const std::vector<int> clusters = ints(run + "/clusters.txt"), truth = ints(d + "/truth_epoch2.txt");
+  int unnamed = -1;
+  const std::map<int, int> mapping = majorityMapping(clusters, truth, &unnamed);
+  nlohmann::json m{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
+  for (const auto& [c, cls] : mapping) m["mapping"][std::to_string(c)] = cls;
+  std::ofstream(t + "/mapping.json") << m.dump();
+
+  RefineOptions o;
+  o.mapping = t + "/mapping.json";
+  o.clusters = run + "/clusters.las";
+  o.epochs = 2;
+  o.filterConfidence = 0.3;
+  o.priorCorrection = 1;
+  o.textPath = t + "/filtered.txt";
+  o.reportPath = t + "/filtered.json";
+  o.modelOut = t + "/filtered.dc3dcd";
+  o.reviewClustersPath = t + "/review.clusters.las";
+  const RefineResult r = runRefineJob(o);
+  // Two stages, one log: epoch 1 on every name, epoch 2 on the names the network agrees with.
+  REQUIRE(r.log.size() == 2);
+  CHECK_EQ(r.log[0].epoch, 1);
+  CHECK_EQ(r.log[1].epoch, 2);
+  const nlohmann::json report = nlohmann::json::parse(slurp(o.reportPath))["refine"];
+  CHECK_EQ(report["agreement_filtered_dl0_points"].get<std::int64_t>(), r.filteredPoints);
+  CHECK(r.filteredPoints >= 0);
+  // Resumed when both stages are done: the same classes (the filter is recomputed from stage 1).
+  RefineOptions again = o;
+  again.resume = true;
+  again.textPath = t + "/resumed.txt";
+  again.reviewClustersPath.clear();
+  CHECK_EQ(runRefineJob(again).filteredPoints, r.filteredPoints);
+  CHECK(ints(t + "/resumed.txt") == ints(o.textPath));
+
+  // The review clusters: the class map's clusters and the refined network's margin per point.
+  const PointCloud review = readCloud(o.reviewClustersPath);
+  CHECK(integerValues(review, "cluster_id") == r.reviewClusters.clusterOfPoint);
+  const AttributeChannel* margin = review.find("cluster_margin");
+  REQUIRE(margin != nullptr);
+  std::size_t same = 0, covered = 0;
+  for (std::size_t i = 0; i < review.size(); ++i)
+    if (r.covered[i]) ++covered, same += std::abs(margin->value(i) - double(r.margin[i])) < 1e-5 && margin->value(i) >= 0;
+  CHECK(covered > 0);
+  CHECK_EQ(same, covered);
+  // A second refine from them (its names: the refined classes) weighs by them and holds out.
+  nlohmann::json m2{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
+  for (const auto& [c, code] : r.reviewClusters.classOf) m2["mapping"][std::to_string(c)] = code;
+  std::ofstream(t + "/mapping2.json") << m2.dump();
+  const CliResult second = runCli("--quiet refine " + t + "/mapping2.json " + o.reviewClustersPath + " --model " + run +
+                                  "/model.dc3dcd " + "--epoch1 " + d + "/epoch1.las --epoch2 " + d + "/epoch2.las --epochs 1 " +
+                                  "--holdout 0.25 --txt " + t + "/second.txt --report " + t + "/second.json");
+  REQUIRE(second.code == 0);
+  CHECK(second.err.find("no cluster_margin") == std::string::npos);
+  const nlohmann::json held = nlohmann::json::parse(slurp(t + "/second.json"))["refine"];
+  CHECK_NEAR(double(held["held_out_points"].get<std::int64_t>()), 0.25 * double(held["named_points"].get<std::int64_t>()), 1.0);
+  // Out-of-range settings are usage errors.
+  CHECK_EQ(runCli("--quiet refine " + t + "/mapping.json " + run + "/clusters.las --agreement-filter 1.5 --txt " + t + "/x.txt").code, 2);
+  CHECK_EQ(runCli("--quiet refine " + t + "/mapping.json " + run + "/clusters.las --learning-rate -1 --txt " + t + "/x.txt").code, 2);
+  RefineOptions bad = o;
+  bad.priorCorrection = 3;
+  CHECK_THROWS_WITH(runRefineJob(bad), "prior correction");
 }
 
 TEST_CASE("refine SESSION: the session's pair and clusters, the model from their run record") {
