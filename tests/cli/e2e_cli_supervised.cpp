@@ -73,6 +73,13 @@ std::map<int, int> majorityMapping(const std::vector<int>& clusters, const std::
   return mapping;
 }
 
+// A mapping JSON {"schema": "urb3dcd", "mapping": {cluster: class}}.
+template <class Map>
+void writeMapping(const std::string& path, const Map& mapping) {
+  nlohmann::json m{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
+  for (const auto& [c, cls] : mapping) m["mapping"][std::to_string(c)] = cls;
+  std::ofstream(path) << m.dump();
+}
 }  // namespace
 
 TEST_CASE("train --supervised label_ch, then predict: a class and a confidence per point; --resume") {
@@ -161,9 +168,7 @@ TEST_CASE("refine MAPPING CLUSTERS: a class per point, unnamed clusters left out
   const std::vector<int> clusters = ints(run + "/clusters.txt"), truth = ints(d + "/truth_epoch2.txt");
   int unnamed = -1;
   const std::map<int, int> mapping = majorityMapping(clusters, truth, &unnamed);
-  nlohmann::json m{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
-  for (const auto& [c, cls] : mapping) m["mapping"][std::to_string(c)] = cls;
-  std::ofstream(t + "/mapping.json") << m.dump();
+  writeMapping(t + "/mapping.json", mapping);
   std::int64_t named = 0;
   for (int c : clusters) named += c != unnamed;
 
@@ -221,12 +226,8 @@ TEST_CASE("refine MAPPING CLUSTERS: a class per point, unnamed clusters left out
 
 TEST_CASE("refine's agreement filter and prior correction; the refined map's review clusters carry its margins") {
   const std::string d = simDir(), run = dc3dcdRun(), t = tempDir();
-  const std::vector<int> clusters = ints(run + "/clusters.txt"), truth = ints(d + "/truth_epoch2.txt");
   int unnamed = -1;
-  const std::map<int, int> mapping = majorityMapping(clusters, truth, &unnamed);
-  nlohmann::json m{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
-  for (const auto& [c, cls] : mapping) m["mapping"][std::to_string(c)] = cls;
-  std::ofstream(t + "/mapping.json") << m.dump();
+  writeMapping(t + "/mapping.json", majorityMapping(ints(run + "/clusters.txt"), ints(d + "/truth_epoch2.txt"), &unnamed));
 
   RefineOptions o;
   o.mapping = t + "/mapping.json";
@@ -265,9 +266,7 @@ TEST_CASE("refine's agreement filter and prior correction; the refined map's rev
   CHECK(covered > 0);
   CHECK_EQ(same, covered);
   // A second refine from them (its names: the refined classes) weighs by them and holds out.
-  nlohmann::json m2{{"schema", "urb3dcd"}, {"mapping", nlohmann::json::object()}};
-  for (const auto& [c, code] : r.reviewClusters.classOf) m2["mapping"][std::to_string(c)] = code;
-  std::ofstream(t + "/mapping2.json") << m2.dump();
+  writeMapping(t + "/mapping2.json", r.reviewClusters.classOf);
   const CliResult second = runCli("--quiet refine " + t + "/mapping2.json " + o.reviewClustersPath + " --model " + run +
                                   "/model.dc3dcd " + "--epoch1 " + d + "/epoch1.las --epoch2 " + d + "/epoch2.las --epochs 1 " +
                                   "--holdout 0.25 --txt " + t + "/second.txt --report " + t + "/second.json");
