@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <optional>
 
 #include "common/stopwatch.h"
 #include "dl_workflow/dsm_network_job.h"
@@ -20,6 +21,7 @@
 #include "workflow/change_map_export.h"
 #include "workflow/forest_job.h"
 #include "workflow/run_record.h"
+#include "workflow/streamed_pair.h"
 
 namespace dc3dcd::cli {
 
@@ -91,29 +93,56 @@ void predictWithDsmNetwork(const std::string& modelPath, const std::vector<PairF
                    pairs, tiles, dirs, preparation, bar);
 }
 
-// `predict --tile-size`: the pair read once (its input features computed whole), then cut into
-// tiles with buffers, one tile indexed and predicted at a time; part `part` of the tiles only.
+// The data of one tile and the run record's preparation: how predictCutTiles gets its tiles.
+using TileSource = std::function<TrainingData(const PlanTile&, Progress&)>;
+
+// `predict --tile-size`: the pair cut into tiles with buffers, one tile indexed and predicted at a
+// time; part `part` of the tiles only. LAS/LAZ pairs are streamed (workflow/streamed_pair.h: a
+// tile and its buffer in memory, never the pair); other formats, and the preparations that need
+// the whole pair (outliers, registration, reprojection), read the pair once (its input features
+// computed whole) and cut it.
 void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPath, const ModelConfig& grid,
                      const PairFiles& f, double tileSize, std::pair<int, int> part, const PredictOutputs& dirs,
                      const PairPreparation& preparation, Progress& bar) {
   SubProgress prepare(bar, 0.0, 0.2), rest(bar, 0.2, 1.0);
-  PreparedPair whole = loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare);
-  if (grid.network.inputFeatures) ensureFeatureChannels(whole.pair, {}, prepare);
-  const std::vector<PlanTile> all = planTiles(whole.pair, tileSize);
+  const double buffer = predictionBuffer(grid);
+  const bool wholePairNeeded = preparation.removeOutliers || preparation.registerEpochs || preparation.reprojectEpoch2;
+  std::optional<StreamedPair> streamed;
+  std::optional<PreparedPair> whole;
+  std::vector<PlanTile> all;
+  nlohmann::json prepared;
+  TileSource tileData;
+  if (!wholePairNeeded && StreamedPair::canStream(f.epoch1, f.epoch2)) {
+    streamed.emplace(f.epoch1, f.epoch2, tileSize, grid.network.inputFeatures, FeatureOptions{}, prepare);
+    all = streamed->tiles();
+    prepared = streamed->record();
+    tileData = [&](const PlanTile& tile, Progress& p) {
+      SubProgress read(p, 0.0, 0.5), index(p, 0.5, 1.0);
+      const EpochPair window = streamed->window(tile, buffer, read);
+      return tilePredictionData(window, tile, grid, {f.epoch1, f.epoch2, tile.name}, index);
+    };
+  } else {
+    whole.emplace(loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare));
+    if (grid.network.inputFeatures) ensureFeatureChannels(whole->pair, {}, prepare);
+    all = planTiles(whole->pair, tileSize);
+    prepared = whole->record;
+    tileData = [&](const PlanTile& tile, Progress& p) {
+      return tilePredictionData(whole->pair, tile, grid, {f.epoch1, f.epoch2, tile.name}, p);
+    };
+  }
   const std::vector<std::size_t> mine = tilesOfPart(all.size(), part.first, part.second);
   const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
-  const double buffer = predictionBuffer(grid);
   double predictSeconds = 0, statsSeconds = 0;
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const PlanTile& tile = all[mine[k]];
     SubProgress step(rest, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
-    SubProgress index(step, 0.0, 0.2), predict(step, 0.2, 1.0);
-    TrainingData data = tilePredictionData(whole.pair, tile, grid, {f.epoch1, f.epoch2, tile.name}, index);
+    SubProgress index(step, 0.0, 0.3), predict(step, 0.3, 1.0);
+    TrainingData data = tileData(tile, index);
     const nlohmann::json record = makeRunRecord(
         "predict", model.seed(),
         {{"model", modelPath}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", tile.name},
          {"tile_size_m", tileSize}, {"tile_buffer_m", buffer}, {"tiles_part", std::to_string(part.first) + "/" + std::to_string(part.second)},
-         {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", whole.record}, {"config", config}});
+         {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", prepared}, {"config", config}});
     const PredictOutputs out = tileOutputs(dirs, tile.name);
     const PredictJobResult r = runPredictJob(model, data, out, record, predict);
     printPrediction(r, 0, "tile " + std::to_string(mine[k] + 1) + "/" + std::to_string(all.size()) + " " + tile.name, out);

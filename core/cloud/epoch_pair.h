@@ -18,6 +18,10 @@ class EpochPair {
   // Two clouds already on one origin (a tile cut out of a pair) keep it: same offsets, same
   // results as in the whole pair. Throws Error when the origins differ or an epoch is empty.
   struct KeepOrigin {};
+  // The origin the first constructor gives epochs of these absolute boxes (the same checks and
+  // errors): the centre of their union, rounded to the metre.
+  static Eigen::Vector3d sharedOrigin(const Box3d& box1, const Box3d& box2, const std::string& name1,
+                                      const std::string& name2);
   EpochPair(PointCloud epoch1, PointCloud epoch2, std::string name1, std::string name2, KeepOrigin);
 
   PointCloud& epoch1() { return e1_; }

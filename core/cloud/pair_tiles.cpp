@@ -23,34 +23,44 @@ std::vector<std::uint32_t> pointsWithin(const PointCloud& c, double x0, double y
 
 }  // namespace
 
-std::vector<PlanTile> planTiles(const EpochPair& pair, double size) {
+TilePlanner::TilePlanner(const Box3d& box, double size) : size_(size) {
   if (!(size > 0) || !std::isfinite(size)) throw Error("tiles: the tile size must be > 0 m");
-  const PointCloud& e2 = pair.epoch2();
-  const Box3d box = e2.bounds();
-  const std::int64_t i0 = std::int64_t(std::floor(box.min.x() / size)), i1 = std::int64_t(std::floor(box.max.x() / size));
-  const std::int64_t j0 = std::int64_t(std::floor(box.min.y() / size)), j1 = std::int64_t(std::floor(box.max.y() / size));
-  const std::int64_t nx = i1 - i0 + 1, ny = j1 - j0 + 1;
-  if (nx * ny > (std::int64_t(1) << 24))
-    throw Error("tiles: " + std::to_string(nx) + " x " + std::to_string(ny) + " tiles of " + std::to_string(size) +
+  i0_ = std::int64_t(std::floor(box.min.x() / size));
+  j0_ = std::int64_t(std::floor(box.min.y() / size));
+  nx_ = std::int64_t(std::floor(box.max.x() / size)) - i0_ + 1;
+  ny_ = std::int64_t(std::floor(box.max.y() / size)) - j0_ + 1;
+  if (nx_ * ny_ > (std::int64_t(1) << 24))
+    throw Error("tiles: " + std::to_string(nx_) + " x " + std::to_string(ny_) + " tiles of " + std::to_string(size) +
                 " m; give a larger tile size");
-  std::vector<char> occupied(std::size_t(nx * ny), 0);
-  for (std::size_t i = 0; i < e2.size(); ++i) {
-    const std::int64_t ix = std::clamp<std::int64_t>(std::int64_t(std::floor(absolute(e2, i, 0) / size)) - i0, 0, nx - 1);
-    const std::int64_t iy = std::clamp<std::int64_t>(std::int64_t(std::floor(absolute(e2, i, 1) / size)) - j0, 0, ny - 1);
-    occupied[std::size_t(iy * nx + ix)] = 1;
-  }
+  occupied_.assign(std::size_t(nx_ * ny_), 0);
+}
+
+void TilePlanner::add(double x, double y) {
+  const std::int64_t ix = std::clamp<std::int64_t>(std::int64_t(std::floor(x / size_)) - i0_, 0, nx_ - 1);
+  const std::int64_t iy = std::clamp<std::int64_t>(std::int64_t(std::floor(y / size_)) - j0_, 0, ny_ - 1);
+  occupied_[std::size_t(iy * nx_ + ix)] = 1;
+}
+
+std::vector<PlanTile> TilePlanner::tiles() const {
   std::vector<PlanTile> tiles;
-  for (std::int64_t iy = 0; iy < ny; ++iy)
-    for (std::int64_t ix = 0; ix < nx; ++ix) {
-      if (!occupied[std::size_t(iy * nx + ix)]) continue;
+  for (std::int64_t iy = 0; iy < ny_; ++iy)
+    for (std::int64_t ix = 0; ix < nx_; ++ix) {
+      if (!occupied_[std::size_t(iy * nx_ + ix)]) continue;
       PlanTile t;
-      t.x0 = double(i0 + ix) * size;
-      t.y0 = double(j0 + iy) * size;
-      t.size = size;
+      t.x0 = double(i0_ + ix) * size_;
+      t.y0 = double(j0_ + iy) * size_;
+      t.size = size_;
       t.name = std::to_string(std::llround(std::floor(t.x0))) + "_" + std::to_string(std::llround(std::floor(t.y0)));
       tiles.push_back(std::move(t));
     }
   return tiles;
+}
+
+std::vector<PlanTile> planTiles(const EpochPair& pair, double size) {
+  const PointCloud& e2 = pair.epoch2();
+  TilePlanner planner(e2.bounds(), size);
+  for (std::size_t i = 0; i < e2.size(); ++i) planner.add(absolute(e2, i, 0), absolute(e2, i, 1));
+  return planner.tiles();
 }
 
 CutTile cutTile(const EpochPair& pair, const PlanTile& tile, double buffer) {

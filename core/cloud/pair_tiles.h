@@ -22,6 +22,20 @@ struct PlanTile {
 // west to east). Throws Error when size is not > 0 or the tiles would be more than 2^24.
 std::vector<PlanTile> planTiles(const EpochPair& pair, double size);
 
+// planTiles point by point, for a pair streamed rather than held: the grid over epoch 2's
+// absolute box, then each epoch-2 point's absolute x, y, then tiles().
+class TilePlanner {
+ public:
+  TilePlanner(const Box3d& epoch2Bounds, double size);  // throws as planTiles
+  void add(double x, double y);
+  std::vector<PlanTile> tiles() const;
+
+ private:
+  double size_;
+  std::int64_t i0_ = 0, j0_ = 0, nx_ = 0, ny_ = 0;
+  std::vector<char> occupied_;
+};
+
 struct CutTile {
   EpochPair pair;                      // both epochs within `buffer` m of the core (plan), the pair's origin
   std::vector<std::uint32_t> core2;    // indices into pair.epoch2(): the points inside the core, ascending

@@ -1,6 +1,7 @@
 #include "cloud/point_cloud.h"
 
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <unordered_map>
 
@@ -142,6 +143,25 @@ PointCloud PointCloud::subset(const std::vector<std::uint32_t>& indices) const {
       for (int d = 0; d < 3; ++d) out.grid_.xyz[3 * k + d] = grid_.xyz[3 * std::size_t(indices[k]) + d];
   }
   return out;
+}
+
+void PointCloud::append(const PointCloud& other, const std::vector<std::uint32_t>& indices) {
+  bool same = other.origin_ == origin_ && other.attributes_.size() == attributes_.size() && grid_.empty() &&
+              !other.hasSourceGrid();
+  for (std::size_t a = 0; same && a < attributes_.size(); ++a)
+    same = attributes_[a].name() == other.attributes_[a].name() && attributes_[a].type() == other.attributes_[a].type();
+  if (!same) throw Error("point cloud: appended points differ in origin, channels or source grid (internal)");
+  const std::size_t n = size();
+  positions_.resize(3 * (n + indices.size()));
+  for (std::size_t k = 0; k < indices.size(); ++k)
+    for (int d = 0; d < 3; ++d) positions_[3 * (n + k) + d] = other.positions_[3 * std::size_t(indices[k]) + d];
+  for (std::size_t a = 0; a < attributes_.size(); ++a) {
+    const std::size_t bytes = scalarSize(attributes_[a].type());
+    attributes_[a].resize(n + indices.size());
+    std::byte* to = attributes_[a].bytes() + n * bytes;
+    const std::byte* from = other.attributes_[a].bytes();
+    for (std::size_t k = 0; k < indices.size(); ++k) std::memcpy(to + k * bytes, from + std::size_t(indices[k]) * bytes, bytes);
+  }
 }
 
 void PointCloud::checkFinite(const std::string& sourceName) const {

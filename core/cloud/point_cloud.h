@@ -154,6 +154,10 @@ class PointCloud {
 
   // The points at `indices` (positions, attributes, source grid records, origin and header kept).
   PointCloud subset(const std::vector<std::uint32_t>& indices) const;
+  // Appends the points of `other` at `indices` (a windowed read gathering blocks). `other` has
+  // the same origin and the same channels in the same order, and neither keeps source grid
+  // records; throws Error otherwise.
+  void append(const PointCloud& other, const std::vector<std::uint32_t>& indices);
 
   // Throws Error naming `sourceName` if any coordinate is NaN or infinite.
   void checkFinite(const std::string& sourceName) const;

@@ -101,8 +101,8 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
       try {
         auto t0 = std::chrono::steady_clock::now();
         SubProgress dtmProgress(progress, 0.0, 0.2);
-        const DtmRaster dtm = buildDtm(xyz, count, o.dtm, dtmProgress);
-        const std::vector<float> h = heightsAboveDtm(dtm, xyz, count);
+        const std::vector<float> h = o.givenDtm ? heightsAboveDtm(*o.givenDtm, xyz, count)
+                                                : heightsAboveDtm(buildDtm(xyz, count, o.dtm, dtmProgress), xyz, count);
         for (std::size_t i = 0; i < count; ++i) out.values[kHandCraftedFeatures * i + 8] = h[i];
         out.timings.dtm = seconds(t0);
         t0 = std::chrono::steady_clock::now();
@@ -122,6 +122,7 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
     std::vector<std::uint32_t> idx;
     std::vector<float> dist;
   };
+  if (o.keepReach) out.reach.assign(count, 0.0f);
   SubProgress neighbourhoods(progress, 0.2, 1.0);
   parallelForIndices<Neighbours>(count, 4096, neighbourhoods, "hand-crafted features", order,
                                  [&](std::size_t i, Neighbours& nb) {
@@ -129,6 +130,7 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
     nb.dist.resize(std::size_t(o.knn));
     const float* p = xyz + 3 * i;
     const std::size_t found = tree->knn(p, o.knn, nb.idx.data(), nb.dist.data());
+    if (o.keepReach && found) out.reach[i] = std::sqrt(nb.dist[found - 1]);
     const std::array<float, 8> f = neighbourhoodFeatures(xyz, std::uint32_t(i), nb.idx.data(), found);
     float* row = out.values.data() + kHandCraftedFeatures * i;
     std::copy(f.begin(), f.end(), row);

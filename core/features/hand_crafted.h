@@ -47,6 +47,10 @@ struct FeatureOptions {
   std::size_t knn = 10;   // |N10|, p included
   float radius = 5.0f;    // stability ball / cylinder radius, m
   DtmOptions dtm;         // raster cell 1 m, SMRF with the reference's parameters
+  // A DTM built beforehand (a campaign's, streamed: workflow/streamed_pair.h) serves f8 instead
+  // of one built from these points; null: built from them.
+  const DtmRaster* givenDtm = nullptr;
+  bool keepReach = false;  // fill FeatureSet::reach
 };
 
 // Seconds spent per stage (for benchmarks and logs).
@@ -58,6 +62,10 @@ struct FeatureSet {
   std::size_t count = 0;
   std::vector<float> values;  // count × 10, row-major: values[10 * i + f]
   FeatureTimings timings;
+  // With FeatureOptions::keepReach: per point, the distance to the farthest of its knn
+  // neighbours (a part of the cloud gives its points the whole cloud's f0-f7 where the reach
+  // stays inside it).
+  std::vector<float> reach;
   float at(std::size_t i, int f) const { return values[kHandCraftedFeatures * i + std::size_t(f)]; }
   const float* row(std::size_t i) const { return values.data() + kHandCraftedFeatures * i; }
 };

@@ -10,45 +10,66 @@
 
 namespace dc3dcd {
 
-DtmRaster::DtmRaster(const float* xyz, std::size_t count, const std::uint8_t* ground, double cell) : cell_(cell) {
+DtmRaster::DtmRaster(const DtmExtent& e, double cell) : cell_(cell) {
+  const double* lo = e.lo;
+  const double* hi = e.hi;
   if (!(cell > 0) || !std::isfinite(cell)) throw Error("DTM: cell size must be > 0");
+  xMin_ = lo[0];
+  yMin_ = lo[1];
+  yMax_ = hi[1];
+  lowest_ = lo[2];
+  const double cols = std::max(1.0, std::ceil((hi[0] - lo[0]) / cell)), rows = std::max(1.0, std::ceil((hi[1] - lo[1]) / cell));
+  if (cols * rows > 4e8) throw Error("DTM: the raster would have " + std::to_string(cols * rows) + " cells");
+  cols_ = int(cols);
+  rows_ = int(rows);
+  values_.assign(std::size_t(cols_) * rows_, std::numeric_limits<double>::quiet_NaN());
+  measured_.assign(values_.size(), 0);
+}
+
+void DtmRaster::addGround(float x, float y, float z) {
+  const long cx = long(std::floor((double(x) - xMin_) / cell_));
+  const long cy = long(std::floor((double(y) - yMin_) / cell_));
+  if (cx >= cols_ || cy >= rows_) return;  // on the max edge: dropped, as the reference
+  const std::size_t k = std::size_t(rows_ - 1 - cy) * cols_ + std::size_t(cx);
+  if (!measured_[k] || double(z) < values_[k]) values_[k] = z;
+  measured_[k] = 1;
+}
+
+void DtmRaster::finish() {
+  if (fillEmptyCells(values_, measured_, cols_, rows_) == 0) {
+    logWarning("DTM: no ground point found; using a flat terrain at the lowest point");
+    std::fill(values_.begin(), values_.end(), lowest_);
+  }
+}
+
+namespace {
+DtmExtent extentOf(const float* xyz, std::size_t count) {
+  DtmExtent e;
+  if (count == 0) return e;
+  e.lo[0] = e.hi[0] = xyz[0];
+  e.lo[1] = e.hi[1] = xyz[1];
+  e.lo[2] = xyz[2];
+  for (std::size_t i = 0; i < count; ++i) {
+    for (int d = 0; d < 2; ++d) {
+      e.lo[d] = std::min(e.lo[d], double(xyz[3 * i + d]));
+      e.hi[d] = std::max(e.hi[d], double(xyz[3 * i + d]));
+    }
+    e.lo[2] = std::min(e.lo[2], double(xyz[3 * i + 2]));
+  }
+  return e;
+}
+}  // namespace
+
+DtmRaster::DtmRaster(const float* xyz, std::size_t count, const std::uint8_t* ground, double cell)
+    : DtmRaster(extentOf(xyz, count), cell) {
   if (count == 0) {
     values_.assign(1, 0.0);
     measured_.assign(1, 0);
     return;
   }
-  double lo[3] = {xyz[0], xyz[1], xyz[2]}, hi[2] = {xyz[0], xyz[1]};
-  for (std::size_t i = 0; i < count; ++i) {
-    for (int d = 0; d < 2; ++d) {
-      lo[d] = std::min(lo[d], double(xyz[3 * i + d]));
-      hi[d] = std::max(hi[d], double(xyz[3 * i + d]));
-    }
-    lo[2] = std::min(lo[2], double(xyz[3 * i + 2]));
-  }
-  xMin_ = lo[0];
-  yMin_ = lo[1];
-  yMax_ = hi[1];
-  const double cols = std::max(1.0, std::ceil((hi[0] - lo[0]) / cell)), rows = std::max(1.0, std::ceil((hi[1] - lo[1]) / cell));
-  if (cols * rows > 4e8) throw Error("DTM: the raster would have " + std::to_string(cols * rows) + " cells");
-  cols_ = int(cols);
-  rows_ = int(rows);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  values_.assign(std::size_t(cols_) * rows_, nan);
-  measured_.assign(values_.size(), 0);
-  for (std::size_t i = 0; i < count; ++i) {
-    if (!ground[i]) continue;
-    const long cx = long(std::floor((double(xyz[3 * i]) - xMin_) / cell));
-    const long cy = long(std::floor((double(xyz[3 * i + 1]) - yMin_) / cell));
-    if (cx >= cols_ || cy >= rows_) continue;  // on the max edge: dropped, as the reference
-    const std::size_t k = std::size_t(rows_ - 1 - cy) * cols_ + std::size_t(cx);
-    const double z = xyz[3 * i + 2];
-    if (!measured_[k] || z < values_[k]) values_[k] = z;
-    measured_[k] = 1;
-  }
-  if (fillEmptyCells(values_, measured_, cols_, rows_) == 0) {
-    logWarning("DTM: no ground point found; using a flat terrain at the lowest point");
-    std::fill(values_.begin(), values_.end(), lo[2]);
-  }
+  for (std::size_t i = 0; i < count; ++i)
+    if (ground[i]) addGround(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  finish();
 }
 
 double DtmRaster::heightAt(double x, double y) const {

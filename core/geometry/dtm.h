@@ -27,10 +27,21 @@
 
 namespace dc3dcd {
 
+// The float bounds of a cloud's points, where its raster lies.
+struct DtmExtent {
+  double lo[3] = {0, 0, 0};  // min x, y, z
+  double hi[2] = {0, 0};     // max x, y
+};
+
 class DtmRaster {
  public:
   // `ground[i]` != 0 marks the ground points of `xyz` (interleaved float, one cloud).
   DtmRaster(const float* xyz, std::size_t count, const std::uint8_t* ground, double cell = 1.0);
+  // The same raster from a cloud streamed rather than held: its extent, then each ground point
+  // through addGround, then finish() once.
+  DtmRaster(const DtmExtent& extent, double cell = 1.0);
+  void addGround(float x, float y, float z);
+  void finish();
 
   int cols() const { return cols_; }
   int rows() const { return rows_; }
@@ -44,7 +55,7 @@ class DtmRaster {
 
  private:
   int cols_ = 1, rows_ = 1;
-  double cell_ = 1, xMin_ = 0, yMin_ = 0, yMax_ = 0;
+  double cell_ = 1, xMin_ = 0, yMin_ = 0, yMax_ = 0, lowest_ = 0;
   std::vector<double> values_;
   std::vector<std::uint8_t> measured_;
 };

@@ -13,11 +13,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// A cols × rows raster, row-major (index = row * cols + col), rows from the bottom.
-struct Grid {
-  int cols = 0, rows = 0;
-  std::size_t size() const { return std::size_t(cols) * std::size_t(rows); }
-};
+using Grid = SmrfGrid;
 
 // Fills NaN cells with the mean of the (up to) 8 nearest non-NaN cells, distances between cell
 // centres (PDAL's knnfill). Leaves the raster as is when no cell is filled.
@@ -111,6 +107,47 @@ void checkOptions(const SmrfOptions& o) {
 
 }  // namespace
 
+SmrfGrid smrfGrid(double minX, double minY, double maxX, double maxY, const SmrfOptions& o) {
+  checkOptions(o);
+  const double cols = std::floor((maxX - minX) / o.cell) + 1, rows = std::floor((maxY - minY) / o.cell) + 1;
+  if (cols * rows > 4e8)
+    throw Error("ground filter (SMRF): the raster would have " + std::to_string(cols * rows) +
+                " cells; use a larger cell or split the tile");
+  return SmrfGrid{int(cols), int(rows), minX, minY, o.cell};
+}
+
+SmrfSurface smrfSurface(const SmrfGrid& g, std::vector<double> zMin, const SmrfOptions& o, Progress& progress) {
+  checkOptions(o);
+  // 1. Minimum surface, inpainted.
+  inpaintNearest8(zMin, g);
+
+  // 2-3. Low outliers (inverted surface, slope 5, one cell) and objects.
+  std::vector<double> negated(zMin);
+  for (double& v : negated) v = -v;
+  SubProgress lowProgress(progress, 0.0, 0.05), objProgress(progress, 0.05, 0.9);
+  const std::vector<std::uint8_t> low = progressiveFilter(negated, g, o.cell, 5.0, o.cell, lowProgress);
+  negated = {};
+  const std::vector<std::uint8_t> object = progressiveFilter(zMin, g, o.cell, o.slope, o.window, objProgress);
+
+  // 4. Provisional DEM.
+  SmrfSurface out;
+  out.grid = g;
+  std::vector<double>& zPro = out.provisionalDem;
+  zPro = std::move(zMin);
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (object[i] || low[i]) zPro[i] = kNaN;
+  inpaintNearest8(zPro, g);  // all-object raster: stays NaN, no point becomes ground
+
+  // 5. Slope-scaled threshold per cell.
+  out.threshold.resize(g.size());
+  for (int r = 0; r < g.rows; ++r)
+    for (int c = 0; c < g.cols; ++c) {
+      const double gx = gradientAt(zPro, g, c, r, true) / o.cell, gy = gradientAt(zPro, g, c, r, false) / o.cell;
+      out.threshold[std::size_t(r) * g.cols + c] = o.threshold + o.scalar * std::sqrt(gx * gx + gy * gy);
+    }
+  return out;
+}
+
 SmrfResult smrfGround(const float* xyz, std::size_t count, const SmrfOptions& o, Progress& progress) {
   checkOptions(o);
   SmrfResult result;
@@ -122,55 +159,20 @@ SmrfResult smrfGround(const float* xyz, std::size_t count, const SmrfOptions& o,
       lo[d] = std::min(lo[d], double(xyz[3 * i + d]));
       hi[d] = std::max(hi[d], double(xyz[3 * i + d]));
     }
-  const double cols = std::floor((hi[0] - lo[0]) / o.cell) + 1, rows = std::floor((hi[1] - lo[1]) / o.cell) + 1;
-  if (cols * rows > 4e8)
-    throw Error("ground filter (SMRF): the raster would have " + std::to_string(cols * rows) +
-                " cells; use a larger cell or split the tile");
-  Grid g{int(cols), int(rows)};
-  auto cellOf = [&](std::size_t i) {
-    const int c = std::min(g.cols - 1, int(std::floor((double(xyz[3 * i]) - lo[0]) / o.cell)));
-    const int r = std::min(g.rows - 1, int(std::floor((double(xyz[3 * i + 1]) - lo[1]) / o.cell)));
-    return std::size_t(r) * g.cols + c;
-  };
-
-  // 1. Minimum surface, inpainted.
+  const SmrfGrid g = smrfGrid(lo[0], lo[1], hi[0], hi[1], o);
   std::vector<double> zMin(g.size(), kNaN);
   for (std::size_t i = 0; i < count; ++i) {
-    double& v = zMin[cellOf(i)];
+    double& v = zMin[g.cellOf(xyz[3 * i], xyz[3 * i + 1])];
     const double z = xyz[3 * i + 2];
     if (std::isnan(v) || z < v) v = z;
   }
-  inpaintNearest8(zMin, g);
-
-  // 2-3. Low outliers (inverted surface, slope 5, one cell) and objects.
-  std::vector<double> negated(zMin);
-  for (double& v : negated) v = -v;
-  SubProgress lowProgress(progress, 0.0, 0.05), objProgress(progress, 0.05, 0.9);
-  const std::vector<std::uint8_t> low = progressiveFilter(negated, g, o.cell, 5.0, o.cell, lowProgress);
-  const std::vector<std::uint8_t> object = progressiveFilter(zMin, g, o.cell, o.slope, o.window, objProgress);
-
-  // 4. Provisional DEM.
-  std::vector<double> zPro(zMin);
-  for (std::size_t i = 0; i < g.size(); ++i)
-    if (object[i] || low[i]) zPro[i] = kNaN;
-  inpaintNearest8(zPro, g);  // all-object raster: stays NaN, no point becomes ground below
-
-  // 5. Slope-scaled threshold per cell, then classify the points.
-  std::vector<double> threshold(g.size());
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) {
-      const double gx = gradientAt(zPro, g, c, r, true) / o.cell, gy = gradientAt(zPro, g, c, r, false) / o.cell;
-      threshold[std::size_t(r) * g.cols + c] = o.threshold + o.scalar * std::sqrt(gx * gx + gy * gy);
-    }
-  for (std::size_t i = 0; i < count; ++i) {
-    const std::size_t c = cellOf(i);
-    // NaN compares false: such points stay non-ground.
-    if (std::fabs(double(xyz[3 * i + 2]) - zPro[c]) <= threshold[c]) {
+  SmrfSurface surface = smrfSurface(g, std::move(zMin), o, progress);
+  for (std::size_t i = 0; i < count; ++i)
+    if (surface.isGround(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2])) {
       result.ground[i] = 1;
       ++result.groundCount;
     }
-  }
-  result.provisionalDem = std::move(zPro);
+  result.provisionalDem = std::move(surface.provisionalDem);
   result.cols = g.cols;
   result.rows = g.rows;
   result.minX = lo[0];

@@ -18,6 +18,8 @@
 // Net cutting (PDAL `cut`, default 0 = off) is not implemented.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -43,6 +45,36 @@ struct SmrfResult {
   int cols = 0, rows = 0;
   double minX = 0, minY = 0;
 };
+
+// SMRF's raster of one cloud, from its planar float bounds: cell (col, row) covers
+// [minX + col·cell, +cell) × [minY + row·cell, +cell), rows from the bottom, index row·cols + col.
+struct SmrfGrid {
+  int cols = 0, rows = 0;
+  double minX = 0, minY = 0, cell = 1;
+  std::size_t size() const { return std::size_t(cols) * std::size_t(rows); }
+  std::size_t cellOf(float x, float y) const {
+    const int c = std::min(cols - 1, int(std::floor((double(x) - minX) / cell)));
+    const int r = std::min(rows - 1, int(std::floor((double(y) - minY) / cell)));
+    return std::size_t(r) * std::size_t(cols) + std::size_t(c);
+  }
+};
+// The grid of a cloud whose float x, y span [minX, maxX] × [minY, maxY]. Throws Error for bad
+// options or a raster of more than 4e8 cells.
+SmrfGrid smrfGrid(double minX, double minY, double maxX, double maxY, const SmrfOptions& options = {});
+
+// Steps 1–5 but the points': the provisional DEM and each cell's ground threshold, from the
+// minimum z per cell (NaN where the cell has no point). A cloud streamed rather than held (a
+// campaign) gets its surface from the minimum raster alone, then tests its points one by one.
+struct SmrfSurface {
+  SmrfGrid grid;
+  std::vector<double> provisionalDem, threshold;
+  bool isGround(float x, float y, float z) const {
+    const std::size_t c = grid.cellOf(x, y);
+    return std::fabs(double(z) - provisionalDem[c]) <= threshold[c];  // NaN compares false: not ground
+  }
+};
+SmrfSurface smrfSurface(const SmrfGrid& grid, std::vector<double> zMin, const SmrfOptions& options = {},
+                        Progress& progress = noProgress());
 
 // `xyz`: interleaved float coordinates of one cloud. Throws Error for bad options; an empty
 // cloud gives an empty result. Multi-threaded; checks `progress` for cancellation.

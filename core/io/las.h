@@ -4,6 +4,8 @@
 // channels and regenerated from them on write. LAZ gets a clear "compressed, not yet readable".
 #pragma once
 
+#include <functional>
+
 #include "io/cloud_io.h"
 
 namespace dc3dcd {
@@ -11,6 +13,13 @@ namespace dc3dcd {
 PointCloud readLas(const std::string& path, Progress& progress = noProgress());
 // Header, VLRs and extra-bytes schema only, validated against the file size (for `info`).
 CloudInfo inspectLas(const std::string& path);
+// Reads the records a block at a time (tens of thousands of points, never the whole file) and
+// hands each block to `visit` in file order, as a cloud with readLas's channels, origin and
+// positions for those points (visit may rebase or move it; the next block starts afresh). A grid
+// finer than float32 offsets hold (where readLas keeps the X, Y, Z records) is an Error naming
+// the file. `warn`: log the header's warnings and a header box that differs from the points'.
+void scanLas(const std::string& path, const std::function<void(PointCloud&)>& visit,
+             Progress& progress = noProgress(), bool warn = true);
 void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptions& options = {},
               Progress& progress = noProgress());
 

@@ -7,6 +7,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <unordered_map>
 
 #include "common/error.h"
@@ -287,8 +288,10 @@ struct RecordSink {
   ExtraTargets extras;
   std::size_t stride = 0;
   std::int32_t* grid = nullptr;
+  std::size_t base = 0;  // the index of the targets' first point in the file (scanLas: its block's)
 
   void operator()(const std::uint8_t* rec, std::size_t n, std::size_t first, RawBox& raw) const {
+    first -= base;
     if (decodeChunk) decodeChunk(rec, n, stride, first, targets, transform, raw);
     for (auto& [dst, e] : extras) {
       const std::size_t size = scalarSize(e->info.type);
@@ -297,6 +300,27 @@ struct RecordSink {
     if (grid)
       for (std::size_t i = 0; i < n; ++i) std::memcpy(grid + 3 * (first + i), rec + i * stride, 12);
   }
+};
+
+// Where the records go, a block of consecutive points at a time: readLas's one cloud (every block
+// into it), or scanLas's cloud of one block, handed on once decoded.
+class Blocks {
+ public:
+  explicit Blocks(std::size_t stride) : stride(stride) {}
+  virtual ~Blocks() = default;
+  // The sink for points [first, first + n), valid until end().
+  virtual const RecordSink& begin(std::size_t first, std::size_t n) = 0;
+  virtual void end() {}
+  const std::size_t stride;
+};
+
+class IntoOneCloud : public Blocks {
+ public:
+  explicit IntoOneCloud(const RecordSink& sink) : Blocks(sink.stride), sink_(sink) {}
+  const RecordSink& begin(std::size_t, std::size_t) override { return sink_; }
+
+ private:
+  const RecordSink& sink_;
 };
 
 void mergeBox(RawBox& into, const RawBox& b) {
@@ -314,7 +338,7 @@ std::string chunkWhere(const laz::Chunk& c, std::size_t i) {
 // A chunk table gives every chunk's place: chunks are read in order (one FILE*) and decoded in
 // parallel, a batch at a time so that memory stays a few chunks per thread and cancelling works.
 void readChunksByTable(const std::string& path, las::InputFile& file, const laz::ChunkPlan& plan,
-                       const RecordSink& sink, RawBox& raw, Progress& progress) {
+                       Blocks& blocks, RawBox& raw, Progress& progress) {
   const std::size_t count = plan.chunks.size();
   const std::size_t threads = std::size_t(std::max(1, omp_get_max_threads()));
   const std::size_t batch = 2 * threads;
@@ -322,6 +346,8 @@ void readChunksByTable(const std::string& path, las::InputFile& file, const laz:
   for (std::size_t b0 = 0; b0 < count; b0 += batch) {
     progress.checkCancel();
     const std::size_t b1 = std::min(count, b0 + batch);
+    const std::size_t first = std::size_t(plan.chunks[b0].first);
+    const RecordSink& sink = blocks.begin(first, std::size_t(plan.chunks[b1 - 1].first + plan.chunks[b1 - 1].points) - first);
     std::vector<std::string> errors(b1 - b0);
     std::vector<RawBox> boxes(b1 - b0);
 #pragma omp parallel
@@ -353,6 +379,7 @@ void readChunksByTable(const std::string& path, las::InputFile& file, const laz:
                                  " (corrupt LAZ data)");
       mergeBox(raw, boxes[i - b0]);
     }
+    blocks.end();
     const laz::Chunk& last = plan.chunks[b1 - 1];
     progress.report(double(last.first + last.points) / double(total), "reading " + path);
   }
@@ -362,20 +389,21 @@ void readChunksByTable(const std::string& path, las::InputFile& file, const laz:
 // keeps the chunks before the cut (with a warning); a chunk whose data is impossible is an error,
 // as with a table. Returns the number of points decoded.
 std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
-                                 const laz::ChunkPlan& plan, const RecordSink& sink, RawBox& raw,
+                                 const laz::ChunkPlan& plan, Blocks& blocks, RawBox& raw,
                                  Progress& progress) {
-  auto dec = laz::makeDecoder(plan.vlr, int(sink.stride));
+  const std::size_t stride = blocks.stride;
+  auto dec = laz::makeDecoder(plan.vlr, int(stride));
   std::vector<std::uint8_t> in, out;
   std::uint64_t offset = plan.chunks.front().offset;
   for (std::size_t i = 0; i < plan.chunks.size(); ++i) {
     progress.checkCancel();
     laz::Chunk c = plan.chunks[i];
     c.offset = offset;
-    const std::uint64_t most = laz::maxChunkBytes(c.points, int(sink.stride));
+    const std::uint64_t most = laz::maxChunkBytes(c.points, int(stride));
     const std::uint64_t window = std::min(most, plan.dataEnd > offset ? plan.dataEnd - offset : 0);
     in.resize(std::size_t(window));
     if (window) file.readAt(offset, in.data(), in.size());
-    out.resize(std::size_t(c.points) * sink.stride);
+    out.resize(std::size_t(c.points) * stride);
     try {
       const std::size_t used = dec->decode(in.data(), in.size(), std::size_t(c.points), out.data());
       if (used > in.size()) throw laz::CorruptData("the file ends inside the chunk", true);
@@ -388,7 +416,8 @@ std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
                  std::to_string(c.first) + " points before it");
       return std::size_t(c.first);
     }
-    sink(out.data(), std::size_t(c.points), std::size_t(c.first), raw);
+    blocks.begin(std::size_t(c.first), std::size_t(c.points))(out.data(), std::size_t(c.points), std::size_t(c.first), raw);
+    blocks.end();
     progress.report(double(i + 1) / double(plan.chunks.size()), "reading " + path);
   }
   return plan.chunks.empty() ? 0 : std::size_t(plan.chunks.back().first + plan.chunks.back().points);
@@ -396,8 +425,8 @@ std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
 
 // Uncompressed records, a megabyte at a time. Returns the number of points read.
 std::size_t readRecords(const std::string& path, las::InputFile& file, const las::Header& h,
-                        const RecordSink& sink, RawBox& raw, Progress& progress) {
-  const std::size_t n = std::size_t(h.pointCount), stride = sink.stride;
+                        Blocks& blocks, RawBox& raw, Progress& progress) {
+  const std::size_t n = std::size_t(h.pointCount), stride = blocks.stride;
   const std::size_t perChunk = std::max<std::size_t>(1, kChunkBytes / stride);
   std::vector<std::uint8_t> buffer(std::min(n, perChunk) * stride);
   for (std::size_t first = 0; first < n; first += perChunk) {
@@ -407,7 +436,8 @@ std::size_t readRecords(const std::string& path, las::InputFile& file, const las
       file.readAt(h.offsetToPoints, buffer.data(), m * stride);
     else
       file.readNext(buffer.data(), m * stride);
-    sink(buffer.data(), m, first, raw);
+    blocks.begin(first, m)(buffer.data(), m, first, raw);
+    blocks.end();
     progress.report(double(first + m) / double(n), "reading " + path);
   }
   return n;
@@ -415,57 +445,119 @@ std::size_t readRecords(const std::string& path, las::InputFile& file, const las
 
 // LAZ records, chunk by chunk. Returns the number of points read (fewer when the file is cut short).
 std::size_t readLazRecords(const std::string& path, las::InputFile& file, const laz::ChunkPlan& plan,
-                           const RecordSink& sink, RawBox& raw, Progress& progress) {
-  if (plan.sequential) return readChunksInSequence(path, file, plan, sink, raw, progress);
-  readChunksByTable(path, file, plan, sink, raw, progress);
+                           Blocks& blocks, RawBox& raw, Progress& progress) {
+  if (plan.sequential) return readChunksInSequence(path, file, plan, blocks, raw, progress);
+  readChunksByTable(path, file, plan, blocks, raw, progress);
   return std::size_t(plan.chunks.back().first + plan.chunks.back().points);
 }
 
+// A LAS/LAZ file opened for its records: header, LAZ chunks, the empty cloud of its channels
+// (origin as readLas chooses it from the header and the first record) and the sink into it.
+struct OpenedLas {
+  las::InputFile file;
+  las::Header h;
+  laz::ChunkPlan plan;
+  std::size_t n = 0;  // records to read
+  PointCloud cloud;   // channels and origin, no points
+  RecordSink sink;    // stride, decoder and transform (targets: set once the cloud is sized)
+
+  OpenedLas(const std::string& path, bool warn) : file(path), h(las::readHeader(path, file, true)) {
+    if (h.compressed) plan = laz::planChunks(path, file, h);
+    if (warn)
+      for (const std::string& w : h.warnings) logWarning(path + ": " + w);
+    const las::FormatLayout layout = las::layoutOf(h.source.pointFormat);
+    const SourceHeader& s = h.source;
+    n = h.compressed && plan.chunks.empty() ? 0 : std::size_t(h.pointCount);
+    cloud.header() = s;
+    std::vector<AttributeInfo> channels = las::standardAttributes(layout);
+    for (const las::ExtraField& e : h.extras) channels.push_back(e.info);
+    cloud.addAttributes(channels);
+    sink.stride = std::size_t(s.pointRecordLength);
+    sink.decodeChunk = decoderFor(layout);
+    if (n == 0) {
+      cloud.setOrigin(chooseOrigin(h, nullptr));
+      return;
+    }
+    // The origin comes from the first record (every LAZ chunk starts with its first point raw).
+    const std::uint64_t firstAt = h.compressed ? plan.chunks.front().offset : h.offsetToPoints;
+    std::vector<std::uint8_t> first(sink.stride);
+    if (firstAt + sink.stride > file.size())
+      throwFileError(path, std::string(h.compressed ? "LAZ " : "") + "point data truncated inside the first point");
+    file.readAt(firstAt, first.data(), first.size());
+    cloud.setOrigin(chooseOrigin(h, first.data()));
+    for (int d = 0; d < 3; ++d) {
+      sink.transform.scale[d] = s.scale[d];
+      sink.transform.shift[d] = s.offset[d] - cloud.origin()[d];
+    }
+  }
+
+  std::size_t read(Blocks& blocks, RawBox& box, const std::string& path, Progress& progress) {
+    return h.compressed ? readLazRecords(path, file, plan, blocks, box, progress)
+                        : readRecords(path, file, h, blocks, box, progress);
+  }
+};
+
+// scanLas's blocks: one cloud of the file's channels, resized to each block, handed to `visit`.
+class BlockClouds : public Blocks {
+ public:
+  BlockClouds(OpenedLas& las, const std::function<void(PointCloud&)>& visit)
+      : Blocks(las.sink.stride), las_(las), visit_(visit), block_(las.cloud), sink_(las.sink) {}
+  const RecordSink& begin(std::size_t first, std::size_t n) override {
+    block_.resize(n);
+    block_.setOrigin(las_.cloud.origin());  // visit may have rebased it
+    sink_.targets = targetsOf(block_);
+    sink_.extras = extraTargets(block_, las_.h);
+    sink_.base = first;
+    return sink_;
+  }
+  void end() override { visit_(block_); }
+
+ private:
+  OpenedLas& las_;
+  const std::function<void(PointCloud&)>& visit_;
+  PointCloud block_;
+  RecordSink sink_;
+};
+
 }  // namespace
 
-PointCloud readLas(const std::string& path, Progress& progress) {
-  las::InputFile file(path);
-  las::Header h = las::readHeader(path, file, true);
-  laz::ChunkPlan plan;
-  if (h.compressed) plan = laz::planChunks(path, file, h);
-  for (const std::string& w : h.warnings) logWarning(path + ": " + w);
-  const las::FormatLayout layout = las::layoutOf(h.source.pointFormat);
-  const SourceHeader& s = h.source;
-  const std::size_t n = h.compressed && plan.chunks.empty() ? 0 : std::size_t(h.pointCount);
+void scanLas(const std::string& path, const std::function<void(PointCloud&)>& visit, Progress& progress, bool warn) {
+  OpenedLas las(path, warn);
+  if (las.n == 0) return;
+  const SourceHeader& s = las.h.source;
+  const auto refuseFinerGrid = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+    const std::string finer = finerThanFloat(s, lo, hi, las.cloud.origin());
+    if (!finer.empty())
+      throwFileError(path, "coordinates finer than float32 offsets from the origin can hold (" + finer +
+                               "): a streamed read does not keep the X, Y, Z records; read the file whole");
+  };
+  if (!las.h.bounds.empty()) refuseFinerGrid(las.h.bounds.min, las.h.bounds.max);
+  BlockClouds blocks(las, visit);
+  RawBox raw;
+  if (las.read(blocks, raw, path, progress) == 0) return;
+  if (warn) checkHeaderBounds(path, las.h, raw);
+  const auto [lo, hi] = extentOf(s, raw);
+  refuseFinerGrid(lo, hi);  // a header box wider than the points hid it: readLas would read them again
+}
 
-  PointCloud cloud;
-  cloud.header() = s;
-  std::vector<AttributeInfo> channels = las::standardAttributes(layout);
-  for (const las::ExtraField& e : h.extras) channels.push_back(e.info);
-  cloud.addAttributes(channels);
+PointCloud readLas(const std::string& path, Progress& progress) {
+  OpenedLas las(path, true);
+  const std::size_t n = las.n;
+  PointCloud cloud = std::move(las.cloud);
+  const las::Header& h = las.h;
+  const SourceHeader& s = h.source;
   allocate(cloud, n);
-  if (n == 0) {
-    cloud.setOrigin(chooseOrigin(h, nullptr));
-    return cloud;
-  }
-  RecordSink sink;
-  sink.stride = std::size_t(s.pointRecordLength);
-  sink.decodeChunk = decoderFor(layout);
+  if (n == 0) return cloud;
+  RecordSink& sink = las.sink;
   sink.targets = targetsOf(cloud);
   sink.extras = extraTargets(cloud, h);
-  // The origin comes from the first record (every LAZ chunk starts with its first point raw).
-  const std::uint64_t firstAt = h.compressed ? plan.chunks.front().offset : h.offsetToPoints;
-  std::vector<std::uint8_t> first(sink.stride);
-  if (firstAt + sink.stride > file.size())
-    throwFileError(path, std::string(h.compressed ? "LAZ " : "") + "point data truncated inside the first point");
-  file.readAt(firstAt, first.data(), first.size());
-  cloud.setOrigin(chooseOrigin(h, first.data()));
-  for (int d = 0; d < 3; ++d) {
-    sink.transform.scale[d] = s.scale[d];
-    sink.transform.shift[d] = s.offset[d] - cloud.origin()[d];
-  }
   // A grid finer than float32 holds, by the header's bounds: keep the integer records as well.
   if (!h.bounds.empty() && !finerThanFloat(s, h.bounds.min, h.bounds.max, cloud.origin()).empty())
     sink.grid = cloud.keepSourceGrid(s.scale, s.offset);
   RawBox raw;
   const auto read = [&](const RecordSink& into, RawBox& box) {
-    return h.compressed ? readLazRecords(path, file, plan, into, box, progress)
-                        : readRecords(path, file, h, into, box, progress);
+    IntoOneCloud blocks(into);
+    return las.read(blocks, box, path, progress);
   };
   const std::size_t got = read(sink, raw);
   if (got < n) cloud.resize(got);

@@ -1,0 +1,198 @@
+#include "workflow/streamed_pair.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "common/log.h"
+#include "geometry/smrf.h"
+#include "io/crs.h"
+#include "io/las.h"
+
+namespace dc3dcd {
+
+namespace {
+
+double absolute(const PointCloud& c, std::size_t i, int axis) { return c.origin()[axis] + double(c.positions()[3 * i + axis]); }
+
+// One file's first pass: its channels and header (no points), and the float box of its points
+// on the origin its reader chose.
+struct FileBox {
+  PointCloud head;
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
+  bool any = false;
+};
+
+FileBox scanBox(const std::string& path, Progress& progress) {
+  FileBox b;
+  scanLas(path, [&](PointCloud& block) {
+    if (!b.any) b.head = block.subset({});
+    b.any = true;
+    for (std::size_t i = 0; i < block.size(); ++i) {
+      b.lo = b.lo.cwiseMin(block.offsetAt(i));
+      b.hi = b.hi.cwiseMax(block.offsetAt(i));
+    }
+  }, progress);
+  if (!b.any) throwFileError(path, "the epoch has no points");
+  return b;
+}
+
+// A float offset moved to another origin, as PointCloud::rebase moves it. Rounding is monotone,
+// so the moved box of the points is the box of the moved points.
+float moved(float f, double shift) { return float(double(f) + shift); }
+
+}  // namespace
+
+bool StreamedPair::canStream(const std::string& path1, const std::string& path2) {
+  const auto las = [](const std::string& p) {
+    const FileFormat f = sniffFormat(p);
+    return f == FileFormat::Las || f == FileFormat::Laz;
+  };
+  return las(path1) && las(path2);
+}
+
+StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize, bool features,
+                           const FeatureOptions& options, Progress& progress)
+    : path1_(std::move(path1)), path2_(std::move(path2)), features_(features), options_(options) {
+  const std::string* paths[2] = {&path1_, &path2_};
+  SubProgress boxes(progress, 0.0, 0.2), dtms(progress, 0.2, 1.0);
+  FileBox files[2] = {scanBox(path1_, boxes), scanBox(path2_, boxes)};
+  Box3d box[2];
+  for (int e = 0; e < 2; ++e) {
+    box[e].min = files[e].head.origin() + files[e].lo.cast<double>();
+    box[e].max = files[e].head.origin() + files[e].hi.cast<double>();
+  }
+  origin_ = EpochPair::sharedOrigin(box[0], box[1], path1_, path2_);
+  pairBox_ = box[0];
+  pairBox_.extend(box[1]);
+  reconcileEpochCrs(files[0].head, files[1].head, path1_, path2_, false);
+
+  // Each epoch's float box on the pair's origin: where the whole pair's rasters lie.
+  DtmExtent extent[2];
+  for (int e = 0; e < 2; ++e) {
+    const Eigen::Vector3d shift = files[e].head.origin() - origin_;
+    for (int d = 0; d < 3; ++d) extent[e].lo[d] = moved(files[e].lo[d], shift[d]);
+    for (int d = 0; d < 2; ++d) extent[e].hi[d] = moved(files[e].hi[d], shift[d]);
+  }
+  Box3d pairBox2;
+  pairBox2.min = origin_ + Eigen::Vector3d(extent[1].lo[0], extent[1].lo[1], extent[1].lo[2]);
+  pairBox2.max = origin_ + Eigen::Vector3d(extent[1].hi[0], extent[1].hi[1], extent[1].lo[2]);  // plan only
+  TilePlanner planner(pairBox2, tileSize);
+
+  for (int e = 0; e < 2; ++e) {
+    SubProgress step(dtms, 0.5 * e, 0.5 * (e + 1));
+    const bool dtm = features_ && !hasFeatureChannels(files[e].head);
+    if (!dtm && e == 0) continue;
+    // The minimum z per SMRF cell (and epoch 2's tiles), then the surface, then the ground points.
+    SmrfGrid grid;
+    std::vector<double> zMin;
+    if (dtm) {
+      grid = smrfGrid(extent[e].lo[0], extent[e].lo[1], extent[e].hi[0], extent[e].hi[1], options_.dtm.smrf);
+      zMin.assign(grid.size(), std::numeric_limits<double>::quiet_NaN());
+    }
+    scanLas(*paths[e], [&](PointCloud& block) {
+      block.rebase(origin_);
+      const float* p = block.positions();
+      for (std::size_t i = 0; i < block.size(); ++i) {
+        if (e == 1) planner.add(absolute(block, i, 0), absolute(block, i, 1));
+        if (!dtm) continue;
+        double& v = zMin[grid.cellOf(p[3 * i], p[3 * i + 1])];
+        const double z = p[3 * i + 2];
+        if (std::isnan(v) || z < v) v = z;
+      }
+    }, step, false);
+    if (!dtm) continue;
+    const SmrfSurface surface = smrfSurface(grid, std::move(zMin), options_.dtm.smrf, step);
+    DtmRaster raster(extent[e], options_.dtm.cell);
+    scanLas(*paths[e], [&](PointCloud& block) {
+      block.rebase(origin_);
+      const float* p = block.positions();
+      for (std::size_t i = 0; i < block.size(); ++i)
+        if (surface.isGround(p[3 * i], p[3 * i + 1], p[3 * i + 2])) raster.addGround(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+    }, step, false);
+    raster.finish();
+    dtm_.resize(2, DtmRaster(DtmExtent{}, 1.0));
+    dtm_[std::size_t(e)] = std::move(raster);
+  }
+  tiles_ = planner.tiles();
+}
+
+PointCloud StreamedPair::readWindow(const std::string& path, double x0, double y0, double x1, double y1,
+                                    Progress& progress) const {
+  PointCloud out;
+  bool first = true;
+  std::vector<std::uint32_t> keep;
+  scanLas(path, [&](PointCloud& block) {
+    block.rebase(origin_);
+    if (first) out = block.subset({});
+    first = false;
+    keep.clear();
+    for (std::size_t i = 0; i < block.size(); ++i) {
+      const double x = absolute(block, i, 0), y = absolute(block, i, 1);
+      if (x >= x0 && x < x1 && y >= y0 && y < y1) keep.push_back(std::uint32_t(i));
+    }
+    out.append(block, keep);
+  }, progress, false);
+  return out;
+}
+
+EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& progress) const {
+  const double x0 = tile.x0 - buffer, y0 = tile.y0 - buffer, x1 = tile.x0 + tile.size + buffer, y1 = tile.y0 + tile.size + buffer;
+  const std::string* paths[2] = {&path1_, &path2_};
+  // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the read window
+  // (closer than its edge), f9 where the stability radius does: a margin beyond the radius,
+  // doubled until every point of the tile and its buffer has its neighbours inside.
+  double margin = features_ ? double(options_.radius) + 5.0 : 0.0;
+  for (;;) {
+    PointCloud e[2];
+    for (int k = 0; k < 2; ++k) e[k] = readWindow(*paths[k], x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress);
+    // A window over the whole pair holds every neighbour.
+    const bool whole = x0 - margin <= pairBox_.min.x() && y0 - margin <= pairBox_.min.y() &&
+                       x1 + margin > pairBox_.max.x() && y1 + margin > pairBox_.max.y();
+    bool complete = true;
+    for (int k = 0; k < 2 && features_; ++k) {
+      if (hasFeatureChannels(e[k]) || e[k].empty() || e[1 - k].empty()) continue;
+      FeatureOptions o = options_;
+      o.givenDtm = &dtm_[std::size_t(k)];
+      o.keepReach = true;
+      const FeatureSet f = computeHandCraftedFeatures(e[k], e[1 - k], o, progress);
+      for (std::size_t i = 0; i < e[k].size() && complete && !whole; ++i) {
+        const double x = absolute(e[k], i, 0), y = absolute(e[k], i, 1);
+        if (!(x >= x0 && x < x1 && y >= y0 && y < y1)) continue;
+        const double edge = std::min({x - (x0 - margin), x1 + margin - x, y - (y0 - margin), y1 + margin - y});
+        complete = f.reach[i] < edge;
+      }
+      if (!complete) break;
+      addFeatureChannels(e[k], f);
+    }
+    if (!complete) {
+      margin *= 2;
+      logInfo("tile " + tile.name + ": a point's neighbours reach beyond the window; reading it again with a " +
+              std::to_string(int(margin)) + " m margin");
+      continue;
+    }
+    // The margin served the features only: the window is the tile and its buffer.
+    for (PointCloud& c : e) {
+      std::vector<std::uint32_t> inside;
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const double x = absolute(c, i, 0), y = absolute(c, i, 1);
+        if (x >= x0 && x < x1 && y >= y0 && y < y1) inside.push_back(std::uint32_t(i));
+      }
+      if (inside.size() < c.size()) c = c.subset(inside);
+    }
+    if (e[0].empty() || e[1].empty())
+      throw Error("tile " + tile.name + ": " + (e[0].empty() ? path1_ : path2_) +
+                  " has no point within the tile and its buffer");
+    return EpochPair(std::move(e[0]), std::move(e[1]), path1_, path2_, EpochPair::KeepOrigin{});
+  }
+}
+
+nlohmann::json StreamedPair::record() const {
+  nlohmann::json r = {{"streamed", true}, {"tiles", tiles_.size()}};
+  if (features_) r["feature_margin_m"] = double(options_.radius) + 5.0;
+  for (std::size_t e = 0; e < dtm_.size(); ++e) r["dtm_cells"].push_back(std::size_t(dtm_[e].cols()) * std::size_t(dtm_[e].rows()));
+  return r;
+}
+
+}  // namespace dc3dcd

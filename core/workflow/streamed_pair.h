@@ -1,0 +1,63 @@
+// A pair too large to hold, read from its LAS/LAZ files a block at a time (io/las.h scanLas),
+// never whole. Made once: one pass over both files for their boxes (the whole pair's origin),
+// and, where the input features are wanted, two passes per epoch for its DTM — the SMRF surface
+// from the campaign's minimum-z raster, then the raster of its ground points: the DTM the whole
+// pair's f8 uses, cell for cell. Then any tile's window on demand: a scan of both files that keeps
+// the points within the tile and a buffer, with the 10 features computed on the window and a
+// margin around it. Those are the points, offsets and features (to their float sums' order) that
+// the whole pair read, featured and cut gives (cloud/pair_tiles.h): so a tile predicted from the
+// stream gets the whole pair's clusters.
+//
+// What stays in memory besides the window: the DTM rasters (9 bytes per m² per epoch at the 1 m
+// cell) and the tile list. SMRF's rasters (about 80 bytes per m²) live only while one epoch's DTM
+// is built.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cloud/epoch_pair.h"
+#include "cloud/pair_tiles.h"
+#include "common/progress.h"
+#include "features/hand_crafted.h"
+
+namespace dc3dcd {
+
+class StreamedPair {
+ public:
+  // True when both files are LAS or LAZ (what can be streamed).
+  static bool canStream(const std::string& path1, const std::string& path2);
+
+  // The passes over both files: the tiles of `tileSize` m (planTiles), and with `features` the
+  // two epochs' DTMs. Throws Error naming the file (unreadable, empty, no overlap, CRS differ, a
+  // grid finer than float32).
+  StreamedPair(std::string path1, std::string path2, double tileSize, bool features,
+               const FeatureOptions& options = {}, Progress& progress = noProgress());
+
+  const std::vector<PlanTile>& tiles() const { return tiles_; }
+  const Eigen::Vector3d& origin() const { return origin_; }
+
+  // Both epochs within `buffer` m of the tile (the whole pair's origin and point order), each
+  // with f0..f9 when the features are on; cutTile(window, tile, buffer) gives what it gives on
+  // the whole pair. Throws Error when an epoch has no point there.
+  EpochPair window(const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
+
+  // For run records: streamed, the margin, the DTM sizes.
+  nlohmann::json record() const;
+
+ private:
+  // The points of `path` with absolute x, y in [x0, x1) × [y0, y1), rebased on the origin.
+  PointCloud readWindow(const std::string& path, double x0, double y0, double x1, double y1, Progress& progress) const;
+
+  std::string path1_, path2_;
+  bool features_;
+  FeatureOptions options_;
+  Eigen::Vector3d origin_;
+  Box3d pairBox_;  // absolute, both epochs
+  std::vector<PlanTile> tiles_;
+  std::vector<DtmRaster> dtm_;  // epoch 1, epoch 2 (features on)
+};
+
+}  // namespace dc3dcd
