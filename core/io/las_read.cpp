@@ -311,6 +311,8 @@ class Blocks {
   // The sink for points [first, first + n), valid until end().
   virtual const RecordSink& begin(std::size_t first, std::size_t n) = 0;
   virtual void end() {}
+  // False: the block is skipped (not read where the format allows, never handed on).
+  virtual bool wanted(std::size_t /*first*/, std::size_t /*n*/) { return true; }
   const std::size_t stride;
 };
 
@@ -347,7 +349,9 @@ void readChunksByTable(const std::string& path, las::InputFile& file, const laz:
     progress.checkCancel();
     const std::size_t b1 = std::min(count, b0 + batch);
     const std::size_t first = std::size_t(plan.chunks[b0].first);
-    const RecordSink& sink = blocks.begin(first, std::size_t(plan.chunks[b1 - 1].first + plan.chunks[b1 - 1].points) - first);
+    const std::size_t points = std::size_t(plan.chunks[b1 - 1].first + plan.chunks[b1 - 1].points) - first;
+    if (!blocks.wanted(first, points)) continue;
+    const RecordSink& sink = blocks.begin(first, points);
     std::vector<std::string> errors(b1 - b0);
     std::vector<RawBox> boxes(b1 - b0);
 #pragma omp parallel
@@ -416,8 +420,10 @@ std::size_t readChunksInSequence(const std::string& path, las::InputFile& file,
                  std::to_string(c.first) + " points before it");
       return std::size_t(c.first);
     }
-    blocks.begin(std::size_t(c.first), std::size_t(c.points))(out.data(), std::size_t(c.points), std::size_t(c.first), raw);
-    blocks.end();
+    if (blocks.wanted(std::size_t(c.first), std::size_t(c.points))) {  // decoded anyway: the next chunk starts where it ends
+      blocks.begin(std::size_t(c.first), std::size_t(c.points))(out.data(), std::size_t(c.points), std::size_t(c.first), raw);
+      blocks.end();
+    }
     progress.report(double(i + 1) / double(plan.chunks.size()), "reading " + path);
   }
   return plan.chunks.empty() ? 0 : std::size_t(plan.chunks.back().first + plan.chunks.back().points);
@@ -429,13 +435,19 @@ std::size_t readRecords(const std::string& path, las::InputFile& file, const las
   const std::size_t n = std::size_t(h.pointCount), stride = blocks.stride;
   const std::size_t perChunk = std::max<std::size_t>(1, kChunkBytes / stride);
   std::vector<std::uint8_t> buffer(std::min(n, perChunk) * stride);
+  bool inSequence = false;  // the file is where this block starts
   for (std::size_t first = 0; first < n; first += perChunk) {
     progress.checkCancel();
     const std::size_t m = std::min(perChunk, n - first);
-    if (first == 0)
-      file.readAt(h.offsetToPoints, buffer.data(), m * stride);
+    if (!blocks.wanted(first, m)) {
+      inSequence = false;
+      continue;
+    }
+    if (!inSequence)
+      file.readAt(h.offsetToPoints + std::uint64_t(first) * stride, buffer.data(), m * stride);
     else
       file.readNext(buffer.data(), m * stride);
+    inSequence = true;
     blocks.begin(first, m)(buffer.data(), m, first, raw);
     blocks.end();
     progress.report(double(first + m) / double(n), "reading " + path);
@@ -500,8 +512,9 @@ struct OpenedLas {
 // scanLas's blocks: one cloud of the file's channels, resized to each block, handed to `visit`.
 class BlockClouds : public Blocks {
  public:
-  BlockClouds(OpenedLas& las, const std::function<void(PointCloud&)>& visit)
-      : Blocks(las.sink.stride), las_(las), visit_(visit), block_(las.cloud), sink_(las.sink) {}
+  BlockClouds(OpenedLas& las, const std::function<void(PointCloud&)>& visit, const BlockFilter& wanted)
+      : Blocks(las.sink.stride), las_(las), visit_(visit), wanted_(wanted), block_(las.cloud), sink_(las.sink) {}
+  bool wanted(std::size_t first, std::size_t n) override { return !wanted_ || wanted_(first, n); }
   const RecordSink& begin(std::size_t first, std::size_t n) override {
     block_.resize(n);
     block_.setOrigin(las_.cloud.origin());  // visit may have rebased it
@@ -515,13 +528,15 @@ class BlockClouds : public Blocks {
  private:
   OpenedLas& las_;
   const std::function<void(PointCloud&)>& visit_;
+  const BlockFilter& wanted_;
   PointCloud block_;
   RecordSink sink_;
 };
 
 }  // namespace
 
-void scanLas(const std::string& path, const std::function<void(PointCloud&)>& visit, Progress& progress, bool warn) {
+void scanLas(const std::string& path, const std::function<void(PointCloud&)>& visit, Progress& progress, bool warn,
+             const BlockFilter& wanted) {
   OpenedLas las(path, warn);
   if (las.n == 0) return;
   const SourceHeader& s = las.h.source;
@@ -532,9 +547,9 @@ void scanLas(const std::string& path, const std::function<void(PointCloud&)>& vi
                                "): a streamed read does not keep the X, Y, Z records; read the file whole");
   };
   if (!las.h.bounds.empty()) refuseFinerGrid(las.h.bounds.min, las.h.bounds.max);
-  BlockClouds blocks(las, visit);
+  BlockClouds blocks(las, visit, wanted);
   RawBox raw;
-  if (las.read(blocks, raw, path, progress) == 0) return;
+  if (las.read(blocks, raw, path, progress) == 0 || raw.lo[0] > raw.hi[0]) return;  // none read or none wanted
   if (warn) checkHeaderBounds(path, las.h, raw);
   const auto [lo, hi] = extentOf(s, raw);
   refuseFinerGrid(lo, hi);  // a header box wider than the points hid it: readLas would read them again

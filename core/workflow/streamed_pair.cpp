@@ -22,17 +22,27 @@ struct FileBox {
   PointCloud head;
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
   bool any = false;
+  StreamedPair::BlockBoxes blocks;
 };
 
 FileBox scanBox(const std::string& path, Progress& progress) {
   FileBox b;
+  std::size_t first = 0;
   scanLas(path, [&](PointCloud& block) {
     if (!b.any) b.head = block.subset({});
     b.any = true;
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
     for (std::size_t i = 0; i < block.size(); ++i) {
-      b.lo = b.lo.cwiseMin(block.offsetAt(i));
-      b.hi = b.hi.cwiseMax(block.offsetAt(i));
+      lo = lo.cwiseMin(block.offsetAt(i));
+      hi = hi.cwiseMax(block.offsetAt(i));
     }
+    b.lo = b.lo.cwiseMin(lo);
+    b.hi = b.hi.cwiseMax(hi);
+    Box3d box;
+    box.min = block.origin() + lo.cast<double>();
+    box.max = block.origin() + hi.cast<double>();
+    b.blocks.push_back({first, box});
+    first += block.size();
   }, progress);
   if (!b.any) throwFileError(path, "the epoch has no points");
   return b;
@@ -64,6 +74,11 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
     box[e].max = files[e].head.origin() + files[e].hi.cast<double>();
   }
   origin_ = EpochPair::sharedOrigin(box[0], box[1], path1_, path2_);
+  for (int e = 0; e < 2; ++e) {
+    blocks_.push_back(std::move(files[e].blocks));
+    heads_[e] = files[e].head;
+    heads_[e].setOrigin(origin_);  // no points: the origin windows are read on
+  }
   pairBox_ = box[0];
   pairBox_.extend(box[1]);
   reconcileEpochCrs(files[0].head, files[1].head, path1_, path2_, false);
@@ -118,35 +133,39 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
   tiles_ = planner.tiles();
 }
 
-PointCloud StreamedPair::readWindow(const std::string& path, double x0, double y0, double x1, double y1,
-                                    Progress& progress) const {
-  PointCloud out;
-  bool first = true;
+PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress) const {
+  PointCloud out = heads_[epoch];
   std::vector<std::uint32_t> keep;
-  scanLas(path, [&](PointCloud& block) {
+  // A block whose box (from the first pass, a metre wider for the rebasing's rounding) misses the
+  // window is not decoded.
+  const BlockBoxes& boxes = blocks_[std::size_t(epoch)];
+  const auto wanted = [&](std::size_t at, std::size_t) {
+    const auto b = std::lower_bound(boxes.begin(), boxes.end(), at, [](const auto& e, std::size_t v) { return e.first < v; });
+    if (b == boxes.end() || b->first != at) return true;
+    const Box3d& box = b->second;
+    return box.min.x() - 1 < x1 && box.max.x() + 1 >= x0 && box.min.y() - 1 < y1 && box.max.y() + 1 >= y0;
+  };
+  scanLas(epoch == 0 ? path1_ : path2_, [&](PointCloud& block) {
     block.rebase(origin_);
-    if (first) out = block.subset({});
-    first = false;
     keep.clear();
     for (std::size_t i = 0; i < block.size(); ++i) {
       const double x = absolute(block, i, 0), y = absolute(block, i, 1);
       if (x >= x0 && x < x1 && y >= y0 && y < y1) keep.push_back(std::uint32_t(i));
     }
     out.append(block, keep);
-  }, progress, false);
+  }, progress, false, wanted);
   return out;
 }
 
 EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& progress) const {
   const double x0 = tile.x0 - buffer, y0 = tile.y0 - buffer, x1 = tile.x0 + tile.size + buffer, y1 = tile.y0 + tile.size + buffer;
-  const std::string* paths[2] = {&path1_, &path2_};
   // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the read window
   // (closer than its edge), f9 where the stability radius does: a margin beyond the radius,
   // doubled until every point of the tile and its buffer has its neighbours inside.
   double margin = features_ ? double(options_.radius) + 5.0 : 0.0;
   for (;;) {
     PointCloud e[2];
-    for (int k = 0; k < 2; ++k) e[k] = readWindow(*paths[k], x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress);
+    for (int k = 0; k < 2; ++k) e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress);
     // A window over the whole pair holds every neighbour.
     const bool whole = x0 - margin <= pairBox_.min.x() && y0 - margin <= pairBox_.min.y() &&
                        x1 + margin > pairBox_.max.x() && y1 + margin > pairBox_.max.y();

@@ -46,10 +46,12 @@ class StreamedPair {
 
   // For run records: streamed, the margin, the DTM sizes.
   nlohmann::json record() const;
+  // Each block of a file (its first point, its absolute box) from the first pass, by first point.
+  using BlockBoxes = std::vector<std::pair<std::size_t, Box3d>>;
 
  private:
-  // The points of `path` with absolute x, y in [x0, x1) × [y0, y1), rebased on the origin.
-  PointCloud readWindow(const std::string& path, double x0, double y0, double x1, double y1, Progress& progress) const;
+  // The points of epoch `epoch` (0, 1) with absolute x, y in [x0, x1) × [y0, y1), rebased on the origin.
+  PointCloud readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress) const;
 
   std::string path1_, path2_;
   bool features_;
@@ -58,6 +60,8 @@ class StreamedPair {
   Box3d pairBox_;  // absolute, both epochs
   std::vector<PlanTile> tiles_;
   std::vector<DtmRaster> dtm_;  // epoch 1, epoch 2 (features on)
+  std::vector<BlockBoxes> blocks_;  // epoch 1, epoch 2
+  PointCloud heads_[2];             // each file's channels and header, no points, on the origin
 };
 
 }  // namespace dc3dcd

@@ -1,5 +1,7 @@
 // LAS reader and writer against real files (shared/data/io/MANIFEST.tsv, the Toronto pair) and
 // round trips: every manifest file read, checked against the manifest, written and read again.
+#include <omp.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -380,4 +382,46 @@ TEST_CASE("0-point files are valid; EVLRs survive a 1.4 round trip") {
   CHECK(back.header().vlrs.back().extended);
   CHECK(back.header().vlrs.back().data == big.data);
   CHECK_EQ(back.size(), c.size());
+}
+
+TEST_CASE("scanLas: LAS and LAZ blocks in file order hold readLas's points; a block not wanted is skipped") {
+  // One thread: a LAZ block is a batch of 2 × threads chunks of 50 000 points (LAS: 1 MiB of
+  // 20-byte records).
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  PointCloud cloud;
+  const std::size_t n = 320000;
+  cloud.setOrigin({431000.0, 5411000.0, 100.0});
+  for (std::size_t i = 0; i < n; ++i)
+    cloud.appendPoint({431000.0 + double(i % 700) * 0.5, 5411000.0 + double(i / 700) * 0.5, 100.0 + double(i % 13) * 0.25});
+  for (const char* ext : {".las", ".laz"}) {
+    const std::string path = dc3dcd::test::tempDir() + "/scan" + ext;
+    writeCloud(cloud, path);
+    const PointCloud whole = readCloud(path);
+    std::vector<std::pair<std::size_t, std::size_t>> asked, taken;
+    std::size_t visited = 0, points = 0;
+    scanLas(path, [&](PointCloud& block) {
+      REQUIRE(visited < taken.size());
+      const auto [first, count] = taken[visited++];
+      CHECK_EQ(block.size(), count);
+      CHECK(block.origin() == whole.origin());
+      for (std::size_t i = 0; i < block.size(); ++i) REQUIRE(block.offsetAt(i) == whole.offsetAt(first + i));
+      points += block.size();
+    }, noProgress(), false, [&](std::size_t first, std::size_t count) {
+      asked.push_back({first, count});
+      if (asked.size() % 2 == 0) return false;  // every other block
+      taken.push_back({first, count});
+      return true;
+    });
+    CHECK(asked.size() >= 3);
+    CHECK_EQ(visited, taken.size());
+    std::size_t all = 0;
+    for (const auto& [first, count] : asked) {
+      CHECK_EQ(first, all);  // the blocks tile the file
+      all += count;
+    }
+    CHECK_EQ(all, n);
+    CHECK(points < n);
+  }
+  omp_set_num_threads(threads);
 }
