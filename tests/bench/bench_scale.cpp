@@ -6,6 +6,8 @@
 //   DC3DCD_SCALE_SIZES   (500,1000,2000) tile sides in m: 0.25, 1 and 4 km²
 //   DC3DCD_SCALE_EPOCHS  (1) training epochs (cpu preset otherwise)
 //   DC3DCD_SCALE_TILE    (500) predict --tile-size, m
+//   DC3DCD_SCALE_MODEL   (unset) a model to predict with at every size, instead of training one
+//                        per size (no train lines: a 4 km² training takes long)
 //   DC3DCD_SCALE_RANKS   (2) mpirun ranks for the MPI line (skipped without mpirun or the module)
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -90,11 +92,14 @@ TEST_CASE("scale: train and tiled predict against the area; mpirun 1 -> N ranks"
     const Measured sim = measure(cli() + " --quiet simulate --seed 7 --size " + std::to_string(size) + " -o " + dir);
     REQUIRE(sim.code == 0);
     const double points = pointsOf(dir);
-    const std::string pair = dir + "/epoch1.las " + dir + "/epoch2.las", model = out + "/model.dc3dcd";
+    const std::string given = envText("DC3DCD_SCALE_MODEL", "");
+    const std::string pair = dir + "/epoch1.las " + dir + "/epoch2.las", model = given.empty() ? out + "/model.dc3dcd" : given;
     fs::create_directories(out);
-    const Measured train = measure(cli() + " --quiet train " + pair + " --preset cpu --epochs " + epochs + " -o " + model);
-    line("train", size, points, train);
-    CHECK_EQ(train.code, 0);
+    if (given.empty()) {
+      const Measured train = measure(cli() + " --quiet train " + pair + " --preset cpu --epochs " + epochs + " -o " + model);
+      line("train", size, points, train);
+      CHECK_EQ(train.code, 0);
+    }
     const Measured predict = measure(cli() + " --quiet predict " + model + " " + pair + " --tile-size " + tile + " --txt " + out + "/tiles");
     line("predict --tile-size " + tile, size, points, predict);
     CHECK_EQ(predict.code, 0);
