@@ -57,6 +57,7 @@ void registerDistance(CLI::App& app);
 void registerRegister(CLI::App& app);
 void registerApplyMapping(CLI::App& app);
 void registerDsm(CLI::App& app);
+void registerTile(CLI::App& app);
 // train, predict, run, demo and render are registered by their modules (command_modules.h).
 // The one-line description of a module's subcommand (the same text with or without the module).
 const char* moduleCommandDescription(const std::string& name);

@@ -12,7 +12,7 @@ namespace {
 // The commands that only read, write or score files start at once; the rest compute with OpenMP
 // (features, k-means, the network) and want its idle threads asleep (compute/compute_threads.h).
 bool computes(const std::string& command) {
-  for (const char* quick : {"", "info", "convert", "eval", "apply-mapping", "render"})
+  for (const char* quick : {"", "info", "convert", "eval", "apply-mapping", "render", "tile"})
     if (command == quick) return false;
   return true;
 }
@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", g.threads, "Worker threads (default: all cores)")->check(CLI::NonNegativeNumber);
   for (cli::Registrar r : {cli::registerInfo, cli::registerConvert, cli::registerSimulate, cli::registerFeatures,
                             cli::registerBaseline, cli::registerEval, cli::registerDistance, cli::registerRegister,
-                            cli::registerApplyMapping, cli::registerDsm}) r(app);
+                            cli::registerApplyMapping, cli::registerDsm, cli::registerTile}) r(app);
   // The network commands and render: their module is loaded only when one of them runs.
   for (const cli::CommandModule& m : cli::commandModules()) {
     bool wanted = false;

@@ -207,6 +207,11 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
   }
 }
 
+PointCloud StreamedPair::epochWindow(int epoch, const PlanTile& tile, double buffer, Progress& progress) const {
+  return readWindow(epoch, tile.x0 - buffer, tile.y0 - buffer, tile.x0 + tile.size + buffer, tile.y0 + tile.size + buffer,
+                    progress);
+}
+
 nlohmann::json StreamedPair::record() const {
   nlohmann::json r = {{"streamed", true}, {"tiles", tiles_.size()}};
   if (features_) r["feature_margin_m"] = double(options_.radius) + 5.0;

@@ -43,6 +43,9 @@ class StreamedPair {
   // with f0..f9 when the features are on; cutTile(window, tile, buffer) gives what it gives on
   // the whole pair. Throws Error when an epoch has no point there.
   EpochPair window(const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
+  // Epoch `epoch`'s (0, 1) points within `buffer` m of the tile as the file holds them (no
+  // features), in file order on the pair's origin; empty when it has none there (`dc3dcd tile`).
+  PointCloud epochWindow(int epoch, const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
 
   // For run records: streamed, the margin, the DTM sizes.
   nlohmann::json record() const;

@@ -1,0 +1,183 @@
+// End-to-end: `dc3dcd tile E1 E2 --tile-size S [--buffer B] -o DIR` cuts a pair into a directory of
+// tile pairs. With no buffer each tile holds exactly the pair's points of its square, in file order,
+// every record and attribute as the source gave it (LAS and LAZ input, a real pair with its CRS and
+// a tile with no epoch-1 point, skipped); with a buffer, those within B m of it; `run DIR` and
+// `eval` take the directory; bad input is one line.
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "cli_runner.h"
+#include "io/cloud_io.h"
+
+using namespace dc3dcd::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A point as its file holds it: its integer X, Y, Z records on `grid`'s scale and offset, then
+// every attribute's stored value in channel order.
+using Record = std::vector<double>;
+
+Record recordOf(const dc3dcd::PointCloud& c, std::size_t i, const dc3dcd::SourceHeader& grid) {
+  Record r;
+  const Eigen::Vector3d p = c.position(i);
+  for (int d = 0; d < 3; ++d) r.push_back(std::round((p[d] - grid.offset[d]) / grid.scale[d]));
+  for (const dc3dcd::AttributeChannel& a : c.attributes()) r.push_back(a.value(i));
+  return r;
+}
+
+std::vector<std::string> channelNames(const dc3dcd::PointCloud& c) {
+  std::vector<std::string> names;
+  for (const dc3dcd::AttributeChannel& a : c.attributes()) names.push_back(a.name());
+  return names;
+}
+
+// "<x0>_<y0>" → its corner.
+std::pair<double, double> cornerOf(const std::string& tile) {
+  const std::size_t u = tile.rfind('_');
+  return {std::stod(tile.substr(0, u)), std::stod(tile.substr(u + 1))};
+}
+
+// Checks every tile of `dir` against `source` (epoch `epoch`, "epoch1.las" / "epoch2.las"): the
+// same header grid, CRS and channels, and exactly the source's points within `buffer` m of its
+// square, in source order. Returns how many tiles held each source point.
+std::vector<int> checkTiles(const std::string& dir, const std::string& source, const std::string& epoch, double size,
+                            double buffer) {
+  const dc3dcd::PointCloud src = dc3dcd::readCloud(source);
+  std::vector<int> held(src.size(), 0);
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    const dc3dcd::PointCloud tile = dc3dcd::readCloud((e.path() / epoch).string());
+    CHECK_EQ(tile.header().scale[0], src.header().scale[0]);
+    CHECK_EQ(tile.header().offset[0], src.header().offset[0]);
+    CHECK_EQ(tile.header().offset[2], src.header().offset[2]);
+    CHECK_EQ(tile.header().pointFormat, src.header().pointFormat);
+    CHECK(tile.header().crs == src.header().crs);
+    CHECK(channelNames(tile) == channelNames(src));
+    const auto [x0, y0] = cornerOf(name);
+    std::vector<Record> expected, got;
+    for (std::size_t i = 0; i < src.size(); ++i) {
+      const Eigen::Vector3d p = src.position(i);
+      if (p.x() >= x0 - buffer && p.x() < x0 + size + buffer && p.y() >= y0 - buffer && p.y() < y0 + size + buffer) {
+        expected.push_back(recordOf(src, i, src.header()));
+        ++held[i];
+      }
+    }
+    for (std::size_t i = 0; i < tile.size(); ++i) got.push_back(recordOf(tile, i, src.header()));
+    CHECK_EQ(got.size(), expected.size());
+    if (got != expected) recordFailure(__FILE__, __LINE__, "tile " + name + " " + epoch + " differs from its source points");
+  }
+  return held;
+}
+
+int count(const std::vector<int>& held, int n) {
+  int k = 0;
+  for (int h : held) k += h == n;
+  return k;
+}
+
+// The simulated pair (label_ch in epoch 2) cut by `tile`.
+std::string cut(const std::string& e1, const std::string& e2, const std::string& options, const std::string& name) {
+  const std::string out = tempDir() + "/" + name;
+  const CliResult r = runCli("--quiet tile " + e1 + " " + e2 + " " + options + " -o " + out);
+  if (r.code != 0) recordFailure(__FILE__, __LINE__, "tile failed: " + r.err);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("no buffer: every point of the pair in exactly one tile, as its file gave it (LAS and LAZ)") {
+  const std::string sim = simulatedPairDir(3, 80);
+  const std::string las1 = sim + "/epoch1.las", las2 = sim + "/epoch2.las";
+  const std::string laz1 = tempDir() + "/e1.laz", laz2 = tempDir() + "/e2.laz";
+  REQUIRE(runCli("--quiet convert " + las1 + " " + laz1).code == 0);
+  REQUIRE(runCli("--quiet convert " + las2 + " " + laz2).code == 0);
+  for (const auto& [e1, e2, name] : {std::tuple{las1, las2, "las"}, std::tuple{laz1, laz2, "laz"}}) {
+    const std::string dir = cut(e1, e2, "--tile-size 30", name);
+    CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) >= 9);  // 80 m: at least 3 x 3 tiles
+    for (const auto& [source, epoch] : {std::pair{las1, "epoch1.las"}, std::pair{las2, "epoch2.las"}}) {
+      const std::vector<int> held = checkTiles(dir, source, epoch, 30, 0);
+      CHECK_EQ(count(held, 1), int(held.size()));
+    }
+  }
+  // label_ch, the simulated truth, is among the attributes kept.
+  const std::string first = fs::directory_iterator(tempDir() + "/las")->path().string();
+  CHECK(dc3dcd::readCloud(first + "/epoch2.las").has("label_ch"));
+}
+
+TEST_CASE("a buffer: each tile also holds the points within B m of it, so neighbours overlap by 2B") {
+  const std::string sim = simulatedPairDir(3, 80);
+  const std::string dir = cut(sim + "/epoch1.las", sim + "/epoch2.las", "--tile-size 30 --buffer 4", "buffered");
+  const std::vector<int> held = checkTiles(dir, sim + "/epoch2.las", "epoch2.las", 30, 4);
+  CHECK_EQ(count(held, 0), 0);
+  CHECK(count(held, 2) > 0);  // within 4 m of an edge
+  CHECK(count(held, 4) > 0);  // within 4 m of a corner
+}
+
+TEST_CASE("a real pair: its CRS and GPS time kept, a tile with no epoch-1 point skipped and said") {
+  const std::string real = sharedDir() + "/data/real/toronto-ttp";
+  if (!fs::exists(real + "/ttp_2015.las")) SKIP("no " + real);
+  const std::string out = tempDir() + "/ttp";
+  const CliResult r = runCli("tile " + real + "/ttp_2015.las " + real + "/ttp_2023.las --tile-size 200 -o " + out);
+  REQUIRE(r.code == 0);
+  // 2023 reaches x 634,618, 2015 stops at 634,500: the 634600 column has epoch-2 points only.
+  CHECK(r.err.find("tile 634600_4831600: epoch 1 has no point within the tile and its buffer; skipped (181 epoch-2") !=
+        std::string::npos);
+  CHECK(!fs::exists(out + "/634600_4831600"));
+  // 2015 starts at x 633,994: the 633800 column has no epoch-2 point, so no tile.
+  CHECK(r.err.find("128 of 89815 points lie in no tile holding epoch-2 points") != std::string::npos);
+  CHECK(r.out.find("wrote 11 tile pairs of 200 m (buffer 0 m)") != std::string::npos);
+  for (const auto& [source, epoch, left] :
+       {std::tuple{"ttp_2015.las", "epoch1.las", 128}, std::tuple{"ttp_2023.las", "epoch2.las", 181}}) {
+    const std::vector<int> held = checkTiles(out, real + "/" + source, epoch, 200, 0);
+    CHECK_EQ(count(held, 0), left);  // every other point in exactly one tile
+    CHECK_EQ(count(held, 1), int(held.size()) - left);
+  }
+  CHECK(dc3dcd::readCloud(out + "/634000_4831400/epoch1.las").header().crs.find("26917") != std::string::npos);
+  CHECK(dc3dcd::readCloud(out + "/634000_4831400/epoch1.las").has("gps_time"));
+}
+
+TEST_CASE("run and eval take the tile directory") {
+  const std::string sim = simulatedPairDir(3, 80);
+  const std::string dir = cut(sim + "/epoch1.las", sim + "/epoch2.las", "--tile-size 50", "tiles");
+  const std::string run = tempDir() + "/run";
+  const CliResult r = runCli("--quiet run " + dir + " --preset " + tinyPresetFile() + " --truth label_ch -o " + run +
+                             " --txt " + run + "/txt");
+  REQUIRE(r.code == 0);
+  const CliResult e = runCli("eval --pred " + run + "/txt --truth " + dir + " --k 40");
+  CHECK_EQ(e.code, 0);
+  CHECK(e.out.find("mIoU") != std::string::npos);
+  for (const auto& t : fs::directory_iterator(dir))
+    CHECK(fs::exists(run + "/txt/" + t.path().filename().string() + ".txt"));
+}
+
+TEST_CASE("bad input is one line: a bad size, epochs that do not overlap, a used directory, a PLY pair") {
+  const std::string sim = simulatedPairDir(3, 80), e1 = sim + "/epoch1.las", e2 = sim + "/epoch2.las";
+  for (const std::string& size : {"0", "-5", "nan"}) {
+    const CliResult r = runCli("tile " + e1 + " " + e2 + " --tile-size " + size + " -o " + tempDir() + "/bad");
+    CHECK(r.code != 0);
+    CHECK_EQ(r.errLines(), 1);
+    CHECK(r.err.find("tile-size") != std::string::npos);
+  }
+  dc3dcd::PointCloud far = dc3dcd::readCloud(e2);
+  far.setOrigin(far.origin() + Eigen::Vector3d(10000, 0, 0));
+  const std::string moved = tempDir() + "/far.las";
+  dc3dcd::writeCloud(far, moved);
+  const CliResult apart = runCli("tile " + e1 + " " + moved + " --tile-size 30 -o " + tempDir() + "/apart");
+  CHECK_EQ(apart.code, 1);
+  CHECK_EQ(apart.errLines(), 1);
+  CHECK(apart.err.find("do not overlap") != std::string::npos);
+
+  const std::string used = cut(e1, e2, "--tile-size 40", "used");
+  const CliResult again = runCli("tile " + e1 + " " + e2 + " --tile-size 40 -o " + used);
+  CHECK(again.code != 0);
+  CHECK(again.err.find("not empty") != std::string::npos);
+  const CliResult ply = runCli("tile " + sim + "/pointCloud0.ply " + sim + "/pointCloud1.ply --tile-size 40 -o " +
+                               tempDir() + "/ply");
+  CHECK(ply.code != 0);
+  CHECK(ply.err.find("LAS or LAZ") != std::string::npos);
+  const CliResult help = runCli("tile --help");
+  CHECK(help.out.find("--buffer") != std::string::npos);
+  CHECK(runCli("--help").out.find("tile") != std::string::npos);
+}
