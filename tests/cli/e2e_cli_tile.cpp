@@ -3,6 +3,7 @@
 // every record and attribute as the source gave it (LAS and LAZ input, a real pair with its CRS and
 // a tile with no epoch-1 point, skipped); with a buffer, those within B m of it; `run DIR` and
 // `eval` take the directory; bad input is one line.
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -150,6 +151,21 @@ TEST_CASE("run and eval take the tile directory") {
   CHECK(e.out.find("mIoU") != std::string::npos);
   for (const auto& t : fs::directory_iterator(dir))
     CHECK(fs::exists(run + "/txt/" + t.path().filename().string() + ".txt"));
+
+  // predict --tile-size on the pair gives the same tiles: the same names, each with as many
+  // epoch-2 points as the tile's file.
+  const std::string cutPred = tempDir() + "/cut_pred";
+  REQUIRE(runCli("--quiet predict " + run + "/model.dc3dcd " + sim + "/epoch1.las " + sim + "/epoch2.las --tile-size 50 --txt " +
+                 cutPred).code == 0);
+  std::size_t tiles = 0;
+  for (const auto& p : fs::directory_iterator(cutPred)) {
+    const std::string name = p.path().stem().string();
+    REQUIRE(fs::exists(dir + "/" + name + "/epoch2.las"));
+    const std::string ids = slurp(p.path().string());
+    CHECK_EQ(std::size_t(std::count(ids.begin(), ids.end(), '\n')), dc3dcd::readCloud(dir + "/" + name + "/epoch2.las").size());
+    ++tiles;
+  }
+  CHECK_EQ(tiles, std::size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator())));
 }
 
 TEST_CASE("bad input is one line: a bad size, epochs that do not overlap, a used directory, a PLY pair") {
