@@ -38,6 +38,9 @@
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
 //   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)
 //   DC3DCD_SUP_MODEL_DIR: keep the trained networks there and reuse them (cachedModelPath below)
+//   DC3DCD_SUP_EPOCHS_CURVE (e.g. 18,36,54): the supervised networks trained once, each count
+//                            resumed from the previous count's checkpoint, the test tiles scored at
+//                            every count (method "sup-efskpconv[epochs=18]" ...; train_s the total)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -45,6 +48,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -167,6 +171,7 @@ RawPrediction predictRaw(ChangeSegmentationModel& model, const Tile& t) {
 struct Trained {
   ChangeSegmentationModel model;
   double seconds = 0;
+  std::string path;  // the model; its checkpoint beside it (path + ".checkpoint")
 };
 // With DC3DCD_SUP_MODEL_DIR, a network trained once is kept there under a name made of what it was
 // trained from (method, training pairs, points per pair, preset, epochs, K, seed) and loaded on
@@ -185,8 +190,11 @@ std::string cachedModelPath(const std::vector<const Tile*>& train, const TrainSe
   return (std::filesystem::path(dir) / key.str()).string();
 }
 
+// `grownFrom` (a network of fewer epochs, same settings otherwise): its checkpoint is resumed, so
+// that only the further epochs are trained (the lr schedule depends on the epoch alone: the result
+// is the uninterrupted run) and the seconds are the total.
 Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settings, bool supervised, const std::string& name,
-                     double target) {
+                     double target, const Trained* grownFrom = nullptr) {
   TrainJobOptions job;
   job.settings = settings;
   if (supervised) {
@@ -199,15 +207,23 @@ Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settin
     double seconds = 0;
     in >> seconds;
     std::fprintf(stderr, "bench_supervised: %s from %s\n", name.c_str(), cached.c_str());
-    return {ChangeSegmentationModel::load(cached), seconds};
+    return {ChangeSegmentationModel::load(cached), seconds, cached};
   }
-  job.modelPath = cached.empty() ? test::tempDir() + "/" + name + ".dc3dcd" : cached;
+  job.modelPath = cached.empty() ? test::tempDir() + "/" + name + "-e" + (settings.epochs ? std::to_string(*settings.epochs) : "preset") + ".dc3dcd"
+                                 : cached;
+  double seconds = 0;
+  if (grownFrom) {
+    std::filesystem::copy_file(grownFrom->path + ".checkpoint", job.modelPath + ".checkpoint",
+                               std::filesystem::copy_options::overwrite_existing);
+    job.resume = true;
+    seconds = grownFrom->seconds;
+  }
   TrainingData data = dataOf(train, job.settings.resolve());
   const auto t0 = std::chrono::steady_clock::now();
   runTrainJob(data, job);
-  const double seconds = secondsSince(t0);
+  seconds += secondsSince(t0);
   if (!cached.empty()) writeTextFileAtomically(cached + ".seconds", std::to_string(seconds) + "\n");
-  return {ChangeSegmentationModel::load(job.modelPath), seconds};
+  return {ChangeSegmentationModel::load(job.modelPath), seconds, job.modelPath};
 }
 
 std::vector<std::int32_t> withoutHeldOut(std::vector<std::int32_t> classIndex, const std::vector<std::uint8_t>& heldOut) {
@@ -331,18 +347,27 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     }
   }
 
+  const std::vector<int> curve = test::envList<int>("DC3DCD_SUP_EPOCHS_CURVE", {});
+  REQUIRE(std::is_sorted(curve.begin(), curve.end()) && (curve.empty() || curve.front() >= 1));
   for (const Backbone b : {Backbone::Siamese, Backbone::EncoderFusion}) {
     const std::string method = "sup-" + backboneName(b);
     if (!wanted(methods, method)) continue;
-    TrainSettings s = settings;
-    s.backbone = b;
-    Trained net = trainNetwork(train, s, true, method, target);
-    results.trainSeconds[method] = net.seconds;
-    for (const Tile* t : test) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const RawPrediction p = predictRaw(net.model, *t);
-      std::vector<int> code(p.cluster.begin(), p.cluster.end());  // urb3dcd: code = index
-      results.add(method, *t, scoreCodes(code, t->truth), secondsSince(t0));
+    std::vector<std::optional<int>> counts{settings.epochs};
+    if (!curve.empty()) counts.assign(curve.begin(), curve.end());
+    std::optional<Trained> previous;
+    for (const std::optional<int>& epochs : counts) {
+      TrainSettings s = settings;
+      s.backbone = b;
+      s.epochs = epochs;
+      previous = trainNetwork(train, s, true, method, target, previous ? &*previous : nullptr);
+      const std::string label = curve.empty() ? method : method + "[epochs=" + std::to_string(*epochs) + "]";
+      results.trainSeconds[label] = previous->seconds;
+      for (const Tile* t : test) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const RawPrediction p = predictRaw(previous->model, *t);
+        std::vector<int> code(p.cluster.begin(), p.cluster.end());  // urb3dcd: code = index
+        results.add(label, *t, scoreCodes(code, t->truth), secondsSince(t0));
+      }
     }
   }
 
