@@ -134,7 +134,7 @@ void registerTrain(CLI::App& app) {
                                            : "K = " + std::to_string(r.config.network.clusters);
       std::printf("trained %s (%s, %s input features, %s, %d epochs, seed %llu) in %.1f s; wrote %s\n",
                   config.name.c_str(), backboneName(config.network.backbone).c_str(),
-                  config.network.inputFeatures ? "with" : "without", outputs.c_str(), config.training.epochs,
+                  config.network.inputFeatures ? "with" : "without", outputs.c_str(), r.config.training.epochs,
                   (unsigned long long)o->job.settings.seed, r.trainSeconds, o->job.modelPath.c_str());
     });
   });

@@ -69,8 +69,9 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
   return data;
 }
 
-ModelConfig TrainSettings::resolve() const {
+ModelConfig TrainSettings::resolve(bool supervised) const {
   ModelConfig c = ModelConfig::preset(preset);
+  if (supervised && c.training.supervisedEpochs > 0) c.training.epochs = c.training.supervisedEpochs;
   if (backbone) c.network.backbone = *backbone;
   if (inputFeatures) c.network.inputFeatures = *inputFeatures;
   if (clusters) {
@@ -187,8 +188,8 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
                            const std::function<void(const std::vector<EpochRecord>&)>& onEpoch) {
   if (options.modelPath.empty()) throw UsageError("train: give -o MODEL");
   TrainJobResult result;
-  result.config = options.settings.resolve();
   const bool supervised = !options.supervised.labels.empty();
+  result.config = options.settings.resolve(supervised);
   if (supervised) {
     if (options.settings.clusters)
       throw UsageError("--k is DC3DCD's number of pseudo-clusters; a supervised network has one output per class");
@@ -197,7 +198,11 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
     for (const EpochPair& p : data.pairs) pairs.push_back(&p);
     result.labels = readTrainingLabels(options.supervised, data.files, pairs);
     result.config = withClassifierHead(result.config, result.labels->schema);
-    logInfo("supervised training on " + result.labels->source);
+    const char* from = options.settings.epochs ? "--epochs"
+                       : result.config.training.supervisedEpochs > 0 ? "the preset's training.supervisedEpochs"
+                                                                      : "the preset's training.epochs";
+    logInfo("supervised training on " + result.labels->source + ", " + std::to_string(result.config.training.epochs) +
+            " epochs (" + from + ")");
   }
   result.checkpointPath = options.modelPath + ".checkpoint";
   result.logCsvPath = options.modelPath + ".log.csv";

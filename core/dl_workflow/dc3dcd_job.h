@@ -69,7 +69,9 @@ struct TrainSettings {
   std::optional<int> clusterCylinders;  // training.clusterCylinders (0 = every grid cylinder)
   std::uint64_t seed = kDefaultSeed;
   FeatureOptions features;
-  ModelConfig resolve() const;  // throws UsageError on a bad override
+  // The preset with the overrides; `supervised`: training.epochs becomes the preset's
+  // training.supervisedEpochs unless `epochs` is given. Throws UsageError on a bad override.
+  ModelConfig resolve(bool supervised = false) const;
 };
 
 struct TrainJobOptions {

@@ -166,6 +166,7 @@ Schema schemaOf(ModelConfig& c) {
   s.data["augmentMinKeep"] = number(d.augmentMinKeep, 0.05f, 1.f);
   TrainingConfig& t = c.training;
   s.training["epochs"] = number(t.epochs, 0, 1 << 20);
+  s.training["supervisedEpochs"] = number(t.supervisedEpochs, 0, 1 << 20);
   s.training["learningRate"] = number(t.learningRate, 0.0, 10.0);
   s.training["momentum"] = number(t.momentum, 0.0, 1.0);
   s.training["weightDecay"] = number(t.weightDecay, 0.0, 1.0);

@@ -70,6 +70,10 @@ struct DataConfig {
 
 struct TrainingConfig {
   int epochs = 55;
+  // Epochs of supervised training (`train --supervised`) when --epochs is not given; 0 = `epochs`.
+  // Its own count: the classifier learns from one label per point, not from the moving
+  // pseudo-labels, and goes on improving well past DC3DCD's schedule (docs/benchmarks.md).
+  int supervisedEpochs = 0;
   double learningRate = 1e-3, momentum = 0.98, weightDecay = 1e-3;
   double gradClipValue = 100, l2Penalty = 1e-6;
   double lrDecay = 0.9885;              // exponential, per epoch

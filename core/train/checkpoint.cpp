@@ -36,6 +36,7 @@ std::string tensorText(torch::Tensor t) {
 nlohmann::json stateRelevantConfig(const ModelConfig& c) {
   nlohmann::json j = nlohmann::json::parse(c.toJson());
   j["training"].erase("epochs");
+  j["training"].erase("supervisedEpochs");
   j["training"].erase("closingClustering");  // after the last epoch: no state of the epochs
   j.erase("description");
   j.erase("name");

@@ -31,13 +31,14 @@
 // Environment (the harness reads argv as a case filter):
 //   DC3DCD_SUP_PAIRS (1,2,3,4,5,6,7,8)  pair seeds; DC3DCD_SUP_TRAIN: how many train (half)
 //   DC3DCD_SUP_TARGET (125000)  epoch-2 points per pair
-//   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's), DC3DCD_SUP_K (1000)
+//   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's: supervisedEpochs for sup-*), DC3DCD_SUP_K (1000)
 //   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
 //   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
 //   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)
-//   DC3DCD_SUP_MODEL_DIR: keep the trained networks there and reuse them (cachedModelPath below)
+//   DC3DCD_SUP_MODEL_DIR: keep the trained networks there and reuse them (cachedModelPath below);
+//                            a training interrupted there resumes from its checkpoint
 //   DC3DCD_SUP_EPOCHS_CURVE (e.g. 18,36,54): the supervised networks trained once, each count
 //                            resumed from the previous count's checkpoint, the test tiles scored at
 //                            every count (method "sup-efskpconv[epochs=18]" ...; train_s the total)
@@ -190,9 +191,10 @@ std::string cachedModelPath(const std::vector<const Tile*>& train, const TrainSe
   return (std::filesystem::path(dir) / key.str()).string();
 }
 
-// `grownFrom` (a network of fewer epochs, same settings otherwise): its checkpoint is resumed, so
-// that only the further epochs are trained (the lr schedule depends on the epoch alone: the result
-// is the uninterrupted run) and the seconds are the total.
+// Resumed (only the further epochs trained; the lr schedule depends on the epoch alone, so the
+// result is the uninterrupted run): an interrupted run of the same name's checkpoint in
+// DC3DCD_SUP_MODEL_DIR, else `grownFrom`'s (a network of fewer epochs, same settings otherwise).
+// The seconds are then this run's plus the resumed epochs' own (from the log).
 Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settings, bool supervised, const std::string& name,
                      double target, const Trained* grownFrom = nullptr) {
   TrainJobOptions job;
@@ -200,6 +202,7 @@ Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settin
   if (supervised) {
     job.settings.clusters.reset();
     job.supervised.labels = attr::ChangeLabel;
+    if (!job.settings.epochs) job.settings.epochs = job.settings.resolve(true).training.epochs;  // named by its count
   }
   const std::string cached = cachedModelPath(train, job.settings, name, target);
   if (!cached.empty() && std::filesystem::exists(cached) && std::filesystem::exists(cached + ".seconds")) {
@@ -209,19 +212,21 @@ Trained trainNetwork(const std::vector<const Tile*>& train, TrainSettings settin
     std::fprintf(stderr, "bench_supervised: %s from %s\n", name.c_str(), cached.c_str());
     return {ChangeSegmentationModel::load(cached), seconds, cached};
   }
-  job.modelPath = cached.empty() ? test::tempDir() + "/" + name + "-e" + (settings.epochs ? std::to_string(*settings.epochs) : "preset") + ".dc3dcd"
+  job.modelPath = cached.empty() ? test::tempDir() + "/" + name + "-e" +
+                                     (job.settings.epochs ? std::to_string(*job.settings.epochs) : "preset") + ".dc3dcd"
                                  : cached;
-  double seconds = 0;
-  if (grownFrom) {
-    std::filesystem::copy_file(grownFrom->path + ".checkpoint", job.modelPath + ".checkpoint",
-                               std::filesystem::copy_options::overwrite_existing);
+  const std::string checkpoint = job.modelPath + ".checkpoint";
+  job.resume = !cached.empty() && std::filesystem::exists(checkpoint);
+  if (!job.resume && grownFrom) {
+    std::filesystem::copy_file(grownFrom->path + ".checkpoint", checkpoint, std::filesystem::copy_options::overwrite_existing);
     job.resume = true;
-    seconds = grownFrom->seconds;
   }
-  TrainingData data = dataOf(train, job.settings.resolve());
+  if (job.resume) std::fprintf(stderr, "bench_supervised: %s resumes %s\n", name.c_str(), checkpoint.c_str());
+  TrainingData data = dataOf(train, job.settings.resolve(supervised));
   const auto t0 = std::chrono::steady_clock::now();
-  runTrainJob(data, job);
-  seconds += secondsSince(t0);
+  const TrainJobResult r = runTrainJob(data, job);
+  double seconds = secondsSince(t0);
+  for (int e = 0; e < r.training.resumedFromEpoch; ++e) seconds += r.training.log[std::size_t(e)].totalSeconds;
   if (!cached.empty()) writeTextFileAtomically(cached + ".seconds", std::to_string(seconds) + "\n");
   return {ChangeSegmentationModel::load(job.modelPath), seconds, job.modelPath};
 }

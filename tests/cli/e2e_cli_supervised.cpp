@@ -13,6 +13,7 @@
 #include "baselines/random_forest.h"
 #include "cli_runner.h"
 #include "cloud/epoch_pair.h"
+#include "nn/change_segmentation_model.h"
 #include "dl_workflow/refine_job.h"
 #include "io/cloud_io.h"
 #include "review/cluster_statistics.h"
@@ -131,6 +132,28 @@ TEST_CASE("train --supervised label_ch, then predict: a class and a confidence p
   CHECK_EQ(refused.code, 1);
   CHECK_EQ(refused.errLines(), 1);
   CHECK(refused.err.find("other labels") != std::string::npos);
+}
+
+TEST_CASE("train --supervised: the preset's training.supervisedEpochs unless --epochs; DC3DCD keeps training.epochs") {
+  const std::string d = simDir(), t = tempDir(), preset = t + "/tiny_sup.json";
+  nlohmann::json p = nlohmann::json::parse(slurp(tinyPresetFile()));
+  p["training"]["epochs"] = 1;
+  p["training"]["supervisedEpochs"] = 2;
+  std::ofstream(preset) << p.dump();
+  // Epochs used: in the log (one line per epoch), the record's configuration and the model's.
+  auto trainedEpochs = [&](const std::string& options, const std::string& model) {
+    const CliResult r = runCli("--quiet train " + pairOf(d) + " --preset " + preset + " --seed 3 " + options + " -o " + model);
+    REQUIRE(r.code == 0);
+    const nlohmann::json record = nlohmann::json::parse(slurp(model + ".json"));
+    CHECK_EQ(record["log"].size(), lines(slurp(model + ".log.csv")).size() - 1);
+    CHECK_EQ(nlohmann::json::parse(ChangeSegmentationModel::load(model).config().toJson())["training"]["epochs"],
+             record["config"]["training"]["epochs"]);
+    CHECK(r.out.find(std::to_string(record["log"].size()) + " epochs") != std::string::npos);
+    return record["config"]["training"]["epochs"].get<int>();
+  };
+  CHECK_EQ(trainedEpochs("--supervised label_ch", t + "/sup.dc3dcd"), 2);
+  CHECK_EQ(trainedEpochs("--supervised label_ch --epochs 3", t + "/sup3.dc3dcd"), 3);
+  CHECK_EQ(trainedEpochs("", t + "/dc3dcd.dc3dcd"), 1);
 }
 
 TEST_CASE("baseline --method rf: trained on labels, saved, and predict applies the forest to the pair") {
