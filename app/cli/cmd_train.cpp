@@ -22,7 +22,9 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
   cmd->add_flag("--input-features", o.withFeatures, "Feed the 10 hand-crafted features [1, f0..f9] (default: the preset's)");
   cmd->add_flag("--no-input-features", o.withoutFeatures, "Feed only the constant 1 channel")->excludes("--input-features");
   cmd->add_option("--k", o.clusters, "Number of pseudo-clusters K (default: the preset's, 1000)")->check(CLI::Range(2, 65534));
-  cmd->add_option("--epochs", o.epochs, "Training epochs (default: the preset's)")->check(CLI::Range(1, 100000));
+  cmd->add_option("--epochs", o.epochs,
+                  "Training epochs (default: the preset's training.epochs; train --supervised: its training.supervisedEpochs)")
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--cluster-cylinders", o.clusterCylinders,
                   "Grid cylinders of each epoch's clustering pass, a random sample drawn every epoch (default: the "
                   "preset's; 0: all, as the reference)")
