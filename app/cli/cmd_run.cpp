@@ -36,8 +36,7 @@ void registerRun(CLI::App& app) {
       job.modelPath = outputPath(o->dir, "model.dc3dcd");
       ProgressBar bar("run");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 0.9), predict(bar, 0.9, 1.0);
-      TrainingData data = prepareTrainingData(trainingPairsOfThisRank(o->train), config, job.settings.features, prepare,
-                                              &resolvePairPreparation(o->train.prep));
+      TrainingData data = trainingDataOfThisRank(o->train, config, prepare);
       const std::vector<std::vector<std::int32_t>> truth = readTruthPerTile(data, job.truth);
       const TrainJobResult trained = runTrainJob(data, job, train, printEpoch);
       std::printf("trained in %.1f s: %s\n", trained.trainSeconds, job.modelPath.c_str());
@@ -53,6 +52,21 @@ void registerRun(CLI::App& app) {
         out.push_back(tiles ? tileOutputs({tileDir, o->txt, tileDir}, f.name)
                             : PredictOutputs{outputPath(o->dir, "clusters.las"), o->txt,
                                              outputPath(o->dir, "clusters_stats.json")});
+      if (data.pairs.empty()) {  // streamed tiles: read again one at a time (truth is then not read)
+        double predictSeconds = 0, statsSeconds = 0;
+        for (std::size_t t = 0; t < data.files.size(); ++t) {
+          const double n = double(data.files.size());
+          SubProgress tile(predict, double(t) / n, double(t + 1) / n);
+          TrainingData one = prepareTrainingData({data.files[t]}, config, job.settings.features, tile,
+                                                 &resolvePairPreparation(o->train.prep));
+          const PredictJobResult r = runPredictJob(model, one, out[t], trained.record, tile);
+          printPrediction(r, 0, "tile " + data.files[t].name, out[t]);
+          predictSeconds += r.predictSeconds;
+          statsSeconds += r.statsSeconds;
+        }
+        printPredictionTime(data.files.size(), predictSeconds, statsSeconds);
+        return;
+      }
       PredictJobResult predicted = runPredictJob(model, data, out, trained.record, predict);
       for (std::size_t t = 0; t < data.files.size(); ++t)
         printPrediction(predicted, t, tiles ? "tile " + data.files[t].name : data.files[t].epoch2, out[t]);

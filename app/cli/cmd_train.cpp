@@ -40,6 +40,15 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
                   "DC3DCD-V2 (efskpconv): unchanged-similarity term from c2c-otsu, m3c2 or truth (default: off)")
       ->check(CLI::IsMember({"c2c-otsu", "m3c2", "truth"}));
   cmd->add_flag("--resume", o.job.resume, "Continue from MODEL.checkpoint (same seed and options)");
+  cmd->add_option("--resident-tiles", o.residentTiles,
+                  "A directory of pairs: tiles held at once, the others read again when needed (auto: as many as "
+                  "fit in 512 MiB; 0: all, read once)")
+      ->capture_default_str()
+      ->check([](const std::string& v) {
+        return v == "auto" || (!v.empty() && v.size() < 10 && v.find_first_not_of("0123456789") == std::string::npos)
+                   ? std::string()
+                   : std::string("expected auto or a number of tiles >= 0");
+      });
   addFeatureOptions(cmd, o.job.settings.features);
   addPairPreparationOptions(cmd, o.prep);
 }
@@ -78,6 +87,25 @@ std::vector<PairFiles> trainingPairsOfThisRank(TrainCommandOptions& o) {
   std::vector<PairFiles> mine;
   for (std::size_t t : tilesOfPart(pairs.size(), ranks.rank() + 1, ranks.size())) mine.push_back(pairs[t]);
   return mine;
+}
+
+TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& config, Progress& progress) {
+  const std::vector<PairFiles> pairs = trainingPairsOfThisRank(o);
+  const PairPreparation& preparation = resolvePairPreparation(o.prep);
+  const bool automatic = o.residentTiles == "auto";
+  ResidencyLimits limits;
+  // 512 MiB of tiles (~100 B per point of both epochs: ~5 M points) beside LibTorch's ~0.3 GB
+  // and one tile being read: a campaign then trains in about 1 GB, and smaller ones exactly as
+  // if read whole.
+  if (automatic) limits.bytes = std::size_t(512) << 20;
+  else limits.tiles = std::size_t(std::stoul(o.residentTiles));
+  // These read the raw points of every tile during training.
+  const bool rawPoints = !o.job.truth.empty() || !o.job.supervised.labels.empty() || !o.job.contrastive.empty();
+  if (rawPoints && limits.tiles > 0)
+    throw UsageError("--resident-tiles: --truth, --supervised and --contrastive need every tile held (give 0 or auto)");
+  if (o.inputs.size() == 2 || pairs.size() <= 1 || (limits.tiles == 0 && limits.bytes == 0) || rawPoints)
+    return prepareTrainingData(pairs, config, o.job.settings.features, progress, &preparation);
+  return streamedTrainingData(pairs, config, limits, o.job.settings.features, progress, &preparation);
 }
 
 void printEpoch(const std::vector<EpochRecord>& log) {
@@ -127,8 +155,7 @@ void registerTrain(CLI::App& app) {
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
       SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
-      TrainingData data = prepareTrainingData(trainingPairsOfThisRank(*o), config, o->job.settings.features, prepare,
-                                              &resolvePairPreparation(o->prep));
+      TrainingData data = trainingDataOfThisRank(*o, config, prepare);
       o->job.releaseClouds = true;  // nothing predicts on them here
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);
       const std::string outputs = r.labels ? std::to_string(r.config.network.clusters) + " classes of " + r.labels->schema.name +

@@ -23,6 +23,7 @@ struct TrainCommandOptions {
   std::string backbone;
   bool withFeatures = false, withoutFeatures = false;
   int clusters = 0, epochs = 0, clusterCylinders = -1;
+  std::string residentTiles = "auto";  // --resident-tiles: auto, 0 (all, read whole) or N
   dc3dcd::TrainJobOptions job;
   PairPreparationOptions prep;  // --register [METHOD] & co
 };
@@ -33,6 +34,11 @@ void applyTrainOverrides(TrainCommandOptions& o);
 // every rank all of them, sharing the grid) with o.job set for data-parallel training; ranks
 // other than 0 then print nothing but warnings and errors.
 std::vector<dc3dcd::PairFiles> trainingPairsOfThisRank(TrainCommandOptions& o);
+// The training data of `train`/`run` for this rank: its pairs read whole (one pair, --resident-tiles
+// 0, or --truth/--supervised/--contrastive with auto), or as streamed tiles (--resident-tiles N;
+// auto: as many as fit in 512 MiB, every tile when they all fit). Streamed data has no `pairs`.
+dc3dcd::TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const dc3dcd::ModelConfig& config,
+                                            dc3dcd::Progress& progress);
 // One tile's prediction: its counts and the files written (stdout); then the time of all tiles.
 void printPrediction(const dc3dcd::PredictJobResult& r, std::size_t tile, const std::string& name,
                      const dc3dcd::PredictOutputs& out);

@@ -57,7 +57,26 @@ CylinderDataset::CylinderDataset(DatasetOptions options, PyramidSpec spec)
                 ") differs from dl0 (" + std::to_string(options_.firstGridSize) + ")");
 }
 
-void CylinderDataset::addTile(const EpochPair& pair, const std::string& name, Progress& progress) {
+namespace {
+
+std::size_t cloudBytes(const PointCloud& cloud) {
+  std::size_t bytes = cloud.positionVector().capacity() * sizeof(float);
+  for (const AttributeChannel& c : cloud.attributes()) bytes += c.size() * scalarSize(c.info().type);
+  return bytes;
+}
+
+}  // namespace
+
+std::size_t DatasetTile::residentBytes() const {
+  // The trees: an index per point and its share of the nodes (~16 B per point, both epochs).
+  const std::size_t trees = 16 * (dl0First.size() + dl0Second.size());
+  return cloudBytes(dl0First) + cloudBytes(dl0Second) + trees +
+         sizeof(std::uint32_t) * (voxelOfRaw1.capacity() + voxelOfRaw2.capacity()) +
+         sizeof(float) * (handCrafted1.capacity() + handCrafted2.capacity());
+}
+
+std::unique_ptr<DatasetTile> CylinderDataset::buildTile(const EpochPair& pair, const std::string& name,
+                                                        Progress& progress) const {
   auto tile = std::make_unique<DatasetTile>();
   tile->name = name;
   progress.report(0.0, name + ": grid subsampling (dl0)");
@@ -73,18 +92,105 @@ void CylinderDataset::addTile(const EpochPair& pair, const std::string& name, Pr
     tile->handCrafted1 = handCraftedTable(tile->dl0First, name, pair.name1());
     tile->handCrafted2 = handCraftedTable(tile->dl0Second, name, pair.name2());
   }
-  if (const AttributeChannel* labels = pair.epoch2().find(options_.labelAttribute))
-    tile->labels2 = voxelMajorityLabels(*labels, tile->voxelOfRaw2, tile->dl0Second.size());
   progress.report(0.6, name + ": cylinder trees");
   tile->sampler = std::make_unique<CylinderSampler>(tile->dl0First, tile->dl0Second);
-  tiles_.push_back(std::move(tile));
-  addGridCylinders(std::uint32_t(tiles_.size() - 1));
-  rebuildTrainingDraw();
+  return tile;
+}
+
+void CylinderDataset::indexTile(std::unique_ptr<DatasetTile> tile, const EpochPair& pair, TilePairLoader loader) {
+  TileEntry entry;
+  entry.name = tile->name;
+  entry.dl0Points2 = tile->dl0Second.size();
+  if (const AttributeChannel* labels = pair.epoch2().find(options_.labelAttribute))
+    entry.labels2 = voxelMajorityLabels(*labels, tile->voxelOfRaw2, tile->dl0Second.size());
+  entry.candidates = candidateVoxels(tile->dl0Second.positions(), tile->dl0Second.size(), tile->dl0Second.origin(),
+                                     options_.cylinderRadius);
+  entry.loader = std::move(loader);
+  const std::uint32_t t = std::uint32_t(tiles_.size());
+  addGridCylinders(t, *tile);
+  entry.resident = std::move(tile);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    entry.lastUse = ++useClock_;
+    tiles_.push_back(std::move(entry));
+    if (limits_.tiles) capacity_ = std::min(capacity_, limits_.tiles);
+    releaseBeyond(capacity_, t);
+    std::size_t bytes = 0;
+    for (const TileEntry& e : tiles_)
+      if (e.resident) bytes += e.resident->residentBytes();
+    if (limits_.bytes && bytes > limits_.bytes && residentCount() > 1) {
+      // Release until the rest fits; their count is the capacity from now on.
+      while (bytes > limits_.bytes && residentCount() > 1) {
+        const std::size_t before = residentCount();
+        releaseBeyond(before - 1, t);
+        bytes = 0;
+        for (const TileEntry& e : tiles_)
+          if (e.resident) bytes += e.resident->residentBytes();
+      }
+      capacity_ = std::min(capacity_, residentCount());
+    }
+  }
+  // A streamed dataset's draw waits for setPseudoLabels (its tiles are many: one rebuild each
+  // would be quadratic).
+  if (!tiles_.back().loader) rebuildTrainingDraw();
+}
+
+void CylinderDataset::addTile(const EpochPair& pair, const std::string& name, Progress& progress) {
+  indexTile(buildTile(pair, name, progress), pair, {});
   progress.report(1.0, name + ": indexed");
 }
 
-void CylinderDataset::addGridCylinders(std::uint32_t t) {
-  const DatasetTile& tile = *tiles_[t];
+void CylinderDataset::addStreamedTile(const std::string& name, TilePairLoader loader, Progress& progress) {
+  if (!loader) throw Error("dataset: tile " + name + ": no loader (internal)");
+  SubProgress load(progress, 0.0, 0.7), build(progress, 0.7, 1.0);
+  const EpochPair pair = loader(load);
+  indexTile(buildTile(pair, name, build), pair, std::move(loader));
+  progress.report(1.0, name + ": indexed");
+}
+
+std::size_t CylinderDataset::residentCount() const {
+  std::size_t n = 0;
+  for (const TileEntry& e : tiles_) n += e.resident != nullptr;
+  return n;
+}
+
+void CylinderDataset::releaseBeyond(std::size_t capacity, std::uint32_t keep) const {
+  // Called under mutex_. Tiles added whole are never released.
+  for (std::size_t resident = residentCount(); resident > capacity; --resident) {
+    TileEntry* oldest = nullptr;
+    for (std::uint32_t t = 0; t < tiles_.size(); ++t) {
+      TileEntry& e = tiles_[t];
+      if (t != keep && e.resident && e.loader && (!oldest || e.lastUse < oldest->lastUse)) oldest = &e;
+    }
+    if (!oldest) return;
+    oldest->resident.reset();  // freed once the last batch cutting from it is built
+  }
+}
+
+std::shared_ptr<const DatasetTile> CylinderDataset::acquire(std::uint32_t t) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  TileEntry& e = tiles_.at(t);
+  e.lastUse = ++useClock_;
+  if (e.resident) return e.resident;
+  releaseBeyond(capacity_ - 1, t);  // room first: the peak is capacity_ tiles
+  const EpochPair pair = e.loader(noProgress());
+  std::unique_ptr<DatasetTile> tile = buildTile(pair, e.name, noProgress());
+  if (tile->dl0Second.size() != e.dl0Points2)
+    throw Error("dataset: tile " + e.name + " changed since it was indexed (" + std::to_string(tile->dl0Second.size()) +
+                " epoch-2 dl0 points, " + std::to_string(e.dl0Points2) + " before)");
+  e.resident = std::move(tile);
+  ++loads_;
+  return e.resident;
+}
+
+const DatasetTile& CylinderDataset::tile(std::size_t t) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const TileEntry& e = tiles_.at(t);
+  if (!e.resident) throw Error("dataset: tile " + e.name + " is not resident (a streamed dataset; internal)");
+  return *e.resident;
+}
+
+void CylinderDataset::addGridCylinders(std::uint32_t t, const DatasetTile& tile) {
   const std::vector<CylinderCentre> all = gridCentres(tile.dl0Second, options_.cylinderRadius, options_.gridMode, options_.gridSpacing);
   std::size_t skipped = 0;
   for (const CylinderCentre& c : nonEmptyCentres(*tile.sampler, all, options_.cylinderRadius, &skipped))
@@ -96,38 +202,44 @@ void CylinderDataset::addGridCylinders(std::uint32_t t) {
 }
 
 bool CylinderDataset::hasLabels() const {
-  for (const auto& t : tiles_)
-    if (t->labels2.empty()) return false;
+  for (const TileEntry& t : tiles_)
+    if (t.labels2.empty()) return false;
   return !tiles_.empty();
 }
 
-void CylinderDataset::setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile) {
+void CylinderDataset::setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile,
+                                      std::vector<std::uint32_t> drawTiles) {
   if (labelsPerTile.size() != tiles_.size())
     throw Error("dataset: " + std::to_string(labelsPerTile.size()) + " label sets for " +
                 std::to_string(tiles_.size()) + " tiles");
   for (std::size_t t = 0; t < tiles_.size(); ++t)
-    if (labelsPerTile[t].size() != tiles_[t]->dl0Second.size())
-      throw Error("dataset: tile " + tiles_[t]->name + ": " + std::to_string(labelsPerTile[t].size()) +
-                  " labels for " + std::to_string(tiles_[t]->dl0Second.size()) + " epoch-2 dl0 points");
-  for (std::size_t t = 0; t < tiles_.size(); ++t) tiles_[t]->labels2 = std::move(labelsPerTile[t]);
+    if (labelsPerTile[t].size() != tiles_[t].dl0Points2)
+      throw Error("dataset: tile " + tiles_[t].name + ": " + std::to_string(labelsPerTile[t].size()) +
+                  " labels for " + std::to_string(tiles_[t].dl0Points2) + " epoch-2 dl0 points");
+  for (std::uint32_t t : drawTiles)
+    if (t >= tiles_.size()) throw Error("dataset: draw tile " + std::to_string(t) + " out of range (internal)");
+  for (std::size_t t = 0; t < tiles_.size(); ++t) tiles_[t].labels2 = std::move(labelsPerTile[t]);
+  drawTiles_ = std::move(drawTiles);
   rebuildTrainingDraw();
 }
 
 void CylinderDataset::rebuildTrainingDraw() {
   // One draw over the candidates of every tile (the reference balances over the whole training
-  // set). BalancedCentreDraw groups candidates by label with a stable sort; the same stable sort
+  // set), or of the draw tiles of a streamed dataset. BalancedCentreDraw groups candidates by label with a stable sort; the same stable sort
   // of (candidate, tile) tells which tile a drawn candidate belongs to — checked below.
   struct Tagged {
     CylinderCentre centre;
     std::uint32_t tile;
   };
   std::vector<Tagged> tagged;
-  for (std::uint32_t t = 0; t < tiles_.size(); ++t) {
-    const DatasetTile& tile = *tiles_[t];
-    const std::vector<std::int32_t> zeros(tile.labels2.empty() ? tile.dl0Second.size() : 0, 0);
+  std::vector<std::uint32_t> drawn = drawTiles_;
+  if (drawn.empty())
+    for (std::uint32_t t = 0; t < tiles_.size(); ++t) drawn.push_back(t);
+  for (const std::uint32_t t : drawn) {
+    const TileEntry& tile = tiles_[t];
+    const std::vector<std::int32_t> zeros(tile.labels2.empty() ? tile.dl0Points2 : 0, 0);
     const std::int32_t* labels = tile.labels2.empty() ? zeros.data() : tile.labels2.data();
-    for (const CylinderCentre& c : trainingCandidates(tile.dl0Second.positions(), tile.dl0Second.size(),
-                                                      tile.dl0Second.origin(), labels, options_.cylinderRadius))
+    for (const CylinderCentre& c : labelledCandidates(tile.candidates, labels))
       if (c.label >= 0) tagged.push_back({c, t});  // label −1: no label there (supervised), never a centre
   }
   draw_.reset();
@@ -155,7 +267,9 @@ const BalancedCentreDraw& CylinderDataset::trainingDraw() const {
 }
 
 CylinderPair CylinderDataset::cylinderPair(const CylinderRef& ref, Rng* rng) const {
-  const DatasetTile& tile = *tiles_.at(ref.tile);
+  const std::shared_ptr<const DatasetTile> held = acquire(ref.tile);
+  const DatasetTile& tile = *held;
+  const std::vector<std::int32_t>& labels2 = tiles_[ref.tile].labels2;
   CylinderIndices cyl = tile.sampler->extract(ref.centre, options_.cylinderRadius);
   if (rng) thinCylinder(cyl, options_.augmentation, *rng);
   if (cyl.empty())
@@ -171,9 +285,9 @@ CylinderPair CylinderDataset::cylinderPair(const CylinderRef& ref, Rng* rng) con
   pair.features1 = inputFeatures(cyl.epoch1, tile.handCrafted1, f);
   pair.features2 = inputFeatures(cyl.epoch2, tile.handCrafted2, f);
   pair.sourceIndex2 = cyl.epoch2;
-  if (!tile.labels2.empty()) {
+  if (!labels2.empty()) {
     pair.labels2.reserve(cyl.epoch2.size());
-    for (const std::uint32_t i : cyl.epoch2) pair.labels2.push_back(tile.labels2[i]);
+    for (const std::uint32_t i : cyl.epoch2) pair.labels2.push_back(labels2[i]);
   }
   return pair;
 }
@@ -211,7 +325,7 @@ NetworkBatch CylinderDataset::trainingBatch(std::uint64_t seed, std::uint64_t ba
                     " training cylinders in a row had no point of one epoch (do the epochs overlap?)");
       const CylinderCentre& c = draw.draw(rng);
       const CylinderRef ref{drawTile_[std::size_t(&c - draw.candidates().data())], c};
-      if (tiles_[ref.tile]->sampler->hasBothEpochs(c.x, c.y, options_.cylinderRadius)) {
+      if (acquire(ref.tile)->sampler->hasBothEpochs(c.x, c.y, options_.cylinderRadius)) {
         refs.push_back(ref);
         break;
       }
@@ -240,7 +354,8 @@ NetworkBatch CylinderDataset::gridBatch(const std::vector<std::size_t>& order, s
 }
 
 std::vector<std::uint16_t> CylinderDataset::gridCoverCounts(std::size_t t) const {
-  const DatasetTile& tile = *tiles_.at(t);
+  const std::shared_ptr<const DatasetTile> held = acquire(std::uint32_t(t));
+  const DatasetTile& tile = *held;
   std::vector<std::uint16_t> count(tile.dl0Second.size(), 0);
   for (const CylinderRef& ref : grid_) {
     if (ref.tile != t) continue;

@@ -18,12 +18,23 @@
 //   redrawnTrainingCylinders); the reference has no guard and fails.
 // * Every batch has its own stream deriveSeed(seed, batchIndex): the reference reseeds each
 //   loader worker with its id every epoch, so rotation angles repeat across epochs.
-// * The label-balanced draw runs over the candidates of all tiles at once, as the reference does.
+// * The label-balanced draw runs over the candidates of all tiles at once, as the reference does
+//   (a streamed dataset: over the candidates of the tiles named in setPseudoLabels).
+//
+// Streamed tiles (addStreamedTile, ResidencyLimits): a tile's dl0 clouds, features and trees are
+// loaded on demand through its loader and released least recently used beyond the limits; only
+// a small index stays per tile (name, grid cylinders, its r/10 candidate voxels and each epoch-2
+// dl0 point's voxel and label: ~8 B per dl0 point). A batch holds the tiles it cuts from while
+// it is built, so a tile is never freed under it.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -57,8 +68,21 @@ struct DatasetTile {
   PointCloud dl0First, dl0Second;           // the dl0 clouds (same origin as the pair)
   std::vector<std::uint32_t> voxelOfRaw1, voxelOfRaw2;  // raw point → its dl0 point
   std::vector<float> handCrafted1, handCrafted2;        // [n_dl0, 10] when features are used
-  std::vector<std::int32_t> labels2;        // current (pseudo-)label per epoch-2 dl0 point, or empty
   std::unique_ptr<CylinderSampler> sampler;  // 2-D trees on the dl0 clouds
+  // Estimated bytes held (clouds, maps, features, trees): what ResidencyLimits::bytes counts.
+  std::size_t residentBytes() const;
+};
+
+// The pair of a streamed tile, loaded again whenever the tile is needed and not resident: the
+// same points each time (with the input features when the dataset uses them).
+using TilePairLoader = std::function<EpochPair(Progress&)>;
+
+// How many streamed tiles may be resident at once (0: no limit): at most `tiles`, and while
+// tiles are added, as many as fit in `bytes` (at least one). The count reached when `bytes`
+// first forces a release is the limit from then on, so training sees a fixed number.
+struct ResidencyLimits {
+  std::size_t tiles = 0;
+  std::size_t bytes = 0;
 };
 
 // A cylinder to cut: tile + centre (in that tile's offset frame).
@@ -78,18 +102,36 @@ class CylinderDataset {
   // Subsamples both epochs at d and indexes them. Throws Error naming the tile when features are
   // requested and a channel f0..f9 is missing.
   void addTile(const EpochPair& pair, const std::string& name, Progress& progress = noProgress());
+  // Loads the tile once to index it; later loads go through `loader` (see ResidencyLimits). The
+  // training draw of streamed tiles is built by setPseudoLabels.
+  void setResidencyLimits(ResidencyLimits limits) { limits_ = limits; }
+  void addStreamedTile(const std::string& name, TilePairLoader loader, Progress& progress = noProgress());
+  // The most tiles resident at once (tileCount() without a limit) and whether that is fewer than
+  // all: training must then take the tiles a few at a time (DeepClusterTrainer).
+  std::size_t residentCapacity() const { return std::min(capacity_, tiles_.size()); }
+  bool streamed() const { return residentCapacity() < tiles_.size(); }
+  // Loads of streamed tiles after their indexing (all threads together).
+  std::size_t tileLoads() const { return loads_.load(); }
 
   const DatasetOptions& options() const { return options_; }
   const PyramidSpec& spec() const { return spec_; }
   int featureChannels() const { return 1 + (options_.handCraftedFeatures ? kHandCraftedChannels : 0); }
   std::size_t tileCount() const { return tiles_.size(); }
-  const DatasetTile& tile(std::size_t t) const { return *tiles_.at(t); }
+  // A resident tile (every tile of a dataset that is not streamed); throws Error otherwise.
+  const DatasetTile& tile(std::size_t t) const;
+  // What the index keeps of every tile, resident or not.
+  const std::string& tileName(std::size_t t) const { return tiles_.at(t).name; }
+  std::size_t dl0Points2(std::size_t t) const { return tiles_.at(t).dl0Points2; }
+  // Current (pseudo-)label per epoch-2 dl0 point of tile t, or empty.
+  const std::vector<std::int32_t>& labels2(std::size_t t) const { return tiles_.at(t).labels2; }
 
   // ---- labels ----
   // Replaces the labels of every tile (one per epoch-2 dl0 point each) and rebuilds the balanced
   // training draw (§4.6: after every clustering step). A label −1 means "no label" (supervised
   // training on part of the points): candidates whose majority is −1 are never drawn.
-  void setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile);
+  // `drawTiles` (a streamed dataset): the draw is over these tiles' candidates only; empty = all.
+  void setPseudoLabels(std::vector<std::vector<std::int32_t>> labelsPerTile,
+                       std::vector<std::uint32_t> drawTiles = {});
   bool hasLabels() const;
   // The global draw over the candidates of all tiles (throws Error when there is none).
   const BalancedCentreDraw& trainingDraw() const;
@@ -120,12 +162,35 @@ class CylinderDataset {
   NetworkBatch batchOf(const std::vector<CylinderRef>& cylinders, Rng* rng) const;
 
  private:
+  // One tile's index entry; `resident` is null while a streamed tile is released.
+  struct TileEntry {
+    std::string name;
+    std::size_t dl0Points2 = 0;
+    std::vector<std::int32_t> labels2;  // current (pseudo-)label per epoch-2 dl0 point, or empty
+    CandidateVoxels candidates;         // r/10 voxels of epoch 2 (training candidates)
+    TilePairLoader loader;              // empty: added whole, never released
+    std::shared_ptr<const DatasetTile> resident;
+    std::uint64_t lastUse = 0;
+  };
+  std::unique_ptr<DatasetTile> buildTile(const EpochPair& pair, const std::string& name, Progress& progress) const;
+  void indexTile(std::unique_ptr<DatasetTile> tile, const EpochPair& pair, TilePairLoader loader);
+  // The tile, loaded if it is not resident (then the least recently used beyond the capacity is
+  // released). Thread-safe.
+  std::shared_ptr<const DatasetTile> acquire(std::uint32_t t) const;
+  void releaseBeyond(std::size_t capacity, std::uint32_t keep) const;
+  std::size_t residentCount() const;
   void rebuildTrainingDraw();
-  void addGridCylinders(std::uint32_t t);
+  void addGridCylinders(std::uint32_t t, const DatasetTile& tile);
 
   DatasetOptions options_;
   PyramidSpec spec_;
-  std::vector<std::unique_ptr<DatasetTile>> tiles_;
+  mutable std::vector<TileEntry> tiles_;  // `resident` and `lastUse` change under mutex_
+  mutable std::mutex mutex_;
+  mutable std::uint64_t useClock_ = 0;
+  mutable std::atomic<std::size_t> loads_{0};
+  ResidencyLimits limits_;
+  std::size_t capacity_ = SIZE_MAX;
+  std::vector<std::uint32_t> drawTiles_;
   std::vector<CylinderRef> grid_;
   std::size_t gridSkipped_ = 0;
   std::unique_ptr<BalancedCentreDraw> draw_;

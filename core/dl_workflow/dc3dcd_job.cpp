@@ -69,6 +69,38 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
   return data;
 }
 
+TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config, ResidencyLimits limits,
+                                  const FeatureOptions& features, Progress& progress, const PairPreparation* preparation) {
+  if (files.empty()) throw Error("training data: no pair");
+  TrainingData data;
+  data.files = files;
+  data.preparations.assign(files.size(), nlohmann::json::object());
+  data.dataset = std::make_unique<CylinderDataset>(datasetOptionsFor(config), config.pyramidSpec());
+  data.dataset->setResidencyLimits(limits);
+  const std::optional<PairPreparation> prepare = preparation ? std::optional<PairPreparation>(*preparation) : std::nullopt;
+  const bool withFeatures = config.network.inputFeatures;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t t = 0; t < files.size(); ++t) {
+    auto record = std::make_shared<nlohmann::json>(nlohmann::json::object());
+    const PairFiles f = files[t];
+    TilePairLoader load = [f, prepare, withFeatures, features, record](Progress& p) {
+      SubProgress read(p, 0.0, 0.5), compute(p, 0.5, 1.0);
+      EpochPair pair = loadEpochPair(f.epoch1, f.epoch2, read);
+      if (prepare) *record = preparePair(pair, *prepare, read);
+      if (withFeatures) ensureFeatureChannels(pair, features, compute);
+      return pair;
+    };
+    SubProgress one(progress, double(t) / double(files.size()), double(t + 1) / double(files.size()));
+    data.dataset->addStreamedTile(f.name, std::move(load), one);
+    data.preparations[t] = *record;
+  }
+  data.indexSeconds = secondsSince(t0);
+  if (data.dataset->streamed())
+    logInfo(std::to_string(files.size()) + " tiles streamed, at most " + std::to_string(data.dataset->residentCapacity()) +
+            " resident");
+  return data;
+}
+
 ModelConfig TrainSettings::resolve(bool supervised) const {
   ModelConfig c = ModelConfig::preset(preset);
   if (supervised && c.training.supervisedEpochs > 0) c.training.epochs = c.training.supervisedEpochs;

@@ -42,6 +42,13 @@ struct PairPreparation;
 TrainingData prepareTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config,
                                  const FeatureOptions& features = {}, Progress& progress = noProgress(),
                                  const PairPreparation* preparation = nullptr);
+// The pairs as streamed tiles (CylinderDataset::addStreamedTile under `limits`): each is read,
+// prepared and given its features once to be indexed, and again whenever training needs it while
+// it is released. `pairs` stays empty: only the dataset holds points. The preparations are those
+// of the first read.
+TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const ModelConfig& config, ResidencyLimits limits,
+                                  const FeatureOptions& features = {}, Progress& progress = noProgress(),
+                                  const PairPreparation* preparation = nullptr);
 // The same for pairs already in memory (the demo, the studio); `files` names them.
 TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vector<PairFiles>& files,
                                    const ModelConfig& config, const FeatureOptions& features = {},

@@ -147,11 +147,19 @@ std::vector<CylinderCentre> nonEmptyCentres(const CylinderSampler& sampler,
 std::vector<CylinderCentre> trainingCandidates(const float* xyz2, std::size_t n2,
                                                const Eigen::Vector3d& origin,
                                                const std::int32_t* labels2, float radius) {
+  return labelledCandidates(candidateVoxels(xyz2, n2, origin, radius), labels2);
+}
+
+CandidateVoxels candidateVoxels(const float* xyz2, std::size_t n2, const Eigen::Vector3d& origin, float radius) {
   checkRadius(radius);
-  std::vector<std::uint32_t> voxelOf;
-  const std::vector<float> xyz = gridSubsamplePositions(xyz2, n2, double(radius) / 10.0, origin, &voxelOf);
-  std::vector<CylinderCentre> out = centresFromXyz(xyz);
-  const std::vector<std::int32_t> majority = voxelMajority(voxelOf, out.size(), labels2);
+  CandidateVoxels out;
+  out.centres = centresFromXyz(gridSubsamplePositions(xyz2, n2, double(radius) / 10.0, origin, &out.voxelOf));
+  return out;
+}
+
+std::vector<CylinderCentre> labelledCandidates(const CandidateVoxels& voxels, const std::int32_t* labels2) {
+  std::vector<CylinderCentre> out = voxels.centres;
+  const std::vector<std::int32_t> majority = voxelMajority(voxels.voxelOf, out.size(), labels2);
   for (std::size_t v = 0; v < out.size(); ++v) out[v].label = majority[v];
   return out;
 }

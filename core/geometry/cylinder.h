@@ -115,6 +115,15 @@ std::vector<CylinderCentre> nonEmptyCentres(const CylinderSampler& sampler,
 std::vector<CylinderCentre> trainingCandidates(const float* xyz2, std::size_t n2,
                                                const Eigen::Vector3d& origin,
                                                const std::int32_t* labels2, float radius);
+// The same in two steps, so that the voxels are found once and only the labels change (a
+// streamed dataset keeps the voxels of a tile whose points it has released): the r/10 voxels
+// (label −1) and each point's voxel, then the voxels' majority labels.
+struct CandidateVoxels {
+  std::vector<CylinderCentre> centres;
+  std::vector<std::uint32_t> voxelOf;  // per epoch-2 point
+};
+CandidateVoxels candidateVoxels(const float* xyz2, std::size_t n2, const Eigen::Vector3d& origin, float radius);
+std::vector<CylinderCentre> labelledCandidates(const CandidateVoxels& voxels, const std::int32_t* labels2);
 
 // The label-balanced random draw of training centres (§1.4 mode 1, §4.6): label k (among the
 // labels present in the candidates) with p_k ∝ sqrt(mean_j(m_j) / m_k), m_k = number of

@@ -58,7 +58,7 @@ void DeepClusterTrainer::saveCheckpoint(int epochsDone) const {
   header["dropout_rng"] = rng.str();
   nlohmann::json tiles = nlohmann::json::array();
   for (std::size_t t = 0; t < data_.tileCount(); ++t)
-    tiles.push_back({{"name", data_.tile(t).name}, {"dl0_points", data_.tile(t).dl0Second.size()}});
+    tiles.push_back({{"name", data_.tileName(t)}, {"dl0_points", data_.dl0Points2(t)}});
   header["tiles"] = tiles;
   nlohmann::json log = nlohmann::json::array();
   for (const EpochRecord& r : log_) log.push_back(r.toJson());
@@ -127,8 +127,8 @@ int DeepClusterTrainer::loadCheckpoint() {
   if (!tiles.is_array() || tiles.size() != data_.tileCount())
     throwFileError(path, "cannot resume: the checkpoint was trained on other data (tile count differs)");
   for (std::size_t t = 0; t < data_.tileCount(); ++t)
-    if (tiles[t].value("dl0_points", std::size_t(0)) != data_.tile(t).dl0Second.size())
-      throwFileError(path, "cannot resume: tile " + data_.tile(t).name + " differs from the one the checkpoint was trained on");
+    if (tiles[t].value("dl0_points", std::size_t(0)) != data_.dl0Points2(t))
+      throwFileError(path, "cannot resume: tile " + data_.tileName(t) + " differs from the one the checkpoint was trained on");
   if (header.value("threads", 0) != computeThreads())
     logWarning("resuming with " + std::to_string(computeThreads()) + " threads; the checkpoint was written with " +
                std::to_string(header.value("threads", 0)) + " (the result may differ in the last bits)");
@@ -146,7 +146,7 @@ int DeepClusterTrainer::loadCheckpoint() {
   labels_.assign(data_.tileCount(), {});
   for (std::size_t t = 0; t < data_.tileCount(); ++t) {
     torch::Tensor l;
-    if (!archive.try_read("labels/" + std::to_string(t), l) || l.numel() != std::int64_t(data_.tile(t).dl0Second.size()))
+    if (!archive.try_read("labels/" + std::to_string(t), l) || l.numel() != std::int64_t(data_.dl0Points2(t)))
       throwFileError(path, "cannot resume: pseudo-labels of tile " + std::to_string(t) + " missing or wrong size");
     l = l.contiguous();
     labels_[t].assign(l.data_ptr<std::int32_t>(), l.data_ptr<std::int32_t>() + l.numel());

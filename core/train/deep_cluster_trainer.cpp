@@ -27,7 +27,7 @@ using Clock = std::chrono::steady_clock;
 
 // Independent random streams of one training run, each further split per epoch.
 enum Stream : std::uint64_t { kOrderStream = 0x0D0E, kAssignOrderStream = 0xA551, kKMeansStream = 0x4B4D,
-                              kTrainStream = 0x7241, kRankStream = 0x52414E4B };
+                              kTrainStream = 0x7241, kRankStream = 0x52414E4B, kTileStream = 0x54494C45 };
 std::uint64_t epochSeed(std::uint64_t seed, Stream stream, int epoch) {
   return deriveSeed(deriveSeed(seed, stream), std::uint64_t(epoch));
 }
@@ -162,6 +162,9 @@ DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions opt
     throw Error("training: the dataset was built with other options than the preset '" + options_.config.name +
                 "' (dl0, cylinder radius, grid or input features)");
   if (data_.tileCount() == 0) throw Error("training: the dataset has no tile");
+  if (data_.streamed() && (!options_.similarityPerTile.empty() || supervised() || !options_.truthPerTile.empty()))
+    throw UsageError("--truth, --supervised and --contrastive need every tile resident (they read the raw points): "
+                     "give --resident-tiles 0");
   if (parallel() && options_.config.data.batchSize < options_.ranks->size())
     throw Error("training: " + std::to_string(options_.ranks->size()) + " ranks share a batch of only " +
                 std::to_string(options_.config.data.batchSize) + " cylinders (use fewer ranks)");
@@ -344,6 +347,29 @@ std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, bool& sa
   return order;
 }
 
+std::vector<std::vector<std::size_t>> DeepClusterTrainer::passesByTile(int epoch, const std::vector<std::size_t>& order,
+                                                                      std::vector<std::uint32_t>& drawTiles) const {
+  // The sample's tiles in a random order of the epoch seed: the first R (the resident capacity)
+  // are the ones the SGD steps draw from, and their passes come last.
+  const std::vector<CylinderRef>& grid = data_.gridCylinders();
+  std::vector<std::uint32_t> tiles;
+  for (std::size_t i : order) tiles.push_back(grid[i].tile);
+  std::sort(tiles.begin(), tiles.end());
+  tiles.erase(std::unique(tiles.begin(), tiles.end()), tiles.end());
+  const std::vector<std::size_t> shuffled = shuffledOrder(tiles.size(), epochSeed(options_.seed, kTileStream, epoch));
+  const std::size_t draws = std::min(data_.residentCapacity(), tiles.size());
+  std::vector<std::size_t> position(data_.tileCount(), 0);
+  drawTiles.clear();
+  for (std::size_t k = 0; k < shuffled.size(); ++k) {
+    const std::uint32_t t = tiles[shuffled[k]];
+    if (k < draws) drawTiles.push_back(t);
+    position[t] = k < draws ? shuffled.size() - draws + k : k - draws;
+  }
+  std::vector<std::vector<std::size_t>> passes(tiles.size());
+  for (std::size_t i : order) passes[position[grid[i].tile]].push_back(i);
+  return passes;
+}
+
 void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progress& progress) {
   const ModelConfig& c = options_.config;
   const int K = c.network.clusters, dim = c.network.headWidth;
@@ -393,12 +419,20 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   bool sampled = false;
   const std::vector<std::size_t> order = clusteringOrder(epoch, sampled);
   record.clusterCylinders = std::int64_t(order.size());
-  // Only part of the grid voted here: the points outside it get no pseudo-label (−1).
-  const bool partial = sampled || (parallel() && options_.sharedTiles);
+  // A streamed dataset: one pass per tile of the sample, the tiles this epoch's SGD steps draw
+  // from last, so that they are still resident when the steps begin.
+  const std::size_t loadsBefore = data_.tileLoads();
+  std::vector<std::uint32_t> drawTiles;
+  const std::vector<std::vector<std::size_t>> passes =
+      data_.streamed() ? passesByTile(epoch, order, drawTiles) : std::vector<std::vector<std::size_t>>{order};
+  // Only part of the grid voted here: the points outside it get no pseudo-label (−1). A streamed
+  // dataset leaves them so too (the nearest voted point's label would need every tile's points).
+  const bool partial = sampled || (parallel() && options_.sharedTiles) || data_.streamed();
   // Several ranks flush their chunks together, batch round by batch round: a rank whose part
   // has fewer batches goes on with empty ones until the last rank's last batch.
   std::vector<double> batches(std::size_t(parallel() ? options_.ranks->size() : 1), 0.0);
-  batches[parallel() ? std::size_t(options_.ranks->rank()) : 0] = double(CylinderDataset::batchCount(order.size(), pass.batchSize));
+  for (const std::vector<std::size_t>& part : passes)
+    batches[parallel() ? std::size_t(options_.ranks->rank()) : 0] += double(CylinderDataset::batchCount(part.size(), pass.batchSize));
   sumOverRanks(batches);
   const double rounds = *std::max_element(batches.begin(), batches.end());
   double roundsDone = 0;
@@ -414,15 +448,18 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     // The first chunk must hold at least K rows for a full k-means.
     if (++batchesInChunk >= limit && (kmeans.initialised() || chunkRows() >= K)) flush();
   };
-  runGridPass(model_, data_, order, pass,
-              [&](const NetworkBatch& batch, const ModelOutput& out) {
-                const std::vector<std::uint32_t> tile = tileOfRows(batch);
-                chunk.insert(chunk.end(), out.features.begin(), out.features.end());
-                for (std::size_t r = 0; r < tile.size(); ++r) chunkIds.push_back(rowId(tile[r], batch.sourceIndex2[r]));
-                record.featureRows += std::int64_t(tile.size());
-                endOfRound();
-              },
-              featureProgress);
+  for (std::size_t p = 0; p < passes.size(); ++p) {
+    SubProgress partProgress(featureProgress, double(p) / double(passes.size()), double(p + 1) / double(passes.size()));
+    runGridPass(model_, data_, passes[p], pass,
+                [&](const NetworkBatch& batch, const ModelOutput& out) {
+                  const std::vector<std::uint32_t> tile = tileOfRows(batch);
+                  chunk.insert(chunk.end(), out.features.begin(), out.features.end());
+                  for (std::size_t r = 0; r < tile.size(); ++r) chunkIds.push_back(rowId(tile[r], batch.sourceIndex2[r]));
+                  record.featureRows += std::int64_t(tile.size());
+                  endOfRound();
+                },
+                partProgress);
+  }
   while (roundsDone < rounds) endOfRound();
   if (const std::int64_t rows = chunkRows(); rows > 0) {
     if (!kmeans.initialised() && rows < K)
@@ -437,7 +474,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   // Pseudo-labels by votes (§4.4).
   const auto t1 = Clock::now();
   std::vector<PseudoLabelVotes> votes;
-  for (std::size_t t = 0; t < data_.tileCount(); ++t) votes.emplace_back(data_.tile(t).dl0Second.size());
+  for (std::size_t t = 0; t < data_.tileCount(); ++t) votes.emplace_back(data_.dl0Points2(t));
   auto vote = [&](const float* rows, const std::uint64_t* ids, std::size_t n) {
     const std::vector<std::int32_t> nearest = kmeans.assign(rows, std::int64_t(n), dim);
     for (std::size_t r = 0; r < n; ++r) votes[ids[r] >> 32].add(std::uint32_t(ids[r]), nearest[r]);
@@ -447,17 +484,22 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   } else {
     record.secondPass = true;
     SubProgress assignProgress(progress, 0.75, 1.0);
-    // Votes do not depend on the order; a sample is revisited as it is.
-    runGridPass(model_, data_,
-                partial ? order : shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch)),
-                pass,
-                [&](const NetworkBatch& batch, const ModelOutput& out) {
-                  const std::vector<std::uint32_t> tile = tileOfRows(batch);
-                  std::vector<std::uint64_t> ids(tile.size());
-                  for (std::size_t r = 0; r < tile.size(); ++r) ids[r] = rowId(tile[r], batch.sourceIndex2[r]);
-                  vote(out.features.data(), ids.data(), ids.size());
-                },
-                assignProgress);
+    // Votes do not depend on the order; a sample is revisited as it is (a streamed one tile by tile).
+    const std::vector<std::vector<std::size_t>> again =
+        partial ? passes
+                : std::vector<std::vector<std::size_t>>{
+                      shuffledOrder(data_.gridCylinders().size(), epochSeed(options_.seed, kAssignOrderStream, epoch))};
+    for (std::size_t p = 0; p < again.size(); ++p) {
+      SubProgress partProgress(assignProgress, double(p) / double(again.size()), double(p + 1) / double(again.size()));
+      runGridPass(model_, data_, again[p], pass,
+                  [&](const NetworkBatch& batch, const ModelOutput& out) {
+                    const std::vector<std::uint32_t> tile = tileOfRows(batch);
+                    std::vector<std::uint64_t> ids(tile.size());
+                    for (std::size_t r = 0; r < tile.size(); ++r) ids[r] = rowId(tile[r], batch.sourceIndex2[r]);
+                    vote(out.features.data(), ids.data(), ids.size());
+                  },
+                  partProgress);
+    }
   }
   previousLabels_ = std::move(labels_);
   labels_.assign(data_.tileCount(), {});
@@ -516,8 +558,13 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
                      " clusters are empty (loss weight 0)");
 
   model_.setPrototypes(kmeans.centroids().data(), K, dim);
-  data_.setPseudoLabels(labels_);
+  data_.setPseudoLabels(labels_, drawTiles);
   record.assignSeconds = secondsSince(t1);
+  if (data_.streamed())
+    logInfo("epoch " + std::to_string(epoch) + ": clustering pass over " + std::to_string(passes.size()) + " of " +
+            std::to_string(data_.tileCount()) + " tiles (" + std::to_string(data_.tileLoads() - loadsBefore) +
+            " loaded, at most " + std::to_string(data_.residentCapacity()) + " resident); the steps draw from " +
+            std::to_string(drawTiles.size()));
 }
 
 void DeepClusterTrainer::trainOneEpoch(int epoch, EpochRecord& record, Progress& progress) {

@@ -123,6 +123,10 @@ class DeepClusterTrainer {
   // This rank's grid cylinders for the clustering pass of `epoch`, in pass order; `sampled`:
   // the pass is a sample of the grid (of all ranks' grids).
   std::vector<std::size_t> clusteringOrder(int epoch, bool& sampled) const;
+  // A streamed dataset: `order` cut into one pass per tile, and the tiles the SGD steps of `epoch`
+  // draw from (at most the resident capacity, chosen by the epoch seed), whose passes come last.
+  std::vector<std::vector<std::size_t>> passesByTile(int epoch, const std::vector<std::size_t>& order,
+                                                     std::vector<std::uint32_t>& drawTiles) const;
   void useClassLabels();
   void monitorPredictions(EpochRecord& record);
   std::string labelChecksum() const;

@@ -224,3 +224,40 @@ TEST_CASE("mpirun -np 2 train: data-parallel on the tiles, rank 0 writes one mod
   CHECK(underMpi(2, train + root + "/t.dc3dcd --truth label_ch", root + "/truth") != 0);
   CHECK(slurp(root + "/truth.err").find("--truth") != std::string::npos);
 }
+
+TEST_CASE("train DIR --resident-tiles: all held is the model of the tiles read whole, one held stays close, resume is exact") {
+  const std::string root = tempDir() + "/streamtrain";
+  fs::create_directories(root);
+  const std::string dir = campaignDir(root);  // 3 tiles
+  const std::string train = "--threads 1 train " + dir + " --preset " + tinyPresetFile() + " --seed 5 -o " + root;
+  REQUIRE(runCli(train + "/whole.dc3dcd --epochs 3 --resident-tiles 0").code == 0);
+  // Every tile resident: the streamed dataset's index and batches, the same model byte for byte.
+  REQUIRE(runCli(train + "/held.dc3dcd --epochs 3 --resident-tiles 3").code == 0);
+  CHECK(slurp(root + "/held.dc3dcd") == slurp(root + "/whole.dc3dcd"));
+  // One resident tile: each epoch's clustering pass goes tile by tile and its steps draw from one
+  // tile, so another run; the stated tolerance: every epoch's loss within 5 % of the tiles read
+  // whole (measured: see docs/benchmarks.md, "Streamed training").
+  const CliResult one = runCli(train + "/one.dc3dcd --epochs 3 --resident-tiles 1");
+  REQUIRE(one.code == 0);
+  CHECK(one.err.find("3 tiles streamed, at most 1 resident") != std::string::npos);
+  const std::vector<double> whole = lossesOf(root + "/whole.dc3dcd.log.csv"), streamed = lossesOf(root + "/one.dc3dcd.log.csv");
+  REQUIRE(whole.size() == 3);
+  REQUIRE(streamed.size() == whole.size());
+  for (std::size_t e = 0; e < whole.size(); ++e) {
+    std::printf("epoch %zu: loss %.4f whole, %.4f one resident tile\n", e + 1, whole[e], streamed[e]);
+    CHECK(std::abs(streamed[e] - whole[e]) <= 0.05 * whole[e]);
+  }
+  CHECK(slurp(root + "/one.dc3dcd") != slurp(root + "/whole.dc3dcd"));
+  // Resumed after epoch 2: the uninterrupted run's model (the tiles' order comes from the seed).
+  REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 2 --resident-tiles 1").code == 0);
+  REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 3 --resident-tiles 1 --resume").code == 0);
+  CHECK(slurp(root + "/resumed.dc3dcd") == slurp(root + "/one.dc3dcd"));
+  // run predicts every tile, read again one at a time.
+  REQUIRE(runCli("--quiet --threads 1 run " + dir + " --preset " + tinyPresetFile() + " --epochs 1 --resident-tiles 1 -o " +
+                 root + "/run --txt " + root + "/run/txt").code == 0);
+  CHECK_EQ(columnsIn(root + "/run/txt").size(), std::size_t(3));
+  // What reads every tile's raw points during training is refused with a limit.
+  const CliResult truth = runCli(train + "/t.dc3dcd --resident-tiles 1 --truth label_ch");
+  CHECK_EQ(truth.code, 2);
+  CHECK(truth.err.find("--resident-tiles") != std::string::npos);
+}

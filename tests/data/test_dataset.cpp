@@ -154,7 +154,7 @@ TEST_CASE("input features are [1, f0..f9] averaged in the dl0 voxels, labels fol
     CHECK_EQ(f[0], 1.0f);
     const double x = tile.dl0Second.positions()[3 * std::size_t(cp.sourceIndex2[k])];
     for (int c = 0; c < 10; ++c) CHECK_NEAR(f[1 + c], x - shift + c, 2e-3);
-    CHECK_EQ(cp.labels2[k], tile.labels2[cp.sourceIndex2[k]]);
+    CHECK_EQ(cp.labels2[k], data.labels2(0)[cp.sourceIndex2[k]]);
   }
   // The batch carries the same.
   const NetworkBatch batch = data.gridBatch({3}, 0, 1);
@@ -179,7 +179,7 @@ TEST_CASE("dl0 labels are the voxel majority of the raw labels") {
   const EpochPair pair = test::syntheticCity(scene(50, 5));
   data.addTile(pair, "tile");
   const DatasetTile& tile = data.tile(0);
-  REQUIRE(tile.labels2.size() == tile.dl0Second.size());
+  REQUIRE(data.labels2(0).size() == tile.dl0Second.size());
   std::vector<std::map<std::int32_t, int>> votes(tile.dl0Second.size());
   const std::int32_t* raw = pair.epoch2().attribute("label_ch").data<std::int32_t>();
   for (std::size_t i = 0; i < pair.epoch2().size(); ++i) ++votes[tile.voxelOfRaw2[i]][raw[i]];
@@ -189,7 +189,7 @@ TEST_CASE("dl0 labels are the voxel majority of the raw labels") {
     std::int32_t label = 0;
     for (const auto& [l, n] : votes[v])
       if (n > best) best = n, label = l;
-    CHECK_EQ(tile.labels2[v], label);
+    CHECK_EQ(data.labels2(0)[v], label);
     changed += label != 0;
   }
   CHECK(changed > 0);
@@ -337,4 +337,63 @@ TEST_CASE("density augmentation thins each epoch of a training cylinder on its o
   CHECK(share2 > 0.5);
   CHECK(share2 < 0.8);
   CHECK(ratioGap > 0.08);
+}
+
+TEST_CASE("streamed tiles: loaded on demand, at most the capacity resident, the grid and batches of tiles added whole") {
+  const std::vector<EpochPair> pairs = {test::syntheticCity(scene(40, 21)), test::syntheticCity(scene(40, 22)),
+                                        test::syntheticCity(scene(40, 23))};
+  CylinderDataset whole(options(8), cheapSpec()), streamed(options(8), cheapSpec()), roomy(options(8), cheapSpec());
+  streamed.setResidencyLimits({1, 0});
+  roomy.setResidencyLimits({3, 0});
+  int reads = 0;
+  for (std::size_t t = 0; t < pairs.size(); ++t) {
+    const std::string name = "t" + std::to_string(t);
+    whole.addTile(pairs[t], name);
+    streamed.addStreamedTile(name, [&, t](Progress&) { ++reads; return pairs[t]; });
+    roomy.addStreamedTile(name, [&, t](Progress&) { ++reads; return pairs[t]; });
+  }
+  CHECK_EQ(reads, 6);  // each read once to be indexed
+  CHECK(streamed.streamed());
+  CHECK_EQ(streamed.residentCapacity(), std::size_t(1));
+  CHECK(!roomy.streamed());
+  CHECK_THROWS(streamed.tile(0));  // released when t1 came
+  CHECK_EQ(streamed.tile(2).dl0Second.size(), whole.tile(2).dl0Second.size());
+  REQUIRE(streamed.gridCylinders().size() == whole.gridCylinders().size());
+  for (std::size_t i = 0; i < whole.gridCylinders().size(); ++i) {
+    CHECK_EQ(streamed.gridCylinders()[i].tile, whole.gridCylinders()[i].tile);
+    CHECK_EQ(streamed.gridCylinders()[i].centre.x, whole.gridCylinders()[i].centre.x);
+  }
+  // Grid batches in tile order: t0 and t1 read again (t2 was resident), the same points.
+  std::vector<std::size_t> order(whole.gridCylinders().size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  for (std::uint64_t b = 0; b < CylinderDataset::batchCount(order.size(), 3); ++b)
+    CHECK(streamed.gridBatch(order, b, 3).epoch2.levels[0].points == whole.gridBatch(order, b, 3).epoch2.levels[0].points);
+  CHECK_EQ(streamed.tileLoads(), std::size_t(3));  // t0, t1, t2 again: one resident at a time
+  CHECK_EQ(reads, 9);
+
+  // The same labels: every tile held, the draw and batches of the dataset added whole; the
+  // draw tiles of a streamed one limit its draw to them.
+  std::vector<std::vector<std::int32_t>> labels;
+  for (std::size_t t = 0; t < pairs.size(); ++t) {
+    labels.emplace_back(whole.dl0Points2(t));
+    for (std::size_t i = 0; i < labels.back().size(); ++i) labels.back()[i] = std::int32_t((i / 50 + t) % 4);
+  }
+  whole.setPseudoLabels(labels);
+  roomy.setPseudoLabels(labels);
+  streamed.setPseudoLabels(labels, {1});
+  for (std::uint64_t b = 0; b < 3; ++b) {
+    const NetworkBatch a = whole.trainingBatch(7, b, 4), r = roomy.trainingBatch(7, b, 4);
+    CHECK(a.centres == r.centres);
+    CHECK(a.labels2 == r.labels2);
+    const NetworkBatch s = streamed.trainingBatch(7, b, 4);
+    for (std::uint32_t t : s.tileOfCylinder) CHECK_EQ(t, 1u);
+  }
+  CHECK_EQ(roomy.tileLoads(), std::size_t(0));
+
+  // A byte budget: as many tiles as fit, then that count for good.
+  CylinderDataset budget(options(8), cheapSpec());
+  budget.setResidencyLimits({0, whole.tile(0).residentBytes() * 3 / 2});
+  for (std::size_t t = 0; t < pairs.size(); ++t)
+    budget.addStreamedTile("t" + std::to_string(t), [&, t](Progress&) { return pairs[t]; });
+  CHECK_EQ(budget.residentCapacity(), std::size_t(1));
 }
