@@ -505,7 +505,6 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   labels_.assign(data_.tileCount(), {});
   std::vector<std::int64_t> counts(std::size_t(K), 0);
   for (std::size_t t = 0; t < data_.tileCount(); ++t) {
-    const DatasetTile& tile = data_.tile(t);
     CloudPrediction voted;
     voted.cluster = votes[t].labels();
     if (partial) {
@@ -520,6 +519,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     }
     for (std::int32_t l : voted.cluster) record.unvotedPoints += l < 0;
     // Unvoted points: the label of the nearest voted dl0 point (transfer onto the dl0 points themselves).
+    const DatasetTile& tile = data_.tile(t);
     std::vector<std::uint32_t> self(voted.cluster.size());
     for (std::uint32_t i = 0; i < self.size(); ++i) self[i] = i;
     labels_[t] = transferToRawPoints(voted, tile.dl0Second.positions(), tile.dl0Second.positions(), self);

@@ -248,10 +248,14 @@ TEST_CASE("train DIR --resident-tiles: all held is the model of the tiles read w
     CHECK(std::abs(streamed[e] - whole[e]) <= 0.05 * whole[e]);
   }
   CHECK(slurp(root + "/one.dc3dcd") != slurp(root + "/whole.dc3dcd"));
-  // Resumed after epoch 2: the uninterrupted run's model (the tiles' order comes from the seed).
+  // Resumed after epoch 2: the uninterrupted run's losses and clusters (the tiles' order comes
+  // from the seed). The model files differ in their configuration's epochs (the checkpoint's 2).
   REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 2 --resident-tiles 1").code == 0);
   REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 3 --resident-tiles 1 --resume").code == 0);
-  CHECK(slurp(root + "/resumed.dc3dcd") == slurp(root + "/one.dc3dcd"));
+  CHECK(lossesOf(root + "/resumed.dc3dcd.log.csv") == streamed);
+  for (const char* m : {"resumed", "one"})
+    REQUIRE(runCli("--quiet predict " + root + "/" + m + ".dc3dcd " + dir + " --txt " + root + "/" + m + "_clusters").code == 0);
+  CHECK(columnsIn(root + "/resumed_clusters") == columnsIn(root + "/one_clusters"));
   // run predicts every tile, read again one at a time.
   REQUIRE(runCli("--quiet --threads 1 run " + dir + " --preset " + tinyPresetFile() + " --epochs 1 --resident-tiles 1 -o " +
                  root + "/run --txt " + root + "/run/txt").code == 0);

@@ -356,7 +356,7 @@ TEST_CASE("streamed tiles: loaded on demand, at most the capacity resident, the 
   CHECK(streamed.streamed());
   CHECK_EQ(streamed.residentCapacity(), std::size_t(1));
   CHECK(!roomy.streamed());
-  CHECK_THROWS(streamed.tile(0));  // released when t1 came
+  CHECK_THROWS_WITH(streamed.tile(0), "not resident");  // released when t1 came
   CHECK_EQ(streamed.tile(2).dl0Second.size(), whole.tile(2).dl0Second.size());
   REQUIRE(streamed.gridCylinders().size() == whole.gridCylinders().size());
   for (std::size_t i = 0; i < whole.gridCylinders().size(); ++i) {
