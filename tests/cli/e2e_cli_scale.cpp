@@ -201,6 +201,16 @@ TEST_CASE("mpirun -np 2 train: data-parallel on the tiles, rank 0 writes one mod
   // One rank is one process: the same model file, byte for byte.
   REQUIRE(underMpi(1, train + root + "/single.dc3dcd", root + "/single") == 0);
   CHECK(slurp(root + "/single.dc3dcd") == slurp(root + "/one.dc3dcd"));
+  // Streamed under mpirun: rank 0 holds one of its two tiles at a time (rank 1's one tile is read
+  // whole); every epoch's loss within 5 % of the two ranks' reading whole.
+  REQUIRE(underMpi(2, train + root + "/streamed.dc3dcd --resident-tiles 1", root + "/streamed") == 0);
+  CHECK(slurp(root + "/streamed.err").find("2 tiles streamed, at most 1 resident") != std::string::npos);
+  const std::vector<double> streamed = lossesOf(root + "/streamed.dc3dcd.log.csv");
+  REQUIRE(streamed.size() == two.size());
+  for (std::size_t e = 0; e < two.size(); ++e) {
+    std::printf("epoch %zu: loss %.4f two ranks, %.4f two ranks streamed\n", e + 1, two[e], streamed[e]);
+    CHECK(std::abs(streamed[e] - two[e]) <= 0.05 * two[e]);
+  }
 
   // One pair, two ranks: both hold it and cluster their halves of the sample.
   const std::string sim = simulatedPairDir(3, 80);
