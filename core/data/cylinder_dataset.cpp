@@ -5,6 +5,10 @@
 #include <exception>
 #include <map>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include "common/error.h"
 #include "common/log.h"
 #include "data/pyramid.h"
@@ -58,6 +62,15 @@ CylinderDataset::CylinderDataset(DatasetOptions options, PyramidSpec spec)
 }
 
 namespace {
+
+// Hands the pages freed with a tile's raw pair back to the system. Tiles read again between
+// resident ones leave holes glibc keeps (a 4 km² campaign at 18 resident tiles peaked at
+// 2.3 GB without this); the trim costs a walk of the heap per read.
+void returnFreedMemory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
 
 std::size_t cloudBytes(const PointCloud& cloud) {
   std::size_t bytes = cloud.positionVector().capacity() * sizeof(float);
@@ -115,18 +128,9 @@ void CylinderDataset::indexTile(std::unique_ptr<DatasetTile> tile, const EpochPa
     tiles_.push_back(std::move(entry));
     if (limits_.tiles) capacity_ = std::min(capacity_, limits_.tiles);
     releaseBeyond(capacity_, t);
-    std::size_t bytes = 0;
-    for (const TileEntry& e : tiles_)
-      if (e.resident) bytes += e.resident->residentBytes();
-    if (limits_.bytes && bytes > limits_.bytes && residentCount() > 1) {
+    if (limits_.bytes && residentBytesLocked() > limits_.bytes && residentCount() > 1) {
       // Release until the rest fits; their count is the capacity from now on.
-      while (bytes > limits_.bytes && residentCount() > 1) {
-        const std::size_t before = residentCount();
-        releaseBeyond(before - 1, t);
-        bytes = 0;
-        for (const TileEntry& e : tiles_)
-          if (e.resident) bytes += e.resident->residentBytes();
-      }
+      while (residentBytesLocked() > limits_.bytes && residentCount() > 1) releaseBeyond(residentCount() - 1, t);
       capacity_ = std::min(capacity_, residentCount());
     }
   }
@@ -143,8 +147,11 @@ void CylinderDataset::addTile(const EpochPair& pair, const std::string& name, Pr
 void CylinderDataset::addStreamedTile(const std::string& name, TilePairLoader loader, Progress& progress) {
   if (!loader) throw Error("dataset: tile " + name + ": no loader (internal)");
   SubProgress load(progress, 0.0, 0.7), build(progress, 0.7, 1.0);
-  const EpochPair pair = loader(load);
-  indexTile(buildTile(pair, name, build), pair, std::move(loader));
+  {
+    const EpochPair pair = loader(load);
+    indexTile(buildTile(pair, name, build), pair, std::move(loader));
+  }
+  returnFreedMemory();
   progress.report(1.0, name + ": indexed");
 }
 
@@ -152,6 +159,18 @@ std::size_t CylinderDataset::residentCount() const {
   std::size_t n = 0;
   for (const TileEntry& e : tiles_) n += e.resident != nullptr;
   return n;
+}
+
+std::size_t CylinderDataset::residentBytesLocked() const {
+  std::size_t bytes = 0;
+  for (const TileEntry& e : tiles_)
+    if (e.resident) bytes += e.resident->residentBytes();
+  return bytes;
+}
+
+std::size_t CylinderDataset::residentBytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return residentBytesLocked();
 }
 
 void CylinderDataset::releaseBeyond(std::size_t capacity, std::uint32_t keep) const {
@@ -173,8 +192,12 @@ std::shared_ptr<const DatasetTile> CylinderDataset::acquire(std::uint32_t t) con
   e.lastUse = ++useClock_;
   if (e.resident) return e.resident;
   releaseBeyond(capacity_ - 1, t);  // room first: the peak is capacity_ tiles
-  const EpochPair pair = e.loader(noProgress());
-  std::unique_ptr<DatasetTile> tile = buildTile(pair, e.name, noProgress());
+  std::unique_ptr<DatasetTile> tile;
+  {
+    const EpochPair pair = e.loader(noProgress());
+    tile = buildTile(pair, e.name, noProgress());
+  }
+  returnFreedMemory();
   if (tile->dl0Second.size() != e.dl0Points2)
     throw Error("dataset: tile " + e.name + " changed since it was indexed (" + std::to_string(tile->dl0Second.size()) +
                 " epoch-2 dl0 points, " + std::to_string(e.dl0Points2) + " before)");

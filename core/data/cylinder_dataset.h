@@ -110,6 +110,8 @@ class CylinderDataset {
   // all: training must then take the tiles a few at a time (DeepClusterTrainer).
   std::size_t residentCapacity() const { return std::min(capacity_, tiles_.size()); }
   bool streamed() const { return residentCapacity() < tiles_.size(); }
+  // Estimated bytes of the resident tiles (DatasetTile::residentBytes).
+  std::size_t residentBytes() const;
   // Loads of streamed tiles after their indexing (all threads together).
   std::size_t tileLoads() const { return loads_.load(); }
 
@@ -179,6 +181,7 @@ class CylinderDataset {
   std::shared_ptr<const DatasetTile> acquire(std::uint32_t t) const;
   void releaseBeyond(std::size_t capacity, std::uint32_t keep) const;
   std::size_t residentCount() const;
+  std::size_t residentBytesLocked() const;
   void rebuildTrainingDraw();
   void addGridCylinders(std::uint32_t t, const DatasetTile& tile);
 

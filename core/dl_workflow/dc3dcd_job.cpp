@@ -95,9 +95,12 @@ TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const Mod
     data.preparations[t] = *record;
   }
   data.indexSeconds = secondsSince(t0);
+  const std::string held = std::to_string(data.dataset->residentBytes() >> 20) + " MiB held";
   if (data.dataset->streamed())
     logInfo(std::to_string(files.size()) + " tiles streamed, at most " + std::to_string(data.dataset->residentCapacity()) +
-            " resident");
+            " resident (" + held + ")");
+  else
+    logInfo(std::to_string(files.size()) + " tiles indexed, all resident (" + held + ")");
   return data;
 }
 
