@@ -94,9 +94,9 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
   const PairPreparation& preparation = resolvePairPreparation(o.prep);
   const bool automatic = o.residentTiles == "auto";
   ResidencyLimits limits;
-  // 512 MiB of tiles (~100 B per point of both epochs: ~5 M points) beside LibTorch's ~0.3 GB
-  // and one tile being read: a campaign then trains in about 1 GB, and smaller ones exactly as
-  // if read whole.
+  // 512 MiB of tiles (~38 B per point of both epochs: ~14 M points, 1 km² of LiDAR HD) beside
+  // LibTorch's ~0.3 GB, the clustering sample's features and one tile being read: 1.29 GB at
+  // 1 km² (held whole, the model of tiles read whole), 1.47 GB at 4 km² (docs/benchmarks.md).
   if (automatic) limits.bytes = std::size_t(512) << 20;
   else limits.tiles = std::size_t(std::stoul(o.residentTiles));
   // These read the raw points of every tile during training.
