@@ -3,10 +3,13 @@
 // options are shared with `run`.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <unistd.h>
 
 #include "common/log.h"
 #include "common/process_group.h"
 #include "network_commands.h"
+#include "workflow/tile_cut.h"
 
 namespace dc3dcd::cli {
 
@@ -108,6 +111,44 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
   return streamedTrainingData(pairs, config, limits, o.job.settings.features, progress, &preparation);
 }
 
+// train E1 E2 --tile-size S: the pair cut as `dc3dcd tile` cuts it (no buffer) into a directory
+// beside the model, trained as that directory is (streamed, --resident-tiles), then removed. The
+// same model as `tile` then `train DIR`; memory bounded by the resident tiles instead of the pair.
+class CutPairForTraining {
+ public:
+  CutPairForTraining(TrainCommandOptions& o, Progress& progress) {
+    if (o.tileSize <= 0) return;
+    if (!(std::isfinite(o.tileSize))) throw UsageError("train: --tile-size must be a finite size in metres > 0");
+    if (o.inputs.size() != 2) throw UsageError("train: --tile-size cuts one pair E1 E2; a directory of pairs is tiles already");
+    if (ProcessGroup::world().size() > 1)
+      throw UsageError("train: --tile-size under mpirun: cut the pair once with `dc3dcd tile`, then train the directory");
+    // Labels and truth given as a file are one per point of the whole pair; an attribute
+    // (label_ch) travels with the tiles' points.
+    for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
+      if (!labels->empty() && std::filesystem::exists(*labels))
+        throw UsageError("train: --tile-size with labels in a file (" + *labels +
+                         "): give an epoch-2 attribute such as label_ch, or cut with `dc3dcd tile` and give per-tile labels");
+    dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
+    std::filesystem::remove_all(dir_);
+    const TileCutSummary cut = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress);
+    char size[32];
+    std::snprintf(size, sizeof size, "%g", o.tileSize);
+    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(cut.written.size()) + " tiles of " +
+            size + " m under " + dir_ + " (removed after training)");
+    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", cut.written.size()}};
+    o.inputs = {dir_};
+  }
+  ~CutPairForTraining() {
+    std::error_code ignored;
+    if (!dir_.empty()) std::filesystem::remove_all(dir_, ignored);
+  }
+  CutPairForTraining(const CutPairForTraining&) = delete;
+  CutPairForTraining& operator=(const CutPairForTraining&) = delete;
+
+ private:
+  std::string dir_;
+};
+
 void printEpoch(const std::vector<EpochRecord>& log) {
   const EpochRecord& r = log.back();
   char line[320];
@@ -149,12 +190,16 @@ void registerTrain(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")
       ->required();
+  cmd->add_option("--tile-size", o->tileSize,
+                  "One LAS/LAZ pair: cut it into tiles of this size (m) beside the model, as `dc3dcd tile` does, and "
+                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards");
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
-      SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 1.0);
+      SubProgress cutting(bar, 0.0, 0.02), prepare(bar, 0.02, 0.1), train(bar, 0.1, 1.0);
+      const CutPairForTraining tiles(*o, cutting);
       TrainingData data = trainingDataOfThisRank(*o, config, prepare);
       o->job.releaseClouds = true;  // nothing predicts on them here
       const TrainJobResult r = runTrainJob(data, o->job, train, printEpoch);

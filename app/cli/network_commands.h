@@ -24,6 +24,7 @@ struct TrainCommandOptions {
   bool withFeatures = false, withoutFeatures = false;
   int clusters = 0, epochs = 0, clusterCylinders = -1;
   std::string residentTiles = "auto";  // --resident-tiles: auto, 0 (all, read whole) or N
+  double tileSize = 0;  // train --tile-size: one LAS/LAZ pair cut into tiles of this size first (0: off)
   dc3dcd::TrainJobOptions job;
   PairPreparationOptions prep;  // --register [METHOD] & co
 };

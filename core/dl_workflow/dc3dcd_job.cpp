@@ -270,6 +270,7 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
     inputs.push_back({{"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"name", f.name}, {"preparation", data.preparations[t]}});
   }
   config["inputs"] = inputs;
+  if (!options.cutFrom.is_null()) config["cut_from"] = options.cutFrom;
   config["features"] = {{"knn", options.settings.features.knn}, {"radius_m", options.settings.features.radius}};
   config["resume"] = options.resume;
   if (options.ranks && options.ranks->size() > 1)  // data-parallel: "inputs" are rank 0's tiles

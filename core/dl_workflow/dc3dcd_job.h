@@ -107,6 +107,9 @@ struct TrainJobOptions {
   // (or, shared, every tile). Only rank 0 writes the model, checkpoint, log and record.
   Collectives* ranks = nullptr;
   bool sharedTiles = false;
+  // train --tile-size: the pair the tiles were cut from and the size, recorded as "cut_from"
+  // (the tiles' own files are temporary). Null: the inputs are the files given.
+  nlohmann::json cutFrom;
 };
 
 struct TrainJobResult {

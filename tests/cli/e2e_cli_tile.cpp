@@ -11,6 +11,8 @@
 #include "cli_runner.h"
 #include "io/cloud_io.h"
 
+#include <nlohmann/json.hpp>
+
 using namespace dc3dcd::test;
 namespace fs = std::filesystem;
 
@@ -196,4 +198,32 @@ TEST_CASE("bad input is one line: a bad size, epochs that do not overlap, a used
   const CliResult help = runCli("tile --help");
   CHECK(help.out.find("--buffer") != std::string::npos);
   CHECK(runCli("--help").out.find("tile") != std::string::npos);
+}
+
+TEST_CASE("train E1 E2 --tile-size: the model of `tile` then `train DIR`, the tiles removed afterwards") {
+  const std::string sim = simulatedPairDir(3, 80), e1 = sim + "/epoch1.las", e2 = sim + "/epoch2.las";
+  const std::string dir = cut(e1, e2, "--tile-size 40", "train_tiles");
+  const std::string options = " --preset " + tinyPresetFile() + " --epochs 2 --resident-tiles 1 --seed 5";
+  REQUIRE(runCli("--quiet train " + dir + options + " -o " + tempDir() + "/from_dir.dc3dcd").code == 0);
+  const std::string model = tempDir() + "/cut/model.dc3dcd";
+  const CliResult r = runCli("train " + e1 + " " + e2 + " --tile-size 40" + options + " -o " + model);
+  REQUIRE(r.code == 0);
+  CHECK(r.err.find("tiles of 40 m under") != std::string::npos);
+  CHECK(slurp(model) == slurp(tempDir() + "/from_dir.dc3dcd"));
+  const nlohmann::json record = nlohmann::json::parse(slurp(model + ".json"));
+  CHECK(record["config"]["cut_from"]["epoch2"] == e2);
+  CHECK(record["config"]["cut_from"]["tile_size_m"] == 40.0);
+  CHECK_EQ(record["config"]["inputs"].size(), std::size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator())));
+  for (const auto& f : fs::directory_iterator(tempDir() + "/cut"))  // model, checkpoint, logs, record: no tiles left
+    CHECK(f.path().filename().string().find(".tiles-") == std::string::npos);
+
+  // A directory is tiles already; labels in a file are per point of the whole pair.
+  const CliResult onDir = runCli("train " + dir + " --tile-size 40" + options + " -o " + tempDir() + "/x.dc3dcd");
+  CHECK(onDir.code != 0);
+  CHECK_EQ(onDir.errLines(), 1);
+  CHECK(onDir.err.find("tiles already") != std::string::npos);
+  const CliResult labelsFile = runCli("train " + e1 + " " + e2 + " --tile-size 40 --truth " + sim + "/truth_epoch2.txt" +
+                                      options + " -o " + tempDir() + "/y.dc3dcd");
+  CHECK(labelsFile.code != 0);
+  CHECK(labelsFile.err.find("epoch-2 attribute") != std::string::npos);
 }
