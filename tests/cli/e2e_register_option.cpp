@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
+#include "io/cloud_io.h"
 #include "registration/epoch_registration.h"
 
 using namespace dc3dcd;
@@ -98,4 +99,22 @@ TEST_CASE("run E1 E2 --register on the Toronto pair, then predict with and witho
   const CliResult plain = runCli("predict " + t + "/run/model.dc3dcd " + pair() + " --stats " + t + "/plain.json");
   CHECK_EQ(plain.code, 0);
   CHECK(has(plain.err, "consider --register"));
+}
+
+TEST_CASE("the offset check is advice: a pair with too little ground (a sliver tile) is a warning, --register an error") {
+  const std::string t = tempDir();
+  const std::string real = sharedDir() + "/data/real/toronto-ttp/";
+  // Two and three of the same points: the epochs overlap, and neither has ground to compare.
+  const PointCloud source = readCloud(real + "ttp_2015.las");
+  writeCloud(source.subset({0, 1}), t + "/s1.las");
+  writeCloud(source.subset({0, 1, 2}), t + "/s2.las");
+  const std::string sliver = t + "/s1.las " + t + "/s2.las";
+  const CliResult plain = runCli("distance c2c " + sliver + " --txt " + t + "/d.txt");
+  CHECK_EQ(plain.code, 0);
+  CHECK(has(plain.err, "s2.las: the ground dz between the epochs is not checked: registration: too little ground"));
+  CHECK(slurp(t + "/d.txt").find('\n') != std::string::npos);
+  const CliResult asked = runCli("distance c2c " + sliver + " --register vertical --txt " + t + "/r.txt");
+  CHECK_EQ(asked.code, 1);
+  CHECK_EQ(asked.errLines(), 1);
+  CHECK(has(asked.err, "too little ground"));
 }
