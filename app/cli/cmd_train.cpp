@@ -1,6 +1,7 @@
 // dc3dcd train (E1 E2 | DIR): DC3DCD deep-clustering training, or with --supervised LABELS the
 // same network and pipeline trained on true classes; a checkpoint after every epoch, --resume; the
 // options are shared with `run`.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -131,12 +132,28 @@ class CutPairForTraining {
     dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
     std::filesystem::remove_all(dir_);
     const TileCutSummary cut = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress);
+    dropSlivers(cut);
     char size[32];
     std::snprintf(size, sizeof size, "%g", o.tileSize);
     logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(cut.written.size()) + " tiles of " +
             size + " m under " + dir_ + " (removed after training)");
     o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", cut.written.size()}};
     o.inputs = {dir_};
+  }
+  // A pair whose edge lies on a multiple of the size leaves a column or row of tiles holding a
+  // few points each (x = the east edge): nothing to train on, and too small for the pair checks
+  // (overlap, ground). Tiles under 1 % of the largest tile's points in an epoch (at least 100)
+  // are left out, each named.
+  void dropSlivers(const TileCutSummary& cut) {
+    std::size_t largest = 0;
+    for (const TileCutSummary::Tile& t : cut.written) largest = std::max({largest, t.points1, t.points2});
+    const std::size_t least = std::max<std::size_t>(100, largest / 100);
+    for (const TileCutSummary::Tile& t : cut.written)
+      if (t.points1 < least || t.points2 < least) {
+        std::filesystem::remove_all(std::filesystem::path(dir_) / t.name);
+        logWarning("tile " + t.name + ": " + std::to_string(t.points1) + " epoch-1 and " + std::to_string(t.points2) +
+                   " epoch-2 points, too few to train on (< " + std::to_string(least) + "); left out");
+      }
   }
   ~CutPairForTraining() {
     std::error_code ignored;
