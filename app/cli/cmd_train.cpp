@@ -118,8 +118,7 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
 class CutPairForTraining {
  public:
   CutPairForTraining(TrainCommandOptions& o, Progress& progress) {
-    if (o.tileSize <= 0) return;
-    if (!(std::isfinite(o.tileSize))) throw UsageError("train: --tile-size must be a finite size in metres > 0");
+    if (o.tileSize == 0) return;  // the option's check refuses sizes <= 0; the cut refuses NaN and infinity
     if (o.inputs.size() != 2) throw UsageError("train: --tile-size cuts one pair E1 E2; a directory of pairs is tiles already");
     if (ProcessGroup::world().size() > 1)
       throw UsageError("train: --tile-size under mpirun: cut the pair once with `dc3dcd tile`, then train the directory");
@@ -132,28 +131,32 @@ class CutPairForTraining {
     dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
     std::filesystem::remove_all(dir_);
     const TileCutSummary cut = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress);
-    dropSlivers(cut);
+    const std::size_t kept = dropSlivers(cut);
     char size[32];
     std::snprintf(size, sizeof size, "%g", o.tileSize);
-    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(cut.written.size()) + " tiles of " +
-            size + " m under " + dir_ + " (removed after training)");
-    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", cut.written.size()}};
+    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(kept) + " tiles of " + size +
+            " m under " + dir_ + " (removed after training)");
+    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", kept}};
     o.inputs = {dir_};
   }
   // A pair whose edge lies on a multiple of the size leaves a column or row of tiles holding a
   // few points each (x = the east edge): nothing to train on, and too small for the pair checks
   // (overlap, ground). Tiles under 1 % of the largest tile's points in an epoch (at least 100)
-  // are left out, each named.
-  void dropSlivers(const TileCutSummary& cut) {
-    std::size_t largest = 0;
+  // are left out, each named. Returns the tiles kept.
+  std::size_t dropSlivers(const TileCutSummary& cut) {
+    std::size_t largest = 0, kept = 0;
     for (const TileCutSummary::Tile& t : cut.written) largest = std::max({largest, t.points1, t.points2});
     const std::size_t least = std::max<std::size_t>(100, largest / 100);
-    for (const TileCutSummary::Tile& t : cut.written)
-      if (t.points1 < least || t.points2 < least) {
-        std::filesystem::remove_all(std::filesystem::path(dir_) / t.name);
-        logWarning("tile " + t.name + ": " + std::to_string(t.points1) + " epoch-1 and " + std::to_string(t.points2) +
-                   " epoch-2 points, too few to train on (< " + std::to_string(least) + "); left out");
+    for (const TileCutSummary::Tile& t : cut.written) {
+      if (t.points1 >= least && t.points2 >= least) {
+        ++kept;
+        continue;
       }
+      std::filesystem::remove_all(std::filesystem::path(dir_) / t.name);
+      logWarning("tile " + t.name + ": " + std::to_string(t.points1) + " epoch-1 and " + std::to_string(t.points2) +
+                 " epoch-2 points, too few to train on (< " + std::to_string(least) + "); left out");
+    }
+    return kept;
   }
   ~CutPairForTraining() {
     std::error_code ignored;
@@ -209,7 +212,8 @@ void registerTrain(CLI::App& app) {
       ->required();
   cmd->add_option("--tile-size", o->tileSize,
                   "One LAS/LAZ pair: cut it into tiles of this size (m) beside the model, as `dc3dcd tile` does, and "
-                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards");
+                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards")
+      ->check(CLI::PositiveNumber);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);
