@@ -136,8 +136,12 @@ int DeepClusterTrainer::loadCheckpoint() {
   torch::serialize::InputArchive modelArchive, optimiserArchive;
   if (!archive.try_read("model", modelArchive) || !archive.try_read("optimiser", optimiserArchive))
     throwFileError(path, "cannot resume: the checkpoint lacks the model or the optimiser state");
+  // The checkpoint's state, under this run's configuration: the saved one may ask for fewer
+  // epochs (a run resumed to train longer), which the model written at the end must not keep.
+  ModelConfig config = model_.config();
   model_ = readModelArchive(modelArchive, path, model_.device(), &options_.config);
   auto& m = model_.impl();
+  m.config = std::move(config);
   const int epochsDone = header.value("epochs_done", 0);
   optimiserOf(m, learningRateOfEpoch(options_.config.training, epochsDone)).load(optimiserArchive);
   std::istringstream rng(header.value("dropout_rng", std::string()));

@@ -258,11 +258,13 @@ TEST_CASE("train DIR --resident-tiles: all held is the model of the tiles read w
     CHECK(std::abs(streamed[e] - whole[e]) <= 0.05 * whole[e]);
   }
   CHECK(slurp(root + "/one.dc3dcd") != slurp(root + "/whole.dc3dcd"));
-  // Resumed after epoch 2: the uninterrupted run's losses and clusters (the tiles' order comes
-  // from the seed). The model files differ in their configuration's epochs (the checkpoint's 2).
+  // Resumed after epoch 2: the uninterrupted run's losses, clusters and model byte for byte (the
+  // tiles' order comes from the seed; the model's configuration says the 3 epochs asked for, not
+  // the checkpoint's 2).
   REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 2 --resident-tiles 1").code == 0);
   REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 3 --resident-tiles 1 --resume").code == 0);
   CHECK(lossesOf(root + "/resumed.dc3dcd.log.csv") == streamed);
+  CHECK(slurp(root + "/resumed.dc3dcd") == slurp(root + "/one.dc3dcd"));
   for (const char* m : {"resumed", "one"})
     REQUIRE(runCli("--quiet predict " + root + "/" + m + ".dc3dcd " + dir + " --txt " + root + "/" + m + "_clusters").code == 0);
   CHECK(columnsIn(root + "/resumed_clusters") == columnsIn(root + "/one_clusters"));
