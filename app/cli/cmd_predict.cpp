@@ -4,12 +4,14 @@
 // directory of pairs is predicted one tile at a time (one model load, one tile in memory), each
 // tile's outputs under its name; --tile-size cuts one pair into tiles with buffers the same way.
 // --tiles I/N, or the ranks of mpirun, share the tiles out (cloud/pair_tiles.h: tilesOfPart).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <optional>
 
+#include "common/log.h"
 #include "common/stopwatch.h"
 #include "dl_workflow/dsm_network_job.h"
 #include "network_commands.h"
@@ -172,6 +174,23 @@ void printPredictionTime(std::size_t tiles, double predictSeconds, double statsS
               statsSeconds);
 }
 
+bool predictTile(const PairFiles& tile, const std::vector<SliverTile>& slivers, const std::function<void()>& predict) {
+  const auto sliver = std::find_if(slivers.begin(), slivers.end(), [&](const SliverTile& s) { return s.files.name == tile.name; });
+  if (sliver == slivers.end()) {
+    predict();
+    return true;
+  }
+  try {
+    predict();
+    return true;
+  } catch (const Error& e) {
+    logWarning("tile " + tile.name + ": " + std::to_string(sliver->points1) + " epoch-1 and " +
+               std::to_string(sliver->points2) + " epoch-2 points, too few to predict alone (" + e.what() +
+               "): its epoch-2 points get no output (predict E1 E2 --tile-size predicts them with their neighbours')");
+    return false;
+  }
+}
+
 void requireOutputDirectories(const char* command, const std::vector<std::string>& paths) {
   for (const std::string& p : paths)
     if (!p.empty() && std::filesystem::path(p).has_extension() && !std::filesystem::is_directory(p))
@@ -236,6 +255,8 @@ void registerPredict(CLI::App& app) {
                                  : o->tilePart.empty() ? std::pair<int, int>{1, 1}
                                                        : parseTilePart(o->tilePart);
       std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
+      // The slivers of the whole directory, as training tells them (whatever part is predicted here).
+      const std::vector<SliverTile> slivers = o->inputs.size() == 1 ? separateSliverTiles(pairs).slivers : std::vector<SliverTile>();
       if (o->inputs.size() == 1) {
         std::vector<PairFiles> mine;
         for (std::size_t t : tilesOfPart(pairs.size(), part, parts)) mine.push_back(pairs[t]);
@@ -262,26 +283,29 @@ void registerPredict(CLI::App& app) {
       if (o->tileSize > 0)
         return predictCutTiles(model, o->model, grid, pairs[0], o->tileSize, {part, parts}, o->out, preparation, bar);
       double predictSeconds = 0, statsSeconds = 0;
+      std::size_t predicted = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {
         // One tile in memory at a time: its data goes when the next one is read.
         const PairFiles& f = pairs[t];
         const double n = double(pairs.size());
         SubProgress tile(bar, double(t) / n, double(t + 1) / n);
         SubProgress prepare(tile, 0.0, 0.3), predict(tile, 0.3, 1.0);
-        TrainingData data = prepareTrainingData({f}, grid, {}, prepare, &preparation);
-        const nlohmann::json record = makeRunRecord(
-            "predict", model.seed(),
-            {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
-             {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", data.preparations[0]}, {"config", config}});
-        const PredictOutputs out = tiles ? tileOutputs(o->out, f.name) : o->out;
-        const PredictJobResult r = runPredictJob(model, data, out, record, predict);
-        printPrediction(r, 0, tiles ? "tile " + std::to_string(t + 1) + "/" + std::to_string(pairs.size()) + " " + f.name
-                                    : f.epoch2,
-                        out);
-        predictSeconds += r.predictSeconds;
-        statsSeconds += r.statsSeconds;
+        predicted += predictTile(f, slivers, [&] {
+          TrainingData data = prepareTrainingData({f}, grid, {}, prepare, &preparation);
+          const nlohmann::json record = makeRunRecord(
+              "predict", model.seed(),
+              {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
+               {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", data.preparations[0]}, {"config", config}});
+          const PredictOutputs out = tiles ? tileOutputs(o->out, f.name) : o->out;
+          const PredictJobResult r = runPredictJob(model, data, out, record, predict);
+          printPrediction(r, 0, tiles ? "tile " + std::to_string(t + 1) + "/" + std::to_string(pairs.size()) + " " + f.name
+                                      : f.epoch2,
+                          out);
+          predictSeconds += r.predictSeconds;
+          statsSeconds += r.statsSeconds;
+        });
       }
-      printPredictionTime(pairs.size(), predictSeconds, statsSeconds);
+      printPredictionTime(predicted, predictSeconds, statsSeconds);
     });
   });
 }

@@ -52,25 +52,41 @@ void registerRun(CLI::App& app) {
         out.push_back(tiles ? tileOutputs({tileDir, o->txt, tileDir}, f.name)
                             : PredictOutputs{outputPath(o->dir, "clusters.las"), o->txt,
                                              outputPath(o->dir, "clusters_stats.json")});
+      // A tile read again and predicted alone: streamed tiles, and the slivers left out of training
+      // (rank 0 predicts those; one that cannot be predicted alone is named, workflow/tile_files.h).
+      double predictSeconds = 0, statsSeconds = 0;
+      std::size_t alone = 0;
+      const auto predictAlone = [&](const PairFiles& f, const PredictOutputs& outputs, Progress& progress) {
+        TrainingData one = prepareTrainingData({f}, config, job.settings.features, progress,
+                                               &resolvePairPreparation(o->train.prep));
+        const PredictJobResult r = runPredictJob(model, one, outputs, trained.record, progress);
+        printPrediction(r, 0, "tile " + f.name, outputs);
+        predictSeconds += r.predictSeconds;
+        statsSeconds += r.statsSeconds;
+        ++alone;
+      };
+      const auto predictSlivers = [&] {
+        if (job.ranks && job.ranks->rank() > 0) return;
+        for (const SliverTile& s : o->train.slivers)
+          predictTile(s.files, o->train.slivers,
+                      [&] { predictAlone(s.files, tileOutputs({tileDir, o->txt, tileDir}, s.files.name), noProgress()); });
+      };
       if (data.pairs.empty()) {  // streamed tiles: read again one at a time (truth is then not read)
-        double predictSeconds = 0, statsSeconds = 0;
         for (std::size_t t = 0; t < data.files.size(); ++t) {
           const double n = double(data.files.size());
           SubProgress tile(predict, double(t) / n, double(t + 1) / n);
-          TrainingData one = prepareTrainingData({data.files[t]}, config, job.settings.features, tile,
-                                                 &resolvePairPreparation(o->train.prep));
-          const PredictJobResult r = runPredictJob(model, one, out[t], trained.record, tile);
-          printPrediction(r, 0, "tile " + data.files[t].name, out[t]);
-          predictSeconds += r.predictSeconds;
-          statsSeconds += r.statsSeconds;
+          predictAlone(data.files[t], out[t], tile);
         }
-        printPredictionTime(data.files.size(), predictSeconds, statsSeconds);
+        predictSlivers();
+        printPredictionTime(alone, predictSeconds, statsSeconds);
         return;
       }
       PredictJobResult predicted = runPredictJob(model, data, out, trained.record, predict);
       for (std::size_t t = 0; t < data.files.size(); ++t)
         printPrediction(predicted, t, tiles ? "tile " + data.files[t].name : data.files[t].epoch2, out[t]);
-      printPredictionTime(data.files.size(), predicted.predictSeconds, predicted.statsSeconds);
+      predictSlivers();
+      printPredictionTime(data.files.size() + alone, predicted.predictSeconds + predictSeconds,
+                          predicted.statsSeconds + statsSeconds);
       if (truth.empty()) return;
       std::vector<TileLabels> labels;
       for (std::size_t t = 0; t < data.files.size(); ++t)

@@ -69,8 +69,30 @@ void applyTrainOverrides(TrainCommandOptions& o) {
   if (o.clusterCylinders >= 0) o.job.settings.clusterCylinders = o.clusterCylinders;
 }
 
-std::vector<PairFiles> trainingPairsOfThisRank(TrainCommandOptions& o) {
+namespace {
+
+// The pairs to train on: a directory's tiles less its slivers, each named in one warning (by rank
+// 0 under mpirun) and kept in o.slivers for prediction.
+std::vector<PairFiles> pairsToTrainOn(TrainCommandOptions& o) {
   std::vector<PairFiles> pairs = epochPairsFromArguments(o.inputs);
+  if (o.inputs.size() != 1) return pairs;
+  TileSelection tiles = separateSliverTiles(pairs);
+  if (ProcessGroup::world().rank() == 0)
+    for (const SliverTile& s : tiles.slivers)
+      logWarning("tile " + s.files.name + ": " + std::to_string(s.points1) + " epoch-1 and " + std::to_string(s.points2) +
+                 " epoch-2 points, too few to train on (< " + std::to_string(s.least) + "); left out");
+  if (tiles.kept.empty())
+    throwFileError(o.inputs[0], "every tile has under " + std::to_string(tiles.slivers[0].least) +
+                                    " points in an epoch: too few to train on");
+  if (!o.job.cutFrom.is_null()) o.job.cutFrom["tiles"] = tiles.kept.size();
+  o.slivers = std::move(tiles.slivers);
+  return tiles.kept;
+}
+
+}  // namespace
+
+std::vector<PairFiles> trainingPairsOfThisRank(TrainCommandOptions& o) {
+  std::vector<PairFiles> pairs = pairsToTrainOn(o);
   ProcessGroup& ranks = ProcessGroup::world();
   if (ranks.size() <= 1) return pairs;
   // The scores would be rank 0's tiles' alone (--resume: the trainer refuses it).
@@ -131,32 +153,13 @@ class CutPairForTraining {
     dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
     std::filesystem::remove_all(dir_);
     const TileCutSummary cut = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress);
-    const std::size_t kept = dropSlivers(cut);
     char size[32];
     std::snprintf(size, sizeof size, "%g", o.tileSize);
-    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(kept) + " tiles of " + size +
-            " m under " + dir_ + " (removed after training)");
-    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", kept}};
+    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(cut.written.size()) + " tiles of " +
+            size + " m under " + dir_ + " (removed after training)");
+    // "tiles": those trained, the slivers left out (trainingPairsOfThisRank).
+    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", cut.written.size()}};
     o.inputs = {dir_};
-  }
-  // A pair whose edge lies on a multiple of the size leaves a column or row of tiles holding a
-  // few points each (x = the east edge): nothing to train on, and too small for the pair checks
-  // (overlap, ground). Tiles under 1 % of the largest tile's points in an epoch (at least 100)
-  // are left out, each named. Returns the tiles kept.
-  std::size_t dropSlivers(const TileCutSummary& cut) {
-    std::size_t largest = 0, kept = 0;
-    for (const TileCutSummary::Tile& t : cut.written) largest = std::max({largest, t.points1, t.points2});
-    const std::size_t least = std::max<std::size_t>(100, largest / 100);
-    for (const TileCutSummary::Tile& t : cut.written) {
-      if (t.points1 >= least && t.points2 >= least) {
-        ++kept;
-        continue;
-      }
-      std::filesystem::remove_all(std::filesystem::path(dir_) / t.name);
-      logWarning("tile " + t.name + ": " + std::to_string(t.points1) + " epoch-1 and " + std::to_string(t.points2) +
-                 " epoch-2 points, too few to train on (< " + std::to_string(least) + "); left out");
-    }
-    return kept;
   }
   ~CutPairForTraining() {
     std::error_code ignored;

@@ -3,6 +3,7 @@
 // then. Declarations shared by the module's files.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -27,10 +28,13 @@ struct TrainCommandOptions {
   double tileSize = 0;  // train --tile-size: one LAS/LAZ pair cut into tiles of this size first (0: off)
   dc3dcd::TrainJobOptions job;
   PairPreparationOptions prep;  // --register [METHOD] & co
+  std::vector<dc3dcd::SliverTile> slivers;  // a directory's tiles left out of training (trainingPairsOfThisRank)
 };
 void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
 void applyTrainOverrides(TrainCommandOptions& o);
-// The pairs of `train`/`run` this process trains on: all of them, or under mpirun with several
+// The pairs of `train`/`run` this process trains on: a directory's tiles less its slivers
+// (workflow/tile_files.h: separateSliverTiles; each named in a warning, kept in o.slivers), then
+// all of them, or under mpirun with several
 // ranks its own (the tiles of a directory round robin over the ranks; fewer tiles than ranks:
 // every rank all of them, sharing the grid) with o.job set for data-parallel training; ranks
 // other than 0 then print nothing but warnings and errors.
@@ -44,6 +48,11 @@ dc3dcd::TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const dc3dcd
 void printPrediction(const dc3dcd::PredictJobResult& r, std::size_t tile, const std::string& name,
                      const dc3dcd::PredictOutputs& out);
 void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds);
+// Runs `predict` on `tile`. A sliver (one of `slivers`) is predicted alone when it can be; when it
+// cannot (its epochs a point or two, apart in plan), one warning names it and says its points get
+// no output, and this returns false. Any other tile's error goes on up.
+bool predictTile(const dc3dcd::PairFiles& tile, const std::vector<dc3dcd::SliverTile>& slivers,
+                 const std::function<void()>& predict);
 // UsageError when an output path given for a directory of pairs looks like a file (x.las, x.txt).
 void requireOutputDirectories(const char* command, const std::vector<std::string>& paths);
 // One line per finished epoch on stderr (unless --quiet).

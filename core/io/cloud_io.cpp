@@ -205,6 +205,18 @@ CloudInfo inspectCloud(const std::string& path) {
   throwFileError(path, "not a LAS, PLY or text point cloud");
 }
 
+std::uint64_t pointCountOf(const std::string& path) {
+  if (textio::fileSizeOf(path) == 0) throwFileError(path, "empty file");
+  switch (sniffFormat(path)) {
+    case FileFormat::Las:
+    case FileFormat::Laz: return inspectLas(path).pointCount;
+    case FileFormat::Ply: return ply::readHeader(path).points().count;
+    case FileFormat::Xyz: return readXyz(path).size();
+    case FileFormat::Unknown: break;
+  }
+  throwFileError(path, "not a LAS, PLY or text point cloud");
+}
+
 std::string toText(const CloudInfo& info) {
   std::string s;
   s += line("File", info.path);

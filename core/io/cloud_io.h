@@ -67,6 +67,9 @@ struct CloudInfo {
   std::vector<std::string> warnings;
 };
 CloudInfo inspectCloud(const std::string& path);
+// The number of points, from the header where the format has one (LAS, LAZ, PLY), otherwise
+// from the whole file.
+std::uint64_t pointCountOf(const std::string& path);
 std::string toText(const CloudInfo& info);
 std::string toJson(const CloudInfo& info);  // one JSON object
 

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "common/error.h"
+#include "io/cloud_io.h"
 #include "io/file_kind.h"
 #include "workflow/epoch_files.h"
 
@@ -79,6 +80,24 @@ std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& i
   if (inputs.size() == 1) return findEpochPairs(inputs[0]);
   if (inputs.size() == 2) return {PairFiles{inputs[0], inputs[1], fs::path(inputs[1]).stem().string()}};
   throw UsageError("give two epoch files (E1 E2) or one directory of pairs");
+}
+
+TileSelection separateSliverTiles(const std::vector<PairFiles>& tiles) {
+  if (tiles.size() < 2) return {tiles, {}};
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> points;
+  std::uint64_t largest = 0;
+  for (const PairFiles& t : tiles) {
+    points.emplace_back(pointCountOf(t.epoch1), pointCountOf(t.epoch2));
+    largest = std::max({largest, points.back().first, points.back().second});
+  }
+  const std::uint64_t least = std::max<std::uint64_t>(100, largest / 100);
+  TileSelection out;
+  for (std::size_t t = 0; t < tiles.size(); ++t) {
+    const auto [p1, p2] = points[t];
+    if (p1 >= least && p2 >= least) out.kept.push_back(tiles[t]);
+    else out.slivers.push_back({tiles[t], p1, p2, least});
+  }
+  return out;
 }
 
 std::string tileOutputPath(const std::string& dir, const std::string& tile, const std::string& suffix) {

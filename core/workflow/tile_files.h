@@ -3,6 +3,7 @@
 // outputs, and finding per-tile results (cluster ids, labels) again by tile name.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,23 @@ std::vector<PairFiles> findEpochPairs(const std::string& dir);
 
 // The command-line form: `E1 E2` (two files) or `DIR` (one directory of pairs).
 std::vector<PairFiles> epochPairsFromArguments(const std::vector<std::string>& inputs);
+
+// A tile too few points to train on: a pair whose edge lies on a multiple of the tile size
+// leaves a column or row of tiles holding a point or two each (`dc3dcd tile`: x = the east edge),
+// nothing to learn from and too small for the pair checks (overlap, ground).
+struct SliverTile {
+  PairFiles files;
+  std::uint64_t points1 = 0, points2 = 0;  // as the files' headers say
+  std::uint64_t least = 0;                 // the points each epoch needed
+};
+struct TileSelection {
+  std::vector<PairFiles> kept;  // in the given order
+  std::vector<SliverTile> slivers;
+};
+// The tiles of a directory of pairs parted into those to train on and the slivers: tiles with
+// fewer points in either epoch than 1 % of the largest tile's (in either epoch) or than 100,
+// counted from the headers (pointCountOf). One tile alone is no sliver (as a pair E1 E2 is not).
+TileSelection separateSliverTiles(const std::vector<PairFiles>& tiles);
 
 // `<dir>/<tile><suffix>` after creating `dir` (e.g. suffix ".las", "_stats.json").
 std::string tileOutputPath(const std::string& dir, const std::string& tile, const std::string& suffix);

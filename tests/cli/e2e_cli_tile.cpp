@@ -80,6 +80,12 @@ int count(const std::vector<int>& held, int n) {
   return k;
 }
 
+int occurrences(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 // The simulated pair (label_ch in epoch 2) cut by `tile`.
 std::string cut(const std::string& e1, const std::string& e2, const std::string& options, const std::string& name) {
   const std::string out = tempDir() + "/" + name;
@@ -226,4 +232,64 @@ TEST_CASE("train E1 E2 --tile-size: the model of `tile` then `train DIR`, the ti
                                       options + " -o " + tempDir() + "/y.dc3dcd");
   CHECK(labelsFile.code != 0);
   CHECK(labelsFile.err.find("epoch-2 attribute") != std::string::npos);
+}
+
+TEST_CASE("sliver tiles: train, run and predict DIR name them; the model is the one of the directory without them") {
+  // Seed 1's pair reaches y = 6519100.000 in both epochs: cut at 50 m, its 6519100 row is one tile
+  // of a point per epoch, the two apart in plan (no pair to train on, nor to predict alone).
+  const std::string sim = simulatedPairDir(1, 100), e1 = sim + "/epoch1.las", e2 = sim + "/epoch2.las";
+  const std::string dir = cut(e1, e2, "--tile-size 50", "sliver_tiles"), apart = "842050_6519100";
+  REQUIRE(dc3dcd::readCloud(dir + "/" + apart + "/epoch1.las").size() == 1);
+  REQUIRE(dc3dcd::readCloud(dir + "/" + apart + "/epoch2.las").size() == 1);
+  // The tiles without their slivers, the one of a point per epoch and a 4 m corner of a tile
+  // (under 100 points: a sliver too, but one that can be predicted alone).
+  const std::string without = tempDir() + "/sliver_tiles_without";
+  fs::create_directories(without);
+  for (const auto& t : fs::directory_iterator(dir))
+    if (t.path().filename() != apart) fs::copy(t.path(), without + "/" + t.path().filename().string(), fs::copy_options::recursive);
+  const std::string corner = dir + "/corner";
+  fs::create_directories(corner);
+  for (const char* epoch : {"epoch1.las", "epoch2.las"}) {
+    const dc3dcd::PointCloud tile = dc3dcd::readCloud(dir + "/842000_6519000/" + epoch);
+    std::vector<std::uint32_t> inside;
+    for (std::size_t i = 0; i < tile.size(); ++i)
+      if (tile.position(i).x() < 842004 && tile.position(i).y() < 6519004) inside.push_back(std::uint32_t(i));
+    REQUIRE(inside.size() >= 10);
+    REQUIRE(inside.size() < 100);
+    dc3dcd::writeCloud(tile.subset(inside), corner + "/" + epoch);
+  }
+  const std::string options = " --preset " + tinyPresetFile() + " --epochs 1 --resident-tiles 1 --seed 5";
+  const CliResult trained = runCli("train " + dir + options + " -o " + tempDir() + "/sliver.dc3dcd");
+  REQUIRE(trained.code == 0);
+  CHECK(trained.err.find("tile " + apart + ": 1 epoch-1 and 1 epoch-2 points, too few to train on (< ") != std::string::npos);
+  CHECK(trained.err.find("tile corner: ") != std::string::npos);
+  CHECK_EQ(occurrences(trained.err, "left out"), 2);
+  CHECK(trained.err.find("4 tiles streamed") != std::string::npos);
+  REQUIRE(runCli("--quiet train " + without + options + " -o " + tempDir() + "/without.dc3dcd").code == 0);
+  CHECK(slurp(tempDir() + "/sliver.dc3dcd") == slurp(tempDir() + "/without.dc3dcd"));
+  CHECK_EQ(nlohmann::json::parse(slurp(tempDir() + "/sliver.dc3dcd.json"))["config"]["inputs"].size(), std::size_t(4));
+  // train --tile-size cuts the same tiles and leaves out the same sliver: the same model again.
+  const CliResult cutTrained = runCli("train " + e1 + " " + e2 + " --tile-size 50" + options + " -o " + tempDir() + "/cut.dc3dcd");
+  REQUIRE(cutTrained.code == 0);
+  CHECK_EQ(occurrences(cutTrained.err, "left out"), 1);
+  CHECK(slurp(tempDir() + "/cut.dc3dcd") == slurp(tempDir() + "/without.dc3dcd"));
+  CHECK(nlohmann::json::parse(slurp(tempDir() + "/cut.dc3dcd.json"))["config"]["cut_from"]["tiles"] == 4);
+
+  // Prediction covers every tile it can: the corner alone; the tile of two points apart is named,
+  // its point without output. predict DIR and run DIR alike.
+  const CliResult predicted = runCli("predict " + tempDir() + "/sliver.dc3dcd " + dir + " --txt " + tempDir() + "/sliver_pred");
+  const CliResult run = runCli("run " + dir + options + " -o " + tempDir() + "/sliver_run --txt " + tempDir() + "/sliver_run/txt");
+  for (const auto& [r, txt] : {std::pair{predicted, tempDir() + "/sliver_pred"}, std::pair{run, tempDir() + "/sliver_run/txt"}}) {
+    REQUIRE(r.code == 0);
+    CHECK(r.err.find("tile " + apart + ": 1 epoch-1 and 1 epoch-2 points, too few to predict alone (") != std::string::npos);
+    CHECK(r.err.find("its epoch-2 points get no output") != std::string::npos);
+    CHECK(r.out.find("predicted 5 tiles") != std::string::npos);
+    CHECK(!fs::exists(txt + "/" + apart + ".txt"));
+    for (const auto& t : fs::directory_iterator(without)) {
+      const std::string ids = slurp(txt + "/" + t.path().filename().string() + ".txt");
+      CHECK_EQ(std::size_t(std::count(ids.begin(), ids.end(), '\n')), dc3dcd::readCloud((t.path() / "epoch2.las").string()).size());
+    }
+    const std::string ids = slurp(txt + "/corner.txt");
+    CHECK_EQ(std::size_t(std::count(ids.begin(), ids.end(), '\n')), dc3dcd::readCloud(corner + "/epoch2.las").size());
+  }
 }
