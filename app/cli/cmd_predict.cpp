@@ -176,14 +176,11 @@ void printPredictionTime(std::size_t tiles, double predictSeconds, double statsS
 
 bool predictTile(const PairFiles& tile, const std::vector<SliverTile>& slivers, const std::function<void()>& predict) {
   const auto sliver = std::find_if(slivers.begin(), slivers.end(), [&](const SliverTile& s) { return s.files.name == tile.name; });
-  if (sliver == slivers.end()) {
-    predict();
-    return true;
-  }
   try {
     predict();
     return true;
   } catch (const Error& e) {
+    if (sliver == slivers.end()) throw;
     logWarning("tile " + tile.name + ": " + std::to_string(sliver->points1) + " epoch-1 and " +
                std::to_string(sliver->points2) + " epoch-2 points, too few to predict alone (" + e.what() +
                "): its epoch-2 points get no output (predict E1 E2 --tile-size predicts them with their neighbours')");
