@@ -157,7 +157,7 @@ if(PCL_FOUND)
 endif()
 # Command-level jobs shared by the CLI and the studio (read inputs, run a step, write outputs)
 # that need no network: epoch files, run records, the k-means baseline, simulation, change maps.
-dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_raster
+dc3dcd_area(workflow DEPS dc3dcd_io dc3dcd_sim dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_raster dc3dcd_baselines
   dc3dcd_review dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # --- the network side (LibTorch): what `dc3dcd` loads from its network module on first use ------

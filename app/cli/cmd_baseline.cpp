@@ -209,6 +209,14 @@ void registerBaseline(CLI::App& app) {
       ->capture_default_str()->check(CLI::Range(1, 1000000));
   cmd->add_option("--max-samples", o->rf.forest.maxSamples, "rf: training points, drawn class-balanced")
       ->capture_default_str()->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 40));
+  cmd->add_option("--vote-radius", o->rf.forest.voteRadius,
+                  "rf: a point's class is the trees' vote over the epoch-2 points within this radius, m (0: its own "
+                  "vote alone); kept in the saved forest")
+      ->capture_default_str()->check(CLI::Range(0.0f, 100.0f));
+  cmd->add_option("--prior-weight", o->rf.forest.priorWeight,
+                  "rf: each class's votes times its share of the training labels to this power (0: every class as "
+                  "likely, rare changes found most; 1: the labels' own shares, fewest false alarms); kept in the saved forest")
+      ->capture_default_str()->check(CLI::Range(0.0, 4.0));
   cmd->add_option("--resolution", o->rf.dsm.resolution, "dsm-*: DSM cell size, m")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--steps", o->rf.dsm.steps, "dsm-*: training steps")->capture_default_str()->check(CLI::Range(1, 1000000));
   cmd->add_option("--batch", o->rf.dsm.batch, "dsm-*: tiles per step")->capture_default_str()->check(CLI::Range(1, 1024));
@@ -239,7 +247,7 @@ void registerBaseline(CLI::App& app) {
         return runTrainedBaseline(o->inputs, o->rf, o->method == "rf" ? forestTrainer(o->rf, o->baseline.features) : dsmTrainer(o->rf),
                                   o->out, o->txt, o->json, resolvePairPreparation(o->prep), bar);
       }
-      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--report", "--truth", "--steps", "--tile"})
+      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--vote-radius", "--prior-weight", "--report", "--truth", "--steps", "--tile"})
         if (cmd->count(rfOnly)) throw UsageError(std::string("baseline: ") + rfOnly + " is for a method trained on --labels");
       if (o->inputs.size() != 2) throw UsageError("baseline: k-means takes one pair (E1 E2)");
       if (o->out.empty() && o->txt.empty()) throw UsageError("baseline: give -o FILE and/or --txt FILE");

@@ -12,7 +12,7 @@
 
 namespace dc3dcd::forest {
 
-inline constexpr int kBackendVersion = 1;
+inline constexpr int kBackendVersion = 2;
 inline constexpr const char* kModuleFile = "dc3dcd-forest.so";
 inline constexpr const char* kEntry = "dc3dcd_forest_backend";
 
@@ -31,10 +31,10 @@ class Forest {
   virtual ~Forest() = default;
   virtual int classes() const = 0;
   virtual int dims() const = 0;
-  // Per row of x (n × dims): the class with most votes (ties to the smallest index) and its
-  // share of the trees' votes, on `threads` threads. False with `error` set on failure.
-  virtual bool predict(const float* x, std::size_t n, int threads, std::int32_t* cls, float* voteShare,
-                       std::string* error) const = 0;
+  // Per row of x (n × dims): each class's share of the trees' votes, `shares` n × classes (class
+  // index order; a class unseen in training gets 0), on `threads` threads. False with `error`
+  // set on failure.
+  virtual bool voteShares(const float* x, std::size_t n, int threads, float* shares, std::string* error) const = 0;
   // The forest as bytes (the library's own serialisation, compressed) and back (ForestBackend::load).
   virtual bool serialise(std::vector<std::uint8_t>* bytes, std::string* error) const = 0;
 };

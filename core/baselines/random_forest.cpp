@@ -50,7 +50,8 @@ bool get(std::istream& in, T& v) {
 
 nlohmann::json ForestOptions::toJson() const {
   return {{"trees", trees},           {"max_depth", maxDepth}, {"min_samples_leaf", minSamplesLeaf},
-          {"features_per_split", featuresPerSplit}, {"max_samples", maxSamples}, {"seed", seed}};
+          {"features_per_split", featuresPerSplit}, {"max_samples", maxSamples}, {"seed", seed},
+          {"vote_radius_m", voteRadius}, {"prior_weight", priorWeight}};
 }
 
 RandomForest::RandomForest() = default;
@@ -131,24 +132,40 @@ RandomForest RandomForest::train(const std::vector<float>& features, int dims, c
   return f;
 }
 
-void RandomForest::predict(const std::vector<float>& features, std::vector<std::int32_t>& cls,
-                           std::vector<float>& confidence, Progress& progress) const {
+std::vector<float> RandomForest::voteShares(const std::vector<float>& features, Progress& progress) const {
   if (!forest_) throw Error("random forest: predict on an empty forest");
-  const std::size_t d = std::size_t(dims());
+  const std::size_t d = std::size_t(dims()), c = std::size_t(classes());
   if (features.size() % d) throw Error("random forest: feature rows are not of " + std::to_string(d) + " values");
   const std::size_t n = features.size() / d;
-  cls.assign(n, -1);
-  confidence.assign(n, 0.0f);
+  std::vector<float> shares(n * c, 0.0f);
   // In slices, for progress and cancel.
   constexpr std::size_t kSlice = 1 << 18;
   for (std::size_t begin = 0; begin < n; begin += kSlice) {
     progress.checkCancel();
     const std::size_t rows = std::min(kSlice, n - begin);
     std::string error;
-    if (!forest_->predict(features.data() + begin * d, rows, computeThreads(), cls.data() + begin,
-                          confidence.data() + begin, &error))
+    if (!forest_->voteShares(features.data() + begin * d, rows, computeThreads(), shares.data() + begin * c, &error))
       throw Error(error);
     progress.report(double(begin + rows) / double(n), "random forest: " + std::to_string(begin + rows) + " points");
+  }
+  return shares;
+}
+
+void RandomForest::predict(const std::vector<float>& features, std::vector<std::int32_t>& cls,
+                           std::vector<float>& confidence, Progress& progress) const {
+  winningClasses(voteShares(features, progress), classes(), cls, confidence);
+}
+
+void winningClasses(const std::vector<float>& shares, int classes, std::vector<std::int32_t>& cls,
+                    std::vector<float>& share) {
+  const std::size_t c = std::size_t(std::max(classes, 1)), n = shares.size() / c;
+  cls.assign(n, -1);
+  share.assign(n, 0.0f);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* row = shares.data() + i * c;
+    const std::size_t best = std::size_t(std::max_element(row, row + c) - row);  // the first of equals
+    cls[i] = std::int32_t(best);
+    share[i] = row[best];
   }
 }
 

@@ -37,6 +37,12 @@ struct ForestOptions {
   int featuresPerSplit = 0;          // 0: √(features), Breiman's default for classification
   std::int64_t maxSamples = 60000;   // training rows, drawn class-balanced (see above)
   std::uint64_t seed = kDefaultSeed;
+  // At prediction (workflow/forest_job.h): each point's class is the trees' vote over the epoch-2
+  // points within `voteRadius` m (0: its own vote alone), each class's votes weighed by its share
+  // of the training labels to the power `priorWeight` (0: the balanced forest's vote; 1: Bayes'
+  // rule under the training priors). Measured in docs/benchmarks.md (bench_supervised).
+  float voteRadius = 1.0f;
+  double priorWeight = 0.5;
   nlohmann::json toJson() const;
 };
 
@@ -62,6 +68,8 @@ class RandomForest {
   int dims() const;
   std::int64_t trainingRows() const { return trainingRows_; }
 
+  // Per row: each class's share of the trees' votes, rows × classes() (class index order).
+  std::vector<float> voteShares(const std::vector<float>& features, Progress& progress = noProgress()) const;
   // Per row: class index and the winning class's share of the votes, in [0, 1].
   void predict(const std::vector<float>& features, std::vector<std::int32_t>& cls, std::vector<float>& confidence,
                Progress& progress = noProgress()) const;
@@ -78,6 +86,11 @@ class RandomForest {
   std::unique_ptr<forest::Forest> forest_;
   std::int64_t trainingRows_ = 0;
 };
+
+// Per row of `shares` (rows × classes): the class of the largest share (ties to the smallest
+// index) and that share.
+void winningClasses(const std::vector<float>& shares, int classes, std::vector<std::int32_t>& cls,
+                    std::vector<float>& share);
 
 // The class-balanced training rows (see above): indices of labelled rows, at most `maxSamples`,
 // sorted. Deterministic in `seed`.

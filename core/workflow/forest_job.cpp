@@ -1,11 +1,14 @@
 #include "workflow/forest_job.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "common/error.h"
 #include "common/log.h"
+#include "common/parallel_chunks.h"
 #include "common/stopwatch.h"
+#include "geometry/kd_tree.h"
 #include "workflow/baseline_job.h"
 
 namespace dc3dcd {
@@ -22,6 +25,17 @@ std::vector<float> featureRows(const PointCloud& epoch2, const std::string& name
     if (!std::isfinite(v)) v = 0, ++bad;
   if (bad) logWarning(name + ": " + std::to_string(bad) + " non-finite feature values taken as 0 by the random forest");
   return rows;
+}
+
+// Per class, its share of the labelled points (the forest's rows are drawn class-balanced, so its
+// votes know nothing of how rare a class is: the prior weighting below puts that back).
+std::vector<double> labelShares(const std::vector<std::int32_t>& label, int classes) {
+  std::vector<double> share(std::size_t(std::max(classes, 0)), 0.0);
+  std::size_t labelled = 0;
+  for (std::int32_t l : label)
+    if (l >= 0 && l < classes) share[std::size_t(l)] += 1, ++labelled;
+  for (double& s : share) s /= double(std::max<std::size_t>(labelled, 1));
+  return share;
 }
 
 nlohmann::json featureJson(const FeatureOptions& f) { return {{"knn", f.knn}, {"radius_m", f.radius}}; }
@@ -44,6 +58,22 @@ ForestModel ForestModel::load(const std::string& path) {
     throwFileError(path, "corrupt random-forest header (features.knn, features.radius_m)");
   m.features.knn = f["knn"].get<std::size_t>();
   m.features.radius = f["radius_m"].get<float>();
+  // Forests saved before the vote's settings were kept predicted with neither: they still do.
+  const nlohmann::json forest = m.header.value("forest", nlohmann::json::object());
+  const nlohmann::json radius = forest.value("vote_radius_m", nlohmann::json(0.0)),
+                       weight = forest.value("prior_weight", nlohmann::json(0.0));
+  const auto finiteAtLeast0 = [](const nlohmann::json& v) { return v.is_number() && v.get<double>() >= 0 && std::isfinite(v.get<double>()); };
+  if (!finiteAtLeast0(radius) || !finiteAtLeast0(weight))
+    throwFileError(path, "corrupt random-forest header (forest.vote_radius_m, forest.prior_weight)");
+  m.voteRadius = radius.get<float>();
+  m.priorWeight = weight.get<double>();
+  const nlohmann::json shares = m.header.value("class_shares", nlohmann::json::array());
+  if (m.priorWeight > 0 && (!shares.is_array() || shares.size() != std::size_t(m.schema.size())))
+    throwFileError(path, "corrupt random-forest header (class_shares: one per class)");
+  for (const nlohmann::json& v : shares) {
+    if (!finiteAtLeast0(v)) throwFileError(path, "corrupt random-forest header (class_shares)");
+    m.classShares.push_back(v.get<double>());
+  }
   return m;
 }
 
@@ -75,10 +105,14 @@ ForestTrainResult trainForestBaseline(const std::vector<EpochPair*>& pairs, cons
   r.trainSeconds = secondsSince(t0);
   m.schema = r.labels.schema;
   m.features = features;
+  m.voteRadius = options.voteRadius;
+  m.priorWeight = options.priorWeight;
+  m.classShares = labelShares(label, m.schema.size());
   nlohmann::json inputs = nlohmann::json::array();
   for (const PairFiles& f : files) inputs.push_back({{"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"name", f.name}});
   m.header = {{"format", kForestFormat}, {"schema", m.schema.toJson()}, {"features", featureJson(features)},
-              {"forest", options.toJson()}, {"labels", r.labels.record}, {"inputs", inputs}};
+              {"forest", options.toJson()}, {"class_shares", m.classShares}, {"labels", r.labels.record},
+              {"inputs", inputs}};
   return r;
 }
 
@@ -89,12 +123,53 @@ ForestPrediction predictForest(const ForestModel& model, EpochPair& pair, Progre
   ensureFeatureChannels(pair, model.features, featuring);
   p.featureSeconds = secondsSince(t0);
   t0 = std::chrono::steady_clock::now();
+  std::vector<float> shares = model.forest.voteShares(featureRows(pair.epoch2(), pair.name2()), predicting);
+  if (model.voteRadius > 0)
+    shares = neighbourhoodVotes(pair.epoch2(), shares, model.forest.classes(), model.voteRadius, predicting);
+  if (model.priorWeight > 0) weighVotesByPrior(shares, model.classShares, model.priorWeight);
   std::vector<std::int32_t> cls;
-  model.forest.predict(featureRows(pair.epoch2(), pair.name2()), cls, p.confidence, predicting);
+  winningClasses(shares, model.forest.classes(), cls, p.confidence);
   p.code.resize(cls.size());
   for (std::size_t i = 0; i < cls.size(); ++i) p.code[i] = model.schema.ids[std::size_t(cls[i])];
   p.predictSeconds = secondsSince(t0);
   return p;
+}
+
+std::vector<float> neighbourhoodVotes(const PointCloud& cloud, const std::vector<float>& shares, int classes,
+                                      float radius, Progress& progress) {
+  const std::size_t n = cloud.size(), c = std::size_t(classes);
+  if (shares.size() != n * c) throw Error("neighbourhood votes: " + std::to_string(shares.size()) + " shares for " +
+                                          std::to_string(n) + " points of " + std::to_string(c) + " classes");
+  constexpr std::size_t kMaxNeighbours = 64, kChunk = 1 << 14;  // a chunk's table: 1 MB of neighbours
+  const KdTree tree(cloud);
+  std::vector<float> mean(n * c, 0.0f);
+  parallelForChunks((n + kChunk - 1) / kChunk, progress, [&](std::size_t chunk, NoChunkState&) {
+    const std::size_t begin = chunk * kChunk, rows = std::min(kChunk, n - begin);
+    const NeighbourTable near = tree.radiusBatch(cloud.positions() + 3 * begin, rows, radius, kMaxNeighbours);
+    for (std::size_t r = 0; r < rows; ++r) {
+      float* out = mean.data() + (begin + r) * c;
+      const std::size_t count = near.count(r);
+      for (std::size_t k = 0; k < count; ++k) {
+        const float* s = shares.data() + std::size_t(near.at(r, k)) * c;
+        for (std::size_t j = 0; j < c; ++j) out[j] += s[j];
+      }
+      for (std::size_t j = 0; j < c && count; ++j) out[j] /= float(count);
+    }
+  }, 1);
+  return mean;
+}
+
+void weighVotesByPrior(std::vector<float>& shares, const std::vector<double>& classShare, double weight) {
+  const std::size_t c = classShare.size();
+  if (c == 0 || shares.size() % c) throw Error("prior weighting: " + std::to_string(shares.size()) + " votes are not rows of " +
+                                               std::to_string(c) + " classes");
+  std::vector<float> factor(c);
+  for (std::size_t j = 0; j < c; ++j) factor[j] = float(std::pow(std::max(classShare[j], 1e-6), weight));
+  for (std::size_t i = 0; i + c <= shares.size(); i += c) {
+    float sum = 0;
+    for (std::size_t j = 0; j < c; ++j) sum += shares[i + j] *= factor[j];
+    for (std::size_t j = 0; j < c && sum > 0; ++j) shares[i + j] /= sum;
+  }
 }
 
 }  // namespace dc3dcd

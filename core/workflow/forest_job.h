@@ -24,6 +24,11 @@ struct ForestModel {
   RandomForest forest;
   ClassSchema schema;
   FeatureOptions features;
+  // The vote's settings it was trained with (ForestOptions; 0 for forests saved before them) and
+  // each class's share of the labelled training points.
+  float voteRadius = 0.0f;
+  double priorWeight = 0.0;
+  std::vector<double> classShares;
   nlohmann::json header;  // what save() writes beside the trees (schema, features, labels, options)
   void save(const std::string& path) const;
   static ForestModel load(const std::string& path);
@@ -47,7 +52,22 @@ struct ForestPrediction {
   double featureSeconds = 0, predictSeconds = 0;
 };
 
-// A class per epoch-2 point of `pair` (its features computed with the model's options where absent).
+// A class per epoch-2 point of `pair` (its features computed with the model's options where absent):
+// the trees' votes, averaged over the epoch-2 points within the model's vote radius and weighed by
+// the training labels' class shares to the model's prior weight.
 ForestPrediction predictForest(const ForestModel& model, EpochPair& pair, Progress& progress = noProgress());
+
+// Per point of `cloud`: the mean of `shares` (points × classes) over its points within `radius`
+// (itself included; the nearest 64 where there are more). A point-wise classifier's votes are
+// noisy from point to point; a change is a surface of some extent, so its neighbours' votes
+// carry evidence that one point's features miss.
+std::vector<float> neighbourhoodVotes(const PointCloud& cloud, const std::vector<float>& shares, int classes,
+                                      float radius, Progress& progress = noProgress());
+
+// Each row of `shares` (points × classes) times (its class's `classShare`)^weight, renormalised
+// to sum 1. Weight 0 keeps the balanced forest's vote (every class as likely: rare changes found
+// most), 1 is Bayes' rule under the training priors (accuracy first); between them a rare class's
+// false alarms, which cost its IoU most, are traded against its recall.
+void weighVotesByPrior(std::vector<float>& shares, const std::vector<double>& classShare, double weight);
 
 }  // namespace dc3dcd

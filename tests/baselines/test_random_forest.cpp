@@ -80,6 +80,13 @@ TEST_CASE("random forest: learns a disc and a quadrant, confidence, save/load pr
     else confWrong += conf[i];
   }
   CHECK(double(right) / double(cls.size()) > 0.93);
+  // Every class's share of the votes: rows of 3 that sum to 1, the winner's the confidence.
+  const std::vector<float> shares = f.voteShares(tx);
+  REQUIRE(shares.size() == 3 * tx.size() / 5);
+  for (std::size_t i = 0; i < cls.size(); ++i) {
+    CHECK_NEAR(shares[3 * i] + shares[3 * i + 1] + shares[3 * i + 2], 1.0, 1e-5);
+    CHECK_EQ(shares[3 * i + std::size_t(cls[i])], conf[i]);
+  }
   CHECK(confRight / double(right) > confWrong / double(std::max<std::size_t>(cls.size() - right, 1)));
   const std::string path = test::tempDir() + "/disc.rf";
   f.save(path, {{"note", "test"}});

@@ -34,6 +34,8 @@
 //   DC3DCD_SUP_PRESET (cpu), DC3DCD_SUP_EPOCHS (the preset's: supervisedEpochs for sup-*), DC3DCD_SUP_K (1000)
 //   DC3DCD_SUP_DECISIONS (50), DC3DCD_SUP_REFINE_EPOCHS (5), DC3DCD_SUP_RF_TREES (100)
 //   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
+//   DC3DCD_SUP_RF_VOTES (e.g. 0:0,1:0,0:0.5): the forest also scored with these vote settings,
+//                            vote radius m : prior weight (ForestOptions)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
 //   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)
@@ -100,9 +102,14 @@ Tile simulatedTile(std::uint64_t seed, double target) {
 
 struct Score {
   double miou = 0, macc = 0;
+  std::vector<double> iou;  // per class, %
 };
 
-Score scoreOf(const EvalReport& r) { return {100 * r.metrics.mIoUChange, 100 * r.metrics.mAcc}; }
+Score scoreOf(const EvalReport& r) {
+  Score s{100 * r.metrics.mIoUChange, 100 * r.metrics.mAcc, {}};
+  for (double v : r.metrics.iou) s.iou.push_back(100 * v);
+  return s;
+}
 
 // Class codes per point (urb3dcd) against the truth, as given (no mapping).
 Score scoreCodes(const std::vector<int>& code, const std::vector<std::int32_t>& truth) {
@@ -139,7 +146,7 @@ struct Results {
     scores[method].push_back(s);
     predictSeconds[method].push_back(predictS);
     std::printf("%s\n", nlohmann::json{{"bench", "supervised"}, {"method", method}, {"pair_seed", t.seed},
-                                       {"points_epoch2", t.truth.size()}, {"miou_ch", s.miou}, {"macc", s.macc},
+                                       {"points_epoch2", t.truth.size()}, {"miou_ch", s.miou}, {"macc", s.macc}, {"iou", s.iou},
                                        {"train_s", trainSeconds[method]}, {"predict_s", predictS}}
                             .dump()
                             .c_str());
@@ -324,12 +331,25 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     fo.trees = std::stoi(envText("DC3DCD_SUP_RF_TREES", "100"));
     fo.maxSamples = std::stoll(envText("DC3DCD_SUP_RF_SAMPLES", std::to_string(fo.maxSamples)));
     const auto t0 = std::chrono::steady_clock::now();
-    const ForestTrainResult forest = trainForestBaseline(pairs, files, labels, fo, {});
+    ForestTrainResult forest = trainForestBaseline(pairs, files, labels, fo, {});
     results.trainSeconds["rf"] = secondsSince(t0);
     for (const Tile* t : test) {
       EpochPair copy = t->pair;
       const ForestPrediction p = predictForest(forest.model, copy);
       results.add("rf", *t, scoreCodes(p.code, t->truth), p.predictSeconds);
+    }
+    // DC3DCD_SUP_RF_VOTES: the same forest scored with other vote settings ("rf r=1 w=0.5" lines)
+    for (const std::string& setting : test::envList<std::string>("DC3DCD_SUP_RF_VOTES", {})) {
+      const std::size_t colon = setting.find(':');
+      if (colon == std::string::npos) throw std::runtime_error("DC3DCD_SUP_RF_VOTES: give radius:weight, not " + setting);
+      forest.model.voteRadius = std::stof(setting.substr(0, colon));
+      forest.model.priorWeight = std::stod(setting.substr(colon + 1));
+      const std::string name = "rf r=" + setting.substr(0, colon) + " w=" + setting.substr(colon + 1);
+      for (const Tile* t : test) {
+        EpochPair copy = t->pair;
+        const ForestPrediction p = predictForest(forest.model, copy);
+        results.add(name, *t, scoreCodes(p.code, t->truth), p.predictSeconds);
+      }
     }
   }
 

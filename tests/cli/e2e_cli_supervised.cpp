@@ -344,6 +344,8 @@ TEST_CASE("supervised errors: bad labels name their file; option clashes are usa
   CHECK_EQ(runCli(train + "--supervised label_ch --contrastive c2c-otsu").code, 2);
   CHECK_EQ(runCli(train + "--clusters " + d + "/epoch2.las").code, 2);
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf -o " + t + "/rf.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch --prior-weight -1 -o " + t + "/rf.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --k 5 --vote-radius 2 -o " + t + "/km.las").code, 2);
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --labels label_ch -o " + t + "/km.las").code, 2);
   r = runCli("--quiet refine " + t + "/nine.txt -o " + t + "/r.las");
   CHECK_EQ(r.code, 1);

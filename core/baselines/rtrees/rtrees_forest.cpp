@@ -27,8 +27,7 @@ class RTreesForest final : public Forest {
   int classes() const override { return classes_; }
   int dims() const override { return dims_; }
 
-  bool predict(const float* x, std::size_t n, int threads, std::int32_t* cls, float* share,
-               std::string* error) const override {
+  bool voteShares(const float* x, std::size_t n, int threads, float* shares, std::string* error) const override {
     try {
       // getVotes walks its rows one after the other: row ranges on threads of our own.
       const std::size_t workers = std::max<std::size_t>(1, std::min<std::size_t>(std::size_t(std::max(threads, 1)), (n + 4095) / 4096));
@@ -38,7 +37,7 @@ class RTreesForest final : public Forest {
         pool.emplace_back([&, w] {
           try {
             const std::size_t begin = n * w / workers, end = n * (w + 1) / workers;
-            if (end > begin) votesOf(x + begin * std::size_t(dims_), end - begin, cls + begin, share + begin);
+            if (end > begin) votesOf(x + begin * std::size_t(dims_), end - begin, shares + begin * std::size_t(classes_));
           } catch (const std::exception& e) {
             errors[w] = e.what();
           }
@@ -75,23 +74,23 @@ class RTreesForest final : public Forest {
   }
 
  private:
-  void votesOf(const float* x, std::size_t n, std::int32_t* cls, float* share) const {
+  void votesOf(const float* x, std::size_t n, float* shares) const {
     const cv::Mat samples(int(n), dims_, CV_32F, const_cast<float*>(x));
     cv::Mat votes;
     rf_->getVotes(samples, votes, 0);
     // Row 0: the class of each column (the responses seen in training); rows 1..n: vote counts.
     std::vector<int> classOfColumn(std::size_t(votes.cols));
     for (int c = 0; c < votes.cols; ++c) classOfColumn[std::size_t(c)] = votes.at<int>(0, c);
+    std::fill(shares, shares + n * std::size_t(classes_), 0.0f);
     for (std::size_t r = 0; r < n; ++r) {
       const int* v = votes.ptr<int>(int(r) + 1);
-      int best = -1, bestVotes = -1, total = 0;
-      for (int c = 0; c < votes.cols; ++c) {
-        total += v[c];
-        const int k = classOfColumn[std::size_t(c)];
-        if (v[c] > bestVotes || (v[c] == bestVotes && k < best)) best = k, bestVotes = v[c];
-      }
-      cls[r] = best;
-      share[r] = total > 0 ? float(bestVotes) / float(total) : 0.0f;
+      int total = 0;
+      for (int c = 0; c < votes.cols; ++c) total += v[c];
+      if (total <= 0) continue;
+      float* row = shares + r * std::size_t(classes_);
+      for (int c = 0; c < votes.cols; ++c)
+        if (classOfColumn[std::size_t(c)] >= 0 && classOfColumn[std::size_t(c)] < classes_)
+          row[classOfColumn[std::size_t(c)]] = float(v[c]) / float(total);
     }
   }
 
