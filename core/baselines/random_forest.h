@@ -42,7 +42,7 @@ struct ForestOptions {
   // of the training labels to the power `priorWeight` (0: the balanced forest's vote; 1: Bayes'
   // rule under the training priors). Measured in docs/benchmarks.md (bench_supervised).
   float voteRadius = 1.0f;
-  double priorWeight = 0.5;
+  double priorWeight = 0.25;
   nlohmann::json toJson() const;
 };
 
