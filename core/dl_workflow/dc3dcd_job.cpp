@@ -107,6 +107,7 @@ TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const Mod
 ModelConfig TrainSettings::resolve(bool supervised) const {
   ModelConfig c = ModelConfig::preset(preset);
   if (supervised && c.training.supervisedEpochs > 0) c.training.epochs = c.training.supervisedEpochs;
+  if (supervised && c.data.supervisedAugmentMinKeep > 0) c.data.augmentMinKeep = c.data.supervisedAugmentMinKeep;
   if (backbone) c.network.backbone = *backbone;
   if (inputFeatures) c.network.inputFeatures = *inputFeatures;
   if (clusters) {

@@ -164,6 +164,7 @@ Schema schemaOf(ModelConfig& c) {
   s.data["gridCentres"] = choice(d.gridCentres, {"voxel3d", "column2d"});
   s.data["gridSpacing"] = number(d.gridSpacing, 0.f, 1e5f);
   s.data["augmentMinKeep"] = number(d.augmentMinKeep, 0.05f, 1.f);
+  s.data["supervisedAugmentMinKeep"] = number(d.supervisedAugmentMinKeep, 0.f, 1.f);
   TrainingConfig& t = c.training;
   s.training["epochs"] = number(t.epochs, 0, 1 << 20);
   s.training["supervisedEpochs"] = number(t.supervisedEpochs, 0, 1 << 20);

@@ -66,6 +66,10 @@ struct DataConfig {
   // epoch keeps every dl0 point with a probability drawn in [augmentMinKeep, 1]; 1 = none (the
   // reference).
   float augmentMinKeep = 1.0f;
+  // The same for supervised training (`train --supervised`); 0 = augmentMinKeep. Its own value:
+  // a network fitted to a few labelled surveys carries their density over to others unless
+  // thinned (docs/benchmarks.md), while DC3DCD learns each campaign's own pseudo-labels.
+  float supervisedAugmentMinKeep = 0.0f;
 };
 
 struct TrainingConfig {

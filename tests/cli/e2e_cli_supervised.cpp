@@ -134,11 +134,14 @@ TEST_CASE("train --supervised label_ch, then predict: a class and a confidence p
   CHECK(refused.err.find("other labels") != std::string::npos);
 }
 
-TEST_CASE("train --supervised: the preset's training.supervisedEpochs unless --epochs; DC3DCD keeps training.epochs") {
+TEST_CASE("train --supervised: the preset's training.supervisedEpochs unless --epochs and its data.supervisedAugmentMinKeep; "
+          "DC3DCD keeps training.epochs and data.augmentMinKeep") {
   const std::string d = simDir(), t = tempDir(), preset = t + "/tiny_sup.json";
   nlohmann::json p = nlohmann::json::parse(slurp(tinyPresetFile()));
   p["training"]["epochs"] = 1;
   p["training"]["supervisedEpochs"] = 2;
+  p["data"]["augmentMinKeep"] = 1.0;
+  p["data"]["supervisedAugmentMinKeep"] = 0.5;
   std::ofstream(preset) << p.dump();
   // Epochs used: in the log (one line per epoch), the record's configuration and the model's.
   auto trainedEpochs = [&](const std::string& options, const std::string& model) {
@@ -154,6 +157,15 @@ TEST_CASE("train --supervised: the preset's training.supervisedEpochs unless --e
   CHECK_EQ(trainedEpochs("--supervised label_ch", t + "/sup.dc3dcd"), 2);
   CHECK_EQ(trainedEpochs("--supervised label_ch --epochs 3", t + "/sup3.dc3dcd"), 3);
   CHECK_EQ(trainedEpochs("", t + "/dc3dcd.dc3dcd"), 1);
+  // The density augmentation each trained with, and the thinned training differs from none.
+  const auto keep = [](const std::string& model) { return ChangeSegmentationModel::load(model).config().data.augmentMinKeep; };
+  CHECK_EQ(keep(t + "/sup.dc3dcd"), 0.5f);
+  CHECK_EQ(keep(t + "/dc3dcd.dc3dcd"), 1.0f);
+  p["data"]["supervisedAugmentMinKeep"] = 0.0;  // 0: augmentMinKeep's
+  std::ofstream(preset) << p.dump();
+  CHECK_EQ(trainedEpochs("--supervised label_ch", t + "/sup_none.dc3dcd"), 2);
+  CHECK_EQ(keep(t + "/sup_none.dc3dcd"), 1.0f);
+  CHECK(slurp(t + "/sup_none.dc3dcd.log.csv") != slurp(t + "/sup.dc3dcd.log.csv"));
 }
 
 TEST_CASE("baseline --method rf: trained on labels, saved, and predict applies the forest to the pair") {
