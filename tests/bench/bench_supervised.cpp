@@ -182,9 +182,9 @@ struct Trained {
   std::string path;  // the model; its checkpoint beside it (path + ".checkpoint")
 };
 // With DC3DCD_SUP_MODEL_DIR, a network trained once is kept there under a name made of what it was
-// trained from (method, training pairs, points per pair, preset, epochs, K, seed) and loaded on
-// the next run instead of trained again (its train_s is the recorded one): a sweep over refine's
-// settings then pays DC3DCD's training once.
+// trained from (method, training pairs, points per pair, preset and its augmentation, epochs, K,
+// seed) and loaded on the next run instead of trained again (its train_s is the recorded one): a
+// sweep over refine's settings then pays DC3DCD's training once.
 std::string cachedModelPath(const std::vector<const Tile*>& train, const TrainSettings& s, const std::string& name,
                             double target) {
   const std::string dir = envText("DC3DCD_SUP_MODEL_DIR");
@@ -192,7 +192,10 @@ std::string cachedModelPath(const std::vector<const Tile*>& train, const TrainSe
   std::ostringstream key;
   key << name << "-pairs";
   for (const Tile* t : train) key << "_" << t->seed;
-  key << "-n" << std::llround(target) << "-" << s.preset << "-e" << (s.epochs ? std::to_string(*s.epochs) : "preset") << "-k"
+  key << "-n" << std::llround(target) << "-" << s.preset;
+  // A preset's density augmentation (supervised training's own since data.supervisedAugmentMinKeep).
+  if (const float keep = s.resolve(name.rfind("sup-", 0) == 0).data.augmentMinKeep; keep < 1) key << "-aug" << keep;
+  key << "-e" << (s.epochs ? std::to_string(*s.epochs) : "preset") << "-k"
       << (s.clusters ? std::to_string(*s.clusters) : "none") << "-s" << s.seed << ".dc3dcd";
   std::filesystem::create_directories(dir);
   return (std::filesystem::path(dir) / key.str()).string();

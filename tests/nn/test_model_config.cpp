@@ -67,6 +67,8 @@ TEST_CASE("cpu preset: 3 levels of plain blocks, 32/64/128, 15 kernel points, 20
   CHECK(c.data.samplesPerEpoch > 0);
   CHECK_EQ(c.training.epochs, 18);
   CHECK_EQ(c.training.supervisedEpochs, 54);  // supervised training's own, longer schedule
+  CHECK_EQ(c.data.augmentMinKeep, 1.0f);      // DC3DCD: no density augmentation
+  CHECK_EQ(c.data.supervisedAugmentMinKeep, 0.5f);
   CHECK_EQ(c.pyramidSpec().levels, 3);
   CHECK_EQ(c.firstArchitectureDifference(ModelConfig::preset("paper")), std::string("network.blocks"));  // first in key order
 }
