@@ -139,7 +139,37 @@ struct BoundedKnnResult {
   }
   float worstDist() const { return n < capacity ? bound : dist[capacity - 1]; }
 };
+
+// The k first by (distance, index). The worst distance reported is the next float above the
+// k-th's, so that nanoflann offers the points at exactly that distance too (its tests are strict).
+struct IndexOrderedKnnResult {
+  std::uint32_t* idx;
+  float* dist;
+  std::size_t capacity, n = 0;
+  std::size_t size() const { return n; }
+  bool full() const { return n == capacity; }
+  static bool before(float d, std::uint32_t i, float e, std::uint32_t j) { return d < e || (d == e && i < j); }
+  bool addPoint(float d, std::uint32_t i) {
+    if (n == capacity && !before(d, i, dist[n - 1], idx[n - 1])) return true;
+    std::size_t k = n < capacity ? n++ : n - 1;  // full: the last one drops out
+    for (; k > 0 && before(d, i, dist[k - 1], idx[k - 1]); --k) {
+      dist[k] = dist[k - 1];
+      idx[k] = idx[k - 1];
+    }
+    dist[k] = d;
+    idx[k] = i;
+    return true;
+  }
+  float worstDist() const { return n < capacity ? std::numeric_limits<float>::max() : inclusiveBound(dist[capacity - 1]); }
+};
 }  // namespace
+
+std::size_t KdTree::knnByIndex(const float* query, std::size_t k, std::uint32_t* indices, float* sqDistances) const {
+  if (count_ == 0 || k == 0) return 0;
+  IndexOrderedKnnResult result{indices, sqDistances, k};
+  impl_->visit([&](const auto& t) { return t.findNeighbors(result, query, nanoflann::SearchParams()); });
+  return result.n;
+}
 
 void KdTree::radius(const float* query, float radius, std::vector<std::uint32_t>& indices,
                     std::vector<float>* sqDistances, bool sorted) const {

@@ -43,6 +43,10 @@ class KdTree {
 
   // `query` is 3 floats (z unused when dims = 2). Sorted by distance; returns the number found.
   std::size_t knn(const float* query, std::size_t k, std::uint32_t* indices, float* sqDistances) const;
+  // The same k nearest but ties broken by the lower index rather than by the order the tree
+  // visits its leaves: the first k by (distance, index), whatever the tree. Two trees over point
+  // sets that share every point within the k-th distance (in the same index order) answer alike.
+  std::size_t knnByIndex(const float* query, std::size_t k, std::uint32_t* indices, float* sqDistances) const;
   // Nearest point, or kNoNeighbour for an empty tree.
   std::uint32_t nearest(const float* query, float* sqDistance = nullptr) const;
   // Every point within `radius` (inclusive), optionally sorted by distance.

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "common/error.h"
+#include "common/log.h"
 #include "geometry/kd_tree.h"
 
 namespace dc3dcd {
@@ -15,9 +16,17 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 using Grid = SmrfGrid;
 
+// A row's reach (inpaintNearest8) when fewer than 8 filled cells were found: every row.
+constexpr int kEveryRow = 1 << 29;
+
 // Fills NaN cells with the mean of the (up to) 8 nearest non-NaN cells, distances between cell
-// centres (PDAL's knnfill). Leaves the raster as is when no cell is filled.
-void inpaintNearest8(std::vector<double>& z, const Grid& g) {
+// centres (PDAL's knnfill), ties broken by row-major order: the neighbours do not depend on the
+// tree, so a band of rows holding every cell up to the 8th's distance finds the same ones, summed
+// in the same order. Leaves the raster as is when no cell is filled. `reach` (if given) gets per
+// row how far the filling looked: the largest row distance at which a cell could have been one of
+// the 8 of an empty cell of that row (-1: no empty cell, kEveryRow: fewer than 8 found).
+void inpaintNearest8(std::vector<double>& z, const Grid& g, std::vector<int>* reach = nullptr) {
+  if (reach) reach->assign(std::size_t(g.rows), -1);
   std::vector<float> centres;
   std::vector<double> values;
   for (int r = 0; r < g.rows; ++r)
@@ -27,21 +36,35 @@ void inpaintNearest8(std::vector<double>& z, const Grid& g) {
       centres.insert(centres.end(), {float(c), float(r), 0.0f});
       values.push_back(v);
     }
-  if (values.empty() || values.size() == g.size()) return;
+  if (values.size() == g.size()) return;
+  if (values.empty()) {
+    if (reach) reach->assign(std::size_t(g.rows), kEveryRow);
+    return;
+  }
   const KdTree tree(centres.data(), values.size(), 2);
 #pragma omp parallel for schedule(dynamic, 16) if (g.size() > 20000)
   for (int r = 0; r < g.rows; ++r) {
     std::uint32_t idx[8];
     float dist[8];
+    int rowReach = -1;
     for (int c = 0; c < g.cols; ++c) {
       double& v = z[std::size_t(r) * g.cols + c];
       if (!std::isnan(v)) continue;
       const float q[3] = {float(c), float(r), 0.0f};
-      const std::size_t k = tree.knn(q, 8, idx, dist);
+      const std::size_t k = tree.knnByIndex(q, 8, idx, dist);
       double sum = 0;
       for (std::size_t j = 0; j < k; ++j) sum += values[idx[j]];
       v = sum / double(k);
+      // The farthest row whose cell straight above or below (the nearest of that row, float
+      // distance as the tree's) is not beyond the 8th.
+      int far = k < 8 ? kEveryRow : int(std::sqrt(double(dist[7])));
+      if (far != kEveryRow) {
+        while (float(far + 1) * float(far + 1) <= dist[7]) ++far;
+        while (far > 0 && float(far) * float(far) > dist[7]) --far;
+      }
+      rowReach = std::max(rowReach, far);
     }
+    if (reach) (*reach)[std::size_t(r)] = rowReach;
   }
 }
 
@@ -105,6 +128,80 @@ void checkOptions(const SmrfOptions& o) {
     throw Error("ground filter (SMRF): slope, threshold and scalar must be finite and >= 0");
 }
 
+
+// Steps 1-4: ZIpro from the minimum raster. `filledReach`, `demReach` (if given) get each row's
+// reach of the two inpaintings (inpaintNearest8).
+std::vector<double> provisionalDem(const Grid& g, std::vector<double> zMin, const SmrfOptions& o, Progress& progress,
+                                   std::vector<int>* filledReach = nullptr, std::vector<int>* demReach = nullptr) {
+  // 1. Minimum surface, inpainted.
+  inpaintNearest8(zMin, g, filledReach);
+
+  // 2-3. Low outliers (inverted surface, slope 5, one cell) and objects.
+  std::vector<double> negated(zMin);
+  for (double& v : negated) v = -v;
+  SubProgress lowProgress(progress, 0.0, 0.05), objProgress(progress, 0.05, 0.9);
+  const std::vector<std::uint8_t> low = progressiveFilter(negated, g, o.cell, 5.0, o.cell, lowProgress);
+  negated = {};
+  const std::vector<std::uint8_t> object = progressiveFilter(zMin, g, o.cell, o.slope, o.window, objProgress);
+
+  // 4. Provisional DEM.
+  std::vector<double> zPro = std::move(zMin);
+  for (std::size_t i = 0; i < g.size(); ++i)
+    if (object[i] || low[i]) zPro[i] = kNaN;
+  inpaintNearest8(zPro, g, demReach);  // all-object raster: stays NaN, no point becomes ground
+  return zPro;
+}
+
+// 5. The slope-scaled threshold of a cell.
+double thresholdAt(const std::vector<double>& zPro, const Grid& g, int c, int r, const SmrfOptions& o) {
+  const double gx = gradientAt(zPro, g, c, r, true) / o.cell, gy = gradientAt(zPro, g, c, r, false) / o.cell;
+  return o.threshold + o.scalar * std::sqrt(gx * gx + gy * gy);
+}
+
+// How many rows away a cell's object or low flag looks: the opening of radius k erodes then
+// dilates k times (one row a pass), up to the largest window; the low outliers' is 2.
+int flagReach(const SmrfOptions& o) { return 2 * std::max(1, int(std::ceil(o.window / o.cell))); }
+
+// A strip's window of the raster filtered on its own: its rows, and whether rows of the raster
+// lie below or above it. A flag or an inpainted value that could have seen beyond a cut edge is
+// not the whole raster's; exact() says whether every cell of the rows [c0, c1) is.
+struct WindowRows {
+  int rows;
+  bool cutBelow, cutAbove;
+
+  // Rows [r - reach, r + reach] (those in the raster) all in the window and all `ok`; `okBefore`
+  // holds the count of ok rows before each row.
+  bool spanOk(int r, int reach, const std::vector<int>& okBefore) const {
+    if ((cutBelow && r - reach < 0) || (cutAbove && r + reach >= rows)) return false;
+    const int lo = std::max(0, r - reach), hi = std::min(rows - 1, r + reach);
+    return okBefore[std::size_t(hi) + 1] - okBefore[std::size_t(lo)] == hi - lo + 1;
+  }
+  std::vector<int> countBefore(const std::vector<bool>& ok) const {
+    std::vector<int> before(ok.size() + 1, 0);
+    for (std::size_t r = 0; r < ok.size(); ++r) before[r + 1] = before[r] + int(ok[r]);
+    return before;
+  }
+  bool exact(int flagReach, const std::vector<int>& filledReach, const std::vector<int>& demReach, int c0, int c1) const {
+    const std::vector<int> all = countBefore(std::vector<bool>(static_cast<std::size_t>(rows), true));
+    // ZImin inpainted: its neighbours within the window (no cut within their distance).
+    const std::size_t n = static_cast<std::size_t>(rows);
+    std::vector<bool> filled(n), flags(n);
+    for (int r = 0; r < rows; ++r) filled[std::size_t(r)] = filledReach[std::size_t(r)] < 0 || spanOk(r, filledReach[std::size_t(r)], all);
+    // The flags: ZImin exact on every row they look at.
+    const std::vector<int> filledBefore = countBefore(filled);
+    for (int r = 0; r < rows; ++r) flags[std::size_t(r)] = spanOk(r, flagReach, filledBefore);
+    // ZIpro: its own flags, and those of every row its inpainting looked at.
+    const std::vector<int> flagsBefore = countBefore(flags);
+    for (int r = c0; r < c1; ++r) {
+      const int reach = demReach[std::size_t(r)];
+      if (!flags[std::size_t(r)] || (reach >= 0 && !spanOk(r, reach, flagsBefore))) return false;
+    }
+    return true;
+  }
+};
+
+// The cells a strip's window holds by default (about 80 bytes each while it is filtered).
+constexpr double kStripCells = double(1 << 22);
 }  // namespace
 
 SmrfGrid smrfGrid(double minX, double minY, double maxX, double maxY, const SmrfOptions& o) {
@@ -118,33 +215,56 @@ SmrfGrid smrfGrid(double minX, double minY, double maxX, double maxY, const Smrf
 
 SmrfSurface smrfSurface(const SmrfGrid& g, std::vector<double> zMin, const SmrfOptions& o, Progress& progress) {
   checkOptions(o);
-  // 1. Minimum surface, inpainted.
-  inpaintNearest8(zMin, g);
-
-  // 2-3. Low outliers (inverted surface, slope 5, one cell) and objects.
-  std::vector<double> negated(zMin);
-  for (double& v : negated) v = -v;
-  SubProgress lowProgress(progress, 0.0, 0.05), objProgress(progress, 0.05, 0.9);
-  const std::vector<std::uint8_t> low = progressiveFilter(negated, g, o.cell, 5.0, o.cell, lowProgress);
-  negated = {};
-  const std::vector<std::uint8_t> object = progressiveFilter(zMin, g, o.cell, o.slope, o.window, objProgress);
-
-  // 4. Provisional DEM.
   SmrfSurface out;
   out.grid = g;
-  std::vector<double>& zPro = out.provisionalDem;
-  zPro = std::move(zMin);
-  for (std::size_t i = 0; i < g.size(); ++i)
-    if (object[i] || low[i]) zPro[i] = kNaN;
-  inpaintNearest8(zPro, g);  // all-object raster: stays NaN, no point becomes ground
-
-  // 5. Slope-scaled threshold per cell.
+  out.provisionalDem = provisionalDem(g, std::move(zMin), o, progress);
   out.threshold.resize(g.size());
   for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) {
-      const double gx = gradientAt(zPro, g, c, r, true) / o.cell, gy = gradientAt(zPro, g, c, r, false) / o.cell;
-      out.threshold[std::size_t(r) * g.cols + c] = o.threshold + o.scalar * std::sqrt(gx * gx + gy * gy);
+    for (int c = 0; c < g.cols; ++c) out.threshold[std::size_t(r) * g.cols + c] = thresholdAt(out.provisionalDem, g, c, r, o);
+  return out;
+}
+
+int smrfStripHalo(const SmrfOptions& o) { return 2 * flagReach(o); }
+
+int smrfStripRows(const SmrfGrid& g, const SmrfOptions& o) {
+  if (o.stripRows > 0) return o.stripRows;
+  const int halo = smrfStripHalo(o);
+  return std::max(halo, int(kStripCells / std::max(1, g.cols)) - 2 * halo);
+}
+
+SmrfSurface smrfSurfaceInStrips(const SmrfGrid& g, const std::vector<float>& zMin, const SmrfOptions& o, Progress& progress) {
+  checkOptions(o);
+  if (zMin.size() != g.size()) throw Error("ground filter (SMRF): the minimum raster does not match its grid");
+  SmrfSurface out;
+  out.grid = g;
+  out.provisionalDem.resize(g.size());
+  out.threshold.resize(g.size());
+  const int stripRows = smrfStripRows(g, o);
+  const std::size_t cols = std::size_t(g.cols);
+  for (int a = 0; a < g.rows; a += stripRows) {
+    const int b = std::min(g.rows, a + stripRows);
+    SubProgress step(progress, double(a) / g.rows, double(b) / g.rows);
+    for (int halo = smrfStripHalo(o);; halo *= 2) {
+      const int w0 = std::max(0, a - halo), w1 = std::min(g.rows, b + halo);
+      Grid wg = g;
+      wg.rows = w1 - w0;
+      wg.minY = g.minY + w0 * g.cell;
+      std::vector<double> z(zMin.begin() + std::ptrdiff_t(w0 * cols), zMin.begin() + std::ptrdiff_t(w1 * cols));
+      std::vector<int> filledReach, demReach;
+      const std::vector<double> zPro = provisionalDem(wg, std::move(z), o, step, &filledReach, &demReach);
+      const WindowRows rows{wg.rows, w0 > 0, w1 < g.rows};
+      if (!rows.exact(flagReach(o), filledReach, demReach, std::max(0, a - 1) - w0, std::min(g.rows, b + 1) - w0)) {
+        logInfo("ground filter (SMRF): rows " + std::to_string(a) + "-" + std::to_string(b) +
+                ": an empty or object area reaches beyond a " + std::to_string(halo) + "-row halo; widening it");
+        continue;
+      }
+      std::copy(zPro.begin() + std::ptrdiff_t((a - w0) * cols), zPro.begin() + std::ptrdiff_t((b - w0) * cols),
+                out.provisionalDem.begin() + std::ptrdiff_t(a * cols));
+      for (int r = a; r < b; ++r)
+        for (int c = 0; c < g.cols; ++c) out.threshold[r * cols + c] = thresholdAt(zPro, wg, c, r - w0, o);
+      break;
     }
+  }
   return out;
 }
 

@@ -4,7 +4,8 @@
 //
 // Steps (one cell grid from the points' planar bounding box, cell index = floor((p − min)/cell)):
 //  1. ZImin: minimum z per cell; empty cells inpainted with the mean of the 8 nearest filled
-//     cells (PDAL's "knnfill", one of the two inpaintings Pingel et al. found best).
+//     cells (PDAL's "knnfill", one of the two inpaintings Pingel et al. found best; among cells
+//     at the same distance the first in row-major order, where PDAL takes its tree's first).
 //  2. Low outliers: the progressive filter on −ZImin with slope 5 and a one-cell window.
 //  3. Objects: the progressive filter on ZImin — for radius 1 … ceil(window/cell) cells, open
 //     the surface (erosion then dilation; the erosion is cumulative), flag cells where the last
@@ -34,6 +35,9 @@ struct SmrfOptions {
   double window = 33.0;    // maximum window radius, m (PDAL's "window")
   double threshold = 0.5;  // m
   double scalar = 1.25;    // threshold increase per unit of slope
+  // smrfSurfaceInStrips only: rows per strip (0: as many as make a window of about 4M cells).
+  // The surface does not depend on it, its peak memory and time do.
+  int stripRows = 0;
 };
 
 struct SmrfResult {
@@ -75,6 +79,23 @@ struct SmrfSurface {
 };
 SmrfSurface smrfSurface(const SmrfGrid& grid, std::vector<double> zMin, const SmrfOptions& options = {},
                         Progress& progress = noProgress());
+
+// The same surface, cell for cell, built a band of rows at a time (a campaign's raster, too large
+// to filter whole: ~80 bytes per cell): each strip of options.stripRows rows is filtered with a
+// halo of smrfStripHalo rows on either side as a raster of its own, and keeps its own rows. The
+// morphology looks flagReach = 2 × ceil(window / cell) rows away (66 at the reference's 33 m),
+// the gradient one row, the two inpaintings as far as the 8 nearest filled cells of an empty cell
+// lie (across a building, a lake). When a strip's inpainting could have looked beyond its halo
+// (rows of the raster left out within that distance), the halo is doubled and the strip filtered
+// again, until it cannot (at worst the whole raster): the result is always smrfSurface's. Peak
+// memory: the whole-raster minimum (4 bytes per cell, NaN where empty: the points' float z) and
+// result (16), and one strip's window at ~80 bytes per cell.
+SmrfSurface smrfSurfaceInStrips(const SmrfGrid& grid, const std::vector<float>& zMin, const SmrfOptions& options = {},
+                                Progress& progress = noProgress());
+// The halo a strip starts with (2 × flagReach), and the rows per strip (options.stripRows, or
+// those making a window of ~4M cells with that halo, at least one halo).
+int smrfStripHalo(const SmrfOptions& options);
+int smrfStripRows(const SmrfGrid& grid, const SmrfOptions& options);
 
 // `xyz`: interleaved float coordinates of one cloud. Throws Error for bad options; an empty
 // cloud gives an empty result. Multi-threaded; checks `progress` for cancellation.
