@@ -100,11 +100,12 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
     const bool dtm = features_ && !hasFeatureChannels(files[e].head);
     if (!dtm && e == 0) continue;
     // The minimum z per SMRF cell (and epoch 2's tiles), then the surface, then the ground points.
+    // The points' z are floats: so is their minimum, exactly (4 bytes a cell).
     SmrfGrid grid;
-    std::vector<double> zMin;
+    std::vector<float> zMin;
     if (dtm) {
       grid = smrfGrid(extent[e].lo[0], extent[e].lo[1], extent[e].hi[0], extent[e].hi[1], options_.dtm.smrf);
-      zMin.assign(grid.size(), std::numeric_limits<double>::quiet_NaN());
+      zMin.assign(grid.size(), std::numeric_limits<float>::quiet_NaN());
     }
     scanLas(*paths[e], [&](PointCloud& block) {
       block.rebase(origin_);
@@ -112,13 +113,15 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
       for (std::size_t i = 0; i < block.size(); ++i) {
         if (e == 1) planner.add(absolute(block, i, 0), absolute(block, i, 1));
         if (!dtm) continue;
-        double& v = zMin[grid.cellOf(p[3 * i], p[3 * i + 1])];
-        const double z = p[3 * i + 2];
+        float& v = zMin[grid.cellOf(p[3 * i], p[3 * i + 1])];
+        const float z = p[3 * i + 2];
         if (std::isnan(v) || z < v) v = z;
       }
     }, step, false);
     if (!dtm) continue;
-    const SmrfSurface surface = smrfSurface(grid, std::move(zMin), options_.dtm.smrf, step);
+    // In strips of rows: SMRF's working rasters for one strip at a time, not the campaign.
+    const SmrfSurface surface = smrfSurfaceInStrips(grid, zMin, options_.dtm.smrf, step);
+    zMin = {};
     DtmRaster raster(extent[e], options_.dtm.cell);
     scanLas(*paths[e], [&](PointCloud& block) {
       block.rebase(origin_);

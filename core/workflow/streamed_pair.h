@@ -9,8 +9,10 @@
 // stream gets the whole pair's clusters.
 //
 // What stays in memory besides the window: the DTM rasters (9 bytes per m² per epoch at the 1 m
-// cell) and the tile list. SMRF's rasters (about 80 bytes per m²) live only while one epoch's DTM
-// is built.
+// cell) and the tile list. While one epoch's DTM is built: its minimum-z raster (4 bytes per m²)
+// and SMRF surface (16), and SMRF's working rasters (about 80 bytes per cell) for one strip of
+// rows at a time (smrfSurfaceInStrips: ~4M cells with their halo, ~330 MB, wider where an empty
+// area or a building reaches past the halo), so a campaign's peak is ~30 bytes per m² plus a strip.
 #pragma once
 
 #include <string>

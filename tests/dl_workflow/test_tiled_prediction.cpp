@@ -199,6 +199,33 @@ TEST_CASE("streamed tiles: LAS and LAZ windows hold the whole pair's points and 
   }
 }
 
+TEST_CASE("streamed tiles: DTMs built in strips of rows narrower than the raster give the whole pair's features") {
+  // A 4 m SMRF window (a 16-row halo) and 10-row strips: the 110 m scene's surfaces are built in
+  // 11 strips, each filtered with its own halo, and must equal those of the pair featured whole.
+  FeatureOptions o;
+  o.dtm.smrf.window = 4;
+  o.dtm.smrf.stripRows = 10;
+  const auto [p1, p2] = writeScene("las");
+  EpochPair whole = loadEpochPair(p1, p2);
+  REQUIRE(ensureFeatureChannels(whole, o));
+  const StreamedPair stream(p1, p2, 45, true, o);
+  std::size_t compared = 0, differs = 0;
+  for (const PlanTile& tile : stream.tiles()) {
+    const EpochPair window = stream.window(tile, 0);
+    const std::vector<std::uint32_t> ids = pointIds(window.epoch2());
+    for (std::size_t i = 0; i < ids.size(); ++i, ++compared)
+      for (int f = 0; f < kHandCraftedFeatures; ++f) {
+        const std::string name = "f" + std::to_string(f);
+        if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
+          ++differs;
+          break;
+        }
+      }
+  }
+  CHECK_EQ(compared, whole.epoch2().size());
+  CHECK_EQ(differs, std::size_t(0));
+}
+
 TEST_CASE("streamed tiles: what cannot be streamed is said, naming the file") {
   const auto [p1, p2] = writeScene("las");
   const std::string ply = test::tempDir() + "/e2.ply";
