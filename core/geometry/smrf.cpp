@@ -235,11 +235,12 @@ int smrfStripRows(const SmrfGrid& g, const SmrfOptions& o) {
 SmrfSurface smrfSurfaceInStrips(const SmrfGrid& g, const std::vector<float>& zMin, const SmrfOptions& o, Progress& progress) {
   checkOptions(o);
   if (zMin.size() != g.size()) throw Error("ground filter (SMRF): the minimum raster does not match its grid");
+  const int stripRows = smrfStripRows(g, o);
+  if (stripRows >= g.rows) return smrfSurface(g, std::vector<double>(zMin.begin(), zMin.end()), o, progress);
   SmrfSurface out;
   out.grid = g;
   out.provisionalDem.resize(g.size());
   out.threshold.resize(g.size());
-  const int stripRows = smrfStripRows(g, o);
   const std::size_t cols = std::size_t(g.cols);
   for (int a = 0; a < g.rows; a += stripRows) {
     const int b = std::min(g.rows, a + stripRows);
