@@ -6,9 +6,11 @@
 // the input raster, float, is the parent's and not counted; the whole variant's double copy of
 // it, smrfSurface's input, is). One JSON line per variant.
 // Usage: bench_smrf_strips [cols (3000)] [rows (3000)] [strip rows, comma-separated (0 = default)]
+//        bench_smrf_strips CLOUD [strip rows]   (the minimum raster of a cloud file, 1 m cells)
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -22,6 +24,7 @@
 #include "bench_env.h"
 #include "common/rng.h"
 #include "geometry/smrf.h"
+#include "io/cloud_io.h"
 
 using namespace dc3dcd;
 
@@ -100,13 +103,38 @@ Run measure(const SmrfGrid& grid, const std::vector<float>& zMin, int stripRows)
   return r;
 }
 
+// The minimum z per 1 m cell of a cloud file (its float offsets), as StreamedPair builds it.
+std::vector<float> minimumRaster(const std::string& path, SmrfGrid& grid) {
+  const PointCloud cloud = readCloud(path);
+  const float* p = cloud.positions();
+  float lo[2] = {p[0], p[1]}, hi[2] = {p[0], p[1]};
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], p[3 * i + d]), hi[d] = std::max(hi[d], p[3 * i + d]);
+  grid = smrfGrid(lo[0], lo[1], hi[0], hi[1]);
+  std::vector<float> z(grid.size(), std::numeric_limits<float>::quiet_NaN());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    float& v = z[grid.cellOf(p[3 * i], p[3 * i + 1])];
+    if (std::isnan(v) || p[3 * i + 2] < v) v = p[3 * i + 2];
+  }
+  return z;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const int cols = argc > 1 ? std::stoi(argv[1]) : 3000, rows = argc > 2 ? std::stoi(argv[2]) : 3000;
-  const std::vector<int> strips = test::commaList<int>(argc > 3 ? argv[3] : "0");
-  const SmrfGrid grid = smrfGrid(0, 0, cols - 0.5, rows - 0.5);
-  const std::vector<float> zMin = minimumRaster(cols, rows);
+  const bool file = argc > 1 && !std::isdigit(static_cast<unsigned char>(argv[1][0]));
+  int cols = 0, rows = 0;
+  SmrfGrid grid;
+  std::vector<float> zMin;
+  if (file) {
+    zMin = minimumRaster(argv[1], grid);
+    cols = grid.cols, rows = grid.rows;
+  } else {
+    cols = argc > 1 ? std::stoi(argv[1]) : 3000, rows = argc > 2 ? std::stoi(argv[2]) : 3000;
+    grid = smrfGrid(0, 0, cols - 0.5, rows - 0.5);
+    zMin = minimumRaster(cols, rows);
+  }
+  const std::vector<int> strips = test::commaList<int>(argc > (file ? 2 : 3) ? argv[file ? 2 : 3] : "0");
   const double cells = double(grid.size());
   const Run whole = measure(grid, zMin, -1);
   std::printf("{\"variant\": \"whole\", \"cols\": %d, \"rows\": %d, \"seconds\": %.2f, \"peak_mb\": %.1f, \"bytes_per_cell\": %.1f}\n",

@@ -73,6 +73,47 @@ TEST_CASE("kNN equals brute force (3-D and 2-D), sorted, k > n truncated") {
   CHECK_EQ(dist[0], 0.0f);
 }
 
+TEST_CASE("knnByIndex: the first k by (distance, index) on a grid full of ties, whatever the tree") {
+  // Integer grid cells with holes: many cells at each distance. A tree over all of them and one
+  // over a band of rows (smrf.cpp's strips) must answer alike where the band holds the k-th's
+  // distance; brute force says which.
+  Rng rng(13);
+  std::vector<float> grid, band;
+  std::vector<std::uint32_t> bandToGrid;
+  for (int r = 0; r < 60; ++r)
+    for (int c = 0; c < 40; ++c) {
+      if (uniform01(rng) < 0.3) continue;
+      if (r >= 20 && r < 45) {
+        bandToGrid.push_back(std::uint32_t(grid.size() / 3));
+        band.insert(band.end(), {float(c), float(r - 20), 0.0f});
+      }
+      grid.insert(grid.end(), {float(c), float(r), 0.0f});
+    }
+  const KdTree whole(grid.data(), grid.size() / 3, 2), part(band.data(), band.size() / 3, 2);
+  std::size_t tiesAtK = 0;
+  for (int t = 0; t < 300; ++t) {
+    const float q[3] = {float(int(40 * uniform01(rng))), float(26 + int(12 * uniform01(rng))), 0.0f};
+    const auto ref = bruteSorted(grid, q, 2);
+    std::uint32_t idx[8], bidx[8];
+    float dist[8], bdist[8];
+    REQUIRE(whole.knnByIndex(q, 8, idx, dist) == 8);
+    tiesAtK += ref[8].first == ref[7].first;
+    for (int k = 0; k < 8; ++k) {
+      CHECK_EQ(idx[k], ref[std::size_t(k)].second);
+      CHECK_EQ(dist[k], ref[std::size_t(k)].first);
+    }
+    const float qb[3] = {q[0], q[1] - 20, 0.0f};
+    REQUIRE(part.knnByIndex(qb, 8, bidx, bdist) == 8);
+    for (int k = 0; k < 8; ++k) CHECK_EQ(bandToGrid[bidx[k]], idx[k]);
+  }
+  CHECK(tiesAtK > 50);  // the case that knn leaves to the tree
+  std::uint32_t idx[8];
+  float dist[8];
+  CHECK_EQ(whole.knnByIndex(grid.data(), 0, idx, dist), std::size_t(0));
+  const KdTree none(grid.data(), 0, 2);
+  CHECK_EQ(none.knnByIndex(grid.data(), 8, idx, dist), std::size_t(0));
+}
+
 TEST_CASE("radius and countWithin equal brute force (ball and vertical cylinder)") {
   Rng rng(12);
   const std::vector<float> pts = randomPoints(rng, 3000, 40, 30);
