@@ -181,12 +181,16 @@ struct WindowRows {
     for (std::size_t r = 0; r < ok.size(); ++r) before[r + 1] = before[r] + int(ok[r]);
     return before;
   }
-  bool exact(int flagReach, const std::vector<int>& filledReach, const std::vector<int>& demReach, int c0, int c1) const {
+  bool exact(int flagReach, const std::vector<int>& filledReach, const std::vector<int>& demReach, int c0,
+             int c1) const {
     const std::vector<int> all = countBefore(std::vector<bool>(static_cast<std::size_t>(rows), true));
     // ZImin inpainted: its neighbours within the window (no cut within their distance).
     const std::size_t n = static_cast<std::size_t>(rows);
     std::vector<bool> filled(n), flags(n);
-    for (int r = 0; r < rows; ++r) filled[std::size_t(r)] = filledReach[std::size_t(r)] < 0 || spanOk(r, filledReach[std::size_t(r)], all);
+    for (int r = 0; r < rows; ++r) {
+      const int reach = filledReach[std::size_t(r)];
+      filled[std::size_t(r)] = reach < 0 || spanOk(r, reach, all);
+    }
     // The flags: ZImin exact on every row they look at.
     const std::vector<int> filledBefore = countBefore(filled);
     for (int r = 0; r < rows; ++r) flags[std::size_t(r)] = spanOk(r, flagReach, filledBefore);
@@ -200,7 +204,7 @@ struct WindowRows {
   }
 };
 
-// The cells a strip's window holds by default (about 80 bytes each while it is filtered).
+// The cells a strip's window holds by default (~55 bytes each while it is filtered: bench_smrf_strips).
 constexpr double kStripCells = double(1 << 22);
 }  // namespace
 

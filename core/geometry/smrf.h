@@ -80,16 +80,17 @@ struct SmrfSurface {
 SmrfSurface smrfSurface(const SmrfGrid& grid, std::vector<double> zMin, const SmrfOptions& options = {},
                         Progress& progress = noProgress());
 
-// The same surface, cell for cell, built a band of rows at a time (a campaign's raster, too large
-// to filter whole: ~80 bytes per cell): each strip of options.stripRows rows is filtered with a
-// halo of smrfStripHalo rows on either side as a raster of its own, and keeps its own rows. The
-// morphology looks flagReach = 2 × ceil(window / cell) rows away (66 at the reference's 33 m),
-// the gradient one row, the two inpaintings as far as the 8 nearest filled cells of an empty cell
-// lie (across a building, a lake). When a strip's inpainting could have looked beyond its halo
-// (rows of the raster left out within that distance), the halo is doubled and the strip filtered
-// again, until it cannot (at worst the whole raster): the result is always smrfSurface's. Peak
-// memory: the whole-raster minimum (4 bytes per cell, NaN where empty: the points' float z) and
-// result (16), and one strip's window at ~80 bytes per cell.
+// The same surface, cell for cell, built a band of rows at a time, for a campaign's raster (too
+// large to filter whole: ~52 bytes per cell, bench_smrf_strips). Each strip of stripRows rows is
+// filtered as a raster of its own with a halo of smrfStripHalo rows on either side, and keeps its
+// own rows. The morphology looks flagReach = 2 × ceil(window / cell) rows away (66 at the
+// reference's 33 m), the gradient one row, the two inpaintings as far as the 8 nearest filled
+// cells of an empty cell lie (across a building, a lake: no bound). When a strip's inpainting
+// could have looked past its halo (a row of the raster left out within that distance), the halo
+// is doubled and the strip filtered again, until it could not (at worst the whole raster): the
+// result is always smrfSurface's. Peak memory: the whole raster's minimum (4 bytes per cell, NaN
+// where empty: the points' float z) and result (16), and one strip's window at ~55 bytes per
+// cell (~230 MB by default).
 SmrfSurface smrfSurfaceInStrips(const SmrfGrid& grid, const std::vector<float>& zMin, const SmrfOptions& options = {},
                                 Progress& progress = noProgress());
 // The halo a strip starts with (2 × flagReach), and the rows per strip (options.stripRows, or
