@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -236,15 +237,15 @@ int smrfStripRows(const SmrfGrid& g, const SmrfOptions& o) {
   return std::max(halo, int(kStripCells / std::max(1, g.cols)) - 2 * halo);
 }
 
-SmrfSurface smrfSurfaceInStrips(const SmrfGrid& g, const std::vector<float>& zMin, const SmrfOptions& o, Progress& progress) {
+namespace {
+// Runs the strips: `take(a, b, zPro, window, w0)` for rows [a, b) of the raster, given the
+// window's ZIpro (its rows from raster row w0), exact on [a − 1, b + 1).
+template <class Take>
+void forEachStrip(const SmrfGrid& g, const std::vector<float>& zMin, const SmrfOptions& o, Progress& progress,
+                  Take&& take) {
   checkOptions(o);
   if (zMin.size() != g.size()) throw Error("ground filter (SMRF): the minimum raster does not match its grid");
   const int stripRows = smrfStripRows(g, o);
-  if (stripRows >= g.rows) return smrfSurface(g, std::vector<double>(zMin.begin(), zMin.end()), o, progress);
-  SmrfSurface out;
-  out.grid = g;
-  out.provisionalDem.resize(g.size());
-  out.threshold.resize(g.size());
   const std::size_t cols = std::size_t(g.cols);
   for (int a = 0; a < g.rows; a += stripRows) {
     const int b = std::min(g.rows, a + stripRows);
@@ -256,20 +257,76 @@ SmrfSurface smrfSurfaceInStrips(const SmrfGrid& g, const std::vector<float>& zMi
       wg.minY = g.minY + w0 * g.cell;
       std::vector<double> z(zMin.begin() + std::ptrdiff_t(w0 * cols), zMin.begin() + std::ptrdiff_t(w1 * cols));
       std::vector<int> filledReach, demReach;
-      const std::vector<double> zPro = provisionalDem(wg, std::move(z), o, step, &filledReach, &demReach);
+      std::vector<double> zPro = provisionalDem(wg, std::move(z), o, step, &filledReach, &demReach);
       const WindowRows rows{wg.rows, w0 > 0, w1 < g.rows};
       if (!rows.exact(flagReach(o), filledReach, demReach, std::max(0, a - 1) - w0, std::min(g.rows, b + 1) - w0)) {
         logInfo("ground filter (SMRF): rows " + std::to_string(a) + "-" + std::to_string(b) +
                 ": an empty or object area reaches beyond a " + std::to_string(halo) + "-row halo; widening it");
         continue;
       }
-      std::copy(zPro.begin() + std::ptrdiff_t((a - w0) * cols), zPro.begin() + std::ptrdiff_t((b - w0) * cols),
-                out.provisionalDem.begin() + std::ptrdiff_t(a * cols));
-      for (int r = a; r < b; ++r)
-        for (int c = 0; c < g.cols; ++c) out.threshold[r * cols + c] = thresholdAt(zPro, wg, c, r - w0, o);
+      take(a, b, zPro, wg, w0);
       break;
     }
   }
+}
+
+// The float z that |double(z) − pro| <= thr accepts: an interval, since double(z) − pro rounds
+// monotonically; empty (lo > hi) when the float nearest pro is not in it (NaN included).
+std::pair<float, float> groundBand(double pro, double thr) {
+  const auto ok = [&](float z) { return std::fabs(double(z) - pro) <= thr; };
+  constexpr float inf = std::numeric_limits<float>::infinity();
+  if (!ok(float(pro))) return {inf, -inf};
+  float lo = float(pro - thr), hi = float(pro + thr);  // within an ulp or two of the ends
+  while (lo > -inf && ok(std::nextafter(lo, -inf))) lo = std::nextafter(lo, -inf);
+  while (!ok(lo)) lo = std::nextafter(lo, inf);  // stops at float(pro) at the latest
+  while (hi < inf && ok(std::nextafter(hi, inf))) hi = std::nextafter(hi, inf);
+  while (!ok(hi)) hi = std::nextafter(hi, -inf);
+  return {lo, hi};
+}
+}  // namespace
+
+SmrfSurface smrfSurfaceInStrips(const SmrfGrid& g, const std::vector<float>& zMin, const SmrfOptions& o, Progress& progress) {
+  if (smrfStripRows(g, o) >= g.rows && zMin.size() == g.size())
+    return smrfSurface(g, std::vector<double>(zMin.begin(), zMin.end()), o, progress);
+  SmrfSurface out;
+  out.grid = g;
+  out.provisionalDem.resize(g.size());
+  out.threshold.resize(g.size());
+  const std::size_t cols = std::size_t(g.cols);
+  forEachStrip(g, zMin, o, progress, [&](int a, int b, const std::vector<double>& zPro, const Grid& wg, int w0) {
+    std::copy(zPro.begin() + std::ptrdiff_t((a - w0) * cols), zPro.begin() + std::ptrdiff_t((b - w0) * cols),
+              out.provisionalDem.begin() + std::ptrdiff_t(a * cols));
+    for (int r = a; r < b; ++r)
+      for (int c = 0; c < g.cols; ++c) out.threshold[r * cols + c] = thresholdAt(zPro, wg, c, r - w0, o);
+  });
+  return out;
+}
+
+SmrfGroundBand smrfGroundBand(const SmrfSurface& s) {
+  SmrfGroundBand out;
+  out.grid = s.grid;
+  out.lo.resize(s.grid.size());
+  out.hi.resize(s.grid.size());
+  for (std::size_t i = 0; i < s.grid.size(); ++i) std::tie(out.lo[i], out.hi[i]) = groundBand(s.provisionalDem[i], s.threshold[i]);
+  return out;
+}
+
+SmrfGroundBand smrfGroundBandInStrips(const SmrfGrid& g, const std::vector<float>& zMin, const SmrfOptions& o,
+                                      Progress& progress) {
+  SmrfGroundBand out;
+  out.grid = g;
+  const std::size_t cols = std::size_t(g.cols);
+  forEachStrip(g, zMin, o, progress, [&](int a, int b, const std::vector<double>& zPro, const Grid& wg, int w0) {
+    if (out.lo.empty()) {  // once the first strip's working rasters are gone (one strip: the whole raster's)
+      out.lo.resize(g.size());
+      out.hi.resize(g.size());
+    }
+    for (int r = a; r < b; ++r)
+      for (int c = 0; c < g.cols; ++c) {
+        const std::size_t i = r * cols + c;
+        std::tie(out.lo[i], out.hi[i]) = groundBand(zPro[(r - w0) * cols + c], thresholdAt(zPro, wg, c, r - w0, o));
+      }
+  });
   return out;
 }
 

@@ -93,6 +93,21 @@ SmrfSurface smrfSurface(const SmrfGrid& grid, std::vector<double> zMin, const Sm
 // cell (~230 MB by default).
 SmrfSurface smrfSurfaceInStrips(const SmrfGrid& grid, const std::vector<float>& zMin, const SmrfOptions& options = {},
                                 Progress& progress = noProgress());
+// The ground test of a surface in 8 bytes a cell instead of 16: per cell the interval of float z
+// that SmrfSurface::isGround accepts (empty, lo > hi, where it accepts none), the same answer for
+// every float z. InStrips: straight from the strips, the double surface never held whole (a
+// campaign's second pass tests its points against it: 8 bytes per m²).
+struct SmrfGroundBand {
+  SmrfGrid grid;
+  std::vector<float> lo, hi;
+  bool isGround(float x, float y, float z) const {
+    const std::size_t c = grid.cellOf(x, y);
+    return lo[c] <= z && z <= hi[c];
+  }
+};
+SmrfGroundBand smrfGroundBand(const SmrfSurface& surface);
+SmrfGroundBand smrfGroundBandInStrips(const SmrfGrid& grid, const std::vector<float>& zMin,
+                                      const SmrfOptions& options = {}, Progress& progress = noProgress());
 // The halo a strip starts with (2 × flagReach), and the rows per strip (options.stripRows, or
 // those making a window of ~4M cells with that halo, at least one halo).
 int smrfStripHalo(const SmrfOptions& options);

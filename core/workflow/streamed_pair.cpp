@@ -119,8 +119,9 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
       }
     }, step, false);
     if (!dtm) continue;
-    // In strips of rows: SMRF's working rasters for one strip at a time, not the campaign.
-    const SmrfSurface surface = smrfSurfaceInStrips(grid, zMin, options_.dtm.smrf, step);
+    // In strips of rows: SMRF's working rasters for one strip at a time, not the campaign; its
+    // ground test in 8 bytes a cell.
+    const SmrfGroundBand surface = smrfGroundBandInStrips(grid, zMin, options_.dtm.smrf, step);
     zMin = {};
     DtmRaster raster(extent[e], options_.dtm.cell);
     scanLas(*paths[e], [&](PointCloud& block) {

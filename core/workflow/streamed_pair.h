@@ -10,10 +10,9 @@
 //
 // What stays in memory besides the window: the DTM rasters (9 bytes per m² per epoch at the 1 m
 // cell) and the tile list. While one epoch's DTM is built: its minimum-z raster (float, 4 bytes per
-// m²) and SMRF surface (16), and SMRF's working rasters (~55 bytes per cell) for one strip of rows
-// and its halo at a time (smrfSurfaceInStrips: ~4M cells, ~250 MB; more where an empty area or a
-// building reaches past the halo), not for the whole pair (bench_smrf_strips, a 5 × 6.25 km
-// raster: 1568 MB whole, 751 MB in strips).
+// m²), its SMRF ground test (smrfGroundBandInStrips: 8), and SMRF's working rasters (~55 bytes per
+// cell) for one strip of rows and its halo at a time (~4M cells, ~250 MB; more where an empty area
+// or a building reaches past the halo), not for the whole pair as before (~52 bytes per m²).
 #pragma once
 
 #include <string>

@@ -1,5 +1,6 @@
 // SMRF's surface of a campaign-sized minimum raster, whole (smrfSurface, as an in-memory cloud
-// gets it) against in strips of rows (smrfSurfaceInStrips, as a streamed pair gets it): wall time
+// gets it) against in strips of rows (smrfSurfaceInStrips, and smrfGroundBandInStrips: the ground
+// test a streamed pair keeps, 8 bytes per cell): wall time
 // and peak resident memory above the input raster, in bytes per cell (1 m cells: bytes per m²),
 // and whether the strips' surface is the whole one's bit for bit. Each variant runs in a child
 // process (fork) so that each has its own peak (its VmHWM at the end less its VmRSS at the start:
@@ -56,26 +57,28 @@ std::vector<float> minimumRaster(int cols, int rows) {
   return z;
 }
 
-// FNV-1a over the bits of both result rasters.
-std::uint64_t digest(const SmrfSurface& s) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (const std::vector<double>* v : {&s.provisionalDem, &s.threshold})
-    for (const double d : *v) {
-      std::uint64_t bits;
-      std::memcpy(&bits, &d, sizeof bits);
-      if (std::isnan(d)) bits = 0x7ff8000000000000ull;
-      for (int k = 0; k < 8; ++k) h = (h ^ ((bits >> (8 * k)) & 0xff)) * 1099511628211ull;
-    }
+// FNV-1a over the bits of a raster.
+template <class T>
+std::uint64_t digest(const std::vector<T>& v, std::uint64_t h = 1469598103934665603ull) {
+  for (const T d : v) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &d, sizeof d);
+    if (std::isnan(d)) bits = 0x7ff8000000000000ull;
+    for (int k = 0; k < 8; ++k) h = (h ^ ((bits >> (8 * k)) & 0xff)) * 1099511628211ull;
+  }
   return h;
 }
 
 struct Run {
   double seconds = 0, peakBytes = 0;
-  std::uint64_t digest = 0;
+  std::uint64_t surface = 0, band = 0;  // digests
 };
 
-// `stripRows` < 0: whole.
-Run measure(const SmrfGrid& grid, const std::vector<float>& zMin, int stripRows) {
+enum class Variant { Whole, Strips, Band };
+
+// Whole: smrfSurface (and, after its peak, its band for the digest); Strips: smrfSurfaceInStrips;
+// Band: smrfGroundBandInStrips (what StreamedPair keeps).
+Run measure(const SmrfGrid& grid, const std::vector<float>& zMin, Variant variant, int stripRows) {
   int fd[2];
   if (pipe(fd) != 0) std::abort();
   const pid_t child = fork();
@@ -84,13 +87,25 @@ Run measure(const SmrfGrid& grid, const std::vector<float>& zMin, int stripRows)
     Run r;
     const double before = statusBytes("VmRSS");
     SmrfOptions o;
-    o.stripRows = std::max(0, stripRows);
+    o.stripRows = stripRows;
     const double t0 = now();
-    const SmrfSurface s = stripRows < 0 ? smrfSurface(grid, std::vector<double>(zMin.begin(), zMin.end()), o)
-                                        : smrfSurfaceInStrips(grid, zMin, o);
-    r.seconds = now() - t0;
-    r.peakBytes = statusBytes("VmHWM") - before;
-    r.digest = digest(s);
+    if (variant == Variant::Band) {
+      const SmrfGroundBand b = smrfGroundBandInStrips(grid, zMin, o);
+      r.seconds = now() - t0;
+      r.peakBytes = statusBytes("VmHWM") - before;
+      r.band = digest(b.hi, digest(b.lo));
+    } else {
+      const SmrfSurface s = variant == Variant::Whole
+                                ? smrfSurface(grid, std::vector<double>(zMin.begin(), zMin.end()), o)
+                                : smrfSurfaceInStrips(grid, zMin, o);
+      r.seconds = now() - t0;
+      r.peakBytes = statusBytes("VmHWM") - before;
+      r.surface = digest(s.threshold, digest(s.provisionalDem));
+      if (variant == Variant::Whole) {
+        const SmrfGroundBand b = smrfGroundBand(s);
+        r.band = digest(b.hi, digest(b.lo));
+      }
+    }
     if (write(fd[1], &r, sizeof r) != ssize_t(sizeof r)) _exit(1);
     _exit(0);
   }
@@ -136,15 +151,18 @@ int main(int argc, char** argv) {
   }
   const std::vector<int> strips = test::commaList<int>(argc > (file ? 2 : 3) ? argv[file ? 2 : 3] : "0");
   const double cells = double(grid.size());
-  const Run whole = measure(grid, zMin, -1);
+  const Run whole = measure(grid, zMin, Variant::Whole, 0);
   std::printf("{\"variant\": \"whole\", \"cols\": %d, \"rows\": %d, \"seconds\": %.2f, \"peak_mb\": %.1f, \"bytes_per_cell\": %.1f}\n",
               cols, rows, whole.seconds, whole.peakBytes / 1e6, whole.peakBytes / cells);
-  for (const int s : strips) {
-    const Run r = measure(grid, zMin, s);
-    std::printf("{\"variant\": \"strips\", \"strip_rows\": %d, \"halo\": %d, \"cols\": %d, \"rows\": %d, \"seconds\": %.2f, "
-                "\"peak_mb\": %.1f, \"bytes_per_cell\": %.1f, \"identical\": %s}\n",
-                smrfStripRows(grid, SmrfOptions{1.0, 0.15, 33.0, 0.5, 1.25, s}), smrfStripHalo(SmrfOptions{}), cols, rows,
-                r.seconds, r.peakBytes / 1e6, r.peakBytes / cells, r.digest == whole.digest ? "true" : "false");
-  }
+  for (const int s : strips)
+    for (const Variant v : {Variant::Strips, Variant::Band}) {
+      const Run r = measure(grid, zMin, v, s);
+      const bool same = v == Variant::Band ? r.band == whole.band : r.surface == whole.surface;
+      std::printf("{\"variant\": \"%s\", \"strip_rows\": %d, \"halo\": %d, \"cols\": %d, \"rows\": %d, "
+                  "\"seconds\": %.2f, \"peak_mb\": %.1f, \"bytes_per_cell\": %.1f, \"identical\": %s}\n",
+                  v == Variant::Band ? "band" : "strips", smrfStripRows(grid, SmrfOptions{1.0, 0.15, 33.0, 0.5, 1.25, s}),
+                  smrfStripHalo(SmrfOptions{}), cols, rows, r.seconds, r.peakBytes / 1e6, r.peakBytes / cells,
+                  same ? "true" : "false");
+    }
   return 0;
 }

@@ -50,6 +50,31 @@ std::size_t cellsDiffering(const std::vector<double>& a, const std::vector<doubl
   return n;
 }
 
+// The band accepts the float z that the surface's isGround accepts: at both ends, a float
+// beyond each, and elsewhere.
+void checkBandIsGround(const SmrfSurface& s) {
+  const SmrfGroundBand band = smrfGroundBand(s);
+  const float inf = std::numeric_limits<float>::infinity();
+  std::size_t tested = 0, differ = 0, empty = 0;
+  for (int r = 0; r < s.grid.rows; ++r)
+    for (int c = 0; c < s.grid.cols; ++c) {
+      const std::size_t i = std::size_t(r) * s.grid.cols + c;
+      const float x = float(s.grid.minX + (c + 0.5) * s.grid.cell), y = float(s.grid.minY + (r + 0.5) * s.grid.cell);
+      REQUIRE(s.grid.cellOf(x, y) == i);
+      empty += band.lo[i] > band.hi[i];
+      const float p = float(s.provisionalDem[i]), t = float(s.threshold[i]);
+      for (const float z : {band.lo[i], band.hi[i], std::nextafter(band.lo[i], -inf), std::nextafter(band.hi[i], inf), p,
+                            p - t, p + t, p + 0.5f * t, p - 3 * t}) {
+        if (!std::isfinite(z)) continue;
+        ++tested;
+        differ += band.isGround(x, y, z) != s.isGround(x, y, z);
+      }
+    }
+  CHECK(tested > 5 * s.grid.size());
+  CHECK_EQ(differ, std::size_t(0));
+  CHECK(empty < s.grid.size());
+}
+
 void checkStripsEqualWhole(const std::vector<float>& zMin, const SmrfGrid& grid, SmrfOptions o,
                            const std::vector<int>& stripRows) {
   const SmrfSurface whole = smrfSurface(grid, std::vector<double>(zMin.begin(), zMin.end()), o);
@@ -60,7 +85,10 @@ void checkStripsEqualWhole(const std::vector<float>& zMin, const SmrfGrid& grid,
     CHECK_EQ(strips.grid.rows, grid.rows);
     CHECK_EQ(cellsDiffering(strips.provisionalDem, whole.provisionalDem), std::size_t(0));
     CHECK_EQ(cellsDiffering(strips.threshold, whole.threshold), std::size_t(0));
+    const SmrfGroundBand band = smrfGroundBandInStrips(grid, zMin, o), wholeBand = smrfGroundBand(whole);
+    CHECK(band.lo == wholeBand.lo && band.hi == wholeBand.hi);
   }
+  checkBandIsGround(whole);
 }
 
 }  // namespace
