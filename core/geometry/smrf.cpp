@@ -290,10 +290,12 @@ SmrfSurface smrfSurfaceInStrips(const SmrfGrid& g, const std::vector<float>& zMi
     return smrfSurface(g, std::vector<double>(zMin.begin(), zMin.end()), o, progress);
   SmrfSurface out;
   out.grid = g;
-  out.provisionalDem.resize(g.size());
-  out.threshold.resize(g.size());
   const std::size_t cols = std::size_t(g.cols);
   forEachStrip(g, zMin, o, progress, [&](int a, int b, const std::vector<double>& zPro, const Grid& wg, int w0) {
+    if (out.threshold.empty()) {  // once the first strip's working rasters are gone
+      out.provisionalDem.resize(g.size());
+      out.threshold.resize(g.size());
+    }
     std::copy(zPro.begin() + std::ptrdiff_t((a - w0) * cols), zPro.begin() + std::ptrdiff_t((b - w0) * cols),
               out.provisionalDem.begin() + std::ptrdiff_t(a * cols));
     for (int r = a; r < b; ++r)
