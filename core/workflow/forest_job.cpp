@@ -1,7 +1,7 @@
 #include "workflow/forest_job.h"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "common/error.h"
