@@ -151,11 +151,6 @@ std::vector<float> RandomForest::voteShares(const std::vector<float>& features, 
   return shares;
 }
 
-void RandomForest::predict(const std::vector<float>& features, std::vector<std::int32_t>& cls,
-                           std::vector<float>& confidence, Progress& progress) const {
-  winningClasses(voteShares(features, progress), classes(), cls, confidence);
-}
-
 void winningClasses(const std::vector<float>& shares, int classes, std::vector<std::int32_t>& cls,
                     std::vector<float>& share) {
   const std::size_t c = std::size_t(std::max(classes, 1)), n = shares.size() / c;

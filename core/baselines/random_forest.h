@@ -70,9 +70,6 @@ class RandomForest {
 
   // Per row: each class's share of the trees' votes, rows × classes() (class index order).
   std::vector<float> voteShares(const std::vector<float>& features, Progress& progress = noProgress()) const;
-  // Per row: class index and the winning class's share of the votes, in [0, 1].
-  void predict(const std::vector<float>& features, std::vector<std::int32_t>& cls, std::vector<float>& confidence,
-               Progress& progress = noProgress()) const;
 
   // One file: "DC3DCDRF" + a JSON header (the caller's `header`, e.g. the schema and the feature
   // options, plus classes, dims and the library) + the forest; written atomically.

@@ -70,7 +70,7 @@ TEST_CASE("random forest: learns a disc and a quadrant, confidence, save/load pr
   CHECK(f.trainingRows() <= 3000);
   std::vector<std::int32_t> cls;
   std::vector<float> conf;
-  f.predict(tx, cls, conf);
+  winningClasses(f.voteShares(tx), f.classes(), cls, conf);
   REQUIRE(cls.size() == ty.size());
   std::size_t right = 0;
   double confRight = 0, confWrong = 0;
@@ -97,12 +97,12 @@ TEST_CASE("random forest: learns a disc and a quadrant, confidence, save/load pr
   CHECK_EQ(header["classes"].get<int>(), 3);
   std::vector<std::int32_t> cls2;
   std::vector<float> conf2;
-  back.predict(tx, cls2, conf2);
+  winningClasses(back.voteShares(tx), back.classes(), cls2, conf2);
   CHECK(cls2 == cls);
   CHECK(conf2 == conf);
   // Same data and options, same forest.
   std::vector<std::int32_t> cls3;
-  RandomForest::train(x, 5, y, 3, o).predict(tx, cls3, conf2);
+  winningClasses(RandomForest::train(x, 5, y, 3, o).voteShares(tx), 3, cls3, conf2);
   CHECK(cls3 == cls);
 }
 
