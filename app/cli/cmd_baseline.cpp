@@ -1,7 +1,8 @@
 // dc3dcd baseline E1 E2 --k K: k-means on the hand-crafted features of epoch 2 (the paper's
 // weakly supervised baseline), one cluster id per epoch-2 point; --method rf --labels LABELS: a
-// random forest on the same features trained on labels (the paper's RF baseline), one class per
-// point, on a pair or a directory of pairs.
+// random forest trained on labels, on the same features (the paper's RF baseline, --rf-features
+// hand-crafted) or with the change context (the default), one class per point, on a pair or a
+// directory of pairs.
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -128,8 +129,9 @@ BaselineTrainer forestTrainer(const TrainedCommand& rf, const FeatureOptions& fe
                  {"forest", rf.forest.toJson()}, {"training_rows", trained->model.forest.trainingRows()},
                  {"feature_seconds", trained->featureSeconds}, {"train_seconds", trained->trainSeconds}};
     char line[512];
-    std::snprintf(line, sizeof line, "random forest (%s): %d trees on %lld of the %s", RandomForest::library().c_str(),
-                  rf.forest.trees, (long long)trained->model.forest.trainingRows(), trained->labels.source.c_str());
+    std::snprintf(line, sizeof line, "random forest (%s): %d trees on the %s features of %lld of the %s",
+                  RandomForest::library().c_str(), rf.forest.trees, rf.forest.changeContext ? "hand-crafted+change" : "hand-crafted",
+                  (long long)trained->model.forest.trainingRows(), trained->labels.source.c_str());
     b.line = line;
     b.classify = [trained](EpochPair& pair, Progress& p) {
       ForestPrediction f = predictForest(trained->model, pair, p);
@@ -168,10 +170,10 @@ BaselineTrainer dsmTrainer(const TrainedCommand& c) {
 void registerBaseline(CLI::App& app) {
   auto* cmd = app.add_subcommand("baseline",
                                  "The seed paper's baselines: k-means on the hand-crafted features of epoch 2 (a cluster_id per "
-                                 "point), or a random forest on them trained on labels (a change_class per point)");
+                                 "point), or a random forest on them (and by default the change context) trained on labels (a change_class per point)");
   struct Opts {
     std::vector<std::string> inputs;
-    std::string out, txt, init = "random", method = "kmeans";
+    std::string out, txt, init = "random", method = "kmeans", rfFeatures = "hand-crafted+change";
     BaselineOptions baseline;
     TrainedCommand rf;
     bool json = false;
@@ -217,6 +219,14 @@ void registerBaseline(CLI::App& app) {
                   "rf: each class's votes times its share of the training labels to this power (0: every class as "
                   "likely, rare changes found most; 1: the labels' own shares, fewest false alarms); kept in the saved forest")
       ->capture_default_str()->check(CLI::Range(0.0, 4.0));
+  cmd->add_option("--rf-features", o->rfFeatures,
+                  "rf: the forest's inputs: hand-crafted (the paper's RF: the 10 features of epoch 2) or "
+                  "hand-crafted+change (with epoch 1 above and below each point, its cloud-to-cloud distance, epoch 1's "
+                  "height there and the local stability); kept in the saved forest")
+      ->check(CLI::IsMember({"hand-crafted", "hand-crafted+change"}))->capture_default_str();
+  cmd->add_option("--context-radius", o->rf.forest.contextRadius,
+                  "rf: radius of the change context's vertical cylinder and ball, m")
+      ->capture_default_str()->check(CLI::Range(0.05f, 100.0f));
   cmd->add_option("--resolution", o->rf.dsm.resolution, "dsm-*: DSM cell size, m")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--steps", o->rf.dsm.steps, "dsm-*: training steps")->capture_default_str()->check(CLI::Range(1, 1000000));
   cmd->add_option("--batch", o->rf.dsm.batch, "dsm-*: tiles per step")->capture_default_str()->check(CLI::Range(1, 1024));
@@ -243,11 +253,12 @@ void registerBaseline(CLI::App& app) {
           throw UsageError("baseline --method " + o->method + ": give --labels LABELS (what it learns)");
         o->rf.method = o->method;
         o->rf.forest.seed = o->rf.dsm.seed = o->baseline.seed;
+        o->rf.forest.changeContext = o->rfFeatures == "hand-crafted+change";
         o->rf.dsm.architecture = o->method == "dsm-siamese" ? DsmArchitecture::Siamese : DsmArchitecture::EarlyFusion;
         return runTrainedBaseline(o->inputs, o->rf, o->method == "rf" ? forestTrainer(o->rf, o->baseline.features) : dsmTrainer(o->rf),
                                   o->out, o->txt, o->json, resolvePairPreparation(o->prep), bar);
       }
-      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--vote-radius", "--prior-weight", "--report", "--truth", "--steps", "--tile"})
+      for (const char* rfOnly : {"--labels", "--clusters", "--save-model", "--trees", "--vote-radius", "--prior-weight", "--rf-features", "--context-radius", "--report", "--truth", "--steps", "--tile"})
         if (cmd->count(rfOnly)) throw UsageError(std::string("baseline: ") + rfOnly + " is for a method trained on --labels");
       if (o->inputs.size() != 2) throw UsageError("baseline: k-means takes one pair (E1 E2)");
       if (o->out.empty() && o->txt.empty()) throw UsageError("baseline: give -o FILE and/or --txt FILE");

@@ -51,7 +51,8 @@ bool get(std::istream& in, T& v) {
 nlohmann::json ForestOptions::toJson() const {
   return {{"trees", trees},           {"max_depth", maxDepth}, {"min_samples_leaf", minSamplesLeaf},
           {"features_per_split", featuresPerSplit}, {"max_samples", maxSamples}, {"seed", seed},
-          {"vote_radius_m", voteRadius}, {"prior_weight", priorWeight}};
+          {"vote_radius_m", voteRadius}, {"prior_weight", priorWeight},
+          {"inputs", changeContext ? "hand-crafted+change" : "hand-crafted"}, {"context_radius_m", contextRadius}};
 }
 
 RandomForest::RandomForest() = default;

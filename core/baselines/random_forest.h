@@ -43,6 +43,11 @@ struct ForestOptions {
   // rule under the training priors). Measured in docs/benchmarks.md (bench_supervised).
   float voteRadius = 1.0f;
   double priorWeight = 0.25;
+  // The forest's inputs: the 10 hand-crafted features alone (the paper's RF, `hand-crafted`), or
+  // with the cross-epoch context of features/change_context.h over `contextRadius` m
+  // (`hand-crafted+change`, the default: measured in docs/benchmarks.md).
+  bool changeContext = true;
+  float contextRadius = 1.5f;
   nlohmann::json toJson() const;
 };
 

@@ -17,13 +17,24 @@ namespace {
 
 constexpr const char* kForestFormat = "dc3dcd-forest";
 
-// f0..f9 of epoch 2, one row per point; a non-finite value (none expected) becomes 0, counted.
-std::vector<float> featureRows(const PointCloud& epoch2, const std::string& name) {
-  std::vector<float> rows = featuresFromChannels(epoch2).values;
+// The forest's rows, one per epoch-2 point: f0..f9, then the change context where the forest
+// takes it; a non-finite value (none expected) becomes 0, counted.
+std::vector<float> featureRows(const EpochPair& pair, bool changeContext, float contextRadius, Progress& progress) {
+  std::vector<float> rows = featuresFromChannels(pair.epoch2(), pair.name2()).values;
+  if (changeContext) {
+    const std::vector<float> context = changeContextFeatures(pair, contextRadius, progress);
+    const std::size_t n = pair.epoch2().size(), a = kHandCraftedFeatures, b = kChangeContextFeatures;
+    std::vector<float> both(n * (a + b));
+    for (std::size_t i = 0; i < n; ++i) {
+      std::copy_n(rows.data() + i * a, a, both.data() + i * (a + b));
+      std::copy_n(context.data() + i * b, b, both.data() + i * (a + b) + a);
+    }
+    rows = std::move(both);
+  }
   std::size_t bad = 0;
   for (float& v : rows)
     if (!std::isfinite(v)) v = 0, ++bad;
-  if (bad) logWarning(name + ": " + std::to_string(bad) + " non-finite feature values taken as 0 by the random forest");
+  if (bad) logWarning(pair.name2() + ": " + std::to_string(bad) + " non-finite feature values taken as 0 by the random forest");
   return rows;
 }
 
@@ -42,6 +53,8 @@ nlohmann::json featureJson(const FeatureOptions& f) { return {{"knn", f.knn}, {"
 
 }  // namespace
 
+int ForestModel::inputCount() const { return kHandCraftedFeatures + (changeContext ? kChangeContextFeatures : 0); }
+
 void ForestModel::save(const std::string& path) const { forest.save(path, header); }
 
 ForestModel ForestModel::load(const std::string& path) {
@@ -51,8 +64,6 @@ ForestModel ForestModel::load(const std::string& path) {
       !m.header.contains("features") || !m.header["features"].is_object())
     throwFileError(path, "corrupt random-forest header (format, schema, features)");
   m.schema = ClassSchema::fromJson(m.header["schema"], path + " (schema)");
-  if (m.schema.size() != m.forest.classes() || m.forest.dims() != kHandCraftedFeatures)
-    throwFileError(path, "the forest's classes or features do not match its header");
   const nlohmann::json& f = m.header["features"];
   if (!f.value("knn", nlohmann::json()).is_number_unsigned() || !f.value("radius_m", nlohmann::json()).is_number())
     throwFileError(path, "corrupt random-forest header (features.knn, features.radius_m)");
@@ -67,6 +78,16 @@ ForestModel ForestModel::load(const std::string& path) {
     throwFileError(path, "corrupt random-forest header (forest.vote_radius_m, forest.prior_weight)");
   m.voteRadius = radius.get<float>();
   m.priorWeight = weight.get<double>();
+  // Forests saved before the change context took the hand-crafted features alone.
+  const nlohmann::json inputs = forest.value("inputs", nlohmann::json("hand-crafted")),
+                       reach = forest.value("context_radius_m", nlohmann::json(0.0));
+  if (!inputs.is_string() || (inputs != "hand-crafted" && inputs != "hand-crafted+change") || !finiteAtLeast0(reach))
+    throwFileError(path, "corrupt random-forest header (forest.inputs, forest.context_radius_m)");
+  m.changeContext = inputs == "hand-crafted+change";
+  m.contextRadius = reach.get<float>();
+  if (m.changeContext && !(m.contextRadius > 0)) throwFileError(path, "corrupt random-forest header (forest.context_radius_m)");
+  if (m.schema.size() != m.forest.classes() || m.forest.dims() != m.inputCount())
+    throwFileError(path, "the forest's classes or features do not match its header");
   const nlohmann::json shares = m.header.value("class_shares", nlohmann::json::array());
   if (m.priorWeight > 0 && (!shares.is_array() || shares.size() != std::size_t(m.schema.size())))
     throwFileError(path, "corrupt random-forest header (class_shares: one per class)");
@@ -91,17 +112,21 @@ ForestTrainResult trainForestBaseline(const std::vector<EpochPair*>& pairs, cons
   r.featureSeconds = secondsSince(t0);
   std::vector<const EpochPair*> constPairs(pairs.begin(), pairs.end());
   r.labels = readTrainingLabels(labels, files, constPairs);
+  if (options.changeContext && !(options.contextRadius > 0))
+    throw Error("random forest: the change context needs a radius > 0 m");
   std::vector<float> rows;
   std::vector<std::int32_t> label;
   for (std::size_t t = 0; t < pairs.size(); ++t) {
-    const std::vector<float> f = featureRows(pairs[t]->epoch2(), files[t].epoch2);
+    const std::vector<float> f = featureRows(*pairs[t], options.changeContext, options.contextRadius, noProgress());
     rows.insert(rows.end(), f.begin(), f.end());
     label.insert(label.end(), r.labels.tiles[t].classIndex.begin(), r.labels.tiles[t].classIndex.end());
   }
   t0 = std::chrono::steady_clock::now();
   SubProgress growing(progress, 0.6, 1.0);
   ForestModel& m = r.model;
-  m.forest = RandomForest::train(rows, kHandCraftedFeatures, label, r.labels.schema.size(), options, growing);
+  m.changeContext = options.changeContext;
+  m.contextRadius = options.changeContext ? options.contextRadius : 0.0f;
+  m.forest = RandomForest::train(rows, m.inputCount(), label, r.labels.schema.size(), options, growing);
   r.trainSeconds = secondsSince(t0);
   m.schema = r.labels.schema;
   m.features = features;
@@ -119,11 +144,11 @@ ForestTrainResult trainForestBaseline(const std::vector<EpochPair*>& pairs, cons
 ForestPrediction predictForest(const ForestModel& model, EpochPair& pair, Progress& progress) {
   ForestPrediction p;
   auto t0 = std::chrono::steady_clock::now();
-  SubProgress featuring(progress, 0.0, 0.7), predicting(progress, 0.7, 1.0);
+  SubProgress featuring(progress, 0.0, 0.6), context(progress, 0.6, 0.75), predicting(progress, 0.75, 1.0);
   ensureFeatureChannels(pair, model.features, featuring);
   p.featureSeconds = secondsSince(t0);
   t0 = std::chrono::steady_clock::now();
-  std::vector<float> shares = model.forest.voteShares(featureRows(pair.epoch2(), pair.name2()), predicting);
+  std::vector<float> shares = model.forest.voteShares(featureRows(pair, model.changeContext, model.contextRadius, context), predicting);
   if (model.voteRadius > 0)
     shares = neighbourhoodVotes(pair.epoch2(), shares, model.forest.classes(), model.voteRadius, predicting);
   if (model.priorWeight > 0) weighVotesByPrior(shares, model.classShares, model.priorWeight);

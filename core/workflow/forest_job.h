@@ -14,6 +14,7 @@
 #include "cloud/epoch_pair.h"
 #include "common/progress.h"
 #include "eval/class_schema.h"
+#include "features/change_context.h"
 #include "features/hand_crafted.h"
 #include "workflow/tile_files.h"
 #include "workflow/training_labels.h"
@@ -29,6 +30,10 @@ struct ForestModel {
   float voteRadius = 0.0f;
   double priorWeight = 0.0;
   std::vector<double> classShares;
+  // Its inputs (ForestOptions): false for forests saved before the change context existed.
+  bool changeContext = false;
+  float contextRadius = 0.0f;
+  int inputCount() const;
   nlohmann::json header;  // what save() writes beside the trees (schema, features, labels, options)
   void save(const std::string& path) const;
   static ForestModel load(const std::string& path);

@@ -36,6 +36,7 @@
 //   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
 //   DC3DCD_SUP_RF_VOTES (e.g. 0:0,1:0,0:0.5): the forest also scored with these vote settings,
 //                            vote radius m : prior weight (ForestOptions)
+//   DC3DCD_SUP_RF_INPUTS (hand-crafted+change; a list scores each), DC3DCD_SUP_RF_CONTEXT_RADIUS (1.5)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
 //   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)
@@ -322,7 +323,13 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       results.add("kmeans", *t, scoreClusters(cluster, t->truth, k), secondsSince(t0));
     }
 
-  if (wanted(methods, "rf")) {
+  // DC3DCD_SUP_RF_INPUTS (hand-crafted+change): the forest's inputs, ForestOptions; a list scores
+  // each ("rf" for the default, "rf hand-crafted" for the paper's 10 features alone).
+  for (const std::string& inputs : test::envList<std::string>("DC3DCD_SUP_RF_INPUTS", {"hand-crafted+change"})) {
+    if (!wanted(methods, "rf")) break;
+    if (inputs != "hand-crafted" && inputs != "hand-crafted+change")
+      throw std::runtime_error("DC3DCD_SUP_RF_INPUTS: hand-crafted or hand-crafted+change, not " + inputs);
+    const std::string rf = inputs == "hand-crafted+change" ? "rf" : "rf " + inputs;
     std::vector<EpochPair> copies;
     std::vector<EpochPair*> pairs;
     std::vector<PairFiles> files;
@@ -333,13 +340,15 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
     ForestOptions fo;
     fo.trees = std::stoi(envText("DC3DCD_SUP_RF_TREES", "100"));
     fo.maxSamples = std::stoll(envText("DC3DCD_SUP_RF_SAMPLES", std::to_string(fo.maxSamples)));
+    fo.changeContext = inputs == "hand-crafted+change";
+    fo.contextRadius = std::stof(envText("DC3DCD_SUP_RF_CONTEXT_RADIUS", std::to_string(fo.contextRadius)));
     const auto t0 = std::chrono::steady_clock::now();
     ForestTrainResult forest = trainForestBaseline(pairs, files, labels, fo, {});
-    results.trainSeconds["rf"] = secondsSince(t0);
+    results.trainSeconds[rf] = secondsSince(t0);
     for (const Tile* t : test) {
       EpochPair copy = t->pair;
       const ForestPrediction p = predictForest(forest.model, copy);
-      results.add("rf", *t, scoreCodes(p.code, t->truth), p.predictSeconds);
+      results.add(rf, *t, scoreCodes(p.code, t->truth), p.predictSeconds);
     }
     // DC3DCD_SUP_RF_VOTES: the same forest scored with other vote settings ("rf r=1 w=0.5" lines)
     for (const std::string& setting : test::envList<std::string>("DC3DCD_SUP_RF_VOTES", {})) {
@@ -347,7 +356,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       if (colon == std::string::npos) throw std::runtime_error("DC3DCD_SUP_RF_VOTES: give radius:weight, not " + setting);
       forest.model.voteRadius = std::stof(setting.substr(0, colon));
       forest.model.priorWeight = std::stod(setting.substr(colon + 1));
-      const std::string name = "rf r=" + setting.substr(0, colon) + " w=" + setting.substr(colon + 1);
+      const std::string name = rf + " r=" + setting.substr(0, colon) + " w=" + setting.substr(colon + 1);
       for (const Tile* t : test) {
         EpochPair copy = t->pair;
         const ForestPrediction p = predictForest(forest.model, copy);
@@ -400,8 +409,9 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
   }
 
   const bool analyst = wanted(methods, "dc3dcd+analyst"), refine = wanted(methods, "dc3dcd+analyst+refine");
+  const bool namesForest = wanted(methods, "dc3dcd+analyst+rf");
   const bool binary = wanted(methods, "dc3dcd-binary"), dcva = wanted(methods, "dcva");
-  if (wanted(methods, "dc3dcd") || analyst || refine || binary || dcva) {
+  if (wanted(methods, "dc3dcd") || analyst || refine || namesForest || binary || dcva) {
     TrainSettings s = settings;
     s.backbone = Backbone::EncoderFusion;
     Trained net = trainNetwork(train, s, false, "dc3dcd", target);
@@ -422,7 +432,7 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
         results.add("dcva", *t, scoreBinary(std::vector<std::int32_t>(d.changed.begin(), d.changed.end()), t->truth, 2, true),
                     d.seconds);
       }
-      if (!analyst && !refine) continue;
+      if (!analyst && !refine && !namesForest) continue;
       // The analyst on this tile's clusters (groups from the data, the studio's default).
       t0 = std::chrono::steady_clock::now();
       const ClusterStatsTable table = computeClusterStatistics(t->pair, p.cluster);
@@ -444,6 +454,21 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       }
       const double analystS = secondsSince(t0);
       if (analyst) results.add("dc3dcd+analyst", *t, scoreCodes(code, t->truth), predictS + analystS);
+      if (namesForest) {
+        // A forest grown on this tile's named points (unnamed clusters left out), as `baseline
+        // --method rf --labels MAPPING.json --clusters CLUSTERS` does.
+        t0 = std::chrono::steady_clock::now();
+        EpochPair named = t->pair;
+        AttributeInfo info{"analyst_class", ScalarType::UInt8, "the simulated analyst's class", 1.0, 0.0, 255.0};
+        std::uint8_t* out = named.epoch2().addAttribute(info).data<std::uint8_t>();
+        for (std::size_t i = 0; i < code.size(); ++i) out[i] = mapping.count(p.cluster[i]) ? std::uint8_t(code[i]) : 255;
+        LabelOptions names;
+        names.labels = "analyst_class";
+        ForestOptions fo;
+        const ForestTrainResult forest = trainForestBaseline({&named}, {t->files}, names, fo, {});
+        const ForestPrediction fp = predictForest(forest.model, named);
+        results.add("dc3dcd+analyst+rf", *t, scoreCodes(fp.code, t->truth), predictS + analystS + secondsSince(t0));
+      }
       if (!refine) continue;
       TrainingLabels labels;
       labels.schema = schema;

@@ -1,10 +1,13 @@
 // End-to-end: learning from labels and from the analyst's names through the command line —
 // train --supervised (an attribute, a labels file) then predict a class per point, --resume;
-// baseline --method rf with --save-model, then predict with the forest; refine from a mapping
+// baseline --method rf with --save-model (the change context or the 10 features alone; an older
+// forest), then predict with the forest; refine from a mapping
 // JSON and from a studio session (the model and the pair found from the clusters' run record),
 // with --holdout and --truth, the agreement filter, the prior correction and the refined map's
 // review clusters (their margins let a second refine hold out); one-line errors for bad labels, options and models.
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -52,6 +55,23 @@ std::string dc3dcdRun() {
     return t;
   }();
   return dir;
+}
+
+// A copy of the forest file `from` with its JSON header edited (the file: magic, version, the
+// header's length as 8 bytes, the header, the trees).
+void editForestHeader(const std::string& from, const std::string& to, void (*edit)(nlohmann::json&)) {
+  const std::string bytes = slurp(from);
+  const std::size_t at = bytes.find('{');
+  std::uint64_t length = 0;
+  std::memcpy(&length, bytes.data() + at - sizeof length, sizeof length);
+  nlohmann::json header = nlohmann::json::parse(bytes.substr(at, length));
+  edit(header);
+  const std::string text = header.dump();
+  const std::uint64_t newLength = text.size();
+  std::string out = bytes.substr(0, at - sizeof length);
+  out.append(reinterpret_cast<const char*>(&newLength), sizeof newLength);
+  out += text + bytes.substr(at + length);
+  std::ofstream(to, std::ios::binary) << out;
 }
 
 // The majority class of every cluster, but the smallest cluster left unnamed.
@@ -189,6 +209,28 @@ TEST_CASE("baseline --method rf: trained on labels, saved, and predict applies t
   REQUIRE(p.code == 0);
   CHECK(ints(t + "/rf2.txt") == ints(t + "/rf.txt"));
   CHECK(runCli("info " + t + "/rf2.las").out.find("change_confidence") != std::string::npos);
+  // The paper's RF on the 10 hand-crafted features alone: another forest, kept as such.
+  const CliResult h = runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch --trees 20 --rf-features "
+                             "hand-crafted --save-model " + t + "/rf10.model --txt " + t + "/rf10.txt");
+  REQUIRE(h.code == 0);
+  CHECK(ints(t + "/rf10.txt") != ints(t + "/rf.txt"));
+  REQUIRE(runCli("--quiet predict " + t + "/rf10.model " + pairOf(d) + " --txt " + t + "/rf10b.txt").code == 0);
+  CHECK(ints(t + "/rf10b.txt") == ints(t + "/rf10.txt"));
+  // A forest saved before the change context existed (no forest.inputs) predicts as before.
+  editForestHeader(t + "/rf10.model", t + "/old.model", [](nlohmann::json& j) {
+    j["forest"].erase("inputs");
+    j["forest"].erase("context_radius_m");
+  });
+  REQUIRE(runCli("--quiet predict " + t + "/old.model " + pairOf(d) + " --txt " + t + "/old.txt").code == 0);
+  CHECK(ints(t + "/old.txt") == ints(t + "/rf10.txt"));
+  // A header that claims the change context for a forest of 10 inputs is refused, naming the file.
+  editForestHeader(t + "/rf10.model", t + "/lying.model", [](nlohmann::json& j) {
+    j["forest"]["inputs"] = "hand-crafted+change";
+  });
+  const CliResult lying = runCli("--quiet predict " + t + "/lying.model " + pairOf(d) + " --txt " + t + "/x.txt");
+  CHECK_EQ(lying.code, 1);
+  CHECK_EQ(lying.errLines(), 1);
+  CHECK(lying.err.find("lying.model") != std::string::npos);
   // A truncated forest is one clear error.
   fs::copy_file(t + "/rf.model", t + "/cut.model");
   fs::resize_file(t + "/cut.model", fs::file_size(t + "/cut.model") / 2);
@@ -358,6 +400,9 @@ TEST_CASE("supervised errors: bad labels name their file; option clashes are usa
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf -o " + t + "/rf.las").code, 2);
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch --prior-weight -1 -o " + t + "/rf.las").code, 2);
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --k 5 --vote-radius 2 -o " + t + "/km.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --k 5 --rf-features hand-crafted -o " + t + "/km.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch --rf-features change -o " + t + "/rf.las").code, 2);
+  CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --method rf --labels label_ch --context-radius 0 -o " + t + "/rf.las").code, 2);
   CHECK_EQ(runCli("--quiet baseline " + pairOf(d) + " --labels label_ch -o " + t + "/km.las").code, 2);
   r = runCli("--quiet refine " + t + "/nine.txt -o " + t + "/r.las");
   CHECK_EQ(r.code, 1);

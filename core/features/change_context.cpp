@@ -1,0 +1,57 @@
+#include "features/change_context.h"
+
+#include <algorithm>
+#include <limits>
+
+#include "common/error.h"
+#include "common/parallel_chunks.h"
+#include "features/hand_crafted.h"
+#include "geometry/kd_tree.h"
+
+namespace dc3dcd {
+
+namespace {
+
+constexpr std::size_t kMaxNeighbours = 64, kChunk = 1 << 13;
+constexpr int kHeightColumn = 8, kStabilityColumn = 9;  // f8, f9
+
+}  // namespace
+
+std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress) {
+  const PointCloud &e1 = pair.epoch1(), &e2 = pair.epoch2();
+  if (e1.size() == 0 || e2.size() == 0) throw Error("change context features: an epoch is empty");
+  const std::vector<float> f1 = featuresFromChannels(e1, pair.name1()).values,
+                           f2 = featuresFromChannels(e2, pair.name2()).values;
+  const KdTree planar1(e1, 2), tree1(e1, 3), tree2(e2, 3);
+  const std::size_t n = e2.size(), c = kChangeContextFeatures;
+  const float* z1 = e1.positions();
+  std::vector<float> out(n * c, 0.0f);
+  parallelForChunks((n + kChunk - 1) / kChunk, progress, [&](std::size_t chunk, NoChunkState&) {
+    const std::size_t begin = chunk * kChunk, rows = std::min(kChunk, n - begin);
+    const float* q = e2.positions() + 3 * begin;
+    const NeighbourTable column = planar1.radiusBatch(q, rows, radius, kMaxNeighbours);
+    const NeighbourTable ball = tree2.radiusBatch(q, rows, radius, kMaxNeighbours);
+    const std::vector<std::uint32_t> nearest3 = tree1.nearestBatch(q, rows), nearest2 = planar1.nearestBatch(q, rows);
+    for (std::size_t r = 0; r < rows; ++r) {
+      float* o = out.data() + (begin + r) * c;
+      const float zp = q[3 * r + 2];
+      float top = -std::numeric_limits<float>::infinity(), bottom = std::numeric_limits<float>::infinity();
+      for (std::size_t k = 0; k < column.count(r); ++k) {
+        const float z = z1[3 * std::size_t(column.at(r, k)) + 2];
+        top = std::max(top, z), bottom = std::min(bottom, z);
+      }
+      if (column.count(r)) o[0] = top - zp, o[1] = zp - bottom;
+      const float* p1 = e1.positions() + 3 * std::size_t(nearest3[r]);
+      const float dx = p1[0] - q[3 * r], dy = p1[1] - q[3 * r + 1], dz = p1[2] - zp;
+      o[2] = std::sqrt(dx * dx + dy * dy + dz * dz);
+      o[3] = f1[std::size_t(kHandCraftedFeatures) * nearest2[r] + kHeightColumn];
+      float stability = 0;
+      for (std::size_t k = 0; k < ball.count(r); ++k)
+        stability += f2[std::size_t(kHandCraftedFeatures) * ball.at(r, k) + kStabilityColumn];
+      o[4] = ball.count(r) ? stability / float(ball.count(r)) : f2[kHandCraftedFeatures * (begin + r) + kStabilityColumn];
+    }
+  }, 1);
+  return out;
+}
+
+}  // namespace dc3dcd

@@ -1,0 +1,31 @@
+// The random forest's cross-epoch context of each epoch-2 point (`baseline --method rf
+// --inputs hand-crafted+change`): what the 10 hand-crafted features of one epoch leave out. f9
+// counts the other epoch's points near p, but not whether the other epoch was above p (a
+// demolition, felled trees), below it (a new building, growth) or absent; and one point's
+// features are noisy where a change is a surface of some extent. Per epoch-2 point p, with C the
+// epoch-1 points in the vertical cylinder of radius `radius` around p (its nearest 64):
+//
+//   c0 epoch 1 above p   max z(C) − z_p                   0 where C is empty
+//   c1 epoch 1 below p   z_p − min z(C)                   0 where C is empty
+//   c2 cloud-to-cloud    3-D distance to the nearest epoch-1 point (C2C)
+//   c3 epoch 1's height  f8 (height above its own DTM) of the planimetrically nearest epoch-1 point
+//   c4 local stability   mean f9 over the epoch-2 points within `radius` of p (its nearest 64)
+//
+// Heights are differences of z and so independent of the survey's datum; no count enters, so a
+// denser or sparser survey shifts none of them systematically.
+#pragma once
+
+#include <vector>
+
+#include "cloud/epoch_pair.h"
+#include "common/progress.h"
+
+namespace dc3dcd {
+
+inline constexpr int kChangeContextFeatures = 5;
+
+// n2 × 5 row-major, epoch-2 point order. Both epochs must carry f0..f9 (ensureFeatureChannels).
+// Throws Error when either epoch is empty or lacks them.
+std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress = noProgress());
+
+}  // namespace dc3dcd
