@@ -1,6 +1,7 @@
 #include "features/change_context.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "common/error.h"
@@ -13,15 +14,25 @@ namespace dc3dcd {
 namespace {
 
 constexpr std::size_t kMaxNeighbours = 64, kChunk = 1 << 13;
-constexpr int kHeightColumn = 8, kStabilityColumn = 9;  // f8, f9
+constexpr int kHeightFeature = 8, kStabilityFeature = 9;  // f8, f9
+
+// One feature channel of `cloud` as floats (the two this needs, not all ten: a 1 km² pair's
+// epochs hold 11 M points).
+std::vector<float> featureColumn(const PointCloud& cloud, int f, const std::string& name) {
+  const AttributeChannel* channel = cloud.find(featureName(f));
+  if (!channel) throwFileError(name, std::string("no field '") + featureName(f) + "' (compute the hand-crafted features first)");
+  std::vector<float> column(cloud.size());
+  for (std::size_t i = 0; i < column.size(); ++i) column[i] = float(channel->value(i));
+  return column;
+}
 
 }  // namespace
 
 std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress) {
   const PointCloud &e1 = pair.epoch1(), &e2 = pair.epoch2();
   if (e1.size() == 0 || e2.size() == 0) throw Error("change context features: an epoch is empty");
-  const std::vector<float> f1 = featuresFromChannels(e1, pair.name1()).values,
-                           f2 = featuresFromChannels(e2, pair.name2()).values;
+  const std::vector<float> height1 = featureColumn(e1, kHeightFeature, pair.name1()),
+                           stability2 = featureColumn(e2, kStabilityFeature, pair.name2());
   const KdTree planar1(e1, 2), tree1(e1, 3), tree2(e2, 3);
   const std::size_t n = e2.size(), c = kChangeContextFeatures;
   const float* z1 = e1.positions();
@@ -44,11 +55,11 @@ std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Pr
       const float* p1 = e1.positions() + 3 * std::size_t(nearest3[r]);
       const float dx = p1[0] - q[3 * r], dy = p1[1] - q[3 * r + 1], dz = p1[2] - zp;
       o[2] = std::sqrt(dx * dx + dy * dy + dz * dz);
-      o[3] = f1[std::size_t(kHandCraftedFeatures) * nearest2[r] + kHeightColumn];
+      o[3] = height1[nearest2[r]];
       float stability = 0;
       for (std::size_t k = 0; k < ball.count(r); ++k)
-        stability += f2[std::size_t(kHandCraftedFeatures) * ball.at(r, k) + kStabilityColumn];
-      o[4] = ball.count(r) ? stability / float(ball.count(r)) : f2[kHandCraftedFeatures * (begin + r) + kStabilityColumn];
+        stability += stability2[ball.at(r, k)];
+      o[4] = ball.count(r) ? stability / float(ball.count(r)) : stability2[begin + r];
     }
   }, 1);
   return out;

@@ -24,12 +24,12 @@ std::vector<float> featureRows(const EpochPair& pair, bool changeContext, float 
   if (changeContext) {
     const std::vector<float> context = changeContextFeatures(pair, contextRadius, progress);
     const std::size_t n = pair.epoch2().size(), a = kHandCraftedFeatures, b = kChangeContextFeatures;
-    std::vector<float> both(n * (a + b));
-    for (std::size_t i = 0; i < n; ++i) {
-      std::copy_n(rows.data() + i * a, a, both.data() + i * (a + b));
-      std::copy_n(context.data() + i * b, b, both.data() + i * (a + b) + a);
+    rows.resize(n * (a + b));
+    for (std::size_t i = n; i-- > 0;) {  // in place, last row first: row i moves only to higher addresses
+      std::copy_backward(rows.begin() + std::ptrdiff_t(i * a), rows.begin() + std::ptrdiff_t(i * a + a),
+                         rows.begin() + std::ptrdiff_t(i * (a + b) + a));
+      std::copy_n(context.data() + i * b, b, rows.data() + i * (a + b) + a);
     }
-    rows = std::move(both);
   }
   std::size_t bad = 0;
   for (float& v : rows)
