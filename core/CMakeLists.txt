@@ -137,7 +137,7 @@ if(DC3DCD_BUILD_GDAL AND GDAL_FOUND)
 else()
   message(STATUS "No GDAL (DC3DCD_BUILD_GDAL off, or libgdal-dev not found): dc3dcd dsm writes no GeoTIFF")
 endif()
-dc3dcd_area(data DEPS dc3dcd_geometry)
+dc3dcd_area(data DEPS dc3dcd_geometry dc3dcd_features)
 # The analyst's review session (observable model, mapping, undo stack) and per-cluster statistics.
 dc3dcd_area(review DEPS dc3dcd_features dc3dcd_eval dc3dcd_cluster dc3dcd_registration nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 # Epoch registration (vertical shift; rigid ICP / GICP and outlier removal with PCL) and coverage.

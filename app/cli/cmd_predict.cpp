@@ -21,6 +21,7 @@
 #include "nn/change_segmentation_model.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
+#include "features/change_context.h"
 #include "workflow/forest_job.h"
 #include "workflow/run_record.h"
 #include "workflow/streamed_pair.h"
@@ -116,6 +117,7 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
   TileSource tileData;
   if (!wholePairNeeded && StreamedPair::canStream(f.epoch1, f.epoch2)) {
     streamed.emplace(f.epoch1, f.epoch2, tileSize, grid.network.inputFeatures, FeatureOptions{}, prepare);
+    streamed->setChangeContext(grid.network.changeContext);
     all = streamed->tiles();
     prepared = streamed->record();
     tileData = [&](const PlanTile& tile, Progress& p) {
@@ -126,6 +128,7 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
   } else {
     whole.emplace(loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare));
     if (grid.network.inputFeatures) ensureFeatureChannels(whole->pair, {}, prepare);
+    if (grid.network.changeContext) ensureChangeContextChannels(whole->pair, kDefaultContextRadius, prepare);
     all = planTiles(whole->pair, tileSize);
     prepared = whole->record;
     tileData = [&](const PlanTile& tile, Progress& p) {

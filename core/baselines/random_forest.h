@@ -47,7 +47,7 @@ struct ForestOptions {
   // with the cross-epoch context of features/change_context.h over `contextRadius` m
   // (`hand-crafted+change`, the default: measured in docs/benchmarks.md).
   bool changeContext = true;
-  float contextRadius = 1.5f;
+  float contextRadius = 1.5f;  // = kDefaultContextRadius (features/change_context.h), the network's
   nlohmann::json toJson() const;
 };
 

@@ -12,6 +12,8 @@
 #include "common/error.h"
 #include "common/log.h"
 #include "data/pyramid.h"
+#include "features/change_context.h"
+#include "features/hand_crafted.h"
 #include "geometry/grid_subsampling.h"
 
 namespace dc3dcd {
@@ -36,21 +38,29 @@ std::vector<std::int32_t> voxelMajorityLabels(const AttributeChannel& raw, const
   return out;
 }
 
-std::vector<float> handCraftedTable(const PointCloud& dl0, const std::string& tileName, const std::string& epoch) {
-  const int f = CylinderDataset::kHandCraftedChannels;
-  std::vector<float> table(dl0.size() * std::size_t(f));
-  for (int c = 0; c < f; ++c) {
-    const std::string name = "f" + std::to_string(c);
-    const AttributeChannel* channel = dl0.find(name);
+// Per dl0 point, the input columns after the constant 1: f0..f9, then the change context.
+std::vector<float> handCraftedTable(const PointCloud& dl0, bool changeContext, const std::string& tileName,
+                                    const std::string& epoch) {
+  std::vector<std::string> names;
+  for (int c = 0; c < CylinderDataset::kHandCraftedChannels; ++c) names.push_back(featureName(c));
+  for (int c = 0; changeContext && c < kChangeContextFeatures; ++c) names.push_back(changeContextName(c));
+  const std::size_t f = names.size();
+  std::vector<float> table(dl0.size() * f);
+  for (std::size_t c = 0; c < f; ++c) {
+    const AttributeChannel* channel = dl0.find(names[c]);
     if (!channel)
-      throwFileError(tileName, epoch + " has no hand-crafted feature channel '" + name +
-                                   "' (compute the features first, or train without them)");
-    for (std::size_t i = 0; i < dl0.size(); ++i) table[i * f + std::size_t(c)] = float(channel->value(i));
+      throwFileError(tileName, epoch + " has no " + (c < 10 ? "hand-crafted feature" : "change context") + " channel '" +
+                                   names[c] + "' (compute the features first, or train without them)");
+    for (std::size_t i = 0; i < dl0.size(); ++i) table[i * f + c] = float(channel->value(i));
   }
   return table;
 }
 
 }  // namespace
+
+int CylinderDataset::handCraftedChannels() const {
+  return options_.handCraftedFeatures ? kHandCraftedChannels + (options_.changeContext ? kChangeContextFeatures : 0) : 0;
+}
 
 CylinderDataset::CylinderDataset(DatasetOptions options, PyramidSpec spec)
     : options_(std::move(options)), spec_(std::move(spec)) {
@@ -102,8 +112,8 @@ std::unique_ptr<DatasetTile> CylinderDataset::buildTile(const EpochPair& pair, c
   tile->voxelOfRaw1 = std::move(s1.voxelOf);
   tile->voxelOfRaw2 = std::move(s2.voxelOf);
   if (options_.handCraftedFeatures) {
-    tile->handCrafted1 = handCraftedTable(tile->dl0First, name, pair.name1());
-    tile->handCrafted2 = handCraftedTable(tile->dl0Second, name, pair.name2());
+    tile->handCrafted1 = handCraftedTable(tile->dl0First, options_.changeContext, name, pair.name1());
+    tile->handCrafted2 = handCraftedTable(tile->dl0Second, options_.changeContext, name, pair.name2());
   }
   progress.report(0.6, name + ": cylinder trees");
   tile->sampler = std::make_unique<CylinderSampler>(tile->dl0First, tile->dl0Second);
@@ -303,7 +313,7 @@ CylinderPair CylinderDataset::cylinderPair(const CylinderRef& ref, Rng* rng) con
   pair.centre = ref.centre;
   normalisedPositions(*tile.sampler, cyl, ref.centre, rng ? &options_.augmentation : nullptr, rng, pair.xyz1,
                       pair.xyz2);
-  const int f = options_.handCraftedFeatures ? kHandCraftedChannels : 0;
+  const int f = handCraftedChannels();
   pair.featureChannels = 1 + f;
   pair.features1 = inputFeatures(cyl.epoch1, tile.handCrafted1, f);
   pair.features2 = inputFeatures(cyl.epoch2, tile.handCrafted2, f);

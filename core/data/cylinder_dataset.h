@@ -50,6 +50,7 @@ struct DatasetOptions {
   float firstGridSize = 1.0f;    // d (Urb3DCD 1 m, AHN 0.5 m)
   float cylinderRadius = 50.0f;  // r (Urb3DCD 50 m, AHN 25 m; CPU preset 20 m)
   bool handCraftedFeatures = false;  // input [1, f0..f9] instead of [1]
+  bool changeContext = false;        // with it: [1, f0..f9, the 5 change-context channels]
   // Epoch-2 attribute giving the initial labels (majority inside the dl0 voxels); absent → no
   // labels until setPseudoLabels() (training candidates then all carry label 0).
   std::string labelAttribute = "label_ch";
@@ -94,6 +95,8 @@ struct CylinderRef {
 class CylinderDataset {
  public:
   static constexpr int kHandCraftedChannels = 10;
+  // Per-point input columns after the constant 1: f0..f9, then the change context where taken.
+  int handCraftedChannels() const;
 
   CylinderDataset(DatasetOptions options, PyramidSpec spec);
   CylinderDataset(const CylinderDataset&) = delete;
@@ -117,7 +120,7 @@ class CylinderDataset {
 
   const DatasetOptions& options() const { return options_; }
   const PyramidSpec& spec() const { return spec_; }
-  int featureChannels() const { return 1 + (options_.handCraftedFeatures ? kHandCraftedChannels : 0); }
+  int featureChannels() const { return 1 + handCraftedChannels(); }
   std::size_t tileCount() const { return tiles_.size(); }
   // A resident tile (every tile of a dataset that is not streamed); throws Error otherwise.
   const DatasetTile& tile(std::size_t t) const;

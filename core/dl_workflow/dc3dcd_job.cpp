@@ -9,6 +9,7 @@
 #include "common/atomic_file.h"
 #include "common/log.h"
 #include "common/stopwatch.h"
+#include "features/change_context.h"
 #include "io/cloud_io.h"
 #include "baselines/c2c.h"
 #include "baselines/m3c2.h"
@@ -59,6 +60,7 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
     if (config.network.inputFeatures) {
       SubProgress step(progress, base, base + 0.8 * share);
       ensureFeatureChannels(pair, features, step);
+      if (config.network.changeContext) ensureChangeContextChannels(pair, kDefaultContextRadius, step);
     }
     data.featureSeconds += secondsSince(t0);
     t0 = std::chrono::steady_clock::now();
@@ -78,16 +80,17 @@ TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const Mod
   data.dataset = std::make_unique<CylinderDataset>(datasetOptionsFor(config), config.pyramidSpec());
   data.dataset->setResidencyLimits(limits);
   const std::optional<PairPreparation> prepare = preparation ? std::optional<PairPreparation>(*preparation) : std::nullopt;
-  const bool withFeatures = config.network.inputFeatures;
+  const bool withFeatures = config.network.inputFeatures, withContext = withFeatures && config.network.changeContext;
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t t = 0; t < files.size(); ++t) {
     auto record = std::make_shared<nlohmann::json>(nlohmann::json::object());
     const PairFiles f = files[t];
-    TilePairLoader load = [f, prepare, withFeatures, features, record](Progress& p) {
+    TilePairLoader load = [f, prepare, withFeatures, withContext, features, record](Progress& p) {
       SubProgress read(p, 0.0, 0.5), compute(p, 0.5, 1.0);
       EpochPair pair = loadEpochPair(f.epoch1, f.epoch2, read);
       if (prepare) *record = preparePair(pair, *prepare, read);
       if (withFeatures) ensureFeatureChannels(pair, features, compute);
+      if (withContext) ensureChangeContextChannels(pair, kDefaultContextRadius, compute);
       return pair;
     };
     SubProgress one(progress, double(t) / double(files.size()), double(t + 1) / double(files.size()));
@@ -389,6 +392,8 @@ TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, co
                                 const PairFiles& files, Progress& progress, std::vector<std::uint32_t>* coreSource2) {
   if (config.network.inputFeatures && (!whole.epoch1().has("f0") || !whole.epoch2().has("f0")))
     throw Error("tiles: the input features must be computed on the whole pair before it is cut (internal)");
+  if (config.network.changeContext && (!hasChangeContextChannels(whole.epoch1()) || !hasChangeContextChannels(whole.epoch2())))
+    throw Error("tiles: the change context must be computed on the whole pair before it is cut (internal)");
   CutTile cut = cutTile(whole, tile, predictionBuffer(config));
   std::vector<EpochPair> pairs;
   pairs.push_back(std::move(cut.pair));

@@ -29,10 +29,14 @@ std::vector<float> featureColumn(const PointCloud& cloud, int f, const std::stri
 }  // namespace
 
 std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress) {
-  const PointCloud &e1 = pair.epoch1(), &e2 = pair.epoch2();
+  return changeContextFeatures(pair.epoch2(), pair.epoch1(), radius, pair.name2(), pair.name1(), progress);
+}
+
+std::vector<float> changeContextFeatures(const PointCloud& e2, const PointCloud& e1, float radius, const std::string& name2,
+                                         const std::string& name1, Progress& progress) {
   if (e1.size() == 0 || e2.size() == 0) throw Error("change context features: an epoch is empty");
-  const std::vector<float> height1 = featureColumn(e1, kHeightFeature, pair.name1()),
-                           stability2 = featureColumn(e2, kStabilityFeature, pair.name2());
+  const std::vector<float> height1 = featureColumn(e1, kHeightFeature, name1),
+                           stability2 = featureColumn(e2, kStabilityFeature, name2);
   const KdTree planar1(e1, 2), tree1(e1, 3), tree2(e2, 3);
   const std::size_t n = e2.size(), c = kChangeContextFeatures;
   const float* z1 = e1.positions();
@@ -63,6 +67,46 @@ std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Pr
     }
   }, 1);
   return out;
+}
+
+const char* changeContextName(int c) {
+  static const char* const names[kChangeContextFeatures] = {"ctx_above", "ctx_below", "ctx_c2c", "ctx_height", "ctx_stability"};
+  return names[c];
+}
+
+bool hasChangeContextChannels(const PointCloud& cloud) {
+  for (int c = 0; c < kChangeContextFeatures; ++c)
+    if (!cloud.find(changeContextName(c))) return false;
+  return true;
+}
+
+bool ensureChangeContextChannels(EpochPair& pair, float radius, Progress& progress) {
+  return ensureChangeContextChannels(pair.epoch1(), pair.epoch2(), radius, pair.name1(), pair.name2(), progress);
+}
+
+bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float radius, const std::string& name1,
+                                 const std::string& name2, Progress& progress) {
+  PointCloud* epochs[2] = {&epoch1, &epoch2};
+  const std::string* names[2] = {&name1, &name2};
+  // Both epochs' values first: epoch 2's context reads epoch 1's f8, not its new channels.
+  std::vector<float> values[2];
+  for (int e = 0; e < 2; ++e) {
+    if (hasChangeContextChannels(*epochs[e])) continue;
+    SubProgress step(progress, 0.5 * e, 0.5 * (e + 1));
+    values[e] = changeContextFeatures(*epochs[e], *epochs[1 - e], radius, *names[e], *names[1 - e], step);
+  }
+  bool computed = false;
+  for (int e = 0; e < 2; ++e) {
+    if (values[e].empty()) continue;
+    PointCloud& cloud = *epochs[e];
+    for (int c = 0; c < kChangeContextFeatures; ++c) {
+      AttributeInfo info{changeContextName(c), ScalarType::Float32, "DC3DCD change context", 1.0, 0.0, std::nullopt};
+      float* out = cloud.addAttribute(info).data<float>();
+      for (std::size_t i = 0; i < cloud.size(); ++i) out[i] = values[e][i * kChangeContextFeatures + std::size_t(c)];
+    }
+    computed = true;
+  }
+  return computed;
 }
 
 }  // namespace dc3dcd

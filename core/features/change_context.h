@@ -15,6 +15,7 @@
 // denser or sparser survey shifts none of them systematically.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "cloud/epoch_pair.h"
@@ -24,8 +25,24 @@ namespace dc3dcd {
 
 inline constexpr int kChangeContextFeatures = 5;
 
+inline constexpr float kDefaultContextRadius = 1.5f;
+
 // n2 × 5 row-major, epoch-2 point order. Both epochs must carry f0..f9 (ensureFeatureChannels).
 // Throws Error when either epoch is empty or lacks them.
 std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress = noProgress());
+// The same for the points of `self` against `other` (epoch 1's context against epoch 2: epoch 2
+// above and below it, and so on); the names are for errors.
+std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, float radius,
+                                         const std::string& selfName, const std::string& otherName,
+                                         Progress& progress = noProgress());
+
+// The network's change context (network.changeContext): the five columns as float channels
+// ctx_above, ctx_below, ctx_c2c, ctx_height, ctx_stability of each epoch, each against the other,
+// where absent. Returns whether anything was computed.
+const char* changeContextName(int c);
+bool hasChangeContextChannels(const PointCloud& cloud);
+bool ensureChangeContextChannels(EpochPair& pair, float radius, Progress& progress = noProgress());
+bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float radius, const std::string& name1,
+                                 const std::string& name2, Progress& progress = noProgress());
 
 }  // namespace dc3dcd

@@ -138,6 +138,7 @@ Schema schemaOf(ModelConfig& c) {
   NetworkConfig& n = c.network;
   s.network["backbone"] = wordField(n.backbone, {{"siamkpconv", Backbone::Siamese}, {"efskpconv", Backbone::EncoderFusion}});
   s.network["inputFeatures"] = flag(n.inputFeatures);
+  s.network["changeContext"] = flag(n.changeContext);
   s.network["blocks"] = wordField(n.blocks, {{"bottleneck", EncoderBlocks::Bottleneck}, {"plain", EncoderBlocks::Plain}});
   s.network["levels"] = number(n.levels, 1, 8);
   s.network["encoderWidths"] = intList(n.encoderWidths, 4, 1 << 16);
@@ -209,6 +210,7 @@ void checkConsistency(const ModelConfig& c, const std::string& source) {
     throwFileError(source, "key '" + key + "': " + why);
   };
   const std::string levels = std::to_string(n.levels);
+  if (n.changeContext && !n.inputFeatures) fail("network.changeContext", "needs network.inputFeatures (it follows f0..f9)");
   if (int(n.encoderWidths.size()) != n.levels)
     fail("network.encoderWidths", "expected " + levels + " entries (network.levels), found " +
                                       std::to_string(n.encoderWidths.size()));

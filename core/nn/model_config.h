@@ -29,6 +29,9 @@ Backbone parseBackbone(const std::string& word);  // throws UsageError
 struct NetworkConfig {
   Backbone backbone = Backbone::EncoderFusion;
   bool inputFeatures = true;            // input = [1, f0..f9] (11 channels), else [1]
+  // With inputFeatures: each point's change context against the other epoch follows f0..f9
+  // (features/change_context.h: 16 channels).
+  bool changeContext = false;
   EncoderBlocks blocks = EncoderBlocks::Bottleneck;
   int levels = 5;
   std::vector<int> encoderWidths{128, 256, 512, 1024, 2048};  // output of each level (block b)
@@ -47,7 +50,8 @@ struct NetworkConfig {
   float encoderSlope = 0.1f, decoderSlope = 0.2f;
   float dropout = 0.5f;
 
-  int inputChannels() const { return inputFeatures ? 11 : 1; }
+  int inputChannels() const { return 1 + handCraftedChannels(); }
+  int handCraftedChannels() const { return inputFeatures ? 10 + (changeContext ? 5 : 0) : 0; }
 };
 
 struct DataConfig {

@@ -102,6 +102,7 @@ DatasetOptions datasetOptionsFor(const ModelConfig& config) {
   o.firstGridSize = config.data.firstGridSize;
   o.cylinderRadius = config.data.cylinderRadius;
   o.handCraftedFeatures = config.network.inputFeatures;
+  o.changeContext = config.network.inputFeatures && config.network.changeContext;
   o.gridMode = config.data.gridCentres == "column2d" ? GridCentreMode::PerColumn2D : GridCentreMode::PerVoxel3D;
   o.gridSpacing = config.data.gridSpacing;
   o.augmentation.minKeep = config.data.augmentMinKeep;
@@ -157,7 +158,8 @@ DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions opt
   const DatasetOptions expected = datasetOptionsFor(options_.config);
   const DatasetOptions& got = data_.options();
   if (got.firstGridSize != expected.firstGridSize || got.cylinderRadius != expected.cylinderRadius ||
-      got.handCraftedFeatures != expected.handCraftedFeatures || got.gridMode != expected.gridMode ||
+      got.handCraftedFeatures != expected.handCraftedFeatures || got.changeContext != expected.changeContext ||
+      got.gridMode != expected.gridMode ||
       got.gridSpacing != expected.gridSpacing)
     throw Error("training: the dataset was built with other options than the preset '" + options_.config.name +
                 "' (dl0, cylinder radius, grid or input features)");

@@ -6,6 +6,7 @@
 
 #include "common/error.h"
 #include "common/log.h"
+#include "features/change_context.h"
 #include "geometry/smrf.h"
 #include "io/crs.h"
 #include "io/las.h"
@@ -195,6 +196,10 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
               std::to_string(int(margin)) + " m margin");
       continue;
     }
+    // f8 comes from the campaign's DTM and f9 is complete 5 m inside the margin, so the context
+    // of a point of the tile and its buffer (epoch 1's f8 and its own f9 within 1.5 m) is the pair's.
+    if (changeContext_ && features_ && !e[0].empty() && !e[1].empty())
+      ensureChangeContextChannels(e[0], e[1], kDefaultContextRadius, path1_, path2_, progress);
     // The margin served the features only: the window is the tile and its buffer.
     for (PointCloud& c : e) {
       std::vector<std::uint32_t> inside;

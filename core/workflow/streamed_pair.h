@@ -38,6 +38,10 @@ class StreamedPair {
   StreamedPair(std::string path1, std::string path2, double tileSize, bool features,
                const FeatureOptions& options = {}, Progress& progress = noProgress());
 
+  // With the features on, window() adds the change context (features/change_context.h) to both
+  // epochs too, computed over the read margin so that a tile's points get the whole pair's values.
+  void setChangeContext(bool on) { changeContext_ = on; }
+
   const std::vector<PlanTile>& tiles() const { return tiles_; }
   const Eigen::Vector3d& origin() const { return origin_; }
 
@@ -60,6 +64,7 @@ class StreamedPair {
 
   std::string path1_, path2_;
   bool features_;
+  bool changeContext_ = false;
   FeatureOptions options_;
   Eigen::Vector3d origin_;
   Box3d pairBox_;  // absolute, both epochs

@@ -6,8 +6,11 @@
 #include <cstdlib>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <tuple>
+
+#include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
 #include "io/cloud_io.h"
@@ -51,12 +54,14 @@ std::vector<std::pair<std::string, std::string>> columnsIn(const std::string& di
   return out;
 }
 
-// A tiny model trained on the simulated pair; returns {pair arguments, model path}.
-std::pair<std::string, std::string> trainedTinyModel(const std::string& root) {
+// A tiny model trained on the simulated pair (`preset`: the tiny preset's file by default);
+// returns {pair arguments, model path}.
+std::pair<std::string, std::string> trainedTinyModel(const std::string& root, std::string preset = "") {
   const std::string sim = simulatedPairDir(3, 80);
   fs::create_directories(root);
   const std::string pair = sim + "/epoch1.las " + sim + "/epoch2.las", model = root + "/model.dc3dcd";
-  REQUIRE(runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --epochs 1 -o " + model).code == 0);
+  if (preset.empty()) preset = tinyPresetFile();
+  REQUIRE(runCli("--quiet train " + pair + " --preset " + preset + " --epochs 1 -o " + model).code == 0);
   return {pair, model};
 }
 
@@ -72,6 +77,26 @@ std::string campaignDir(const std::string& root) {
 }
 
 }  // namespace
+
+TEST_CASE("predict --tile-size of a model that takes the change context: the whole pair's clusters, tile by tile") {
+  const std::string root = tempDir() + "/scale_context";
+  fs::create_directories(root);
+  nlohmann::json preset = nlohmann::json::parse(slurp(tinyPresetFile()));
+  preset["name"] = "tiny-context";
+  preset["network"]["changeContext"] = true;
+  std::ofstream(root + "/tiny_context.json") << preset.dump();
+  const auto [pair, model] = trainedTinyModel(root, root + "/tiny_context.json");
+  CHECK(slurp(model + ".json").find("\"changeContext\": true") != std::string::npos);
+  REQUIRE(runCli("--quiet predict " + model + " " + pair + " -o " + root + "/whole.las").code == 0);
+  REQUIRE(runCli("--quiet predict " + model + " " + pair + " --tile-size 30 -o " + root + "/tiles").code == 0);
+  const std::vector<Point> whole = pointsOf({root + "/whole.las"}), tiled = pointsOf(filesIn(root + "/tiles", ".las"));
+  CHECK_EQ(tiled.size(), whole.size());
+  CHECK(tiled == whole);  // the windows' context is the whole pair's
+  // The model differs from one trained without the context (its first layer takes 16 channels).
+  const auto plain = trainedTinyModel(root + "/plain");
+  REQUIRE(runCli("--quiet predict " + plain.second + " " + pair + " -o " + root + "/plain.las").code == 0);
+  CHECK(pointsOf({root + "/plain.las"}) != whole);
+}
 
 TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; --tiles I/N parts add up to one process") {
   const std::string root = tempDir() + "/scale";

@@ -132,6 +132,32 @@ TEST_CASE("change context: every column equals a brute-force pass over both epoc
   CHECK(empty < 5);  // most of these have epoch 1 around
 }
 
+TEST_CASE("change context channels (the network's): each epoch against the other, computed once") {
+  EpochPair pair = demolishedAndBuilt();
+  CHECK(ensureChangeContextChannels(pair, 1.5f));
+  CHECK(hasChangeContextChannels(pair.epoch1()));
+  CHECK(hasChangeContextChannels(pair.epoch2()));
+  // Epoch 2's channels are the forest's columns.
+  const std::vector<float> c2 = changeContextFeatures(pair, 1.5f);
+  for (int c = 0; c < kChangeContextFeatures; ++c) {
+    const AttributeChannel* ch = pair.epoch2().find(changeContextName(c));
+    REQUIRE(ch != nullptr);
+    for (std::size_t i = 0; i < pair.epoch2().size(); i += 97)
+      CHECK_EQ(float(ch->value(i)), c2[i * kChangeContextFeatures + std::size_t(c)]);
+  }
+  // Epoch 1 against epoch 2: the old roof has epoch 2's ground 10 m below it, and epoch 2's own
+  // height there (f8 0) where it stood 10 m high.
+  const std::size_t roof = at(7.5, 7.5), ground = at(14.1, 14.1);
+  const auto value = [&](const char* name, std::size_t i) { return pair.epoch1().find(name)->value(i); };
+  CHECK_NEAR(value("ctx_above", roof), -10.0, 1e-4);
+  CHECK_NEAR(value("ctx_below", roof), 10.0, 1e-4);
+  CHECK_NEAR(value("ctx_height", roof), 0.0, 1e-4);
+  CHECK_NEAR(value("ctx_above", ground), 6.0, 1e-4);  // the new roof above epoch 1's ground
+  CHECK_NEAR(value("ctx_stability", roof), 0.0, 1e-4);  // epoch 1's own f9, all 0
+  // Present: nothing recomputed.
+  CHECK(!ensureChangeContextChannels(pair, 1.5f));
+}
+
 TEST_CASE("change context: an epoch without f0..f9 is one clear error naming it") {
   PointCloud e1, e2;
   e1.appendPoint({0, 0, 0}), e2.appendPoint({0, 0, 1});

@@ -120,6 +120,17 @@ TEST_CASE("strict parsing: errors name the file and the key") {
   CHECK_THROWS_WITH(parseBackbone("kpconv"), "--backbone: expected siamkpconv or efskpconv");
 }
 
+TEST_CASE("change context: off in older models and the presets, 16 input channels when on, only with the features") {
+  CHECK(!ModelConfig::fromJson("{}", "<old model>").network.changeContext);
+  CHECK(!ModelConfig::preset("cpu").network.changeContext);
+  const ModelConfig c = ModelConfig::fromJson(R"({"network": {"changeContext": true}})", "<c>");
+  CHECK_EQ(c.network.inputChannels(), 16);
+  CHECK_EQ(ModelConfig::fromJson("{}", "<old>").network.inputChannels(), 11);
+  CHECK_EQ(c.firstArchitectureDifference(ModelConfig::fromJson("{}", "<old>")), "network.changeContext");
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"changeContext": true, "inputFeatures": false}})", "x.json"),
+                    "x.json: key 'network.changeContext': needs network.inputFeatures");
+}
+
 TEST_CASE("head: 'prototypes' (older models: no key) or 'classifier' with its classes; architecture includes both") {
   CHECK(ModelConfig::fromJson("{}", "<old model>").network.head == HeadKind::Prototypes);
   const std::string classifier = R"({"network": {"head": "classifier", "clusters": 2},
