@@ -21,7 +21,6 @@
 #include "nn/change_segmentation_model.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
-#include "features/change_context.h"
 #include "workflow/forest_job.h"
 #include "workflow/run_record.h"
 #include "workflow/streamed_pair.h"
@@ -117,7 +116,7 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
   TileSource tileData;
   if (!wholePairNeeded && StreamedPair::canStream(f.epoch1, f.epoch2)) {
     streamed.emplace(f.epoch1, f.epoch2, tileSize, grid.network.inputFeatures, FeatureOptions{}, prepare);
-    streamed->setChangeContext(grid.network.changeContext);
+    streamed->setChangeContext(grid.network.takesChangeContext());
     all = streamed->tiles();
     prepared = streamed->record();
     tileData = [&](const PlanTile& tile, Progress& p) {
@@ -127,8 +126,7 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
     };
   } else {
     whole.emplace(loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare));
-    if (grid.network.inputFeatures) ensureFeatureChannels(whole->pair, {}, prepare);
-    if (grid.network.changeContext) ensureChangeContextChannels(whole->pair, kDefaultContextRadius, prepare);
+    ensureNetworkInputs(whole->pair, grid.network, {}, prepare);
     all = planTiles(whole->pair, tileSize);
     prepared = whole->record;
     tileData = [&](const PlanTile& tile, Progress& p) {

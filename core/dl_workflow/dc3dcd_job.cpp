@@ -57,11 +57,8 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
     const double base = share * double(t);
     EpochPair& pair = data.pairs[t];
     auto t0 = std::chrono::steady_clock::now();
-    if (config.network.inputFeatures) {
-      SubProgress step(progress, base, base + 0.8 * share);
-      ensureFeatureChannels(pair, features, step);
-      if (config.network.changeContext) ensureChangeContextChannels(pair, kDefaultContextRadius, step);
-    }
+    SubProgress step(progress, base, base + 0.8 * share);
+    ensureNetworkInputs(pair, config.network, features, step);
     data.featureSeconds += secondsSince(t0);
     t0 = std::chrono::steady_clock::now();
     SubProgress index(progress, base + 0.8 * share, base + share);
@@ -80,17 +77,16 @@ TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const Mod
   data.dataset = std::make_unique<CylinderDataset>(datasetOptionsFor(config), config.pyramidSpec());
   data.dataset->setResidencyLimits(limits);
   const std::optional<PairPreparation> prepare = preparation ? std::optional<PairPreparation>(*preparation) : std::nullopt;
-  const bool withFeatures = config.network.inputFeatures, withContext = withFeatures && config.network.changeContext;
+  const NetworkConfig network = config.network;
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t t = 0; t < files.size(); ++t) {
     auto record = std::make_shared<nlohmann::json>(nlohmann::json::object());
     const PairFiles f = files[t];
-    TilePairLoader load = [f, prepare, withFeatures, withContext, features, record](Progress& p) {
+    TilePairLoader load = [f, prepare, network, features, record](Progress& p) {
       SubProgress read(p, 0.0, 0.5), compute(p, 0.5, 1.0);
       EpochPair pair = loadEpochPair(f.epoch1, f.epoch2, read);
       if (prepare) *record = preparePair(pair, *prepare, read);
-      if (withFeatures) ensureFeatureChannels(pair, features, compute);
-      if (withContext) ensureChangeContextChannels(pair, kDefaultContextRadius, compute);
+      ensureNetworkInputs(pair, network, features, compute);
       return pair;
     };
     SubProgress one(progress, double(t) / double(files.size()), double(t + 1) / double(files.size()));
@@ -107,12 +103,20 @@ TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const Mod
   return data;
 }
 
+void ensureNetworkInputs(EpochPair& pair, const NetworkConfig& network, const FeatureOptions& features, Progress& progress) {
+  if (!network.inputFeatures) return;
+  SubProgress featuring(progress, 0.0, network.takesChangeContext() ? 0.8 : 1.0), context(progress, 0.8, 1.0);
+  ensureFeatureChannels(pair, features, featuring);
+  if (network.takesChangeContext()) ensureChangeContextChannels(pair, kDefaultContextRadius, context);
+}
+
 ModelConfig TrainSettings::resolve(bool supervised) const {
   ModelConfig c = ModelConfig::preset(preset);
   if (supervised && c.training.supervisedEpochs > 0) c.training.epochs = c.training.supervisedEpochs;
   if (supervised && c.data.supervisedAugmentMinKeep > 0) c.data.augmentMinKeep = c.data.supervisedAugmentMinKeep;
   if (backbone) c.network.backbone = *backbone;
   if (inputFeatures) c.network.inputFeatures = *inputFeatures;
+  if (!c.network.inputFeatures) c.network.changeContext = false;  // it follows f0..f9: without them, none
   if (clusters) {
     if (*clusters < 2 || *clusters > 65534) throw UsageError("--k must be in 2..65534");
     c.network.clusters = *clusters;
@@ -392,7 +396,7 @@ TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, co
                                 const PairFiles& files, Progress& progress, std::vector<std::uint32_t>* coreSource2) {
   if (config.network.inputFeatures && (!whole.epoch1().has("f0") || !whole.epoch2().has("f0")))
     throw Error("tiles: the input features must be computed on the whole pair before it is cut (internal)");
-  if (config.network.changeContext && (!hasChangeContextChannels(whole.epoch1()) || !hasChangeContextChannels(whole.epoch2())))
+  if (config.network.takesChangeContext() && (!hasChangeContextChannels(whole.epoch1()) || !hasChangeContextChannels(whole.epoch2())))
     throw Error("tiles: the change context must be computed on the whole pair before it is cut (internal)");
   CutTile cut = cutTile(whole, tile, predictionBuffer(config));
   std::vector<EpochPair> pairs;

@@ -60,6 +60,12 @@ TrainingData trainingDataFromPairs(std::vector<EpochPair> pairs, const std::vect
 // points exactly as the whole pair does (the 10 input features computed on the whole pair).
 double predictionBuffer(const ModelConfig& config);
 
+// The per-point inputs the network takes, where the pair lacks them: f0..f9 (with `features`'
+// options) and, with network.changeContext, the change context of each epoch against the other.
+// On a whole pair (or a streamed window) before any tile is cut from it: both read neighbours.
+void ensureNetworkInputs(EpochPair& pair, const NetworkConfig& network, const FeatureOptions& features = {},
+                         Progress& progress = noProgress());
+
 // Tile `tile` of `whole` (whose features the model needs are already there) with its prediction
 // buffer, indexed for prediction; core2 set. `files` names it (files.name = the tile's name).
 // `coreSource2` (optional) receives, per core point, its index in `whole`'s epoch 2.

@@ -13,7 +13,7 @@ namespace dc3dcd {
 
 namespace {
 
-constexpr std::size_t kMaxNeighbours = 64, kChunk = 1 << 13;
+constexpr std::size_t kChunk = 1 << 13;
 constexpr int kHeightFeature = 8, kStabilityFeature = 9;  // f8, f9
 
 // One feature channel of `cloud` as floats (the two this needs, not all ten: a 1 km² pair's
@@ -39,31 +39,38 @@ std::vector<float> changeContextFeatures(const PointCloud& e2, const PointCloud&
                            stability2 = featureColumn(e2, kStabilityFeature, name2);
   const KdTree planar1(e1, 2), tree1(e1, 3), tree2(e2, 3);
   const std::size_t n = e2.size(), c = kChangeContextFeatures;
-  const float* z1 = e1.positions();
+  const float *z1 = e1.positions(), *p2 = e2.positions();
   std::vector<float> out(n * c, 0.0f);
-  parallelForChunks((n + kChunk - 1) / kChunk, progress, [&](std::size_t chunk, NoChunkState&) {
+  // Every value is independent of the trees' visiting order, so that a streamed window (a subset
+  // in the same index order) gives the whole pair's bits: max and min over the whole cylinder,
+  // a distance, the nearest point by (distance, index), and a sum in index order.
+  struct Scratch {
+    std::vector<std::uint32_t> near;
+  };
+  parallelForChunks<Scratch>((n + kChunk - 1) / kChunk, progress, [&](std::size_t chunk, Scratch& scratch) {
     const std::size_t begin = chunk * kChunk, rows = std::min(kChunk, n - begin);
-    const float* q = e2.positions() + 3 * begin;
-    const NeighbourTable column = planar1.radiusBatch(q, rows, radius, kMaxNeighbours);
-    const NeighbourTable ball = tree2.radiusBatch(q, rows, radius, kMaxNeighbours);
-    const std::vector<std::uint32_t> nearest3 = tree1.nearestBatch(q, rows), nearest2 = planar1.nearestBatch(q, rows);
+    std::vector<std::uint32_t>& near = scratch.near;
     for (std::size_t r = 0; r < rows; ++r) {
+      const float* q = p2 + 3 * (begin + r);
       float* o = out.data() + (begin + r) * c;
-      const float zp = q[3 * r + 2];
-      float top = -std::numeric_limits<float>::infinity(), bottom = std::numeric_limits<float>::infinity();
-      for (std::size_t k = 0; k < column.count(r); ++k) {
-        const float z = z1[3 * std::size_t(column.at(r, k)) + 2];
-        top = std::max(top, z), bottom = std::min(bottom, z);
+      planar1.radius(q, radius, near);
+      if (!near.empty()) {
+        float top = -std::numeric_limits<float>::infinity(), bottom = std::numeric_limits<float>::infinity();
+        for (std::uint32_t k : near) top = std::max(top, z1[3 * std::size_t(k) + 2]), bottom = std::min(bottom, z1[3 * std::size_t(k) + 2]);
+        o[0] = top - q[2], o[1] = q[2] - bottom;
       }
-      if (column.count(r)) o[0] = top - zp, o[1] = zp - bottom;
-      const float* p1 = e1.positions() + 3 * std::size_t(nearest3[r]);
-      const float dx = p1[0] - q[3 * r], dy = p1[1] - q[3 * r + 1], dz = p1[2] - zp;
-      o[2] = std::sqrt(dx * dx + dy * dy + dz * dz);
-      o[3] = height1[nearest2[r]];
-      float stability = 0;
-      for (std::size_t k = 0; k < ball.count(r); ++k)
-        stability += stability2[ball.at(r, k)];
-      o[4] = ball.count(r) ? stability / float(ball.count(r)) : stability2[begin + r];
+      float d2 = 0;
+      tree1.nearest(q, &d2);
+      o[2] = std::sqrt(d2);
+      std::uint32_t nearest2 = 0;
+      float planarD2 = 0;
+      planar1.knnByIndex(q, 1, &nearest2, &planarD2);
+      o[3] = height1[nearest2];
+      tree2.radius(q, radius, near);  // p itself among them
+      std::sort(near.begin(), near.end());
+      double stability = 0;
+      for (std::uint32_t k : near) stability += stability2[k];
+      o[4] = near.empty() ? stability2[begin + r] : float(stability / double(near.size()));
     }
   }, 1);
   return out;

@@ -3,13 +3,13 @@
 // counts the other epoch's points near p, but not whether the other epoch was above p (a
 // demolition, felled trees), below it (a new building, growth) or absent; and one point's
 // features are noisy where a change is a surface of some extent. Per epoch-2 point p, with C the
-// epoch-1 points in the vertical cylinder of radius `radius` around p (its nearest 64):
+// epoch-1 points in the vertical cylinder of radius `radius` around p:
 //
 //   c0 epoch 1 above p   max z(C) − z_p                   0 where C is empty
 //   c1 epoch 1 below p   z_p − min z(C)                   0 where C is empty
 //   c2 cloud-to-cloud    3-D distance to the nearest epoch-1 point (C2C)
 //   c3 epoch 1's height  f8 (height above its own DTM) of the planimetrically nearest epoch-1 point
-//   c4 local stability   mean f9 over the epoch-2 points within `radius` of p (its nearest 64)
+//   c4 local stability   mean f9 over the epoch-2 points within `radius` of p (the ball, p in it)
 //
 // Heights are differences of z and so independent of the survey's datum; no count enters, so a
 // denser or sparser survey shifts none of them systematically.

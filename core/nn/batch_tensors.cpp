@@ -63,7 +63,7 @@ EpochTensors epochTensors(const EpochPyramid& e, const NetworkConfig& config, co
   const std::int64_t n0 = e.levels[0].size();
   if (e.featureChannels != config.inputChannels())
     fail(name, "expected " + std::to_string(config.inputChannels()) + " input feature channels (" +
-                   (!config.inputFeatures ? "constant 1" : config.changeContext ? "1 + 10 hand-crafted + 5 change context" : "1 + 10 hand-crafted") + "), found " +
+                   (!config.inputFeatures ? "constant 1" : config.takesChangeContext() ? "1 + 10 hand-crafted + 5 change context" : "1 + 10 hand-crafted") + "), found " +
                    std::to_string(e.featureChannels));
   if (std::int64_t(e.features.size()) != n0 * e.featureChannels)
     fail(name, "features: expected " + std::to_string(n0 * e.featureChannels) + " values, found " +

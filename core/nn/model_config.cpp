@@ -210,7 +210,6 @@ void checkConsistency(const ModelConfig& c, const std::string& source) {
     throwFileError(source, "key '" + key + "': " + why);
   };
   const std::string levels = std::to_string(n.levels);
-  if (n.changeContext && !n.inputFeatures) fail("network.changeContext", "needs network.inputFeatures (it follows f0..f9)");
   if (int(n.encoderWidths.size()) != n.levels)
     fail("network.encoderWidths", "expected " + levels + " entries (network.levels), found " +
                                       std::to_string(n.encoderWidths.size()));

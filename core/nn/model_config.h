@@ -30,8 +30,9 @@ struct NetworkConfig {
   Backbone backbone = Backbone::EncoderFusion;
   bool inputFeatures = true;            // input = [1, f0..f9] (11 channels), else [1]
   // With inputFeatures: each point's change context against the other epoch follows f0..f9
-  // (features/change_context.h: 16 channels).
+  // (features/change_context.h: 16 channels). Without the features it is not taken.
   bool changeContext = false;
+  bool takesChangeContext() const { return inputFeatures && changeContext; }
   EncoderBlocks blocks = EncoderBlocks::Bottleneck;
   int levels = 5;
   std::vector<int> encoderWidths{128, 256, 512, 1024, 2048};  // output of each level (block b)
@@ -51,7 +52,7 @@ struct NetworkConfig {
   float dropout = 0.5f;
 
   int inputChannels() const { return 1 + handCraftedChannels(); }
-  int handCraftedChannels() const { return inputFeatures ? 10 + (changeContext ? 5 : 0) : 0; }
+  int handCraftedChannels() const { return inputFeatures ? 10 + (takesChangeContext() ? 5 : 0) : 0; }
 };
 
 struct DataConfig {

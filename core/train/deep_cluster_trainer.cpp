@@ -102,7 +102,7 @@ DatasetOptions datasetOptionsFor(const ModelConfig& config) {
   o.firstGridSize = config.data.firstGridSize;
   o.cylinderRadius = config.data.cylinderRadius;
   o.handCraftedFeatures = config.network.inputFeatures;
-  o.changeContext = config.network.inputFeatures && config.network.changeContext;
+  o.changeContext = config.network.takesChangeContext();
   o.gridMode = config.data.gridCentres == "column2d" ? GridCentreMode::PerColumn2D : GridCentreMode::PerVoxel3D;
   o.gridSpacing = config.data.gridSpacing;
   o.augmentation.minKeep = config.data.augmentMinKeep;

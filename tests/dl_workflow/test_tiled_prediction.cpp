@@ -10,6 +10,7 @@
 #include "../train/tiny_network.h"
 #include "common/error.h"
 #include "dl_workflow/dc3dcd_job.h"
+#include "features/change_context.h"
 #include "io/cloud_io.h"
 #include "workflow/baseline_job.h"
 #include "workflow/epoch_files.h"
@@ -20,10 +21,12 @@ using namespace dc3dcd;
 
 namespace {
 
-// The tiny network on the 10 input features (the scene carries f0..f9), batches of 3.
+// The tiny network on the 10 input features (the scene carries f0..f9) and the change context
+// (computed on the whole pair, or on a streamed window's margin), batches of 3.
 ModelConfig tinyConfig() {
   ModelConfig c = test::tinyNetworkConfig();
   c.network.inputFeatures = true;
+  c.network.changeContext = true;
   c.data.batchSize = 3;
   return c;
 }
@@ -74,7 +77,8 @@ std::vector<std::uint32_t> pointIds(const PointCloud& c) {
 }
 
 // Per point of the whole pair's epoch 2, its cluster predicted tile by tile from the stream;
-// `featureDiffers` counts the window points whose f0..f9 differ from the whole pair's.
+// `featureDiffers` counts the window points whose inputs (f0..f9, the change context) differ from
+// the whole pair's.
 std::vector<std::int32_t> predictStreamed(ChangeSegmentationModel& model, const EpochPair& whole,
                                           const StreamedPair& stream, std::size_t& featureDiffers) {
   std::vector<std::int32_t> cluster(whole.epoch2().size(), -1);
@@ -89,8 +93,11 @@ std::vector<std::int32_t> predictStreamed(ChangeSegmentationModel& model, const 
     CHECK_EQ(window.epoch1().size(), cut.pair.epoch1().size());
     for (std::size_t i = 0; i < ids.size(); ++i) {
       REQUIRE(window.epoch2().offsetAt(i) == whole.epoch2().offsetAt(ids[i]));
-      for (int f = 0; f < kHandCraftedFeatures; ++f) {
-        const std::string name = "f" + std::to_string(f);
+      std::vector<std::string> inputs;
+      for (int f = 0; f < kHandCraftedFeatures; ++f) inputs.push_back(featureName(f));
+      for (int c = 0; c < kChangeContextFeatures && hasChangeContextChannels(whole.epoch2()); ++c)
+        inputs.push_back(changeContextName(c));
+      for (const std::string& name : inputs) {
         if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
           ++featureDiffers;
           break;
@@ -157,8 +164,9 @@ TEST_CASE("tile parts: I/N round-robin, the parts partition the tiles; bad parts
 }
 
 TEST_CASE("seamless tiles: predicted whole or under two tilings, every point gets the same cluster") {
-  const EpochPair whole = scene();
   const ModelConfig config = tinyConfig();
+  EpochPair whole = scene();
+  ensureNetworkInputs(whole, config.network);
   ChangeSegmentationModel model(config, 4);
   CHECK_EQ(predictionBuffer(config), 24.0);  // max(16, 8 + 14.14) + 1.41, rounded up
   std::vector<EpochPair> one;
@@ -180,12 +188,14 @@ TEST_CASE("streamed tiles: LAS and LAZ windows hold the whole pair's points and 
     const auto [p1, p2] = writeScene(ext);
     REQUIRE(StreamedPair::canStream(p1, p2));
     EpochPair whole = loadEpochPair(p1, p2);
-    REQUIRE(ensureFeatureChannels(whole, {}));
+    ensureNetworkInputs(whole, config.network);
+    REQUIRE(hasChangeContextChannels(whole.epoch2()));
     const std::vector<std::int32_t> reference = predictTiled(model, whole, 30);
     const std::set<std::int32_t> used(reference.begin(), reference.end());
     REQUIRE(used.size() >= 3);  // a prediction with something to get wrong
     for (const double size : {30.0, 45.0}) {
-      const StreamedPair stream(p1, p2, size, true);
+      StreamedPair stream(p1, p2, size, true);
+      stream.setChangeContext(true);
       CHECK(stream.origin() == whole.origin());
       std::vector<std::string> names, wholeNames;
       for (const PlanTile& t : stream.tiles()) names.push_back(t.name);

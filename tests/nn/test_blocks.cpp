@@ -170,7 +170,9 @@ TEST_CASE("plain blocks: two KPConvs per level at full width, the strided one wi
     if (p.key().find("conv.weight") != std::string::npos) kpconv += p.value().numel();
   }
   using V = std::vector<std::int64_t>;
-  CHECK(shapes["encoderA.first.conv.weight"] == V({15, 11, 32}));
+  const std::int64_t in = c.network.inputChannels();  // 1 + f0..f9 + the change context: 16
+  CHECK_EQ(in, 16);
+  CHECK(shapes["encoderA.first.conv.weight"] == V({15, in, 32}));
   CHECK(shapes["encoderA.block0b.conv.weight"] == V({15, 32, 32}));
   CHECK(shapes["encoderA.block1a.conv.weight"] == V({15, 32, 64}));   // strided, widens at once
   CHECK(shapes["encoderA.block1b.conv.weight"] == V({15, 64, 64}));
@@ -180,10 +182,10 @@ TEST_CASE("plain blocks: two KPConvs per level at full width, the strided one wi
   CHECK(shapes["decoder.up1.linear.weight"] == V({64, 256 + 128}));  // [up(S_2) ‖ S_1]
   CHECK(shapes["decoder.up0.linear.weight"] == V({64, 64 + 64}));
   CHECK(shapes.count("encoderA.block1a.unary1.linear.weight") == 0);  // no bottleneck inside
-  // KPConv weights by hand: encoder A 15·(11·32 + 32·32 + 32·64 + 64·64 + 64·128 + 128·128),
+  // KPConv weights by hand: encoder A 15·(in·32 + 32·32 + 32·64 + 64·64 + 64·128 + 128·128),
   // encoder B the same with 2·W entering levels 1 and 2.
-  const std::int64_t a = 15 * (11 * 32 + 32 * 32 + 32 * 64 + 64 * 64 + 64 * 128 + 128 * 128);
-  const std::int64_t b = 15 * (11 * 32 + 32 * 32 + 64 * 64 + 64 * 64 + 128 * 128 + 128 * 128);
+  const std::int64_t a = 15 * (in * 32 + 32 * 32 + 32 * 64 + 64 * 64 + 64 * 128 + 128 * 128);
+  const std::int64_t b = 15 * (in * 32 + 32 * 32 + 64 * 64 + 64 * 64 + 128 * 128 + 128 * 128);
   CHECK_EQ(kpconv, a + b);
   CHECK(total > 1150000);
   CHECK(total < 1170000);

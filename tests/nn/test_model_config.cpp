@@ -120,15 +120,18 @@ TEST_CASE("strict parsing: errors name the file and the key") {
   CHECK_THROWS_WITH(parseBackbone("kpconv"), "--backbone: expected siamkpconv or efskpconv");
 }
 
-TEST_CASE("change context: off in older models and the presets, 16 input channels when on, only with the features") {
+TEST_CASE("change context: off in older models and the paper preset, on in cpu, 16 input channels when on, only with the features") {
   CHECK(!ModelConfig::fromJson("{}", "<old model>").network.changeContext);
-  CHECK(!ModelConfig::preset("cpu").network.changeContext);
+  CHECK(!ModelConfig::preset("paper").network.changeContext);  // the reference's inputs
+  CHECK(ModelConfig::preset("cpu").network.changeContext);
   const ModelConfig c = ModelConfig::fromJson(R"({"network": {"changeContext": true}})", "<c>");
   CHECK_EQ(c.network.inputChannels(), 16);
   CHECK_EQ(ModelConfig::fromJson("{}", "<old>").network.inputChannels(), 11);
   CHECK_EQ(c.firstArchitectureDifference(ModelConfig::fromJson("{}", "<old>")), "network.changeContext");
-  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"changeContext": true, "inputFeatures": false}})", "x.json"),
-                    "x.json: key 'network.changeContext': needs network.inputFeatures");
+  // It follows f0..f9: without the features, not taken (the cpu preset with --no-features).
+  const ModelConfig bare = ModelConfig::fromJson(R"({"network": {"changeContext": true, "inputFeatures": false}})", "x.json");
+  CHECK(!bare.network.takesChangeContext());
+  CHECK_EQ(bare.network.inputChannels(), 1);
 }
 
 TEST_CASE("head: 'prototypes' (older models: no key) or 'classifier' with its classes; architecture includes both") {
