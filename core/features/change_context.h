@@ -11,8 +11,9 @@
 //   c3 epoch 1's height  f8 (height above its own DTM) of the planimetrically nearest epoch-1 point
 //   c4 local stability   mean f9 over the epoch-2 points within `radius` of p (the ball, p in it)
 //
-// Heights are differences of z and so independent of the survey's datum; no count enters, so a
-// denser or sparser survey shifts none of them systematically.
+// Heights are differences of z, so a datum both epochs share does not enter; a vertical shift
+// between the epochs does (c0-c2 move with it: align first, `--register`). No count enters, so
+// a denser or sparser survey shifts none of them systematically.
 #pragma once
 
 #include <string>
