@@ -338,6 +338,7 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
 
     if (classes) {  // a supervised model: the change map itself
       PointCloud e2 = pair.epoch2();
+      removeChangeContextChannels(e2);  // this pair's only
       e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
       std::vector<int> code(p.cluster.size());
       for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(p.cluster[i])];
@@ -363,6 +364,7 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
     result.statsSeconds += secondsSince(t0);
 
     PointCloud& e2 = pair.epoch2();
+    removeChangeContextChannels(e2);  // this pair's only (after the statistics, which do not read it)
     addClusterChannel(e2, p.cluster);
     e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
     e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");

@@ -81,6 +81,10 @@ const char* changeContextName(int c) {
   return names[c];
 }
 
+void removeChangeContextChannels(PointCloud& cloud) {
+  for (int c = 0; c < kChangeContextFeatures; ++c) cloud.removeAttribute(changeContextName(c));
+}
+
 bool hasChangeContextChannels(const PointCloud& cloud) {
   for (int c = 0; c < kChangeContextFeatures; ++c)
     if (!cloud.find(changeContextName(c))) return false;
@@ -95,7 +99,9 @@ bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float r
                                  const std::string& name2, Progress& progress) {
   PointCloud* epochs[2] = {&epoch1, &epoch2};
   const std::string* names[2] = {&name1, &name2};
-  // Both epochs' values first: epoch 2's context reads epoch 1's f8, not its new channels.
+  static const char* const descriptions[kChangeContextFeatures] = {
+      "other epoch's top above, m", "other epoch's bottom below, m", "cloud-to-cloud distance, m",
+      "other epoch's height there, m", "mean stability around"};
   std::vector<float> values[2];
   for (int e = 0; e < 2; ++e) {
     if (hasChangeContextChannels(*epochs[e])) continue;
@@ -107,7 +113,7 @@ bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float r
     if (values[e].empty()) continue;
     PointCloud& cloud = *epochs[e];
     for (int c = 0; c < kChangeContextFeatures; ++c) {
-      AttributeInfo info{changeContextName(c), ScalarType::Float32, "DC3DCD change context", 1.0, 0.0, std::nullopt};
+      AttributeInfo info{changeContextName(c), ScalarType::Float32, descriptions[c], 1.0, 0.0, std::nullopt};
       float* out = cloud.addAttribute(info).data<float>();
       for (std::size_t i = 0; i < cloud.size(); ++i) out[i] = values[e][i * kChangeContextFeatures + std::size_t(c)];
     }

@@ -39,8 +39,11 @@ std::vector<float> changeContextFeatures(const PointCloud& self, const PointClou
 
 // The network's change context (network.changeContext): the five columns as float channels
 // ctx_above, ctx_below, ctx_c2c, ctx_height, ctx_stability of each epoch, each against the other,
-// where absent. Returns whether anything was computed.
+// where absent. Returns whether anything was computed. They hold for this pair only (against
+// its other epoch), so outputs leave them out (removeChangeContextChannels): a written cloud read
+// again as an epoch gets its context computed afresh against its new partner.
 const char* changeContextName(int c);
+void removeChangeContextChannels(PointCloud& cloud);
 bool hasChangeContextChannels(const PointCloud& cloud);
 bool ensureChangeContextChannels(EpochPair& pair, float radius, Progress& progress = noProgress());
 bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float radius, const std::string& name1,
