@@ -92,6 +92,9 @@ TEST_CASE("predict --tile-size of a model that takes the change context: the who
   const std::vector<Point> whole = pointsOf({root + "/whole.las"}), tiled = pointsOf(filesIn(root + "/tiles", ".las"));
   CHECK_EQ(tiled.size(), whole.size());
   CHECK(tiled == whole);  // the windows' context is the whole pair's
+  // The context holds against this pair's other epoch only: outputs leave it out.
+  CHECK(dc3dcd::readCloud(root + "/whole.las").find("ctx_above") == nullptr);
+  CHECK(dc3dcd::readCloud(root + "/whole.las").find("f9") != nullptr);
   // The model differs from one trained without the context (its first layer takes 16 channels).
   const auto plain = trainedTinyModel(root + "/plain");
   REQUIRE(runCli("--quiet predict " + plain.second + " " + pair + " -o " + root + "/plain.las").code == 0);
