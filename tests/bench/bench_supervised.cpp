@@ -16,6 +16,8 @@
 //   dc3dcd+analyst           the same clusters named by the simulated analyst (simulated_analyst.h)
 //                            with DC3DCD_SUP_DECISIONS decisions
 //   dc3dcd+analyst+refine    refine on each test tile from those names (refine_job.h)
+//   dc3dcd+analyst+rf        (asked for only) a forest grown on those names on each test tile, as
+//                            baseline --method rf --labels MAPPING --clusters CLUSTERS does
 //   dc3dcd-binary, dcva      binary change (the paper's binary table; miou_ch is then the IoU of
 //                            "changed", macc the binary mAcc): DC3DCD's clusters mapped onto
 //                            unchanged / changed by majority, and DCVA on the DC3DCD model's
