@@ -49,7 +49,7 @@ std::vector<float> handCraftedTable(const PointCloud& dl0, bool changeContext, c
   for (std::size_t c = 0; c < f; ++c) {
     const AttributeChannel* channel = dl0.find(names[c]);
     if (!channel)
-      throwFileError(tileName, epoch + " has no " + (c < 10 ? "hand-crafted feature" : "change context") + " channel '" +
+      throwFileError(tileName, epoch + " has no " + (c < std::size_t(CylinderDataset::kHandCraftedChannels) ? "hand-crafted feature" : "change context") + " channel '" +
                                    names[c] + "' (compute the features first, or train without them)");
     for (std::size_t i = 0; i < dl0.size(); ++i) table[i * f + c] = float(channel->value(i));
   }

@@ -1,5 +1,6 @@
-// The random forest's cross-epoch context of each epoch-2 point (`baseline --method rf
-// --inputs hand-crafted+change`): what the 10 hand-crafted features of one epoch leave out. f9
+// The change context of each point against the other epoch, the random forest's by default
+// (`baseline --method rf --rf-features hand-crafted+change`) and the networks' with
+// network.changeContext: what the 10 hand-crafted features of one epoch leave out. f9
 // counts the other epoch's points near p, but not whether the other epoch was above p (a
 // demolition, felled trees), below it (a new building, growth) or absent; and one point's
 // features are noisy where a change is a surface of some extent. Per epoch-2 point p, with C the
