@@ -2,18 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
+#include <memory>
 
 #include "common/error.h"
 #include "common/parallel_chunks.h"
 #include "features/hand_crafted.h"
 #include "geometry/kd_tree.h"
+#include "geometry/spatial_order.h"
 
 namespace dc3dcd {
 
 namespace {
 
-constexpr std::size_t kChunk = 1 << 13;
+constexpr std::size_t kGrain = 4096;  // rows per piece of parallel work
 constexpr int kHeightFeature = 8, kStabilityFeature = 9;  // f8, f9
 
 // One feature channel of `cloud` as floats (the two this needs, not all ten: a 1 km² pair's
@@ -26,54 +29,97 @@ std::vector<float> featureColumn(const PointCloud& cloud, int f, const std::stri
   return column;
 }
 
+// The two trees of an epoch: planar (the other epoch's cylinders and planimetric nearest point)
+// and 3-D (the other epoch's cloud-to-cloud distance where its cylinder misses the nearest
+// point, and its own stability ball). Built once per epoch, they serve both epochs' context.
+struct EpochTrees {
+  explicit EpochTrees(const PointCloud& cloud) {
+    // nanoflann builds a tree on one thread: the two at once.
+    std::exception_ptr failed[2];
+#pragma omp parallel sections if (cloud.size() > 20000)
+    {
+#pragma omp section
+      try {
+        planar = std::make_unique<KdTree>(cloud, 2);
+      } catch (...) {
+        failed[0] = std::current_exception();  // exceptions must not leave an OpenMP block
+      }
+#pragma omp section
+      try {
+        spatial = std::make_unique<KdTree>(cloud, 3);
+      } catch (...) {
+        failed[1] = std::current_exception();
+      }
+    }
+    for (const std::exception_ptr& f : failed)
+      if (f) std::rethrow_exception(f);
+  }
+  std::unique_ptr<KdTree> planar, spatial;
+};
+
+// The context of `self`'s points (self's 3-D tree given) against `other` (its trees given).
+std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, const PointCloud& other,
+                             const EpochTrees& otherTrees, float radius, const std::string& selfName,
+                             const std::string& otherName, Progress& progress) {
+  if (other.size() == 0 || self.size() == 0) throw Error("change context features: an epoch is empty");
+  const std::vector<float> otherHeight = featureColumn(other, kHeightFeature, otherName),
+                           stability = featureColumn(self, kStabilityFeature, selfName);
+  const std::size_t n = self.size(), c = kChangeContextFeatures;
+  const float *pOther = other.positions(), *pSelf = self.positions();
+  const float r2 = radius * radius;  // KdTree::radius's own bound: the cylinder holds every point with d² <= r2
+  std::vector<float> out(n * c, 0.0f);
+  // Every value is independent of the trees' visiting order, so that a streamed window (a subset
+  // in the same index order) gives the whole pair's bits: max and min over the whole cylinder,
+  // a distance, the nearest point by (distance, index), and a sum in index order. The cylinder's
+  // squared planar distances are the trees' own, so the nearest planar point and the nearest
+  // 3-D one read off it are the ones their own queries would find, to the bit.
+  struct Scratch {
+    std::vector<std::uint32_t> near;
+    std::vector<float> nearD2;
+  };
+  // Rows are independent: any thread, in Z-order so that consecutive queries share tree leaves.
+  parallelForIndices<Scratch>(n, kGrain, progress, "change context", spatialOrder(pSelf, n), [&](std::size_t i, Scratch& scratch) {
+    std::vector<std::uint32_t>& near = scratch.near;
+    const float* q = pSelf + 3 * i;
+    float* o = out.data() + i * c;
+    otherTrees.planar->radius(q, radius, near, &scratch.nearD2);
+    float top = -std::numeric_limits<float>::infinity(), bottom = std::numeric_limits<float>::infinity();
+    float nearest3d = std::numeric_limits<float>::infinity(), planarBest = std::numeric_limits<float>::infinity();
+    std::uint32_t planarNearest = kNoNeighbour;
+    for (std::size_t k = 0; k < near.size(); ++k) {
+      const std::uint32_t j = near[k];
+      const float z = pOther[3 * std::size_t(j) + 2], d2 = scratch.nearD2[k];
+      top = std::max(top, z), bottom = std::min(bottom, z);
+      const float dz = q[2] - z;
+      nearest3d = std::min(nearest3d, d2 + dz * dz);  // nanoflann's metric: (dx² + dy²) + dz²
+      if (d2 < planarBest || (d2 == planarBest && j < planarNearest)) planarBest = d2, planarNearest = j;
+    }
+    if (!near.empty()) o[0] = top - q[2], o[1] = q[2] - bottom;
+    // A point within r in 3-D lies in the cylinder; beyond r the nearest may lie outside it.
+    if (!(nearest3d <= r2)) otherTrees.spatial->nearest(q, &nearest3d);
+    o[2] = std::sqrt(nearest3d);
+    if (planarNearest == kNoNeighbour) otherTrees.planar->knnByIndex(q, 1, &planarNearest, &planarBest);
+    o[3] = otherHeight[planarNearest];
+    selfSpatial.radius(q, radius, near);  // p itself among them
+    std::sort(near.begin(), near.end());
+    double sum = 0;
+    for (std::uint32_t k : near) sum += stability[k];
+    o[4] = near.empty() ? stability[i] : float(sum / double(near.size()));
+  });
+  return out;
+}
+
 }  // namespace
 
 std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress) {
   return changeContextFeatures(pair.epoch2(), pair.epoch1(), radius, pair.name2(), pair.name1(), progress);
 }
 
-std::vector<float> changeContextFeatures(const PointCloud& e2, const PointCloud& e1, float radius, const std::string& name2,
-                                         const std::string& name1, Progress& progress) {
-  if (e1.size() == 0 || e2.size() == 0) throw Error("change context features: an epoch is empty");
-  const std::vector<float> height1 = featureColumn(e1, kHeightFeature, name1),
-                           stability2 = featureColumn(e2, kStabilityFeature, name2);
-  const KdTree planar1(e1, 2), tree1(e1, 3), tree2(e2, 3);
-  const std::size_t n = e2.size(), c = kChangeContextFeatures;
-  const float *z1 = e1.positions(), *p2 = e2.positions();
-  std::vector<float> out(n * c, 0.0f);
-  // Every value is independent of the trees' visiting order, so that a streamed window (a subset
-  // in the same index order) gives the whole pair's bits: max and min over the whole cylinder,
-  // a distance, the nearest point by (distance, index), and a sum in index order.
-  struct Scratch {
-    std::vector<std::uint32_t> near;
-  };
-  parallelForChunks<Scratch>((n + kChunk - 1) / kChunk, progress, [&](std::size_t chunk, Scratch& scratch) {
-    const std::size_t begin = chunk * kChunk, rows = std::min(kChunk, n - begin);
-    std::vector<std::uint32_t>& near = scratch.near;
-    for (std::size_t r = 0; r < rows; ++r) {
-      const float* q = p2 + 3 * (begin + r);
-      float* o = out.data() + (begin + r) * c;
-      planar1.radius(q, radius, near);
-      if (!near.empty()) {
-        float top = -std::numeric_limits<float>::infinity(), bottom = std::numeric_limits<float>::infinity();
-        for (std::uint32_t k : near) top = std::max(top, z1[3 * std::size_t(k) + 2]), bottom = std::min(bottom, z1[3 * std::size_t(k) + 2]);
-        o[0] = top - q[2], o[1] = q[2] - bottom;
-      }
-      float d2 = 0;
-      tree1.nearest(q, &d2);
-      o[2] = std::sqrt(d2);
-      std::uint32_t nearest2 = 0;
-      float planarD2 = 0;
-      planar1.knnByIndex(q, 1, &nearest2, &planarD2);
-      o[3] = height1[nearest2];
-      tree2.radius(q, radius, near);  // p itself among them
-      std::sort(near.begin(), near.end());
-      double stability = 0;
-      for (std::uint32_t k : near) stability += stability2[k];
-      o[4] = near.empty() ? stability2[begin + r] : float(stability / double(near.size()));
-    }
-  }, 1);
-  return out;
+std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, float radius,
+                                         const std::string& selfName, const std::string& otherName, Progress& progress) {
+  const EpochTrees otherTrees(other);
+  const KdTree selfSpatial(self, 3);  // (built alone: the forest's context reads one epoch's)
+  return contextOf(self, selfSpatial, other, otherTrees, radius, selfName, otherName, progress);
 }
 
 const char* changeContextName(int c) {
@@ -102,11 +148,14 @@ bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float r
   static const char* const descriptions[kChangeContextFeatures] = {
       "other epoch's top above, m", "other epoch's bottom below, m", "cloud-to-cloud distance, m",
       "other epoch's height there, m", "mean stability around"};
+  const bool needed[2] = {!hasChangeContextChannels(epoch1), !hasChangeContextChannels(epoch2)};
+  if (!needed[0] && !needed[1]) return false;
+  const EpochTrees trees[2] = {EpochTrees(epoch1), EpochTrees(epoch2)};
   std::vector<float> values[2];
   for (int e = 0; e < 2; ++e) {
-    if (hasChangeContextChannels(*epochs[e])) continue;
+    if (!needed[e]) continue;
     SubProgress step(progress, 0.5 * e, 0.5 * (e + 1));
-    values[e] = changeContextFeatures(*epochs[e], *epochs[1 - e], radius, *names[e], *names[1 - e], step);
+    values[e] = contextOf(*epochs[e], *trees[e].spatial, *epochs[1 - e], trees[1 - e], radius, *names[e], *names[1 - e], step);
   }
   bool computed = false;
   for (int e = 0; e < 2; ++e) {

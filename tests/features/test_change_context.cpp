@@ -10,6 +10,7 @@
 #include "common/rng.h"
 #include "features/change_context.h"
 #include "features/hand_crafted.h"
+#include "geometry/kd_tree.h"
 #include "testing.h"
 
 using namespace dc3dcd;
@@ -130,6 +131,78 @@ TEST_CASE("change context: every column equals a brute-force pass over both epoc
     CHECK_NEAR(row[4], stability / double(inBall), 1e-3);
   }
   CHECK(empty < 5);  // most of these have epoch 1 around
+}
+
+TEST_CASE("change context: every row is the trees' own queries to the bit, ties and empty cylinders included") {
+  // Coordinates on a 0.25 m lattice with several points per (x, y): planar ties everywhere, so
+  // the nearest planar point must be the one of smallest index, as knnByIndex's. Epoch 2 reaches
+  // 3 m past epoch 1, where the cylinder is empty and the nearest 3-D point lies outside it.
+  PointCloud e1, e2;
+  Rng rng(23);
+  std::vector<float> h1, s1, h2, s2;
+  const auto lattice = [&](double lo, double span) { return lo + 0.25 * std::floor(span / 0.25 * uniform01(rng)); };
+  for (int i = 0; i < 12000; ++i) {
+    e1.appendPoint({lattice(0, 20), lattice(0, 20), lattice(0, 4)});
+    h1.push_back(float(10 * uniform01(rng))), s1.push_back(float(100 * uniform01(rng)));
+  }
+  for (int i = 0; i < 10000; ++i) {
+    e2.appendPoint({lattice(-3, 26), lattice(-3, 26), lattice(0, 4)});
+    h2.push_back(float(10 * uniform01(rng))), s2.push_back(float(100 * uniform01(rng)));
+  }
+  addFeatures(e1, h1, s1);
+  addFeatures(e2, h2, s2);
+  EpochPair pair(std::move(e1), std::move(e2));
+  const float radius = 1.0f;
+  // The reference: one query of the trees per column, as the context was first computed.
+  struct Trees {
+    KdTree planar, spatial, own;
+    std::vector<float> fo, fs;
+  };
+  const auto reference = [&](const PointCloud& self, const PointCloud& other, const Trees& t, std::size_t p) {
+    const KdTree &planar = t.planar, &spatial = t.spatial, &own = t.own;
+    const std::vector<float> &fo = t.fo, &fs = t.fs;
+    const float* q = self.positions() + 3 * p;
+    std::vector<float> row(kChangeContextFeatures, 0.0f);
+    std::vector<std::uint32_t> near;
+    planar.radius(q, radius, near);
+    if (!near.empty()) {
+      float top = -std::numeric_limits<float>::infinity(), bottom = std::numeric_limits<float>::infinity();
+      for (std::uint32_t k : near) top = std::max(top, other.positions()[3 * k + 2]), bottom = std::min(bottom, other.positions()[3 * k + 2]);
+      row[0] = top - q[2], row[1] = q[2] - bottom;
+    }
+    float d2 = 0;
+    spatial.nearest(q, &d2);
+    row[2] = std::sqrt(d2);
+    std::uint32_t nearest = 0;
+    planar.knnByIndex(q, 1, &nearest, &d2);
+    row[3] = fo[nearest * kHandCraftedFeatures + 8];
+    own.radius(q, radius, near);
+    std::sort(near.begin(), near.end());
+    double sum = 0;
+    for (std::uint32_t k : near) sum += fs[k * kHandCraftedFeatures + 9];
+    row[4] = float(sum / double(near.size()));
+    return row;
+  };
+  const std::vector<float> c2 = changeContextFeatures(pair, radius);
+  REQUIRE(ensureChangeContextChannels(pair, radius));  // both epochs, the trees built once
+  int emptyCylinders = 0, outsideNearest = 0;
+  for (int e = 0; e < 2; ++e) {
+    const PointCloud &self = e ? pair.epoch2() : pair.epoch1(), &other = e ? pair.epoch1() : pair.epoch2();
+    const Trees trees{KdTree(other, 2), KdTree(other, 3), KdTree(self, 3), featuresFromChannels(other).values,
+                      featuresFromChannels(self).values};
+    for (std::size_t p = 0; p < self.size(); p += 7) {
+      const std::vector<float> want = reference(self, other, trees, p);
+      for (int c = 0; c < kChangeContextFeatures; ++c) {
+        const float got = float(self.find(changeContextName(c))->value(p));
+        CHECK_EQ(got, want[std::size_t(c)]);
+        if (e == 1) CHECK_EQ(c2[p * kChangeContextFeatures + std::size_t(c)], want[std::size_t(c)]);
+      }
+      emptyCylinders += want[0] == 0.0f && want[1] == 0.0f;
+      outsideNearest += want[2] > radius;
+    }
+  }
+  CHECK(emptyCylinders > 10);  // the fallbacks ran
+  CHECK(outsideNearest > 10);
 }
 
 TEST_CASE("change context channels (the network's): each epoch against the other, computed once") {
