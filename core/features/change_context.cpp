@@ -118,7 +118,7 @@ std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Pr
 std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, float radius,
                                          const std::string& selfName, const std::string& otherName, Progress& progress) {
   const EpochTrees otherTrees(other);
-  const KdTree selfSpatial(self, 3);  // (built alone: the forest's context reads one epoch's)
+  const KdTree selfSpatial(self, 3);  // one epoch's context (the forest's): three trees, not four
   return contextOf(self, selfSpatial, other, otherTrees, radius, selfName, otherName, progress);
 }
 
