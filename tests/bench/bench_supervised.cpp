@@ -42,6 +42,8 @@
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
 //   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)
+//   DC3DCD_SUP_SMOOTH: radii (m) at which the oracle, the analyst's and refine's maps are scored again
+//                            after a mode filter over each point's epoch-2 neighbours (smoothedCodes)
 //   DC3DCD_SUP_MODEL_DIR: keep the trained networks there and reuse them (cachedModelPath below);
 //                            a training interrupted there resumes from its checkpoint
 //   DC3DCD_SUP_EPOCHS_CURVE (e.g. 18,36,54): the supervised networks trained once, each count
@@ -139,6 +141,25 @@ Score scoreBinary(const std::vector<std::int32_t>& cluster, const std::vector<st
   eo.clusters = k;
   if (asIs) eo.mapping = {0, 1};
   return scoreOf(evaluateClustering(cluster, binaryIds(truth, ClassSchema::urb3dcd(), "truth"), binarySchema(), eo));
+}
+
+// Class codes voted over each point's epoch-2 neighbours within `radius` m (a mode filter,
+// neighbourhoodVotes on one-hot shares): DC3DCD_SUP_SMOOTH's probe of spatial smoothing.
+std::vector<int> smoothedCodes(const PointCloud& epoch2, const std::vector<int>& code, float radius) {
+  const ClassSchema schema = ClassSchema::urb3dcd();
+  const int c = schema.size();
+  std::vector<float> shares(code.size() * std::size_t(c), 0.0f);
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    const int k = schema.indexOf(code[i]);
+    if (k >= 0) shares[i * std::size_t(c) + std::size_t(k)] = 1.0f;
+  }
+  shares = neighbourhoodVotes(epoch2, shares, c, radius);
+  std::vector<int> out(code.size());
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    const float* row = shares.data() + i * std::size_t(c);
+    out[i] = schema.ids[std::size_t(std::max_element(row, row + c) - row)];
+  }
+  return out;
 }
 
 struct Results {
@@ -456,6 +477,19 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
       }
       const double analystS = secondsSince(t0);
       if (analyst) results.add("dc3dcd+analyst", *t, scoreCodes(code, t->truth), predictS + analystS);
+      const std::vector<double> smoothing = test::envList<double>("DC3DCD_SUP_SMOOTH", {});
+      if (!smoothing.empty()) {
+        std::vector<int> oracle(code.size());
+        for (std::size_t i = 0; i < code.size(); ++i) {
+          const std::vector<std::int64_t>& row = truth.counts[p.cluster[i]];
+          oracle[i] = schema.ids[std::size_t(std::max_element(row.begin(), row.end()) - row.begin())];
+        }
+        results.add("dc3dcd[as codes]", *t, scoreCodes(oracle, t->truth), predictS);
+        for (double r : smoothing) {
+          results.add("dc3dcd[smooth=" + std::to_string(r) + "]", *t, scoreCodes(smoothedCodes(t->pair.epoch2(), oracle, float(r)), t->truth), predictS);
+          results.add("dc3dcd+analyst[smooth=" + std::to_string(r) + "]", *t, scoreCodes(smoothedCodes(t->pair.epoch2(), code, float(r)), t->truth), predictS);
+        }
+      }
       if (namesForest) {
         // A forest grown on this tile's named points (unnamed clusters left out), as `baseline
         // --method rf --labels MAPPING.json --clusters CLUSTERS` does.
@@ -490,6 +524,8 @@ TEST_CASE("supervised, refine, RF, k-means and DC3DCD on unseen simulated tiles"
         const double refineS = secondsSince(t0);
         results.trainSeconds[v.method] = net.seconds;
         results.add(v.method, *t, scoreCodes(r.code, t->truth), predictS + analystS + refineS);
+        for (double rad : test::envList<double>("DC3DCD_SUP_SMOOTH", {}))
+          results.add(v.method + "[smooth=" + std::to_string(rad) + "]", *t, scoreCodes(smoothedCodes(t->pair.epoch2(), r.code, float(rad)), t->truth), predictS);
         // The same refined network under other prior corrections (on top of the variant's own).
         for (double tau : priors) {
           ChangeSegmentationModel refined = ChangeSegmentationModel::load(ro.modelOut);
