@@ -2,7 +2,8 @@
 // cylinders, summed log-probabilities), its confidence, and the per-cluster statistics; a
 // supervised model's or a random forest's class for every point instead (the change map). A
 // directory of pairs is predicted one tile at a time (one model load, one tile in memory), each
-// tile's outputs under its name; --tile-size cuts one pair into tiles with buffers the same way.
+// tile's outputs under its name — LAS/LAZ tiles that do not overlap as one mosaic, each tile
+// among its neighbours' points (predictMosaic); --tile-size cuts one pair into tiles with buffers.
 // --tiles I/N, or the ranks of mpirun, share the tiles out (cloud/pair_tiles.h: tilesOfPart).
 #include <algorithm>
 #include <chrono>
@@ -155,6 +156,50 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
   printPredictionTime(mine.size(), predictSeconds, statsSeconds);
 }
 
+// `predict MODEL DIR` of LAS/LAZ tiles: the tiles as one mosaic (workflow/streamed_pair.h), each
+// of `mine` predicted in a window reaching predictionBuffer m into its neighbours, its outputs
+// its own epoch-2 points in its file's order. So a point near a tile's edge gets the cluster the
+// campaign read whole would give it, and a sliver is predicted with its neighbours' points. False
+// (and said) when the tiles cannot be one mosaic: their channels or scales differ.
+bool predictMosaic(ChangeSegmentationModel& model, const std::string& modelPath, const ModelConfig& grid,
+                   const std::vector<PairFiles>& all, const std::vector<std::size_t>& mine, const PredictOutputs& dirs,
+                   Progress& bar) {
+  SubProgress prepare(bar, 0.0, 0.2), rest(bar, 0.2, 1.0);
+  std::vector<std::string> files1, files2;
+  for (const PairFiles& f : all) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
+  std::optional<StreamedPair> mosaic;
+  try {
+    mosaic.emplace(files1, files2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
+  } catch (const MosaicMismatch& e) {
+    logWarning(std::string("predict: the tiles are predicted each alone, without their neighbours' points at their edges: ") + e.what());
+    return false;
+  }
+  mosaic->setChangeContext(grid.network.takesChangeContext());
+  const double buffer = predictionBuffer(grid);
+  const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
+  double predictSeconds = 0, statsSeconds = 0;
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    const PairFiles& f = all[mine[k]];
+    SubProgress step(rest, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
+    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 1.0);
+    std::vector<std::uint32_t> core2;
+    EpochPair window = mosaic->fileWindow(mine[k], f.name, buffer, core2, read);
+    TrainingData data = windowPredictionData(std::move(window), std::move(core2), grid, f, index);
+    const nlohmann::json record = makeRunRecord(
+        "predict", model.seed(),
+        {{"model", modelPath}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
+         {"mosaic_tiles", all.size()}, {"tile_buffer_m", buffer}, {"grid_spacing_m", grid.data.gridSpacing},
+         {"preparation", mosaic->record()}, {"config", config}});
+    const PredictOutputs out = tileOutputs(dirs, f.name);
+    const PredictJobResult r = runPredictJob(model, data, out, record, predict);
+    printPrediction(r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
+    predictSeconds += r.predictSeconds;
+    statsSeconds += r.statsSeconds;
+  }
+  printPredictionTime(mine.size(), predictSeconds, statsSeconds);
+  return true;
+}
+
 }  // namespace
 
 void printPrediction(const PredictJobResult& r, std::size_t tile, const std::string& name, const PredictOutputs& out) {
@@ -253,11 +298,14 @@ void registerPredict(CLI::App& app) {
                                  : o->tilePart.empty() ? std::pair<int, int>{1, 1}
                                                        : parseTilePart(o->tilePart);
       std::vector<PairFiles> pairs = epochPairsFromArguments(o->inputs);
+      const std::vector<PairFiles> allTiles = pairs;
+      const std::vector<std::size_t> myTiles =
+          o->inputs.size() == 1 ? tilesOfPart(pairs.size(), part, parts) : std::vector<std::size_t>{0};
       // The slivers of the whole directory, as training tells them (whatever part is predicted here).
       const std::vector<SliverTile> slivers = o->inputs.size() == 1 ? separateSliverTiles(pairs).slivers : std::vector<SliverTile>();
       if (o->inputs.size() == 1) {
         std::vector<PairFiles> mine;
-        for (std::size_t t : tilesOfPart(pairs.size(), part, parts)) mine.push_back(pairs[t]);
+        for (std::size_t t : myTiles) mine.push_back(pairs[t]);
         pairs = std::move(mine);
       } else if (parts > 1 && o->tileSize <= 0) {
         throw UsageError("predict: --tiles I/N shares tiles: give a directory of pairs, or --tile-size");
@@ -280,6 +328,12 @@ void registerPredict(CLI::App& app) {
       const PairPreparation& preparation = resolvePairPreparation(o->prep);
       if (o->tileSize > 0)
         return predictCutTiles(model, o->model, grid, pairs[0], o->tileSize, {part, parts}, o->out, preparation, bar);
+      std::vector<std::string> files1, files2;
+      for (const PairFiles& f : allTiles) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
+      if (o->inputs.size() == 1 && allTiles.size() > 1 && !preparation.removeOutliers && !preparation.registerEpochs &&
+          !preparation.reprojectEpoch2 && StreamedPair::canStream(files1, files2) &&
+          predictMosaic(model, o->model, grid, allTiles, myTiles, o->out, bar))
+        return;
       double predictSeconds = 0, statsSeconds = 0;
       std::size_t predicted = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {

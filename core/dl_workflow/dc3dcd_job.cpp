@@ -401,14 +401,19 @@ TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, co
   if (config.network.takesChangeContext() && (!hasChangeContextChannels(whole.epoch1()) || !hasChangeContextChannels(whole.epoch2())))
     throw Error("tiles: the change context must be computed on the whole pair before it is cut (internal)");
   CutTile cut = cutTile(whole, tile, predictionBuffer(config));
-  std::vector<EpochPair> pairs;
-  pairs.push_back(std::move(cut.pair));
-  TrainingData data = trainingDataFromPairs(std::move(pairs), {files}, config, {}, progress);
   if (coreSource2) {
     coreSource2->clear();
     for (const std::uint32_t i : cut.core2) coreSource2->push_back(cut.source2[i]);
   }
-  data.core2 = {std::move(cut.core2)};
+  return windowPredictionData(std::move(cut.pair), std::move(cut.core2), config, files, progress);
+}
+
+TrainingData windowPredictionData(EpochPair window, std::vector<std::uint32_t> core2, const ModelConfig& config,
+                                  const PairFiles& files, Progress& progress) {
+  std::vector<EpochPair> pairs;
+  pairs.push_back(std::move(window));
+  TrainingData data = trainingDataFromPairs(std::move(pairs), {files}, config, {}, progress);
+  data.core2 = {std::move(core2)};
   return data;
 }
 

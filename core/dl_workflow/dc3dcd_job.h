@@ -72,6 +72,10 @@ void ensureNetworkInputs(EpochPair& pair, const NetworkConfig& network, const Fe
 TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, const ModelConfig& config,
                                 const PairFiles& files, Progress& progress = noProgress(),
                                 std::vector<std::uint32_t>* coreSource2 = nullptr);
+// A window already cut (a tile with its buffer, its inputs there) indexed for prediction, its
+// core the epoch-2 points `core2` (ascending): a given tile of a mosaic among its neighbours'.
+TrainingData windowPredictionData(EpochPair window, std::vector<std::uint32_t> core2, const ModelConfig& config,
+                                  const PairFiles& files, Progress& progress = noProgress());
 
 // A preset with the command-line overrides applied.
 struct TrainSettings {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "common/error.h"
 #include "common/log.h"
@@ -56,50 +57,108 @@ float moved(float f, double shift) { return float(double(f) + shift); }
 }  // namespace
 
 bool StreamedPair::canStream(const std::string& path1, const std::string& path2) {
+  return canStream(std::vector<std::string>{path1}, std::vector<std::string>{path2});
+}
+
+bool StreamedPair::canStream(const std::vector<std::string>& files1, const std::vector<std::string>& files2) {
   const auto las = [](const std::string& p) {
     const FileFormat f = sniffFormat(p);
     return f == FileFormat::Las || f == FileFormat::Laz;
   };
-  return las(path1) && las(path2);
+  return !files1.empty() && !files2.empty() && std::all_of(files1.begin(), files1.end(), las) &&
+         std::all_of(files2.begin(), files2.end(), las);
 }
+
+namespace {
+
+std::string mosaicName(const std::vector<std::string>& files) {
+  if (files.size() == 1) return files[0];
+  return files[0] + " (and " + std::to_string(files.size() - 1) + " more tile" + (files.size() > 2 ? "s" : "") + ")";
+}
+
+// A mosaic's files of one epoch are read as one cloud: the same channels, in the same order, and
+// the same scale (the windows carry the first file's header), the same CRS.
+void requireOneCloud(PointCloud& first, PointCloud& other, const std::string& firstPath, const std::string& otherPath) {
+  bool same = first.attributes().size() == other.attributes().size();
+  for (std::size_t a = 0; same && a < first.attributes().size(); ++a)
+    same = first.attributes()[a].name() == other.attributes()[a].name() && first.attributes()[a].type() == other.attributes()[a].type();
+  if (!same) throw MosaicMismatch(otherPath + ": its point channels differ from " + firstPath + "'s");
+  if (first.header().scale != other.header().scale) throw MosaicMismatch(otherPath + ": its scale differs from " + firstPath + "'s");
+  reconcileEpochCrs(first, other, firstPath, otherPath, false);
+}
+
+// Tiles whose epoch-2 points overlap in plan (tiles cut with buffers, a part of a tile beside
+// it) hold points twice: read as one cloud, their neighbourhoods would count them twice.
+void requireApart(const std::vector<Box3d>& boxes, const std::vector<std::string>& paths) {
+  for (std::size_t a = 0; a < boxes.size(); ++a)
+    for (std::size_t b = a + 1; b < boxes.size(); ++b)
+      if (boxes[a].min.x() < boxes[b].max.x() && boxes[b].min.x() < boxes[a].max.x() &&
+          boxes[a].min.y() < boxes[b].max.y() && boxes[b].min.y() < boxes[a].max.y())
+        throw MosaicMismatch(paths[b] + " overlaps " + paths[a] + " in plan (tiles with buffers?)");
+}
+
+}  // namespace
 
 StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize, bool features,
                            const FeatureOptions& options, Progress& progress)
-    : path1_(std::move(path1)), path2_(std::move(path2)), features_(features), options_(options) {
-  const std::string* paths[2] = {&path1_, &path2_};
+    : StreamedPair(std::vector<std::string>{std::move(path1)}, std::vector<std::string>{std::move(path2)}, tileSize,
+                   features, options, progress) {}
+
+StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::string> files2, double tileSize,
+                           bool features, const FeatureOptions& options, Progress& progress)
+    : files_{std::move(files1), std::move(files2)}, features_(features), options_(options) {
+  if (files_[0].empty() || files_[1].empty()) throw Error("streamed pair: an epoch without files (internal)");
+  path1_ = mosaicName(files_[0]);
+  path2_ = mosaicName(files_[1]);
   SubProgress boxes(progress, 0.0, 0.2), dtms(progress, 0.2, 1.0);
-  FileBox files[2] = {scanBox(path1_, boxes), scanBox(path2_, boxes)};
+  std::vector<FileBox> files[2];
+  for (int e = 0; e < 2; ++e)
+    for (const std::string& f : files_[e]) files[e].push_back(scanBox(f, boxes));
   Box3d box[2];
-  for (int e = 0; e < 2; ++e) {
-    box[e].min = files[e].head.origin() + files[e].lo.cast<double>();
-    box[e].max = files[e].head.origin() + files[e].hi.cast<double>();
-  }
+  for (int e = 0; e < 2; ++e)
+    for (std::size_t f = 0; f < files[e].size(); ++f) {
+      Box3d b;
+      b.min = files[e][f].head.origin() + files[e][f].lo.cast<double>();
+      b.max = files[e][f].head.origin() + files[e][f].hi.cast<double>();
+      fileBoxes_[e].push_back(b);
+      if (f == 0) box[e] = b;
+      else box[e].extend(b);
+    }
   origin_ = EpochPair::sharedOrigin(box[0], box[1], path1_, path2_);
+  requireApart(fileBoxes_[1], files_[1]);
   for (int e = 0; e < 2; ++e) {
-    blocks_.push_back(std::move(files[e].blocks));
-    heads_[e] = files[e].head;
+    for (std::size_t f = 1; f < files[e].size(); ++f)
+      requireOneCloud(files[e][0].head, files[e][f].head, files_[e][0], files_[e][f]);
+    for (FileBox& f : files[e]) blocks_[e].push_back(std::move(f.blocks));
+    heads_[e] = files[e][0].head;
     heads_[e].setOrigin(origin_);  // no points: the origin windows are read on
   }
   pairBox_ = box[0];
   pairBox_.extend(box[1]);
-  reconcileEpochCrs(files[0].head, files[1].head, path1_, path2_, false);
+  reconcileEpochCrs(files[0][0].head, files[1][0].head, files_[0][0], files_[1][0], false);
 
-  // Each epoch's float box on the pair's origin: where the whole pair's rasters lie.
+  // Each epoch's float box on the pair's origin: where the whole pair's rasters lie. Rounding is
+  // monotone, so the smallest moved corner of the files is the moved corner of all their points.
   DtmExtent extent[2];
-  for (int e = 0; e < 2; ++e) {
-    const Eigen::Vector3d shift = files[e].head.origin() - origin_;
-    for (int d = 0; d < 3; ++d) extent[e].lo[d] = moved(files[e].lo[d], shift[d]);
-    for (int d = 0; d < 2; ++d) extent[e].hi[d] = moved(files[e].hi[d], shift[d]);
-  }
+  for (int e = 0; e < 2; ++e)
+    for (std::size_t f = 0; f < files[e].size(); ++f) {
+      const Eigen::Vector3d shift = files[e][f].head.origin() - origin_;
+      for (int d = 0; d < 3; ++d) {
+        const float lo = moved(files[e][f].lo[d], shift[d]), hi = moved(files[e][f].hi[d], shift[d]);
+        extent[e].lo[d] = f == 0 ? lo : std::min<double>(extent[e].lo[d], lo);
+        if (d < 2) extent[e].hi[d] = f == 0 ? hi : std::max<double>(extent[e].hi[d], hi);
+      }
+    }
   Box3d pairBox2;
   pairBox2.min = origin_ + Eigen::Vector3d(extent[1].lo[0], extent[1].lo[1], extent[1].lo[2]);
   pairBox2.max = origin_ + Eigen::Vector3d(extent[1].hi[0], extent[1].hi[1], extent[1].lo[2]);  // plan only
-  TilePlanner planner(pairBox2, tileSize);
+  std::optional<TilePlanner> planner;
+  if (tileSize > 0) planner.emplace(pairBox2, tileSize);
 
   for (int e = 0; e < 2; ++e) {
     SubProgress step(dtms, 0.5 * e, 0.5 * (e + 1));
-    const bool dtm = features_ && !hasFeatureChannels(files[e].head);
-    if (!dtm && e == 0) continue;
+    const bool dtm = features_ && !hasFeatureChannels(files[e][0].head);
+    if (!dtm && (e == 0 || !planner)) continue;
     // The minimum z per SMRF cell (and epoch 2's tiles), then the surface, then the ground points.
     // The points' z are floats: so is their minimum, exactly (4 bytes a cell).
     SmrfGrid grid;
@@ -108,61 +167,77 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
       grid = smrfGrid(extent[e].lo[0], extent[e].lo[1], extent[e].hi[0], extent[e].hi[1], options_.dtm.smrf);
       zMin.assign(grid.size(), std::numeric_limits<float>::quiet_NaN());
     }
-    scanLas(*paths[e], [&](PointCloud& block) {
+    scanEpoch(e, [&](PointCloud& block) {
       block.rebase(origin_);
       const float* p = block.positions();
       for (std::size_t i = 0; i < block.size(); ++i) {
-        if (e == 1) planner.add(absolute(block, i, 0), absolute(block, i, 1));
+        if (e == 1 && planner) planner->add(absolute(block, i, 0), absolute(block, i, 1));
         if (!dtm) continue;
         float& v = zMin[grid.cellOf(p[3 * i], p[3 * i + 1])];
         const float z = p[3 * i + 2];
         if (std::isnan(v) || z < v) v = z;
       }
-    }, step, false);
+    }, step);
     if (!dtm) continue;
     // In strips of rows: SMRF's working rasters for one strip at a time, not the campaign; its
     // ground test in 8 bytes a cell.
     const SmrfGroundBand surface = smrfGroundBandInStrips(grid, zMin, options_.dtm.smrf, step);
     zMin = {};
     DtmRaster raster(extent[e], options_.dtm.cell);
-    scanLas(*paths[e], [&](PointCloud& block) {
+    scanEpoch(e, [&](PointCloud& block) {
       block.rebase(origin_);
       const float* p = block.positions();
       for (std::size_t i = 0; i < block.size(); ++i)
         if (surface.isGround(p[3 * i], p[3 * i + 1], p[3 * i + 2])) raster.addGround(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-    }, step, false);
+    }, step);
     raster.finish();
     dtm_.resize(2, DtmRaster(DtmExtent{}, 1.0));
     dtm_[std::size_t(e)] = std::move(raster);
   }
-  tiles_ = planner.tiles();
+  if (planner) tiles_ = planner->tiles();
 }
 
-PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress) const {
+void StreamedPair::scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress) const {
+  const std::vector<std::string>& files = files_[std::size_t(epoch)];
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    SubProgress part(progress, double(f) / double(files.size()), double(f + 1) / double(files.size()));
+    scanLas(files[f], visit, part, false);
+  }
+}
+
+PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress,
+                                   std::vector<std::uint32_t>* fileOf) const {
   PointCloud out = heads_[epoch];
+  if (fileOf) fileOf->clear();
   std::vector<std::uint32_t> keep;
-  // A block whose box (from the first pass, a metre wider for the rebasing's rounding) misses the
-  // window is not decoded.
-  const BlockBoxes& boxes = blocks_[std::size_t(epoch)];
-  const auto wanted = [&](std::size_t at, std::size_t) {
-    const auto b = std::lower_bound(boxes.begin(), boxes.end(), at, [](const auto& e, std::size_t v) { return e.first < v; });
-    if (b == boxes.end() || b->first != at) return true;
-    const Box3d& box = b->second;
+  const auto meets = [&](const Box3d& box) {  // a metre wider for the rebasing's rounding
     return box.min.x() - 1 < x1 && box.max.x() + 1 >= x0 && box.min.y() - 1 < y1 && box.max.y() + 1 >= y0;
   };
-  scanLas(epoch == 0 ? path1_ : path2_, [&](PointCloud& block) {
-    block.rebase(origin_);
-    keep.clear();
-    for (std::size_t i = 0; i < block.size(); ++i) {
-      const double x = absolute(block, i, 0), y = absolute(block, i, 1);
-      if (x >= x0 && x < x1 && y >= y0 && y < y1) keep.push_back(std::uint32_t(i));
-    }
-    out.append(block, keep);
-  }, progress, false, wanted);
+  const std::vector<std::string>& files = files_[std::size_t(epoch)];
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    // A file or a block whose box (from the first pass) misses the window is not decoded.
+    if (!meets(fileBoxes_[std::size_t(epoch)][f])) continue;
+    const BlockBoxes& boxes = blocks_[std::size_t(epoch)][f];
+    const auto wanted = [&](std::size_t at, std::size_t) {
+      const auto b = std::lower_bound(boxes.begin(), boxes.end(), at, [](const auto& e, std::size_t v) { return e.first < v; });
+      return b == boxes.end() || b->first != at || meets(b->second);
+    };
+    scanLas(files[f], [&](PointCloud& block) {
+      block.rebase(origin_);
+      keep.clear();
+      for (std::size_t i = 0; i < block.size(); ++i) {
+        const double x = absolute(block, i, 0), y = absolute(block, i, 1);
+        if (x >= x0 && x < x1 && y >= y0 && y < y1) keep.push_back(std::uint32_t(i));
+      }
+      out.append(block, keep);
+      if (fileOf) fileOf->insert(fileOf->end(), keep.size(), std::uint32_t(f));
+    }, progress, false, wanted);
+  }
   return out;
 }
 
-EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& progress) const {
+EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& progress,
+                               std::vector<std::uint32_t>* fileOf2) const {
   const double x0 = tile.x0 - buffer, y0 = tile.y0 - buffer, x1 = tile.x0 + tile.size + buffer, y1 = tile.y0 + tile.size + buffer;
   // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the read window
   // (closer than its edge), f9 where the stability radius does: a margin beyond the radius,
@@ -170,7 +245,9 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
   double margin = features_ ? double(options_.radius) + 5.0 : 0.0;
   for (;;) {
     PointCloud e[2];
-    for (int k = 0; k < 2; ++k) e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress);
+    std::vector<std::uint32_t> fileOf;
+    for (int k = 0; k < 2; ++k)
+      e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress, k == 1 ? &fileOf : nullptr);
     // A window over the whole pair holds every neighbour.
     const bool whole = x0 - margin <= pairBox_.min.x() && y0 - margin <= pairBox_.min.y() &&
                        x1 + margin > pairBox_.max.x() && y1 + margin > pairBox_.max.y();
@@ -201,19 +278,36 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
     if (changeContext_ && features_ && !e[0].empty() && !e[1].empty())
       ensureChangeContextChannels(e[0], e[1], kDefaultContextRadius, path1_, path2_, progress);
     // The margin served the features only: the window is the tile and its buffer.
-    for (PointCloud& c : e) {
+    for (int k = 0; k < 2; ++k) {
+      PointCloud& c = e[k];
       std::vector<std::uint32_t> inside;
       for (std::size_t i = 0; i < c.size(); ++i) {
         const double x = absolute(c, i, 0), y = absolute(c, i, 1);
         if (x >= x0 && x < x1 && y >= y0 && y < y1) inside.push_back(std::uint32_t(i));
       }
       if (inside.size() < c.size()) c = c.subset(inside);
+      if (k == 1 && fileOf2) {
+        fileOf2->clear();
+        for (const std::uint32_t i : inside) fileOf2->push_back(fileOf[i]);
+      }
     }
     if (e[0].empty() || e[1].empty())
       throw Error("tile " + tile.name + ": " + (e[0].empty() ? path1_ : path2_) +
                   " has no point within the tile and its buffer");
     return EpochPair(std::move(e[0]), std::move(e[1]), path1_, path2_, EpochPair::KeepOrigin{});
   }
+}
+
+EpochPair StreamedPair::fileWindow(std::size_t file, const std::string& name, double buffer,
+                                   std::vector<std::uint32_t>& core2, Progress& progress) const {
+  const Box3d& box = fileBoxes_[1].at(file);
+  const PlanTile tile{name, box.min.x(), box.min.y(), std::max(box.max.x() - box.min.x(), box.max.y() - box.min.y()) + 0.01};
+  std::vector<std::uint32_t> fileOf2;
+  EpochPair w = window(tile, buffer, progress, &fileOf2);
+  core2.clear();
+  for (std::size_t i = 0; i < fileOf2.size(); ++i)
+    if (fileOf2[i] == file) core2.push_back(std::uint32_t(i));
+  return w;
 }
 
 PointCloud StreamedPair::epochWindow(int epoch, const PlanTile& tile, double buffer, Progress& progress) const {

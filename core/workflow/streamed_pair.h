@@ -8,6 +8,11 @@
 // the whole pair read, featured and cut gives (cloud/pair_tiles.h): so a tile predicted from the
 // stream gets the whole pair's clusters.
 //
+// A mosaic — a campaign given as tiles, several files per epoch — streams as one pair: the files
+// of an epoch are read in their order as if they were one file (the same channels and scale, the
+// same CRS), so that a given tile predicted in a window that reaches into its neighbours gets the
+// clusters of the campaign read whole (predict DIR; windowFiles tells a window's points apart).
+//
 // What stays in memory besides the window: the DTM rasters (9 bytes per m² per epoch at the 1 m
 // cell) and the tile list. While one epoch's DTM is built: its minimum-z raster (float, 4 bytes per
 // m²), its SMRF ground test (smrfGroundBandInStrips: 8), and SMRF's working rasters (~55 bytes per
@@ -15,6 +20,7 @@
 // or a building reaches past the halo), not for the whole pair as before (~52 bytes per m²).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,20 +28,35 @@
 
 #include "cloud/epoch_pair.h"
 #include "cloud/pair_tiles.h"
+#include "common/error.h"
 #include "common/progress.h"
 #include "features/hand_crafted.h"
 
 namespace dc3dcd {
 
+// The files of a mosaic's epoch cannot be read as one cloud (channels or scale differ, or the
+// tiles' epoch-2 points overlap in plan).
+class MosaicMismatch : public Error {
+ public:
+  using Error::Error;
+};
+
 class StreamedPair {
  public:
   // True when both files are LAS or LAZ (what can be streamed).
   static bool canStream(const std::string& path1, const std::string& path2);
+  // The same for every file of a mosaic.
+  static bool canStream(const std::vector<std::string>& files1, const std::vector<std::string>& files2);
 
   // The passes over both files: the tiles of `tileSize` m (planTiles), and with `features` the
   // two epochs' DTMs. Throws Error naming the file (unreadable, empty, no overlap, CRS differ, a
   // grid finer than float32).
   StreamedPair(std::string path1, std::string path2, double tileSize, bool features,
+               const FeatureOptions& options = {}, Progress& progress = noProgress());
+  // A mosaic: each epoch's files in their order. tileSize 0: no tile grid (tiles() empty; the
+  // windows of given tiles are asked for). Also throws MosaicMismatch when two files of an epoch
+  // differ in channels or scale, or two epoch-2 files overlap in plan (they cannot be one cloud).
+  StreamedPair(std::vector<std::string> files1, std::vector<std::string> files2, double tileSize, bool features,
                const FeatureOptions& options = {}, Progress& progress = noProgress());
 
   // With the features on, window() adds the change context (features/change_context.h) to both
@@ -48,7 +69,17 @@ class StreamedPair {
   // Both epochs within `buffer` m of the tile (the whole pair's origin and point order), each
   // with f0..f9 when the features are on; cutTile(window, tile, buffer) gives what it gives on
   // the whole pair. Throws Error when an epoch has no point there.
-  EpochPair window(const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
+  // With `fileOf2`: per epoch-2 point of the window, the index of the file it came from.
+  EpochPair window(const PlanTile& tile, double buffer, Progress& progress = noProgress(),
+                   std::vector<std::uint32_t>* fileOf2 = nullptr) const;
+  // A mosaic's given tile `file` (its epoch-2 file) with `buffer` m of its neighbours around it:
+  // window() over the square on its points (a centimetre wider, so that those on its east and
+  // north edges are inside); `core2` gets the window's epoch-2 points of that file, which are all
+  // of them, in file order.
+  EpochPair fileWindow(std::size_t file, const std::string& name, double buffer, std::vector<std::uint32_t>& core2,
+                       Progress& progress = noProgress()) const;
+  // The absolute box of the points of epoch `epoch`'s file `file` (the first pass's, not the header's).
+  const Box3d& fileBox(int epoch, std::size_t file) const { return fileBoxes_[std::size_t(epoch)][file]; }
   // Epoch `epoch`'s (0, 1) points within `buffer` m of the tile as the file holds them (no
   // features), in file order on the pair's origin; empty when it has none there (`dc3dcd tile`).
   PointCloud epochWindow(int epoch, const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
@@ -59,10 +90,15 @@ class StreamedPair {
   using BlockBoxes = std::vector<std::pair<std::size_t, Box3d>>;
 
  private:
-  // The points of epoch `epoch` (0, 1) with absolute x, y in [x0, x1) × [y0, y1), rebased on the origin.
-  PointCloud readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress) const;
+  // The points of epoch `epoch` (0, 1) with absolute x, y in [x0, x1) × [y0, y1), rebased on the
+  // origin; `fileOf` (optional) gets each point's file.
+  PointCloud readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress,
+                        std::vector<std::uint32_t>* fileOf = nullptr) const;
+  // Every block of every file of epoch `epoch`, in order (the pair's point order).
+  void scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress) const;
 
-  std::string path1_, path2_;
+  std::vector<std::string> files_[2];
+  std::string path1_, path2_;  // the epochs' names in messages: the file, or the first file and how many more
   bool features_;
   bool changeContext_ = false;
   FeatureOptions options_;
@@ -70,7 +106,8 @@ class StreamedPair {
   Box3d pairBox_;  // absolute, both epochs
   std::vector<PlanTile> tiles_;
   std::vector<DtmRaster> dtm_;  // epoch 1, epoch 2 (features on)
-  std::vector<BlockBoxes> blocks_;  // epoch 1, epoch 2
+  std::vector<BlockBoxes> blocks_[2];  // per epoch, per file
+  std::vector<Box3d> fileBoxes_[2];    // per epoch, per file
   PointCloud heads_[2];             // each file's channels and header, no points, on the origin
 };
 

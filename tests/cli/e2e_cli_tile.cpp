@@ -292,4 +292,19 @@ TEST_CASE("sliver tiles: train, run and predict DIR name them; the model is the 
     const std::string ids = slurp(txt + "/corner.txt");
     CHECK_EQ(std::size_t(std::count(ids.begin(), ids.end(), '\n')), dc3dcd::readCloud(corner + "/epoch2.las").size());
   }
+  // The corner lies inside a tile: predict DIR says why the tiles are predicted each alone.
+  CHECK(predicted.err.find("corner/epoch2.las overlaps") != std::string::npos);
+  // Without it the tiles are one mosaic, each predicted among its neighbours' points: the
+  // sliver too.
+  const std::string mosaicDir = tempDir() + "/sliver_tiles_mosaic", mosaicTxt = tempDir() + "/sliver_mosaic";
+  fs::copy(dir, mosaicDir, fs::copy_options::recursive);
+  fs::remove_all(mosaicDir + "/corner");
+  const CliResult mosaic = runCli("predict " + tempDir() + "/sliver.dc3dcd " + mosaicDir + " --txt " + mosaicTxt);
+  REQUIRE(mosaic.code == 0);
+  CHECK(mosaic.err.find("too few") == std::string::npos);
+  CHECK(mosaic.out.find("predicted 5 tiles") != std::string::npos);
+  for (const auto& t : fs::directory_iterator(mosaicDir)) {
+    const std::string ids = slurp(mosaicTxt + "/" + t.path().filename().string() + ".txt");
+    CHECK_EQ(std::size_t(std::count(ids.begin(), ids.end(), '\n')), dc3dcd::readCloud((t.path() / "epoch2.las").string()).size());
+  }
 }

@@ -4,6 +4,7 @@
 // LAS/LAZ files (workflow/streamed_pair.h), the same tiles, the same points in each window, the
 // same features and the same clusters as the pair read whole, featured whole, then cut.
 #include <algorithm>
+#include <filesystem>
 #include <set>
 
 #include "../data/synthetic_scene.h"
@@ -246,4 +247,88 @@ TEST_CASE("streamed tiles: what cannot be streamed is said, naming the file") {
   const std::string none = test::tempDir() + "/none.las";
   writeCloud(empty, none);
   CHECK_THROWS_WITH(StreamedPair(p1, none, 30, true), "none.las");
+}
+
+namespace {
+
+// `pair` written as tile files of `size` m without buffer (every point in one tile, in the
+// pair's order), the grid's order: a campaign given as tiles. Returns each epoch's files.
+std::pair<std::vector<std::string>, std::vector<std::string>> writeTiles(const EpochPair& pair, double size) {
+  std::pair<std::vector<std::string>, std::vector<std::string>> files;
+  const std::string dir = test::tempDir() + "/tiles" + std::to_string(int(size)) + "/";
+  std::filesystem::create_directories(dir);
+  for (const PlanTile& tile : planTiles(pair, size)) {
+    const CutTile cut = cutTile(pair, tile, 0);
+    files.first.push_back(dir + tile.name + "_e1.las");
+    files.second.push_back(dir + tile.name + "_e2.las");
+    writeCloud(cut.pair.epoch1(), files.first.back());
+    writeCloud(cut.pair.epoch2(), files.second.back());
+  }
+  return files;
+}
+
+}  // namespace
+
+TEST_CASE("a campaign given as tiles: each predicted among its neighbours' points gets the whole pair's clusters, under two tilings") {
+  const ModelConfig config = tinyConfig();
+  ChangeSegmentationModel model(config, 4);
+  const auto [p1, p2] = writeScene("las");
+  const EpochPair raw = loadEpochPair(p1, p2);
+  EpochPair whole = raw;
+  ensureNetworkInputs(whole, config.network);
+  const std::vector<std::int32_t> reference = predictTiled(model, whole, 30);
+  const double buffer = predictionBuffer(config);
+  for (const double size : {30.0, 55.0}) {
+    const auto [files1, files2] = writeTiles(raw, size);
+    REQUIRE(files2.size() >= 4);
+    REQUIRE(StreamedPair::canStream(files1, files2));
+    StreamedPair mosaic(files1, files2, 0, true);
+    mosaic.setChangeContext(true);
+    CHECK(mosaic.tiles().empty());
+    std::vector<std::int32_t> cluster(whole.epoch2().size(), -1);
+    for (std::size_t t = 0; t < files2.size(); ++t) {
+      std::vector<std::uint32_t> core2;
+      EpochPair window = mosaic.fileWindow(t, "tile" + std::to_string(t), buffer, core2);
+      const std::vector<std::uint32_t> ids = pointIds(window.epoch2());
+      // Its core is its own file's points, all of them, in file order.
+      const std::vector<std::uint32_t> own = pointIds(readCloud(files2[t]));
+      REQUIRE(core2.size() == own.size());
+      for (std::size_t j = 0; j < own.size(); ++j) CHECK_EQ(ids[core2[j]], own[j]);
+      CHECK(window.epoch2().size() > core2.size() || files2.size() == 1);  // neighbours' points around it
+      TrainingData data = windowPredictionData(std::move(window), core2, config, {"e1", "e2", "tile"});
+      const PredictJobResult r = runPredictJob(model, data, PredictOutputs{}, nlohmann::json::object());
+      REQUIRE(r.tiles[0].cluster.size() == core2.size());
+      for (std::size_t j = 0; j < core2.size(); ++j) {
+        CHECK_EQ(cluster[ids[core2[j]]], -1);  // in one tile only
+        cluster[ids[core2[j]]] = r.tiles[0].cluster[j];
+      }
+    }
+    CHECK_EQ(differences(cluster, reference), std::size_t(0));
+  }
+}
+
+TEST_CASE("a campaign given as tiles: files that cannot be one cloud are said, naming the file") {
+  const auto [p1, p2] = writeScene("las");
+  const EpochPair raw = loadEpochPair(p1, p2);
+  auto [files1, files2] = writeTiles(raw, 55);
+  REQUIRE(files2.size() >= 2);
+  PointCloud other = readCloud(files2[1]);
+  other.add<std::uint32_t>("extra_channel", std::vector<std::uint32_t>(other.size(), 7));
+  writeCloud(other, files2[1]);
+  const auto refused = [](const std::vector<std::string>& f1, const std::vector<std::string>& f2, const std::string& file,
+                          const std::string& why) {
+    try {
+      StreamedPair mosaic(f1, f2, 0, true);
+      CHECK(false);  // not reached
+    } catch (const MosaicMismatch& e) {
+      CHECK(std::string(e.what()).find(file) != std::string::npos);
+      CHECK(std::string(e.what()).find(why) != std::string::npos);
+    }
+  };
+  refused(files1, files2, files2[1], "channels");
+  // A tile with a buffer: its points overlap its neighbours'.
+  writeCloud(readCloud(files2[0]), files2[1]);
+  const CutTile buffered = cutTile(raw, planTiles(raw, 55)[0], 10);
+  writeCloud(buffered.pair.epoch2(), files2[0]);
+  refused(files1, files2, "overlaps", "tiles with buffers");
 }
