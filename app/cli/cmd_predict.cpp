@@ -156,50 +156,6 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
   printPredictionTime(mine.size(), predictSeconds, statsSeconds);
 }
 
-// `predict MODEL DIR` of LAS/LAZ tiles: the tiles as one mosaic (workflow/streamed_pair.h), each
-// of `mine` predicted in a window reaching predictionBuffer m into its neighbours, its outputs
-// its own epoch-2 points in its file's order. So a point near a tile's edge gets the cluster the
-// campaign read whole would give it, and a sliver is predicted with its neighbours' points. False
-// (and said) when the tiles cannot be one mosaic: their channels or scales differ.
-bool predictMosaic(ChangeSegmentationModel& model, const std::string& modelPath, const ModelConfig& grid,
-                   const std::vector<PairFiles>& all, const std::vector<std::size_t>& mine, const PredictOutputs& dirs,
-                   Progress& bar) {
-  SubProgress prepare(bar, 0.0, 0.2), rest(bar, 0.2, 1.0);
-  std::vector<std::string> files1, files2;
-  for (const PairFiles& f : all) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
-  std::optional<StreamedPair> mosaic;
-  try {
-    mosaic.emplace(files1, files2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
-  } catch (const MosaicMismatch& e) {
-    logWarning(std::string("predict: the tiles are predicted each alone, without their neighbours' points at their edges: ") + e.what());
-    return false;
-  }
-  mosaic->setChangeContext(grid.network.takesChangeContext());
-  const double buffer = predictionBuffer(grid);
-  const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
-  double predictSeconds = 0, statsSeconds = 0;
-  for (std::size_t k = 0; k < mine.size(); ++k) {
-    const PairFiles& f = all[mine[k]];
-    SubProgress step(rest, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
-    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 1.0);
-    std::vector<std::uint32_t> core2;
-    EpochPair window = mosaic->fileWindow(mine[k], f.name, buffer, core2, read);
-    TrainingData data = windowPredictionData(std::move(window), std::move(core2), grid, f, index);
-    const nlohmann::json record = makeRunRecord(
-        "predict", model.seed(),
-        {{"model", modelPath}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
-         {"mosaic_tiles", all.size()}, {"tile_buffer_m", buffer}, {"grid_spacing_m", grid.data.gridSpacing},
-         {"preparation", mosaic->record()}, {"config", config}});
-    const PredictOutputs out = tileOutputs(dirs, f.name);
-    const PredictJobResult r = runPredictJob(model, data, out, record, predict);
-    printPrediction(r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
-    predictSeconds += r.predictSeconds;
-    statsSeconds += r.statsSeconds;
-  }
-  printPredictionTime(mine.size(), predictSeconds, statsSeconds);
-  return true;
-}
-
 }  // namespace
 
 void printPrediction(const PredictJobResult& r, std::size_t tile, const std::string& name, const PredictOutputs& out) {
@@ -218,6 +174,45 @@ void printPrediction(const PredictJobResult& r, std::size_t tile, const std::str
 void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds) {
   std::printf("predicted %zu tile%s in %.1f s (statistics %.1f s)\n", tiles, tiles == 1 ? "" : "s", predictSeconds,
               statsSeconds);
+}
+
+bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, const std::vector<PairFiles>& all,
+                   const std::vector<std::size_t>& mine, const PredictOutputs& dirs, const PairPreparation& preparation,
+                   const MosaicRecord& record, Progress& bar, const MosaicTileDone& done) {
+  std::vector<std::string> files1, files2;
+  for (const PairFiles& f : all) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
+  if (all.size() < 2 || preparation.removeOutliers || preparation.registerEpochs || preparation.reprojectEpoch2 ||
+      !StreamedPair::canStream(files1, files2))
+    return false;
+  SubProgress prepare(bar, 0.0, 0.2), rest(bar, 0.2, 1.0);
+  std::optional<StreamedPair> mosaic;
+  try {
+    mosaic.emplace(files1, files2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
+  } catch (const MosaicMismatch& e) {
+    logWarning(std::string("the tiles are predicted each alone, without their neighbours' points at their edges: ") + e.what());
+    return false;
+  }
+  mosaic->setChangeContext(grid.network.takesChangeContext());
+  const double buffer = predictionBuffer(grid);
+  double predictSeconds = 0, statsSeconds = 0;
+  for (std::size_t k = 0; k < mine.size(); ++k) {
+    const PairFiles& f = all[mine[k]];
+    SubProgress step(rest, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
+    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 1.0);
+    std::vector<std::uint32_t> core2;
+    EpochPair window = mosaic->fileWindow(mine[k], f.name, buffer, core2, read);
+    TrainingData data = windowPredictionData(std::move(window), std::move(core2), grid, f, index);
+    nlohmann::json r0 = record(f);
+    r0["config"]["mosaic"] = {{"tiles", all.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
+    const PredictOutputs out = tileOutputs(dirs, f.name);
+    PredictJobResult r = runPredictJob(model, data, out, r0, predict);
+    printPrediction(r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
+    predictSeconds += r.predictSeconds;
+    statsSeconds += r.statsSeconds;
+    if (done) done(mine[k], r);
+  }
+  printPredictionTime(mine.size(), predictSeconds, statsSeconds);
+  return true;
 }
 
 bool predictTile(const PairFiles& tile, const std::vector<SliverTile>& slivers, const std::function<void()>& predict) {
@@ -328,11 +323,12 @@ void registerPredict(CLI::App& app) {
       const PairPreparation& preparation = resolvePairPreparation(o->prep);
       if (o->tileSize > 0)
         return predictCutTiles(model, o->model, grid, pairs[0], o->tileSize, {part, parts}, o->out, preparation, bar);
-      std::vector<std::string> files1, files2;
-      for (const PairFiles& f : allTiles) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
-      if (o->inputs.size() == 1 && allTiles.size() > 1 && !preparation.removeOutliers && !preparation.registerEpochs &&
-          !preparation.reprojectEpoch2 && StreamedPair::canStream(files1, files2) &&
-          predictMosaic(model, o->model, grid, allTiles, myTiles, o->out, bar))
+      const auto mosaicRecord = [&](const PairFiles& f) {
+        return makeRunRecord("predict", model.seed(),
+                             {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
+                              {"grid_spacing_m", grid.data.gridSpacing}, {"config", config}});
+      };
+      if (o->inputs.size() == 1 && predictMosaic(model, grid, allTiles, myTiles, o->out, preparation, mosaicRecord, bar))
         return;
       double predictSeconds = 0, statsSeconds = 0;
       std::size_t predicted = 0;

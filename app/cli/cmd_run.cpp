@@ -2,7 +2,9 @@
 // method in one command on the same data in memory. A directory of pairs is predicted and scored
 // whole: every tile it trains on gets its outputs under its name, and one cumulative report.
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "common/process_group.h"
 #include "eval/tile_eval.h"
@@ -71,6 +73,48 @@ void registerRun(CLI::App& app) {
           predictTile(s.files, o->train.slivers,
                       [&] { predictAlone(s.files, tileOutputs({tileDir, o->txt, tileDir}, s.files.name), noProgress()); });
       };
+      // With --truth: every trained tile's clusters scored together under one mapping.
+      const auto scoreTiles = [&](std::vector<std::vector<std::int32_t>>& clusters) {
+        if (truth.empty()) return;
+        std::vector<TileLabels> labels;
+        for (std::size_t t = 0; t < data.files.size(); ++t) {
+          if (clusters[t].size() != truth[t].size())
+            throw Error("run: tile " + data.files[t].name + ": " + std::to_string(clusters[t].size()) + " predicted points for " +
+                        std::to_string(truth[t].size()) + " truth values (internal)");
+          labels.push_back({data.files[t].name, std::move(clusters[t]), truth[t]});
+        }
+        EvalOptions eo;
+        eo.clusters = config.network.clusters;
+        eo.seed = job.settings.seed;
+        const TiledEvalReport report = evaluateTiles(std::move(labels), ClassSchema::load(job.truthSchema), eo);
+        writeJsonFile(outputPath(o->dir, "report.json"), report.toJson());
+        std::printf("\nDC3DCD (%s, K = %d, majority mapping on epoch 2 of %s)\n%s", backboneName(config.network.backbone).c_str(),
+                    config.network.clusters,
+                    tiles ? ("all " + std::to_string(data.files.size()) + " tiles together").c_str() : data.files[0].name.c_str(),
+                    report.table().c_str());
+      };
+      // LAS/LAZ tiles as one mosaic: this rank's tiles (and rank 0 the slivers) each predicted
+      // among its neighbours' points, as predict DIR does.
+      std::vector<std::vector<std::int32_t>> mosaicClusters(data.files.size());
+      if (tiles) {
+        const std::vector<PairFiles> all = epochPairsFromArguments(o->train.inputs);
+        std::map<std::string, std::size_t> trainedTile;
+        for (std::size_t t = 0; t < data.files.size(); ++t) trainedTile[data.files[t].name] = t;
+        std::vector<std::size_t> mine;
+        for (std::size_t i = 0; i < all.size(); ++i) {
+          const bool sliver = std::any_of(o->train.slivers.begin(), o->train.slivers.end(),
+                                          [&](const SliverTile& s) { return s.files.name == all[i].name; });
+          if (trainedTile.count(all[i].name) || (sliver && (!job.ranks || job.ranks->rank() == 0))) mine.push_back(i);
+        }
+        const auto keep = [&](std::size_t i, PredictJobResult& r) {
+          if (const auto it = trainedTile.find(all[i].name); it != trainedTile.end()) mosaicClusters[it->second] = std::move(r.tiles[0].cluster);
+        };
+        if (predictMosaic(model, config, all, mine, {tileDir, o->txt, tileDir}, resolvePairPreparation(o->train.prep),
+                          [&](const PairFiles&) { return trained.record; }, predict, keep)) {
+          scoreTiles(mosaicClusters);
+          return;
+        }
+      }
       if (data.pairs.empty()) {  // streamed tiles: read again one at a time (truth is then not read)
         for (std::size_t t = 0; t < data.files.size(); ++t) {
           const double n = double(data.files.size());
@@ -87,19 +131,9 @@ void registerRun(CLI::App& app) {
       predictSlivers();
       printPredictionTime(data.files.size() + alone, predicted.predictSeconds + predictSeconds,
                           predicted.statsSeconds + statsSeconds);
-      if (truth.empty()) return;
-      std::vector<TileLabels> labels;
-      for (std::size_t t = 0; t < data.files.size(); ++t)
-        labels.push_back({data.files[t].name, std::move(predicted.tiles[t].cluster), truth[t]});
-      EvalOptions eo;
-      eo.clusters = config.network.clusters;
-      eo.seed = job.settings.seed;
-      const TiledEvalReport report = evaluateTiles(std::move(labels), ClassSchema::load(job.truthSchema), eo);
-      writeJsonFile(outputPath(o->dir, "report.json"), report.toJson());
-      std::printf("\nDC3DCD (%s, K = %d, majority mapping on epoch 2 of %s)\n%s", backboneName(config.network.backbone).c_str(),
-                  config.network.clusters,
-                  tiles ? ("all " + std::to_string(data.files.size()) + " tiles together").c_str() : data.files[0].name.c_str(),
-                  report.table().c_str());
+      std::vector<std::vector<std::int32_t>> clusters;
+      for (RawPrediction& p : predicted.tiles) clusters.push_back(std::move(p.cluster));
+      scoreTiles(clusters);
     });
   });
 }

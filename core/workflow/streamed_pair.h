@@ -11,7 +11,8 @@
 // A mosaic — a campaign given as tiles, several files per epoch — streams as one pair: the files
 // of an epoch are read in their order as if they were one file (the same channels and scale, the
 // same CRS), so that a given tile predicted in a window that reaches into its neighbours gets the
-// clusters of the campaign read whole (predict DIR; windowFiles tells a window's points apart).
+// clusters of the campaign read whole (predict DIR, fileWindow), but for the rounding of float
+// sums over points that come tile by tile rather than in the whole file's order.
 //
 // What stays in memory besides the window: the DTM rasters (9 bytes per m² per epoch at the 1 m
 // cell) and the tile list. While one epoch's DTM is built: its minimum-z raster (float, 4 bytes per

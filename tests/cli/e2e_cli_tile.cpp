@@ -3,6 +3,7 @@
 // every record and attribute as the source gave it (LAS and LAZ input, a real pair with its CRS and
 // a tile with no epoch-1 point, skipped); with a buffer, those within B m of it; `run DIR` and
 // `eval` take the directory; bad input is one line.
+#include <sstream>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -147,7 +148,7 @@ TEST_CASE("a real pair: its CRS and GPS time kept, a tile with no epoch-1 point 
   CHECK(dc3dcd::readCloud(out + "/634000_4831400/epoch1.las").has("gps_time"));
 }
 
-TEST_CASE("run and eval take the tile directory") {
+TEST_CASE("run and eval take the tile directory; run DIR and predict DIR give each tile the clusters of the pair cut with buffers") {
   const std::string sim = simulatedPairDir(3, 80);
   const std::string dir = cut(sim + "/epoch1.las", sim + "/epoch2.las", "--tile-size 50", "tiles");
   const std::string run = tempDir() + "/run";
@@ -171,7 +172,22 @@ TEST_CASE("run and eval take the tile directory") {
     REQUIRE(fs::exists(dir + "/" + name + "/epoch2.las"));
     const std::string ids = slurp(p.path().string());
     CHECK_EQ(std::size_t(std::count(ids.begin(), ids.end(), '\n')), dc3dcd::readCloud(dir + "/" + name + "/epoch2.las").size());
+    // run DIR predicted the tiles as one mosaic, each among its neighbours' points: the clusters
+    // of the pair cut with buffers but for the float rounding of sums over the points in another
+    // order (the mosaic's points come tile by tile; a few points in 10 000).
+    const std::string mosaic = slurp(run + "/txt/" + name + ".txt");
+    std::istringstream a(ids), b(mosaic);
+    std::size_t points = 0, same = 0;
+    for (std::string x, y; std::getline(a, x) && std::getline(b, y); ++points) same += x == y;
+    CHECK_EQ(points, dc3dcd::readCloud(dir + "/" + name + "/epoch2.las").size());
+    CHECK(same * 1000 >= points * 999);
     ++tiles;
+  }
+  // predict DIR reads the tiles as run DIR does.
+  REQUIRE(runCli("--quiet predict " + run + "/model.dc3dcd " + dir + " --txt " + tempDir() + "/dir_pred").code == 0);
+  for (const auto& t : fs::directory_iterator(dir)) {
+    const std::string name = t.path().filename().string();
+    CHECK(slurp(tempDir() + "/dir_pred/" + name + ".txt") == slurp(run + "/txt/" + name + ".txt"));
   }
   CHECK_EQ(tiles, std::size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator())));
 }

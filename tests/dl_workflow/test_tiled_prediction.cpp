@@ -269,6 +269,8 @@ std::pair<std::vector<std::string>, std::vector<std::string>> writeTiles(const E
 
 }  // namespace
 
+// On this scene bit for bit; in general but for float sums over the points in the mosaic's order
+// (a few points in 10 000 of a simulated pair, e2e_cli_tile).
 TEST_CASE("a campaign given as tiles: each predicted among its neighbours' points gets the whole pair's clusters, under two tilings") {
   const ModelConfig config = tinyConfig();
   ChangeSegmentationModel model(config, 4);
