@@ -24,6 +24,7 @@
 #include "workflow/change_map_export.h"
 #include "workflow/forest_job.h"
 #include "workflow/run_record.h"
+#include "io/las.h"
 #include "workflow/streamed_pair.h"
 
 namespace dc3dcd::cli {
@@ -176,34 +177,69 @@ void printPredictionTime(std::size_t tiles, double predictSeconds, double statsS
               statsSeconds);
 }
 
+namespace {
+
+// How far past a tile's buffer its neighbourhood reaches: the features' margin and SMRF's halo
+// (2 × 66 rows of 1 m cells: the opening of radius 33 m and its inpainting), so that the DTM and
+// the features of the tile and its buffer are those of the campaign read whole.
+constexpr double kNeighbourhoodReach = 150.0;
+
+bool planOverlaps(const Box3d& a, const Box3d& b, double margin = 0) {
+  return a.min.x() - margin < b.max.x() && b.min.x() < a.max.x() + margin && a.min.y() - margin < b.max.y() &&
+         b.min.y() < a.max.y() + margin;
+}
+
+}  // namespace
+
 bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, const std::vector<PairFiles>& all,
                    const std::vector<std::size_t>& mine, const PredictOutputs& dirs, const PairPreparation& preparation,
-                   const MosaicRecord& record, Progress& bar, const MosaicTileDone& done) {
+                   const MosaicRecord& record, const MosaicAlone& alone, Progress& bar, const MosaicTileDone& done) {
   std::vector<std::string> files1, files2;
   for (const PairFiles& f : all) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
   if (all.size() < 2 || preparation.removeOutliers || preparation.registerEpochs || preparation.reprojectEpoch2 ||
       !StreamedPair::canStream(files1, files2))
     return false;
-  SubProgress prepare(bar, 0.0, 0.2), rest(bar, 0.2, 1.0);
-  std::optional<StreamedPair> mosaic;
-  try {
-    mosaic.emplace(files1, files2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
-  } catch (const MosaicMismatch& e) {
-    logWarning(std::string("the tiles are predicted each alone, without their neighbours' points at their edges: ") + e.what());
-    return false;
+  // The headers' boxes choose each tile's neighbours (no point is decoded for that). Tiles whose
+  // epoch-2 boxes overlap (cut with buffers) are predicted each alone.
+  std::vector<Box3d> box1, box2;
+  for (std::size_t t = 0; t < all.size(); ++t) {
+    box1.push_back(inspectLas(files1[t]).bounds);
+    box2.push_back(inspectLas(files2[t]).bounds);
   }
-  mosaic->setChangeContext(grid.network.takesChangeContext());
+  for (std::size_t a = 0; a < all.size(); ++a)
+    for (std::size_t b = a + 1; b < all.size(); ++b)
+      if (planOverlaps(box2[a], box2[b])) {
+        logWarning("the tiles are predicted each alone, without their neighbours' points at their edges: " + files2[b] +
+                   " overlaps " + files2[a] + " in plan (tiles with buffers?)");
+        return false;
+      }
   const double buffer = predictionBuffer(grid);
   double predictSeconds = 0, statsSeconds = 0;
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const PairFiles& f = all[mine[k]];
-    SubProgress step(rest, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
-    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 1.0);
+    SubProgress step(bar, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
+    SubProgress prepare(step, 0.0, 0.3), read(step, 0.3, 0.4), index(step, 0.4, 0.5), predict(step, 0.5, 1.0);
+    // The tile and its neighbours within reach, as one mosaic (workflow/streamed_pair.h); the
+    // tile first.
+    std::vector<std::string> near1{files1[mine[k]]}, near2{files2[mine[k]]};
+    for (std::size_t t = 0; t < all.size(); ++t)
+      if (t != mine[k] && (planOverlaps(box2[mine[k]], box1[t], buffer + kNeighbourhoodReach) ||
+                           planOverlaps(box2[mine[k]], box2[t], buffer + kNeighbourhoodReach)))
+        near1.push_back(files1[t]), near2.push_back(files2[t]);
+    std::optional<StreamedPair> mosaic;
+    try {
+      mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
+    } catch (const MosaicMismatch& e) {
+      logWarning("tile " + f.name + " is predicted alone, without its neighbours' points at its edges: " + e.what());
+      alone(f, step);
+      continue;
+    }
+    mosaic->setChangeContext(grid.network.takesChangeContext());
     std::vector<std::uint32_t> core2;
-    EpochPair window = mosaic->fileWindow(mine[k], f.name, buffer, core2, read);
+    EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
     TrainingData data = windowPredictionData(std::move(window), std::move(core2), grid, f, index);
     nlohmann::json r0 = record(f);
-    r0["config"]["mosaic"] = {{"tiles", all.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
+    r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
     const PredictOutputs out = tileOutputs(dirs, f.name);
     PredictJobResult r = runPredictJob(model, data, out, r0, predict);
     printPrediction(r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
@@ -328,17 +364,11 @@ void registerPredict(CLI::App& app) {
                              {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
                               {"grid_spacing_m", grid.data.gridSpacing}, {"config", config}});
       };
-      if (o->inputs.size() == 1 && predictMosaic(model, grid, allTiles, myTiles, o->out, preparation, mosaicRecord, bar))
-        return;
       double predictSeconds = 0, statsSeconds = 0;
-      std::size_t predicted = 0;
-      for (std::size_t t = 0; t < pairs.size(); ++t) {
-        // One tile in memory at a time: its data goes when the next one is read.
-        const PairFiles& f = pairs[t];
-        const double n = double(pairs.size());
-        SubProgress tile(bar, double(t) / n, double(t + 1) / n);
-        SubProgress prepare(tile, 0.0, 0.3), predict(tile, 0.3, 1.0);
-        predicted += predictTile(f, slivers, [&] {
+      // One tile in memory at a time: its data goes when the next one is read.
+      const auto predictAlone = [&](const PairFiles& f, const std::string& label, Progress& tile) {
+        return predictTile(f, slivers, [&] {
+          SubProgress prepare(tile, 0.0, 0.3), predict(tile, 0.3, 1.0);
           TrainingData data = prepareTrainingData({f}, grid, {}, prepare, &preparation);
           const nlohmann::json record = makeRunRecord(
               "predict", model.seed(),
@@ -346,12 +376,22 @@ void registerPredict(CLI::App& app) {
                {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", data.preparations[0]}, {"config", config}});
           const PredictOutputs out = tiles ? tileOutputs(o->out, f.name) : o->out;
           const PredictJobResult r = runPredictJob(model, data, out, record, predict);
-          printPrediction(r, 0, tiles ? "tile " + std::to_string(t + 1) + "/" + std::to_string(pairs.size()) + " " + f.name
-                                      : f.epoch2,
-                          out);
+          printPrediction(r, 0, label, out);
           predictSeconds += r.predictSeconds;
           statsSeconds += r.statsSeconds;
         });
+      };
+      if (o->inputs.size() == 1 &&
+          predictMosaic(model, grid, allTiles, myTiles, o->out, preparation, mosaicRecord,
+                        [&](const PairFiles& f, Progress& p) { predictAlone(f, "tile " + f.name, p); }, bar))
+        return;
+      std::size_t predicted = 0;
+      for (std::size_t t = 0; t < pairs.size(); ++t) {
+        const PairFiles& f = pairs[t];
+        const double n = double(pairs.size());
+        SubProgress tile(bar, double(t) / n, double(t + 1) / n);
+        predicted += predictAlone(
+            f, tiles ? "tile " + std::to_string(t + 1) + "/" + std::to_string(pairs.size()) + " " + f.name : f.epoch2, tile);
       }
       printPredictionTime(predicted, predictSeconds, statsSeconds);
     });

@@ -109,8 +109,19 @@ void registerRun(CLI::App& app) {
         const auto keep = [&](std::size_t i, PredictJobResult& r) {
           if (const auto it = trainedTile.find(all[i].name); it != trainedTile.end()) mosaicClusters[it->second] = std::move(r.tiles[0].cluster);
         };
+        const auto alone = [&](const PairFiles& f, Progress& p) {
+          const auto it = trainedTile.find(f.name);
+          if (it != trainedTile.end()) {  // read again, its clusters kept for --truth
+            TrainingData one = prepareTrainingData({f}, config, job.settings.features, p, &resolvePairPreparation(o->train.prep));
+            PredictJobResult r = runPredictJob(model, one, out[it->second], trained.record, p);
+            printPrediction(r, 0, "tile " + f.name, out[it->second]);
+            mosaicClusters[it->second] = std::move(r.tiles[0].cluster);
+            return;
+          }
+          predictTile(f, o->train.slivers, [&] { predictAlone(f, tileOutputs({tileDir, o->txt, tileDir}, f.name), p); });
+        };
         if (predictMosaic(model, config, all, mine, {tileDir, o->txt, tileDir}, resolvePairPreparation(o->train.prep),
-                          [&](const PairFiles&) { return trained.record; }, predict, keep)) {
+                          [&](const PairFiles&) { return trained.record; }, alone, predict, keep)) {
           scoreTiles(mosaicClusters);
           return;
         }

@@ -53,20 +53,24 @@ void printPredictionTime(std::size_t tiles, double predictSeconds, double statsS
 // no output, and this returns false. Any other tile's error goes on up.
 bool predictTile(const dc3dcd::PairFiles& tile, const std::vector<dc3dcd::SliverTile>& slivers,
                  const std::function<void()>& predict);
-// A directory's LAS/LAZ tiles as one mosaic (workflow/streamed_pair.h), for predict DIR and run
-// DIR: each tile of `mine` (indices into `all`) predicted among its neighbours' points within
-// predictionBuffer(grid), so that it gets the clusters of the tiles read whole (but for float
-// rounding: the points come tile by tile); its outputs under
-// its name in `dirs` (tileOutputs), record(tile) its run record (the mosaic added to its config),
-// then done(index, prediction). False, having predicted nothing, when the tiles cannot be one
-// mosaic: one tile, PLY, a preparation that needs each pair whole, or MosaicMismatch (channels,
-// scales, tiles that overlap: said in a warning).
+// A directory's LAS/LAZ tiles read as a campaign, for predict DIR and run DIR: each tile of
+// `mine` (indices into `all`) read with its neighbours within reach as one mosaic
+// (workflow/streamed_pair.h; neighbours chosen by their headers' boxes) and predicted among their
+// points within predictionBuffer(grid), so that it gets the clusters of the tiles read whole (but
+// for float rounding: the points come tile by tile). Its outputs go under its name in `dirs`
+// (tileOutputs), record(tile) is its run record (the mosaic added to its config), then
+// done(index, prediction). A tile whose neighbourhood cannot be one cloud (MosaicMismatch:
+// channels or scales differ) is said and given to alone(). False, having predicted nothing, when
+// the tiles are not a campaign: one tile, PLY, a preparation that needs each pair whole, or
+// tiles whose epoch-2 boxes overlap (cut with buffers: said).
 using MosaicRecord = std::function<nlohmann::json(const dc3dcd::PairFiles&)>;
+using MosaicAlone = std::function<void(const dc3dcd::PairFiles&, dc3dcd::Progress&)>;
 using MosaicTileDone = std::function<void(std::size_t, dc3dcd::PredictJobResult&)>;
 bool predictMosaic(dc3dcd::ChangeSegmentationModel& model, const dc3dcd::ModelConfig& grid,
                    const std::vector<dc3dcd::PairFiles>& all, const std::vector<std::size_t>& mine,
                    const dc3dcd::PredictOutputs& dirs, const dc3dcd::PairPreparation& preparation,
-                   const MosaicRecord& record, dc3dcd::Progress& bar, const MosaicTileDone& done = {});
+                   const MosaicRecord& record, const MosaicAlone& alone, dc3dcd::Progress& bar,
+                   const MosaicTileDone& done = {});
 // UsageError when an output path given for a directory of pairs looks like a file (x.las, x.txt).
 void requireOutputDirectories(const char* command, const std::vector<std::string>& paths);
 // One line per finished epoch on stderr (unless --quiet).
