@@ -215,6 +215,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       }
   const double buffer = predictionBuffer(grid);
   double predictSeconds = 0, statsSeconds = 0;
+  std::size_t predicted = 0;
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const PairFiles& f = all[mine[k]];
     SubProgress step(bar, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
@@ -227,27 +228,35 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
                            planOverlaps(box2[mine[k]], box2[t], buffer + kNeighbourhoodReach)))
         near1.push_back(files1[t]), near2.push_back(files2[t]);
     std::optional<StreamedPair> mosaic;
+    std::optional<TrainingData> data;
     try {
       mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
+      mosaic->setChangeContext(grid.network.takesChangeContext());
+      std::vector<std::uint32_t> core2;
+      EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
+      data.emplace(windowPredictionData(std::move(window), std::move(core2), grid, f, index));
     } catch (const MosaicMismatch& e) {
       logWarning("tile " + f.name + " is predicted alone, without its neighbours' points at its edges: " + e.what());
-      alone(f, step);
+      predicted += alone(f, step);
+      continue;
+    } catch (const Error& e) {
+      // A neighbour's file unreadable, a sliver with no neighbour near it: said, then the tile
+      // alone (which names what is wrong with the tile itself, or that a sliver gets no output).
+      logWarning("tile " + f.name + " is predicted alone: " + e.what());
+      predicted += alone(f, step);
       continue;
     }
-    mosaic->setChangeContext(grid.network.takesChangeContext());
-    std::vector<std::uint32_t> core2;
-    EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
-    TrainingData data = windowPredictionData(std::move(window), std::move(core2), grid, f, index);
     nlohmann::json r0 = record(f);
     r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
     const PredictOutputs out = tileOutputs(dirs, f.name);
-    PredictJobResult r = runPredictJob(model, data, out, r0, predict);
+    PredictJobResult r = runPredictJob(model, *data, out, r0, predict);
     printPrediction(r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
     predictSeconds += r.predictSeconds;
     statsSeconds += r.statsSeconds;
     if (done) done(mine[k], r);
+    ++predicted;
   }
-  printPredictionTime(mine.size(), predictSeconds, statsSeconds);
+  printPredictionTime(predicted, predictSeconds, statsSeconds);
   return true;
 }
 
@@ -383,7 +392,7 @@ void registerPredict(CLI::App& app) {
       };
       if (o->inputs.size() == 1 &&
           predictMosaic(model, grid, allTiles, myTiles, o->out, preparation, mosaicRecord,
-                        [&](const PairFiles& f, Progress& p) { predictAlone(f, "tile " + f.name, p); }, bar))
+                        [&](const PairFiles& f, Progress& p) { return predictAlone(f, "tile " + f.name, p); }, bar))
         return;
       std::size_t predicted = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {

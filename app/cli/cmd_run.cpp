@@ -116,9 +116,9 @@ void registerRun(CLI::App& app) {
             PredictJobResult r = runPredictJob(model, one, out[it->second], trained.record, p);
             printPrediction(r, 0, "tile " + f.name, out[it->second]);
             mosaicClusters[it->second] = std::move(r.tiles[0].cluster);
-            return;
+            return true;
           }
-          predictTile(f, o->train.slivers, [&] { predictAlone(f, tileOutputs({tileDir, o->txt, tileDir}, f.name), p); });
+          return predictTile(f, o->train.slivers, [&] { predictAlone(f, tileOutputs({tileDir, o->txt, tileDir}, f.name), p); });
         };
         if (predictMosaic(model, config, all, mine, {tileDir, o->txt, tileDir}, resolvePairPreparation(o->train.prep),
                           [&](const PairFiles&) { return trained.record; }, alone, predict, keep)) {

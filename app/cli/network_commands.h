@@ -60,11 +60,11 @@ bool predictTile(const dc3dcd::PairFiles& tile, const std::vector<dc3dcd::Sliver
 // for float rounding: the points come tile by tile). Its outputs go under its name in `dirs`
 // (tileOutputs), record(tile) is its run record (the mosaic added to its config), then
 // done(index, prediction). A tile whose neighbourhood cannot be one cloud (MosaicMismatch:
-// channels or scales differ) is said and given to alone(). False, having predicted nothing, when
+// channels or scales differ) is said and given to alone() (false: it got no output). False, having predicted nothing, when
 // the tiles are not a campaign: one tile, PLY, a preparation that needs each pair whole, or
 // tiles whose epoch-2 boxes overlap (cut with buffers: said).
 using MosaicRecord = std::function<nlohmann::json(const dc3dcd::PairFiles&)>;
-using MosaicAlone = std::function<void(const dc3dcd::PairFiles&, dc3dcd::Progress&)>;
+using MosaicAlone = std::function<bool(const dc3dcd::PairFiles&, dc3dcd::Progress&)>;  // false: no output
 using MosaicTileDone = std::function<void(std::size_t, dc3dcd::PredictJobResult&)>;
 bool predictMosaic(dc3dcd::ChangeSegmentationModel& model, const dc3dcd::ModelConfig& grid,
                    const std::vector<dc3dcd::PairFiles>& all, const std::vector<std::size_t>& mine,

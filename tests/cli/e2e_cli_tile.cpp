@@ -315,9 +315,20 @@ TEST_CASE("sliver tiles: train, run and predict DIR name them; the model is the 
   const std::string mosaicDir = tempDir() + "/sliver_tiles_mosaic", mosaicTxt = tempDir() + "/sliver_mosaic";
   fs::copy(dir, mosaicDir, fs::copy_options::recursive);
   fs::remove_all(mosaicDir + "/corner");
+  // And a sliver 5 km away, with no neighbour: alone, named, no output.
+  const std::string far = mosaicDir + "/far";
+  fs::create_directories(far);
+  for (const char* epoch : {"epoch1.las", "epoch2.las"}) {
+    dc3dcd::PointCloud c = dc3dcd::readCloud(dir + "/" + apart + "/" + epoch);
+    c.setPosition(0, c.position(0) + Eigen::Vector3d(5000, 0, 0));
+    dc3dcd::writeCloud(c, far + "/" + epoch);
+  }
   const CliResult mosaic = runCli("predict " + tempDir() + "/sliver.dc3dcd " + mosaicDir + " --txt " + mosaicTxt);
   REQUIRE(mosaic.code == 0);
-  CHECK(mosaic.err.find("too few") == std::string::npos);
+  CHECK(mosaic.err.find("tile " + apart + ": 1 epoch-1") == std::string::npos);  // predicted among its neighbours
+  CHECK(mosaic.err.find("tile far: 1 epoch-1 and 1 epoch-2 points, too few to predict alone (") != std::string::npos);
+  CHECK(!fs::exists(mosaicTxt + "/far.txt"));
+  fs::remove_all(far);
   CHECK(mosaic.out.find("predicted 5 tiles") != std::string::npos);
   for (const auto& t : fs::directory_iterator(mosaicDir)) {
     const std::string ids = slurp(mosaicTxt + "/" + t.path().filename().string() + ".txt");
