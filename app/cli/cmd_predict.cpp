@@ -230,7 +230,11 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
     std::optional<StreamedPair> mosaic;
     std::optional<TrainingData> data;
     try {
-      mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare);
+      // The DTMs over the tile and its reach, not over the neighbours' whole extent.
+      Box3d area = box2[mine[k]];
+      area.min -= Eigen::Vector3d::Constant(buffer + kNeighbourhoodReach);
+      area.max += Eigen::Vector3d::Constant(buffer + kNeighbourhoodReach);
+      mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare, &area);
       mosaic->setChangeContext(grid.network.takesChangeContext());
       std::vector<std::uint32_t> core2;
       EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);

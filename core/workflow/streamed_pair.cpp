@@ -105,7 +105,7 @@ StreamedPair::StreamedPair(std::string path1, std::string path2, double tileSize
                    features, options, progress) {}
 
 StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::string> files2, double tileSize,
-                           bool features, const FeatureOptions& options, Progress& progress)
+                           bool features, const FeatureOptions& options, Progress& progress, const Box3d* dtmArea)
     : files_{std::move(files1), std::move(files2)}, features_(features), options_(options) {
   if (files_[0].empty() || files_[1].empty()) throw Error("streamed pair: an epoch without files (internal)");
   path1_ = mosaicName(files_[0]);
@@ -149,6 +149,17 @@ StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::str
         if (d < 2) extent[e].hi[d] = f == 0 ? hi : std::max<double>(extent[e].hi[d], hi);
       }
     }
+  // A tile's neighbourhood: its DTMs over the area alone (the moved floats of its corners).
+  if (dtmArea)
+    for (int e = 0; e < 2; ++e)
+      for (int d = 0; d < 2; ++d) {
+        extent[e].lo[d] = std::max<double>(extent[e].lo[d], float(dtmArea->min[d] - origin_[d]));
+        extent[e].hi[d] = std::min<double>(extent[e].hi[d], float(dtmArea->max[d] - origin_[d]));
+        if (!(extent[e].lo[d] <= extent[e].hi[d])) throw Error("streamed pair: the DTM area misses the epoch's points (internal)");
+      }
+  const auto inDtm = [&](int e, const float* p) {
+    return !dtmArea || (p[0] >= extent[e].lo[0] && p[0] <= extent[e].hi[0] && p[1] >= extent[e].lo[1] && p[1] <= extent[e].hi[1]);
+  };
   Box3d pairBox2;
   pairBox2.min = origin_ + Eigen::Vector3d(extent[1].lo[0], extent[1].lo[1], extent[1].lo[2]);
   pairBox2.max = origin_ + Eigen::Vector3d(extent[1].hi[0], extent[1].hi[1], extent[1].lo[2]);  // plan only
@@ -172,12 +183,12 @@ StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::str
       const float* p = block.positions();
       for (std::size_t i = 0; i < block.size(); ++i) {
         if (e == 1 && planner) planner->add(absolute(block, i, 0), absolute(block, i, 1));
-        if (!dtm) continue;
+        if (!dtm || !inDtm(e, p + 3 * i)) continue;
         float& v = zMin[grid.cellOf(p[3 * i], p[3 * i + 1])];
         const float z = p[3 * i + 2];
         if (std::isnan(v) || z < v) v = z;
       }
-    }, step);
+    }, step, planner ? nullptr : dtmArea);
     if (!dtm) continue;
     // In strips of rows: SMRF's working rasters for one strip at a time, not the campaign; its
     // ground test in 8 bytes a cell.
@@ -188,8 +199,9 @@ StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::str
       block.rebase(origin_);
       const float* p = block.positions();
       for (std::size_t i = 0; i < block.size(); ++i)
-        if (surface.isGround(p[3 * i], p[3 * i + 1], p[3 * i + 2])) raster.addGround(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-    }, step);
+        if (inDtm(e, p + 3 * i) && surface.isGround(p[3 * i], p[3 * i + 1], p[3 * i + 2]))
+          raster.addGround(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+    }, step, dtmArea);
     raster.finish();
     dtm_.resize(2, DtmRaster(DtmExtent{}, 1.0));
     dtm_[std::size_t(e)] = std::move(raster);
@@ -197,12 +209,29 @@ StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::str
   if (planner) tiles_ = planner->tiles();
 }
 
-void StreamedPair::scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress) const {
+void StreamedPair::scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress,
+                             const Box3d* area) const {
   const std::vector<std::string>& files = files_[std::size_t(epoch)];
   for (std::size_t f = 0; f < files.size(); ++f) {
     SubProgress part(progress, double(f) / double(files.size()), double(f + 1) / double(files.size()));
-    scanLas(files[f], visit, part, false);
+    if (!area) {
+      scanLas(files[f], visit, part, false);
+      continue;
+    }
+    const double x0 = area->min.x(), y0 = area->min.y(), x1 = area->max.x(), y1 = area->max.y();
+    if (!blockMeets(epoch, f, std::size_t(-1), x0, y0, x1, y1)) continue;
+    scanLas(files[f], visit, part, false, [&](std::size_t at, std::size_t) { return blockMeets(epoch, f, at, x0, y0, x1, y1); });
   }
+}
+
+bool StreamedPair::blockMeets(int epoch, std::size_t file, std::size_t at, double x0, double y0, double x1, double y1) const {
+  const auto meets = [&](const Box3d& box) {  // a metre wider for the rebasing's rounding
+    return box.min.x() - 1 < x1 && box.max.x() + 1 >= x0 && box.min.y() - 1 < y1 && box.max.y() + 1 >= y0;
+  };
+  if (at == std::size_t(-1)) return meets(fileBoxes_[std::size_t(epoch)][file]);  // the whole file
+  const BlockBoxes& boxes = blocks_[std::size_t(epoch)][file];
+  const auto b = std::lower_bound(boxes.begin(), boxes.end(), at, [](const auto& e, std::size_t v) { return e.first < v; });
+  return b == boxes.end() || b->first != at || meets(b->second);
 }
 
 PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress,
@@ -210,18 +239,11 @@ PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, 
   PointCloud out = heads_[epoch];
   if (fileOf) fileOf->clear();
   std::vector<std::uint32_t> keep;
-  const auto meets = [&](const Box3d& box) {  // a metre wider for the rebasing's rounding
-    return box.min.x() - 1 < x1 && box.max.x() + 1 >= x0 && box.min.y() - 1 < y1 && box.max.y() + 1 >= y0;
-  };
   const std::vector<std::string>& files = files_[std::size_t(epoch)];
   for (std::size_t f = 0; f < files.size(); ++f) {
     // A file or a block whose box (from the first pass) misses the window is not decoded.
-    if (!meets(fileBoxes_[std::size_t(epoch)][f])) continue;
-    const BlockBoxes& boxes = blocks_[std::size_t(epoch)][f];
-    const auto wanted = [&](std::size_t at, std::size_t) {
-      const auto b = std::lower_bound(boxes.begin(), boxes.end(), at, [](const auto& e, std::size_t v) { return e.first < v; });
-      return b == boxes.end() || b->first != at || meets(b->second);
-    };
+    if (!blockMeets(epoch, f, std::size_t(-1), x0, y0, x1, y1)) continue;
+    const auto wanted = [&](std::size_t at, std::size_t) { return blockMeets(epoch, f, at, x0, y0, x1, y1); };
     scanLas(files[f], [&](PointCloud& block) {
       block.rebase(origin_);
       keep.clear();

@@ -57,8 +57,10 @@ class StreamedPair {
   // A mosaic: each epoch's files in their order. tileSize 0: no tile grid (tiles() empty; the
   // windows of given tiles are asked for). Also throws MosaicMismatch when two files of an epoch
   // differ in channels or scale, or two epoch-2 files overlap in plan (they cannot be one cloud).
+  // `dtmArea` (absolute, plan; optional): the DTMs are built over it alone, from the blocks that
+  // meet it (a tile's neighbourhood), not over the files' whole extent.
   StreamedPair(std::vector<std::string> files1, std::vector<std::string> files2, double tileSize, bool features,
-               const FeatureOptions& options = {}, Progress& progress = noProgress());
+               const FeatureOptions& options = {}, Progress& progress = noProgress(), const Box3d* dtmArea = nullptr);
 
   // With the features on, window() adds the change context (features/change_context.h) to both
   // epochs too, computed over the read margin so that a tile's points get the whole pair's values.
@@ -95,8 +97,13 @@ class StreamedPair {
   // origin; `fileOf` (optional) gets each point's file.
   PointCloud readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress,
                         std::vector<std::uint32_t>* fileOf = nullptr) const;
-  // Every block of every file of epoch `epoch`, in order (the pair's point order).
-  void scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress) const;
+  // Every block of every file of epoch `epoch`, in order (the pair's point order); with `area`,
+  // only the files and blocks whose boxes meet it.
+  void scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress,
+                 const Box3d* area = nullptr) const;
+  // Whether the block of epoch `epoch`'s file `file` that starts at point `at` may hold points in
+  // the absolute plan rectangle [x0, x1) × [y0, y1) (its first-pass box, a metre wider).
+  bool blockMeets(int epoch, std::size_t file, std::size_t at, double x0, double y0, double x1, double y1) const;
 
   std::vector<std::string> files_[2];
   std::string path1_, path2_;  // the epochs' names in messages: the file, or the first file and how many more
