@@ -184,11 +184,6 @@ namespace {
 // the features of the tile and its buffer are those of the campaign read whole.
 constexpr double kNeighbourhoodReach = 150.0;
 
-bool planOverlaps(const Box3d& a, const Box3d& b, double margin = 0) {
-  return a.min.x() - margin < b.max.x() && b.min.x() < a.max.x() + margin && a.min.y() - margin < b.max.y() &&
-         b.min.y() < a.max.y() + margin;
-}
-
 }  // namespace
 
 bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, const std::vector<PairFiles>& all,
@@ -208,7 +203,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
   }
   for (std::size_t a = 0; a < all.size(); ++a)
     for (std::size_t b = a + 1; b < all.size(); ++b)
-      if (planOverlaps(box2[a], box2[b])) {
+      if (box2[a].interiorsOverlapXY(box2[b])) {
         logWarning("the tiles are predicted each alone, without their neighbours' points at their edges: " + files2[b] +
                    " overlaps " + files2[a] + " in plan (tiles with buffers?)");
         return false;
@@ -224,8 +219,8 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
     // tile first.
     std::vector<std::string> near1{files1[mine[k]]}, near2{files2[mine[k]]};
     for (std::size_t t = 0; t < all.size(); ++t)
-      if (t != mine[k] && (planOverlaps(box2[mine[k]], box1[t], buffer + kNeighbourhoodReach) ||
-                           planOverlaps(box2[mine[k]], box2[t], buffer + kNeighbourhoodReach)))
+      if (t != mine[k] && (box2[mine[k]].interiorsOverlapXY(box1[t], buffer + kNeighbourhoodReach) ||
+                           box2[mine[k]].interiorsOverlapXY(box2[t], buffer + kNeighbourhoodReach)))
         near1.push_back(files1[t]), near2.push_back(files2[t]);
     std::optional<StreamedPair> mosaic;
     std::optional<TrainingData> data;

@@ -61,17 +61,19 @@ void registerRun(CLI::App& app) {
       const auto predictAlone = [&](const PairFiles& f, const PredictOutputs& outputs, Progress& progress) {
         TrainingData one = prepareTrainingData({f}, config, job.settings.features, progress,
                                                &resolvePairPreparation(o->train.prep));
-        const PredictJobResult r = runPredictJob(model, one, outputs, trained.record, progress);
+        PredictJobResult r = runPredictJob(model, one, outputs, trained.record, progress);
         printPrediction(r, 0, "tile " + f.name, outputs);
         predictSeconds += r.predictSeconds;
         statsSeconds += r.statsSeconds;
         ++alone;
+        return r;
+      };
+      const auto predictSliver = [&](const PairFiles& f, Progress& progress) {
+        return predictTile(f, o->train.slivers, [&] { predictAlone(f, tileOutputs({tileDir, o->txt, tileDir}, f.name), progress); });
       };
       const auto predictSlivers = [&] {
         if (job.ranks && job.ranks->rank() > 0) return;
-        for (const SliverTile& s : o->train.slivers)
-          predictTile(s.files, o->train.slivers,
-                      [&] { predictAlone(s.files, tileOutputs({tileDir, o->txt, tileDir}, s.files.name), noProgress()); });
+        for (const SliverTile& s : o->train.slivers) predictSliver(s.files, noProgress());
       };
       // With --truth: every trained tile's clusters scored together under one mapping.
       const auto scoreTiles = [&](std::vector<std::vector<std::int32_t>>& clusters) {
@@ -109,19 +111,14 @@ void registerRun(CLI::App& app) {
         const auto keep = [&](std::size_t i, PredictJobResult& r) {
           if (const auto it = trainedTile.find(all[i].name); it != trainedTile.end()) mosaicClusters[it->second] = std::move(r.tiles[0].cluster);
         };
-        const auto alone = [&](const PairFiles& f, Progress& p) {
+        const auto withoutNeighbours = [&](const PairFiles& f, Progress& p) {
           const auto it = trainedTile.find(f.name);
-          if (it != trainedTile.end()) {  // read again, its clusters kept for --truth
-            TrainingData one = prepareTrainingData({f}, config, job.settings.features, p, &resolvePairPreparation(o->train.prep));
-            PredictJobResult r = runPredictJob(model, one, out[it->second], trained.record, p);
-            printPrediction(r, 0, "tile " + f.name, out[it->second]);
-            mosaicClusters[it->second] = std::move(r.tiles[0].cluster);
-            return true;
-          }
-          return predictTile(f, o->train.slivers, [&] { predictAlone(f, tileOutputs({tileDir, o->txt, tileDir}, f.name), p); });
+          if (it == trainedTile.end()) return predictSliver(f, p);
+          mosaicClusters[it->second] = std::move(predictAlone(f, out[it->second], p).tiles[0].cluster);  // kept for --truth
+          return true;
         };
         if (predictMosaic(model, config, all, mine, {tileDir, o->txt, tileDir}, resolvePairPreparation(o->train.prep),
-                          [&](const PairFiles&) { return trained.record; }, alone, predict, keep)) {
+                          [&](const PairFiles&) { return trained.record; }, withoutNeighbours, predict, keep)) {
           scoreTiles(mosaicClusters);
           return;
         }

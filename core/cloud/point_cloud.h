@@ -30,6 +30,12 @@ struct Box3d {
   void extend(const Box3d& b) {
     if (!b.empty()) { extend(b.min); extend(b.max); }
   }
+  // Planar overlap of the open rectangles, this one widened by `margin` (boxes that only touch do
+  // not overlap: tiles side by side).
+  bool interiorsOverlapXY(const Box3d& o, double margin = 0) const {
+    return min.x() - margin < o.max.x() && o.min.x() < max.x() + margin && min.y() - margin < o.max.y() &&
+           o.min.y() < max.y() + margin;
+  }
   // Planar (x, y) overlap: epochs of one area overlap in plan even if their heights differ.
   bool overlapsXY(const Box3d& o) const {
     return !empty() && !o.empty() && min.x() <= o.max.x() && o.min.x() <= max.x() &&

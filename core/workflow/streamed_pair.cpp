@@ -92,8 +92,7 @@ void requireOneCloud(PointCloud& first, PointCloud& other, const std::string& fi
 void requireApart(const std::vector<Box3d>& boxes, const std::vector<std::string>& paths) {
   for (std::size_t a = 0; a < boxes.size(); ++a)
     for (std::size_t b = a + 1; b < boxes.size(); ++b)
-      if (boxes[a].min.x() < boxes[b].max.x() && boxes[b].min.x() < boxes[a].max.x() &&
-          boxes[a].min.y() < boxes[b].max.y() && boxes[b].min.y() < boxes[a].max.y())
+      if (boxes[a].interiorsOverlapXY(boxes[b]))
         throw MosaicMismatch(paths[b] + " overlaps " + paths[a] + " in plan (tiles with buffers?)");
 }
 

@@ -81,8 +81,6 @@ class StreamedPair {
   // of them, in file order.
   EpochPair fileWindow(std::size_t file, const std::string& name, double buffer, std::vector<std::uint32_t>& core2,
                        Progress& progress = noProgress()) const;
-  // The absolute box of the points of epoch `epoch`'s file `file` (the first pass's, not the header's).
-  const Box3d& fileBox(int epoch, std::size_t file) const { return fileBoxes_[std::size_t(epoch)][file]; }
   // Epoch `epoch`'s (0, 1) points within `buffer` m of the tile as the file holds them (no
   // features), in file order on the pair's origin; empty when it has none there (`dc3dcd tile`).
   PointCloud epochWindow(int epoch, const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
