@@ -184,16 +184,36 @@ namespace {
 // the features of the tile and its buffer are those of the campaign read whole.
 constexpr double kNeighbourhoodReach = 150.0;
 
+// A given tile of more epoch-2 points than this is predicted cell by cell (predictFileInCells), in
+// squares of at most about as many, so that memory is bounded by a cell's window rather than by
+// the tile: the 1 km tiles of the simulated pair (6.2 M points) in 4 cells of 500 m, LiDAR HD's
+// of 10-40 M points in 9 to 25.
+constexpr double kCellPoints = 2'000'000;
+
+// The cells' side for a tile of `points` epoch-2 points over `box`: its square cut into m × m
+// cells, m the least that gives cells of at most kCellPoints at its mean density (0: one window).
+double cellSize(const Box3d& box, std::size_t points) {
+  if (double(points) <= kCellPoints) return 0;
+  const double side = std::max(box.max.x() - box.min.x(), box.max.y() - box.min.y()) + 0.01;
+  const double area = std::max(1.0, (box.max.x() - box.min.x()) * (box.max.y() - box.min.y()));
+  const double perCell = kCellPoints / (double(points) / area);  // m² a cell may cover
+  const double m = std::ceil(side / std::sqrt(perCell));
+  return m <= 1 ? 0 : side / m;
+}
+
 }  // namespace
 
 bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, const std::vector<PairFiles>& all,
                    const std::vector<std::size_t>& mine, const PredictOutputs& dirs, const PairPreparation& preparation,
-                   const MosaicRecord& record, const MosaicAlone& alone, Progress& bar, const MosaicTileDone& done) {
+                   const MosaicRecord& record, const MosaicAlone& alone, Progress& bar, const MosaicTileDone& done,
+                   double cellSide) {
   std::vector<std::string> files1, files2;
   for (const PairFiles& f : all) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
-  if (all.size() < 2 || preparation.removeOutliers || preparation.registerEpochs || preparation.reprojectEpoch2 ||
+  if (all.empty() || preparation.removeOutliers || preparation.registerEpochs || preparation.reprojectEpoch2 ||
       !StreamedPair::canStream(files1, files2))
     return false;
+  // One tile has no neighbours: it is a mosaic only to be predicted cell by cell.
+  if (all.size() == 1 && cellSide <= 0 && double(inspectLas(files2[0]).pointCount) <= kCellPoints) return false;
   // The headers' boxes choose each tile's neighbours (no point is decoded for that). Tiles whose
   // epoch-2 boxes overlap (cut with buffers) are predicted each alone.
   std::vector<Box3d> box1, box2;
@@ -224,6 +244,9 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
         near1.push_back(files1[t]), near2.push_back(files2[t]);
     std::optional<StreamedPair> mosaic;
     std::optional<TrainingData> data;
+    std::optional<PredictJobResult> r;
+    const PredictOutputs out = tileOutputs(dirs, f.name);
+    nlohmann::json r0 = record(f);
     try {
       // The DTMs over the tile and its reach, not over the neighbours' whole extent.
       Box3d area = box2[mine[k]];
@@ -231,9 +254,20 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       area.max += Eigen::Vector3d::Constant(buffer + kNeighbourhoodReach);
       mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare, &area);
       mosaic->setChangeContext(grid.network.takesChangeContext());
-      std::vector<std::uint32_t> core2;
-      EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
-      data.emplace(windowPredictionData(std::move(window), std::move(core2), grid, f, index));
+      r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
+      const Box3d& own = mosaic->fileBox2(0);
+      const bool oneCell = std::max(own.max.x() - own.min.x(), own.max.y() - own.min.y()) + 0.01 <= cellSide;
+      if (const double size = cellSide > 0 ? (oneCell ? 0.0 : cellSide) : cellSize(own, mosaic->filePoints2(0)); size > 0) {
+        r0["config"]["mosaic"]["cell_m"] = size;
+        SubProgress cells(step, 0.3, 1.0);
+        r.emplace(predictFileInCells(model, *mosaic, 0, f, size, out, r0, cells));
+      } else {
+        std::vector<std::uint32_t> core2;
+        EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
+        data.emplace(windowPredictionData(std::move(window), std::move(core2), grid, f, index));
+      }
+    } catch (const Cancelled&) {
+      throw;
     } catch (const MosaicMismatch& e) {
       logWarning("tile " + f.name + " is predicted alone, without its neighbours' points at its edges: " + e.what());
       predicted += alone(f, step);
@@ -245,14 +279,11 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       predicted += alone(f, step);
       continue;
     }
-    nlohmann::json r0 = record(f);
-    r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
-    const PredictOutputs out = tileOutputs(dirs, f.name);
-    PredictJobResult r = runPredictJob(model, *data, out, r0, predict);
-    printPrediction(r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
-    predictSeconds += r.predictSeconds;
-    statsSeconds += r.statsSeconds;
-    if (done) done(mine[k], r);
+    if (!r) r.emplace(runPredictJob(model, *data, out, r0, predict));
+    printPrediction(*r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
+    predictSeconds += r->predictSeconds;
+    statsSeconds += r->statsSeconds;
+    if (done) done(mine[k], *r);
     ++predicted;
   }
   printPredictionTime(predicted, predictSeconds, statsSeconds);
@@ -313,7 +344,9 @@ void registerPredict(CLI::App& app) {
   cmd->add_option("--tile-size", o->tileSize,
                   "Cut the pair E1 E2 into square tiles of this side (m, aligned on its multiples), each predicted "
                   "with a buffer as wide as the network reaches: the outputs are directories, one file per tile "
-                  "(<x0>_<y0>), and the clusters are those of the whole pair")
+                  "(<x0>_<y0>), and the clusters are those of the whole pair. With a directory: each given tile "
+                  "predicted in cells of this side among its neighbours' points, its outputs one file as before "
+                  "(default: cells of about 2 M points for tiles of more)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--tiles", o->tilePart,
                   "I/N: predict only part I of N of the tiles (the directory's, or --tile-size's), tiles I, I + N, ... "
@@ -324,8 +357,6 @@ void registerPredict(CLI::App& app) {
       if (o->out.cloudPath.empty() && o->out.textPath.empty() && o->out.statsPath.empty())
         throw UsageError("predict: give -o FILE, --txt FILE and/or --stats FILE (directories for a directory of pairs)");
       const bool tiles = o->inputs.size() == 1 || o->tileSize > 0;
-      if (o->tileSize > 0 && o->inputs.size() != 2)
-        throw UsageError("predict: --tile-size cuts one pair E1 E2; a directory of pairs is tiles already");
       if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
       // Under mpirun, rank r takes part r + 1 of N, as --tiles would.
       const ProcessGroup& ranks = ProcessGroup::world();
@@ -365,7 +396,7 @@ void registerPredict(CLI::App& app) {
       if (o->gridSpacing > 0) grid.data.gridSpacing = o->gridSpacing;
       const nlohmann::json config = nlohmann::json::parse(model.config().toJson());
       const PairPreparation& preparation = resolvePairPreparation(o->prep);
-      if (o->tileSize > 0)
+      if (o->tileSize > 0 && o->inputs.size() == 2)
         return predictCutTiles(model, o->model, grid, pairs[0], o->tileSize, {part, parts}, o->out, preparation, bar);
       const auto mosaicRecord = [&](const PairFiles& f) {
         return makeRunRecord("predict", model.seed(),
@@ -391,8 +422,12 @@ void registerPredict(CLI::App& app) {
       };
       if (o->inputs.size() == 1 &&
           predictMosaic(model, grid, allTiles, myTiles, o->out, preparation, mosaicRecord,
-                        [&](const PairFiles& f, Progress& p) { return predictAlone(f, "tile " + f.name, p); }, bar))
+                        [&](const PairFiles& f, Progress& p) { return predictAlone(f, "tile " + f.name, p); }, bar,
+                        {}, o->tileSize))
         return;
+      if (o->tileSize > 0)
+        throw UsageError("predict: --tile-size on a directory cuts its tiles into cells, which needs LAS/LAZ tiles "
+                         "that do not overlap, without --remove-outliers, --register or --reproject");
       std::size_t predicted = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {
         const PairFiles& f = pairs[t];

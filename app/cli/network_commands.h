@@ -59,9 +59,12 @@ bool predictTile(const dc3dcd::PairFiles& tile, const std::vector<dc3dcd::Sliver
 // points within predictionBuffer(grid), so that it gets the clusters of the tiles read whole (but
 // for float rounding: the points come tile by tile). Its outputs go under its name in `dirs`
 // (tileOutputs), record(tile) is its run record (the mosaic added to its config), then
-// done(index, prediction). A tile whose neighbourhood cannot be one cloud (MosaicMismatch:
-// channels or scales differ) is said and given to alone() (false: it got no output). False, having predicted nothing, when
-// the tiles are not a campaign: one tile, PLY, a preparation that needs each pair whole, or
+// done(index, prediction). A tile of more than 2 M epoch-2 points is predicted cell by cell
+// (predictFileInCells: memory bounded by a cell's window, not by the tile); `cellSide` > 0: every
+// tile wider than it, in cells of that side (predict DIR --tile-size). A tile whose
+// neighbourhood cannot be one cloud (MosaicMismatch: channels or scales differ) is said and given
+// to alone() (false: it got no output). False, having predicted nothing, when the tiles are not a
+// campaign: one tile of at most 2 M points, PLY, a preparation that needs each pair whole, or
 // tiles whose epoch-2 boxes overlap (cut with buffers: said).
 using MosaicRecord = std::function<nlohmann::json(const dc3dcd::PairFiles&)>;
 using MosaicAlone = std::function<bool(const dc3dcd::PairFiles&, dc3dcd::Progress&)>;  // false: no output
@@ -70,7 +73,7 @@ bool predictMosaic(dc3dcd::ChangeSegmentationModel& model, const dc3dcd::ModelCo
                    const std::vector<dc3dcd::PairFiles>& all, const std::vector<std::size_t>& mine,
                    const dc3dcd::PredictOutputs& dirs, const dc3dcd::PairPreparation& preparation,
                    const MosaicRecord& record, const MosaicAlone& alone, dc3dcd::Progress& bar,
-                   const MosaicTileDone& done = {});
+                   const MosaicTileDone& done = {}, double cellSide = 0);
 // UsageError when an output path given for a directory of pairs looks like a file (x.las, x.txt).
 void requireOutputDirectories(const char* command, const std::vector<std::string>& paths);
 // One line per finished epoch on stderr (unless --quiet).

@@ -145,12 +145,21 @@ PointCloud PointCloud::subset(const std::vector<std::uint32_t>& indices) const {
   return out;
 }
 
+namespace {
+
+// Whether `b`'s points can be copied into `a` record by record.
+bool sameLayout(const PointCloud& a, const PointCloud& b) {
+  bool same = b.origin() == a.origin() && b.attributes().size() == a.attributes().size() && a.sourceGrid().empty() &&
+              !b.hasSourceGrid();
+  for (std::size_t i = 0; same && i < a.attributes().size(); ++i)
+    same = a.attributes()[i].name() == b.attributes()[i].name() && a.attributes()[i].type() == b.attributes()[i].type();
+  return same;
+}
+
+}  // namespace
+
 void PointCloud::append(const PointCloud& other, const std::vector<std::uint32_t>& indices) {
-  bool same = other.origin_ == origin_ && other.attributes_.size() == attributes_.size() && grid_.empty() &&
-              !other.hasSourceGrid();
-  for (std::size_t a = 0; same && a < attributes_.size(); ++a)
-    same = attributes_[a].name() == other.attributes_[a].name() && attributes_[a].type() == other.attributes_[a].type();
-  if (!same) throw Error("point cloud: appended points differ in origin, channels or source grid (internal)");
+  if (!sameLayout(*this, other)) throw Error("point cloud: appended points differ in origin, channels or source grid (internal)");
   const std::size_t n = size();
   positions_.resize(3 * (n + indices.size()));
   for (std::size_t k = 0; k < indices.size(); ++k)
@@ -161,6 +170,22 @@ void PointCloud::append(const PointCloud& other, const std::vector<std::uint32_t
     std::byte* to = attributes_[a].bytes() + n * bytes;
     const std::byte* from = other.attributes_[a].bytes();
     for (std::size_t k = 0; k < indices.size(); ++k) std::memcpy(to + k * bytes, from + std::size_t(indices[k]) * bytes, bytes);
+  }
+}
+
+void PointCloud::place(const PointCloud& other, const std::vector<std::uint32_t>& at) {
+  if (!sameLayout(*this, other) || at.size() != other.size())
+    throw Error("point cloud: placed points differ in origin, channels, source grid or count (internal)");
+  const std::size_t n = size();
+  for (const std::uint32_t i : at)
+    if (i >= n) throw Error("point cloud: a point placed past the cloud's end (internal)");
+  for (std::size_t k = 0; k < at.size(); ++k)
+    for (int d = 0; d < 3; ++d) positions_[3 * std::size_t(at[k]) + d] = other.positions_[3 * k + d];
+  for (std::size_t a = 0; a < attributes_.size(); ++a) {
+    const std::size_t bytes = scalarSize(attributes_[a].type());
+    std::byte* to = attributes_[a].bytes();
+    const std::byte* from = other.attributes_[a].bytes();
+    for (std::size_t k = 0; k < at.size(); ++k) std::memcpy(to + std::size_t(at[k]) * bytes, from + k * bytes, bytes);
   }
 }
 

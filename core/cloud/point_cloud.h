@@ -164,6 +164,9 @@ class PointCloud {
   // the same origin and the same channels in the same order, and neither keeps source grid
   // records; throws Error otherwise.
   void append(const PointCloud& other, const std::vector<std::uint32_t>& indices);
+  // Point at[k] of this cloud becomes point k of `other` (a part of a cloud put in its place):
+  // same origin and channels, no source grid, at[k] < size(); Error (internal) otherwise.
+  void place(const PointCloud& other, const std::vector<std::uint32_t>& at);
 
   // Throws Error naming `sourceName` if any coordinate is NaN or infinite.
   void checkFinite(const std::string& sourceName) const;

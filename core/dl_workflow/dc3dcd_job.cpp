@@ -14,12 +14,14 @@
 #include "baselines/c2c.h"
 #include "baselines/m3c2.h"
 #include "baselines/otsu.h"
+#include "geometry/planar_grid.h"
 #include "review/cluster_statistics.h"
 #include "workflow/baseline_job.h"
 #include "workflow/change_map_export.h"
 #include "registration/coverage.h"
 #include "workflow/epoch_files.h"
 #include "workflow/run_record.h"
+#include "workflow/streamed_pair.h"
 
 namespace dc3dcd {
 
@@ -309,75 +311,177 @@ TrainJobResult runTrainJob(TrainingData& data, const TrainJobOptions& options, P
   return result;
 }
 
+namespace {
+
+// Tile t's epoch-2 points predicted (dl0 clusters brought to the raw points); a cut tile's
+// epoch 2 is cut to its core, its prediction too.
+RawPrediction predictCorePoints(ChangeSegmentationModel& model, TrainingData& data, std::size_t t, Progress& progress) {
+  const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, progress);
+  EpochPair& pair = data.pairs[t];
+  RawPrediction p = toRawPoints(dl0, data.dataset->tile(t), pair.epoch2());
+  if (t < data.core2.size() && !data.core2[t].empty()) {  // a cut tile: its buffer is not its output
+    p = p.subset(data.core2[t]);
+    pair.epoch2() = pair.epoch2().subset(data.core2[t]);
+  }
+  return p;
+}
+
+// What the cluster statistics measure per epoch-2 point against epoch 1 (none for a supervised
+// model, which writes a change map instead).
+PointChange pointChangeFor(const EpochPair& pair, bool supervised) {
+  if (supervised) return {};
+  const PlanarGrid grid1(pair.epoch1().positions(), pair.epoch1().size());
+  return pointChangeOf(pair, grid1);
+}
+
+struct WrittenPrediction {
+  nlohmann::json stats;
+  double statsSeconds = 0;
+};
+
+// One tile's outputs from its epoch-2 points `e2` (their inputs there), their prediction and
+// their change against epoch 1 (pointChangeFor): `e2` gets the output channels.
+WrittenPrediction writePrediction(const ChangeSegmentationModel& model, const std::optional<ClassSchema>& classes,
+                                  const std::string& name, PointCloud& e2, const RawPrediction& p,
+                                  const PointChange& change, const PredictOutputs& out, const nlohmann::json& record,
+                                  Progress& progress) {
+  if (p.uncoveredPoints)
+    logWarning(name + ": " + std::to_string(p.uncoveredPoints) + " epoch-2 points lie in no grid cylinder; they take the " +
+               (classes ? "class" : "cluster") + " of the nearest covered point (flagged covered = 0)");
+  SubProgress writeStep(progress, 0.5, 1.0);
+  if (classes) {  // a supervised model: the change map itself
+    PointCloud map = e2;
+    removeChangeContextChannels(map);  // this pair's only
+    map.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
+    std::vector<int> code(p.cluster.size());
+    for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(p.cluster[i])];
+    ChangeMapExportOptions x;
+    x.lasPath = out.cloudPath;
+    x.reportPath = out.statsPath;
+    x.command = "predict";
+    x.config = record;
+    const ChangeMapExportResult written =
+        exportClassMap(std::move(map), code, *classes, {{}, p.confidence}, x, {{"uncovered_points", p.uncoveredPoints}}, writeStep);
+    if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(code.begin(), code.end()));
+    return {written.report, 0.0};
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  progress.report(0.0, "cluster statistics");
+  nlohmann::json stats = statisticsFromPointChange(e2, p.cluster, change, {}).toJson();
+  stats["clusters_k"] = model.config().network.clusters;
+  stats["uncovered_points"] = p.uncoveredPoints;
+  const double statsSeconds = secondsSince(t0);
+
+  removeChangeContextChannels(e2);  // this pair's only (after the statistics, which do not read it)
+  addClusterChannel(e2, p.cluster);
+  e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
+  e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
+  attachRunRecord(e2, record);
+  writeEpochResult(e2, p.cluster, {out.cloudPath, out.textPath}, writeStep);
+  if (!out.statsPath.empty()) {
+    nlohmann::json withRecord = stats;
+    withRecord["run"] = record;
+    writeJsonFile(out.statsPath, withRecord);
+  }
+  return {std::move(stats), statsSeconds};
+}
+
+std::optional<ClassSchema> classesOf(const ChangeSegmentationModel& model) {
+  if (model.config().network.head != HeadKind::Classifier) return std::nullopt;
+  return classSchemaOf(model, "the model");
+}
+
+}  // namespace
+
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const std::vector<PredictOutputs>& outputs,
                                const nlohmann::json& record, Progress& progress) {
   if (outputs.size() != data.pairs.size())
     throw Error("prediction: " + std::to_string(outputs.size()) + " sets of outputs for " +
                 std::to_string(data.pairs.size()) + " tiles");
   PredictJobResult result;
-  std::optional<ClassSchema> classes;
-  if (model.config().network.head == HeadKind::Classifier) classes = classSchemaOf(model, "the model");
+  const std::optional<ClassSchema> classes = classesOf(model);
   for (std::size_t t = 0; t < data.pairs.size(); ++t) {
     const double n = double(data.pairs.size());
     SubProgress tileStep(progress, double(t) / n, double(t + 1) / n);
-    auto t0 = std::chrono::steady_clock::now();
-    SubProgress predictStep(tileStep, 0.0, 0.8);
-    const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, predictStep);
-    EpochPair& pair = data.pairs[t];
-    result.tiles.push_back(toRawPoints(dl0, data.dataset->tile(t), pair.epoch2()));
-    if (t < data.core2.size() && !data.core2[t].empty()) {  // a cut tile: its buffer is not its output
-      result.tiles.back() = result.tiles.back().subset(data.core2[t]);
-      pair.epoch2() = pair.epoch2().subset(data.core2[t]);
-    }
-    const RawPrediction& p = result.tiles.back();
-    if (p.uncoveredPoints)
-      logWarning(data.files[t].name + ": " + std::to_string(p.uncoveredPoints) +
-                 " epoch-2 points lie in no grid cylinder; they take the " + (classes ? "class" : "cluster") +
-                 " of the nearest covered point (flagged covered = 0)");
+    SubProgress predictStep(tileStep, 0.0, 0.8), writeStep(tileStep, 0.8, 1.0);
+    const auto t0 = std::chrono::steady_clock::now();
+    result.tiles.push_back(predictCorePoints(model, data, t, predictStep));
     result.predictSeconds += secondsSince(t0);
-
-    if (classes) {  // a supervised model: the change map itself
-      PointCloud e2 = pair.epoch2();
-      removeChangeContextChannels(e2);  // this pair's only
-      e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
-      std::vector<int> code(p.cluster.size());
-      for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(p.cluster[i])];
-      SubProgress writeStep(tileStep, 0.9, 1.0);
-      ChangeMapExportOptions x;
-      x.lasPath = outputs[t].cloudPath;
-      x.reportPath = outputs[t].statsPath;
-      x.command = "predict";
-      x.config = record;
-      const ChangeMapExportResult written =
-          exportClassMap(std::move(e2), code, *classes, {{}, p.confidence}, x,
-                         {{"uncovered_points", p.uncoveredPoints}}, writeStep);
-      if (!outputs[t].textPath.empty()) writePerPointValues(outputs[t].textPath, std::vector<std::int32_t>(code.begin(), code.end()));
-      result.stats.push_back(written.report);
-      continue;
-    }
-
-    t0 = std::chrono::steady_clock::now();
-    SubProgress statsStep(tileStep, 0.8, 0.9);
-    nlohmann::json stats = computeClusterStatistics(pair, p.cluster, {}, statsStep).toJson();
-    stats["clusters_k"] = model.config().network.clusters;
-    stats["uncovered_points"] = p.uncoveredPoints;
-    result.statsSeconds += secondsSince(t0);
-
-    PointCloud& e2 = pair.epoch2();
-    removeChangeContextChannels(e2);  // this pair's only (after the statistics, which do not read it)
-    addClusterChannel(e2, p.cluster);
-    e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
-    e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
-    attachRunRecord(e2, record);
-    SubProgress writeStep(tileStep, 0.9, 1.0);
-    writeEpochResult(e2, p.cluster, {outputs[t].cloudPath, outputs[t].textPath}, writeStep);
-    if (!outputs[t].statsPath.empty()) {
-      nlohmann::json withRecord = stats;
-      withRecord["run"] = record;
-      writeJsonFile(outputs[t].statsPath, withRecord);
-    }
-    result.stats.push_back(std::move(stats));
+    EpochPair& pair = data.pairs[t];
+    const auto t1 = std::chrono::steady_clock::now();
+    const PointChange change = pointChangeFor(pair, classes.has_value());
+    result.statsSeconds += classes ? 0.0 : secondsSince(t1);
+    WrittenPrediction w = writePrediction(model, classes, data.files[t].name, pair.epoch2(), result.tiles.back(), change,
+                                          outputs[t], record, writeStep);
+    result.statsSeconds += w.statsSeconds;
+    result.stats.push_back(std::move(w.stats));
   }
+  return result;
+}
+
+namespace {
+
+// Values of a part of a tile's points put at their places `at` in the tile's.
+template <class T>
+void placeValues(std::vector<T>& tile, const std::vector<T>& part, const std::vector<std::uint32_t>& at) {
+  for (std::size_t k = 0; k < at.size(); ++k) tile[at[k]] = part[k];
+}
+
+}  // namespace
+
+PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
+                                    const PairFiles& files, double cellSize, const PredictOutputs& out,
+                                    const nlohmann::json& record, Progress& progress) {
+  const ModelConfig& config = model.config();
+  const std::optional<ClassSchema> classes = classesOf(model);
+  const double buffer = predictionBuffer(config);
+  SubProgress plan(progress, 0.0, 0.05), cellsStep(progress, 0.05, 0.9), writeStep(progress, 0.9, 1.0);
+  const std::vector<StreamedPair::FileCell> cells = mosaic.fileCells(file, cellSize, plan);
+  const std::size_t n = mosaic.filePoints2(file);
+  PredictJobResult result;
+  PointCloud tile;  // the output cloud, cell by cell in its places (the file's order)
+  RawPrediction p;
+  p.cluster.assign(n, 0), p.margin.assign(n, 0.0f), p.confidence.assign(n, 0.0f), p.covered.assign(n, 0);
+  PointChange change;
+  if (!classes) change.heightChange.assign(n, 0.0f), change.withoutEpoch1.assign(n, 0), change.outsideEpoch1.assign(n, 0);
+  std::size_t placed = 0;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    SubProgress step(cellsStep, double(c) / double(cells.size()), double(c + 1) / double(cells.size()));
+    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 0.95);
+    std::vector<std::uint32_t> core2, at;
+    EpochPair window = mosaic.fileCellWindow(file, cells[c], buffer, core2, at, read);
+    TrainingData data = windowPredictionData(std::move(window), std::move(core2), config, files, index);
+    const auto t0 = std::chrono::steady_clock::now();
+    const RawPrediction part = predictCorePoints(model, data, 0, predict);
+    result.predictSeconds += secondsSince(t0);
+    const auto t1 = std::chrono::steady_clock::now();
+    const EpochPair& pair = data.pairs[0];
+    if (c == 0) {  // the cells' channels (every cell holds some of the tile's points)
+      tile = pair.epoch2().subset({});
+      tile.resize(n);
+    }
+    tile.place(pair.epoch2(), at);
+    placeValues(p.cluster, part.cluster, at);
+    placeValues(p.margin, part.margin, at);
+    placeValues(p.confidence, part.confidence, at);
+    placeValues(p.covered, part.covered, at);
+    p.uncoveredPoints += part.uncoveredPoints;
+    if (!classes) {
+      const PointChange partChange = pointChangeFor(pair, false);
+      placeValues(change.heightChange, partChange.heightChange, at);
+      placeValues(change.withoutEpoch1, partChange.withoutEpoch1, at);
+      placeValues(change.outsideEpoch1, partChange.outsideEpoch1, at);
+      result.statsSeconds += secondsSince(t1);
+    }
+    placed += at.size();
+  }
+  if (placed != n)
+    throw Error(files.epoch2 + ": " + std::to_string(placed) + " of its " + std::to_string(n) +
+                " points predicted cell by cell (the file changed?)");
+  WrittenPrediction w = writePrediction(model, classes, files.name, tile, p, change, out, record, writeStep);
+  result.statsSeconds += w.statsSeconds;
+  result.tiles.push_back(std::move(p));
+  result.stats.push_back(std::move(w.stats));
   return result;
 }
 

@@ -161,6 +161,17 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
 PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& data, const PredictOutputs& outputs,
                                const nlohmann::json& record, Progress& progress = noProgress());
 
+class StreamedPair;
+// A mosaic's given tile `file` (workflow/streamed_pair.h) predicted cell by cell: squares of
+// `cellSize` m over its points, each read with its prediction buffer of the campaign around it and
+// predicted alone, the cells' points put back in the file's order. The outputs are those of the
+// tile predicted in one window (runPredictJob on fileWindow's), but for the rounding of float sums
+// over points; memory is bounded by one cell's window and the tile's output cloud, not by the
+// tile's window and its indices. `files` names the tile.
+PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
+                                    const PairFiles& files, double cellSize, const PredictOutputs& out,
+                                    const nlohmann::json& record, Progress& progress = noProgress());
+
 // The outputs of one tile when each path of `dirs` names a directory (empty: none), under the
 // tile's name: <cloud dir>/<tile>.las, <text dir>/<tile>.txt, <stats dir>/<tile>_stats.json.
 PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile);

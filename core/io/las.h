@@ -19,8 +19,9 @@ CloudInfo inspectLas(const std::string& path);
 // finer than float32 offsets hold (where readLas keeps the X, Y, Z records) is an Error naming
 // the file. `warn`: log the header's warnings and a header box that differs from the points'.
 // `wanted` (if set) is asked of each block (its first point, its count): false skips it, unread
-// where the format allows (LAS; LAZ with a chunk table: not decompressed). The blocks are the
-// same at every scan of the file by one process.
+// where the format allows (LAS; LAZ with a chunk table: not decompressed); a block it accepts is
+// visited before the next is asked of. The blocks are the same at every scan of the file by one
+// process.
 using BlockFilter = std::function<bool(std::size_t first, std::size_t count)>;
 void scanLas(const std::string& path, const std::function<void(PointCloud&)>& visit,
              Progress& progress = noProgress(), bool warn = true, const BlockFilter& wanted = nullptr);

@@ -25,6 +25,7 @@ struct FileBox {
   Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity()), hi = -lo;
   bool any = false;
   StreamedPair::BlockBoxes blocks;
+  std::size_t points = 0;
 };
 
 FileBox scanBox(const std::string& path, Progress& progress) {
@@ -46,6 +47,7 @@ FileBox scanBox(const std::string& path, Progress& progress) {
     b.blocks.push_back({first, box});
     first += block.size();
   }, progress);
+  b.points = first;
   if (!b.any) throwFileError(path, "the epoch has no points");
   return b;
 }
@@ -128,7 +130,7 @@ StreamedPair::StreamedPair(std::vector<std::string> files1, std::vector<std::str
   for (int e = 0; e < 2; ++e) {
     for (std::size_t f = 1; f < files[e].size(); ++f)
       requireOneCloud(files[e][0].head, files[e][f].head, files_[e][0], files_[e][f]);
-    for (FileBox& f : files[e]) blocks_[e].push_back(std::move(f.blocks));
+    for (FileBox& f : files[e]) blocks_[e].push_back(std::move(f.blocks)), filePoints_[e].push_back(f.points);
     heads_[e] = files[e][0].head;
     heads_[e].setOrigin(origin_);  // no points: the origin windows are read on
   }
@@ -234,15 +236,20 @@ bool StreamedPair::blockMeets(int epoch, std::size_t file, std::size_t at, doubl
 }
 
 PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress,
-                                   std::vector<std::uint32_t>* fileOf) const {
+                                   std::vector<std::uint32_t>* fileOf, std::vector<std::uint32_t>* pointOf) const {
   PointCloud out = heads_[epoch];
   if (fileOf) fileOf->clear();
+  if (pointOf) pointOf->clear();
   std::vector<std::uint32_t> keep;
   const std::vector<std::string>& files = files_[std::size_t(epoch)];
   for (std::size_t f = 0; f < files.size(); ++f) {
     // A file or a block whose box (from the first pass) misses the window is not decoded.
     if (!blockMeets(epoch, f, std::size_t(-1), x0, y0, x1, y1)) continue;
-    const auto wanted = [&](std::size_t at, std::size_t) { return blockMeets(epoch, f, at, x0, y0, x1, y1); };
+    std::size_t first = 0;  // the visited block's first point (scanLas visits a wanted block before asking of the next)
+    const auto wanted = [&](std::size_t at, std::size_t) {
+      first = at;
+      return blockMeets(epoch, f, at, x0, y0, x1, y1);
+    };
     scanLas(files[f], [&](PointCloud& block) {
       block.rebase(origin_);
       keep.clear();
@@ -252,13 +259,15 @@ PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, 
       }
       out.append(block, keep);
       if (fileOf) fileOf->insert(fileOf->end(), keep.size(), std::uint32_t(f));
+      if (pointOf)
+        for (const std::uint32_t i : keep) pointOf->push_back(std::uint32_t(first + i));
     }, progress, false, wanted);
   }
   return out;
 }
 
 EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& progress,
-                               std::vector<std::uint32_t>* fileOf2) const {
+                               std::vector<std::uint32_t>* fileOf2, std::vector<std::uint32_t>* pointOf2) const {
   const double x0 = tile.x0 - buffer, y0 = tile.y0 - buffer, x1 = tile.x0 + tile.size + buffer, y1 = tile.y0 + tile.size + buffer;
   // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the read window
   // (closer than its edge), f9 where the stability radius does: a margin beyond the radius,
@@ -266,9 +275,10 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
   double margin = features_ ? double(options_.radius) + 5.0 : 0.0;
   for (;;) {
     PointCloud e[2];
-    std::vector<std::uint32_t> fileOf;
+    std::vector<std::uint32_t> fileOf, pointOf;
     for (int k = 0; k < 2; ++k)
-      e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress, k == 1 ? &fileOf : nullptr);
+      e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress, k == 1 ? &fileOf : nullptr,
+                        k == 1 && pointOf2 ? &pointOf : nullptr);
     // A window over the whole pair holds every neighbour.
     const bool whole = x0 - margin <= pairBox_.min.x() && y0 - margin <= pairBox_.min.y() &&
                        x1 + margin > pairBox_.max.x() && y1 + margin > pairBox_.max.y();
@@ -311,6 +321,10 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
         fileOf2->clear();
         for (const std::uint32_t i : inside) fileOf2->push_back(fileOf[i]);
       }
+      if (k == 1 && pointOf2) {
+        pointOf2->clear();
+        for (const std::uint32_t i : inside) pointOf2->push_back(pointOf[i]);
+      }
     }
     if (e[0].empty() || e[1].empty())
       throw Error("tile " + tile.name + ": " + (e[0].empty() ? path1_ : path2_) +
@@ -328,6 +342,63 @@ EpochPair StreamedPair::fileWindow(std::size_t file, const std::string& name, do
   core2.clear();
   for (std::size_t i = 0; i < fileOf2.size(); ++i)
     if (fileOf2[i] == file) core2.push_back(std::uint32_t(i));
+  return w;
+}
+
+namespace {
+
+// The cell of a given tile's point (on the pair's origin): its offset from the file's corner in
+// cells of `size`, those a rounding past the first pass's box in the edge cells. fileCells and
+// fileCellWindow both ask this, so that every point is in one cell.
+std::size_t cellOf(const PointCloud& c, std::size_t i, const Box3d& box, double size, std::size_t nx, std::size_t ny) {
+  const auto along = [&](int axis, std::size_t cells) {
+    const double k = std::floor((absolute(c, i, axis) - box.min[axis]) / size);
+    return std::size_t(std::clamp(k, 0.0, double(cells - 1)));
+  };
+  return along(1, ny) * nx + along(0, nx);
+}
+
+}  // namespace
+
+std::vector<StreamedPair::FileCell> StreamedPair::fileCells(std::size_t file, double size, Progress& progress) const {
+  const Box3d& box = fileBoxes_[1].at(file);
+  if (!(size > 0)) throw Error("streamed pair: a cell size not > 0 (internal)");
+  if (filePoints_[1][file] > std::numeric_limits<std::uint32_t>::max())
+    throw Error(files_[1][file] + ": more than 2^32 points in one tile; cut it with dc3dcd tile");
+  // A centimetre past the points, as fileWindow's square, so that those on the east and north
+  // edges are inside a cell.
+  const auto cellsOver = [&](int d) { return std::max<std::size_t>(1, std::size_t(std::ceil((box.max[d] - box.min[d] + 0.01) / size))); };
+  const std::size_t nx = cellsOver(0), ny = cellsOver(1);
+  std::vector<std::size_t> count(nx * ny, 0);
+  scanLas(files_[1][file], [&](PointCloud& block) {
+    block.rebase(origin_);
+    for (std::size_t i = 0; i < block.size(); ++i) ++count[cellOf(block, i, box, size, nx, ny)];
+  }, progress, false);
+  std::vector<FileCell> cells;
+  for (std::size_t j = 0; j < ny; ++j)
+    for (std::size_t i = 0; i < nx; ++i)
+      if (count[j * nx + i])
+        cells.push_back({PlanTile{std::to_string(i) + "_" + std::to_string(j), box.min.x() + double(i) * size,
+                                  box.min.y() + double(j) * size, size},
+                         count[j * nx + i], j * nx + i, nx, ny});
+  return cells;
+}
+
+EpochPair StreamedPair::fileCellWindow(std::size_t file, const FileCell& cell, double buffer, std::vector<std::uint32_t>& core2,
+                                       std::vector<std::uint32_t>& at, Progress& progress) const {
+  std::vector<std::uint32_t> fileOf2, pointOf2;
+  EpochPair w = window(cell.tile, buffer, progress, &fileOf2, &pointOf2);
+  const Box3d& box = fileBoxes_[1].at(file);
+  const double size = cell.tile.size;
+  const std::size_t nx = cell.nx, ny = cell.ny;
+  core2.clear();
+  at.clear();
+  const PointCloud& e2 = w.epoch2();
+  for (std::size_t i = 0; i < fileOf2.size(); ++i)
+    if (fileOf2[i] == file && cellOf(e2, i, box, size, nx, ny) == cell.index) core2.push_back(std::uint32_t(i)), at.push_back(pointOf2[i]);
+  if (core2.size() != cell.points)
+    throw Error(files_[1][file] + ": cell " + cell.tile.name + " read with " + std::to_string(core2.size()) +
+                " of its points, counted " + std::to_string(cell.points) + " (the file changed?)");
   return w;
 }
 

@@ -73,14 +73,33 @@ class StreamedPair {
   // with f0..f9 when the features are on; cutTile(window, tile, buffer) gives what it gives on
   // the whole pair. Throws Error when an epoch has no point there.
   // With `fileOf2`: per epoch-2 point of the window, the index of the file it came from.
+  // With `pointOf2`: its index in that file.
   EpochPair window(const PlanTile& tile, double buffer, Progress& progress = noProgress(),
-                   std::vector<std::uint32_t>* fileOf2 = nullptr) const;
+                   std::vector<std::uint32_t>* fileOf2 = nullptr, std::vector<std::uint32_t>* pointOf2 = nullptr) const;
   // A mosaic's given tile `file` (its epoch-2 file) with `buffer` m of its neighbours around it:
   // window() over the square on its points (a centimetre wider, so that those on its east and
   // north edges are inside); `core2` gets the window's epoch-2 points of that file, which are all
   // of them, in file order.
   EpochPair fileWindow(std::size_t file, const std::string& name, double buffer, std::vector<std::uint32_t>& core2,
                        Progress& progress = noProgress()) const;
+  // A given tile too large for one window, window by window: the squares of `size` m from the
+  // south-west corner of its epoch-2 points that hold some of them, each with how many (a scan of
+  // the file; points a rounding past its first pass's box are in the edge cells).
+  struct FileCell {
+    PlanTile tile;
+    std::size_t points = 0;
+    std::size_t index = 0, nx = 0, ny = 0;  // row-major in the tile's nx × ny cells
+  };
+  std::vector<FileCell> fileCells(std::size_t file, double size, Progress& progress = noProgress()) const;
+  // window() over one of them with `buffer` m around it; `core2` gets the window's epoch-2 points
+  // of `file` inside the cell, in file order, and `at` their indices in the file. Throws Error
+  // when they are not the cell's count.
+  EpochPair fileCellWindow(std::size_t file, const FileCell& cell, double buffer, std::vector<std::uint32_t>& core2,
+                           std::vector<std::uint32_t>& at, Progress& progress = noProgress()) const;
+  // Epoch 2's file `file`: its points' absolute box and how many points it holds (first pass).
+  const Box3d& fileBox2(std::size_t file) const { return fileBoxes_[1].at(file); }
+  std::size_t filePoints2(std::size_t file) const { return filePoints_[1].at(file); }
+
   // Epoch `epoch`'s (0, 1) points within `buffer` m of the tile as the file holds them (no
   // features), in file order on the pair's origin; empty when it has none there (`dc3dcd tile`).
   PointCloud epochWindow(int epoch, const PlanTile& tile, double buffer, Progress& progress = noProgress()) const;
@@ -93,8 +112,9 @@ class StreamedPair {
  private:
   // The points of epoch `epoch` (0, 1) with absolute x, y in [x0, x1) × [y0, y1), rebased on the
   // origin; `fileOf` (optional) gets each point's file.
+  // `pointOf` (optional) its index in the file.
   PointCloud readWindow(int epoch, double x0, double y0, double x1, double y1, Progress& progress,
-                        std::vector<std::uint32_t>* fileOf = nullptr) const;
+                        std::vector<std::uint32_t>* fileOf = nullptr, std::vector<std::uint32_t>* pointOf = nullptr) const;
   // Every block of every file of epoch `epoch`, in order (the pair's point order); with `area`,
   // only the files and blocks whose boxes meet it.
   void scanEpoch(int epoch, const std::function<void(PointCloud&)>& visit, Progress& progress,
@@ -114,6 +134,7 @@ class StreamedPair {
   std::vector<DtmRaster> dtm_;  // epoch 1, epoch 2 (features on)
   std::vector<BlockBoxes> blocks_[2];  // per epoch, per file
   std::vector<Box3d> fileBoxes_[2];    // per epoch, per file
+  std::vector<std::size_t> filePoints_[2];  // per epoch, per file
   PointCloud heads_[2];             // each file's channels and header, no points, on the origin
 };
 

@@ -189,6 +189,16 @@ TEST_CASE("run and eval take the tile directory; run DIR and predict DIR give ea
     const std::string name = t.path().filename().string();
     CHECK(slurp(tempDir() + "/dir_pred/" + name + ".txt") == slurp(run + "/txt/" + name + ".txt"));
   }
+  // predict DIR --tile-size: each tile of 50 m in cells of 20 m (how tiles of millions of points
+  // are predicted), each cell with its own buffer: the same clusters, the record says the cells.
+  const std::string cells = tempDir() + "/cells";
+  REQUIRE(runCli("--quiet predict " + run + "/model.dc3dcd " + dir + " --tile-size 20 --txt " + cells + " --stats " + cells).code == 0);
+  for (const auto& t : fs::directory_iterator(dir)) {
+    const std::string name = t.path().filename().string();
+    CHECK(slurp(cells + "/" + name + ".txt") == slurp(tempDir() + "/dir_pred/" + name + ".txt"));
+    const nlohmann::json stats = nlohmann::json::parse(slurp(cells + "/" + name + "_stats.json"));
+    CHECK_EQ(stats["run"]["config"]["mosaic"].value("cell_m", 0.0), 20.0);
+  }
   CHECK_EQ(tiles, std::size_t(std::distance(fs::directory_iterator(dir), fs::directory_iterator())));
 }
 

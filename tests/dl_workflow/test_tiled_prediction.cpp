@@ -5,6 +5,8 @@
 // same features and the same clusters as the pair read whole, featured whole, then cut.
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 
 #include "../data/synthetic_scene.h"
@@ -333,4 +335,75 @@ TEST_CASE("a campaign given as tiles: files that cannot be one cloud are said, n
   const CutTile buffered = cutTile(raw, planTiles(raw, 55)[0], 10);
   writeCloud(buffered.pair.epoch2(), files2[0]);
   refused(files1, files2, "overlaps", "tiles with buffers");
+}
+
+namespace {
+
+std::string fileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The points of two clouds differ in nothing but cluster_margin, and in that by float rounding.
+void checkSameButMargins(const PointCloud& a, const PointCloud& b) {
+  REQUIRE(a.size() == b.size());
+  REQUIRE(a.attributes().size() == b.attributes().size());
+  for (std::size_t i = 0; i < a.size(); ++i) REQUIRE(a.offsetAt(i) == b.offsetAt(i));
+  for (std::size_t k = 0; k < a.attributes().size(); ++k) {
+    const AttributeChannel &x = a.attributes()[k], &y = b.attributes()[k];
+    REQUIRE(x.name() == y.name());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      // A margin is a difference of two sums of tens of float log-probabilities (6.6e-4 apart
+      // at worst on this scene).
+      differ += x.name() == "cluster_margin" ? !(std::abs(x.value(i) - y.value(i)) <= 2e-3)
+                                             : x.value(i) != y.value(i);
+    CHECK_EQ(differ, std::size_t(0));
+  }
+}
+
+}  // namespace
+
+// A given tile too large for one window (predict DIR's tiles of many millions of points): cell by
+// cell, each cell with its own buffer, the same outputs as the tile in one window: the points in
+// the file's order, their clusters, statistics and text column; the margins but for float
+// rounding (a cell's cylinders go through the network in other batches).
+TEST_CASE("a given tile predicted cell by cell writes what it writes predicted in one window") {
+  const ModelConfig config = tinyConfig();
+  ChangeSegmentationModel model(config, 4);
+  const auto [p1, p2] = writeScene("las");
+  const auto [files1, files2] = writeTiles(loadEpochPair(p1, p2), 55);
+  StreamedPair mosaic(files1, files2, 0, true);
+  mosaic.setChangeContext(true);
+  const std::string dir = test::tempDir() + "/cells/";
+  std::filesystem::create_directories(dir);
+  const nlohmann::json record = {{"command", "predict"}, {"seed", 1}};
+  std::size_t cellCount = 0;
+  for (std::size_t t = 0; t < files2.size(); ++t) {
+    const PairFiles f{files1[t], files2[t], "tile" + std::to_string(t)};
+    const PredictOutputs whole{dir + f.name + "_whole.las", dir + f.name + "_whole.txt", dir + f.name + "_whole.json"};
+    const PredictOutputs cells{dir + f.name + "_cells.las", dir + f.name + "_cells.txt", dir + f.name + "_cells.json"};
+    std::vector<std::uint32_t> core2;
+    EpochPair window = mosaic.fileWindow(t, f.name, predictionBuffer(config), core2);
+    TrainingData data = windowPredictionData(std::move(window), core2, config, f);
+    const PredictJobResult one = runPredictJob(model, data, whole, record);
+    const std::vector<StreamedPair::FileCell> plan = mosaic.fileCells(t, 20);
+    cellCount += plan.size();
+    std::size_t points = 0;
+    for (const StreamedPair::FileCell& c : plan) points += c.points;
+    CHECK_EQ(points, mosaic.filePoints2(t));
+    CHECK_EQ(core2.size(), mosaic.filePoints2(t));
+    const PredictJobResult split = predictFileInCells(model, mosaic, t, f, 20, cells, record);
+    REQUIRE(split.tiles[0].cluster.size() == one.tiles[0].cluster.size());
+    CHECK(split.tiles[0].cluster == one.tiles[0].cluster);
+    CHECK(split.tiles[0].covered == one.tiles[0].covered);
+    CHECK(split.stats[0] == one.stats[0]);
+    CHECK(fileBytes(cells.textPath) == fileBytes(whole.textPath));
+    CHECK(fileBytes(cells.statsPath) == fileBytes(whole.statsPath));
+    const PointCloud written = readCloud(cells.cloudPath);
+    checkSameButMargins(written, readCloud(whole.cloudPath));
+    // The points are the file's, in its order.
+    CHECK(pointIds(written) == pointIds(readCloud(files2[t])));
+  }
+  CHECK(cellCount >= 3 * files2.size());  // tiles of 55 m (and the edge's) in cells of 20 m
 }
