@@ -387,12 +387,28 @@ NetworkBatch CylinderDataset::gridBatch(const std::vector<std::size_t>& order, s
 }
 
 std::vector<std::uint16_t> CylinderDataset::gridCoverCounts(std::size_t t) const {
+  std::vector<std::size_t> kept;
+  return gridCoverCounts(t, {}, kept);
+}
+
+std::vector<std::uint16_t> CylinderDataset::gridCoverCounts(std::size_t t, const std::vector<char>& wanted,
+                                                            std::vector<std::size_t>& kept) const {
   const std::shared_ptr<const DatasetTile> held = acquire(std::uint32_t(t));
   const DatasetTile& tile = *held;
+  if (!wanted.empty() && wanted.size() != tile.dl0Second.size())
+    throw Error("dataset: " + std::to_string(wanted.size()) + " flags for the " + std::to_string(tile.dl0Second.size()) +
+                " epoch-2 dl0 points of tile " + tile.name + " (internal)");
   std::vector<std::uint16_t> count(tile.dl0Second.size(), 0);
-  for (const CylinderRef& ref : grid_) {
+  kept.clear();
+  for (std::size_t c = 0; c < grid_.size(); ++c) {
+    const CylinderRef& ref = grid_[c];
     if (ref.tile != t) continue;
-    for (const std::uint32_t i : tile.sampler->extract(ref.centre, options_.cylinderRadius).epoch2) {
+    const CylinderIndices in = tile.sampler->extract(ref.centre, options_.cylinderRadius);
+    const std::vector<std::uint32_t>& members = in.epoch2;
+    if (!wanted.empty() && std::none_of(members.begin(), members.end(), [&](std::uint32_t i) { return wanted[i] != 0; }))
+      continue;
+    kept.push_back(c);
+    for (const std::uint32_t i : members) {
       if (count[i] == UINT16_MAX) throw Error("dataset: a point is covered by more than 65535 grid cylinders");
       ++count[i];
     }

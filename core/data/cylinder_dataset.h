@@ -160,6 +160,11 @@ class CylinderDataset {
   // Per epoch-2 dl0 point of tile t: how many grid cylinders contain it (what the streaming
   // accumulator needs to finalise a point once its last covering cylinder is done).
   std::vector<std::uint16_t> gridCoverCounts(std::size_t t) const;
+  // The same over the grid cylinders of tile t that hold at least one of the epoch-2 dl0 points
+  // flagged in `wanted` (one flag per dl0 point of the tile: a cut tile's core), listed in `kept`
+  // (indices into gridCylinders(), in its order): the cylinders that a core point's prediction
+  // sums, none of those that cover the buffer alone.
+  std::vector<std::uint16_t> gridCoverCounts(std::size_t t, const std::vector<char>& wanted, std::vector<std::size_t>& kept) const;
 
   // ---- one cylinder / one batch ----
   // Cuts one pair; augmented when `rng` is given. Throws Error when one epoch is empty.

@@ -316,7 +316,8 @@ namespace {
 // Tile t's epoch-2 points predicted (dl0 clusters brought to the raw points); a cut tile's
 // epoch 2 is cut to its core, its prediction too.
 RawPrediction predictCorePoints(ChangeSegmentationModel& model, TrainingData& data, std::size_t t, Progress& progress) {
-  const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, progress);
+  const std::vector<std::uint32_t>* core = t < data.core2.size() && !data.core2[t].empty() ? &data.core2[t] : nullptr;
+  const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, progress, core);
   EpochPair& pair = data.pairs[t];
   RawPrediction p = toRawPoints(dl0, data.dataset->tile(t), pair.epoch2());
   if (t < data.core2.size() && !data.core2[t].empty()) {  // a cut tile: its buffer is not its output
@@ -456,6 +457,7 @@ PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const Stream
     result.predictSeconds += secondsSince(t0);
     const auto t1 = std::chrono::steady_clock::now();
     const EpochPair& pair = data.pairs[0];
+    removeChangeContextChannels(data.pairs[0].epoch2());  // the network's input only: not kept, not written
     if (c == 0) {  // the cells' channels (every cell holds some of the tile's points)
       tile = pair.epoch2().subset({});
       tile.resize(n);

@@ -9,16 +9,19 @@
 namespace dc3dcd {
 
 CloudPrediction predictTileDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data, std::size_t tile,
-                                       int batchSize, Progress& progress) {
+                                       int batchSize, Progress& progress, const std::vector<std::uint32_t>* coreRaw2) {
   const int k = model.config().network.clusters;
   progress.report(0.0, data.tile(tile).name + ": grid cover counts");
-  PredictionAccumulator acc(data.tile(tile).dl0Second.size(), k, data.gridCoverCounts(tile));
   // gridCylinders() is tile by tile and x-major inside a tile: the order that keeps the live
   // rows of the accumulator to a strip of the tile.
   std::vector<std::size_t> order;
-  const std::vector<CylinderRef>& grid = data.gridCylinders();
-  for (std::size_t c = 0; c < grid.size(); ++c)
-    if (grid[c].tile == tile) order.push_back(c);
+  std::vector<char> core;  // per dl0 point: in the core (a raw core point's voxel)
+  if (coreRaw2 && !coreRaw2->empty()) {
+    const std::vector<std::uint32_t>& voxelOf = data.tile(tile).voxelOfRaw2;
+    core.assign(data.tile(tile).dl0Second.size(), 0);
+    for (const std::uint32_t i : *coreRaw2) core.at(voxelOf.at(i)) = 1;
+  }
+  PredictionAccumulator acc(data.tile(tile).dl0Second.size(), k, data.gridCoverCounts(tile, core, order));
   GridPassOptions options;
   options.batchSize = batchSize > 0 ? batchSize : model.config().data.batchSize;
   options.logProbs = true;

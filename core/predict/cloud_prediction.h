@@ -20,8 +20,12 @@ namespace dc3dcd {
 // Per dl0 point of tile `tile` of `data`, from the grid cylinders of that tile alone: batches
 // never mix tiles, so a tile gets the same prediction whatever else `data` holds (a directory of
 // tiles in `run`, the tile alone in `predict`). `batchSize` 0 = the model's preset.
+// `coreRaw2` (a cut tile's core: raw epoch-2 points of the tile): only the grid cylinders that
+// hold a core point's voxel are run, so the core's predictions are those of every cylinder (but
+// for the float rounding of other batches) and the buffer's are partial (to be dropped).
 CloudPrediction predictTileDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data, std::size_t tile,
-                                       int batchSize = 0, Progress& progress = noProgress());
+                                       int batchSize = 0, Progress& progress = noProgress(),
+                                       const std::vector<std::uint32_t>* coreRaw2 = nullptr);
 // The same for every tile of `data`, in tile order.
 std::vector<CloudPrediction> predictDl0Clusters(ChangeSegmentationModel& model, const CylinderDataset& data,
                                                 int batchSize = 0, Progress& progress = noProgress());

@@ -184,6 +184,29 @@ TEST_CASE("seamless tiles: predicted whole or under two tilings, every point get
   CHECK_EQ(differences(b, reference), std::size_t(0));
 }
 
+// A cut tile's prediction runs only the grid cylinders that hold a core point: its core points
+// are covered as often as by every cylinder of the window, and the buffer's cylinders are spared.
+TEST_CASE("seamless tiles: a tile runs the cylinders of its core points, not those of its buffer alone") {
+  const ModelConfig config = tinyConfig();
+  EpochPair whole = scene();
+  ensureNetworkInputs(whole, config.network);
+  std::size_t spared = 0, all = 0;
+  for (const PlanTile& tile : planTiles(whole, 30)) {
+    const TrainingData data = tilePredictionData(whole, tile, config, {"e1", "e2", tile.name});
+    const DatasetTile& t = data.dataset->tile(0);
+    std::vector<char> core(t.dl0Second.size(), 0);
+    for (const std::uint32_t i : data.core2[0]) core[t.voxelOfRaw2[i]] = 1;
+    std::vector<std::size_t> kept;
+    const std::vector<std::uint16_t> full = data.dataset->gridCoverCounts(0), mine = data.dataset->gridCoverCounts(0, core, kept);
+    for (std::size_t v = 0; v < core.size(); ++v)
+      if (core[v]) CHECK_EQ(mine[v], full[v]);
+    CHECK(std::is_sorted(kept.begin(), kept.end()));  // the grid's spatial order
+    all += data.dataset->gridCylinders().size();
+    spared += data.dataset->gridCylinders().size() - kept.size();
+  }
+  CHECK(spared * 5 >= all);  // 30 m tiles with 24 m buffers: most of a window is buffer
+}
+
 TEST_CASE("streamed tiles: LAS and LAZ windows hold the whole pair's points and features, and give its clusters under two tilings") {
   const ModelConfig config = tinyConfig();
   ChangeSegmentationModel model(config, 4);
