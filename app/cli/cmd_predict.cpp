@@ -244,7 +244,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
         near1.push_back(files1[t]), near2.push_back(files2[t]);
     std::optional<StreamedPair> mosaic;
     std::optional<TrainingData> data;
-    std::optional<PredictJobResult> r;
+    std::optional<CellsPrediction> cells;
     const PredictOutputs out = tileOutputs(dirs, f.name);
     nlohmann::json r0 = record(f);
     try {
@@ -258,10 +258,19 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       const Box3d& own = mosaic->fileBox2(0);
       const bool oneCell = std::max(own.max.x() - own.min.x(), own.max.y() - own.min.y()) + 0.01 <= cellSide;
       if (const double size = cellSide > 0 ? (oneCell ? 0.0 : cellSide) : cellSize(own, mosaic->filePoints2(0)); size > 0) {
-        r0["config"]["mosaic"]["cell_m"] = size;
-        SubProgress cells(step, 0.3, 1.0);
-        r.emplace(predictFileInCells(model, *mosaic, 0, f, size, out, r0, cells));
-      } else {
+        try {
+          SubProgress inCells(step, 0.3, 0.95);
+          cells.emplace(predictFileInCells(model, *mosaic, 0, f, size, inCells));
+          r0["config"]["mosaic"]["cell_m"] = size;
+        } catch (const Cancelled&) {
+          throw;
+        } catch (const Error& e) {
+          // A cell's window with no epoch-1 point (where epoch 1 did not survey): the tile's
+          // one window predicts such points from the cylinders around them.
+          logWarning("tile " + f.name + " is predicted in one window, not cell by cell: " + e.what());
+        }
+      }
+      if (!cells) {
         std::vector<std::uint32_t> core2;
         EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
         data.emplace(windowPredictionData(std::move(window), std::move(core2), grid, f, index));
@@ -279,7 +288,10 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       predicted += alone(f, step);
       continue;
     }
-    if (!r) r.emplace(runPredictJob(model, *data, out, r0, predict));
+    SubProgress write(step, 0.95, 1.0);
+    std::optional<PredictJobResult> r;
+    if (cells) r.emplace(writeCellsPrediction(model, *cells, f, out, r0, write));
+    else r.emplace(runPredictJob(model, *data, out, r0, predict));
     printPrediction(*r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
     predictSeconds += r->predictSeconds;
     statsSeconds += r->statsSeconds;

@@ -430,21 +430,19 @@ void placeValues(std::vector<T>& tile, const std::vector<T>& part, const std::ve
 
 }  // namespace
 
-PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
-                                    const PairFiles& files, double cellSize, const PredictOutputs& out,
-                                    const nlohmann::json& record, Progress& progress) {
+CellsPrediction predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
+                                   const PairFiles& files, double cellSize, Progress& progress) {
   const ModelConfig& config = model.config();
-  const std::optional<ClassSchema> classes = classesOf(model);
+  const bool supervised = classesOf(model).has_value();
   const double buffer = predictionBuffer(config);
-  SubProgress plan(progress, 0.0, 0.05), cellsStep(progress, 0.05, 0.9), writeStep(progress, 0.9, 1.0);
+  SubProgress plan(progress, 0.0, 0.05), cellsStep(progress, 0.05, 1.0);
   const std::vector<StreamedPair::FileCell> cells = mosaic.fileCells(file, cellSize, plan);
   const std::size_t n = mosaic.filePoints2(file);
-  PredictJobResult result;
-  PointCloud tile;  // the output cloud, cell by cell in its places (the file's order)
-  RawPrediction p;
+  CellsPrediction out;
+  RawPrediction& p = out.prediction;
   p.cluster.assign(n, 0), p.margin.assign(n, 0.0f), p.confidence.assign(n, 0.0f), p.covered.assign(n, 0);
-  PointChange change;
-  if (!classes) change.heightChange.assign(n, 0.0f), change.withoutEpoch1.assign(n, 0), change.outsideEpoch1.assign(n, 0);
+  PointChange& change = out.change;
+  if (!supervised) change.heightChange.assign(n, 0.0f), change.withoutEpoch1.assign(n, 0), change.outsideEpoch1.assign(n, 0);
   std::size_t placed = 0;
   for (std::size_t c = 0; c < cells.size(); ++c) {
     SubProgress step(cellsStep, double(c) / double(cells.size()), double(c + 1) / double(cells.size()));
@@ -454,35 +452,43 @@ PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const Stream
     TrainingData data = windowPredictionData(std::move(window), std::move(core2), config, files, index);
     const auto t0 = std::chrono::steady_clock::now();
     const RawPrediction part = predictCorePoints(model, data, 0, predict);
-    result.predictSeconds += secondsSince(t0);
+    out.predictSeconds += secondsSince(t0);
     const auto t1 = std::chrono::steady_clock::now();
-    const EpochPair& pair = data.pairs[0];
-    removeChangeContextChannels(data.pairs[0].epoch2());  // the network's input only: not kept, not written
+    EpochPair& pair = data.pairs[0];
+    removeChangeContextChannels(pair.epoch2());  // the network's input only: not kept, not written
     if (c == 0) {  // the cells' channels (every cell holds some of the tile's points)
-      tile = pair.epoch2().subset({});
-      tile.resize(n);
+      out.epoch2 = pair.epoch2().subset({});
+      out.epoch2.resize(n);
     }
-    tile.place(pair.epoch2(), at);
+    out.epoch2.place(pair.epoch2(), at);
     placeValues(p.cluster, part.cluster, at);
     placeValues(p.margin, part.margin, at);
     placeValues(p.confidence, part.confidence, at);
     placeValues(p.covered, part.covered, at);
     p.uncoveredPoints += part.uncoveredPoints;
-    if (!classes) {
+    if (!supervised) {
       const PointChange partChange = pointChangeFor(pair, false);
       placeValues(change.heightChange, partChange.heightChange, at);
       placeValues(change.withoutEpoch1, partChange.withoutEpoch1, at);
       placeValues(change.outsideEpoch1, partChange.outsideEpoch1, at);
-      result.statsSeconds += secondsSince(t1);
+      out.statsSeconds += secondsSince(t1);
     }
     placed += at.size();
   }
   if (placed != n)
     throw Error(files.epoch2 + ": " + std::to_string(placed) + " of its " + std::to_string(n) +
                 " points predicted cell by cell (the file changed?)");
-  WrittenPrediction w = writePrediction(model, classes, files.name, tile, p, change, out, record, writeStep);
-  result.statsSeconds += w.statsSeconds;
-  result.tiles.push_back(std::move(p));
+  return out;
+}
+
+PredictJobResult writeCellsPrediction(const ChangeSegmentationModel& model, CellsPrediction& cells, const PairFiles& files,
+                                      const PredictOutputs& out, const nlohmann::json& record, Progress& progress) {
+  PredictJobResult result;
+  WrittenPrediction w = writePrediction(model, classesOf(model), files.name, cells.epoch2, cells.prediction, cells.change,
+                                        out, record, progress);
+  result.predictSeconds = cells.predictSeconds;
+  result.statsSeconds = cells.statsSeconds + w.statsSeconds;
+  result.tiles.push_back(std::move(cells.prediction));
   result.stats.push_back(std::move(w.stats));
   return result;
 }

@@ -416,7 +416,8 @@ TEST_CASE("a given tile predicted cell by cell writes what it writes predicted i
     for (const StreamedPair::FileCell& c : plan) points += c.points;
     CHECK_EQ(points, mosaic.filePoints2(t));
     CHECK_EQ(core2.size(), mosaic.filePoints2(t));
-    const PredictJobResult split = predictFileInCells(model, mosaic, t, f, 20, cells, record);
+    CellsPrediction inCells = predictFileInCells(model, mosaic, t, f, 20);
+    const PredictJobResult split = writeCellsPrediction(model, inCells, f, cells, record);
     REQUIRE(split.tiles[0].cluster.size() == one.tiles[0].cluster.size());
     CHECK(split.tiles[0].cluster == one.tiles[0].cluster);
     CHECK(split.tiles[0].covered == one.tiles[0].covered);
