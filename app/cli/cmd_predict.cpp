@@ -186,9 +186,10 @@ constexpr double kNeighbourhoodReach = 150.0;
 
 // A given tile of more epoch-2 points than this is predicted cell by cell (predictFileInCells), in
 // squares of at most about as many, so that memory is bounded by a cell's window rather than by
-// the tile: the 1 km tiles of the simulated pair (6.2 M points) in 4 cells of 500 m, LiDAR HD's
-// of 10-40 M points in 9 to 25.
-constexpr double kCellPoints = 2'000'000;
+// the tile: the 1 km tiles of the simulated pair (6.2 M points) in 9 cells of 333 m (1.48 GB peak
+// against 3.14 GB in one window, 24 % more time; 500 m cells: 1.80 GB, 6.5 %), LiDAR HD's of
+// 10-40 M points in 16 to 49.
+constexpr double kCellPoints = 1'000'000;
 
 // The cells' side for a tile of `points` epoch-2 points over `box`: its square cut into m × m
 // cells, m the least that gives cells of at most kCellPoints at its mean density (0: one window).
@@ -358,7 +359,7 @@ void registerPredict(CLI::App& app) {
                   "with a buffer as wide as the network reaches: the outputs are directories, one file per tile "
                   "(<x0>_<y0>), and the clusters are those of the whole pair. With a directory: each given tile "
                   "predicted in cells of this side among its neighbours' points, its outputs one file as before "
-                  "(default: cells of about 2 M points for tiles of more)")
+                  "(default: cells of about 1 M points for tiles of more)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--tiles", o->tilePart,
                   "I/N: predict only part I of N of the tiles (the directory's, or --tile-size's), tiles I, I + N, ... "

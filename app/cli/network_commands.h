@@ -59,12 +59,12 @@ bool predictTile(const dc3dcd::PairFiles& tile, const std::vector<dc3dcd::Sliver
 // points within predictionBuffer(grid), so that it gets the clusters of the tiles read whole (but
 // for float rounding: the points come tile by tile). Its outputs go under its name in `dirs`
 // (tileOutputs), record(tile) is its run record (the mosaic added to its config), then
-// done(index, prediction). A tile of more than 2 M epoch-2 points is predicted cell by cell
+// done(index, prediction). A tile of more than 1 M epoch-2 points is predicted cell by cell
 // (predictFileInCells: memory bounded by a cell's window, not by the tile); `cellSide` > 0: every
 // tile wider than it, in cells of that side (predict DIR --tile-size). A tile whose
 // neighbourhood cannot be one cloud (MosaicMismatch: channels or scales differ) is said and given
 // to alone() (false: it got no output). False, having predicted nothing, when the tiles are not a
-// campaign: one tile of at most 2 M points, PLY, a preparation that needs each pair whole, or
+// campaign: one tile of at most 1 M points, PLY, a preparation that needs each pair whole, or
 // tiles whose epoch-2 boxes overlap (cut with buffers: said).
 using MosaicRecord = std::function<nlohmann::json(const dc3dcd::PairFiles&)>;
 using MosaicAlone = std::function<bool(const dc3dcd::PairFiles&, dc3dcd::Progress&)>;  // false: no output
