@@ -369,6 +369,8 @@ std::vector<StreamedPair::FileCell> StreamedPair::fileCells(std::size_t file, do
   // edges are inside a cell.
   const auto cellsOver = [&](int d) { return std::max<std::size_t>(1, std::size_t(std::ceil((box.max[d] - box.min[d] + 0.01) / size))); };
   const std::size_t nx = cellsOver(0), ny = cellsOver(1);
+  if (double(nx) * double(ny) > double(1 << 24))
+    throw Error(files_[1][file] + ": cells of " + std::to_string(size) + " m over its points would be more than 2^24");
   std::vector<std::size_t> count(nx * ny, 0);
   scanLas(files_[1][file], [&](PointCloud& block) {
     block.rebase(origin_);
