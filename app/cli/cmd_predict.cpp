@@ -12,6 +12,7 @@
 #include <functional>
 #include <optional>
 
+#include "common/atomic_file.h"
 #include "common/log.h"
 #include "common/stopwatch.h"
 #include "dl_workflow/dsm_network_job.h"
@@ -371,6 +372,9 @@ void registerPredict(CLI::App& app) {
         throw UsageError("predict: give -o FILE, --txt FILE and/or --stats FILE (directories for a directory of pairs)");
       const bool tiles = o->inputs.size() == 1 || o->tileSize > 0;
       if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
+      else
+        for (const std::string* p : {&o->out.cloudPath, &o->out.textPath, &o->out.statsPath})
+          if (!p->empty()) requireWritable(*p);  // before the pair is read and predicted
       // Under mpirun, rank r takes part r + 1 of N, as --tiles would.
       const ProcessGroup& ranks = ProcessGroup::world();
       if (ranks.size() > 1 && !o->tilePart.empty())

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <unistd.h>
 
+#include "common/atomic_file.h"
 #include "common/log.h"
 #include "common/process_group.h"
 #include "network_commands.h"
@@ -220,6 +221,7 @@ void registerTrain(CLI::App& app) {
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);
+      if (ProcessGroup::world().rank() == 0) requireWritable(o->job.modelPath);  // before hours of training
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
       SubProgress cutting(bar, 0.0, 0.02), prepare(bar, 0.02, 0.1), train(bar, 0.1, 1.0);

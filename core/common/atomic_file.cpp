@@ -35,6 +35,10 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
+void requireWritable(const std::string& path) {
+  const AtomicFile probe(path);  // its temporary beside the target, removed uncommitted
+}
+
 void writeTextFileAtomically(const std::string& path, const std::string& text) {
   AtomicFile file(path);
   file.stream() << text;

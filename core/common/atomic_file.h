@@ -27,6 +27,10 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+// Throws Error naming `path` when it could not be written (its folder missing or read-only):
+// asked before a long job, so that it fails at once and not at its first output.
+void requireWritable(const std::string& path);
+
 // Writes a whole text file atomically.
 void writeTextFileAtomically(const std::string& path, const std::string& text);
 
