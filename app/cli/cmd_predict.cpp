@@ -374,7 +374,7 @@ void registerPredict(CLI::App& app) {
       if (tiles) requireOutputDirectories("predict", {o->out.cloudPath, o->out.textPath, o->out.statsPath});
       else
         for (const std::string* p : {&o->out.cloudPath, &o->out.textPath, &o->out.statsPath})
-          if (!p->empty()) requireWritable(*p);  // before the pair is read and predicted
+          if (!p->empty()) prepareOutput(*p);  // before the pair is read and predicted
       // Under mpirun, rank r takes part r + 1 of N, as --tiles would.
       const ProcessGroup& ranks = ProcessGroup::world();
       if (ranks.size() > 1 && !o->tilePart.empty())

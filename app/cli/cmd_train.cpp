@@ -138,13 +138,14 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
 // train E1 E2 --tile-size S: the pair cut as `dc3dcd tile` cuts it (no buffer) into a directory
 // beside the model, trained as that directory is (streamed, --resident-tiles), then removed. The
 // same model as `tile` then `train DIR`; memory bounded by the resident tiles instead of the pair.
+// train DIR --tile-size S: each given tile cut so (its tiles named <tile>-<x0>_<y0>), so that a
+// campaign of large tiles (LiDAR HD's 1 km) trains with memory bounded by S m tiles.
 class CutPairForTraining {
  public:
   CutPairForTraining(TrainCommandOptions& o, Progress& progress) {
     if (o.tileSize == 0) return;  // the option's check refuses sizes <= 0; the cut refuses NaN and infinity
-    if (o.inputs.size() != 2) throw UsageError("train: --tile-size cuts one pair E1 E2; a directory of pairs is tiles already");
     if (ProcessGroup::world().size() > 1)
-      throw UsageError("train: --tile-size under mpirun: cut the pair once with `dc3dcd tile`, then train the directory");
+      throw UsageError("train: --tile-size under mpirun: cut the pairs once with `dc3dcd tile`, then train the directory");
     // Labels and truth given as a file are one per point of the whole pair; an attribute
     // (label_ch) travels with the tiles' points.
     for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
@@ -153,13 +154,24 @@ class CutPairForTraining {
                          "): give an epoch-2 attribute such as label_ch, or cut with `dc3dcd tile` and give per-tile labels");
     dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
     std::filesystem::remove_all(dir_);
-    const TileCutSummary cut = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress);
     char size[32];
     std::snprintf(size, sizeof size, "%g", o.tileSize);
-    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(cut.written.size()) + " tiles of " +
-            size + " m under " + dir_ + " (removed after training)");
+    std::size_t tiles = 0;
+    if (o.inputs.size() == 2) {
+      tiles = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress).written.size();
+      logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(tiles) + " tiles of " + size +
+              " m under " + dir_ + " (removed after training)");
+      o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}};
+    } else {
+      const std::vector<PairFiles> given = epochPairsFromArguments(o.inputs);
+      tiles = cutEachTile(given, o.tileSize, progress);
+      logInfo("cut the " + std::to_string(given.size()) + " tiles of " + o.inputs[0] + " into " + std::to_string(tiles) +
+              " tiles of " + size + " m under " + dir_ + " (removed after training)");
+      o.job.cutFrom = {{"directory", o.inputs[0]}, {"given_tiles", given.size()}};
+    }
     // "tiles": those trained, the slivers left out (trainingPairsOfThisRank).
-    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}, {"tile_size_m", o.tileSize}, {"tiles", cut.written.size()}};
+    o.job.cutFrom["tile_size_m"] = o.tileSize;
+    o.job.cutFrom["tiles"] = tiles;
     o.inputs = {dir_};
   }
   ~CutPairForTraining() {
@@ -170,6 +182,31 @@ class CutPairForTraining {
   CutPairForTraining& operator=(const CutPairForTraining&) = delete;
 
  private:
+  // Each given tile cut into its own folder, its tiles then moved beside the others under the
+  // given tile's name. A tile that cannot be cut (a sliver whose epochs do not meet) is said and
+  // left out, as training leaves slivers out. Returns how many tiles were written.
+  std::size_t cutEachTile(const std::vector<PairFiles>& given, double tileSize, Progress& progress) {
+    std::filesystem::create_directories(dir_);
+    const std::string part = dir_ + "/.cutting";
+    std::size_t tiles = 0;
+    for (std::size_t t = 0; t < given.size(); ++t) {
+      SubProgress one(progress, double(t) / double(given.size()), double(t + 1) / double(given.size()));
+      std::filesystem::remove_all(part);
+      try {
+        for (const TileCutSummary::Tile& c : cutPairIntoTileFiles(given[t].epoch1, given[t].epoch2, tileSize, 0.0, part, one).written) {
+          std::filesystem::rename(part + "/" + c.name, dir_ + "/" + given[t].name + "-" + c.name);
+          ++tiles;
+        }
+      } catch (const Cancelled&) {
+        throw;
+      } catch (const Error& e) {
+        logWarning("tile " + given[t].name + " is left out of training: " + e.what());
+      }
+    }
+    std::filesystem::remove_all(part);
+    return tiles;
+  }
+
   std::string dir_;
 };
 
@@ -216,12 +253,13 @@ void registerTrain(CLI::App& app) {
       ->required();
   cmd->add_option("--tile-size", o->tileSize,
                   "One LAS/LAZ pair: cut it into tiles of this size (m) beside the model, as `dc3dcd tile` does, and "
-                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards")
+                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards. "
+                  "A directory: each of its tiles cut so (large given tiles: memory bounded by these; disk: a copy)")
       ->check(CLI::PositiveNumber);
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);
-      if (ProcessGroup::world().rank() == 0) requireWritable(o->job.modelPath);  // before hours of training
+      if (ProcessGroup::world().rank() == 0) prepareOutput(o->job.modelPath);  // before hours of training
       const ModelConfig config = o->job.settings.resolve();
       ProgressBar bar("train");
       SubProgress cutting(bar, 0.0, 0.02), prepare(bar, 0.02, 0.1), train(bar, 0.1, 1.0);

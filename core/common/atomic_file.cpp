@@ -35,7 +35,11 @@ void AtomicFile::commit() {
   committed_ = true;
 }
 
-void requireWritable(const std::string& path) {
+void prepareOutput(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  std::error_code failed;
+  if (!folder.empty() && !std::filesystem::is_directory(folder)) std::filesystem::create_directories(folder, failed);
+  if (failed) throwFileError(path, "cannot make its folder: " + failed.message());
   const AtomicFile probe(path);  // its temporary beside the target, removed uncommitted
 }
 

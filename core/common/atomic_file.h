@@ -27,9 +27,10 @@ class AtomicFile {
   bool committed_ = false;
 };
 
-// Throws Error naming `path` when it could not be written (its folder missing or read-only):
-// asked before a long job, so that it fails at once and not at its first output.
-void requireWritable(const std::string& path);
+// Makes `path`'s folder where it is missing and throws Error naming `path` when it cannot be
+// written there (a read-only folder, a file in the way): asked before a long job, so that it
+// fails at once and not at its first output.
+void prepareOutput(const std::string& path);
 
 // Writes a whole text file atomically.
 void writeTextFileAtomically(const std::string& path, const std::string& text);

@@ -102,13 +102,15 @@ TEST_CASE("bad input: one line naming the file, usage errors exit 2") {
   const CliResult manyK = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " --k 60000 -o " + t + "/m");
   CHECK_EQ(manyK.code, 1);
   CHECK(manyK.err.find("fewer than K") != std::string::npos);
-  // An output that cannot be written is said before the pair is read, not after the training.
-  const CliResult noFolder = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " -o " + t + "/missing/m.dc3dcd");
+  // An output that cannot be written (a file where its folder would be) is said before the pair
+  // is read, not after the training.
+  const std::string blocked = d + "/epoch1.las/m.dc3dcd";
+  const CliResult noFolder = runCli("--quiet train " + pair + " --preset " + tinyPresetFile() + " -o " + blocked);
   CHECK_EQ(noFolder.code, 1);
   CHECK_EQ(noFolder.errLines(), 1);
-  CHECK(noFolder.err.find("missing/m.dc3dcd") != std::string::npos);
-  CHECK(noFolder.err.find("epoch") == std::string::npos);  // no epoch ran
-  const CliResult noTxt = runCli("predict " + d + "/truth_epoch2.txt " + pair + " --txt " + t + "/missing/x.txt");
+  CHECK(noFolder.err.find(blocked) != std::string::npos);
+  CHECK(noFolder.err.find("epoch 1:") == std::string::npos);  // no epoch ran
+  const CliResult noTxt = runCli("predict " + d + "/truth_epoch2.txt " + pair + " --txt " + d + "/epoch1.las/x.txt");
   CHECK_EQ(noTxt.code, 1);
-  CHECK(noTxt.err.find("missing/x.txt") != std::string::npos);
+  CHECK(noTxt.err.find("epoch1.las/x.txt") != std::string::npos);
 }

@@ -232,7 +232,7 @@ TEST_CASE("bad input is one line: a bad size, epochs that do not overlap, a used
   CHECK(runCli("--help").out.find("tile") != std::string::npos);
 }
 
-TEST_CASE("train E1 E2 --tile-size: the model of `tile` then `train DIR`, the tiles removed afterwards") {
+TEST_CASE("train (E1 E2 | DIR) --tile-size: the model of `tile` then `train DIR`, the tiles removed afterwards") {
   const std::string sim = simulatedPairDir(3, 80), e1 = sim + "/epoch1.las", e2 = sim + "/epoch2.las";
   const std::string dir = cut(e1, e2, "--tile-size 40", "train_tiles");
   const std::string options = " --preset " + tinyPresetFile() + " --epochs 2 --resident-tiles 1 --seed 5";
@@ -249,11 +249,29 @@ TEST_CASE("train E1 E2 --tile-size: the model of `tile` then `train DIR`, the ti
   for (const auto& f : fs::directory_iterator(tempDir() + "/cut"))  // model, checkpoint, logs, record: no tiles left
     CHECK(f.path().filename().string().find(".tiles-") == std::string::npos);
 
-  // A directory is tiles already; labels in a file are per point of the whole pair.
-  const CliResult onDir = runCli("train " + dir + " --tile-size 40" + options + " -o " + tempDir() + "/x.dc3dcd");
-  CHECK(onDir.code != 0);
-  CHECK_EQ(onDir.errLines(), 1);
-  CHECK(onDir.err.find("tiles already") != std::string::npos);
+  // A directory: each given tile cut so, as `tile` cuts it, its tiles under <tile>-<x0>_<y0>.
+  const std::string recut = tempDir() + "/recut";
+  fs::create_directories(recut);
+  std::size_t given = 0;
+  for (const auto& t : fs::directory_iterator(dir)) {
+    const std::string name = t.path().filename().string(), part = tempDir() + "/recut_" + name;
+    ++given;
+    if (runCli("--quiet tile " + t.path().string() + "/epoch1.las " + t.path().string() + "/epoch2.las --tile-size 20 -o " + part).code != 0)
+      continue;
+    for (const auto& c : fs::directory_iterator(part)) fs::rename(c.path(), recut + "/" + name + "-" + c.path().filename().string());
+  }
+  REQUIRE(runCli("--quiet train " + recut + options + " -o " + tempDir() + "/recut.dc3dcd").code == 0);
+  const std::string onDir = tempDir() + "/on_dir/model.dc3dcd";
+  const CliResult cutDir = runCli("train " + dir + " --tile-size 20" + options + " -o " + onDir);
+  REQUIRE(cutDir.code == 0);
+  CHECK(cutDir.err.find("tiles of 20 m under") != std::string::npos);
+  CHECK(slurp(onDir) == slurp(tempDir() + "/recut.dc3dcd"));
+  const nlohmann::json dirRecord = nlohmann::json::parse(slurp(onDir + ".json"));
+  CHECK(dirRecord["config"]["cut_from"]["directory"] == dir);
+  CHECK_EQ(dirRecord["config"]["cut_from"]["given_tiles"].get<std::size_t>(), given);
+  CHECK(dirRecord["config"]["cut_from"]["tiles"].get<std::size_t>() > given);
+  for (const auto& f : fs::directory_iterator(tempDir() + "/on_dir")) CHECK(f.path().filename().string().find(".tiles-") == std::string::npos);
+  // Labels in a file are per point of the whole pair.
   const CliResult labelsFile = runCli("train " + e1 + " " + e2 + " --tile-size 40 --truth " + sim + "/truth_epoch2.txt" +
                                       options + " -o " + tempDir() + "/y.dc3dcd");
   CHECK(labelsFile.code != 0);
