@@ -192,11 +192,13 @@ constexpr double kNeighbourhoodReach = 150.0;
 // 10-40 M points in 16 to 49.
 constexpr double kCellPoints = 1'000'000;
 
-// The cells' side for a tile of `points` epoch-2 points over `box`: its square cut into m × m
-// cells, m the least that gives cells of at most kCellPoints at its mean density (0: one window).
-double cellSize(const Box3d& box, std::size_t points) {
+// The cells' side for a tile of `points` epoch-2 points over `box` (0: one window): `asked` (> 0,
+// --tile-size) where the tile's square is wider; otherwise its square cut into m × m cells, m the
+// least that gives cells of at most kCellPoints at its mean density.
+double cellSize(const Box3d& box, std::size_t points, double asked) {
+  const double side = std::max(box.max.x() - box.min.x(), box.max.y() - box.min.y()) + 0.01;  // fileWindow's square
+  if (asked > 0) return side > asked ? asked : 0;
   if (double(points) <= kCellPoints) return 0;
-  const double side = std::max(box.max.x() - box.min.x(), box.max.y() - box.min.y()) + 0.01;
   const double area = std::max(1.0, (box.max.x() - box.min.x()) * (box.max.y() - box.min.y()));
   const double perCell = kCellPoints / (double(points) / area);  // m² a cell may cover
   const double m = std::ceil(side / std::sqrt(perCell));
@@ -257,9 +259,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare, &area);
       mosaic->setChangeContext(grid.network.takesChangeContext());
       r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
-      const Box3d& own = mosaic->fileBox2(0);
-      const bool oneCell = std::max(own.max.x() - own.min.x(), own.max.y() - own.min.y()) + 0.01 <= cellSide;
-      if (const double size = cellSide > 0 ? (oneCell ? 0.0 : cellSide) : cellSize(own, mosaic->filePoints2(0)); size > 0) {
+      if (const double size = cellSize(mosaic->fileBox2(0), mosaic->filePoints2(0), cellSide); size > 0) {
         try {
           SubProgress inCells(step, 0.3, 0.95);
           cells.emplace(predictFileInCells(model, *mosaic, 0, f, size, inCells));

@@ -320,9 +320,9 @@ RawPrediction predictCorePoints(ChangeSegmentationModel& model, TrainingData& da
   const CloudPrediction dl0 = predictTileDl0Clusters(model, *data.dataset, t, 0, progress, core);
   EpochPair& pair = data.pairs[t];
   RawPrediction p = toRawPoints(dl0, data.dataset->tile(t), pair.epoch2());
-  if (t < data.core2.size() && !data.core2[t].empty()) {  // a cut tile: its buffer is not its output
-    p = p.subset(data.core2[t]);
-    pair.epoch2() = pair.epoch2().subset(data.core2[t]);
+  if (core) {  // a cut tile: its buffer is not its output
+    p = p.subset(*core);
+    pair.epoch2() = pair.epoch2().subset(*core);
   }
   return p;
 }
