@@ -6,6 +6,7 @@
 #include <climits>
 #include <cmath>
 #include <ctime>
+#include <fstream>
 #include <set>
 
 #include "common/atomic_file.h"
@@ -80,13 +81,11 @@ class FieldSource {
   std::vector<T> scratch_;
 };
 
-struct Content {
-  double maxClass = 0, maxReturn = 0, maxReturns = 0, maxChannel = 0, maxOverlap = 0;
-  bool gps = false, rgb = false, nir = false;
-};
+}  // namespace
 
-Content survey(const PointCloud& c) {
-  Content s;
+LasContent LasContent::of(const PointCloud& c) {
+  LasContent s;
+  s.points = c.size();
   s.maxClass = channelMax(c, attr::Classification);
   s.maxReturn = channelMax(c, attr::ReturnNumber);
   s.maxReturns = channelMax(c, attr::NumberOfReturns);
@@ -95,14 +94,70 @@ Content survey(const PointCloud& c) {
   s.gps = c.has(attr::GpsTime);
   s.rgb = c.has(attr::Red) || c.has(attr::Green) || c.has(attr::Blue);
   s.nir = c.has(attr::Nir);
+  s.box = c.bounds();
+  // The points a writer at the source grid's scale and offset cannot take from their records
+  // (moved, or appended) -- every point when the cloud keeps no records.
+  if (!c.hasSourceGrid()) {
+    s.offGrid = s.box;
+    return s;
+  }
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (int d = 0; d < 3; ++d)
+      if (!c.onSourceGrid(i, d)) {
+        const double v = c.position(i)[d];
+        s.offGrid.min[d] = std::min(s.offGrid.min[d], v);
+        s.offGrid.max[d] = std::max(s.offGrid.max[d], v);
+      }
   return s;
 }
 
+void LasContent::merge(const LasContent& o) {
+  points += o.points;
+  maxClass = std::max(maxClass, o.maxClass);
+  maxReturn = std::max(maxReturn, o.maxReturn);
+  maxReturns = std::max(maxReturns, o.maxReturns);
+  maxChannel = std::max(maxChannel, o.maxChannel);
+  maxOverlap = std::max(maxOverlap, o.maxOverlap);
+  gps = gps || o.gps;
+  rgb = rgb || o.rgb;
+  nir = nir || o.nir;
+  box.extend(o.box);
+  for (int d = 0; d < 3; ++d)  // per axis: an axis may be empty where another is not
+    if (o.offGrid.min[d] <= o.offGrid.max[d]) {
+      offGrid.min[d] = std::min(offGrid.min[d], o.offGrid.min[d]);
+      offGrid.max[d] = std::max(offGrid.max[d], o.offGrid.max[d]);
+    }
+}
+
+namespace {
+
 struct ExtraOut {
-  const AttributeChannel* channel;
+  std::size_t attribute;  // its channel's index in the cloud's attributes
+  AttributeInfo info;
   std::string name;
   int at;
   std::size_t size;
+};
+
+// An extra channel's smallest and largest values, in its own type (the extra-bytes VLR's).
+struct ExtraRange {
+  bool any = false;
+  std::array<std::byte, 8> lo{}, hi{};
+  void widen(const AttributeChannel& c) {
+    visit(c, [&](const auto* p, std::size_t n) {
+      using T = std::remove_const_t<std::remove_pointer_t<decltype(p)>>;
+      if (n == 0) return;
+      T a = p[0], b = p[0];
+      if (any) std::memcpy(&a, lo.data(), sizeof(T)), std::memcpy(&b, hi.data(), sizeof(T));
+      for (std::size_t i = any ? 0 : 1; i < n; ++i) {
+        a = std::min(a, p[i]);
+        b = std::max(b, p[i]);
+      }
+      std::memcpy(lo.data(), &a, sizeof(T));
+      std::memcpy(hi.data(), &b, sizeof(T));
+      any = true;
+    });
+  }
 };
 
 struct Plan {
@@ -119,9 +174,8 @@ bool fromLas(const PointCloud& c) { return c.header().format == "LAS"; }
 
 int minMinorFor(int pf) { return pf >= 6 ? 4 : pf >= 2 ? 2 : 0; }
 
-void choosePointFormat(const PointCloud& cloud, const WriteOptions& o, const std::string& path,
+void choosePointFormat(const PointCloud& cloud, const LasContent& s, const WriteOptions& o, const std::string& path,
                        Plan& plan) {
-  const Content s = survey(cloud);
   const SourceHeader& src = cloud.header();
   const bool needExt = s.maxClass > 31 || s.maxReturn > 7 || s.maxReturns > 7;
   if (s.maxReturn > 15 || s.maxReturns > 15)
@@ -161,10 +215,10 @@ void choosePointFormat(const PointCloud& cloud, const WriteOptions& o, const std
   dropped(s.maxChannel > 0 && !l.extended, "scanner channel");
 }
 
-void chooseVersion(const PointCloud& cloud, const WriteOptions& o, const std::string& path,
+void chooseVersion(const PointCloud& cloud, const LasContent& content, const WriteOptions& o, const std::string& path,
                    Plan& plan) {
   const SourceHeader& src = cloud.header();
-  const bool huge = cloud.size() > UINT32_MAX;  // only the 64-bit counts of 1.4 hold it
+  const bool huge = content.points > UINT32_MAX;  // only the 64-bit counts of 1.4 hold it
   const int needed = huge ? 4 : minMinorFor(plan.pf);
   if (o.lasMinorVersion) {
     const int m = *o.lasMinorVersion;
@@ -198,39 +252,17 @@ bool fitsInt32(double lo, double hi, double offset, double scale) {
   return std::min(a, b) >= double(INT32_MIN) && std::max(a, b) <= double(INT32_MAX);
 }
 
-// Per axis, the span of the points a writer at the source grid's scale and offset cannot take
-// from their records (moved, or appended) -- every point when the cloud keeps no records.
-struct OffGrid {
-  Box3d box;
-  bool grid = false;  // the cloud keeps its source's records
-};
-
-OffGrid offGrid(const PointCloud& cloud, const Box3d& all) {
-  OffGrid o;
-  o.grid = cloud.hasSourceGrid();
-  if (!o.grid) {
-    o.box = all;
-    return o;
-  }
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    for (int d = 0; d < 3; ++d)
-      if (!cloud.onSourceGrid(i, d)) {
-        const double v = cloud.position(i)[d];
-        o.box.min[d] = std::min(o.box.min[d], v);
-        o.box.max[d] = std::max(o.box.max[d], v);
-      }
-  return o;
-}
-
 // Scale: the option, else the source's, else 1 mm. Offset: the source grid's where the cloud
 // keeps its records at that scale (points on them are written from them, the others must fit),
 // else the source's while the data fits int32 with it (a round trip keeps it), else the data
 // minimum rounded to the metre, else the centre; beyond that the scale is too fine for the
 // extent (CC#2371).
-void chooseScaleOffset(const PointCloud& cloud, const WriteOptions& o, const std::string& path,
-                       const Box3d& box, const OffGrid& off, Plan& plan) {
+void chooseScaleOffset(const PointCloud& cloud, const LasContent& content, const WriteOptions& o,
+                       const std::string& path, Plan& plan) {
   const SourceHeader& src = cloud.header();
   const SourceGrid& grid = cloud.sourceGrid();
+  const Box3d& box = content.box;
+  const bool onGrid = cloud.hasSourceGrid();
   const bool srcOk = src.hasScaleOffset && validScale(src.scale);
   plan.scale = o.lasScale ? *o.lasScale : srcOk ? src.scale : std::array<double, 3>{0.001, 0.001, 0.001};
   if (!validScale(plan.scale))
@@ -245,8 +277,9 @@ void chooseScaleOffset(const PointCloud& cloud, const WriteOptions& o, const std
       continue;
     }
     const double lo = box.min[d], hi = box.max[d];
-    const bool offFits = off.box.min[d] > off.box.max[d] || fitsInt32(off.box.min[d], off.box.max[d], grid.offset[d], s);
-    if (off.grid && s == grid.scale[d] && offFits) {
+    const Box3d& off = content.offGrid;
+    const bool offFits = off.min[d] > off.max[d] || fitsInt32(off.min[d], off.max[d], grid.offset[d], s);
+    if (onGrid && s == grid.scale[d] && offFits) {
       plan.offset[d] = grid.offset[d];
     } else if (srcOk && std::isfinite(src.offset[d]) && fitsInt32(lo, hi, src.offset[d], s)) {
       plan.offset[d] = src.offset[d];
@@ -275,13 +308,14 @@ std::string truncateName(const std::string& name, std::set<std::string>& used) {
 void chooseExtras(const PointCloud& cloud, const std::string& path, Plan& plan) {
   std::set<std::string> used;
   int at = plan.layout.size;
-  for (const AttributeChannel& c : cloud.attributes()) {
+  for (std::size_t a = 0; a < cloud.attributes().size(); ++a) {
+    const AttributeChannel& c = cloud.attributes()[a];
     if (isStandardLasField(c.name())) continue;
     const std::string name = truncateName(c.name(), used);
     if (name != c.name())
       logWarning(path + ": attribute '" + c.name() + "' written as extra bytes '" + name +
                  "' (names hold 32 bytes and must be unique)");
-    plan.extras.push_back({&c, name, at, scalarSize(c.type())});
+    plan.extras.push_back({a, c.info(), name, at, scalarSize(c.type())});
     at += int(scalarSize(c.type()));
   }
   if (at > 65535)
@@ -314,7 +348,7 @@ void storeUpcastDouble(std::uint8_t* p, ScalarType t, double v) {
 
 // One 192-byte descriptor per extra channel: type, name, description, and the options for
 // no_data (raw), min/max (raw, from the data), scale and offset.
-Vlr extraBytesVlr(const Plan& plan) {
+Vlr extraBytesVlr(const Plan& plan, const std::vector<ExtraRange>& ranges) {
   Vlr v;
   v.userId = las::kSpecUserId;
   v.recordId = las::kExtraBytesRecordId;
@@ -322,7 +356,7 @@ Vlr extraBytesVlr(const Plan& plan) {
   v.data.assign(plan.extras.size() * las::kEbDescriptorSize, 0);
   for (std::size_t k = 0; k < plan.extras.size(); ++k) {
     const ExtraOut& e = plan.extras[k];
-    const AttributeInfo& info = e.channel->info();
+    const AttributeInfo& info = e.info;
     std::uint8_t* d = v.data.data() + k * las::kEbDescriptorSize;
     std::uint8_t options = 0;
     d[2] = std::uint8_t(las::ebTypeOf(info.type));
@@ -332,14 +366,12 @@ Vlr extraBytesVlr(const Plan& plan) {
       options |= 1;
       storeUpcastDouble(d + 40, info.type, *info.noData);
     }
-    if (e.channel->size() > 0) {
+    if (ranges[k].any) {
       options |= 2 | 4;
-      visit(*e.channel, [&](const auto* p, std::size_t n) {
-        auto lo = p[0], hi = p[0];
-        for (std::size_t i = 1; i < n; ++i) {
-          lo = std::min(lo, p[i]);
-          hi = std::max(hi, p[i]);
-        }
+      visitScalarType(info.type, [&](auto zero) {
+        decltype(zero) lo, hi;
+        std::memcpy(&lo, ranges[k].lo.data(), sizeof lo);
+        std::memcpy(&hi, ranges[k].hi.data(), sizeof hi);
         storeUpcast(d + 64, lo);
         storeUpcast(d + 88, hi);
       });
@@ -388,7 +420,7 @@ bool addWktOfGeoKeys(const std::string& crs, Plan& plan) {
 // Source VLRs and EVLRs verbatim, except the extra-bytes VLR (regenerated) and waveform data
 // (never written). A VLR too long for a 16-bit length becomes an EVLR in 1.4; EVLRs become VLRs
 // below 1.4 when they fit.
-void chooseVlrs(const PointCloud& cloud, const std::string& path, Plan& plan) {
+void chooseVlrs(const PointCloud& cloud, const std::string& path, const std::vector<ExtraRange>& ranges, Plan& plan) {
   const SourceHeader& src = cloud.header();
   for (const Vlr& v : src.vlrs) {
     if (v.userId == las::kSpecUserId &&
@@ -425,7 +457,7 @@ void chooseVlrs(const PointCloud& cloud, const std::string& path, Plan& plan) {
       logWarning(path + ": CRS '" + src.crs + "' not written (neither WKT nor GeoTIFF keys)");
     }
   }
-  if (!plan.extras.empty()) plan.vlrs.push_back(extraBytesVlr(plan));
+  if (!plan.extras.empty()) plan.vlrs.push_back(extraBytesVlr(plan, ranges));
 
   // Global encoding: keep the source's meaningful bits; no waveform data is written. The WKT bit
   // (1.4) must be set for PF 6–10, but it tells readers to ignore GeoTIFF keys: when the source
@@ -618,13 +650,12 @@ void writeVlr(std::ostream& out, const Vlr& v, bool extended, int minor) {
   out.write(reinterpret_cast<const char*>(v.data.data()), std::streamsize(v.data.size()));
 }
 
-std::vector<std::uint8_t> encodeHeader(const PointCloud& cloud, const Plan& plan,
+std::vector<std::uint8_t> encodeHeader(const PointCloud& cloud, std::uint64_t n, const Plan& plan,
                                        std::uint64_t offsetToPoints, std::uint64_t evlrStart,
                                        const Accumulator& acc) {
   namespace at = las::at;
   const SourceHeader& src = cloud.header();
   const bool keep = fromLas(cloud);
-  const std::uint64_t n = cloud.size();
   std::vector<std::uint8_t> b(std::size_t(plan.headerSize), 0);
   std::memcpy(b.data(), "LASF", 4);
   store<std::uint16_t>(&b[at::FileSourceId], src.fileSourceId);
@@ -677,19 +708,24 @@ std::vector<std::uint8_t> encodeHeader(const PointCloud& cloud, const Plan& plan
   return b;
 }
 
-}  // namespace
+std::vector<ExtraRange> extraRanges(const PointCloud& cloud, const Plan& plan) {
+  std::vector<ExtraRange> r(plan.extras.size());
+  for (std::size_t k = 0; k < plan.extras.size(); ++k) r[k].widen(cloud.attributes()[plan.extras[k].attribute]);
+  return r;
+}
 
-void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptions& options,
-              Progress& progress) {
-  const bool laz = (options.format && *options.format == FileFormat::Laz) || formatFromExtension(path) == FileFormat::Laz;
-  cloud.checkFinite(path);
-  const Box3d box = cloud.bounds();
+// Everything writeLas decides before the first record, from the cloud's channels and header
+// (`cloud`) and the content of the whole cloud. The extra-bytes VLR's value ranges are the
+// cloud's own when `cloud` is the whole cloud (`whole`), else none (the VLR's bytes do not
+// depend on them: a parts writer writes it again at the end).
+Plan planFor(const PointCloud& cloud, const LasContent& content, bool whole, const WriteOptions& options,
+             const std::string& path, bool laz) {
   Plan plan;
-  choosePointFormat(cloud, options, path, plan);
-  chooseVersion(cloud, options, path, plan);
-  chooseScaleOffset(cloud, options, path, box, offGrid(cloud, box), plan);
+  choosePointFormat(cloud, content, options, path, plan);
+  chooseVersion(cloud, content, options, path, plan);
+  chooseScaleOffset(cloud, content, options, path, plan);
   chooseExtras(cloud, path, plan);
-  chooseVlrs(cloud, path, plan);
+  chooseVlrs(cloud, path, whole ? extraRanges(cloud, plan) : std::vector<ExtraRange>(plan.extras.size()), plan);
   if (laz) {  // LAZ: the laszip VLR goes last; a stale one from the source is dropped
     plan.vlrs.erase(std::remove_if(plan.vlrs.begin(), plan.vlrs.end(), [](const Vlr& v) {
                       return v.userId == laz::kVlrUserId && v.recordId == laz::kVlrRecordId;
@@ -701,32 +737,98 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
     v.data = laz::serializeVlr(laz::writerVlr(plan.pf, plan.recordLength));
     plan.vlrs.push_back(std::move(v));
   }
+  return plan;
+}
 
-  std::uint64_t offsetToPoints = std::uint64_t(plan.headerSize) + (plan.minor == 0 ? 2 : 0);
-  for (const Vlr& v : plan.vlrs) offsetToPoints += las::kVlrHeaderSize + v.data.size();
-  if (offsetToPoints > UINT32_MAX)
-    throwFileError(path, "the VLRs need " + std::to_string(offsetToPoints) + " bytes, more than "
+bool isLaz(const std::string& path, const WriteOptions& options) {
+  return (options.format && *options.format == FileFormat::Laz) || formatFromExtension(path) == FileFormat::Laz;
+}
+
+std::uint64_t pointsOffset(const Plan& plan, const std::string& path) {
+  std::uint64_t offset = std::uint64_t(plan.headerSize) + (plan.minor == 0 ? 2 : 0);
+  for (const Vlr& v : plan.vlrs) offset += las::kVlrHeaderSize + v.data.size();
+  if (offset > UINT32_MAX)
+    throwFileError(path, "the VLRs need " + std::to_string(offset) + " bytes, more than "
                          "LAS's 32-bit offset to point data allows");
+  return offset;
+}
 
-  AtomicFile file(path);
-  std::ostream& out = file.stream();
+// The header's place, then the VLRs (and LAS 1.0's signature): what precedes the records.
+void writePreamble(std::ostream& out, const Plan& plan) {
   const std::vector<std::uint8_t> placeholder(std::size_t(plan.headerSize), 0);
   out.write(reinterpret_cast<const char*>(placeholder.data()), std::streamsize(placeholder.size()));
   for (const Vlr& v : plan.vlrs) writeVlr(out, v, false, plan.minor);
   if (plan.minor == 0) out.write("\xDD\xCC", 2);  // LAS 1.0 point data start signature
+}
 
-  const std::size_t n = cloud.size(), stride = std::size_t(plan.recordLength);
-  Sources sources(cloud, path, plan.layout.extended);
-  const EncodeFn encodeChunk = encoderFor(plan.layout);
-  ToRaw tr{};
-  const SourceGrid& grid = cloud.sourceGrid();
-  for (int d = 0; d < 3; ++d) {
-    tr.base[d] = cloud.origin()[d] - plan.offset[d];
-    tr.inverse[d] = 1.0 / plan.scale[d];
-    tr.record[d] = cloud.hasSourceGrid() && plan.scale[d] == grid.scale[d] && plan.offset[d] == grid.offset[d];
-    tr.recordScale[d] = grid.scale[d];
-    tr.recordShift[d] = grid.offset[d] - cloud.origin()[d];
+// Turns one cloud's points into records as `plan` says.
+class RecordEncoder {
+ public:
+  RecordEncoder(const PointCloud& cloud, const Plan& plan, const std::string& path)
+      : cloud_(cloud), plan_(plan), path_(path), sources_(cloud, path, plan.layout.extended),
+        encode_(encoderFor(plan.layout)) {
+    const SourceGrid& grid = cloud.sourceGrid();
+    for (int d = 0; d < 3; ++d) {
+      tr_.base[d] = cloud.origin()[d] - plan.offset[d];
+      tr_.inverse[d] = 1.0 / plan.scale[d];
+      tr_.record[d] = cloud.hasSourceGrid() && plan.scale[d] == grid.scale[d] && plan.offset[d] == grid.offset[d];
+      tr_.recordScale[d] = grid.scale[d];
+      tr_.recordShift[d] = grid.offset[d] - cloud.origin()[d];
+    }
   }
+  // Points [first, first + m) into `out` (m records).
+  void encode(std::size_t first, std::size_t m, std::uint8_t* out, Accumulator& acc) {
+    const std::size_t stride = std::size_t(plan_.recordLength);
+    const ChunkFields f = fieldsFor(sources_, plan_.layout, first, m);
+    const SourceGrid& grid = cloud_.sourceGrid();
+    encode_(out, m, stride, cloud_.positions() + 3 * first, cloud_.hasSourceGrid() ? grid.xyz.data() + 3 * first : nullptr,
+            f, tr_, acc);
+    for (int d = 0; d < 3; ++d)
+      if (acc.lo[d] < INT32_MIN || acc.hi[d] > INT32_MAX)
+        throwFileError(path_, "a coordinate does not fit a 32-bit integer at scale " +
+                                  las::formatDouble(plan_.scale[d]) + " and offset " +
+                                  las::formatDouble(plan_.offset[d]));
+    for (const ExtraOut& e : plan_.extras) {
+      const std::byte* src = cloud_.attributes()[e.attribute].bytes() + first * e.size;
+      for (std::size_t i = 0; i < m; ++i) std::memcpy(out + i * stride + e.at, src + i * e.size, e.size);
+    }
+  }
+
+ private:
+  const PointCloud& cloud_;
+  const Plan& plan_;
+  const std::string& path_;
+  Sources sources_;
+  EncodeFn encode_;
+  ToRaw tr_{};
+};
+
+// The closing bytes: EVLRs after the records, then the header with the counts and bounds that
+// only the records give.
+void finishFile(std::ostream& out, const PointCloud& cloud, std::uint64_t n, const Plan& plan, std::uint64_t offsetToPoints,
+                std::uint64_t evlrStart, const Accumulator& acc, bool laz) {
+  out.seekp(std::streamoff(evlrStart));
+  for (const Vlr& v : plan.evlrs) writeVlr(out, v, true, plan.minor);
+  std::vector<std::uint8_t> header = encodeHeader(cloud, n, plan, offsetToPoints, evlrStart, acc);
+  if (laz) header[las::at::PointFormat] |= 0x80;  // LASzip's compressed-points bit
+  out.seekp(0);
+  out.write(reinterpret_cast<const char*>(header.data()), std::streamsize(header.size()));
+}
+
+}  // namespace
+
+void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptions& options,
+              Progress& progress) {
+  const bool laz = isLaz(path, options);
+  cloud.checkFinite(path);
+  const Plan plan = planFor(cloud, LasContent::of(cloud), true, options, path, laz);
+  const std::uint64_t offsetToPoints = pointsOffset(plan, path);
+
+  AtomicFile file(path);
+  std::ostream& out = file.stream();
+  writePreamble(out, plan);
+  const std::size_t n = cloud.size(), stride = std::size_t(plan.recordLength);
+  RecordEncoder encoder(cloud, plan, path);
   Accumulator acc;
   std::unique_ptr<laz::ChunkWriter> lazChunks;
   if (laz) lazChunks = std::make_unique<laz::ChunkWriter>(out, laz::parseVlr(plan.vlrs.back().data), plan.recordLength);
@@ -734,18 +836,7 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
   for (std::size_t first = 0; first < n; first += kChunkPoints) {
     progress.checkCancel();
     const std::size_t m = std::min(kChunkPoints, n - first);
-    const ChunkFields f = fieldsFor(sources, plan.layout, first, m);
-    encodeChunk(buffer.data(), m, stride, cloud.positions() + 3 * first,
-                cloud.hasSourceGrid() ? grid.xyz.data() + 3 * first : nullptr, f, tr, acc);
-    for (int d = 0; d < 3; ++d)
-      if (acc.lo[d] < INT32_MIN || acc.hi[d] > INT32_MAX)
-        throwFileError(path, "a coordinate does not fit a 32-bit integer at scale " +
-                                 las::formatDouble(plan.scale[d]) + " and offset " +
-                                 las::formatDouble(plan.offset[d]));
-    for (const ExtraOut& e : plan.extras) {
-      const std::byte* src = e.channel->bytes() + first * e.size;
-      for (std::size_t i = 0; i < m; ++i) std::memcpy(buffer.data() + i * stride + e.at, src + i * e.size, e.size);
-    }
+    encoder.encode(first, m, buffer.data(), acc);
     if (lazChunks)
       lazChunks->write(buffer.data(), m);
     else
@@ -753,14 +844,132 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
     progress.report(double(first + m) / double(n), "writing " + path);
   }
   if (lazChunks) lazChunks->finish();
-  const std::uint64_t evlrStart =
-      lazChunks ? std::uint64_t(out.tellp()) : offsetToPoints + std::uint64_t(n) * stride;
-  for (const Vlr& v : plan.evlrs) writeVlr(out, v, true, plan.minor);
-  std::vector<std::uint8_t> header = encodeHeader(cloud, plan, offsetToPoints, evlrStart, acc);
-  if (laz) header[las::at::PointFormat] |= 0x80;  // LASzip's compressed-points bit
-  out.seekp(0);
-  out.write(reinterpret_cast<const char*>(header.data()), std::streamsize(header.size()));
+  const std::uint64_t evlrStart = lazChunks ? std::uint64_t(out.tellp()) : offsetToPoints + std::uint64_t(n) * stride;
+  finishFile(out, cloud, n, plan, offsetToPoints, evlrStart, acc, laz);
   file.commit();
+}
+
+namespace {
+
+// Whether a part can be written by the plan made of `a`: the same channels and source grid.
+bool sameChannels(const PointCloud& a, const PointCloud& b) {
+  if (a.attributes().size() != b.attributes().size() || a.hasSourceGrid() != b.hasSourceGrid()) return false;
+  if (a.hasSourceGrid() && (a.sourceGrid().scale != b.sourceGrid().scale || a.sourceGrid().offset != b.sourceGrid().offset))
+    return false;
+  for (std::size_t i = 0; i < a.attributes().size(); ++i)
+    if (a.attributes()[i].name() != b.attributes()[i].name() || a.attributes()[i].type() != b.attributes()[i].type())
+      return false;
+  return true;
+}
+
+// What a commit checks of the plan: the parts' own content must have chosen the same.
+bool samePlan(const Plan& a, const Plan& b) {
+  return a.pf == b.pf && a.minor == b.minor && a.headerSize == b.headerSize && a.recordLength == b.recordLength &&
+         a.scale == b.scale && a.offset == b.offset;
+}
+
+}  // namespace
+
+struct LasPartsWriter::State {
+  State(const PointCloud& layout_, const LasContent& planned_, const std::string& path_, const WriteOptions& options_)
+      : path(path_), options(options_), laz(isLaz(path_, options_)),
+        layout(layout_.subset(layout_.size() ? std::vector<std::uint32_t>{0} : std::vector<std::uint32_t>{})),
+        plan(planFor(layout_, planned_, false, options_, path_, laz)), offsetToPoints(pointsOffset(plan, path_)),
+        ranges(plan.extras.size()), written(planned_.points, false), file(path_) {
+    if (laz) records = std::make_unique<AtomicFile>(path_ + ".records");  // never committed: removed
+    writePreamble(file.stream(), plan);  // its extra-bytes VLR's ranges are written at commit
+  }
+  std::ostream& recordStream() { return records ? records->stream() : file.stream(); }
+  std::uint64_t recordsStart() const { return records ? 0 : offsetToPoints; }
+
+  std::string path;
+  WriteOptions options;
+  bool laz;
+  PointCloud layout;  // a point of the layout part: its header, channels and source grid
+  LasContent actual;
+  Plan plan;
+  std::uint64_t offsetToPoints;
+  std::vector<ExtraRange> ranges;
+  Accumulator acc;
+  std::vector<bool> written;
+  std::size_t count = 0;
+  AtomicFile file;
+  std::unique_ptr<AtomicFile> records;  // LAZ: the uncompressed records, in the file's order
+};
+
+LasPartsWriter::LasPartsWriter(const PointCloud& layout, const LasContent& planned, const std::string& path,
+                               const WriteOptions& options)
+    : s_(std::make_unique<State>(layout, planned, path, options)) {}
+
+LasPartsWriter::~LasPartsWriter() = default;
+
+void LasPartsWriter::write(const PointCloud& part, const std::vector<std::uint32_t>& at) {
+  State& s = *s_;
+  if (at.size() != part.size() || (part.size() && !sameChannels(part, s.layout)))
+    throw Error(s.path + ": a part of the points differs in channels, source grid or count from the first (internal)");
+  part.checkFinite(s.path);
+  for (const std::uint32_t i : at) {
+    if (i >= s.written.size() || s.written[i])
+      throw Error(s.path + ": point " + std::to_string(i) + " written twice or past the " +
+                  std::to_string(s.written.size()) + " planned (internal)");
+    s.written[i] = true;
+  }
+  s.count += at.size();
+  s.actual.merge(LasContent::of(part));
+  for (std::size_t k = 0; k < s.plan.extras.size(); ++k) s.ranges[k].widen(part.attributes()[s.plan.extras[k].attribute]);
+  // Encoded a chunk at a time, each run of consecutive places written in one go.
+  const std::size_t stride = std::size_t(s.plan.recordLength);
+  RecordEncoder encoder(part, s.plan, s.path);
+  std::vector<std::uint8_t> buffer(std::min(part.size(), kChunkPoints) * stride);
+  std::ostream& out = s.recordStream();
+  for (std::size_t first = 0; first < part.size(); first += kChunkPoints) {
+    const std::size_t m = std::min(kChunkPoints, part.size() - first);
+    encoder.encode(first, m, buffer.data(), s.acc);
+    for (std::size_t k = 0; k < m;) {
+      std::size_t run = 1;
+      while (k + run < m && at[first + k + run] == at[first + k] + run) ++run;
+      out.seekp(std::streamoff(s.recordsStart() + std::uint64_t(at[first + k]) * stride));
+      out.write(reinterpret_cast<const char*>(buffer.data() + k * stride), std::streamsize(run * stride));
+      k += run;
+    }
+  }
+  if (!out) throwFileError(s.path, "write failed (disk full?)");
+}
+
+void LasPartsWriter::commit(Progress& progress) {
+  State& s = *s_;
+  const std::size_t n = s.written.size();
+  if (s.count != n)
+    throw Error(s.path + ": " + std::to_string(s.count) + " of its " + std::to_string(n) + " points written (internal)");
+  // The parts' own content, had it been known first, must choose what the planned one did.
+  if (n > 0 && !samePlan(planFor(s.layout, s.actual, false, s.options, s.path, s.laz), s.plan))
+    throwFileError(s.path, "the points written differ from those planned: another point format, scale or offset (internal)");
+  std::ostream& out = s.file.stream();
+  for (Vlr& v : s.plan.vlrs)
+    if (v.userId == las::kSpecUserId && v.recordId == las::kExtraBytesRecordId) v = extraBytesVlr(s.plan, s.ranges);
+  out.seekp(0);
+  writePreamble(out, s.plan);
+  const std::size_t stride = std::size_t(s.plan.recordLength);
+  std::uint64_t evlrStart = s.offsetToPoints + std::uint64_t(n) * stride;
+  if (s.laz) {  // the records compressed in the file's order
+    s.records->stream().flush();
+    if (!s.records->stream()) throwFileError(s.path, "write failed (disk full?)");
+    std::ifstream in(s.records->temporaryPath(), std::ios::binary);
+    laz::ChunkWriter chunks(out, laz::parseVlr(s.plan.vlrs.back().data), s.plan.recordLength);
+    std::vector<std::uint8_t> buffer(std::min(n, kChunkPoints) * stride);
+    for (std::size_t first = 0; first < n; first += kChunkPoints) {
+      progress.checkCancel();
+      const std::size_t m = std::min(kChunkPoints, n - first);
+      if (!in.read(reinterpret_cast<char*>(buffer.data()), std::streamsize(m * stride)))
+        throwFileError(s.path, "cannot read back its records (" + s.records->temporaryPath() + ")");
+      chunks.write(buffer.data(), m);
+      progress.report(double(first + m) / double(n), "writing " + s.path);
+    }
+    chunks.finish();
+    evlrStart = std::uint64_t(out.tellp());
+  }
+  finishFile(out, s.layout, n, s.plan, s.offsetToPoints, evlrStart, s.acc, s.laz);
+  s.file.commit();
 }
 
 }  // namespace dc3dcd
