@@ -248,7 +248,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
         near1.push_back(files1[t]), near2.push_back(files2[t]);
     std::optional<StreamedPair> mosaic;
     std::optional<TrainingData> data;
-    std::optional<CellsPrediction> cells;
+    std::optional<PredictJobResult> r;
     const PredictOutputs out = tileOutputs(dirs, f.name);
     nlohmann::json r0 = record(f);
     try {
@@ -261,18 +261,17 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
       if (const double size = cellSize(mosaic->fileBox2(0), mosaic->filePoints2(0), cellSide); size > 0) {
         try {
-          SubProgress inCells(step, 0.3, 0.95);
-          cells.emplace(predictFileInCells(model, *mosaic, 0, f, size, inCells));
-          r0["config"]["mosaic"]["cell_m"] = size;
-        } catch (const Cancelled&) {
-          throw;
-        } catch (const Error& e) {
+          SubProgress inCells(step, 0.3, 1.0);
+          nlohmann::json r1 = r0;
+          r1["config"]["mosaic"]["cell_m"] = size;
+          r.emplace(predictFileInCells(model, *mosaic, 0, f, size, out, r1, inCells));
+        } catch (const CellUnreadable& e) {
           // A cell's window with no epoch-1 point (where epoch 1 did not survey): the tile's
           // one window predicts such points from the cylinders around them.
           logWarning("tile " + f.name + " is predicted in one window, not cell by cell: " + e.what());
         }
       }
-      if (!cells) {
+      if (!r) {
         std::vector<std::uint32_t> core2;
         EpochPair window = mosaic->fileWindow(0, f.name, buffer, core2, read);
         data.emplace(windowPredictionData(std::move(window), std::move(core2), grid, f, index));
@@ -290,10 +289,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       predicted += alone(f, step);
       continue;
     }
-    SubProgress write(step, 0.95, 1.0);
-    std::optional<PredictJobResult> r;
-    if (cells) r.emplace(writeCellsPrediction(model, *cells, f, out, r0, write));
-    else r.emplace(runPredictJob(model, *data, out, r0, predict));
+    if (!r) r.emplace(runPredictJob(model, *data, out, r0, predict));
     printPrediction(*r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
     predictSeconds += r->predictSeconds;
     statsSeconds += r->statsSeconds;

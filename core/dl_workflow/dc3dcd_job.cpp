@@ -11,6 +11,7 @@
 #include "common/stopwatch.h"
 #include "features/change_context.h"
 #include "io/cloud_io.h"
+#include "io/las.h"
 #include "baselines/c2c.h"
 #include "baselines/m3c2.h"
 #include "baselines/otsu.h"
@@ -340,15 +341,44 @@ struct WrittenPrediction {
   double statsSeconds = 0;
 };
 
+void warnUncovered(const std::string& name, std::size_t uncovered, bool classes) {
+  if (uncovered)
+    logWarning(name + ": " + std::to_string(uncovered) + " epoch-2 points lie in no grid cylinder; they take the " +
+               (classes ? "class" : "cluster") + " of the nearest covered point (flagged covered = 0)");
+}
+
+// The statistics --stats writes: the cluster table, K and the uncovered points.
+nlohmann::json predictionStats(const ChangeSegmentationModel& model, const ClusterStatsTable& table, std::size_t uncovered) {
+  nlohmann::json stats = table.toJson();
+  stats["clusters_k"] = model.config().network.clusters;
+  stats["uncovered_points"] = uncovered;
+  return stats;
+}
+
+void writePredictionStats(const std::string& path, const nlohmann::json& stats, const nlohmann::json& record) {
+  if (path.empty()) return;
+  nlohmann::json withRecord = stats;
+  withRecord["run"] = record;
+  writeJsonFile(path, withRecord);
+}
+
+// Epoch 2's points as predict writes them: their inputs but the change context, then the
+// cluster, its margin, whether a cylinder covered them, and the run record.
+void addPredictionChannels(PointCloud& e2, const RawPrediction& p, const nlohmann::json& record) {
+  removeChangeContextChannels(e2);  // this pair's only (after the statistics, which do not read it)
+  addClusterChannel(e2, p.cluster);
+  e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
+  e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
+  attachRunRecord(e2, record);
+}
+
 // One tile's outputs from its epoch-2 points `e2` (their inputs there), their prediction and
 // their change against epoch 1 (pointChangeFor): `e2` gets the output channels.
 WrittenPrediction writePrediction(const ChangeSegmentationModel& model, const std::optional<ClassSchema>& classes,
                                   const std::string& name, PointCloud& e2, const RawPrediction& p,
                                   const PointChange& change, const PredictOutputs& out, const nlohmann::json& record,
                                   Progress& progress) {
-  if (p.uncoveredPoints)
-    logWarning(name + ": " + std::to_string(p.uncoveredPoints) + " epoch-2 points lie in no grid cylinder; they take the " +
-               (classes ? "class" : "cluster") + " of the nearest covered point (flagged covered = 0)");
+  warnUncovered(name, p.uncoveredPoints, classes.has_value());
   SubProgress writeStep(progress, 0.5, 1.0);
   if (classes) {  // a supervised model: the change map itself
     PointCloud map = e2;
@@ -368,22 +398,11 @@ WrittenPrediction writePrediction(const ChangeSegmentationModel& model, const st
   }
   const auto t0 = std::chrono::steady_clock::now();
   progress.report(0.0, "cluster statistics");
-  nlohmann::json stats = statisticsFromPointChange(e2, p.cluster, change, {}).toJson();
-  stats["clusters_k"] = model.config().network.clusters;
-  stats["uncovered_points"] = p.uncoveredPoints;
+  nlohmann::json stats = predictionStats(model, statisticsFromPointChange(e2, p.cluster, change, {}), p.uncoveredPoints);
   const double statsSeconds = secondsSince(t0);
-
-  removeChangeContextChannels(e2);  // this pair's only (after the statistics, which do not read it)
-  addClusterChannel(e2, p.cluster);
-  e2.add("cluster_margin", p.margin, "mean log-probability margin of the cluster (confidence)");
-  e2.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's cluster");
-  attachRunRecord(e2, record);
+  addPredictionChannels(e2, p, record);
   writeEpochResult(e2, p.cluster, {out.cloudPath, out.textPath}, writeStep);
-  if (!out.statsPath.empty()) {
-    nlohmann::json withRecord = stats;
-    withRecord["run"] = record;
-    writeJsonFile(out.statsPath, withRecord);
-  }
+  writePredictionStats(out.statsPath, stats, record);
   return {std::move(stats), statsSeconds};
 }
 
@@ -428,68 +447,121 @@ void placeValues(std::vector<T>& tile, const std::vector<T>& part, const std::ve
   for (std::size_t k = 0; k < at.size(); ++k) tile[at[k]] = part[k];
 }
 
-}  // namespace
-
-CellsPrediction predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
-                                   const PairFiles& files, double cellSize, Progress& progress) {
-  const ModelConfig& config = model.config();
-  const bool supervised = classesOf(model).has_value();
-  const double buffer = predictionBuffer(config);
-  SubProgress plan(progress, 0.0, 0.05), cellsStep(progress, 0.05, 1.0);
-  const std::vector<StreamedPair::FileCell> cells = mosaic.fileCells(file, cellSize, plan);
-  const std::size_t n = mosaic.filePoints2(file);
-  CellsPrediction out;
-  RawPrediction& p = out.prediction;
-  p.cluster.assign(n, 0), p.margin.assign(n, 0.0f), p.confidence.assign(n, 0.0f), p.covered.assign(n, 0);
-  PointChange& change = out.change;
-  if (!supervised) change.heightChange.assign(n, 0.0f), change.withoutEpoch1.assign(n, 0), change.outsideEpoch1.assign(n, 0);
-  std::size_t placed = 0;
-  for (std::size_t c = 0; c < cells.size(); ++c) {
-    SubProgress step(cellsStep, double(c) / double(cells.size()), double(c + 1) / double(cells.size()));
-    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 0.95);
-    std::vector<std::uint32_t> core2, at;
-    EpochPair window = mosaic.fileCellWindow(file, cells[c], buffer, core2, at, read);
-    TrainingData data = windowPredictionData(std::move(window), std::move(core2), config, files, index);
-    const auto t0 = std::chrono::steady_clock::now();
-    const RawPrediction part = predictCorePoints(model, data, 0, predict);
-    out.predictSeconds += secondsSince(t0);
-    const auto t1 = std::chrono::steady_clock::now();
-    EpochPair& pair = data.pairs[0];
-    removeChangeContextChannels(pair.epoch2());  // the network's input only: not kept, not written
-    if (c == 0) {  // the cells' channels (every cell holds some of the tile's points)
-      out.epoch2 = pair.epoch2().subset({});
-      out.epoch2.resize(n);
+// A supervised model's cells put together: its change map's report (per-class points and plan
+// areas) is of the whole tile. Memory: the tile's output cloud.
+struct AssembledCells {
+  PointCloud epoch2;
+  RawPrediction prediction;
+  void place(PointCloud& e2, const RawPrediction& part, const std::vector<std::uint32_t>& at, std::size_t n) {
+    RawPrediction& p = prediction;
+    if (epoch2.size() == 0 && n > 0) {  // the first cell: the cells' channels
+      epoch2 = e2.subset({});
+      epoch2.resize(n);
+      p.cluster.assign(n, 0), p.margin.assign(n, 0.0f), p.confidence.assign(n, 0.0f), p.covered.assign(n, 0);
     }
-    out.epoch2.place(pair.epoch2(), at);
+    epoch2.place(e2, at);
     placeValues(p.cluster, part.cluster, at);
     placeValues(p.margin, part.margin, at);
     placeValues(p.confidence, part.confidence, at);
     placeValues(p.covered, part.covered, at);
     p.uncoveredPoints += part.uncoveredPoints;
-    if (!supervised) {
-      const PointChange partChange = pointChangeFor(pair, false);
-      placeValues(change.heightChange, partChange.heightChange, at);
-      placeValues(change.withoutEpoch1, partChange.withoutEpoch1, at);
-      placeValues(change.outsideEpoch1, partChange.outsideEpoch1, at);
-      out.statsSeconds += secondsSince(t1);
-    }
+  }
+};
+
+// A DC3DCD model's cells written as they come: each cell's points to their places in the tile's
+// file (LasPartsWriter), its statistics added (ClusterStatsAccumulator). What stays is the cluster
+// of every point (the text column, --truth), 4 bytes a point.
+struct StreamedCells {
+  const PredictOutputs& out;
+  const nlohmann::json& record;
+  LasContent planned;  // the tile's file, for the LAS writer's plan
+  std::optional<LasPartsWriter> cloud;
+  ClusterStatsAccumulator stats;
+  RawPrediction prediction;  // the clusters alone, and the uncovered count
+  double statsSeconds = 0;
+
+  void add(EpochPair& pair, const RawPrediction& part, const std::vector<std::uint32_t>& at, std::size_t n) {
+    const auto t0 = std::chrono::steady_clock::now();
+    PointCloud& e2 = pair.epoch2();
+    stats.add(e2, part.cluster, pointChangeFor(pair, false));
+    statsSeconds += secondsSince(t0);
+    if (prediction.cluster.empty()) prediction.cluster.assign(n, 0);
+    placeValues(prediction.cluster, part.cluster, at);
+    prediction.uncoveredPoints += part.uncoveredPoints;
+    if (out.cloudPath.empty()) return;
+    addPredictionChannels(e2, part, record);
+    if (!cloud) cloud.emplace(e2, planned, out.cloudPath);
+    cloud->write(e2, at);
+  }
+};
+
+// A cell's window and its prediction data; `at`: its core points' places in the file.
+TrainingData cellData(const StreamedPair& mosaic, std::size_t file, const StreamedPair::FileCell& cell, double buffer,
+                      const ModelConfig& config, const PairFiles& files, std::vector<std::uint32_t>& at, Progress& read,
+                      Progress& index) {
+  try {
+    std::vector<std::uint32_t> core2;
+    EpochPair window = mosaic.fileCellWindow(file, cell, buffer, core2, at, read);
+    return windowPredictionData(std::move(window), std::move(core2), config, files, index);
+  } catch (const Cancelled&) {
+    throw;
+  } catch (const Error& e) {
+    throw CellUnreadable(e.what());
+  }
+}
+
+}  // namespace
+
+PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
+                                    const PairFiles& files, double cellSize, const PredictOutputs& out,
+                                    const nlohmann::json& record, Progress& progress) {
+  const ModelConfig& config = model.config();
+  const std::optional<ClassSchema> classes = classesOf(model);
+  if (!classes && !out.cloudPath.empty() && formatFromExtension(out.cloudPath) != FileFormat::Las &&
+      formatFromExtension(out.cloudPath) != FileFormat::Laz)
+    throw UsageError(out.cloudPath + ": a tile predicted cell by cell is written as LAS or LAZ");
+  const double buffer = predictionBuffer(config);
+  SubProgress plan(progress, 0.0, 0.05), cellsStep(progress, 0.05, 0.95), writeStep(progress, 0.95, 1.0);
+  StreamedCells streamed{out, record, {}, {}, {}, {}, 0};
+  const std::vector<StreamedPair::FileCell> cells =
+      mosaic.fileCells(file, cellSize, plan, [&](const PointCloud& block) { streamed.planned.merge(LasContent::of(block)); });
+  const std::size_t n = mosaic.filePoints2(file);
+  AssembledCells assembled;
+  PredictJobResult result;
+  std::size_t placed = 0;
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    SubProgress step(cellsStep, double(c) / double(cells.size()), double(c + 1) / double(cells.size()));
+    SubProgress read(step, 0.0, 0.2), index(step, 0.2, 0.3), predict(step, 0.3, 0.95);
+    std::vector<std::uint32_t> at;
+    TrainingData data = cellData(mosaic, file, cells[c], buffer, config, files, at, read, index);
+    const auto t0 = std::chrono::steady_clock::now();
+    const RawPrediction part = predictCorePoints(model, data, 0, predict);
+    result.predictSeconds += secondsSince(t0);
+    EpochPair& pair = data.pairs[0];
+    removeChangeContextChannels(pair.epoch2());  // the network's input only: not kept, not written
+    if (classes) assembled.place(pair.epoch2(), part, at, n);
+    else streamed.add(pair, part, at, n);
     placed += at.size();
   }
   if (placed != n)
     throw Error(files.epoch2 + ": " + std::to_string(placed) + " of its " + std::to_string(n) +
                 " points predicted cell by cell (the file changed?)");
-  return out;
-}
-
-PredictJobResult writeCellsPrediction(const ChangeSegmentationModel& model, CellsPrediction& cells, const PairFiles& files,
-                                      const PredictOutputs& out, const nlohmann::json& record, Progress& progress) {
-  PredictJobResult result;
-  WrittenPrediction w = writePrediction(model, classesOf(model), files.name, cells.epoch2, cells.prediction, cells.change,
-                                        out, record, progress);
-  result.predictSeconds = cells.predictSeconds;
-  result.statsSeconds = cells.statsSeconds + w.statsSeconds;
-  result.tiles.push_back(std::move(cells.prediction));
-  result.stats.push_back(std::move(w.stats));
+  if (classes) {
+    const WrittenPrediction w = writePrediction(model, classes, files.name, assembled.epoch2, assembled.prediction, {},
+                                                out, record, writeStep);
+    result.tiles.push_back(std::move(assembled.prediction));
+    result.stats.push_back(w.stats);
+    return result;
+  }
+  warnUncovered(files.name, streamed.prediction.uncoveredPoints, false);
+  if (streamed.cloud) streamed.cloud->commit(writeStep);
+  if (!out.textPath.empty()) writePerPointValues(out.textPath, streamed.prediction.cluster);
+  const auto t1 = std::chrono::steady_clock::now();
+  nlohmann::json stats = predictionStats(model, streamed.stats.table(), streamed.prediction.uncoveredPoints);
+  result.statsSeconds = streamed.statsSeconds + secondsSince(t1);
+  writePredictionStats(out.statsPath, stats, record);
+  result.tiles.push_back(std::move(streamed.prediction));
+  result.stats.push_back(std::move(stats));
   return result;
 }
 

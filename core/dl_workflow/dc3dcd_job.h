@@ -163,29 +163,25 @@ PredictJobResult runPredictJob(ChangeSegmentationModel& model, TrainingData& dat
                                const nlohmann::json& record, Progress& progress = noProgress());
 
 class StreamedPair;
-// A mosaic's given tile predicted cell by cell, not yet written: its epoch-2 points in the file's
-// order with their inputs (no change context), their prediction and their change against epoch 1
-// (for the statistics; none for a supervised model).
-struct CellsPrediction {
-  PointCloud epoch2;
-  RawPrediction prediction;
-  PointChange change;
-  double predictSeconds = 0, statsSeconds = 0;
+// A cell of a given tile that cannot be read as a window (an epoch with no point in it).
+class CellUnreadable : public Error {
+ public:
+  using Error::Error;
 };
-// A mosaic's given tile `file` (workflow/streamed_pair.h) predicted cell by cell: squares of
-// `cellSize` m over its points, each read with its prediction buffer of the campaign around it and
-// predicted alone, the cells' points put back in the file's order. What the tile predicted in one
-// window gets (runPredictJob on fileWindow's), but for float rounding (a cell's cylinders go
-// through the network in other batches: the margins' last bits, a cluster where two nearly tie);
-// memory is bounded by one cell's window and the tile's output cloud, not by the tile's window
-// and its indices. `files` names the tile. Throws Error when a cell cannot be read (an epoch
-// with no point in its window).
-CellsPrediction predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
-                                   const PairFiles& files, double cellSize, Progress& progress = noProgress());
-// Its outputs, as runPredictJob writes a tile's (the statistics over the whole tile).
-PredictJobResult writeCellsPrediction(const ChangeSegmentationModel& model, CellsPrediction& cells, const PairFiles& files,
-                                      const PredictOutputs& out, const nlohmann::json& record,
-                                      Progress& progress = noProgress());
+// A mosaic's given tile `file` (workflow/streamed_pair.h) predicted cell by cell and written to
+// `out`, as runPredictJob writes a tile: squares of `cellSize` m over its points, each read with its
+// prediction buffer of the campaign around it and predicted alone. What the tile predicted in one
+// window writes, but for float rounding: a cell's cylinders go through the network in other
+// batches (the margins' last bits, a cluster where two nearly tie), and the statistics are summed
+// cell after cell. A DC3DCD model's cells go to their places in the tile's LAS/LAZ file as they
+// are predicted (its statistics added cell by cell), so memory is bounded by one cell's window and
+// 4 bytes per point of the tile (its clusters, returned in `tiles`). A supervised model's change
+// map is put together first (its report needs the whole tile). `files` names the tile. Throws
+// CellUnreadable when a cell cannot be read (an epoch with no point in its window); nothing is
+// written then.
+PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,
+                                    const PairFiles& files, double cellSize, const PredictOutputs& out,
+                                    const nlohmann::json& record, Progress& progress = noProgress());
 
 // The outputs of one tile when each path of `dirs` names a directory (empty: none), under the
 // tile's name: <cloud dir>/<tile>.las, <text dir>/<tile>.txt, <stats dir>/<tile>_stats.json.

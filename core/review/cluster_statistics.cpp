@@ -166,41 +166,53 @@ ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std
   throwFileError(source, std::string("clusters: a field has an unexpected type: ") + e.what());
 }
 
-std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
-                                    std::int32_t groups, double cellSize) {
+namespace {
+
+using PlanCell = std::pair<std::int64_t, std::int64_t>;
+
+// Each group's distinct occupied cellSize² cells (sorted), the cells anchored at the cloud's
+// origin moved by `shift` (m).
+std::vector<std::vector<PlanCell>> occupiedCellsByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
+                                                        std::int32_t groups, double cellSize,
+                                                        const Eigen::Vector2d& shift = Eigen::Vector2d::Zero()) {
   if (groupOfPoint.size() != cloud.size())
     throw Error("plan area: " + std::to_string(groupOfPoint.size()) + " group ids for " +
                 std::to_string(cloud.size()) + " points");
   if (!(cellSize > 0)) throw Error("plan area: the cell size must be positive");
   const std::size_t G = std::size_t(std::max(groups, 0));
-  std::vector<double> area(G, 0.0);
   // The points of each group together (a counting sort on the group), then each group's cells
   // sorted on their own: distinct cells are occupied ones. Per-group sorts stay in cache (10 M
   // points: 4x faster than one sort of (group, cell x, cell y) triples).
-  std::vector<std::size_t> start(G + 1, 0);
+  std::vector<std::size_t> count(G, 0);
   for (std::int32_t g : groupOfPoint)
-    if (g >= 0 && g < groups) ++start[std::size_t(g) + 1];
-  std::partial_sum(start.begin(), start.end(), start.begin());
-  std::vector<std::pair<std::int64_t, std::int64_t>> cells(start[G]);
-  {
-    std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-    const float* p = cloud.positions();
-    for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const std::int32_t g = groupOfPoint[i];
-      if (g < 0 || g >= groups) continue;
-      cells[fill[std::size_t(g)]++] = {std::int64_t(std::floor(double(p[3 * i]) / cellSize)),
-                                       std::int64_t(std::floor(double(p[3 * i + 1]) / cellSize))};
-    }
+    if (g >= 0 && g < groups) ++count[std::size_t(g)];
+  std::vector<std::vector<PlanCell>> cells(G);
+  for (std::size_t g = 0; g < G; ++g) cells[g].reserve(count[g]);
+  const float* p = cloud.positions();
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const std::int32_t g = groupOfPoint[i];
+    if (g < 0 || g >= groups) continue;
+    cells[std::size_t(g)].push_back({std::int64_t(std::floor((double(p[3 * i]) + shift.x()) / cellSize)),
+                                     std::int64_t(std::floor((double(p[3 * i + 1]) + shift.y()) / cellSize))});
   }
-  const double cellArea = cellSize * cellSize;
   const std::ptrdiff_t groupCount = std::ptrdiff_t(G);
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::ptrdiff_t g = 0; g < groupCount; ++g) {
-    const auto first = cells.begin() + std::ptrdiff_t(start[std::size_t(g)]),
-               last = cells.begin() + std::ptrdiff_t(start[std::size_t(g) + 1]);
-    std::sort(first, last);
-    area[std::size_t(g)] = double(std::unique(first, last) - first) * cellArea;
+    std::vector<PlanCell>& c = cells[std::size_t(g)];
+    std::sort(c.begin(), c.end());
+    c.erase(std::unique(c.begin(), c.end()), c.end());
+    c.shrink_to_fit();
   }
+  return cells;
+}
+
+}  // namespace
+
+std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
+                                    std::int32_t groups, double cellSize) {
+  const std::vector<std::vector<PlanCell>> cells = occupiedCellsByGroup(cloud, groupOfPoint, groups, cellSize);
+  std::vector<double> area(cells.size(), 0.0);
+  for (std::size_t g = 0; g < cells.size(); ++g) area[g] = double(cells[g].size()) * cellSize * cellSize;
   return area;
 }
 
@@ -332,64 +344,100 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
   return t;
 }
 
-ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
-                                            const PointChange& change, const ClusterStatisticsOptions& options) {
-  ClusterStatsTable t;
-  t.options = options;
-  t.points = std::int64_t(e2.size());
-  const RowIndex rows = indexRows(clusterOfPoint2);
-  t.hasFeatures = hasFeatureChannels(e2);
+ClusterStatsAccumulator::ClusterStatsAccumulator(const ClusterStatisticsOptions& options) : options_(options) {}
+
+void ClusterStatsAccumulator::add(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
+                                  const PointChange& change) {
+  if (clusterOfPoint2.size() != e2.size() || change.heightChange.size() != e2.size() || change.withoutEpoch1.size() != e2.size())
+    throw Error("cluster statistics: per-point measures of another length than the " + std::to_string(e2.size()) + " points");
+  const bool features = hasFeatureChannels(e2);
   const AttributeChannel* margin = e2.find("cluster_margin");
-  const std::size_t K = rows.ids.size();
-  std::vector<double> dz(K, 0.0), sum(3 * K, 0.0), feat(t.hasFeatures ? K * kHandCraftedFeatures : 0, 0.0),
-      marginSum(K, 0.0);
-  std::vector<std::int64_t> count(K, 0), isolated(K, 0), outside(K, 0);
+  if (parts_ == 0) {
+    origin_ = e2.origin();
+    hasFeatures_ = features;
+    hasMargin_ = margin != nullptr;
+  } else if (features != hasFeatures_ || (margin != nullptr) != hasMargin_) {
+    throw Error("cluster statistics: a part of epoch 2 with other channels than the first (internal)");
+  }
+  ++parts_;
+  points_ += std::int64_t(e2.size());
+  // Offsets from the first part's origin: parts that share it add exactly what the whole would.
+  const Eigen::Vector3d shift = e2.origin() - origin_;
+  const RowIndex rows = indexRows(clusterOfPoint2);
+  std::vector<Row*> row(rows.ids.size());
+  for (std::size_t r = 0; r < rows.ids.size(); ++r) row[r] = &rows_[rows.ids[r]];
   const bool haveCoverage = change.outsideEpoch1.size() == e2.size();
-  std::vector<Box3d> box(K);
   for (std::size_t i = 0; i < e2.size(); ++i) {
     const std::int32_t r = rows.rowOfPoint[i];
     if (r < 0) {
-      ++t.unclusteredPoints;
+      ++unclustered_;
       continue;
     }
-    const Eigen::Vector3d off = e2.offsetAt(i).cast<double>();
-    ++count[r];
-    dz[r] += double(change.heightChange[i]);
-    isolated[r] += change.withoutEpoch1[i];
-    if (haveCoverage) outside[r] += change.outsideEpoch1[i];
-    for (int d = 0; d < 3; ++d) sum[3 * r + d] += off[d];
-    box[r].extend(off);
-    if (margin) marginSum[r] += margin->value(i);
+    Row& s = *row[std::size_t(r)];
+    const Eigen::Vector3d off = e2.offsetAt(i).cast<double>() + shift;
+    ++s.count;
+    s.dz += double(change.heightChange[i]);
+    s.isolated += change.withoutEpoch1[i];
+    if (haveCoverage) s.outside += change.outsideEpoch1[i];
+    for (int d = 0; d < 3; ++d) s.sum[std::size_t(d)] += off[d];
+    s.box.extend(off);
+    if (margin) s.marginSum += margin->value(i);
   }
   // Feature sums channel by channel, in point order (no copy of the N × 10 matrix).
-  for (int f = 0; t.hasFeatures && f < kHandCraftedFeatures; ++f) {
+  for (int f = 0; features && f < kHandCraftedFeatures; ++f) {
     const AttributeChannel& ch = e2.attribute(featureName(f));
     for (std::size_t i = 0; i < e2.size(); ++i) {
       const std::int32_t r = rows.rowOfPoint[i];
-      if (r >= 0) feat[std::size_t(r) * kHandCraftedFeatures + f] += ch.value(i);
+      if (r >= 0) row[std::size_t(r)]->features[std::size_t(f)] += ch.value(i);
     }
   }
-  const std::vector<double> area = planAreaByGroup(e2, rows.rowOfPoint, std::int32_t(K), options.cellSize);
+  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> cells =
+      occupiedCellsByGroup(e2, rows.rowOfPoint, std::int32_t(rows.ids.size()), options_.cellSize, shift.head<2>());
+  for (std::size_t r = 0; r < rows.ids.size(); ++r) {
+    std::vector<std::pair<std::int64_t, std::int64_t>>& all = row[r]->cells;
+    if (all.empty()) {
+      all = std::move(cells[r]);
+      continue;
+    }
+    const std::size_t before = all.size();
+    all.insert(all.end(), cells[r].begin(), cells[r].end());
+    std::inplace_merge(all.begin(), all.begin() + std::ptrdiff_t(before), all.end());
+    all.erase(std::unique(all.begin(), all.end()), all.end());
+  }
+}
 
-  t.clusters.resize(K);
-  const Eigen::Vector3d& origin = e2.origin();
-  for (std::size_t r = 0; r < K; ++r) {
-    ClusterStats& s = t.clusters[r];
-    const double n = double(count[r]);
-    s.id = rows.ids[r];
-    s.points = count[r];
-    s.planArea = area[r];
-    s.meanHeightChange = dz[r] / n;
-    s.shareWithoutEpoch1 = double(isolated[r]) / n;
-    s.shareOutsideEpoch1 = double(outside[r]) / n;
-    s.centroid = origin + Eigen::Vector3d(sum[3 * r], sum[3 * r + 1], sum[3 * r + 2]) / n;
-    s.bounds.min = origin + box[r].min;
-    s.bounds.max = origin + box[r].max;
-    if (margin) s.meanMargin = marginSum[r] / n;
-    if (t.hasFeatures)
-      for (int f = 0; f < kHandCraftedFeatures; ++f) s.meanFeatures.push_back(feat[r * kHandCraftedFeatures + f] / n);
+ClusterStatsTable ClusterStatsAccumulator::table() const {
+  ClusterStatsTable t;
+  t.options = options_;
+  t.points = points_;
+  t.unclusteredPoints = unclustered_;
+  t.hasFeatures = hasFeatures_;
+  const double cellArea = options_.cellSize * options_.cellSize;
+  for (const auto& [id, r] : rows_) {
+    ClusterStats s;
+    const double n = double(r.count);
+    s.id = id;
+    s.points = r.count;
+    s.planArea = double(r.cells.size()) * cellArea;
+    s.meanHeightChange = r.dz / n;
+    s.shareWithoutEpoch1 = double(r.isolated) / n;
+    s.shareOutsideEpoch1 = double(r.outside) / n;
+    s.centroid = origin_ + Eigen::Vector3d(r.sum[0], r.sum[1], r.sum[2]) / n;
+    s.bounds.min = origin_ + r.box.min;
+    s.bounds.max = origin_ + r.box.max;
+    if (hasMargin_) s.meanMargin = r.marginSum / n;
+    if (hasFeatures_)
+      for (int f = 0; f < kHandCraftedFeatures; ++f) s.meanFeatures.push_back(r.features[std::size_t(f)] / n);
+    t.clusters.push_back(std::move(s));
   }
   return t;
+}
+
+ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
+                                            const PointChange& change, const ClusterStatisticsOptions& options) {
+  ClusterStatsAccumulator whole(options);
+  whole.add(e2, clusterOfPoint2, change);
+  return whole.table();
 }
 
 }  // namespace dc3dcd

@@ -21,8 +21,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -115,6 +117,35 @@ PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t
 // `e2` may be a subset of epoch 2 with `change` of its points).
 ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
                                             const PointChange& change, const ClusterStatisticsOptions& options);
+
+// The same table from parts of epoch 2 added one after the other (a tile predicted cell by cell):
+// each cluster's sums in the parts' order, its plan area over the distinct cells of all parts.
+// Parts that share one origin give the whole's table but for the rounding of the sums' order.
+// Memory: a row per cluster and its occupied plan cells, not the points.
+class ClusterStatsAccumulator {
+ public:
+  explicit ClusterStatsAccumulator(const ClusterStatisticsOptions& options = {});
+  // `change`: the part's own (pointChangeOf); the part's channels say whether features and
+  // margins are averaged, and must be the first part's.
+  void add(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2, const PointChange& change);
+  ClusterStatsTable table() const;
+
+ private:
+  struct Row {
+    std::int64_t count = 0, isolated = 0, outside = 0;
+    double dz = 0, marginSum = 0;
+    std::array<double, 3> sum{};
+    std::array<double, 10> features{};  // f0..f9
+    Box3d box;  // offsets from the first part's origin
+    std::vector<std::pair<std::int64_t, std::int64_t>> cells;  // occupied plan cells, sorted
+  };
+  ClusterStatisticsOptions options_;
+  std::map<std::int32_t, Row> rows_;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  std::int64_t points_ = 0, unclustered_ = 0;
+  std::size_t parts_ = 0;
+  bool hasFeatures_ = false, hasMargin_ = false;
+};
 
 // Plan area per group: occupied cellSize² cells of the points of each group id in [0, groups)
 // (points with another id are skipped), on a grid anchored at the cloud's origin. Used for the

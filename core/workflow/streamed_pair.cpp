@@ -360,7 +360,8 @@ std::size_t cellOf(const PointCloud& c, std::size_t i, const Box3d& box, double 
 
 }  // namespace
 
-std::vector<StreamedPair::FileCell> StreamedPair::fileCells(std::size_t file, double size, Progress& progress) const {
+std::vector<StreamedPair::FileCell> StreamedPair::fileCells(std::size_t file, double size, Progress& progress,
+                                                           const std::function<void(const PointCloud&)>& visit) const {
   const Box3d& box = fileBoxes_[1].at(file);
   if (!(size > 0)) throw Error("streamed pair: a cell size not > 0 (internal)");
   if (filePoints_[1][file] > std::numeric_limits<std::uint32_t>::max())
@@ -375,6 +376,7 @@ std::vector<StreamedPair::FileCell> StreamedPair::fileCells(std::size_t file, do
   scanLas(files_[1][file], [&](PointCloud& block) {
     block.rebase(origin_);
     for (std::size_t i = 0; i < block.size(); ++i) ++count[cellOf(block, i, box, size, nx, ny)];
+    if (visit) visit(block);
   }, progress, false);
   std::vector<FileCell> cells;
   for (std::size_t j = 0; j < ny; ++j)

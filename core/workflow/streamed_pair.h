@@ -90,7 +90,9 @@ class StreamedPair {
     std::size_t points = 0;
     std::size_t index = 0, nx = 0, ny = 0;  // row-major in the tile's nx × ny cells
   };
-  std::vector<FileCell> fileCells(std::size_t file, double size, Progress& progress = noProgress()) const;
+  // `visit` (if set) sees each block of the scan (as scanLas reads it, rebased on the origin).
+  std::vector<FileCell> fileCells(std::size_t file, double size, Progress& progress = noProgress(),
+                                  const std::function<void(const PointCloud&)>& visit = {}) const;
   // window() over one of them with `buffer` m around it; `core2` gets the window's epoch-2 points
   // of `file` inside the cell, in file order, and `at` their indices in the file. Throws Error
   // when they are not the cell's count.

@@ -385,12 +385,35 @@ void checkSameButMargins(const PointCloud& a, const PointCloud& b) {
   }
 }
 
+// Two JSON values equal but for numbers within a relative 1e-9 (sums of a tile's points taken in
+// another order); `where` names the first difference.
+bool nearlySame(const nlohmann::json& a, const nlohmann::json& b, std::string& where, const std::string& at = "") {
+  if (a.is_number() && b.is_number()) {
+    const double x = a.get<double>(), y = b.get<double>();
+    if (std::abs(x - y) <= 1e-9 * std::max({1.0, std::abs(x), std::abs(y)})) return true;
+  } else if (a.type() == b.type() && (a.is_object() || a.is_array()) && a.size() == b.size()) {
+    if (a.is_object()) {
+      for (auto it = a.begin(); it != a.end(); ++it)
+        if (!b.contains(it.key()) || !nearlySame(it.value(), b.at(it.key()), where, at + "/" + it.key())) return false;
+    } else {
+      for (std::size_t i = 0; i < a.size(); ++i)
+        if (!nearlySame(a[i], b[i], where, at + "/" + std::to_string(i))) return false;
+    }
+    return true;
+  } else if (a == b) {
+    return true;
+  }
+  if (where.empty()) where = at + ": " + a.dump().substr(0, 80) + " against " + b.dump().substr(0, 80);
+  return false;
+}
+
 }  // namespace
 
 // A given tile too large for one window (predict DIR's tiles of many millions of points): cell by
-// cell, each cell with its own buffer, the same outputs as the tile in one window: the points in
-// the file's order, their clusters, statistics and text column; the margins but for float
-// rounding (a cell's cylinders go through the network in other batches).
+// cell, each cell with its own buffer, written as it comes, the same outputs as the tile in one
+// window: the points in the file's order, their clusters and text column; the statistics but for
+// the order of their sums; the margins but for float rounding (a cell's cylinders go through the
+// network in other batches).
 TEST_CASE("a given tile predicted cell by cell writes what it writes predicted in one window") {
   const ModelConfig config = tinyConfig();
   ChangeSegmentationModel model(config, 4);
@@ -416,16 +439,18 @@ TEST_CASE("a given tile predicted cell by cell writes what it writes predicted i
     for (const StreamedPair::FileCell& c : plan) points += c.points;
     CHECK_EQ(points, mosaic.filePoints2(t));
     CHECK_EQ(core2.size(), mosaic.filePoints2(t));
-    CellsPrediction inCells = predictFileInCells(model, mosaic, t, f, 20);
-    const PredictJobResult split = writeCellsPrediction(model, inCells, f, cells, record);
+    const PredictJobResult split = predictFileInCells(model, mosaic, t, f, 20, cells, record);
     REQUIRE(split.tiles[0].cluster.size() == one.tiles[0].cluster.size());
     CHECK(split.tiles[0].cluster == one.tiles[0].cluster);
-    CHECK(split.tiles[0].covered == one.tiles[0].covered);
-    CHECK(split.stats[0] == one.stats[0]);
+    CHECK_EQ(split.tiles[0].uncoveredPoints, one.tiles[0].uncoveredPoints);
+    std::string where;
+    CHECK(nearlySame(split.stats[0], one.stats[0], where));
+    CHECK(nearlySame(nlohmann::json::parse(fileBytes(cells.statsPath)), nlohmann::json::parse(fileBytes(whole.statsPath)), where));
+    if (!where.empty()) std::printf("statistics differ at %s\n", where.c_str());
     CHECK(fileBytes(cells.textPath) == fileBytes(whole.textPath));
-    CHECK(fileBytes(cells.statsPath) == fileBytes(whole.statsPath));
     const PointCloud written = readCloud(cells.cloudPath);
-    checkSameButMargins(written, readCloud(whole.cloudPath));
+    checkSameButMargins(written, readCloud(whole.cloudPath));  // covered too
+    CHECK(written.header().vlrs.size() == readCloud(whole.cloudPath).header().vlrs.size());
     // The points are the file's, in its order.
     CHECK(pointIds(written) == pointIds(readCloud(files2[t])));
   }

@@ -3,6 +3,7 @@
 // the thread count; the JSON round trip; clusterIdsOf's no-data handling.
 #include <cmath>
 #include <omp.h>
+#include <map>
 #include <set>
 
 #include "common/error.h"
@@ -256,4 +257,65 @@ TEST_CASE("share outside epoch 1: where epoch 1 has no point within the coverage
   CHECK_EQ(ClusterStatsTable::fromJson(j, "t.json").find(2)->shareOutsideEpoch1, 0.0);
   wide.coverageRadius = 0;
   CHECK_THROWS_WITH(computeClusterStatistics(pair, clusters, wide), "the radius and the cell size must be positive");
+}
+
+// A tile predicted cell by cell adds its cells' statistics one after the other: the whole's table
+// (the same counts, plan areas, boxes; means but for the rounding of the sums' order), in any
+// order of parts and wherever a cell's edge cuts a plan cell.
+TEST_CASE("statistics added part by part are the whole's") {
+  Scene s = makeScene();
+  for (int f = 0; f < kHandCraftedFeatures; ++f) {
+    std::vector<float> v(s.clusters.size());
+    for (std::size_t i = 0; i < v.size(); ++i) v[i] = float(f) + 0.01f * float(i % 13);
+    s.pair.epoch2().add(featureName(f), v);
+  }
+  std::vector<float> margin(s.clusters.size());
+  for (std::size_t i = 0; i < margin.size(); ++i) margin[i] = 0.1f * float(i % 7);
+  s.pair.epoch2().add("cluster_margin", margin);
+  const PlanarGrid grid1(s.pair.epoch1().positions(), s.pair.epoch1().size());
+  const PointChange change = pointChangeOf(s.pair, grid1);
+  const ClusterStatsTable whole = statisticsFromPointChange(s.pair.epoch2(), s.clusters, change, {});
+  // Cells of 3.3 m in plan (their edges cut the 1 m plan cells), added from the last.
+  const PointCloud& e2 = s.pair.epoch2();
+  std::map<std::pair<int, int>, std::vector<std::uint32_t>> cells;
+  for (std::uint32_t i = 0; i < e2.size(); ++i) {
+    const Eigen::Vector3f p = e2.offsetAt(i);
+    cells[{int(std::floor(p.x() / 3.3)), int(std::floor(p.y() / 3.3))}].push_back(i);
+  }
+  REQUIRE(cells.size() > 30);
+  ClusterStatsAccumulator parts;
+  for (auto c = cells.rbegin(); c != cells.rend(); ++c) {
+    std::vector<std::int32_t> ids;
+    PointChange mine;
+    for (std::uint32_t i : c->second) {
+      ids.push_back(s.clusters[i]);
+      mine.heightChange.push_back(change.heightChange[i]);
+      mine.withoutEpoch1.push_back(change.withoutEpoch1[i]);
+      mine.outsideEpoch1.push_back(change.outsideEpoch1[i]);
+    }
+    parts.add(e2.subset(c->second), ids, mine);
+  }
+  const ClusterStatsTable t = parts.table();
+  CHECK_EQ(t.points, whole.points);
+  CHECK_EQ(t.unclusteredPoints, whole.unclusteredPoints);
+  CHECK(t.hasFeatures);
+  REQUIRE(t.clusters.size() == whole.clusters.size());
+  for (std::size_t r = 0; r < t.clusters.size(); ++r) {
+    const ClusterStats &a = t.clusters[r], &b = whole.clusters[r];
+    CHECK_EQ(a.id, b.id);
+    CHECK_EQ(a.points, b.points);
+    CHECK_EQ(a.planArea, b.planArea);
+    CHECK_EQ(a.shareWithoutEpoch1, b.shareWithoutEpoch1);
+    CHECK((a.bounds.min - b.bounds.min).norm() == 0 && (a.bounds.max - b.bounds.max).norm() == 0);
+    CHECK_NEAR(a.meanHeightChange, b.meanHeightChange, 1e-9);
+    CHECK_NEAR((a.centroid - b.centroid).norm(), 0.0, 1e-6);
+    CHECK_NEAR(a.meanMargin, b.meanMargin, 1e-9);
+    for (int f = 0; f < kHandCraftedFeatures; ++f) CHECK_NEAR(a.meanFeatures[std::size_t(f)], b.meanFeatures[std::size_t(f)], 1e-9);
+  }
+  CHECK(whole.find(2)->planArea > 10);  // the demolition's cells: areas that can differ
+  ClusterStatsAccumulator odd;
+  odd.add(e2, s.clusters, change);
+  PointCloud bare = e2.subset({0, 1});
+  bare.removeAttribute("cluster_margin");
+  CHECK_THROWS_WITH(odd.add(bare, {0, 0}, PointChange{{0, 0}, {0, 0}, {0, 0}}), "other channels than the first");
 }
