@@ -447,51 +447,75 @@ void placeValues(std::vector<T>& tile, const std::vector<T>& part, const std::ve
   for (std::size_t k = 0; k < at.size(); ++k) tile[at[k]] = part[k];
 }
 
-// A supervised model's cells put together: its change map's report (per-class points and plan
-// areas) is of the whole tile. Memory: the tile's output cloud.
-struct AssembledCells {
-  PointCloud epoch2;
-  RawPrediction prediction;
-  void place(PointCloud& e2, const RawPrediction& part, const std::vector<std::uint32_t>& at, std::size_t n) {
-    RawPrediction& p = prediction;
-    if (epoch2.size() == 0 && n > 0) {  // the first cell: the cells' channels
-      epoch2 = e2.subset({});
-      epoch2.resize(n);
-      p.cluster.assign(n, 0), p.margin.assign(n, 0.0f), p.confidence.assign(n, 0.0f), p.covered.assign(n, 0);
-    }
-    epoch2.place(e2, at);
-    placeValues(p.cluster, part.cluster, at);
-    placeValues(p.margin, part.margin, at);
-    placeValues(p.confidence, part.confidence, at);
-    placeValues(p.covered, part.covered, at);
-    p.uncoveredPoints += part.uncoveredPoints;
-  }
-};
-
-// A DC3DCD model's cells written as they come: each cell's points to their places in the tile's
-// file (LasPartsWriter), its statistics added (ClusterStatsAccumulator). What stays is the cluster
-// of every point (the text column, --truth), 4 bytes a point.
+// A tile's cells written as they come: each cell's points to their places in the tile's file
+// (LasPartsWriter), a DC3DCD model's statistics added (ClusterStatsAccumulator), a supervised
+// model's change map tallied (ClassMapParts). What stays of the tile is each point's cluster (a
+// class index: supervised), 4 bytes a point, for the text column and --truth.
 struct StreamedCells {
+  const ChangeSegmentationModel& model;
+  const std::optional<ClassSchema>& classes;
   const PredictOutputs& out;
   const nlohmann::json& record;
   LasContent planned;  // the tile's file, for the LAS writer's plan
   std::optional<LasPartsWriter> cloud;
+  std::optional<ClassMapParts> map;
   ClusterStatsAccumulator stats;
   RawPrediction prediction;  // the clusters alone, and the uncovered count
   double statsSeconds = 0;
 
   void add(EpochPair& pair, const RawPrediction& part, const std::vector<std::uint32_t>& at, std::size_t n) {
-    const auto t0 = std::chrono::steady_clock::now();
-    PointCloud& e2 = pair.epoch2();
-    stats.add(e2, part.cluster, pointChangeFor(pair, false));
-    statsSeconds += secondsSince(t0);
     if (prediction.cluster.empty()) prediction.cluster.assign(n, 0);
     placeValues(prediction.cluster, part.cluster, at);
     prediction.uncoveredPoints += part.uncoveredPoints;
+    PointCloud& e2 = pair.epoch2();
+    if (classes) {  // the change map itself
+      e2.add("covered", part.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
+      if (!map) map.emplace(*classes, mapOptions(), planned);
+      map->add(std::move(e2), codes(part.cluster), {{}, part.confidence}, at);
+      return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    stats.add(e2, part.cluster, pointChangeFor(pair, false));
+    statsSeconds += secondsSince(t0);
     if (out.cloudPath.empty()) return;
     addPredictionChannels(e2, part, record);
     if (!cloud) cloud.emplace(e2, planned, out.cloudPath);
     cloud->write(e2, at);
+  }
+
+  // Each point's class code from its class index.
+  std::vector<int> codes(const std::vector<std::int32_t>& index) const {
+    std::vector<int> code(index.size());
+    for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(index[i])];
+    return code;
+  }
+
+  ChangeMapExportOptions mapOptions() const {
+    ChangeMapExportOptions x;
+    x.lasPath = out.cloudPath;
+    x.reportPath = out.statsPath;
+    x.command = "predict";
+    x.config = record;
+    return x;
+  }
+
+  // The files that come once every cell is in; the statistics (the map's report: supervised).
+  nlohmann::json commit(const std::string& name, Progress& progress) {
+    warnUncovered(name, prediction.uncoveredPoints, classes.has_value());
+    if (classes) {
+      const std::vector<int> code = codes(prediction.cluster);
+      if (!map) map.emplace(*classes, mapOptions(), planned);
+      const nlohmann::json report = map->commit({{"uncovered_points", prediction.uncoveredPoints}}, progress).report;
+      if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(code.begin(), code.end()));
+      return report;
+    }
+    if (cloud) cloud->commit(progress);
+    if (!out.textPath.empty()) writePerPointValues(out.textPath, prediction.cluster);
+    const auto t0 = std::chrono::steady_clock::now();
+    nlohmann::json table = predictionStats(model, stats.table(), prediction.uncoveredPoints);
+    statsSeconds += secondsSince(t0);
+    writePredictionStats(out.statsPath, table, record);
+    return table;
   }
 };
 
@@ -517,16 +541,15 @@ PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const Stream
                                     const nlohmann::json& record, Progress& progress) {
   const ModelConfig& config = model.config();
   const std::optional<ClassSchema> classes = classesOf(model);
-  if (!classes && !out.cloudPath.empty() && formatFromExtension(out.cloudPath) != FileFormat::Las &&
+  if (!out.cloudPath.empty() && formatFromExtension(out.cloudPath) != FileFormat::Las &&
       formatFromExtension(out.cloudPath) != FileFormat::Laz)
     throw UsageError(out.cloudPath + ": a tile predicted cell by cell is written as LAS or LAZ");
   const double buffer = predictionBuffer(config);
   SubProgress plan(progress, 0.0, 0.05), cellsStep(progress, 0.05, 0.95), writeStep(progress, 0.95, 1.0);
-  StreamedCells streamed{out, record, {}, {}, {}, {}, 0};
+  StreamedCells streamed{model, classes, out, record, {}, {}, {}, {}, {}, 0};
   const std::vector<StreamedPair::FileCell> cells =
       mosaic.fileCells(file, cellSize, plan, [&](const PointCloud& block) { streamed.planned.merge(LasContent::of(block)); });
   const std::size_t n = mosaic.filePoints2(file);
-  AssembledCells assembled;
   PredictJobResult result;
   std::size_t placed = 0;
   for (std::size_t c = 0; c < cells.size(); ++c) {
@@ -539,29 +562,15 @@ PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const Stream
     result.predictSeconds += secondsSince(t0);
     EpochPair& pair = data.pairs[0];
     removeChangeContextChannels(pair.epoch2());  // the network's input only: not kept, not written
-    if (classes) assembled.place(pair.epoch2(), part, at, n);
-    else streamed.add(pair, part, at, n);
+    streamed.add(pair, part, at, n);
     placed += at.size();
   }
   if (placed != n)
     throw Error(files.epoch2 + ": " + std::to_string(placed) + " of its " + std::to_string(n) +
                 " points predicted cell by cell (the file changed?)");
-  if (classes) {
-    const WrittenPrediction w = writePrediction(model, classes, files.name, assembled.epoch2, assembled.prediction, {},
-                                                out, record, writeStep);
-    result.tiles.push_back(std::move(assembled.prediction));
-    result.stats.push_back(w.stats);
-    return result;
-  }
-  warnUncovered(files.name, streamed.prediction.uncoveredPoints, false);
-  if (streamed.cloud) streamed.cloud->commit(writeStep);
-  if (!out.textPath.empty()) writePerPointValues(out.textPath, streamed.prediction.cluster);
-  const auto t1 = std::chrono::steady_clock::now();
-  nlohmann::json stats = predictionStats(model, streamed.stats.table(), streamed.prediction.uncoveredPoints);
-  result.statsSeconds = streamed.statsSeconds + secondsSince(t1);
-  writePredictionStats(out.statsPath, stats, record);
+  result.stats.push_back(streamed.commit(files.name, writeStep));
+  result.statsSeconds = streamed.statsSeconds;
   result.tiles.push_back(std::move(streamed.prediction));
-  result.stats.push_back(std::move(stats));
   return result;
 }
 

@@ -173,10 +173,10 @@ class CellUnreadable : public Error {
 // prediction buffer of the campaign around it and predicted alone. What the tile predicted in one
 // window writes, but for float rounding: a cell's cylinders go through the network in other
 // batches (the margins' last bits, a cluster where two nearly tie), and the statistics are summed
-// cell after cell. A DC3DCD model's cells go to their places in the tile's LAS/LAZ file as they
-// are predicted (its statistics added cell by cell), so memory is bounded by one cell's window and
-// 4 bytes per point of the tile (its clusters, returned in `tiles`). A supervised model's change
-// map is put together first (its report needs the whole tile). `files` names the tile. Throws
+// cell after cell. Each cell's points go to their places in the tile's LAS/LAZ file as they are
+// predicted, its statistics (a supervised model: its change map's tallies) added cell by cell, so
+// memory is bounded by one cell's window and 4 bytes per point of the tile (its clusters, returned
+// in `tiles`). `files` names the tile. Throws
 // CellUnreadable when a cell cannot be read (an epoch with no point in its window); nothing is
 // written then.
 PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const StreamedPair& mosaic, std::size_t file,

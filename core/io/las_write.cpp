@@ -168,6 +168,7 @@ struct Plan {
   std::vector<ExtraOut> extras;
   std::uint16_t globalEncoding = 0;
   std::vector<Vlr> vlrs, evlrs;
+  std::vector<std::string> warnings;  // what the choices lose, logged by the writer that uses them
 };
 
 bool fromLas(const PointCloud& c) { return c.header().format == "LAS"; }
@@ -205,7 +206,7 @@ void choosePointFormat(const PointCloud& cloud, const LasContent& s, const Write
                          ": write point format 6-8 (LAS 1.4)");
   auto dropped = [&](bool lost, const char* what) {
     if (lost)
-      logWarning(path + ": point format " + std::to_string(plan.pf) + " has no " + what +
+      plan.warnings.push_back(path + ": point format " + std::to_string(plan.pf) + " has no " + what +
                  "; not written");
   };
   dropped(s.gps && !l.gps, "GPS time");
@@ -313,7 +314,7 @@ void chooseExtras(const PointCloud& cloud, const std::string& path, Plan& plan) 
     if (isStandardLasField(c.name())) continue;
     const std::string name = truncateName(c.name(), used);
     if (name != c.name())
-      logWarning(path + ": attribute '" + c.name() + "' written as extra bytes '" + name +
+      plan.warnings.push_back(path + ": attribute '" + c.name() + "' written as extra bytes '" + name +
                  "' (names hold 32 bytes and must be unique)");
     plan.extras.push_back({a, c.info(), name, at, scalarSize(c.type())});
     at += int(scalarSize(c.type()));
@@ -434,7 +435,7 @@ void chooseVlrs(const PointCloud& cloud, const std::string& path, const std::vec
       plan.vlrs.push_back(v);
       plan.vlrs.back().extended = false;
     } else {
-      logWarning(path + ": VLR " + v.userId + ":" + std::to_string(v.recordId) + " of " +
+      plan.warnings.push_back(path + ": VLR " + v.userId + ":" + std::to_string(v.recordId) + " of " +
                  std::to_string(v.data.size()) + " bytes needs a LAS 1.4 extended VLR; not written");
     }
   }
@@ -454,7 +455,7 @@ void chooseVlrs(const PointCloud& cloud, const std::string& path, const std::vec
       w.data.push_back(0);
       plan.vlrs.push_back(std::move(w));
     } else {
-      logWarning(path + ": CRS '" + src.crs + "' not written (neither WKT nor GeoTIFF keys)");
+      plan.warnings.push_back(path + ": CRS '" + src.crs + "' not written (neither WKT nor GeoTIFF keys)");
     }
   }
   if (!plan.extras.empty()) plan.vlrs.push_back(extraBytesVlr(plan, ranges));
@@ -476,7 +477,7 @@ void chooseVlrs(const PointCloud& cloud, const std::string& path, const std::vec
         ge |= las::kGlobalEncodingWkt;
       } else {
         ge &= ~las::kGlobalEncodingWkt;
-        logWarning(path + ": point format " + std::to_string(plan.pf) + " written with the "
+        plan.warnings.push_back(path + ": point format " + std::to_string(plan.pf) + " written with the "
                    "source's GeoTIFF CRS keys and the WKT bit clear (" +
                    (projAvailable() ? "PROJ has no WKT for '" + src.crs + "'"
                                     : std::string("no PROJ to convert them to WKT")) + ")");
@@ -822,6 +823,7 @@ void writeLas(const PointCloud& cloud, const std::string& path, const WriteOptio
   const bool laz = isLaz(path, options);
   cloud.checkFinite(path);
   const Plan plan = planFor(cloud, LasContent::of(cloud), true, options, path, laz);
+  for (const std::string& w : plan.warnings) logWarning(w);
   const std::uint64_t offsetToPoints = pointsOffset(plan, path);
 
   AtomicFile file(path);
@@ -876,6 +878,7 @@ struct LasPartsWriter::State {
         layout(layout_.subset(layout_.size() ? std::vector<std::uint32_t>{0} : std::vector<std::uint32_t>{})),
         plan(planFor(layout_, planned_, false, options_, path_, laz)), offsetToPoints(pointsOffset(plan, path_)),
         ranges(plan.extras.size()), written(planned_.points, false), file(path_) {
+    for (const std::string& w : plan.warnings) logWarning(w);
     if (laz) records = std::make_unique<AtomicFile>(path_ + ".records");  // never committed: removed
     writePreamble(file.stream(), plan);  // its extra-bytes VLR's ranges are written at commit
   }

@@ -166,53 +166,64 @@ ClusterStatsTable ClusterStatsTable::fromJson(const nlohmann::json& j, const std
   throwFileError(source, std::string("clusters: a field has an unexpected type: ") + e.what());
 }
 
-namespace {
+OccupiedPlanCells::OccupiedPlanCells(double cellSize) : cellSize_(cellSize) {
+  if (!(cellSize > 0)) throw Error("plan area: the cell size must be positive");
+}
 
-using PlanCell = std::pair<std::int64_t, std::int64_t>;
-
-// Each group's distinct occupied cellSize² cells (sorted), the cells anchored at the cloud's
-// origin moved by `shift` (m).
-std::vector<std::vector<PlanCell>> occupiedCellsByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
-                                                        std::int32_t groups, double cellSize,
-                                                        const Eigen::Vector2d& shift = Eigen::Vector2d::Zero()) {
+void OccupiedPlanCells::add(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint, std::int32_t groups) {
   if (groupOfPoint.size() != cloud.size())
     throw Error("plan area: " + std::to_string(groupOfPoint.size()) + " group ids for " +
                 std::to_string(cloud.size()) + " points");
-  if (!(cellSize > 0)) throw Error("plan area: the cell size must be positive");
+  if (!anchored_) origin_ = cloud.origin(), anchored_ = true;
+  const Eigen::Vector3d shift = cloud.origin() - origin_;  // 0 for parts of one cloud: the whole's cells
   const std::size_t G = std::size_t(std::max(groups, 0));
+  if (cells_.size() < G) cells_.resize(G);
   // The points of each group together (a counting sort on the group), then each group's cells
   // sorted on their own: distinct cells are occupied ones. Per-group sorts stay in cache (10 M
   // points: 4x faster than one sort of (group, cell x, cell y) triples).
   std::vector<std::size_t> count(G, 0);
   for (std::int32_t g : groupOfPoint)
     if (g >= 0 && g < groups) ++count[std::size_t(g)];
-  std::vector<std::vector<PlanCell>> cells(G);
-  for (std::size_t g = 0; g < G; ++g) cells[g].reserve(count[g]);
+  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> part(G);
+  for (std::size_t g = 0; g < G; ++g) part[g].reserve(count[g]);
   const float* p = cloud.positions();
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const std::int32_t g = groupOfPoint[i];
     if (g < 0 || g >= groups) continue;
-    cells[std::size_t(g)].push_back({std::int64_t(std::floor((double(p[3 * i]) + shift.x()) / cellSize)),
-                                     std::int64_t(std::floor((double(p[3 * i + 1]) + shift.y()) / cellSize))});
+    part[std::size_t(g)].push_back({std::int64_t(std::floor((double(p[3 * i]) + shift.x()) / cellSize_)),
+                                    std::int64_t(std::floor((double(p[3 * i + 1]) + shift.y()) / cellSize_))});
   }
   const std::ptrdiff_t groupCount = std::ptrdiff_t(G);
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::ptrdiff_t g = 0; g < groupCount; ++g) {
-    std::vector<PlanCell>& c = cells[std::size_t(g)];
-    std::sort(c.begin(), c.end());
-    c.erase(std::unique(c.begin(), c.end()), c.end());
-    c.shrink_to_fit();
+    std::vector<std::pair<std::int64_t, std::int64_t>>& mine = part[std::size_t(g)];
+    if (mine.empty()) continue;
+    std::sort(mine.begin(), mine.end());
+    mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
+    std::vector<std::pair<std::int64_t, std::int64_t>>& all = cells_[std::size_t(g)];
+    if (all.empty()) {
+      all = std::move(mine);
+      all.shrink_to_fit();
+      continue;
+    }
+    const std::size_t before = all.size();
+    all.insert(all.end(), mine.begin(), mine.end());
+    std::inplace_merge(all.begin(), all.begin() + std::ptrdiff_t(before), all.end());
+    all.erase(std::unique(all.begin(), all.end()), all.end());
   }
-  return cells;
 }
 
-}  // namespace
+double OccupiedPlanCells::area(std::int32_t group) const {
+  if (group < 0 || std::size_t(group) >= cells_.size()) return 0.0;
+  return double(cells_[std::size_t(group)].size()) * cellSize_ * cellSize_;
+}
 
 std::vector<double> planAreaByGroup(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint,
                                     std::int32_t groups, double cellSize) {
-  const std::vector<std::vector<PlanCell>> cells = occupiedCellsByGroup(cloud, groupOfPoint, groups, cellSize);
-  std::vector<double> area(cells.size(), 0.0);
-  for (std::size_t g = 0; g < cells.size(); ++g) area[g] = double(cells[g].size()) * cellSize * cellSize;
+  OccupiedPlanCells cells(cellSize);
+  cells.add(cloud, groupOfPoint, groups);
+  std::vector<double> area(std::size_t(std::max(groups, 0)), 0.0);
+  for (std::int32_t g = 0; g < groups; ++g) area[std::size_t(g)] = cells.area(g);
   return area;
 }
 
@@ -344,7 +355,8 @@ ClusterStatsTable computeClusterStatistics(const EpochPair& pair, const std::vec
   return t;
 }
 
-ClusterStatsAccumulator::ClusterStatsAccumulator(const ClusterStatisticsOptions& options) : options_(options) {}
+ClusterStatsAccumulator::ClusterStatsAccumulator(const ClusterStatisticsOptions& options)
+    : options_(options), cells_(options.cellSize) {}
 
 void ClusterStatsAccumulator::add(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
                                   const PointChange& change) {
@@ -365,7 +377,11 @@ void ClusterStatsAccumulator::add(const PointCloud& e2, const std::vector<std::i
   const Eigen::Vector3d shift = e2.origin() - origin_;
   const RowIndex rows = indexRows(clusterOfPoint2);
   std::vector<Row*> row(rows.ids.size());
-  for (std::size_t r = 0; r < rows.ids.size(); ++r) row[r] = &rows_[rows.ids[r]];
+  for (std::size_t r = 0; r < rows.ids.size(); ++r) {
+    const auto [it, added] = rows_.try_emplace(rows.ids[r]);
+    if (added) it->second.group = std::int32_t(rows_.size() - 1);
+    row[r] = &it->second;
+  }
   const bool haveCoverage = change.outsideEpoch1.size() == e2.size();
   for (std::size_t i = 0; i < e2.size(); ++i) {
     const std::int32_t r = rows.rowOfPoint[i];
@@ -391,19 +407,10 @@ void ClusterStatsAccumulator::add(const PointCloud& e2, const std::vector<std::i
       if (r >= 0) row[std::size_t(r)]->features[std::size_t(f)] += ch.value(i);
     }
   }
-  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> cells =
-      occupiedCellsByGroup(e2, rows.rowOfPoint, std::int32_t(rows.ids.size()), options_.cellSize, shift.head<2>());
-  for (std::size_t r = 0; r < rows.ids.size(); ++r) {
-    std::vector<std::pair<std::int64_t, std::int64_t>>& all = row[r]->cells;
-    if (all.empty()) {
-      all = std::move(cells[r]);
-      continue;
-    }
-    const std::size_t before = all.size();
-    all.insert(all.end(), cells[r].begin(), cells[r].end());
-    std::inplace_merge(all.begin(), all.begin() + std::ptrdiff_t(before), all.end());
-    all.erase(std::unique(all.begin(), all.end()), all.end());
-  }
+  std::vector<std::int32_t> group(e2.size(), -1);  // each point's cluster's plan cells
+  for (std::size_t i = 0; i < e2.size(); ++i)
+    if (rows.rowOfPoint[i] >= 0) group[i] = row[std::size_t(rows.rowOfPoint[i])]->group;
+  cells_.add(e2, group, std::int32_t(rows_.size()));
 }
 
 ClusterStatsTable ClusterStatsAccumulator::table() const {
@@ -412,13 +419,12 @@ ClusterStatsTable ClusterStatsAccumulator::table() const {
   t.points = points_;
   t.unclusteredPoints = unclustered_;
   t.hasFeatures = hasFeatures_;
-  const double cellArea = options_.cellSize * options_.cellSize;
   for (const auto& [id, r] : rows_) {
     ClusterStats s;
     const double n = double(r.count);
     s.id = id;
     s.points = r.count;
-    s.planArea = double(r.cells.size()) * cellArea;
+    s.planArea = cells_.area(r.group);
     s.meanHeightChange = r.dz / n;
     s.shareWithoutEpoch1 = double(r.isolated) / n;
     s.shareOutsideEpoch1 = double(r.outside) / n;

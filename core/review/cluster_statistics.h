@@ -118,6 +118,23 @@ PointChange pointChangeOf(const EpochPair& pair, const std::vector<std::uint32_t
 ClusterStatsTable statisticsFromPointChange(const PointCloud& e2, const std::vector<std::int32_t>& clusterOfPoint2,
                                             const PointChange& change, const ClusterStatisticsOptions& options);
 
+// Each group's occupied cellSize² plan cells, gathered over parts of a cloud (a tile written cell
+// by cell): a group's area is planAreaByGroup's over the whole. The grid is anchored at the first
+// part's origin (a part with another origin is shifted onto it). Memory: the distinct cells.
+class OccupiedPlanCells {
+ public:
+  explicit OccupiedPlanCells(double cellSize = 1.0);
+  // The points of group g in [0, groups) join g's cells; other ids are skipped.
+  void add(const PointCloud& cloud, const std::vector<std::int32_t>& groupOfPoint, std::int32_t groups);
+  double area(std::int32_t group) const;  // m²; 0 for a group with no point yet
+
+ private:
+  double cellSize_;
+  bool anchored_ = false;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> cells_;  // per group, sorted
+};
+
 // The same table from parts of epoch 2 added one after the other (a tile predicted cell by cell):
 // each cluster's sums in the parts' order, its plan area over the distinct cells of all parts.
 // Parts that share one origin give the whole's table but for the rounding of the sums' order.
@@ -137,10 +154,11 @@ class ClusterStatsAccumulator {
     std::array<double, 3> sum{};
     std::array<double, 10> features{};  // f0..f9
     Box3d box;  // offsets from the first part's origin
-    std::vector<std::pair<std::int64_t, std::int64_t>> cells;  // occupied plan cells, sorted
+    std::int32_t group = 0;  // its plan cells' group in cells_
   };
   ClusterStatisticsOptions options_;
   std::map<std::int32_t, Row> rows_;
+  OccupiedPlanCells cells_;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   std::int64_t points_ = 0, unclustered_ = 0;
   std::size_t parts_ = 0;

@@ -152,6 +152,56 @@ nlohmann::json classTable(const ClassSchema& schema, const ChangeMapExportResult
 
 namespace {
 
+// Each point's class index in the schema (-1: unassigned), tallied into r's per-class points.
+std::vector<std::int32_t> tallyClasses(const std::vector<int>& code, const ClassSchema& schema, ChangeMapExportResult& r) {
+  std::vector<std::int32_t> classIndex(code.size(), -1);
+  if (r.pointsPerClass.empty()) r.pointsPerClass.assign(std::size_t(schema.size()), 0);
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    if (code[i] == kUnassigned) {
+      ++r.unassignedPoints;
+      continue;
+    }
+    classIndex[i] = schema.indexOf(code[i]);
+    ++r.pointsPerClass[std::size_t(classIndex[i])];
+  }
+  return classIndex;
+}
+
+// The map's columns on `epoch2`: change_class, the optional ones, classification on request.
+void addMapChannels(PointCloud& epoch2, const std::vector<int>& code, const ClassSchema& schema,
+                    const ClassMapColumns& columns, const ChangeMapExportOptions& o) {
+  AttributeInfo info{attr::ChangeClass, ScalarType::UInt8, "change class (255: unassigned)", 1.0, 0.0,
+                     double(kUnassignedChangeClass)};
+  std::uint8_t* changeClass = epoch2.addAttribute(info).data<std::uint8_t>();
+  for (std::size_t i = 0; i < code.size(); ++i) changeClass[i] = code[i] == kUnassigned ? kUnassignedChangeClass : std::uint8_t(code[i]);
+  if (!columns.confidence.empty())
+    epoch2.add("change_confidence", columns.confidence, "probability of the change class (mean over the votes)");
+  if (!columns.clusters.empty()) ensureClusterChannel(epoch2, columns.clusters);
+  if (o.rewriteClassification) rewriteClassification(epoch2, code, schema);
+}
+
+nlohmann::json mapRecord(nlohmann::json config, const ClassSchema& schema, const ChangeMapExportOptions& o) {
+  config["schema"] = schema.name;
+  config["rewrite_classification"] = o.rewriteClassification;
+  config["allow_unassigned"] = o.allowUnassigned;
+  return makeRunRecord(o.command, 0, config);
+}
+
+// The report: `report`'s keys and the map's (its run, points, classes, the evaluation).
+nlohmann::json mapReport(nlohmann::json report, const nlohmann::json& record, std::size_t points, const ClassSchema& schema,
+                         const ChangeMapExportResult& r, const nlohmann::json& classes, const nlohmann::json& evaluation,
+                         const ChangeMapExportOptions& o) {
+  report.update({{"run", record},
+                 {"change_map", o.lasPath},
+                 {"schema", schema.toJson()},
+                 {"points", points},
+                 {"unassigned_points", r.unassignedPoints},
+                 {"cell_size_m", o.cellSize},
+                 {"classes", classes}});
+  if (!evaluation.is_null()) report["evaluation"] = evaluation;
+  return report;
+}
+
 // What exportChangeMap and exportClassMap share once every point has its class code: the
 // change_class column (and the optional ones), the tallies, the report, the files.
 ChangeMapExportResult writeMap(PointCloud epoch2, const std::vector<int>& code, const ClassSchema& schema,
@@ -159,48 +209,43 @@ ChangeMapExportResult writeMap(PointCloud epoch2, const std::vector<int>& code, 
                                ChangeMapExportResult r, const std::function<nlohmann::json(const ChangeMapExportResult&)>& classes,
                                nlohmann::json config, nlohmann::json report, const ChangeMapExportOptions& o,
                                Progress& progress) {
-  std::vector<std::uint8_t> changeClass(code.size(), kUnassignedChangeClass);
-  std::vector<std::int32_t> classIndex(code.size(), -1);
-  r.pointsPerClass.assign(std::size_t(schema.size()), 0);
-  for (std::size_t i = 0; i < code.size(); ++i) {
-    if (code[i] == kUnassigned) {
-      ++r.unassignedPoints;
-      continue;
-    }
-    changeClass[i] = std::uint8_t(code[i]);
-    classIndex[i] = schema.indexOf(code[i]);
-    ++r.pointsPerClass[std::size_t(classIndex[i])];
-  }
-  r.planAreaPerClass = planAreaByGroup(epoch2, classIndex, schema.size(), o.cellSize);
-  AttributeInfo info{attr::ChangeClass, ScalarType::UInt8, "change class (255: unassigned)", 1.0, 0.0,
-                     double(kUnassignedChangeClass)};
-  std::copy(changeClass.begin(), changeClass.end(), epoch2.addAttribute(info).data<std::uint8_t>());
-  if (!columns.confidence.empty())
-    epoch2.add("change_confidence", columns.confidence, "probability of the change class (mean over the votes)");
-  if (!columns.clusters.empty()) ensureClusterChannel(epoch2, columns.clusters);
-  if (o.rewriteClassification) rewriteClassification(epoch2, code, schema);
-
-  config["schema"] = schema.name;
-  config["rewrite_classification"] = o.rewriteClassification;
-  config["allow_unassigned"] = o.allowUnassigned;
-  const nlohmann::json record = makeRunRecord(o.command, 0, config);
+  r.planAreaPerClass = planAreaByGroup(epoch2, tallyClasses(code, schema, r), schema.size(), o.cellSize);
+  addMapChannels(epoch2, code, schema, columns, o);
+  const nlohmann::json record = mapRecord(std::move(config), schema, o);
   attachRunRecord(epoch2, record);
-
-  report.update({{"run", record},
-                 {"change_map", o.lasPath},
-                 {"schema", schema.toJson()},
-                 {"points", epoch2.size()},
-                 {"unassigned_points", r.unassignedPoints},
-                 {"cell_size_m", o.cellSize},
-                 {"classes", classes(r)}});
-  if (!evaluation.is_null()) report["evaluation"] = evaluation;
-  r.report = std::move(report);
+  r.report = mapReport(std::move(report), record, epoch2.size(), schema, r, classes(r), evaluation, o);
 
   SubProgress writing(progress, 0.0, 0.95);
   if (!o.lasPath.empty()) writeCloud(epoch2, o.lasPath, {}, writing);
   if (!o.reportPath.empty()) writeJsonFile(o.reportPath, r.report);
   progress.report(1.0, "change map written");
   return r;
+}
+
+// The per-class table of a classifier's map (no clusters to count).
+nlohmann::json classifierTable(const ClassSchema& schema, const ChangeMapExportResult& done) {
+  nlohmann::json table = nlohmann::json::array();
+  for (int c = 0; c < schema.size(); ++c)
+    table.push_back({{"id", schema.ids[std::size_t(c)]},
+                     {"name", schema.names[std::size_t(c)]},
+                     {"las_code", schema.lasCode(c)},
+                     {"colour", schema.colour(c)},
+                     {"points", done.pointsPerClass[std::size_t(c)]},
+                     {"plan_area_m2", done.planAreaPerClass[std::size_t(c)]}});
+  return table;
+}
+
+// Each point's class index, or Error naming the first code outside the schema or change_class.
+std::vector<std::int32_t> checkedClassIndex(const std::vector<int>& codeOfPoint, const ClassSchema& schema) {
+  std::vector<std::int32_t> classIndex(codeOfPoint.size(), -1);
+  for (std::size_t i = 0; i < codeOfPoint.size(); ++i) {
+    if (codeOfPoint[i] == kUnassigned) continue;
+    classIndex[i] = schema.indexOf(codeOfPoint[i]);
+    if (classIndex[i] < 0 || codeOfPoint[i] > kMaxChangeClass)
+      throw Error("export: point " + std::to_string(i) + " has class " + std::to_string(codeOfPoint[i]) +
+                  ", not a class of schema '" + schema.name + "' that fits change_class (codes " + schema.idList() + ")");
+  }
+  return classIndex;
 }
 
 }  // namespace
@@ -257,29 +302,49 @@ ChangeMapExportResult exportClassMap(PointCloud epoch2, const std::vector<int>& 
       (!columns.clusters.empty() && columns.clusters.size() != n))
     throw Error("export: per-point columns of another length than epoch 2's " + std::to_string(n) + " points");
   // Each class is a "cluster" named by its own code: the scores are those of the classes as given.
-  std::vector<std::int32_t> classIndex(n, -1);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (codeOfPoint[i] == kUnassigned) continue;
-    classIndex[i] = schema.indexOf(codeOfPoint[i]);
-    if (classIndex[i] < 0 || codeOfPoint[i] > kMaxChangeClass)
-      throw Error("export: point " + std::to_string(i) + " has class " + std::to_string(codeOfPoint[i]) +
-                  ", not a class of schema '" + schema.name + "' that fits change_class (codes " + schema.idList() + ")");
-  }
+  const std::vector<std::int32_t> classIndex = checkedClassIndex(codeOfPoint, schema);
   const nlohmann::json evaluation = o.truth.empty() ? nlohmann::json() : evaluate(classIndex, codeOfPoint, o, schema);
   progress.checkCancel();
-  auto classes = [&](const ChangeMapExportResult& done) {
-    nlohmann::json table = nlohmann::json::array();
-    for (int c = 0; c < schema.size(); ++c)
-      table.push_back({{"id", schema.ids[std::size_t(c)]},
-                       {"name", schema.names[std::size_t(c)]},
-                       {"las_code", schema.lasCode(c)},
-                       {"colour", schema.colour(c)},
-                       {"points", done.pointsPerClass[std::size_t(c)]},
-                       {"plan_area_m2", done.planAreaPerClass[std::size_t(c)]}});
-    return table;
-  };
-  return writeMap(std::move(epoch2), codeOfPoint, schema, columns, evaluation, ChangeMapExportResult(), classes, o.config,
-                  report, o, progress);
+  return writeMap(std::move(epoch2), codeOfPoint, schema, columns, evaluation, ChangeMapExportResult(),
+                  [&](const ChangeMapExportResult& done) { return classifierTable(schema, done); }, o.config, report, o,
+                  progress);
+}
+
+ClassMapParts::ClassMapParts(const ClassSchema& schema, const ChangeMapExportOptions& options, const LasContent& planned)
+    : schema_(schema), options_(options), planned_(planned), cells_(options.cellSize),
+      record_(mapRecord(options.config, schema, options)) {
+  if (!options.truth.empty()) throw Error("export: a change map written in parts takes no truth (internal)");
+}
+
+ClassMapParts::~ClassMapParts() = default;
+
+void ClassMapParts::add(PointCloud part, const std::vector<int>& codeOfPoint, const ClassMapColumns& columns,
+                        const std::vector<std::uint32_t>& at) {
+  const std::size_t n = part.size();
+  if (codeOfPoint.size() != n || at.size() != n || (!columns.confidence.empty() && columns.confidence.size() != n) ||
+      (!columns.clusters.empty() && columns.clusters.size() != n))
+    throw Error("export: per-point columns of another length than the part's " + std::to_string(n) + " points");
+  checkedClassIndex(codeOfPoint, schema_);
+  cells_.add(part, tallyClasses(codeOfPoint, schema_, result_), schema_.size());
+  points_ += n;
+  if (options_.lasPath.empty()) return;
+  addMapChannels(part, codeOfPoint, schema_, columns, options_);
+  attachRunRecord(part, record_);
+  if (!cloud_) cloud_ = std::make_unique<LasPartsWriter>(part, planned_, options_.lasPath);
+  cloud_->write(part, at);
+}
+
+ChangeMapExportResult ClassMapParts::commit(const nlohmann::json& report, Progress& progress) {
+  ChangeMapExportResult& r = result_;
+  if (r.pointsPerClass.empty()) r.pointsPerClass.assign(std::size_t(schema_.size()), 0);
+  r.planAreaPerClass.assign(std::size_t(schema_.size()), 0.0);
+  for (int c = 0; c < schema_.size(); ++c) r.planAreaPerClass[std::size_t(c)] = cells_.area(c);
+  r.report = mapReport(report, record_, points_, schema_, r, classifierTable(schema_, r), nlohmann::json(), options_);
+  SubProgress writing(progress, 0.0, 0.95);
+  if (cloud_) cloud_->commit(writing);
+  if (!options_.reportPath.empty()) writeJsonFile(options_.reportPath, r.report);
+  progress.report(1.0, "change map written");
+  return r;
 }
 
 }  // namespace dc3dcd

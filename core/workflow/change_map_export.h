@@ -9,13 +9,16 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "cloud/point_cloud.h"
 #include "common/progress.h"
+#include "io/las.h"
 #include "review/change_mapping.h"
+#include "review/cluster_statistics.h"
 
 namespace dc3dcd {
 
@@ -73,5 +76,30 @@ ChangeMapExportResult exportClassMap(PointCloud epoch2, const std::vector<int>& 
                                      const ClassMapColumns& columns, const ChangeMapExportOptions& options,
                                      const nlohmann::json& report = nlohmann::json::object(),
                                      Progress& progress = noProgress());
+
+// exportClassMap's map written from parts of epoch 2 as they come (a tile predicted cell by cell):
+// part point k goes to point at[k] of the LAS/LAZ file (LasPartsWriter, `planned` the whole
+// cloud's content), so the cloud is byte for byte exportClassMap's of the whole, and the report's
+// per-class points and plan areas are the whole's, while one part is held. No truth (the scores
+// need every point at once). Nothing is written before commit().
+class ClassMapParts {
+ public:
+  ClassMapParts(const ClassSchema& schema, const ChangeMapExportOptions& options, const LasContent& planned);
+  ~ClassMapParts();
+  void add(PointCloud part, const std::vector<int>& codeOfPoint, const ClassMapColumns& columns,
+           const std::vector<std::uint32_t>& at);
+  // `report`: keys the report gets besides the map's (as exportClassMap's `report`).
+  ChangeMapExportResult commit(const nlohmann::json& report = nlohmann::json::object(), Progress& progress = noProgress());
+
+ private:
+  ClassSchema schema_;
+  ChangeMapExportOptions options_;
+  LasContent planned_;
+  OccupiedPlanCells cells_;
+  nlohmann::json record_;
+  ChangeMapExportResult result_;
+  std::size_t points_ = 0;
+  std::unique_ptr<LasPartsWriter> cloud_;
+};
 
 }  // namespace dc3dcd

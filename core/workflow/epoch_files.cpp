@@ -191,15 +191,20 @@ namespace {
 template <class T>
 void writeColumn(const std::string& path, const std::vector<T>& values) {
   AtomicFile file(path);
+  // A block of lines at a time: a tile of tens of millions of points is not held as text.
+  constexpr std::size_t kBlock = std::size_t(1) << 16;
   std::string buffer;
-  buffer.reserve(values.size() * 8);
+  buffer.reserve(kBlock * 8);
   char tmp[32];
-  for (T v : values) {
-    auto [ptr, ec] = std::to_chars(tmp, tmp + sizeof tmp, v);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    auto [ptr, ec] = std::to_chars(tmp, tmp + sizeof tmp, values[i]);
     buffer.append(tmp, ptr);
     buffer.push_back('\n');
+    if ((i + 1) % kBlock == 0 || i + 1 == values.size()) {
+      file.stream().write(buffer.data(), std::streamsize(buffer.size()));
+      buffer.clear();
+    }
   }
-  file.stream().write(buffer.data(), std::streamsize(buffer.size()));
   file.commit();
 }
 }  // namespace

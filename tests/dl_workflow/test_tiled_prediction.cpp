@@ -379,8 +379,9 @@ void checkSameButMargins(const PointCloud& a, const PointCloud& b) {
     for (std::size_t i = 0; i < a.size(); ++i)
       // A margin is a difference of two sums of tens of float log-probabilities (6.6e-4 apart
       // at worst on this scene).
-      differ += x.name() == "cluster_margin" ? !(std::abs(x.value(i) - y.value(i)) <= 2e-3)
-                                             : x.value(i) != y.value(i);
+      differ += x.name() == "cluster_margin" || x.name() == "change_confidence"
+                    ? !(std::abs(x.value(i) - y.value(i)) <= 2e-3)
+                    : x.value(i) != y.value(i);
     CHECK_EQ(differ, std::size_t(0));
   }
 }
@@ -414,14 +415,33 @@ bool nearlySame(const nlohmann::json& a, const nlohmann::json& b, std::string& w
 // window: the points in the file's order, their clusters and text column; the statistics but for
 // the order of their sums; the margins but for float rounding (a cell's cylinders go through the
 // network in other batches).
-TEST_CASE("a given tile predicted cell by cell writes what it writes predicted in one window") {
-  const ModelConfig config = tinyConfig();
+namespace {
+
+// The tiny network with a classifier head over 3 classes (a supervised model: a change map).
+ModelConfig tinyClassifier() {
+  ModelConfig c = tinyConfig();
+  c.network.head = HeadKind::Classifier;
+  c.network.clusters = 3;
+  c.classes = R"({"name": "scene", "classes": [{"id": 0, "name": "unchanged"}, {"id": 1, "name": "new building"},
+                  {"id": 2, "name": "demolition"}]})";
+  return c;
+}
+
+// The report or statistics of a prediction without its run record (a supervised map's record
+// carries the time it was made) and the path of its map.
+nlohmann::json withoutRun(nlohmann::json j) {
+  j.erase("run");
+  j.erase("change_map");
+  return j;
+}
+
+void checkCellsAsOneWindow(const ModelConfig& config, const std::string& name) {
   ChangeSegmentationModel model(config, 4);
   const auto [p1, p2] = writeScene("las");
   const auto [files1, files2] = writeTiles(loadEpochPair(p1, p2), 55);
   StreamedPair mosaic(files1, files2, 0, true);
   mosaic.setChangeContext(true);
-  const std::string dir = test::tempDir() + "/cells/";
+  const std::string dir = test::tempDir() + "/cells-" + name + "/";
   std::filesystem::create_directories(dir);
   const nlohmann::json record = {{"command", "predict"}, {"seed", 1}};
   std::size_t cellCount = 0;
@@ -444,8 +464,9 @@ TEST_CASE("a given tile predicted cell by cell writes what it writes predicted i
     CHECK(split.tiles[0].cluster == one.tiles[0].cluster);
     CHECK_EQ(split.tiles[0].uncoveredPoints, one.tiles[0].uncoveredPoints);
     std::string where;
-    CHECK(nearlySame(split.stats[0], one.stats[0], where));
-    CHECK(nearlySame(nlohmann::json::parse(fileBytes(cells.statsPath)), nlohmann::json::parse(fileBytes(whole.statsPath)), where));
+    CHECK(nearlySame(withoutRun(split.stats[0]), withoutRun(one.stats[0]), where));
+    CHECK(nearlySame(withoutRun(nlohmann::json::parse(fileBytes(cells.statsPath))),
+                     withoutRun(nlohmann::json::parse(fileBytes(whole.statsPath))), where));
     if (!where.empty()) std::printf("statistics differ at %s\n", where.c_str());
     CHECK(fileBytes(cells.textPath) == fileBytes(whole.textPath));
     const PointCloud written = readCloud(cells.cloudPath);
@@ -455,4 +476,15 @@ TEST_CASE("a given tile predicted cell by cell writes what it writes predicted i
     CHECK(pointIds(written) == pointIds(readCloud(files2[t])));
   }
   CHECK(cellCount >= 3 * files2.size());  // tiles of 55 m (and the edge's) in cells of 20 m
+}
+
+}  // namespace
+
+TEST_CASE("a given tile predicted cell by cell writes what it writes predicted in one window") {
+  checkCellsAsOneWindow(tinyConfig(), "dc3dcd");
+}
+
+// A supervised model's change map, cell by cell: the same classes, report and map.
+TEST_CASE("a supervised model's change map predicted cell by cell is its one window's") {
+  checkCellsAsOneWindow(tinyClassifier(), "supervised");
 }

@@ -4,6 +4,8 @@
 // become 255; errors leave no file behind.
 #include <filesystem>
 #include <fstream>
+#include <cmath>
+#include <map>
 #include <set>
 
 #include "common/error.h"
@@ -252,4 +254,57 @@ TEST_CASE("class map: each point its own class, confidence, no cluster_id unless
   o.lasPath = test::tempDir() + "/refused.las";
   CHECK_THROWS_WITH(exportClassMap(f.epoch2, code, schema, {}, o), "class 9");
   CHECK(!fs::exists(o.lasPath));
+}
+
+// A tile's change map written cell by cell (predict DIR of a supervised model): the same cloud and
+// report as the whole map exported at once, and a code outside the schema refused.
+TEST_CASE("class map in parts: the whole map's cloud and report, one part held at a time") {
+  const Fixture& f = fixture();
+  const ClassSchema schema = ClassSchema::urb3dcd();
+  std::vector<int> code(f.truth.begin(), f.truth.end());
+  std::vector<float> confidence(code.size());
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    if (i % 11 == 0) code[i] = kUnassigned;
+    confidence[i] = float(i % 100) / 100.0f;
+  }
+  ChangeMapExportOptions o;
+  o.lasPath = out("whole-map.las");
+  o.reportPath = out("whole-map.json");
+  o.command = "predict";
+  const ChangeMapExportResult whole = exportClassMap(f.epoch2, code, schema, {{}, confidence}, o, {{"extra", 5}});
+  // Parts: strips of 7 m in x, written from the east.
+  std::map<int, std::vector<std::uint32_t>> strips;
+  for (std::uint32_t i = 0; i < f.epoch2.size(); ++i) strips[int(std::floor(f.epoch2.offsetAt(i).x() / 7.0))].push_back(i);
+  REQUIRE(strips.size() >= 5);
+  o.lasPath = out("parts-map.las");
+  o.reportPath = out("parts-map.json");
+  LasContent planned;
+  for (const auto& [x, at] : strips) planned.merge(LasContent::of(f.epoch2.subset(at)));
+  ClassMapParts parts(schema, o, planned);
+  for (auto s = strips.rbegin(); s != strips.rend(); ++s) {
+    std::vector<int> mine;
+    std::vector<float> sure;
+    for (std::uint32_t i : s->second) mine.push_back(code[i]), sure.push_back(confidence[i]);
+    parts.add(f.epoch2.subset(s->second), mine, {{}, sure}, s->second);
+  }
+  const ChangeMapExportResult split = parts.commit({{"extra", 5}});
+  nlohmann::json a = whole.report, b = split.report;
+  for (nlohmann::json* r : {&a, &b}) r->erase("run"), r->erase("change_map");
+  CHECK(a == b);
+  CHECK(split.pointsPerClass == whole.pointsPerClass);
+  CHECK(split.planAreaPerClass == whole.planAreaPerClass);
+  const PointCloud x = readLas(out("whole-map.las")), y = readLas(out("parts-map.las"));
+  REQUIRE(x.size() == y.size());
+  REQUIRE(x.attributes().size() == y.attributes().size());
+  for (std::size_t i = 0; i < x.size(); ++i) REQUIRE(x.offsetAt(i) == y.offsetAt(i));
+  for (std::size_t k = 0; k < x.attributes().size(); ++k) {
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) differ += x.attributes()[k].raw(i) != y.attributes()[k].raw(i);
+    CHECK_EQ(differ, std::size_t(0));
+  }
+  ClassMapParts refused(schema, o, planned);
+  std::vector<int> bad(f.epoch2.size(), 9);
+  std::vector<std::uint32_t> all(f.epoch2.size());
+  for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  CHECK_THROWS_WITH(refused.add(f.epoch2, bad, {}, all), "class 9");
 }
