@@ -187,9 +187,9 @@ constexpr double kNeighbourhoodReach = 150.0;
 
 // A given tile of more epoch-2 points than this is predicted cell by cell (predictFileInCells), in
 // squares of at most about as many, so that memory is bounded by a cell's window rather than by
-// the tile: the 1 km tiles of the simulated pair (6.2 M points) in 9 cells of 333 m (1.48 GB peak
-// against 3.14 GB in one window, 24 % more time; 500 m cells: 1.80 GB, 6.5 %), LiDAR HD's of
-// 10-40 M points in 16 to 49.
+// the tile: the 1 km tiles of the simulated pair (6.2 M points) in 9 cells of 333 m (1.01 GB peak
+// against 3.14 GB in one window), LiDAR HD's of 10-40 M points in 16 to 49. Cells are written as
+// they come, so a larger tile adds only its clusters (4 B a point) and area terms.
 constexpr double kCellPoints = 1'000'000;
 
 // The cells' side for a tile of `points` epoch-2 points over `box` (0: one window): `asked` (> 0,
