@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <numeric>
 #include <unordered_map>
@@ -184,33 +185,36 @@ void OccupiedPlanCells::add(const PointCloud& cloud, const std::vector<std::int3
   std::vector<std::size_t> count(G, 0);
   for (std::int32_t g : groupOfPoint)
     if (g >= 0 && g < groups) ++count[std::size_t(g)];
-  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> part(G);
+  std::vector<std::vector<std::uint64_t>> part(G);
   for (std::size_t g = 0; g < G; ++g) part[g].reserve(count[g]);
   const float* p = cloud.positions();
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const std::int32_t g = groupOfPoint[i];
     if (g < 0 || g >= groups) continue;
-    part[std::size_t(g)].push_back({std::int64_t(std::floor((double(p[3 * i]) + shift.x()) / cellSize_)),
-                                    std::int64_t(std::floor((double(p[3 * i + 1]) + shift.y()) / cellSize_))});
+    part[std::size_t(g)].push_back(cellKey(double(p[3 * i]) + shift.x(), double(p[3 * i + 1]) + shift.y()));
   }
   const std::ptrdiff_t groupCount = std::ptrdiff_t(G);
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::ptrdiff_t g = 0; g < groupCount; ++g) {
-    std::vector<std::pair<std::int64_t, std::int64_t>>& mine = part[std::size_t(g)];
+    std::vector<std::uint64_t>& mine = part[std::size_t(g)];
     if (mine.empty()) continue;
     std::sort(mine.begin(), mine.end());
     mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
-    std::vector<std::pair<std::int64_t, std::int64_t>>& all = cells_[std::size_t(g)];
-    if (all.empty()) {
-      all = std::move(mine);
-      all.shrink_to_fit();
-      continue;
-    }
-    const std::size_t before = all.size();
-    all.insert(all.end(), mine.begin(), mine.end());
-    std::inplace_merge(all.begin(), all.begin() + std::ptrdiff_t(before), all.end());
-    all.erase(std::unique(all.begin(), all.end()), all.end());
+    std::vector<std::uint64_t>& all = cells_[std::size_t(g)];
+    std::vector<std::uint64_t> merged;  // exactly as long as it is: a tile's cells are held for its whole prediction
+    merged.reserve(all.size() + mine.size());
+    std::set_union(all.begin(), all.end(), mine.begin(), mine.end(), std::back_inserter(merged));
+    merged.shrink_to_fit();
+    all.swap(merged);
   }
+}
+
+std::uint64_t OccupiedPlanCells::cellKey(double x, double y) const {
+  const double cx = std::floor(x / cellSize_), cy = std::floor(y / cellSize_);
+  constexpr double kReach = 2147483647.0;
+  if (!(std::abs(cx) <= kReach && std::abs(cy) <= kReach))
+    throw Error("plan area: a point more than 2^31 cells of " + std::to_string(cellSize_) + " m from the cloud's origin");
+  return std::uint64_t(std::uint32_t(std::int32_t(cx))) << 32 | std::uint32_t(std::int32_t(cy));
 }
 
 double OccupiedPlanCells::area(std::int32_t group) const {

@@ -132,7 +132,9 @@ class OccupiedPlanCells {
   double cellSize_;
   bool anchored_ = false;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
-  std::vector<std::vector<std::pair<std::int64_t, std::int64_t>>> cells_;  // per group, sorted
+  // A cell's column and row, 32 bits each, as one key: 8 bytes per distinct cell of a group.
+  std::uint64_t cellKey(double x, double y) const;
+  std::vector<std::vector<std::uint64_t>> cells_;  // per group, sorted
 };
 
 // The same table from parts of epoch 2 added one after the other (a tile predicted cell by cell):
