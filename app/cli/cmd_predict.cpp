@@ -60,12 +60,9 @@ void predictClassMaps(const std::string& modelPath, const std::string& method, c
     PreparedPair prepared = loadPreparedPair(f.epoch1, f.epoch2, preparation, prepare);
     const ClassMapPrediction p = classify(prepared.pair, predict);
     const PredictOutputs out = tiles ? tileOutputs(dirs, f.name) : dirs;
-    ChangeMapExportOptions x;
-    x.lasPath = out.cloudPath;
-    x.reportPath = out.statsPath;
-    x.command = "predict";
-    x.config = {{"model", modelPath}, {"method", method}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2},
-                {"preparation", prepared.record}, {"trained_with", trainedWith}};
+    const ChangeMapExportOptions x =
+        predictMapOptions(out, {{"model", modelPath}, {"method", method}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2},
+                                {"preparation", prepared.record}, {"trained_with", trainedWith}});
     const ChangeMapExportResult r = exportClassMap(std::move(prepared.pair.epoch2()), p.code, schema, {{}, p.confidence}, x, {}, write);
     if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(p.code.begin(), p.code.end()));
     std::printf("%s: classified %zu epoch-2 points by the %s: %s\n", (tiles ? "tile " + f.name : f.epoch2).c_str(),

@@ -372,6 +372,17 @@ void addPredictionChannels(PointCloud& e2, const RawPrediction& p, const nlohman
   attachRunRecord(e2, record);
 }
 
+// A supervised model's class codes of its per-point class indices.
+std::vector<int> classCodes(const ClassSchema& classes, const std::vector<std::int32_t>& index) {
+  std::vector<int> code(index.size());
+  for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes.ids[std::size_t(index[i])];
+  return code;
+}
+
+void addCoveredClassChannel(PointCloud& map, const std::vector<std::uint8_t>& covered) {
+  map.add("covered", covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
+}
+
 // One tile's outputs from its epoch-2 points `e2` (their inputs there), their prediction and
 // their change against epoch 1 (pointChangeFor): `e2` gets the output channels.
 WrittenPrediction writePrediction(const ChangeSegmentationModel& model, const std::optional<ClassSchema>& classes,
@@ -383,16 +394,10 @@ WrittenPrediction writePrediction(const ChangeSegmentationModel& model, const st
   if (classes) {  // a supervised model: the change map itself
     PointCloud map = e2;
     removeChangeContextChannels(map);  // this pair's only
-    map.add("covered", p.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
-    std::vector<int> code(p.cluster.size());
-    for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(p.cluster[i])];
-    ChangeMapExportOptions x;
-    x.lasPath = out.cloudPath;
-    x.reportPath = out.statsPath;
-    x.command = "predict";
-    x.config = record;
-    const ChangeMapExportResult written =
-        exportClassMap(std::move(map), code, *classes, {{}, p.confidence}, x, {{"uncovered_points", p.uncoveredPoints}}, writeStep);
+    addCoveredClassChannel(map, p.covered);
+    const std::vector<int> code = classCodes(*classes, p.cluster);
+    const ChangeMapExportResult written = exportClassMap(std::move(map), code, *classes, {{}, p.confidence},
+                                                         predictMapOptions(out, record), {{"uncovered_points", p.uncoveredPoints}}, writeStep);
     if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(code.begin(), code.end()));
     return {written.report, 0.0};
   }
@@ -469,9 +474,9 @@ struct StreamedCells {
     prediction.uncoveredPoints += part.uncoveredPoints;
     PointCloud& e2 = pair.epoch2();
     if (classes) {  // the change map itself
-      e2.add("covered", part.covered, "1: in a prediction cylinder, 0: took the nearest covered point's class");
-      if (!map) map.emplace(*classes, mapOptions(), planned);
-      map->add(std::move(e2), codes(part.cluster), {{}, part.confidence}, at);
+      addCoveredClassChannel(e2, part.covered);
+      if (!map) map.emplace(*classes, predictMapOptions(out, record), planned);
+      map->add(std::move(e2), classCodes(*classes, part.cluster), {{}, part.confidence}, at);
       return;
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -483,28 +488,12 @@ struct StreamedCells {
     cloud->write(e2, at);
   }
 
-  // Each point's class code from its class index.
-  std::vector<int> codes(const std::vector<std::int32_t>& index) const {
-    std::vector<int> code(index.size());
-    for (std::size_t i = 0; i < code.size(); ++i) code[i] = classes->ids[std::size_t(index[i])];
-    return code;
-  }
-
-  ChangeMapExportOptions mapOptions() const {
-    ChangeMapExportOptions x;
-    x.lasPath = out.cloudPath;
-    x.reportPath = out.statsPath;
-    x.command = "predict";
-    x.config = record;
-    return x;
-  }
-
   // The files that come once every cell is in; the statistics (the map's report: supervised).
   nlohmann::json commit(const std::string& name, Progress& progress) {
     warnUncovered(name, prediction.uncoveredPoints, classes.has_value());
     if (classes) {
-      const std::vector<int> code = codes(prediction.cluster);
-      if (!map) map.emplace(*classes, mapOptions(), planned);
+      const std::vector<int> code = classCodes(*classes, prediction.cluster);
+      if (!map) map.emplace(*classes, predictMapOptions(out, record), planned);
       const nlohmann::json report = map->commit({{"uncovered_points", prediction.uncoveredPoints}}, progress).report;
       if (!out.textPath.empty()) writePerPointValues(out.textPath, std::vector<std::int32_t>(code.begin(), code.end()));
       return report;
@@ -608,6 +597,15 @@ TrainingData windowPredictionData(EpochPair window, std::vector<std::uint32_t> c
   TrainingData data = trainingDataFromPairs(std::move(pairs), {files}, config, {}, progress);
   data.core2 = {std::move(core2)};
   return data;
+}
+
+ChangeMapExportOptions predictMapOptions(const PredictOutputs& out, const nlohmann::json& config) {
+  ChangeMapExportOptions x;
+  x.lasPath = out.cloudPath;
+  x.reportPath = out.statsPath;
+  x.command = "predict";
+  x.config = config;
+  return x;
 }
 
 PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile) {

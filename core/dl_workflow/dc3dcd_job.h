@@ -183,6 +183,11 @@ PredictJobResult predictFileInCells(ChangeSegmentationModel& model, const Stream
                                     const PairFiles& files, double cellSize, const PredictOutputs& out,
                                     const nlohmann::json& record, Progress& progress = noProgress());
 
+struct ChangeMapExportOptions;
+// How predict writes a per-point classifier's change map (a supervised model, a forest): the
+// cloud to out.cloudPath, the report to out.statsPath, `config` in the run record.
+ChangeMapExportOptions predictMapOptions(const PredictOutputs& out, const nlohmann::json& config);
+
 // The outputs of one tile when each path of `dirs` names a directory (empty: none), under the
 // tile's name: <cloud dir>/<tile>.las, <text dir>/<tile>.txt, <stats dir>/<tile>_stats.json.
 PredictOutputs tileOutputs(const PredictOutputs& dirs, const std::string& tile);
