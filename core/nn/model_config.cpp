@@ -180,6 +180,7 @@ Schema schemaOf(ModelConfig& c) {
   s.training["kmeansIterations"] = number(t.kmeansIterations, 1, 1 << 20);
   s.training["closingClustering"] = flag(t.closingClustering);
   s.training["clusterCylinders"] = number(t.clusterCylinders, 0, 1 << 30);
+  s.training["kmeansChangeBalance"] = number(t.kmeansChangeBalance, 0.0, 1.0);
   return s;
 }
 

@@ -96,6 +96,11 @@ struct TrainingConfig {
   // area; the dl0 points outside the sample have no pseudo-label that epoch (left out of the loss
   // and of the cylinder draw). 0 = every grid cylinder (the reference).
   int clusterCylinders = 400;
+  // The share of each chunk's feature rows the k-means fits, drawn so that the rows' change
+  // context (epoch 1 above, below, the cloud-to-cloud distance) is spread more evenly: more
+  // centroids for the few changed places (cluster/change_balance.h). Every row is still assigned.
+  // Needs network.changeContext (otherwise every row is fitted). 0 = every row (the reference).
+  double kmeansChangeBalance = 0;
 };
 
 struct ModelConfig {

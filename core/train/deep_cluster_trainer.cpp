@@ -18,6 +18,8 @@
 #include "predict/cloud_prediction.h"
 #include "predict/grid_pass.h"
 #include "train/pseudo_label_votes.h"
+#include "cluster/change_balance.h"
+#include "features/change_context.h"
 
 namespace dc3dcd {
 
@@ -27,7 +29,8 @@ using Clock = std::chrono::steady_clock;
 
 // Independent random streams of one training run, each further split per epoch.
 enum Stream : std::uint64_t { kOrderStream = 0x0D0E, kAssignOrderStream = 0xA551, kKMeansStream = 0x4B4D,
-                              kTrainStream = 0x7241, kRankStream = 0x52414E4B, kTileStream = 0x54494C45 };
+                              kTrainStream = 0x7241, kRankStream = 0x52414E4B, kTileStream = 0x54494C45,
+                              kBalanceStream = 0x42414C };
 std::uint64_t epochSeed(std::uint64_t seed, Stream stream, int epoch) {
   return deriveSeed(deriveSeed(seed, stream), std::uint64_t(epoch));
 }
@@ -372,6 +375,22 @@ std::vector<std::vector<std::size_t>> DeepClusterTrainer::passesByTile(int epoch
   return passes;
 }
 
+bool DeepClusterTrainer::changeBalanced() const {
+  const double share = options_.config.training.kmeansChangeBalance;
+  return share > 0 && share < 1 && data_.handCraftedChannels() == CylinderDataset::kHandCraftedChannels + kChangeContextFeatures;
+}
+
+void DeepClusterTrainer::appendChangeCells(const NetworkBatch& batch, std::vector<std::uint8_t>& cells) const {
+  // Input columns: the constant 1, f0..f9, then the context (above, below, cloud-to-cloud, ...).
+  const std::size_t channels = std::size_t(batch.epoch2.featureChannels);
+  const std::size_t context = 1 + std::size_t(CylinderDataset::kHandCraftedChannels);
+  const std::size_t rows = batch.sourceIndex2.size();
+  for (std::size_t r = 0; r < rows; ++r) {
+    const float* f = batch.epoch2.features.data() + r * channels + context;
+    cells.push_back(std::uint8_t(changeBalanceCell(f[0], f[1], f[2])));
+  }
+}
+
 void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progress& progress) {
   const ModelConfig& c = options_.config;
   const int K = c.network.clusters, dim = c.network.headWidth;
@@ -385,18 +404,33 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
 
   std::vector<float> chunk, cache;
   std::vector<std::uint64_t> chunkIds, cacheIds;
+  std::vector<std::uint8_t> chunkCells;  // each row's change-context cell, when the fit is balanced
+  const bool balanced = changeBalanced();
+  const std::uint64_t balanceSeed = epochSeed(options_.seed, kBalanceStream, epoch);
+  std::vector<float> fitted;
   bool caching = true;
   int batchesInChunk = 0;
   double kmeansSeconds = 0;
   auto flush = [&] {
     const auto t0 = Clock::now();
-    const std::int64_t n = std::int64_t(chunkIds.size());
+    const float* rows = chunk.data();
+    std::int64_t n = std::int64_t(chunkIds.size());
+    if (balanced) {
+      const double kept = changeBalancedRows(chunk.data(), chunkIds, chunkCells, dim, c.training.kmeansChangeBalance,
+                                             balanceSeed, parallel() ? options_.ranks : nullptr, fitted);
+      // The first chunk's full k-means needs K rows: fitted whole if the balanced share has fewer.
+      if (kept >= K || kmeans.initialised()) {
+        rows = fitted.data();
+        n = std::int64_t(fitted.size() / std::size_t(dim));
+      }
+    }
+    record.kmeansFitRows += n;
     if (!kmeans.initialised()) {
-      kmeans.init(chunk.data(), n, dim);
+      kmeans.init(rows, n, dim);
       record.kmeansInitRows = std::accumulate(kmeans.counts().begin(), kmeans.counts().end(), std::int64_t(0));  // all ranks'
 
     } else {
-      kmeans.update(chunk.data(), n, dim);
+      kmeans.update(rows, n, dim);
     }
     kmeansSeconds += secondsSince(t0);
     if (caching && (cacheIds.size() + chunkIds.size()) * rowBytes <= options_.maxCachedFeatureBytes) {
@@ -409,6 +443,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     }
     chunk.clear();
     chunkIds.clear();
+    chunkCells.clear();
     batchesInChunk = 0;
   };
 
@@ -457,6 +492,7 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
                   const std::vector<std::uint32_t> tile = tileOfRows(batch);
                   chunk.insert(chunk.end(), out.features.begin(), out.features.end());
                   for (std::size_t r = 0; r < tile.size(); ++r) chunkIds.push_back(rowId(tile[r], batch.sourceIndex2[r]));
+                  if (balanced) appendChangeCells(batch, chunkCells);
                   record.featureRows += std::int64_t(tile.size());
                   endOfRound();
                 },
@@ -536,12 +572,14 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
     all.push_back(double(record.unvotedPoints));
     all.push_back(double(record.featureRows));
     all.push_back(double(record.clusterCylinders));
+    all.push_back(double(record.kmeansFitRows));
     sumOverRanks(all);
     for (int k = 0; k < K; ++k) counts[std::size_t(k)] = std::int64_t(all[std::size_t(k)]);
     record.unlabelledPoints = std::int64_t(all[std::size_t(K)]);
     record.unvotedPoints = std::int64_t(all[std::size_t(K) + 1]);
     record.featureRows = std::int64_t(all[std::size_t(K) + 2]);
     record.clusterCylinders = std::int64_t(all[std::size_t(K) + 3]);
+    record.kmeansFitRows = std::int64_t(all[std::size_t(K) + 4]);
   }
   std::int64_t empty = 0;
   const std::vector<double> w = inverseSqrtFrequencyWeights(counts, &empty);

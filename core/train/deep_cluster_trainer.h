@@ -120,6 +120,10 @@ class DeepClusterTrainer {
   // Element-wise sums over the ranks (the values themselves alone).
   void sumOverRanks(std::vector<double>& values) const;
   void requireSameWeights(int epoch) const;
+  // training.kmeansChangeBalance is on and the network takes the change context it needs.
+  bool changeBalanced() const;
+  // Each epoch-2 dl0 row's change-context cell (cluster/change_balance.h), appended to `cells`.
+  void appendChangeCells(const NetworkBatch& batch, std::vector<std::uint8_t>& cells) const;
   // This rank's grid cylinders for the clustering pass of `epoch`, in pass order; `sampled`:
   // the pass is a sample of the grid (of all ranks' grids).
   std::vector<std::size_t> clusteringOrder(int epoch, bool& sampled) const;

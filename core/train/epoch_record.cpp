@@ -29,6 +29,7 @@ void forEachField(Record& r, const std::function<void(const char*, double&)>& re
   integer("largest_cluster", r.largestCluster);
   integer("feature_rows", r.featureRows);
   integer("kmeans_init_rows", r.kmeansInitRows);
+  integer("kmeans_fit_rows", r.kmeansFitRows);
   integer("unvoted_points", r.unvotedPoints);
   integer("cluster_cylinders", r.clusterCylinders);
   integer("unlabelled_points", r.unlabelledPoints);

@@ -29,6 +29,7 @@ struct EpochRecord {
   std::int64_t largestCluster = 0; // dl0 points of the largest pseudo-cluster
   std::int64_t featureRows = 0;    // clustered feature vectors (point occurrences in grid cylinders)
   std::int64_t kmeansInitRows = 0; // rows of the full k-means on the first chunk
+  std::int64_t kmeansFitRows = 0;  // rows the k-means fitted (all, or the change-balanced share)
   std::int64_t unvotedPoints = 0;  // dl0 points no grid cylinder covered (nearest voted label)
   std::int64_t clusterCylinders = 0;  // grid cylinders of the clustering pass (training.clusterCylinders)
   std::int64_t unlabelledPoints = 0;  // dl0 points outside that sample: no pseudo-label this epoch

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <thread>
 
+#include "cluster/change_balance.h"
 #include "cluster/kmeans.h"
 #include "cluster/streaming_kmeans.h"
 #include "common/rng.h"
@@ -176,4 +177,34 @@ TEST_CASE("streaming k-means across two ranks: chunks of both ranks are one chun
     checkCloseCentroids(centroids[r], one.centroids());
     CHECK(counts[r] == one.counts());
   }
+}
+
+TEST_CASE("change-balanced rows across two ranks: the members keep between them the rows one process keeps") {
+  const int d = 4;
+  const std::int64_t n = 3000;
+  const std::vector<float> x = features(n, d, 5, 21);
+  std::vector<std::uint64_t> ids;
+  std::vector<std::uint8_t> cells;
+  Rng rng(8);
+  for (std::int64_t i = 0; i < n; ++i) {
+    ids.push_back(std::uint64_t(1000 + 7 * i));
+    // Most rows in the unchanged cell, a tenth spread over three changed ones.
+    cells.push_back(uniform01(rng) < 0.9 ? 0 : std::uint8_t(changeBalanceCell(0, 0, float(1 + uniformIndex(rng, 3) * 2))));
+  }
+  std::vector<float> one;
+  const double keptAlone = changeBalancedRows(x.data(), ids, cells, d, 0.4, 17, nullptr, one);
+  CHECK_EQ(keptAlone, double(one.size() / d));
+  CHECK_NEAR(keptAlone / double(n), 0.4, 0.03);
+  std::vector<float> parts[2];
+  double kept[2] = {0, 0};
+  onTwoRanks(1100, n, [&](Collectives& rank, std::int64_t first, std::int64_t rows) {
+    const std::vector<std::uint64_t> partIds(ids.begin() + first, ids.begin() + first + rows);
+    const std::vector<std::uint8_t> partCells(cells.begin() + first, cells.begin() + first + rows);
+    kept[rank.rank()] = changeBalancedRows(x.data() + first * d, partIds, partCells, d, 0.4, 17, &rank, parts[rank.rank()]);
+  });
+  CHECK_EQ(kept[0], keptAlone);
+  CHECK_EQ(kept[1], keptAlone);
+  std::vector<float> joined = parts[0];
+  joined.insert(joined.end(), parts[1].begin(), parts[1].end());
+  CHECK(joined == one);
 }

@@ -69,6 +69,11 @@ TEST_CASE("cpu preset: 3 levels of plain blocks, 32/64/128, 15 kernel points, 20
   CHECK_EQ(c.training.supervisedEpochs, 54);  // supervised training's own, longer schedule
   CHECK_EQ(c.data.augmentMinKeep, 1.0f);      // DC3DCD: no density augmentation
   CHECK_EQ(c.data.supervisedAugmentMinKeep, 0.5f);
+  CHECK_EQ(c.training.kmeansChangeBalance, 0.5);  // the k-means fitted to a change-balanced half of the rows
+  CHECK_EQ(ModelConfig::preset("paper").training.kmeansChangeBalance, 0.0);  // the reference: every row
+  CHECK_EQ(ModelConfig::fromJson("{}", "<old model>").training.kmeansChangeBalance, 0.0);
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"training": {"kmeansChangeBalance": 1.5}})", "b.json"),
+                    "b.json: key 'training.kmeansChangeBalance': value 1.5 out of range");
   CHECK_EQ(c.pyramidSpec().levels, 3);
   CHECK_EQ(c.firstArchitectureDifference(ModelConfig::preset("paper")), std::string("network.blocks"));  // first in key order
 }

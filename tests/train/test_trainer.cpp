@@ -8,6 +8,7 @@
 #include "tiny_network.h"
 #include "common/error.h"
 #include "eval/clustering_metrics.h"
+#include "features/change_context.h"
 #include "testing.h"
 #include "train/deep_cluster_trainer.h"
 #include "train/pseudo_label_votes.h"
@@ -439,4 +440,40 @@ TEST_CASE("supervised: bad set-ups are clear errors") {
   CylinderDataset dcData(datasetOptionsFor(dc.config), dc.config.pyramidSpec());
   dcData.addTile(pair, "tiny");
   CHECK_THROWS_WITH((void)DeepClusterTrainer(dcData, dc), "classifier head");
+}
+
+TEST_CASE("change-balanced k-means: the asked share of the rows is fitted, every point still labelled; same seed, same result") {
+  test::SceneOptions s;
+  s.size = 40;
+  s.density = 2;
+  s.buildings = 6;
+  s.handCrafted = true;
+  EpochPair pair = test::syntheticCity(s);
+  REQUIRE(ensureChangeContextChannels(pair, kDefaultContextRadius));
+  TrainerOptions o;
+  o.config = tinyConfig();
+  o.config.network.inputFeatures = true;
+  o.config.network.changeContext = true;
+  o.config.training.epochs = 2;
+  o.seed = 4;
+  o.config.training.kmeansChangeBalance = 0;  // every row (the reference)
+  const Run every = train(pair, o);
+  o.config.training.kmeansChangeBalance = 0.5;
+  const Run a = train(pair, o), b = train(pair, o);
+  REQUIRE(a.result.log.size() == 2);
+  for (std::size_t e = 0; e < 2; ++e) {
+    CHECK_EQ(every.result.log[e].kmeansFitRows, every.result.log[e].featureRows);
+    const EpochRecord& r = a.result.log[e];
+    CHECK(r.featureRows > 1000);
+    CHECK_NEAR(double(r.kmeansFitRows) / double(r.featureRows), 0.5, 0.05);
+  }
+  for (const auto& labels : a.result.pseudoLabels)
+    for (std::int32_t l : labels) CHECK(l >= 0);  // the rows left out of the fit still vote
+  CHECK(a.result.pseudoLabels == b.result.pseudoLabels);
+  CHECK(a.prototypes == b.prototypes);
+  CHECK(a.prototypes != every.prototypes);
+  // Without the context as an input there is nothing to balance on: every row is fitted.
+  o.config.network.changeContext = false;
+  const Run plain = train(pair, o);
+  for (const EpochRecord& r : plain.result.log) CHECK_EQ(r.kmeansFitRows, r.featureRows);
 }
