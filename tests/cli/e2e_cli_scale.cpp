@@ -176,21 +176,24 @@ TEST_CASE("mpirun -np 2 predict: the ranks share the tiles and write what one pr
 namespace {
 
 // The loss column of a MODEL.log.csv, one value per epoch.
-std::vector<double> lossesOf(const std::string& csv) {
-  std::vector<double> out;
+// One column of a training log (`name` in its header line), per epoch.
+std::vector<double> logColumn(const std::string& csv, const std::string& name) {
   std::istringstream in(slurp(csv));
-  std::string line;
+  std::string line, cell;
   std::getline(in, line);  // header: epoch,learning_rate,loss,...
+  std::istringstream header(line);
+  std::size_t column = 0;
+  while (std::getline(header, cell, ',') && cell != name) ++column;
+  std::vector<double> out;
   while (std::getline(in, line)) {
     std::istringstream row(line);
-    std::string epoch, lr, loss;
-    std::getline(row, epoch, ',');
-    std::getline(row, lr, ',');
-    std::getline(row, loss, ',');
-    out.push_back(std::stod(loss));
+    for (std::size_t c = 0; c <= column && std::getline(row, cell, ','); ++c) {}
+    out.push_back(std::stod(cell));
   }
   return out;
 }
+
+std::vector<double> lossesOf(const std::string& csv) { return logColumn(csv, "loss"); }
 
 }  // namespace
 
@@ -246,6 +249,28 @@ TEST_CASE("mpirun -np 2 train: data-parallel on the tiles, rank 0 writes one mod
                    root + "/pair") == 0);
   CHECK(slurp(root + "/pair.err").find("every rank holds all 1 pair(s)") != std::string::npos);
   CHECK(fs::exists(root + "/pair.dc3dcd"));
+
+  // The change-balanced k-means (the cpu preset's) on the tiles: the cells are counted over both
+  // ranks, so together they fit about half of the rows, as one process does; losses within 5 %
+  // (measured: 0.5, 2.6, 1.7 %).
+  nlohmann::json balanced = nlohmann::json::parse(slurp(tinyPresetFile()));
+  balanced["network"]["changeContext"] = true;
+  balanced["training"]["kmeansChangeBalance"] = 0.5;
+  std::ofstream(root + "/balanced.json") << balanced.dump();
+  const std::string trainBalanced = "train " + dir + " --preset " + root + "/balanced.json --epochs 3 --seed 11 -o ";
+  REQUIRE(runCli("--threads 1 " + trainBalanced + root + "/bal_one.dc3dcd").code == 0);
+  REQUIRE(underMpi(2, trainBalanced + root + "/bal_two.dc3dcd", root + "/bal_two") == 0);
+  for (const char* run : {"bal_one", "bal_two"}) {
+    const std::string log = root + "/" + run + ".dc3dcd.log.csv";
+    const std::vector<double> fitted = logColumn(log, "kmeans_fit_rows"), rows = logColumn(log, "feature_rows");
+    REQUIRE(fitted.size() == 3);
+    for (std::size_t e = 0; e < 3; ++e) CHECK(fitted[e] > 0.4 * rows[e] && fitted[e] < 0.6 * rows[e]);
+  }
+  const std::vector<double> balOne = lossesOf(root + "/bal_one.dc3dcd.log.csv"), balTwo = lossesOf(root + "/bal_two.dc3dcd.log.csv");
+  for (std::size_t e = 0; e < 3; ++e) {
+    std::printf("epoch %zu: balanced loss %.4f one process, %.4f two ranks\n", e + 1, balOne[e], balTwo[e]);
+    CHECK(std::abs(balTwo[e] - balOne[e]) <= 0.05 * balOne[e]);
+  }
 
   // An error on one rank (rank 1's tile is truncated) ends the job, naming the file; no hang.
   fs::create_directories(root + "/bad/a");
