@@ -1,7 +1,7 @@
 // Which feature rows an epoch's k-means fits (training.kmeansChangeBalance). Changes are a few
 // per cent of a survey's points, so k-means on every row spends almost all of its K centroids on
-// the unchanged ground, roofs and trees: at 1 km² one cluster holds ~6000 points and a rare class
-// (felled trees, 0.5 % of the points) wins the majority of none. The rows are sorted into cells
+// the unchanged ground, roofs and trees, the more so the larger the area (at 1 km² a cluster
+// holds ~6000 points on average). The rows are sorted into cells
 // of their change context (epoch 1 above, below, the cloud-to-cloud distance, each in doubling
 // bins), and each cell keeps c·√n of its n rows (all of a cell smaller than that): the
 // histogram is flattened the way the loss weights flatten the clusters' sizes (1/√n). Every row
