@@ -175,8 +175,7 @@ TEST_CASE("mpirun -np 2 predict: the ranks share the tiles and write what one pr
 
 namespace {
 
-// The loss column of a MODEL.log.csv, one value per epoch.
-// One column of a training log (`name` in its header line), per epoch.
+// One column of a MODEL.log.csv (`name` in its header line), one value per epoch.
 std::vector<double> logColumn(const std::string& csv, const std::string& name) {
   std::istringstream in(slurp(csv));
   std::string line, cell;
