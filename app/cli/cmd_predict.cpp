@@ -7,6 +7,7 @@
 // --tiles I/N, or the ranks of mpirun, share the tiles out (cloud/pair_tiles.h: tilesOfPart).
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
@@ -25,6 +26,7 @@
 #include "workflow/change_map_export.h"
 #include "workflow/forest_job.h"
 #include "workflow/run_record.h"
+#include "io/file_kind.h"
 #include "io/las.h"
 #include "workflow/streamed_pair.h"
 
@@ -202,12 +204,34 @@ double cellSize(const Box3d& box, std::size_t points, double asked) {
   return m <= 1 ? 0 : side / m;
 }
 
+// preparePair's ground-offset check for a tile predicted from its files, on a square of about
+// kCellPoints epoch-2 points at the centre of its epoch-2 file (the whole tile where it is
+// smaller): a cell's memory, and ground enough for a median.
+nlohmann::json checkTileGroundOffset(const StreamedPair& mosaic, const PairFiles& f, const PairPreparation& preparation,
+                                     Progress& progress) {
+  const Box3d& box = mosaic.fileBox2(0);
+  const double w = box.max.x() - box.min.x(), h = box.max.y() - box.min.y(), whole = std::max(w, h) + 0.01;
+  const double density = double(mosaic.filePoints2(0)) / std::max(1.0, w * h);
+  const double side = std::min(whole, std::sqrt(kCellPoints / density));
+  const PlanTile centre{"", 0.5 * (box.min.x() + box.max.x() - side), 0.5 * (box.min.y() + box.max.y() - side), side};
+  SubProgress read(progress, 0.0, 0.3), check(progress, 0.3, 1.0);
+  std::optional<EpochPair> sample;
+  try {
+    sample.emplace(mosaic.epochWindow(0, centre, 0, read), mosaic.epochWindow(1, centre, 0, read), f.epoch1, f.epoch2);
+  } catch (const Error& e) {  // no epoch-1 point at the centre
+    logWarning(f.epoch2 + ": the ground dz between the epochs is not checked: " + e.what());
+    return nullptr;
+  }
+  const std::string where = side < whole ? ", on a " + std::to_string(std::lround(side)) + " m square at its centre" : "";
+  return checkGroundOffset(*sample, preparation, check, where);
+}
+
 }  // namespace
 
 bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, const std::vector<PairFiles>& all,
                    const std::vector<std::size_t>& mine, const PredictOutputs& dirs, const PairPreparation& preparation,
                    const MosaicRecord& record, const MosaicAlone& alone, Progress& bar, const MosaicTileDone& done,
-                   double cellSide) {
+                   double cellSide, bool outputsAsGiven) {
   std::vector<std::string> files1, files2;
   for (const PairFiles& f : all) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
   if (all.empty() || preparation.removeOutliers || preparation.registerEpochs || preparation.reprojectEpoch2 ||
@@ -235,7 +259,8 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
   for (std::size_t k = 0; k < mine.size(); ++k) {
     const PairFiles& f = all[mine[k]];
     SubProgress step(bar, double(k) / double(mine.size()), double(k + 1) / double(mine.size()));
-    SubProgress prepare(step, 0.0, 0.3), read(step, 0.3, 0.4), index(step, 0.4, 0.5), predict(step, 0.5, 1.0);
+    SubProgress prepare(step, 0.0, 0.25), offset(step, 0.25, 0.3), read(step, 0.3, 0.4), index(step, 0.4, 0.5),
+        predict(step, 0.5, 1.0);
     // The tile and its neighbours within reach, as one mosaic (workflow/streamed_pair.h); the
     // tile first.
     std::vector<std::string> near1{files1[mine[k]]}, near2{files2[mine[k]]};
@@ -246,7 +271,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
     std::optional<StreamedPair> mosaic;
     std::optional<TrainingData> data;
     std::optional<PredictJobResult> r;
-    const PredictOutputs out = tileOutputs(dirs, f.name);
+    const PredictOutputs out = outputsAsGiven ? dirs : tileOutputs(dirs, f.name);
     nlohmann::json r0 = record(f);
     try {
       // The DTMs over the tile and its reach, not over the neighbours' whole extent.
@@ -256,6 +281,8 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare, &area);
       mosaic->setChangeContext(grid.network.takesChangeContext());
       r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
+      if (preparation.offsetWarning > 0)
+        r0["preparation"] = {{"ground_dz_median_m", checkTileGroundOffset(*mosaic, f, preparation, offset)}};
       if (const double size = cellSize(mosaic->fileBox2(0), mosaic->filePoints2(0), cellSide); size > 0) {
         try {
           SubProgress inCells(step, 0.3, 1.0);
@@ -287,7 +314,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       continue;
     }
     if (!r) r.emplace(runPredictJob(model, *data, out, r0, predict));
-    printPrediction(*r, 0, "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
+    printPrediction(*r, 0, outputsAsGiven ? f.epoch2 : "tile " + std::to_string(k + 1) + "/" + std::to_string(mine.size()) + " " + f.name, out);
     predictSeconds += r->predictSeconds;
     statsSeconds += r->statsSeconds;
     if (done) done(mine[k], *r);
@@ -438,6 +465,13 @@ void registerPredict(CLI::App& app) {
       if (o->tileSize > 0)
         throw UsageError("predict: --tile-size on a directory cuts its tiles into cells, which needs LAS/LAZ tiles "
                          "that do not overlap, without --remove-outliers, --register or --reproject");
+      // A pair of more than 1 M epoch-2 points, as a given tile: cell by cell (memory of a cell's
+      // window, not of the pair), into the files asked for. A cloud written cell by cell is LAS/LAZ.
+      const FileFormat cloudFormat = o->out.cloudPath.empty() ? FileFormat::Las : formatFromExtension(o->out.cloudPath);
+      if (o->inputs.size() == 2 && (cloudFormat == FileFormat::Las || cloudFormat == FileFormat::Laz) &&
+          predictMosaic(model, grid, pairs, {0}, o->out, preparation, mosaicRecord,
+                        [&](const PairFiles& f, Progress& p) { return predictAlone(f, f.epoch2, p); }, bar, {}, 0, true))
+        return;
       std::size_t predicted = 0;
       for (std::size_t t = 0; t < pairs.size(); ++t) {
         const PairFiles& f = pairs[t];

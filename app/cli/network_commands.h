@@ -65,7 +65,10 @@ bool predictTile(const dc3dcd::PairFiles& tile, const std::vector<dc3dcd::Sliver
 // neighbourhood cannot be one cloud (MosaicMismatch: channels or scales differ) is said and given
 // to alone() (false: it got no output). False, having predicted nothing, when the tiles are not a
 // campaign: one tile of at most 1 M points, PLY, a preparation that needs each pair whole, or
-// tiles whose epoch-2 boxes overlap (cut with buffers: said).
+// tiles whose epoch-2 boxes overlap (cut with buffers: said). Each tile's median ground dz is
+// checked (--offset-warning) as preparePair checks a pair read whole, on about 1 M epoch-2 points
+// at its centre. `outputsAsGiven`: `dirs` are one tile's own outputs (predict E1 E2 of
+// a pair of more than 1 M epoch-2 points: one file each, as of the pair read whole).
 using MosaicRecord = std::function<nlohmann::json(const dc3dcd::PairFiles&)>;
 using MosaicAlone = std::function<bool(const dc3dcd::PairFiles&, dc3dcd::Progress&)>;  // false: no output
 using MosaicTileDone = std::function<void(std::size_t, dc3dcd::PredictJobResult&)>;
@@ -73,7 +76,7 @@ bool predictMosaic(dc3dcd::ChangeSegmentationModel& model, const dc3dcd::ModelCo
                    const std::vector<dc3dcd::PairFiles>& all, const std::vector<std::size_t>& mine,
                    const dc3dcd::PredictOutputs& dirs, const dc3dcd::PairPreparation& preparation,
                    const MosaicRecord& record, const MosaicAlone& alone, dc3dcd::Progress& bar,
-                   const MosaicTileDone& done = {}, double cellSide = 0);
+                   const MosaicTileDone& done = {}, double cellSide = 0, bool outputsAsGiven = false);
 // UsageError when an output path given for a directory of pairs looks like a file (x.las, x.txt).
 void requireOutputDirectories(const char* command, const std::vector<std::string>& paths);
 // One line per finished epoch on stderr (unless --quiet).

@@ -105,22 +105,27 @@ nlohmann::json preparePair(EpochPair& pair, const PairPreparation& p, Progress& 
     record["registration"] = toJson(r);
     if (registration) *registration = r;
   } else if (p.offsetWarning > 0) {
-    // Advice only: a pair with too little ground to compare (a sliver tile at a campaign's edge,
-    // a crop of roofs) is trained and predicted all the same; asked-for registration still fails.
-    try {
-      const ResidualStats dz = groundOffset(pair, p.registration, progress);
-      record["ground_dz_median_m"] = dz.median;
-      if (std::abs(dz.median) > p.offsetWarning)
-        logWarning("the median ground dz between the epochs is " + metres(dz.median) + " (" + pair.name2() + " − " +
-                   pair.name1() + "): a datum or registration shift that distances read as change; consider --register");
-    } catch (const Cancelled&) {
-      throw;
-    } catch (const Error& e) {
-      record["ground_dz_median_m"] = nullptr;
-      logWarning(pair.name2() + ": the ground dz between the epochs is not checked: " + e.what());
-    }
+    record["ground_dz_median_m"] = checkGroundOffset(pair, p, progress);
   }
   return record;
+}
+
+nlohmann::json checkGroundOffset(const EpochPair& pair, const PairPreparation& p, Progress& progress,
+                                 const std::string& where) {
+  // Advice only: a pair with too little ground to compare (a sliver tile at a campaign's edge,
+  // a crop of roofs) is trained and predicted all the same; asked-for registration still fails.
+  try {
+    const ResidualStats dz = groundOffset(pair, p.registration, progress);
+    if (std::abs(dz.median) > p.offsetWarning)
+      logWarning("the median ground dz between the epochs is " + metres(dz.median) + " (" + pair.name2() + " − " +
+                 pair.name1() + where + "): a datum or registration shift that distances read as change; consider --register");
+    return dz.median;
+  } catch (const Cancelled&) {
+    throw;
+  } catch (const Error& e) {
+    logWarning(pair.name2() + ": the ground dz between the epochs is not checked: " + e.what());
+    return nullptr;
+  }
 }
 
 PreparedPair loadPreparedPair(const std::string& path1, const std::string& path2, const PairPreparation& p,

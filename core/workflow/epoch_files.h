@@ -51,6 +51,13 @@ std::string registrationSummary(const RegistrationResult& result);
 nlohmann::json preparePair(EpochPair& pair, const PairPreparation& preparation, Progress& progress = noProgress(),
                            std::optional<RegistrationResult>* registration = nullptr);
 
+// The offset check of preparePair without registration: the median ground dz of the pair
+// (null where there is too little ground to compare, said), and a warning when it exceeds
+// `preparation.offsetWarning`; `where` ends the warning's parenthesis (", on a 400 m square at the
+// centre" where the pair is a sample of the file's).
+nlohmann::json checkGroundOffset(const EpochPair& pair, const PairPreparation& preparation,
+                                 Progress& progress = noProgress(), const std::string& where = "");
+
 // Per-point integer values from `path`: a text file with one integer per line (blank lines and
 // '#' comments skipped), or any point cloud file, taking its attribute `attribute` (default
 // "label_ch", then "cluster_id", "change_class", "classification" in that order).

@@ -1,5 +1,6 @@
 // End-to-end: a pair predicted tile by tile (predict --tile-size) gives the clusters of the whole
-// pair, tile by tile files; the parts of a job array (--tiles I/N) together write exactly what one
+// pair, tile by tile files; a pair of more than 1 M epoch-2 points is predicted cell by cell into
+// one file; the parts of a job array (--tiles I/N) together write exactly what one
 // process writes, for a cut pair and for a directory of tiles.
 #include <algorithm>
 #include <cstdio>
@@ -14,6 +15,7 @@
 
 #include "cli_runner.h"
 #include "io/cloud_io.h"
+#include "workflow/epoch_files.h"
 
 using namespace dc3dcd::test;
 namespace fs = std::filesystem;
@@ -99,6 +101,51 @@ TEST_CASE("predict --tile-size of a model that takes the change context: the who
   const auto plain = trainedTinyModel(root + "/plain");
   REQUIRE(runCli("--quiet predict " + plain.second + " " + pair + " -o " + root + "/plain.las").code == 0);
   CHECK(pointsOf({root + "/plain.las"}) != whole);
+}
+
+TEST_CASE("predict E1 E2 of more than 1 M epoch-2 points: cell by cell into one file, the pair's clusters; its ground dz checked") {
+  const std::string root = tempDir() + "/scale_cells";
+  const auto model = trainedTinyModel(root).second;
+  const std::string big = root + "/big";
+  REQUIRE(runCli("--quiet simulate --seed 5 --target-points 1100000 -o " + big).code == 0);
+  const dc3dcd::PointCloud e2 = dc3dcd::readCloud(big + "/epoch2.las");
+  REQUIRE(e2.size() > 1000000);  // past the cells' threshold
+  const std::string pair = big + "/epoch1.las " + big + "/epoch2.las";
+  const CliResult cells = runCli("predict " + model + " " + pair + " -o " + root + "/cells.las --txt " + root + "/cells.txt");
+  REQUIRE(cells.code == 0);
+  CHECK(cells.err.find("consider --register") == std::string::npos);
+  // A PLY cloud is not written cell by cell: the pair read whole, the reference.
+  REQUIRE(runCli("--quiet predict " + model + " " + pair + " -o " + root + "/whole.ply --txt " + root + "/whole.txt").code == 0);
+  const std::vector<std::int32_t> a = dc3dcd::readPerPointValues(root + "/cells.txt"),
+                                  b = dc3dcd::readPerPointValues(root + "/whole.txt");
+  REQUIRE(a.size() == e2.size());
+  REQUIRE(b.size() == e2.size());
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  CHECK(differ * 10000 < a.size());  // float rounding of the windows only (1 in 200 000 at 1 km²)
+  // One file in epoch 2's order, with the clusters of the column and the check in its record.
+  const dc3dcd::PointCloud out = dc3dcd::readCloud(root + "/cells.las");
+  REQUIRE(out.size() == e2.size());
+  const dc3dcd::AttributeChannel* id = out.find("cluster_id");
+  REQUIRE(id != nullptr);
+  std::size_t moved = 0, otherId = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    moved += (out.position(i) - e2.position(i)).norm() > 1e-3;
+    otherId += int(id->value(i)) != a[i];
+  }
+  CHECK_EQ(moved, std::size_t(0));
+  CHECK_EQ(otherId, std::size_t(0));
+  CHECK(slurp(root + "/cells.las").find("\"ground_dz_median_m\"") != std::string::npos);
+
+  // Epoch 2 raised by 0.5 m: the offset is said, as for a pair read whole.
+  dc3dcd::PointCloud raised = e2;
+  raised.dropSourceGrid();
+  raised.setOrigin(raised.origin() + Eigen::Vector3d(0, 0, 0.5));
+  dc3dcd::writeCloud(raised, big + "/raised.las");
+  const CliResult offset = runCli("predict " + model + " " + big + "/epoch1.las " + big + "/raised.las --txt " + root + "/raised.txt");
+  REQUIRE(offset.code == 0);
+  CHECK(offset.err.find("consider --register") != std::string::npos);
+  CHECK(offset.err.find("square at its centre") != std::string::npos);
 }
 
 TEST_CASE("predict --tile-size: tile files whose clusters are the whole pair's; --tiles I/N parts add up to one process") {
