@@ -222,10 +222,10 @@ void registerBaseline(CLI::App& app) {
   cmd->add_option("--rf-features", o->rfFeatures,
                   "rf: the forest's inputs: hand-crafted (the paper's RF: the 10 features of epoch 2) or "
                   "hand-crafted+change (with epoch 1 above and below each point, its cloud-to-cloud distance, epoch 1's "
-                  "height there and the local stability); kept in the saved forest")
+                  "height there and epoch 2's own top within 3 m); kept in the saved forest")
       ->check(CLI::IsMember({"hand-crafted", "hand-crafted+change"}))->capture_default_str();
   cmd->add_option("--context-radius", o->rf.forest.contextRadius,
-                  "rf: radius of the change context's vertical cylinder and ball, m")
+                  "rf: radius of the change context's vertical cylinder (epoch 1 above and below), m")
       ->capture_default_str()->check(CLI::Range(0.05f, 100.0f));
   cmd->add_option("--resolution", o->rf.dsm.resolution, "dsm-*: DSM cell size, m")->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--steps", o->rf.dsm.steps, "dsm-*: training steps")->capture_default_str()->check(CLI::Range(1, 1000000));

@@ -118,7 +118,7 @@ void predictCutTiles(ChangeSegmentationModel& model, const std::string& modelPat
   TileSource tileData;
   if (!wholePairNeeded && StreamedPair::canStream(f.epoch1, f.epoch2)) {
     streamed.emplace(f.epoch1, f.epoch2, tileSize, grid.network.inputFeatures, FeatureOptions{}, prepare);
-    streamed->setChangeContext(grid.network.takesChangeContext());
+    streamed->setChangeContext(grid.network.takesChangeContext(), grid.network.changeContextOptions());
     all = streamed->tiles();
     prepared = streamed->record();
     tileData = [&](const PlanTile& tile, Progress& p) {
@@ -279,7 +279,7 @@ bool predictMosaic(ChangeSegmentationModel& model, const ModelConfig& grid, cons
       area.min -= Eigen::Vector3d::Constant(buffer + kNeighbourhoodReach);
       area.max += Eigen::Vector3d::Constant(buffer + kNeighbourhoodReach);
       mosaic.emplace(near1, near2, 0.0, grid.network.inputFeatures, FeatureOptions{}, prepare, &area);
-      mosaic->setChangeContext(grid.network.takesChangeContext());
+      mosaic->setChangeContext(grid.network.takesChangeContext(), grid.network.changeContextOptions());
       r0["config"]["mosaic"] = {{"tiles", near2.size()}, {"tile_buffer_m", buffer}, {"streamed", mosaic->record()}};
       if (preparation.offsetWarning > 0)
         r0["preparation"] = {{"ground_dz_median_m", checkTileGroundOffset(*mosaic, f, preparation, offset)}};

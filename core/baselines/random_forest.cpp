@@ -52,7 +52,8 @@ nlohmann::json ForestOptions::toJson() const {
   return {{"trees", trees},           {"max_depth", maxDepth}, {"min_samples_leaf", minSamplesLeaf},
           {"features_per_split", featuresPerSplit}, {"max_samples", maxSamples}, {"seed", seed},
           {"vote_radius_m", voteRadius}, {"prior_weight", priorWeight},
-          {"inputs", changeContext ? "hand-crafted+change" : "hand-crafted"}, {"context_radius_m", contextRadius}};
+          {"inputs", changeContext ? "hand-crafted+change" : "hand-crafted"}, {"context_radius_m", contextRadius},
+          {"context_own_top_m", changeContext ? contextOwnTop : 0.0f}};
 }
 
 RandomForest::RandomForest() = default;

@@ -44,10 +44,12 @@ struct ForestOptions {
   float voteRadius = 1.0f;
   double priorWeight = 0.25;
   // The forest's inputs: the 10 hand-crafted features alone (the paper's RF, `hand-crafted`), or
-  // with the cross-epoch context of features/change_context.h over `contextRadius` m
-  // (`hand-crafted+change`, the default: measured in docs/benchmarks.md).
+  // with the cross-epoch context of features/change_context.h over `contextRadius` m, the own
+  // epoch's top over `contextOwnTop` m in place of the stability (`hand-crafted+change`, the
+  // default: measured in docs/benchmarks.md).
   bool changeContext = true;
-  float contextRadius = 1.5f;  // = kDefaultContextRadius (features/change_context.h), the network's
+  float contextRadius = 0.75f;  // = kContextRadius (features/change_context.h), the cpu preset's
+  float contextOwnTop = 3.0f;   // = kContextOwnTop
   nlohmann::json toJson() const;
 };
 

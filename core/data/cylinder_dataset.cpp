@@ -39,11 +39,12 @@ std::vector<std::int32_t> voxelMajorityLabels(const AttributeChannel& raw, const
 }
 
 // Per dl0 point, the input columns after the constant 1: f0..f9, then the change context.
-std::vector<float> handCraftedTable(const PointCloud& dl0, bool changeContext, const std::string& tileName,
+std::vector<float> handCraftedTable(const PointCloud& dl0, const DatasetOptions& options, const std::string& tileName,
                                     const std::string& epoch) {
   std::vector<std::string> names;
   for (int c = 0; c < CylinderDataset::kHandCraftedChannels; ++c) names.push_back(featureName(c));
-  for (int c = 0; changeContext && c < kChangeContextFeatures; ++c) names.push_back(changeContextName(c));
+  for (int c = 0; options.changeContext && c < kChangeContextFeatures; ++c)
+    names.push_back(changeContextName(c, options.changeContextOptions));
   const std::size_t f = names.size();
   std::vector<float> table(dl0.size() * f);
   for (std::size_t c = 0; c < f; ++c) {
@@ -112,8 +113,8 @@ std::unique_ptr<DatasetTile> CylinderDataset::buildTile(const EpochPair& pair, c
   tile->voxelOfRaw1 = std::move(s1.voxelOf);
   tile->voxelOfRaw2 = std::move(s2.voxelOf);
   if (options_.handCraftedFeatures) {
-    tile->handCrafted1 = handCraftedTable(tile->dl0First, options_.changeContext, name, pair.name1());
-    tile->handCrafted2 = handCraftedTable(tile->dl0Second, options_.changeContext, name, pair.name2());
+    tile->handCrafted1 = handCraftedTable(tile->dl0First, options_, name, pair.name1());
+    tile->handCrafted2 = handCraftedTable(tile->dl0Second, options_, name, pair.name2());
   }
   progress.report(0.6, name + ": cylinder trees");
   tile->sampler = std::make_unique<CylinderSampler>(tile->dl0First, tile->dl0Second);

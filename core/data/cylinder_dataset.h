@@ -38,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "features/change_context.h"
 #include "cloud/epoch_pair.h"
 #include "common/progress.h"
 #include "data/cylinder_pair.h"
@@ -51,6 +52,7 @@ struct DatasetOptions {
   float cylinderRadius = 50.0f;  // r (Urb3DCD 50 m, AHN 25 m; CPU preset 20 m)
   bool handCraftedFeatures = false;  // input [1, f0..f9] instead of [1]
   bool changeContext = false;        // with it: [1, f0..f9, the 5 change-context channels]
+  ChangeContextOptions changeContextOptions;  // which channels those are (their names)
   // Epoch-2 attribute giving the initial labels (majority inside the dl0 voxels); absent → no
   // labels until setPseudoLabels() (training candidates then all carry label 0).
   std::string labelAttribute = "label_ch";

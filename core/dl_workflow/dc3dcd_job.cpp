@@ -110,7 +110,7 @@ void ensureNetworkInputs(EpochPair& pair, const NetworkConfig& network, const Fe
   if (!network.inputFeatures) return;
   SubProgress featuring(progress, 0.0, network.takesChangeContext() ? 0.8 : 1.0), context(progress, 0.8, 1.0);
   ensureFeatureChannels(pair, features, featuring);
-  if (network.takesChangeContext()) ensureChangeContextChannels(pair, kDefaultContextRadius, context);
+  if (network.takesChangeContext()) ensureChangeContextChannels(pair, network.changeContextOptions(), context);
 }
 
 ModelConfig TrainSettings::resolve(bool supervised) const {
@@ -580,7 +580,9 @@ TrainingData tilePredictionData(const EpochPair& whole, const PlanTile& tile, co
                                 const PairFiles& files, Progress& progress, std::vector<std::uint32_t>* coreSource2) {
   if (config.network.inputFeatures && (!whole.epoch1().has("f0") || !whole.epoch2().has("f0")))
     throw Error("tiles: the input features must be computed on the whole pair before it is cut (internal)");
-  if (config.network.takesChangeContext() && (!hasChangeContextChannels(whole.epoch1()) || !hasChangeContextChannels(whole.epoch2())))
+  const ChangeContextOptions context = config.network.changeContextOptions();
+  if (config.network.takesChangeContext() &&
+      (!hasChangeContextChannels(whole.epoch1(), context) || !hasChangeContextChannels(whole.epoch2(), context)))
     throw Error("tiles: the change context must be computed on the whole pair before it is cut (internal)");
   CutTile cut = cutTile(whole, tile, predictionBuffer(config));
   if (coreSource2) {

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "common/error.h"
 #include "common/parallel_chunks.h"
@@ -57,10 +59,13 @@ struct EpochTrees {
   std::unique_ptr<KdTree> planar, spatial;
 };
 
-// The context of `self`'s points (self's 3-D tree given) against `other` (its trees given).
-std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, const PointCloud& other,
-                             const EpochTrees& otherTrees, float radius, const std::string& selfName,
-                             const std::string& otherName, Progress& progress) {
+// The context of `self`'s points (self's 3-D tree given, and its planar one for c4') against
+// `other` (its trees given).
+std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, const KdTree* selfPlanar,
+                             const PointCloud& other, const EpochTrees& otherTrees, const ChangeContextOptions& options,
+                             const std::string& selfName, const std::string& otherName, Progress& progress) {
+  const float radius = options.radius, ownTop = options.ownTopRadius;
+  if (ownTop > 0 && !selfPlanar) throw Error("change context: no planar tree for the own epoch's top (internal)");
   if (other.size() == 0 || self.size() == 0) throw Error("change context features: an epoch is empty");
   const std::vector<float> otherHeight = featureColumn(other, kHeightFeature, otherName),
                            stability = featureColumn(self, kStabilityFeature, selfName);
@@ -100,6 +105,13 @@ std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, 
     o[2] = std::sqrt(nearest3d);
     if (planarNearest == kNoNeighbour) otherTrees.planar->knnByIndex(q, 1, &planarNearest, &planarBest);
     o[3] = otherHeight[planarNearest];
+    if (ownTop > 0) {
+      selfPlanar->radius(q, ownTop, near);  // p itself among them: 0 where nothing is above it
+      float top = q[2];
+      for (std::uint32_t k : near) top = std::max(top, pSelf[3 * std::size_t(k) + 2]);
+      o[4] = top - q[2];
+      return;
+    }
     selfSpatial.radius(q, radius, near);  // p itself among them
     std::sort(near.begin(), near.end());
     double sum = 0;
@@ -111,58 +123,86 @@ std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, 
 
 }  // namespace
 
-std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress) {
-  return changeContextFeatures(pair.epoch2(), pair.epoch1(), radius, pair.name2(), pair.name1(), progress);
+std::vector<float> changeContextFeatures(const EpochPair& pair, const ChangeContextOptions& options, Progress& progress) {
+  return changeContextFeatures(pair.epoch2(), pair.epoch1(), options, pair.name2(), pair.name1(), progress);
 }
 
-std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, float radius,
+std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, const ChangeContextOptions& options,
                                          const std::string& selfName, const std::string& otherName, Progress& progress) {
   const EpochTrees otherTrees(other);
   const KdTree selfSpatial(self, 3);  // one epoch's context (the forest's): three trees, not four
-  return contextOf(self, selfSpatial, other, otherTrees, radius, selfName, otherName, progress);
+  std::optional<KdTree> selfPlanar;
+  if (options.ownTopRadius > 0) selfPlanar.emplace(self, 2);
+  return contextOf(self, selfSpatial, selfPlanar ? &*selfPlanar : nullptr, other, otherTrees, options, selfName,
+                   otherName, progress);
 }
 
-const char* changeContextName(int c) {
+const char* changeContextName(int c, const ChangeContextOptions& options) {
   static const char* const names[kChangeContextFeatures] = {"ctx_above", "ctx_below", "ctx_c2c", "ctx_height", "ctx_stability"};
-  return names[c];
+  return c == 4 && options.ownTopRadius > 0 ? "ctx_own_top" : names[c];
 }
+
+namespace {
+
+// What each channel measures with these options, radii included: a cloud's channels of other
+// options are not this context.
+std::string changeContextDescription(int c, const ChangeContextOptions& o) {
+  const auto within = [](float r) {
+    char s[32];
+    std::snprintf(s, sizeof s, " within %g m", double(r));
+    return std::string(s);
+  };
+  switch (c) {
+    case 0: return "other epoch's top above" + within(o.radius) + ", m";
+    case 1: return "other epoch's bottom below" + within(o.radius) + ", m";
+    case 2: return "cloud-to-cloud distance, m";
+    case 3: return "other epoch's height there, m";
+    default: return o.ownTopRadius > 0 ? "own epoch's top above" + within(o.ownTopRadius) + ", m"
+                                       : "mean stability" + within(o.radius);
+  }
+}
+
+}  // namespace
 
 void removeChangeContextChannels(PointCloud& cloud) {
   for (int c = 0; c < kChangeContextFeatures; ++c) cloud.removeAttribute(changeContextName(c));
+  cloud.removeAttribute(changeContextName(4, ChangeContextOptions(kDefaultContextRadius, 1.0f)));
 }
 
-bool hasChangeContextChannels(const PointCloud& cloud) {
-  for (int c = 0; c < kChangeContextFeatures; ++c)
-    if (!cloud.find(changeContextName(c))) return false;
+bool hasChangeContextChannels(const PointCloud& cloud, const ChangeContextOptions& options) {
+  for (int c = 0; c < kChangeContextFeatures; ++c) {
+    const AttributeChannel* channel = cloud.find(changeContextName(c, options));
+    if (!channel || channel->info().description != changeContextDescription(c, options)) return false;
+  }
   return true;
 }
 
-bool ensureChangeContextChannels(EpochPair& pair, float radius, Progress& progress) {
-  return ensureChangeContextChannels(pair.epoch1(), pair.epoch2(), radius, pair.name1(), pair.name2(), progress);
+bool ensureChangeContextChannels(EpochPair& pair, const ChangeContextOptions& options, Progress& progress) {
+  return ensureChangeContextChannels(pair.epoch1(), pair.epoch2(), options, pair.name1(), pair.name2(), progress);
 }
 
-bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float radius, const std::string& name1,
-                                 const std::string& name2, Progress& progress) {
+bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, const ChangeContextOptions& options,
+                                 const std::string& name1, const std::string& name2, Progress& progress) {
   PointCloud* epochs[2] = {&epoch1, &epoch2};
   const std::string* names[2] = {&name1, &name2};
-  static const char* const descriptions[kChangeContextFeatures] = {
-      "other epoch's top above, m", "other epoch's bottom below, m", "cloud-to-cloud distance, m",
-      "other epoch's height there, m", "mean stability around"};
-  const bool needed[2] = {!hasChangeContextChannels(epoch1), !hasChangeContextChannels(epoch2)};
+  const bool needed[2] = {!hasChangeContextChannels(epoch1, options), !hasChangeContextChannels(epoch2, options)};
   if (!needed[0] && !needed[1]) return false;
   const EpochTrees trees[2] = {EpochTrees(epoch1), EpochTrees(epoch2)};
   std::vector<float> values[2];
   for (int e = 0; e < 2; ++e) {
     if (!needed[e]) continue;
     SubProgress step(progress, 0.5 * e, 0.5 * (e + 1));
-    values[e] = contextOf(*epochs[e], *trees[e].spatial, *epochs[1 - e], trees[1 - e], radius, *names[e], *names[1 - e], step);
+    values[e] = contextOf(*epochs[e], *trees[e].spatial, trees[e].planar.get(), *epochs[1 - e], trees[1 - e], options,
+                          *names[e], *names[1 - e], step);
   }
   bool computed = false;
   for (int e = 0; e < 2; ++e) {
     if (values[e].empty()) continue;
     PointCloud& cloud = *epochs[e];
+    removeChangeContextChannels(cloud);  // of other options, if any
     for (int c = 0; c < kChangeContextFeatures; ++c) {
-      AttributeInfo info{changeContextName(c), ScalarType::Float32, descriptions[c], 1.0, 0.0, std::nullopt};
+      AttributeInfo info{changeContextName(c, options), ScalarType::Float32, changeContextDescription(c, options), 1.0, 0.0,
+                         std::nullopt};
       float* out = cloud.addAttribute(info).data<float>();
       for (std::size_t i = 0; i < cloud.size(); ++i) out[i] = values[e][i * kChangeContextFeatures + std::size_t(c)];
     }

@@ -12,6 +12,15 @@
 //   c3 epoch 1's height  f8 (height above its own DTM) of the planimetrically nearest epoch-1 point
 //   c4 local stability   mean f9 over the epoch-2 points within `radius` of p (the ball, p in it)
 //
+// The network's context may measure c0-c2 in a narrower cylinder and take, in place of c4,
+//
+//   c4' own epoch above p   max z of p's own epoch within `ownTopRadius` in plan − z_p   (ctx_own_top)
+//
+// Why: a removed tree leaves bare ground under epoch 1's crown, and so does a crown's edge where
+// epoch 2's sampling missed it, or the ground just outside its footprint; epoch 1 above tells
+// none of them apart. Whether epoch 2 still has a canopy a few metres around does (a forest on
+// the 1 km² pair's 150 m tile: missing vegetation 0 → 52 IoU, trained on three other tiles).
+//
 // Heights are differences of z, so a datum both epochs share does not enter; a vertical shift
 // between the epochs does (c0-c2 move with it: align first, `--register`). No count enters, so
 // a denser or sparser survey shifts none of them systematically.
@@ -27,27 +36,40 @@ namespace dc3dcd {
 
 inline constexpr int kChangeContextFeatures = 5;
 
-inline constexpr float kDefaultContextRadius = 1.5f;
+inline constexpr float kDefaultContextRadius = 1.5f;  // the first context's (older models and forests)
+// The context of new forests and of the cpu preset: epoch 1 above and below in 0.75 m, the own
+// epoch's top in 3 m (docs/benchmarks.md, "The own epoch's top in the change context").
+inline constexpr float kContextRadius = 0.75f, kContextOwnTop = 3.0f;
+
+// What the context measures: the cylinder (and c4's ball) radius, and with ownTopRadius > 0 c4'
+// in place of c4. A float converts to a radius with c4 (the forest's context, older models).
+struct ChangeContextOptions {
+  ChangeContextOptions(float r = kDefaultContextRadius, float ownTop = 0.0f) : radius(r), ownTopRadius(ownTop) {}
+  float radius;
+  float ownTopRadius;
+};
 
 // n2 × 5 row-major, epoch-2 point order. Both epochs must carry f0..f9 (ensureFeatureChannels).
 // Throws Error when either epoch is empty or lacks them.
-std::vector<float> changeContextFeatures(const EpochPair& pair, float radius, Progress& progress = noProgress());
+std::vector<float> changeContextFeatures(const EpochPair& pair, const ChangeContextOptions& options,
+                                         Progress& progress = noProgress());
 // The same for the points of `self` against `other` (epoch 1's context against epoch 2: epoch 2
 // above and below it, and so on); the names are for errors.
-std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, float radius,
+std::vector<float> changeContextFeatures(const PointCloud& self, const PointCloud& other, const ChangeContextOptions& options,
                                          const std::string& selfName, const std::string& otherName,
                                          Progress& progress = noProgress());
 
 // The network's change context (network.changeContext): the five columns as float channels
-// ctx_above, ctx_below, ctx_c2c, ctx_height, ctx_stability of each epoch, each against the other,
-// where absent. Returns whether anything was computed. They hold for this pair only (against
-// its other epoch), so outputs leave them out (removeChangeContextChannels): a written cloud read
-// again as an epoch gets its context computed afresh against its new partner.
-const char* changeContextName(int c);
+// ctx_above, ctx_below, ctx_c2c, ctx_height, ctx_stability (or ctx_own_top) of each epoch, each
+// against the other, where absent or measured with other options (the radii are in the
+// channels' descriptions). Returns whether anything was computed. They hold for this pair only
+// (against its other epoch), so outputs leave them out (removeChangeContextChannels): a written
+// cloud read again as an epoch gets its context computed afresh against its new partner.
+const char* changeContextName(int c, const ChangeContextOptions& options = {});
 void removeChangeContextChannels(PointCloud& cloud);
-bool hasChangeContextChannels(const PointCloud& cloud);
-bool ensureChangeContextChannels(EpochPair& pair, float radius, Progress& progress = noProgress());
-bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, float radius, const std::string& name1,
-                                 const std::string& name2, Progress& progress = noProgress());
+bool hasChangeContextChannels(const PointCloud& cloud, const ChangeContextOptions& options = {});
+bool ensureChangeContextChannels(EpochPair& pair, const ChangeContextOptions& options, Progress& progress = noProgress());
+bool ensureChangeContextChannels(PointCloud& epoch1, PointCloud& epoch2, const ChangeContextOptions& options,
+                                 const std::string& name1, const std::string& name2, Progress& progress = noProgress());
 
 }  // namespace dc3dcd

@@ -139,6 +139,8 @@ Schema schemaOf(ModelConfig& c) {
   s.network["backbone"] = wordField(n.backbone, {{"siamkpconv", Backbone::Siamese}, {"efskpconv", Backbone::EncoderFusion}});
   s.network["inputFeatures"] = flag(n.inputFeatures);
   s.network["changeContext"] = flag(n.changeContext);
+  s.network["contextRadius"] = number(n.contextRadius, 0.05f, 100.f);
+  s.network["contextOwnTop"] = number(n.contextOwnTop, 0.f, 100.f);
   s.network["blocks"] = wordField(n.blocks, {{"bottleneck", EncoderBlocks::Bottleneck}, {"plain", EncoderBlocks::Plain}});
   s.network["levels"] = number(n.levels, 1, 8);
   s.network["encoderWidths"] = intList(n.encoderWidths, 4, 1 << 16);

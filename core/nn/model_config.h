@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "data/network_batch.h"
+#include "features/change_context.h"
 
 namespace dc3dcd {
 
@@ -33,6 +34,12 @@ struct NetworkConfig {
   // (features/change_context.h: 16 channels). Without the features it is not taken.
   bool changeContext = false;
   bool takesChangeContext() const { return inputFeatures && changeContext; }
+  // What it measures: the cylinder radius of epoch 1 above and below (m), and where > 0 the
+  // radius of the own epoch's top above each point in place of the local stability (m). Model
+  // files from before these keys read as 1.5 and 0, the context they were trained on.
+  float contextRadius = kDefaultContextRadius;
+  float contextOwnTop = 0.0f;
+  ChangeContextOptions changeContextOptions() const { return {contextRadius, contextOwnTop}; }
   EncoderBlocks blocks = EncoderBlocks::Bottleneck;
   int levels = 5;
   std::vector<int> encoderWidths{128, 256, 512, 1024, 2048};  // output of each level (block b)

@@ -106,6 +106,7 @@ DatasetOptions datasetOptionsFor(const ModelConfig& config) {
   o.cylinderRadius = config.data.cylinderRadius;
   o.handCraftedFeatures = config.network.inputFeatures;
   o.changeContext = config.network.takesChangeContext();
+  o.changeContextOptions = config.network.changeContextOptions();
   o.gridMode = config.data.gridCentres == "column2d" ? GridCentreMode::PerColumn2D : GridCentreMode::PerVoxel3D;
   o.gridSpacing = config.data.gridSpacing;
   o.augmentation.minKeep = config.data.augmentMinKeep;
@@ -162,6 +163,8 @@ DeepClusterTrainer::DeepClusterTrainer(CylinderDataset& data, TrainerOptions opt
   const DatasetOptions& got = data_.options();
   if (got.firstGridSize != expected.firstGridSize || got.cylinderRadius != expected.cylinderRadius ||
       got.handCraftedFeatures != expected.handCraftedFeatures || got.changeContext != expected.changeContext ||
+      (expected.changeContext && (got.changeContextOptions.radius != expected.changeContextOptions.radius ||
+                                  got.changeContextOptions.ownTopRadius != expected.changeContextOptions.ownTopRadius)) ||
       got.gridMode != expected.gridMode ||
       got.gridSpacing != expected.gridSpacing)
     throw Error("training: the dataset was built with other options than the preset '" + options_.config.name +

@@ -19,10 +19,11 @@ constexpr const char* kForestFormat = "dc3dcd-forest";
 
 // The forest's rows, one per epoch-2 point: f0..f9, then the change context where the forest
 // takes it; a non-finite value (none expected) becomes 0, counted.
-std::vector<float> featureRows(const EpochPair& pair, bool changeContext, float contextRadius, Progress& progress) {
+std::vector<float> featureRows(const EpochPair& pair, bool changeContext, const ChangeContextOptions& contextOptions,
+                               Progress& progress) {
   std::vector<float> rows = featuresFromChannels(pair.epoch2(), pair.name2()).values;
   if (changeContext) {
-    const std::vector<float> context = changeContextFeatures(pair, contextRadius, progress);
+    const std::vector<float> context = changeContextFeatures(pair, contextOptions, progress);
     const std::size_t n = pair.epoch2().size(), a = kHandCraftedFeatures, b = kChangeContextFeatures;
     rows.resize(n * (a + b));
     for (std::size_t i = n; i-- > 0;) {  // in place, last row first: row i moves only to higher addresses
@@ -85,6 +86,10 @@ ForestModel ForestModel::load(const std::string& path) {
     throwFileError(path, "corrupt random-forest header (forest.inputs, forest.context_radius_m)");
   m.changeContext = inputs == "hand-crafted+change";
   m.contextRadius = reach.get<float>();
+  // Forests saved before the own epoch's top took the local stability (0).
+  const nlohmann::json ownTop = forest.value("context_own_top_m", nlohmann::json(0.0));
+  if (!finiteAtLeast0(ownTop)) throwFileError(path, "corrupt random-forest header (forest.context_own_top_m)");
+  m.contextOwnTop = ownTop.get<float>();
   if (m.changeContext && !(m.contextRadius > 0)) throwFileError(path, "corrupt random-forest header (forest.context_radius_m)");
   if (m.schema.size() != m.forest.classes() || m.forest.dims() != m.inputCount())
     throwFileError(path, "the forest's classes or features do not match its header");
@@ -117,7 +122,8 @@ ForestTrainResult trainForestBaseline(const std::vector<EpochPair*>& pairs, cons
   std::vector<float> rows;
   std::vector<std::int32_t> label;
   for (std::size_t t = 0; t < pairs.size(); ++t) {
-    const std::vector<float> f = featureRows(*pairs[t], options.changeContext, options.contextRadius, noProgress());
+    const std::vector<float> f =
+        featureRows(*pairs[t], options.changeContext, {options.contextRadius, options.contextOwnTop}, noProgress());
     rows.insert(rows.end(), f.begin(), f.end());
     label.insert(label.end(), r.labels.tiles[t].classIndex.begin(), r.labels.tiles[t].classIndex.end());
   }
@@ -126,6 +132,7 @@ ForestTrainResult trainForestBaseline(const std::vector<EpochPair*>& pairs, cons
   ForestModel& m = r.model;
   m.changeContext = options.changeContext;
   m.contextRadius = options.changeContext ? options.contextRadius : 0.0f;
+  m.contextOwnTop = options.changeContext ? options.contextOwnTop : 0.0f;
   m.forest = RandomForest::train(rows, m.inputCount(), label, r.labels.schema.size(), options, growing);
   r.trainSeconds = secondsSince(t0);
   m.schema = r.labels.schema;
@@ -148,7 +155,7 @@ ForestPrediction predictForest(const ForestModel& model, EpochPair& pair, Progre
   ensureFeatureChannels(pair, model.features, featuring);
   p.featureSeconds = secondsSince(t0);
   t0 = std::chrono::steady_clock::now();
-  std::vector<float> shares = model.forest.voteShares(featureRows(pair, model.changeContext, model.contextRadius, context), predicting);
+  std::vector<float> shares = model.forest.voteShares(featureRows(pair, model.changeContext, model.contextOptions(), context), predicting);
   if (model.voteRadius > 0)
     shares = neighbourhoodVotes(pair.epoch2(), shares, model.forest.classes(), model.voteRadius, predicting);
   if (model.priorWeight > 0) weighVotesByPrior(shares, model.classShares, model.priorWeight);

@@ -33,6 +33,8 @@ struct ForestModel {
   // Its inputs (ForestOptions): false for forests saved before the change context existed.
   bool changeContext = false;
   float contextRadius = 0.0f;
+  float contextOwnTop = 0.0f;  // 0: the local stability (forests saved before it)
+  ChangeContextOptions contextOptions() const { return {contextRadius, contextOwnTop}; }
   int inputCount() const;
   nlohmann::json header;  // what save() writes beside the trees (schema, features, labels, options)
   void save(const std::string& path) const;

@@ -272,7 +272,9 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
   // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the read window
   // (closer than its edge), f9 where the stability radius does: a margin beyond the radius,
   // doubled until every point of the tile and its buffer has its neighbours inside.
-  double margin = features_ ? double(options_.radius) + 5.0 : 0.0;
+  // The change context's own-epoch top reaches as far (a few metres, within the margin's 5).
+  const double reach = std::max(options_.radius, changeContext_ ? contextOptions_.ownTopRadius : 0.0f);
+  double margin = features_ ? reach + 5.0 : 0.0;
   for (;;) {
     PointCloud e[2];
     std::vector<std::uint32_t> fileOf, pointOf;
@@ -305,9 +307,10 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
       continue;
     }
     // f8 comes from the campaign's DTM and f9 is complete 5 m inside the margin, so the context
-    // of a point of the tile and its buffer (epoch 1's f8 and its own f9 within 1.5 m) is the pair's.
+    // of a point of the tile and its buffer (epoch 1's f8, its own f9 or top within a few metres)
+    // is the pair's.
     if (changeContext_ && features_ && !e[0].empty() && !e[1].empty())
-      ensureChangeContextChannels(e[0], e[1], kDefaultContextRadius, path1_, path2_, progress);
+      ensureChangeContextChannels(e[0], e[1], contextOptions_, path1_, path2_, progress);
     // The margin served the features only: the window is the tile and its buffer.
     for (int k = 0; k < 2; ++k) {
       PointCloud& c = e[k];

@@ -28,6 +28,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cloud/epoch_pair.h"
+#include "features/change_context.h"
 #include "cloud/pair_tiles.h"
 #include "common/error.h"
 #include "common/progress.h"
@@ -64,7 +65,10 @@ class StreamedPair {
 
   // With the features on, window() adds the change context (features/change_context.h) to both
   // epochs too, computed over the read margin so that a tile's points get the whole pair's values.
-  void setChangeContext(bool on) { changeContext_ = on; }
+  void setChangeContext(bool on, const ChangeContextOptions& options = {}) {
+    changeContext_ = on;
+    contextOptions_ = options;
+  }
 
   const std::vector<PlanTile>& tiles() const { return tiles_; }
   const Eigen::Vector3d& origin() const { return origin_; }
@@ -129,6 +133,7 @@ class StreamedPair {
   std::string path1_, path2_;  // the epochs' names in messages: the file, or the first file and how many more
   bool features_;
   bool changeContext_ = false;
+  ChangeContextOptions contextOptions_;
   FeatureOptions options_;
   Eigen::Vector3d origin_;
   Box3d pairBox_;  // absolute, both epochs

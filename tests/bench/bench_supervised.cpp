@@ -38,7 +38,7 @@
 //   DC3DCD_SUP_DSM_STEPS (600), DC3DCD_SUP_RF_SAMPLES (60000: the forest's class-balanced training rows)
 //   DC3DCD_SUP_RF_VOTES (e.g. 0:0,1:0,0:0.5): the forest also scored with these vote settings,
 //                            vote radius m : prior weight (ForestOptions)
-//   DC3DCD_SUP_RF_INPUTS (hand-crafted+change; a list scores each), DC3DCD_SUP_RF_CONTEXT_RADIUS (1.5)
+//   DC3DCD_SUP_RF_INPUTS (hand-crafted+change; a list scores each), DC3DCD_SUP_RF_CONTEXT_RADIUS (0.75)
 //   DC3DCD_SUP_METHODS (all of the above), DC3DCD_SUP_THREADS (every core)
 //   DC3DCD_SUP_REFINE_VARIANTS: refine settings side by side (refineVariants below)
 //   DC3DCD_SUP_REFINE_PRIORS: prior corrections scored on each refined network (0.5,1: two more lines)

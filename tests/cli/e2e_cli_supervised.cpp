@@ -223,6 +223,15 @@ TEST_CASE("baseline --method rf: trained on labels, saved, and predict applies t
   });
   REQUIRE(runCli("--quiet predict " + t + "/old.model " + pairOf(d) + " --txt " + t + "/old.txt").code == 0);
   CHECK(ints(t + "/old.txt") == ints(t + "/rf10.txt"));
+  // A forest saved before the own epoch's top (no forest.context_own_top_m) reads the local
+  // stability in its place, as it was grown on: other inputs here, so other classes.
+  editForestHeader(t + "/rf.model", t + "/stability.model", [](nlohmann::json& j) { j["forest"].erase("context_own_top_m"); });
+  REQUIRE(runCli("--quiet predict " + t + "/stability.model " + pairOf(d) + " --txt " + t + "/stability.txt").code == 0);
+  CHECK(ints(t + "/stability.txt") != ints(t + "/rf.txt"));
+  editForestHeader(t + "/rf.model", t + "/negative.model", [](nlohmann::json& j) { j["forest"]["context_own_top_m"] = -3; });
+  const CliResult negative = runCli("--quiet predict " + t + "/negative.model " + pairOf(d) + " --txt " + t + "/x.txt");
+  CHECK_EQ(negative.code, 1);
+  CHECK(negative.err.find("negative.model: corrupt random-forest header (forest.context_own_top_m)") != std::string::npos);
   // A header that claims the change context for a forest of 10 inputs is refused, naming the file.
   editForestHeader(t + "/rf10.model", t + "/lying.model", [](nlohmann::json& j) {
     j["forest"]["inputs"] = "hand-crafted+change";

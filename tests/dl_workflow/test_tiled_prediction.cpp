@@ -98,8 +98,9 @@ std::vector<std::int32_t> predictStreamed(ChangeSegmentationModel& model, const 
       REQUIRE(window.epoch2().offsetAt(i) == whole.epoch2().offsetAt(ids[i]));
       std::vector<std::string> inputs;
       for (int f = 0; f < kHandCraftedFeatures; ++f) inputs.push_back(featureName(f));
-      for (int c = 0; c < kChangeContextFeatures && hasChangeContextChannels(whole.epoch2()); ++c)
-        inputs.push_back(changeContextName(c));
+      const ChangeContextOptions context = model.config().network.changeContextOptions();
+      for (int c = 0; c < kChangeContextFeatures && hasChangeContextChannels(whole.epoch2(), context); ++c)
+        inputs.push_back(changeContextName(c, context));
       for (const std::string& name : inputs) {
         if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
           ++featureDiffers;
@@ -215,13 +216,13 @@ TEST_CASE("streamed tiles: LAS and LAZ windows hold the whole pair's points and 
     REQUIRE(StreamedPair::canStream(p1, p2));
     EpochPair whole = loadEpochPair(p1, p2);
     ensureNetworkInputs(whole, config.network);
-    REQUIRE(hasChangeContextChannels(whole.epoch2()));
+    REQUIRE(hasChangeContextChannels(whole.epoch2(), config.network.changeContextOptions()));
     const std::vector<std::int32_t> reference = predictTiled(model, whole, 30);
     const std::set<std::int32_t> used(reference.begin(), reference.end());
     REQUIRE(used.size() >= 3);  // a prediction with something to get wrong
     for (const double size : {30.0, 45.0}) {
       StreamedPair stream(p1, p2, size, true);
-      stream.setChangeContext(true);
+      stream.setChangeContext(true, config.network.changeContextOptions());
       CHECK(stream.origin() == whole.origin());
       std::vector<std::string> names, wholeNames;
       for (const PlanTile& t : stream.tiles()) names.push_back(t.name);
@@ -310,7 +311,7 @@ TEST_CASE("a campaign given as tiles: each predicted among its neighbours' point
     REQUIRE(files2.size() >= 4);
     REQUIRE(StreamedPair::canStream(files1, files2));
     StreamedPair mosaic(files1, files2, 0, true);
-    mosaic.setChangeContext(true);
+    mosaic.setChangeContext(true, config.network.changeContextOptions());
     CHECK(mosaic.tiles().empty());
     std::vector<std::int32_t> cluster(whole.epoch2().size(), -1);
     for (std::size_t t = 0; t < files2.size(); ++t) {
@@ -440,7 +441,7 @@ void checkCellsAsOneWindow(const ModelConfig& config, const std::string& name) {
   const auto [p1, p2] = writeScene("las");
   const auto [files1, files2] = writeTiles(loadEpochPair(p1, p2), 55);
   StreamedPair mosaic(files1, files2, 0, true);
-  mosaic.setChangeContext(true);
+  mosaic.setChangeContext(true, config.network.changeContextOptions());
   const std::string dir = test::tempDir() + "/cells-" + name + "/";
   std::filesystem::create_directories(dir);
   const nlohmann::json record = {{"command", "predict"}, {"seed", 1}};

@@ -231,6 +231,46 @@ TEST_CASE("change context channels (the network's): each epoch against the other
   CHECK(!ensureChangeContextChannels(pair, 1.5f));
 }
 
+TEST_CASE("change context options: a narrower cylinder, and the own epoch's top above in place of the stability") {
+  EpochPair pair = demolishedAndBuilt();
+  const ChangeContextOptions narrow(0.4f, 3.0f);
+  const std::vector<float> wide = changeContextFeatures(pair, 1.5f), c = changeContextFeatures(pair, narrow);
+  const auto col = [&](const std::vector<float>& v, std::size_t p, int k) { return v[p * kChangeContextFeatures + std::size_t(k)]; };
+  // Ground 1 m east of the old roof's edge: epoch 1's roof is in the 1.5 m cylinder, not in 0.4 m.
+  const std::size_t besideOldRoof = at(10.6, 7.6);
+  CHECK_NEAR(col(wide, besideOldRoof, 0), 10.0, 1e-4);
+  CHECK_NEAR(col(c, besideOldRoof, 0), 0.0, 1e-4);
+  // c4': epoch 2's new roof (6 m) within 3 m of ground 1.15 m from it, not of ground 4.15 m away;
+  // nothing above the flat roof itself.
+  CHECK_NEAR(col(c, at(11.1, 14.1), 4), 6.0, 1e-4);
+  CHECK_NEAR(col(c, at(8.1, 14.1), 4), 0.0, 1e-4);
+  CHECK_NEAR(col(c, at(14.1, 14.1), 4), 0.0, 1e-4);
+  // Against a brute-force pass over epoch 2 itself, every 37th point.
+  const float* p2 = pair.epoch2().positions();
+  for (std::size_t p = 0; p < pair.epoch2().size(); p += 37) {
+    float top = p2[3 * p + 2];
+    for (std::size_t i = 0; i < pair.epoch2().size(); ++i) {
+      const float dx = p2[3 * i] - p2[3 * p], dy = p2[3 * i + 1] - p2[3 * p + 1];
+      if (dx * dx + dy * dy <= 9.0f) top = std::max(top, p2[3 * i + 2]);
+    }
+    CHECK_NEAR(col(c, p, 4), top - p2[3 * p + 2], 1e-4);
+  }
+  // As channels: ctx_own_top instead of ctx_stability, the radii in their descriptions; other
+  // options are another context, computed afresh in place of the old one.
+  CHECK(ensureChangeContextChannels(pair, narrow));
+  CHECK(hasChangeContextChannels(pair.epoch2(), narrow));
+  CHECK(!hasChangeContextChannels(pair.epoch2()));
+  CHECK(pair.epoch2().find("ctx_stability") == nullptr);
+  REQUIRE(pair.epoch2().find("ctx_own_top") != nullptr);
+  CHECK_EQ(float(pair.epoch2().find("ctx_own_top")->value(at(11.1, 14.1))), col(c, at(11.1, 14.1), 4));
+  CHECK(!ensureChangeContextChannels(pair, narrow));
+  CHECK(ensureChangeContextChannels(pair, 1.5f));
+  CHECK(pair.epoch2().find("ctx_own_top") == nullptr);
+  CHECK_NEAR(pair.epoch2().find("ctx_above")->value(besideOldRoof), 10.0, 1e-4);
+  removeChangeContextChannels(pair.epoch2());
+  for (int k = 0; k < kChangeContextFeatures; ++k) CHECK(pair.epoch2().find(changeContextName(k, narrow)) == nullptr);
+}
+
 TEST_CASE("change context: an epoch without f0..f9 is one clear error naming it") {
   PointCloud e1, e2;
   e1.appendPoint({0, 0, 0}), e2.appendPoint({0, 0, 1});

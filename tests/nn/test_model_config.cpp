@@ -129,6 +129,8 @@ TEST_CASE("change context: off in older models and the paper preset, on in cpu, 
   CHECK(!ModelConfig::fromJson("{}", "<old model>").network.changeContext);
   CHECK(!ModelConfig::preset("paper").network.changeContext);  // the reference's inputs
   CHECK(ModelConfig::preset("cpu").network.changeContext);
+  CHECK_EQ(ModelConfig::preset("cpu").network.contextRadius, 0.75f);  // the own epoch's top in 3 m in place of f9's mean
+  CHECK_EQ(ModelConfig::preset("cpu").network.contextOwnTop, 3.0f);
   const ModelConfig c = ModelConfig::fromJson(R"({"network": {"changeContext": true}})", "<c>");
   CHECK_EQ(c.network.inputChannels(), 16);
   CHECK_EQ(ModelConfig::fromJson("{}", "<old>").network.inputChannels(), 11);
@@ -137,6 +139,23 @@ TEST_CASE("change context: off in older models and the paper preset, on in cpu, 
   const ModelConfig bare = ModelConfig::fromJson(R"({"network": {"changeContext": true, "inputFeatures": false}})", "x.json");
   CHECK(!bare.network.takesChangeContext());
   CHECK_EQ(bare.network.inputChannels(), 1);
+}
+
+TEST_CASE("change context options: older models 1.5 m and the stability; a range check; part of the architecture") {
+  const ModelConfig old = ModelConfig::fromJson("{}", "<old model>");
+  CHECK_EQ(old.network.contextRadius, 1.5f);
+  CHECK_EQ(old.network.contextOwnTop, 0.0f);
+  const ModelConfig c = ModelConfig::fromJson(R"({"network": {"changeContext": true, "contextRadius": 0.75, "contextOwnTop": 3}})", "<c>");
+  CHECK_EQ(c.network.changeContextOptions().radius, 0.75f);
+  CHECK_EQ(c.network.changeContextOptions().ownTopRadius, 3.0f);
+  CHECK_EQ(c.network.inputChannels(), 16);  // c4' takes c4's place
+  CHECK_EQ(ModelConfig::fromJson(c.toJson(), "<again>").network.contextOwnTop, 3.0f);
+  CHECK_EQ(c.firstArchitectureDifference(ModelConfig::fromJson(R"({"network": {"changeContext": true, "contextRadius": 0.75}})", "<d>")),
+           "network.contextOwnTop");
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"contextRadius": 0}})", "r.json"),
+                    "r.json: key 'network.contextRadius': value 0 out of range");
+  CHECK_THROWS_WITH(ModelConfig::fromJson(R"({"network": {"contextOwnTop": -1}})", "o.json"),
+                    "o.json: key 'network.contextOwnTop': value -1 out of range");
 }
 
 TEST_CASE("head: 'prototypes' (older models: no key) or 'classifier' with its classes; architecture includes both") {

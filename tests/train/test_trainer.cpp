@@ -449,9 +449,9 @@ TEST_CASE("change-balanced k-means: the asked share of the rows is fitted, every
   s.buildings = 6;
   s.handCrafted = true;
   EpochPair pair = test::syntheticCity(s);
-  REQUIRE(ensureChangeContextChannels(pair, kDefaultContextRadius));
   TrainerOptions o;
   o.config = tinyConfig();
+  REQUIRE(ensureChangeContextChannels(pair, o.config.network.changeContextOptions()));
   o.config.network.inputFeatures = true;
   o.config.network.changeContext = true;
   o.config.training.epochs = 2;
