@@ -219,8 +219,7 @@ nlohmann::json checkTileGroundOffset(const StreamedPair& mosaic, const PairFiles
   try {
     sample.emplace(mosaic.epochWindow(0, centre, 0, read), mosaic.epochWindow(1, centre, 0, read), f.epoch1, f.epoch2);
   } catch (const Error& e) {  // no epoch-1 point at the centre
-    logWarning(f.epoch2 + ": the ground dz between the epochs is not checked: " + e.what());
-    return nullptr;
+    return groundOffsetUnchecked(f.epoch2, e.what());
   }
   const std::string where = side < whole ? ", on a " + std::to_string(std::lround(side)) + " m square at its centre" : "";
   return checkGroundOffset(*sample, preparation, check, where);

@@ -14,6 +14,50 @@
 
 namespace dc3dcd::cli {
 
+namespace {
+
+// With --truth: the tiles' clusters scored together under one mapping (report.json and a table).
+void scoreClusters(std::vector<TileLabels> labels, const TrainJobOptions& job, const ModelConfig& config,
+                   const std::string& dir, const std::string& what) {
+  EvalOptions eo;
+  eo.clusters = config.network.clusters;
+  eo.seed = job.settings.seed;
+  const TiledEvalReport report = evaluateTiles(std::move(labels), ClassSchema::load(job.truthSchema), eo);
+  writeJsonFile(outputPath(dir, "report.json"), report.toJson());
+  std::printf("\nDC3DCD (%s, K = %d, majority mapping on epoch 2 of %s)\n%s", backboneName(config.network.backbone).c_str(),
+              config.network.clusters, what.c_str(), report.table().c_str());
+}
+
+// A big pair trained on the tiles it was cut into: predicted from its files cell by cell, as
+// `predict MODEL E1 E2` predicts it, into the run's files; with --truth (an epoch-2 attribute,
+// CutPairForTraining) scored against the epoch-2 file's values.
+void predictCutPair(ChangeSegmentationModel& model, const ModelConfig& config, const PairFiles& f, const std::string& dir,
+                    const std::string& txt, const TrainJobOptions& job, const nlohmann::json& record,
+                    const PairPreparation& preparation, Progress& progress) {
+  const PredictOutputs out{outputPath(dir, "clusters.las"), txt, outputPath(dir, "clusters_stats.json")};
+  std::vector<std::int32_t> clusters;
+  const auto keep = [&](std::size_t, PredictJobResult& r) { clusters = std::move(r.tiles[0].cluster); };
+  // A pair whose cells cannot all be read (a cell with no epoch-1 point) is predicted in one window there.
+  const auto whole = [&](const PairFiles& pair, Progress& p) {
+    TrainingData one = prepareTrainingData({pair}, config, job.settings.features, p, &preparation);
+    PredictJobResult r = runPredictJob(model, one, out, record, p);
+    printPrediction(r, 0, pair.epoch2, out);
+    keep(0, r);
+    return true;
+  };
+  if (!predictMosaic(model, config, {f}, {0}, out, preparation, [&](const PairFiles&) { return record; }, whole, progress,
+                     keep, 0, true))
+    whole(f, progress);
+  if (job.truth.empty()) return;
+  std::vector<std::int32_t> truth = readPerPointValues(f.epoch2, job.truth);
+  if (truth.size() != clusters.size())
+    throwFileError(f.epoch2, std::to_string(truth.size()) + " " + job.truth + " values for " + std::to_string(clusters.size()) +
+                                 " predicted points (internal)");
+  scoreClusters({{f.name, std::move(clusters), std::move(truth)}}, job, config, dir, f.name);
+}
+
+}  // namespace
+
 void registerRun(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", moduleCommandDescription("run"));
   struct Opts {
@@ -37,7 +81,8 @@ void registerRun(CLI::App& app) {
       const ModelConfig config = job.settings.resolve();
       job.modelPath = outputPath(o->dir, "model.dc3dcd");
       ProgressBar bar("run");
-      SubProgress prepare(bar, 0.0, 0.1), train(bar, 0.1, 0.9), predict(bar, 0.9, 1.0);
+      SubProgress cutting(bar, 0.0, 0.02), prepare(bar, 0.02, 0.1), train(bar, 0.1, 0.9), predict(bar, 0.9, 1.0);
+      const CutPairForTraining cut(o->train, cutting);
       TrainingData data = trainingDataOfThisRank(o->train, config, prepare);
       const std::vector<std::vector<std::int32_t>> truth = readTruthPerTile(data, job.truth);
       const TrainJobResult trained = runTrainJob(data, job, train, printEpoch);
@@ -48,6 +93,8 @@ void registerRun(CLI::App& app) {
         if (job.sharedTiles && job.ranks->rank() > 0) return;
       }
       ChangeSegmentationModel model = ChangeSegmentationModel::load(job.modelPath);
+      if (cut.cutOnePair()) return predictCutPair(model, config, cut.pair(), o->dir, o->txt, job, trained.record,
+                                                  resolvePairPreparation(o->train.prep), predict);
       const std::string tileDir = (std::filesystem::path(o->dir) / "clusters").string();
       std::vector<PredictOutputs> out;
       for (const PairFiles& f : data.files)
@@ -85,15 +132,8 @@ void registerRun(CLI::App& app) {
                         std::to_string(truth[t].size()) + " truth values (internal)");
           labels.push_back({data.files[t].name, std::move(clusters[t]), truth[t]});
         }
-        EvalOptions eo;
-        eo.clusters = config.network.clusters;
-        eo.seed = job.settings.seed;
-        const TiledEvalReport report = evaluateTiles(std::move(labels), ClassSchema::load(job.truthSchema), eo);
-        writeJsonFile(outputPath(o->dir, "report.json"), report.toJson());
-        std::printf("\nDC3DCD (%s, K = %d, majority mapping on epoch 2 of %s)\n%s", backboneName(config.network.backbone).c_str(),
-                    config.network.clusters,
-                    tiles ? ("all " + std::to_string(data.files.size()) + " tiles together").c_str() : data.files[0].name.c_str(),
-                    report.table().c_str());
+        scoreClusters(std::move(labels), job, config, o->dir,
+                      tiles ? "all " + std::to_string(data.files.size()) + " tiles together" : data.files[0].name);
       };
       // LAS/LAZ tiles as one mosaic: this rank's tiles (and rank 0 the slivers) each predicted
       // among its neighbours' points, as predict DIR does.

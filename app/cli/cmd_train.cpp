@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <unistd.h>
 
@@ -11,6 +12,8 @@
 #include "common/log.h"
 #include "common/process_group.h"
 #include "network_commands.h"
+#include "io/las.h"
+#include "workflow/streamed_pair.h"
 #include "workflow/tile_cut.h"
 
 namespace dc3dcd::cli {
@@ -54,6 +57,12 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
                    ? std::string()
                    : std::string("expected auto or a number of tiles >= 0");
       });
+  cmd->add_option("--tile-size", o.tileSize,
+                  "One LAS/LAZ pair: cut it into tiles of this size (m) beside the model, as `dc3dcd tile` does, and "
+                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards. "
+                  "A directory: each of its tiles cut so (large given tiles: memory bounded by these; disk: a copy). "
+                  "0: read whole. Default: a pair of more than 3 M epoch-2 points in tiles of about 1 M, else whole")
+      ->check(CLI::NonNegativeNumber);
   addFeatureOptions(cmd, o.job.settings.features);
   addPairPreparationOptions(cmd, o.prep);
 }
@@ -135,80 +144,106 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
   return streamedTrainingData(pairs, config, limits, o.job.settings.features, progress, &preparation);
 }
 
-// train E1 E2 --tile-size S: the pair cut as `dc3dcd tile` cuts it (no buffer) into a directory
-// beside the model, trained as that directory is (streamed, --resident-tiles), then removed. The
-// same model as `tile` then `train DIR`; memory bounded by the resident tiles instead of the pair.
-// train DIR --tile-size S: each given tile cut so (its tiles named <tile>-<x0>_<y0>), so that a
-// campaign of large tiles (LiDAR HD's 1 km) trains with memory bounded by S m tiles.
-class CutPairForTraining {
- public:
-  CutPairForTraining(TrainCommandOptions& o, Progress& progress) {
-    if (o.tileSize == 0) return;  // the option's check refuses sizes <= 0; the cut refuses NaN and infinity
-    if (ProcessGroup::world().size() > 1)
-      throw UsageError("train: --tile-size under mpirun: cut the pairs once with `dc3dcd tile`, then train the directory");
-    // Labels and truth given as a file are one per point of the whole pair; an attribute
-    // (label_ch) travels with the tiles' points.
-    for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
-      if (!labels->empty() && std::filesystem::exists(*labels))
-        throw UsageError("train: --tile-size with labels in a file (" + *labels +
-                         "): give an epoch-2 attribute such as label_ch, or cut with `dc3dcd tile` and give per-tile labels");
-    dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
-    std::filesystem::remove_all(dir_);
-    char size[32];
-    std::snprintf(size, sizeof size, "%g", o.tileSize);
-    std::size_t tiles = 0;
-    if (o.inputs.size() == 2) {
-      tiles = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], o.tileSize, 0.0, dir_, progress).written.size();
-      logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(tiles) + " tiles of " + size +
-              " m under " + dir_ + " (removed after training)");
-      o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}};
-    } else {
-      const std::vector<PairFiles> given = epochPairsFromArguments(o.inputs);
-      tiles = cutEachTile(given, o.tileSize, progress);
-      logInfo("cut the " + std::to_string(given.size()) + " tiles of " + o.inputs[0] + " into " + std::to_string(tiles) +
-              " tiles of " + size + " m under " + dir_ + " (removed after training)");
-      o.job.cutFrom = {{"directory", o.inputs[0]}, {"given_tiles", given.size()}};
-    }
-    // "tiles": those trained, the slivers left out (trainingPairsOfThisRank).
-    o.job.cutFrom["tile_size_m"] = o.tileSize;
-    o.job.cutFrom["tiles"] = tiles;
-    o.inputs = {dir_};
-  }
-  ~CutPairForTraining() {
-    std::error_code ignored;
-    if (!dir_.empty()) std::filesystem::remove_all(dir_, ignored);
-  }
-  CutPairForTraining(const CutPairForTraining&) = delete;
-  CutPairForTraining& operator=(const CutPairForTraining&) = delete;
+namespace {
 
- private:
-  // Each given tile cut into its own folder, its tiles then moved beside the others under the
-  // given tile's name. A tile that cannot be cut (a sliver whose epochs do not meet) is said and
-  // left out, as training leaves slivers out. Returns how many tiles were written.
-  std::size_t cutEachTile(const std::vector<PairFiles>& given, double tileSize, Progress& progress) {
-    std::filesystem::create_directories(dir_);
-    const std::string part = dir_ + "/.cutting";
-    std::size_t tiles = 0;
-    for (std::size_t t = 0; t < given.size(); ++t) {
-      SubProgress one(progress, double(t) / double(given.size()), double(t + 1) / double(given.size()));
-      std::filesystem::remove_all(part);
-      try {
-        for (const TileCutSummary::Tile& c : cutPairIntoTileFiles(given[t].epoch1, given[t].epoch2, tileSize, 0.0, part, one).written) {
-          std::filesystem::rename(part + "/" + c.name, dir_ + "/" + given[t].name + "-" + c.name);
-          ++tiles;
-        }
-      } catch (const Cancelled&) {
-        throw;
-      } catch (const Error& e) {
-        logWarning("tile " + given[t].name + " is left out of training: " + e.what());
-      }
-    }
+// Why one pair must be read whole (empty: it may be cut into tiles).
+std::string needsWholePair(TrainCommandOptions& o) {
+  if (ProcessGroup::world().size() > 1) return "under mpirun";
+  const PairPreparation& p = resolvePairPreparation(o.prep);
+  if (p.registerEpochs) return "--register";
+  if (p.removeOutliers) return "--remove-outliers";
+  if (p.reprojectEpoch2) return "--reproject";
+  for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
+    if (!labels->empty() && std::filesystem::exists(*labels)) return "labels in a file (" + *labels + ")";
+  return "";
+}
+
+// --tile-size's default: a big LAS/LAZ pair cut at trainingTileSize, said; anything else whole.
+double resolveTrainingTileSize(TrainCommandOptions& o) {
+  if (o.tileSize >= 0) return o.tileSize;
+  if (o.inputs.size() != 2 || !StreamedPair::canStream(o.inputs[0], o.inputs[1])) return 0;
+  const CloudInfo epoch2 = inspectLas(o.inputs[1]);
+  const double side = trainingTileSize(epoch2.pointCount, epoch2.bounds);
+  if (side <= 0) return 0;
+  char msg[200];
+  std::snprintf(msg, sizeof msg, "%s has %.1f M points: ", o.inputs[1].c_str(), double(epoch2.pointCount) / 1e6);
+  if (const std::string why = needsWholePair(o); !why.empty()) {
+    logInfo(msg + ("trained whole (" + why + " needs the pair whole; memory grows with the pair)"));
+    return 0;
+  }
+  std::snprintf(msg + std::strlen(msg), sizeof msg - std::strlen(msg),
+                "trained on tiles of %g m cut on the fly, memory of a tile rather than of the pair (--tile-size 0: whole)",
+                side);
+  logInfo(msg);
+  return side;
+}
+
+}  // namespace
+
+CutPairForTraining::CutPairForTraining(TrainCommandOptions& o, Progress& progress) {
+  const double tileSize = resolveTrainingTileSize(o);
+  if (tileSize == 0) return;  // the option's check refuses sizes < 0; the cut refuses NaN and infinity
+  if (const std::string why = needsWholePair(o); why == "under mpirun")
+    throw UsageError("--tile-size under mpirun: cut the pairs once with `dc3dcd tile`, then train the directory");
+  // Labels and truth given as a file are one per point of the whole pair; an attribute
+  // (label_ch) travels with the tiles' points.
+  for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
+    if (!labels->empty() && std::filesystem::exists(*labels))
+      throw UsageError("--tile-size with labels in a file (" + *labels +
+                       "): give an epoch-2 attribute such as label_ch, or cut with `dc3dcd tile` and give per-tile labels");
+  dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir_);
+  char size[32];
+  std::snprintf(size, sizeof size, "%g", tileSize);
+  std::size_t tiles = 0;
+  if (o.inputs.size() == 2) {
+    pair_ = epochPairsFromArguments(o.inputs)[0];
+    tiles = cutPairIntoTileFiles(o.inputs[0], o.inputs[1], tileSize, 0.0, dir_, progress).written.size();
+    logInfo("cut " + o.inputs[0] + " and " + o.inputs[1] + " into " + std::to_string(tiles) + " tiles of " + size +
+            " m under " + dir_ + " (removed after training)");
+    o.job.cutFrom = {{"epoch1", o.inputs[0]}, {"epoch2", o.inputs[1]}};
+  } else {
+    const std::vector<PairFiles> given = epochPairsFromArguments(o.inputs);
+    tiles = cutEachTile(given, tileSize, progress);
+    logInfo("cut the " + std::to_string(given.size()) + " tiles of " + o.inputs[0] + " into " + std::to_string(tiles) +
+            " tiles of " + size + " m under " + dir_ + " (removed after training)");
+    o.job.cutFrom = {{"directory", o.inputs[0]}, {"given_tiles", given.size()}};
+  }
+  // "tiles": those trained, the slivers left out (trainingPairsOfThisRank).
+  o.job.cutFrom["tile_size_m"] = tileSize;
+  o.job.cutFrom["tiles"] = tiles;
+  o.inputs = {dir_};
+}
+
+CutPairForTraining::~CutPairForTraining() {
+  std::error_code ignored;
+  if (!dir_.empty()) std::filesystem::remove_all(dir_, ignored);
+}
+
+// Each given tile cut into its own folder, its tiles then moved beside the others under the
+// given tile's name. A tile that cannot be cut (a sliver whose epochs do not meet) is said and
+// left out, as training leaves slivers out. Returns how many tiles were written.
+std::size_t CutPairForTraining::cutEachTile(const std::vector<PairFiles>& given, double tileSize, Progress& progress) {
+  std::filesystem::create_directories(dir_);
+  const std::string part = dir_ + "/.cutting";
+  std::size_t tiles = 0;
+  for (std::size_t t = 0; t < given.size(); ++t) {
+    SubProgress one(progress, double(t) / double(given.size()), double(t + 1) / double(given.size()));
     std::filesystem::remove_all(part);
-    return tiles;
+    try {
+      for (const TileCutSummary::Tile& c : cutPairIntoTileFiles(given[t].epoch1, given[t].epoch2, tileSize, 0.0, part, one).written) {
+        std::filesystem::rename(part + "/" + c.name, dir_ + "/" + given[t].name + "-" + c.name);
+        ++tiles;
+      }
+    } catch (const Cancelled&) {
+      throw;
+    } catch (const Error& e) {
+      logWarning("tile " + given[t].name + " is left out of training: " + e.what());
+    }
   }
-
-  std::string dir_;
-};
+  std::filesystem::remove_all(part);
+  return tiles;
+}
 
 void printEpoch(const std::vector<EpochRecord>& log) {
   const EpochRecord& r = log.back();
@@ -251,11 +286,7 @@ void registerTrain(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--out", o->job.modelPath, "The trained model (also MODEL.checkpoint, MODEL.log.csv/.jsonl, MODEL.json)")
       ->required();
-  cmd->add_option("--tile-size", o->tileSize,
-                  "One LAS/LAZ pair: cut it into tiles of this size (m) beside the model, as `dc3dcd tile` does, and "
-                  "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards. "
-                  "A directory: each of its tiles cut so (large given tiles: memory bounded by these; disk: a copy)")
-      ->check(CLI::PositiveNumber);
+
   cmd->callback([o] {
     exitCode() = runGuarded([&] {
       applyTrainOverrides(*o);

@@ -25,13 +25,39 @@ struct TrainCommandOptions {
   bool withFeatures = false, withoutFeatures = false;
   int clusters = 0, epochs = 0, clusterCylinders = -1;
   std::string residentTiles = "auto";  // --resident-tiles: auto, 0 (all, read whole) or N
-  double tileSize = 0;  // train --tile-size: one LAS/LAZ pair cut into tiles of this size first (0: off)
+  // --tile-size: one LAS/LAZ pair (or each given tile) cut into tiles of this size first; 0: read
+  // whole; < 0 (the default): a pair of more than kWholeTrainingPoints epoch-2 points is cut at
+  // trainingTileSize (workflow/tile_cut.h), anything else read whole (resolveTrainingTiles).
+  double tileSize = -1;
   dc3dcd::TrainJobOptions job;
   PairPreparationOptions prep;  // --register [METHOD] & co
   std::vector<dc3dcd::SliverTile> slivers;  // a directory's tiles left out of training (trainingPairsOfThisRank)
 };
 void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
 void applyTrainOverrides(TrainCommandOptions& o);
+
+// train/run --tile-size: the pair (E1 E2), or each given tile of a directory, cut as `dc3dcd tile`
+// cuts it (no buffer) into a directory beside the model, which o.inputs then names: trained as
+// that directory is (streamed, --resident-tiles), removed when this goes. The same model as `tile`
+// then `train DIR`; memory bounded by the resident tiles instead of the pair. Without
+// --tile-size, one LAS/LAZ pair of more than kWholeTrainingPoints epoch-2 points is cut so at
+// trainingTileSize (said), unless something needs it whole (mpirun, --register, --remove-outliers,
+// --reproject, labels or truth in a file: said too).
+class CutPairForTraining {
+ public:
+  CutPairForTraining(TrainCommandOptions& o, dc3dcd::Progress& progress);
+  ~CutPairForTraining();
+  CutPairForTraining(const CutPairForTraining&) = delete;
+  CutPairForTraining& operator=(const CutPairForTraining&) = delete;
+  // Whether one pair (E1 E2) was cut: its files are then `pair`.
+  bool cutOnePair() const { return !pair_.epoch2.empty(); }
+  const dc3dcd::PairFiles& pair() const { return pair_; }
+
+ private:
+  std::size_t cutEachTile(const std::vector<dc3dcd::PairFiles>& given, double tileSize, dc3dcd::Progress& progress);
+  std::string dir_;
+  dc3dcd::PairFiles pair_;
+};
 // The pairs of `train`/`run` this process trains on: a directory's tiles less its slivers
 // (workflow/tile_files.h: separateSliverTiles; each named in a warning, kept in o.slivers), then
 // all of them, or under mpirun with several

@@ -137,9 +137,17 @@ std::vector<float> changeContextFeatures(const PointCloud& self, const PointClou
                    otherName, progress);
 }
 
+namespace {
+
+// The channels' names; c4 has two, the mean stability's and the own epoch's top's (c4').
+constexpr const char* kContextNames[kChangeContextFeatures] = {"ctx_above", "ctx_below", "ctx_c2c", "ctx_height",
+                                                                "ctx_stability"};
+constexpr const char* kOwnTopName = "ctx_own_top";
+
+}  // namespace
+
 const char* changeContextName(int c, const ChangeContextOptions& options) {
-  static const char* const names[kChangeContextFeatures] = {"ctx_above", "ctx_below", "ctx_c2c", "ctx_height", "ctx_stability"};
-  return c == 4 && options.ownTopRadius > 0 ? "ctx_own_top" : names[c];
+  return c == 4 && options.ownTopRadius > 0 ? kOwnTopName : kContextNames[c];
 }
 
 namespace {
@@ -165,8 +173,8 @@ std::string changeContextDescription(int c, const ChangeContextOptions& o) {
 }  // namespace
 
 void removeChangeContextChannels(PointCloud& cloud) {
-  for (int c = 0; c < kChangeContextFeatures; ++c) cloud.removeAttribute(changeContextName(c));
-  cloud.removeAttribute(changeContextName(4, ChangeContextOptions(kDefaultContextRadius, 1.0f)));
+  for (const char* name : kContextNames) cloud.removeAttribute(name);
+  cloud.removeAttribute(kOwnTopName);
 }
 
 bool hasChangeContextChannels(const PointCloud& cloud, const ChangeContextOptions& options) {

@@ -123,9 +123,13 @@ nlohmann::json checkGroundOffset(const EpochPair& pair, const PairPreparation& p
   } catch (const Cancelled&) {
     throw;
   } catch (const Error& e) {
-    logWarning(pair.name2() + ": the ground dz between the epochs is not checked: " + e.what());
-    return nullptr;
+    return groundOffsetUnchecked(pair.name2(), e.what());
   }
+}
+
+nlohmann::json groundOffsetUnchecked(const std::string& epoch2, const std::string& why) {
+  logWarning(epoch2 + ": the ground dz between the epochs is not checked: " + why);
+  return nullptr;
 }
 
 PreparedPair loadPreparedPair(const std::string& path1, const std::string& path2, const PairPreparation& p,

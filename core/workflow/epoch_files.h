@@ -57,6 +57,8 @@ nlohmann::json preparePair(EpochPair& pair, const PairPreparation& preparation, 
 // centre" where the pair is a sample of the file's).
 nlohmann::json checkGroundOffset(const EpochPair& pair, const PairPreparation& preparation,
                                  Progress& progress = noProgress(), const std::string& where = "");
+// Says why the check was not made (a sample with too little ground, or none at all); returns its null.
+nlohmann::json groundOffsetUnchecked(const std::string& epoch2, const std::string& why);
 
 // Per-point integer values from `path`: a text file with one integer per line (blank lines and
 // '#' comments skipped), or any point cloud file, taking its attribute `attribute` (default

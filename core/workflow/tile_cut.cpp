@@ -76,4 +76,12 @@ TileCutSummary cutPairIntoTileFiles(const std::string& path1, const std::string&
   return summary;
 }
 
+double trainingTileSize(std::uint64_t points2, const Box3d& box2) {
+  if (points2 <= kWholeTrainingPoints) return 0;
+  const double w = box2.max.x() - box2.min.x(), h = box2.max.y() - box2.min.y();
+  const double area = std::isfinite(w * h) ? std::max(1.0, w * h) : 1.0;
+  const double side = std::sqrt(kTrainingTilePoints * area / double(points2));
+  return std::max(100.0, 50.0 * std::ceil(side / 50.0));
+}
+
 }  // namespace dc3dcd

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cloud/point_cloud.h"
 #include "common/progress.h"
 
 namespace dc3dcd {
@@ -39,5 +40,17 @@ struct TileCutSummary {
 // tile holds both epochs.
 TileCutSummary cutPairIntoTileFiles(const std::string& path1, const std::string& path2, double tileSize, double buffer,
                                     const std::string& outDir, Progress& progress = noProgress());
+
+// One pair of more epoch-2 points than this is trained on tiles cut on the fly (train and run
+// without --tile-size): read whole it holds ~180 B per point of both epochs until it is indexed
+// (2.05 GB at 1 km², 11 M points), where tiles of about kTrainingTilePoints hold one tile being
+// read beside the resident ones (docs/benchmarks.md, "One big pair, trained on tiles").
+inline constexpr std::uint64_t kWholeTrainingPoints = 3'000'000;
+inline constexpr double kTrainingTilePoints = 1'000'000;
+
+// The tiles' side for training a pair whose epoch 2 has `points2` points over the header's
+// `box2`: 0 (read whole) up to kWholeTrainingPoints; otherwise the side of a square holding about
+// kTrainingTilePoints at the mean density, rounded up to a multiple of 50 m (at least 100 m).
+double trainingTileSize(std::uint64_t points2, const Box3d& box2);
 
 }  // namespace dc3dcd

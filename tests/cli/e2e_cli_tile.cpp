@@ -278,6 +278,40 @@ TEST_CASE("train (E1 E2 | DIR) --tile-size: the model of `tile` then `train DIR`
   CHECK(labelsFile.err.find("epoch-2 attribute") != std::string::npos);
 }
 
+TEST_CASE("run E1 E2 --tile-size: trained on the cut tiles, the pair predicted from its files into one clusters file, scored") {
+  const std::string sim = simulatedPairDir(3, 80), e1 = sim + "/epoch1.las", e2 = sim + "/epoch2.las";
+  // auto holds every tile, as --truth needs them held: the model of the tiles read whole.
+  const std::string options = " --preset " + tinyPresetFile() + " --epochs 2 --seed 5";
+  const std::string trained = tempDir() + "/run_cut_train/model.dc3dcd", run = tempDir() + "/run_cut";
+  REQUIRE(runCli("--quiet train " + e1 + " " + e2 + " --tile-size 40" + options + " -o " + trained).code == 0);
+  const CliResult r = runCli("run " + e1 + " " + e2 + " --tile-size 40 --truth label_ch" + options + " -o " + run +
+                             " --txt " + run + "/clusters.txt");
+  REQUIRE(r.code == 0);
+  CHECK(r.err.find("tiles of 40 m under") != std::string::npos);
+  // --truth label_ch only monitors: the same model.
+  CHECK(slurp(run + "/model.dc3dcd") == slurp(trained));
+  for (const auto& f : fs::directory_iterator(run)) CHECK(f.path().filename().string().find(".tiles-") == std::string::npos);
+  // One clusters file in epoch 2's order, as `predict MODEL E1 E2` writes it.
+  REQUIRE(runCli("--quiet predict " + trained + " " + e1 + " " + e2 + " --txt " + tempDir() + "/run_cut_predict.txt").code == 0);
+  CHECK(slurp(run + "/clusters.txt") == slurp(tempDir() + "/run_cut_predict.txt"));
+  const dc3dcd::PointCloud out = dc3dcd::readCloud(run + "/clusters.las");
+  CHECK_EQ(out.size(), dc3dcd::readCloud(e2).size());
+  CHECK(out.has("cluster_id"));
+  CHECK(fs::exists(run + "/clusters_stats.json"));
+  // Scored over the whole pair with one mapping, as a pair read whole is.
+  const nlohmann::json report = nlohmann::json::parse(slurp(run + "/report.json"));
+  REQUIRE(report["tiles"].size() == 1);
+  CHECK_EQ(report["tiles"][0]["points"].get<std::size_t>(), out.size());
+  CHECK(report["tiles"][0]["mIoU_ch"].get<double>() > 0);
+  CHECK(r.out.find("majority mapping on epoch 2 of") != std::string::npos);
+  // 0 holds the pair whole: the model of `train E1 E2`.
+  const std::string whole = tempDir() + "/run_whole";
+  REQUIRE(runCli("--quiet run " + e1 + " " + e2 + " --tile-size 0" + options + " -o " + whole).code == 0);
+  REQUIRE(runCli("--quiet train " + e1 + " " + e2 + options + " -o " + tempDir() + "/train_whole.dc3dcd").code == 0);
+  CHECK(slurp(whole + "/model.dc3dcd") == slurp(tempDir() + "/train_whole.dc3dcd"));
+  CHECK(slurp(whole + "/model.dc3dcd") != slurp(trained));
+}
+
 TEST_CASE("sliver tiles: train, run and predict DIR name them; the model is the one of the directory without them") {
   // Seed 1's pair reaches y = 6519100.000 in both epochs: cut at 50 m, its 6519100 row is one tile
   // of a point per epoch, the two apart in plan (no pair to train on, nor to predict alone).

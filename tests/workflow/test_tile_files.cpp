@@ -1,10 +1,13 @@
 // A directory of tiles (workflow/tile_files.h): the sliver tiles training leaves out, counted from
-// the files' headers (pointCountOf) in every format a tile may come in.
+// the files' headers (pointCountOf) in every format a tile may come in; and the tiles one big pair
+// is cut into for training (workflow/tile_cut.h: trainingTileSize).
 #include <filesystem>
+#include <limits>
 
 #include "cloud/point_cloud.h"
 #include "io/cloud_io.h"
 #include "testing.h"
+#include "workflow/tile_cut.h"
 #include "workflow/tile_files.h"
 
 using namespace dc3dcd;
@@ -66,4 +69,26 @@ TEST_CASE("slivers: under 1 % of the largest tile's points (either epoch) or und
   const TileSelection one = separateSliverTiles({tileOf("alone", 3, 4)});
   CHECK_EQ(one.kept.size(), std::size_t(1));
   CHECK(one.slivers.empty());
+}
+
+TEST_CASE("training tiles: a pair of more than 3 M epoch-2 points in squares of about 1 M, else whole") {
+  Box3d km;
+  km.min = {842000, 6519000, 100};
+  km.max = {843000, 6520000, 160};
+  CHECK_EQ(trainingTileSize(kWholeTrainingPoints, km), 0.0);  // read whole, as before
+  // The 1 km² simulated pair, 6.2 M epoch-2 points: 1 M in 402 m squares, rounded up to 450.
+  CHECK_EQ(trainingTileSize(6'200'000, km), 450.0);
+  // LiDAR HD's densest 1 km² tiles (40 M points): 158 m, so 200.
+  CHECK_EQ(trainingTileSize(40'000'000, km), 200.0);
+  // A sparse campaign of 3.5 M points over 25 km²: one tile of 2.7 km holds 1 M.
+  Box3d wide = km;
+  wide.max = {847000, 6524000, 160};
+  CHECK_EQ(trainingTileSize(3'500'000, wide), 2700.0);
+  // A header whose box is a line or not finite: the least side, never 0 or NaN.
+  Box3d line = km;
+  line.max.y() = line.min.y();
+  CHECK_EQ(trainingTileSize(5'000'000, line), 100.0);
+  Box3d nan = km;
+  nan.max.x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_EQ(trainingTileSize(5'000'000, nan), 100.0);
 }
