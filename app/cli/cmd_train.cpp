@@ -154,19 +154,24 @@ std::string needsWholePair(TrainCommandOptions& o) {
   if (p.removeOutliers) return "--remove-outliers";
   if (p.reprojectEpoch2) return "--reproject";
   for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
-    if (!labels->empty() && std::filesystem::exists(*labels)) return "labels in a file (" + *labels + ")";
+    if (!labels->empty() && std::filesystem::exists(*labels)) return "labels in a file or directory (" + *labels + ")";
   return "";
 }
 
-// --tile-size's default: a big LAS/LAZ pair cut at trainingTileSize, said; anything else whole.
+// --tile-size's default: a big LAS/LAZ pair, or a directory of LAS/LAZ tiles the largest of which
+// is big, cut at trainingTileSize (of that pair or tile), said; anything else read whole.
 double resolveTrainingTileSize(TrainCommandOptions& o) {
   if (o.tileSize >= 0) return o.tileSize;
-  if (o.inputs.size() != 2 || !StreamedPair::canStream(o.inputs[0], o.inputs[1])) return 0;
-  const CloudInfo epoch2 = inspectLas(o.inputs[1]);
+  std::vector<std::string> files1, files2;
+  for (const PairFiles& f : epochPairsFromArguments(o.inputs)) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
+  if (files2.empty() || !StreamedPair::canStream(files1, files2)) return 0;
+  CloudInfo epoch2;
+  for (const std::string& f : files2)
+    if (CloudInfo i = inspectLas(f); i.pointCount > epoch2.pointCount) epoch2 = std::move(i);
   const double side = trainingTileSize(epoch2.pointCount, epoch2.bounds);
   if (side <= 0) return 0;
   char msg[200];
-  std::snprintf(msg, sizeof msg, "%s has %.1f M points: ", o.inputs[1].c_str(), double(epoch2.pointCount) / 1e6);
+  std::snprintf(msg, sizeof msg, "%s has %.1f M points: ", epoch2.path.c_str(), double(epoch2.pointCount) / 1e6);
   if (const std::string why = needsWholePair(o); !why.empty()) {
     logInfo(msg + ("trained whole (" + why + " needs the pair whole; memory grows with the pair)"));
     return 0;
