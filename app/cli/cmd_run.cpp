@@ -82,7 +82,7 @@ void registerRun(CLI::App& app) {
       job.modelPath = outputPath(o->dir, "model.dc3dcd");
       ProgressBar bar("run");
       SubProgress cutting(bar, 0.0, 0.02), prepare(bar, 0.02, 0.1), train(bar, 0.1, 0.9), predict(bar, 0.9, 1.0);
-      const CutPairForTraining cut(o->train, cutting);
+      const CutPairForTraining cut(o->train, cutting, true);
       TrainingData data = trainingDataOfThisRank(o->train, config, prepare);
       const std::vector<std::vector<std::int32_t>> truth = readTruthPerTile(data, job.truth);
       const TrainJobResult trained = runTrainJob(data, job, train, printEpoch);

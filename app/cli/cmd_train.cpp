@@ -60,7 +60,7 @@ void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o) {
   cmd->add_option("--tile-size", o.tileSize,
                   "One LAS/LAZ pair: cut it into tiles of this size (m) beside the model, as `dc3dcd tile` does, and "
                   "train them as a directory (held --resident-tiles at a time); the tiles are removed afterwards. "
-                  "A directory: each of its tiles cut so (large given tiles: memory bounded by these; disk: a copy). "
+                  "train DIR: each of its tiles cut so (large given tiles: memory bounded by these; disk: a copy). "
                   "0: read whole. Default: a pair of more than 3 M epoch-2 points in tiles of about 1 M, else whole")
       ->check(CLI::NonNegativeNumber);
   addFeatureOptions(cmd, o.job.settings.features);
@@ -185,7 +185,13 @@ double resolveTrainingTileSize(TrainCommandOptions& o) {
 
 }  // namespace
 
-CutPairForTraining::CutPairForTraining(TrainCommandOptions& o, Progress& progress) {
+CutPairForTraining::CutPairForTraining(TrainCommandOptions& o, Progress& progress, bool pairOnly) {
+  if (pairOnly && o.inputs.size() == 1) {
+    if (o.tileSize > 0)
+      throw UsageError("run DIR --tile-size: its outputs are per given tile; cut them with `dc3dcd tile`, or train "
+                       "DIR --tile-size and predict DIR");
+    return;
+  }
   const double tileSize = resolveTrainingTileSize(o);
   if (tileSize == 0) return;  // the option's check refuses sizes < 0; the cut refuses NaN and infinity
   if (const std::string why = needsWholePair(o); why == "under mpirun")

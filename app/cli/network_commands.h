@@ -36,7 +36,7 @@ struct TrainCommandOptions {
 void addTrainOptions(CLI::App* cmd, TrainCommandOptions& o);
 void applyTrainOverrides(TrainCommandOptions& o);
 
-// train/run --tile-size: the pair (E1 E2), or each given tile of a directory, cut as `dc3dcd tile`
+// train/run --tile-size: the pair (E1 E2), or (train) each given tile of a directory, cut as `dc3dcd tile`
 // cuts it (no buffer) into a directory beside the model, which o.inputs then names: trained as
 // that directory is (streamed, --resident-tiles), removed when this goes. The same model as `tile`
 // then `train DIR`; memory bounded by the resident tiles instead of the pair. Without
@@ -45,7 +45,8 @@ void applyTrainOverrides(TrainCommandOptions& o);
 // --reproject, labels or truth in a file: said too).
 class CutPairForTraining {
  public:
-  CutPairForTraining(TrainCommandOptions& o, dc3dcd::Progress& progress);
+  // `pairOnly` (run): a directory is never cut (its outputs are per given tile; --tile-size refused).
+  CutPairForTraining(TrainCommandOptions& o, dc3dcd::Progress& progress, bool pairOnly = false);
   ~CutPairForTraining();
   CutPairForTraining(const CutPairForTraining&) = delete;
   CutPairForTraining& operator=(const CutPairForTraining&) = delete;

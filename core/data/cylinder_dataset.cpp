@@ -116,6 +116,13 @@ std::unique_ptr<DatasetTile> CylinderDataset::buildTile(const EpochPair& pair, c
     tile->handCrafted1 = handCraftedTable(tile->dl0First, options_, name, pair.name1());
     tile->handCrafted2 = handCraftedTable(tile->dl0Second, options_, name, pair.name2());
   }
+  // The cylinders read positions and the tables alone: the dl0 clouds' channels (the source's
+  // dimensions, f0..f9 and the context again) would be half of what a resident tile holds.
+  for (PointCloud* dl0 : {&tile->dl0First, &tile->dl0Second}) {
+    std::vector<std::string> names;
+    for (const AttributeChannel& c : dl0->attributes()) names.push_back(c.info().name);
+    for (const std::string& n : names) dl0->removeAttribute(n);
+  }
   progress.report(0.6, name + ": cylinder trees");
   tile->sampler = std::make_unique<CylinderSampler>(tile->dl0First, tile->dl0Second);
   return tile;
