@@ -148,7 +148,7 @@ namespace {
 
 // Why one pair must be read whole (empty: it may be cut into tiles).
 std::string needsWholePair(TrainCommandOptions& o) {
-  if (ProcessGroup::world().size() > 1) return "under mpirun";
+  if (ProcessGroup::world().size() > 1) return "mpirun";
   const PairPreparation& p = resolvePairPreparation(o.prep);
   if (p.registerEpochs) return "--register";
   if (p.removeOutliers) return "--remove-outliers";
@@ -173,7 +173,7 @@ double resolveTrainingTileSize(TrainCommandOptions& o) {
   char msg[200];
   std::snprintf(msg, sizeof msg, "%s has %.1f M points: ", epoch2.path.c_str(), double(epoch2.pointCount) / 1e6);
   if (const std::string why = needsWholePair(o); !why.empty()) {
-    logInfo(msg + ("trained whole (" + why + " needs the pair whole; memory grows with the pair)"));
+    logInfo(msg + ("read whole, as " + why + " needs (memory grows with the pair)"));
     return 0;
   }
   std::snprintf(msg + std::strlen(msg), sizeof msg - std::strlen(msg),
@@ -194,7 +194,7 @@ CutPairForTraining::CutPairForTraining(TrainCommandOptions& o, Progress& progres
   }
   const double tileSize = resolveTrainingTileSize(o);
   if (tileSize == 0) return;  // the option's check refuses sizes < 0; the cut refuses NaN and infinity
-  if (const std::string why = needsWholePair(o); why == "under mpirun")
+  if (ProcessGroup::world().size() > 1)
     throw UsageError("--tile-size under mpirun: cut the pairs once with `dc3dcd tile`, then train the directory");
   // Labels and truth given as a file are one per point of the whole pair; an attribute
   // (label_ch) travels with the tiles' points.
