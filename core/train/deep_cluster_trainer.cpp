@@ -328,6 +328,13 @@ std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, bool& sa
   const std::uint64_t seed = epochSeed(options_.seed, kOrderStream, epoch);
   if (!parallel() || options_.sharedTiles) {
     std::vector<std::size_t> order = shuffledOrder(grid, seed);
+    if (const std::vector<std::uint32_t> working = workingTiles(epoch); !working.empty()) {
+      std::vector<char> in(data_.tileCount(), 0);
+      for (std::uint32_t t : working) in[t] = 1;
+      const std::vector<CylinderRef>& cylinders = data_.gridCylinders();
+      order.erase(std::remove_if(order.begin(), order.end(), [&](std::size_t i) { return !in[cylinders[i].tile]; }),
+                  order.end());
+    }
     sampled = cap > 0 && order.size() > cap;
     if (sampled) order.resize(cap);
     if (!parallel()) return order;
@@ -355,11 +362,44 @@ std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, bool& sa
   return order;
 }
 
+std::vector<std::uint32_t> DeepClusterTrainer::workingTiles(int epoch) const {
+  const std::size_t cap = std::size_t(std::max(0, options_.config.training.clusterCylinders));
+  const std::size_t T = data_.tileCount(), R = data_.residentCapacity();
+  if (parallel() || !data_.streamed() || cap == 0 || epoch > options_.config.training.epochs) return {};
+  std::vector<std::size_t> cylinders(T, 0);
+  for (const CylinderRef& c : data_.gridCylinders()) ++cylinders[c.tile];
+  const std::vector<std::size_t> order = shuffledOrder(T, deriveSeed(options_.seed, kTileStream));
+  const std::size_t step = std::max<std::size_t>(1, R / 4), start = (std::size_t(epoch - 1) * step) % T;
+  std::vector<std::uint32_t> tiles;
+  std::size_t held = 0;
+  for (std::size_t k = 0; k < T && (tiles.size() < R || held <= cap); ++k) {
+    const std::size_t t = order[(start + k) % T];
+    tiles.push_back(std::uint32_t(t));
+    held += cylinders[t];
+  }
+  return tiles;
+}
+
 std::vector<std::vector<std::size_t>> DeepClusterTrainer::passesByTile(int epoch, const std::vector<std::size_t>& order,
                                                                       std::vector<std::uint32_t>& drawTiles) const {
+  const std::vector<CylinderRef>& grid = data_.gridCylinders();
+  if (const std::vector<std::uint32_t> working = workingTiles(epoch); !working.empty()) {
+    // The window in its order; the steps draw from its last R tiles (the ones resident at its end).
+    std::vector<std::size_t> position(data_.tileCount(), 0);
+    for (std::size_t k = 0; k < working.size(); ++k) position[working[k]] = k;
+    std::vector<std::vector<std::size_t>> passes(working.size());
+    for (std::size_t i : order) passes[position[grid[i].tile]].push_back(i);
+    std::vector<std::uint32_t> sampledTiles;
+    for (std::size_t k = 0; k < working.size(); ++k)
+      if (!passes[k].empty()) sampledTiles.push_back(working[k]);
+    passes.erase(std::remove_if(passes.begin(), passes.end(), [](const std::vector<std::size_t>& p) { return p.empty(); }),
+                 passes.end());
+    const std::size_t draws = std::min(data_.residentCapacity(), sampledTiles.size());
+    drawTiles.assign(sampledTiles.end() - std::ptrdiff_t(draws), sampledTiles.end());
+    return passes;
+  }
   // The sample's tiles in a random order of the epoch seed: the first R (the resident capacity)
   // are the ones the SGD steps draw from, and their passes come last.
-  const std::vector<CylinderRef>& grid = data_.gridCylinders();
   std::vector<std::uint32_t> tiles;
   for (std::size_t i : order) tiles.push_back(grid[i].tile);
   std::sort(tiles.begin(), tiles.end());

@@ -131,6 +131,14 @@ class DeepClusterTrainer {
   // draw from (at most the resident capacity, chosen by the epoch seed), whose passes come last.
   std::vector<std::vector<std::size_t>> passesByTile(int epoch, const std::vector<std::size_t>& order,
                                                      std::vector<std::uint32_t>& drawTiles) const;
+  // A streamed dataset of one process (R of T tiles resident), a training epoch with a sampled
+  // pass: the tiles its sample and steps are drawn from, a window over the tiles in an order of
+  // the seed that moves by a quarter of R each epoch, at least R tiles and enough for the
+  // sample. Epoch e keeps most of epoch e − 1's tiles resident, so about R/4 are read again
+  // instead of nearly every tile (4 km² at R = 12 of 30: 24 loads an epoch). In window order:
+  // the kept tiles first, so the least recently used that a new one releases is one left behind.
+  // Empty otherwise (every tile: the closing clustering, a dataset held whole, mpirun).
+  std::vector<std::uint32_t> workingTiles(int epoch) const;
   void useClassLabels();
   void monitorPredictions(EpochRecord& record);
   std::string labelChecksum() const;

@@ -334,6 +334,33 @@ TEST_CASE("mpirun -np 2 train: data-parallel on the tiles, rank 0 writes one mod
   CHECK(slurp(root + "/truth.err").find("--truth") != std::string::npos);
 }
 
+TEST_CASE("streamed training: each epoch samples a window of tiles that moves a tile at a time, from the seed") {
+  const std::string root = tempDir() + "/streamwindow";
+  fs::create_directories(root);
+  const std::string dir = campaignDir(root);  // 3 tiles
+  // One resident tile, a sample of 4 grid cylinders (one tile holds more): a window of one tile.
+  const std::string train = "--threads 1 train " + dir + " --preset " + tinyPresetFile() +
+                            " --seed 5 --resident-tiles 1 --cluster-cylinders 4 -o " + root;
+  const CliResult r = runCli(train + "/window.dc3dcd --epochs 4");
+  REQUIRE(r.code == 0);
+  // Epochs 1-4: one tile each, the next one loaded (none in epoch 1: the last tile indexed is
+  // still resident). Before, the 4 cylinders came from any tile, and a pass loaded up to 3.
+  for (int e = 1; e <= 4; ++e) {
+    const std::string line = "epoch " + std::to_string(e) + ": clustering pass over 1 of 3 tiles (" +
+                             (e == 1 ? "0" : "1") + " loaded, at most 1 resident); the steps draw from 1";
+    CHECK(r.err.find(line) != std::string::npos);
+  }
+  // The window comes from the seed and the epoch: resumed after epoch 2, the same model.
+  REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 2").code == 0);
+  REQUIRE(runCli(train + "/resumed.dc3dcd --epochs 4 --resume").code == 0);
+  CHECK(slurp(root + "/resumed.dc3dcd") == slurp(root + "/window.dc3dcd"));
+  // Every tile resident: no window, the model of the tiles read whole.
+  const std::string held = "--threads 1 train " + dir + " --preset " + tinyPresetFile() + " --seed 5 --cluster-cylinders 4 -o " + root;
+  REQUIRE(runCli(held + "/held.dc3dcd --epochs 2 --resident-tiles 3").code == 0);
+  REQUIRE(runCli(held + "/whole.dc3dcd --epochs 2 --resident-tiles 0").code == 0);
+  CHECK(slurp(root + "/held.dc3dcd") == slurp(root + "/whole.dc3dcd"));
+}
+
 TEST_CASE("train DIR --resident-tiles: all held is the model of the tiles read whole, one held stays close, resume is exact") {
   const std::string root = tempDir() + "/streamtrain";
   fs::create_directories(root);
