@@ -1,4 +1,5 @@
-// Campaign scale: time and peak memory of `train` and `predict --tile-size` against the area of a
+// Campaign scale: time and peak memory of `train` (its default: a pair of more than 3 M epoch-2
+// points trained on tiles cut on the fly) and `predict --tile-size` against the area of a
 // simulated pair (should be linear in time and flat in memory once the area exceeds a tile), and
 // `mpirun -np 1` against `-np 2` on predict and on training (a directory of 2 tiles, time per epoch). Each step runs the dc3dcd executable as a child;
 // its wall time and peak resident memory (wait4's ru_maxrss) are one JSON line, with bytes per
