@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 
+#include "common/freed_memory.h"
 #include "common/process_group.h"
 #include "eval/tile_eval.h"
 #include "network_commands.h"
@@ -93,8 +94,12 @@ void registerRun(CLI::App& app) {
         if (job.sharedTiles && job.ranks->rank() > 0) return;
       }
       ChangeSegmentationModel model = ChangeSegmentationModel::load(job.modelPath);
-      if (cut.cutOnePair()) return predictCutPair(model, config, cut.pair(), o->dir, o->txt, job, trained.record,
-                                                  resolvePairPreparation(o->train.prep), predict);
+      if (cut.cutOnePair()) {
+        data = TrainingData{};  // its resident tiles (~0.5 GB) are not what the cells are read from
+        returnFreedMemory();
+        return predictCutPair(model, config, cut.pair(), o->dir, o->txt, job, trained.record,
+                              resolvePairPreparation(o->train.prep), predict);
+      }
       const std::string tileDir = (std::filesystem::path(o->dir) / "clusters").string();
       std::vector<PredictOutputs> out;
       for (const PairFiles& f : data.files)

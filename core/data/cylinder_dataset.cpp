@@ -5,11 +5,8 @@
 #include <exception>
 #include <map>
 
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
-
 #include "common/error.h"
+#include "common/freed_memory.h"
 #include "common/log.h"
 #include "data/pyramid.h"
 #include "features/change_context.h"
@@ -73,15 +70,6 @@ CylinderDataset::CylinderDataset(DatasetOptions options, PyramidSpec spec)
 }
 
 namespace {
-
-// Hands the pages freed with a tile's raw pair back to the system. Tiles read again between
-// resident ones leave holes glibc keeps: a 4 km² campaign at 18 resident tiles peaked at
-// 2.34 GB without this, 1.47 GB with it, for ~30 s of system time in 122 reads.
-void returnFreedMemory() {
-#ifdef __GLIBC__
-  malloc_trim(0);
-#endif
-}
 
 std::size_t cloudBytes(const PointCloud& cloud) {
   std::size_t bytes = cloud.positionVector().capacity() * sizeof(float);
@@ -169,6 +157,8 @@ void CylinderDataset::addStreamedTile(const std::string& name, TilePairLoader lo
     const EpochPair pair = loader(load);
     indexTile(buildTile(pair, name, build), pair, std::move(loader));
   }
+  // Tiles read again between resident ones leave holes glibc keeps: a 4 km² campaign at 18
+  // resident tiles peaked at 2.34 GB without this, 1.47 GB with it, for ~30 s of system time.
   returnFreedMemory();
   progress.report(1.0, name + ": indexed");
 }

@@ -1,0 +1,18 @@
+// Hands pages the process has freed back to the system (glibc keeps the holes between live
+// blocks otherwise): after a streamed tile's raw pair is indexed, and after training before a
+// big pair is predicted, so that peak memory is what is live, not what once was.
+#pragma once
+
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
+namespace dc3dcd {
+
+inline void returnFreedMemory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
+
+}  // namespace dc3dcd
