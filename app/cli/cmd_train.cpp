@@ -161,6 +161,7 @@ std::string needsWholePair(TrainCommandOptions& o) {
 // --tile-size's default: a big LAS/LAZ pair, or a directory of LAS/LAZ tiles the largest of which
 // is big, cut at trainingTileSize (of that pair or tile), said; anything else read whole.
 double resolveTrainingTileSize(TrainCommandOptions& o) {
+  if (!std::isfinite(o.tileSize)) throw UsageError("--tile-size: expected a size in m (0: the pair whole), not " + std::to_string(o.tileSize));
   if (o.tileSize >= 0) return o.tileSize;
   std::vector<std::string> files1, files2;
   for (const PairFiles& f : epochPairsFromArguments(o.inputs)) files1.push_back(f.epoch1), files2.push_back(f.epoch2);
@@ -193,7 +194,7 @@ CutPairForTraining::CutPairForTraining(TrainCommandOptions& o, Progress& progres
     return;
   }
   const double tileSize = resolveTrainingTileSize(o);
-  if (tileSize == 0) return;  // the option's check refuses sizes < 0; the cut refuses NaN and infinity
+  if (tileSize == 0) return;  // the option's check refuses sizes < 0, resolveTrainingTileSize NaN and infinity
   if (ProcessGroup::world().size() > 1)
     throw UsageError("--tile-size under mpirun: cut the pairs once with `dc3dcd tile`, then train the directory");
   // Labels and truth given as a file are one per point of the whole pair; an attribute

@@ -310,6 +310,11 @@ TEST_CASE("run E1 E2 --tile-size: trained on the cut tiles, the pair predicted f
   REQUIRE(runCli("--quiet train " + e1 + " " + e2 + options + " -o " + tempDir() + "/train_whole.dc3dcd").code == 0);
   CHECK(slurp(whole + "/model.dc3dcd") == slurp(tempDir() + "/train_whole.dc3dcd"));
   CHECK(slurp(whole + "/model.dc3dcd") != slurp(trained));
+  for (const char* size : {"nan", "inf"}) {
+    const CliResult bad = runCli("run " + e1 + " " + e2 + " --tile-size " + size + options + " -o " + tempDir() + "/run_bad");
+    CHECK(bad.code != 0);
+    CHECK(bad.err.find("--tile-size") != std::string::npos);
+  }
   // run DIR writes per given tile: cutting them again is refused, naming what to do instead.
   const CliResult dir = runCli("run " + cut(e1, e2, "--tile-size 40", "run_cut_dir") + " --tile-size 20" + options + " -o " +
                                tempDir() + "/run_dir_cut");
