@@ -146,6 +146,14 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
 
 namespace {
 
+// Labels or truth given as a file or directory (one value per point of the whole pair, or per
+// given tile), or empty; an attribute (label_ch) travels with the tiles' points.
+std::string labelsInAFile(const TrainCommandOptions& o) {
+  for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
+    if (!labels->empty() && std::filesystem::exists(*labels)) return *labels;
+  return "";
+}
+
 // Why one pair must be read whole (empty: it may be cut into tiles).
 std::string needsWholePair(TrainCommandOptions& o) {
   if (ProcessGroup::world().size() > 1) return "mpirun";
@@ -153,8 +161,7 @@ std::string needsWholePair(TrainCommandOptions& o) {
   if (p.registerEpochs) return "--register";
   if (p.removeOutliers) return "--remove-outliers";
   if (p.reprojectEpoch2) return "--reproject";
-  for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
-    if (!labels->empty() && std::filesystem::exists(*labels)) return "labels in a file or directory (" + *labels + ")";
+  if (const std::string labels = labelsInAFile(o); !labels.empty()) return "labels in a file or directory (" + labels + ")";
   return "";
 }
 
@@ -197,12 +204,9 @@ CutPairForTraining::CutPairForTraining(TrainCommandOptions& o, Progress& progres
   if (tileSize == 0) return;  // the option's check refuses sizes < 0, resolveTrainingTileSize NaN and infinity
   if (ProcessGroup::world().size() > 1)
     throw UsageError("--tile-size under mpirun: cut the pairs once with `dc3dcd tile`, then train the directory");
-  // Labels and truth given as a file are one per point of the whole pair; an attribute
-  // (label_ch) travels with the tiles' points.
-  for (const std::string* labels : {&o.job.truth, &o.job.supervised.labels})
-    if (!labels->empty() && std::filesystem::exists(*labels))
-      throw UsageError("--tile-size with labels in a file (" + *labels +
-                       "): give an epoch-2 attribute such as label_ch, or cut with `dc3dcd tile` and give per-tile labels");
+  if (const std::string labels = labelsInAFile(o); !labels.empty())
+    throw UsageError("--tile-size with labels in a file (" + labels +
+                     "): give an epoch-2 attribute such as label_ch, or cut with `dc3dcd tile` and give per-tile labels");
   dir_ = o.job.modelPath + ".tiles-" + std::to_string(::getpid());
   std::filesystem::remove_all(dir_);
   char size[32];

@@ -320,7 +320,8 @@ void DeepClusterTrainer::requireSameWeights(int epoch) const {
                   " differ from rank 0's (the data-parallel ranks diverged)");
 }
 
-std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, bool& sampled) const {
+std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, const std::vector<std::uint32_t>& working,
+                                                             bool& sampled) const {
   // The pass visits every grid cylinder in a fresh random order, or the first clusterCylinders of
   // that order: a sample whose size, and so the pass's time, does not grow with the area.
   const std::size_t cap = std::size_t(std::max(0, options_.config.training.clusterCylinders));
@@ -328,7 +329,7 @@ std::vector<std::size_t> DeepClusterTrainer::clusteringOrder(int epoch, bool& sa
   const std::uint64_t seed = epochSeed(options_.seed, kOrderStream, epoch);
   if (!parallel() || options_.sharedTiles) {
     std::vector<std::size_t> order = shuffledOrder(grid, seed);
-    if (const std::vector<std::uint32_t> working = workingTiles(epoch); !working.empty()) {
+    if (!working.empty()) {
       std::vector<char> in(data_.tileCount(), 0);
       for (std::uint32_t t : working) in[t] = 1;
       const std::vector<CylinderRef>& cylinders = data_.gridCylinders();
@@ -381,9 +382,10 @@ std::vector<std::uint32_t> DeepClusterTrainer::workingTiles(int epoch) const {
 }
 
 std::vector<std::vector<std::size_t>> DeepClusterTrainer::passesByTile(int epoch, const std::vector<std::size_t>& order,
+                                                                      const std::vector<std::uint32_t>& working,
                                                                       std::vector<std::uint32_t>& drawTiles) const {
   const std::vector<CylinderRef>& grid = data_.gridCylinders();
-  if (const std::vector<std::uint32_t> working = workingTiles(epoch); !working.empty()) {
+  if (!working.empty()) {
     // The window in its order; the steps draw from its last R tiles (the ones resident at its end).
     std::vector<std::size_t> position(data_.tileCount(), 0);
     for (std::size_t k = 0; k < working.size(); ++k) position[working[k]] = k;
@@ -497,14 +499,15 @@ void DeepClusterTrainer::clusterAndLabel(int epoch, EpochRecord& record, Progres
   const auto t0 = Clock::now();
   SubProgress featureProgress(progress, 0.0, 0.75);
   bool sampled = false;
-  const std::vector<std::size_t> order = clusteringOrder(epoch, sampled);
+  const std::vector<std::uint32_t> working = workingTiles(epoch);
+  const std::vector<std::size_t> order = clusteringOrder(epoch, working, sampled);
   record.clusterCylinders = std::int64_t(order.size());
   // A streamed dataset: one pass per tile of the sample, the tiles this epoch's SGD steps draw
   // from last, so that they are still resident when the steps begin.
   const std::size_t loadsBefore = data_.tileLoads();
   std::vector<std::uint32_t> drawTiles;
   const std::vector<std::vector<std::size_t>> passes =
-      data_.streamed() ? passesByTile(epoch, order, drawTiles) : std::vector<std::vector<std::size_t>>{order};
+      data_.streamed() ? passesByTile(epoch, order, working, drawTiles) : std::vector<std::vector<std::size_t>>{order};
   // Only part of the grid voted here: the points outside it get no pseudo-label (−1). A streamed
   // dataset leaves them so too (the nearest voted point's label would need every tile's points).
   const bool partial = sampled || (parallel() && options_.sharedTiles) || data_.streamed();

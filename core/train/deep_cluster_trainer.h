@@ -124,12 +124,15 @@ class DeepClusterTrainer {
   bool changeBalanced() const;
   // Each epoch-2 dl0 row's change-context cell (cluster/change_balance.h), appended to `cells`.
   void appendChangeCells(const NetworkBatch& batch, std::vector<std::uint8_t>& cells) const;
-  // This rank's grid cylinders for the clustering pass of `epoch`, in pass order; `sampled`:
-  // the pass is a sample of the grid (of all ranks' grids).
-  std::vector<std::size_t> clusteringOrder(int epoch, bool& sampled) const;
+  // This rank's grid cylinders for the clustering pass of `epoch`, in pass order, only those of
+  // the `working` tiles where given (workingTiles); `sampled`: the pass is a sample of the grid
+  // (of all ranks' grids).
+  std::vector<std::size_t> clusteringOrder(int epoch, const std::vector<std::uint32_t>& working, bool& sampled) const;
   // A streamed dataset: `order` cut into one pass per tile, and the tiles the SGD steps of `epoch`
-  // draw from (at most the resident capacity, chosen by the epoch seed), whose passes come last.
+  // draw from (at most the resident capacity, chosen by the epoch seed, or the last of the
+  // `working` window), whose passes come last.
   std::vector<std::vector<std::size_t>> passesByTile(int epoch, const std::vector<std::size_t>& order,
+                                                     const std::vector<std::uint32_t>& working,
                                                      std::vector<std::uint32_t>& drawTiles) const;
   // A streamed dataset of one process (R of T tiles resident), a training epoch with a sampled
   // pass: the tiles its sample and steps are drawn from, a window over the tiles in an order of
