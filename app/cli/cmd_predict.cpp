@@ -172,6 +172,18 @@ void printPrediction(const PredictJobResult& r, std::size_t tile, const std::str
   printWritten(out);
 }
 
+PredictJobResult predictPairWhole(ChangeSegmentationModel& model, const ModelConfig& config, const PairFiles& pair,
+                                  const FeatureOptions& features, const PairPreparation& preparation,
+                                  const PredictOutputs& out, nlohmann::json record, const std::string& label,
+                                  Progress& progress) {
+  SubProgress prepare(progress, 0.0, 0.3), predict(progress, 0.3, 1.0);
+  TrainingData data = prepareTrainingData({pair}, config, features, prepare, &preparation);
+  record["config"]["preparation"] = data.preparations[0];
+  PredictJobResult r = runPredictJob(model, data, out, record, predict);
+  printPrediction(r, 0, label, out);
+  return r;
+}
+
 void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds) {
   std::printf("predicted %zu tile%s in %.1f s (statistics %.1f s)\n", tiles, tiles == 1 ? "" : "s", predictSeconds,
               statsSeconds);
@@ -443,15 +455,12 @@ void registerPredict(CLI::App& app) {
       // One tile in memory at a time: its data goes when the next one is read.
       const auto predictAlone = [&](const PairFiles& f, const std::string& label, Progress& tile) {
         return predictTile(f, slivers, [&] {
-          SubProgress prepare(tile, 0.0, 0.3), predict(tile, 0.3, 1.0);
-          TrainingData data = prepareTrainingData({f}, grid, {}, prepare, &preparation);
           const nlohmann::json record = makeRunRecord(
               "predict", model.seed(),
               {{"model", o->model}, {"epoch1", f.epoch1}, {"epoch2", f.epoch2}, {"tile", f.name},
-               {"grid_spacing_m", grid.data.gridSpacing}, {"preparation", data.preparations[0]}, {"config", config}});
+               {"grid_spacing_m", grid.data.gridSpacing}, {"config", config}});
           const PredictOutputs out = tiles ? tileOutputs(o->out, f.name) : o->out;
-          const PredictJobResult r = runPredictJob(model, data, out, record, predict);
-          printPrediction(r, 0, label, out);
+          const PredictJobResult r = predictPairWhole(model, grid, f, {}, preparation, out, record, label, tile);
           predictSeconds += r.predictSeconds;
           statsSeconds += r.statsSeconds;
         });

@@ -40,9 +40,7 @@ void predictCutPair(ChangeSegmentationModel& model, const ModelConfig& config, c
   const auto keep = [&](std::size_t, PredictJobResult& r) { clusters = std::move(r.tiles[0].cluster); };
   // A pair whose cells cannot all be read (a cell with no epoch-1 point) is predicted in one window there.
   const auto whole = [&](const PairFiles& pair, Progress& p) {
-    TrainingData one = prepareTrainingData({pair}, config, job.settings.features, p, &preparation);
-    PredictJobResult r = runPredictJob(model, one, out, record, p);
-    printPrediction(r, 0, pair.epoch2, out);
+    PredictJobResult r = predictPairWhole(model, config, pair, job.settings.features, preparation, out, record, pair.epoch2, p);
     keep(0, r);
     return true;
   };
@@ -111,10 +109,8 @@ void registerRun(CLI::App& app) {
       double predictSeconds = 0, statsSeconds = 0;
       std::size_t alone = 0;
       const auto predictAlone = [&](const PairFiles& f, const PredictOutputs& outputs, Progress& progress) {
-        TrainingData one = prepareTrainingData({f}, config, job.settings.features, progress,
-                                               &resolvePairPreparation(o->train.prep));
-        PredictJobResult r = runPredictJob(model, one, outputs, trained.record, progress);
-        printPrediction(r, 0, "tile " + f.name, outputs);
+        PredictJobResult r = predictPairWhole(model, config, f, job.settings.features, resolvePairPreparation(o->train.prep),
+                                              outputs, trained.record, "tile " + f.name, progress);
         predictSeconds += r.predictSeconds;
         statsSeconds += r.statsSeconds;
         ++alone;

@@ -75,6 +75,13 @@ dc3dcd::TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const dc3dcd
 void printPrediction(const dc3dcd::PredictJobResult& r, std::size_t tile, const std::string& name,
                      const dc3dcd::PredictOutputs& out);
 void printPredictionTime(std::size_t tiles, double predictSeconds, double statsSeconds);
+// One pair read whole (prepared as `preparation` says) and predicted into `out`, said as `label`:
+// the tiles predicted alone (streamed, slivers, a mosaic's misfits) and a pair whose cells cannot
+// all be read. `record` gets the pair's preparation under config.preparation.
+dc3dcd::PredictJobResult predictPairWhole(dc3dcd::ChangeSegmentationModel& model, const dc3dcd::ModelConfig& config,
+                                          const dc3dcd::PairFiles& pair, const dc3dcd::FeatureOptions& features,
+                                          const dc3dcd::PairPreparation& preparation, const dc3dcd::PredictOutputs& out,
+                                          nlohmann::json record, const std::string& label, dc3dcd::Progress& progress);
 // Runs `predict` on `tile`. A sliver (one of `slivers`) is predicted alone when it can be; when it
 // cannot (its epochs a point or two, apart in plan), one warning names it and says its points get
 // no output, and this returns false. Any other tile's error goes on up.
