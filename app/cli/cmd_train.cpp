@@ -130,9 +130,10 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
   const PairPreparation& preparation = resolvePairPreparation(o.prep);
   const bool automatic = o.residentTiles == "auto";
   ResidencyLimits limits;
-  // 512 MiB of tiles (~38 B per point of both epochs: ~14 M points, 1 km² of LiDAR HD) beside
-  // LibTorch's ~0.3 GB, the clustering sample's features and one tile being read: 1.29 GB at
-  // 1 km² (held whole, the model of tiles read whole), 1.47 GB at 4 km² (docs/benchmarks.md).
+  // 512 MiB of tiles (~27 B per point of both epochs: ~19 M points) beside LibTorch's ~0.3 GB,
+  // the steps, and a tile being read in the pass (~0.5 GB while its raw points and features are
+  // live): 4 km² (12 tiles of 400 m, 475 MiB) peaks at 1.56 GB; 384 MiB (9 tiles) at 1.33 GB,
+  // but its smaller window gave a worse model (docs/benchmarks.md, "One big pair").
   if (automatic) limits.bytes = std::size_t(512) << 20;
   else limits.tiles = std::size_t(std::stoul(o.residentTiles));
   // These read the raw points of every tile during training.

@@ -9,6 +9,7 @@
 #include "cluster/cluster_weights.h"
 #include "cluster/streaming_kmeans.h"
 #include "common/error.h"
+#include "common/freed_memory.h"
 #include "common/log.h"
 #include "common/stopwatch.h"
 #include "data/batch_queue.h"
@@ -297,8 +298,14 @@ EpochRecord DeepClusterTrainer::runEpoch(int epoch, Progress& progress) {
   run.setPhase(epoch, 0.0, 0.3, "clustering");
   clusterAndLabel(epoch, record, run);
   monitor(record);
+  // glibc keeps what the pass freed (its batches and tile loads, in its workers' arenas, and
+  // the heap's top up to keepFreedMemory's 1 GB), and the steps do not reuse all of it: a
+  // streamed dataset hands it back between the phases, so that its peak is one phase's (4 km²,
+  // 12 tiles resident: 1.66 → 1.42 GB over 6 epochs).
+  if (data_.streamed()) returnFreedMemory();
   run.setPhase(epoch, 0.3, 1.0, "training");
   trainOneEpoch(epoch, record, run);
+  if (data_.streamed()) returnFreedMemory();
   record.totalSeconds = secondsSince(t0);
   return record;
 }
