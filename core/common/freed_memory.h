@@ -1,6 +1,7 @@
 // Hands pages the process has freed back to the system (glibc keeps the holes between live
-// blocks otherwise): after a streamed tile's raw pair is indexed, and after training before a
-// big pair is predicted, so that peak memory is what is live, not what once was.
+// blocks otherwise): after a streamed tile's raw pair is read, between a streamed training's
+// clustering pass and its steps, and after training before a big pair is predicted, so that
+// peak memory is what is live, not what once was.
 #pragma once
 
 #ifdef __GLIBC__
