@@ -1,5 +1,6 @@
 #include "cloud/point_cloud.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -125,6 +126,14 @@ void PointCloud::removeAttribute(const std::string& name) {
       attributes_.erase(it);
       return;
     }
+}
+
+void PointCloud::retainAttributes(const std::vector<std::string>& names) {
+  attributes_.erase(std::remove_if(attributes_.begin(), attributes_.end(),
+                                   [&](const AttributeChannel& a) {
+                                     return std::find(names.begin(), names.end(), a.name()) == names.end();
+                                   }),
+                    attributes_.end());
 }
 
 PointCloud PointCloud::subset(const std::vector<std::uint32_t>& indices) const {

@@ -139,6 +139,8 @@ class PointCloud {
     return out;
   }
   void removeAttribute(const std::string& name);
+  // Drops every channel not named in `names` (names the cloud lacks are ignored).
+  void retainAttributes(const std::vector<std::string>& names);
   std::vector<AttributeChannel>& attributes() { return attributes_; }
   const std::vector<AttributeChannel>& attributes() const { return attributes_; }
 

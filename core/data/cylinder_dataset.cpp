@@ -35,26 +35,32 @@ std::vector<std::int32_t> voxelMajorityLabels(const AttributeChannel& raw, const
   return out;
 }
 
-// Per dl0 point, the input columns after the constant 1: f0..f9, then the change context.
-std::vector<float> handCraftedTable(const PointCloud& dl0, const DatasetOptions& options, const std::string& tileName,
-                                    const std::string& epoch) {
-  std::vector<std::string> names;
-  for (int c = 0; c < CylinderDataset::kHandCraftedChannels; ++c) names.push_back(featureName(c));
-  for (int c = 0; options.changeContext && c < kChangeContextFeatures; ++c)
-    names.push_back(changeContextName(c, options.changeContextOptions));
+// Per dl0 point, the input columns after the constant 1 (datasetInputChannels), row-major: each
+// channel of the raw epoch reduced over its voxels (as gridSubsample reduces it) into the table in
+// turn, never a dl0 cloud of all of them at once.
+std::vector<float> handCraftedTable(const PointCloud& raw, const std::vector<std::uint32_t>& voxelOf, std::size_t voxels,
+                                    const DatasetOptions& options, const std::string& tileName, const std::string& epoch) {
+  const std::vector<std::string> names = datasetInputChannels(options);
   const std::size_t f = names.size();
-  std::vector<float> table(dl0.size() * f);
-  for (std::size_t c = 0; c < f; ++c) {
-    const AttributeChannel* channel = dl0.find(names[c]);
+  std::vector<float> table(voxels * f);
+  reduceChannelsOverVoxels(raw, voxelOf, voxels, names, [&](std::size_t c, const AttributeChannel* channel) {
     if (!channel)
       throwFileError(tileName, epoch + " has no " + (c < std::size_t(CylinderDataset::kHandCraftedChannels) ? "hand-crafted feature" : "change context") + " channel '" +
                                    names[c] + "' (compute the features first, or train without them)");
-    for (std::size_t i = 0; i < dl0.size(); ++i) table[i * f + c] = float(channel->value(i));
-  }
+    for (std::size_t i = 0; i < voxels; ++i) table[i * f + c] = float(channel->value(i));
+  });
   return table;
 }
 
 }  // namespace
+
+std::vector<std::string> datasetInputChannels(const DatasetOptions& options) {
+  std::vector<std::string> names;
+  for (int c = 0; options.handCraftedFeatures && c < CylinderDataset::kHandCraftedChannels; ++c) names.push_back(featureName(c));
+  for (int c = 0; options.handCraftedFeatures && options.changeContext && c < kChangeContextFeatures; ++c)
+    names.push_back(changeContextName(c, options.changeContextOptions));
+  return names;
+}
 
 int CylinderDataset::handCraftedChannels() const {
   return options_.handCraftedFeatures ? kHandCraftedChannels + (options_.changeContext ? kChangeContextFeatures : 0) : 0;
@@ -87,30 +93,25 @@ std::size_t DatasetTile::residentBytes() const {
          sizeof(float) * (handCrafted1.capacity() + handCrafted2.capacity());
 }
 
-std::unique_ptr<DatasetTile> CylinderDataset::buildTile(const EpochPair& pair, const std::string& name,
-                                                        Progress& progress) const {
+std::unique_ptr<DatasetTile> CylinderDataset::buildTile(const EpochPair& pair, const std::string& name, Progress& progress,
+                                                        const std::function<void()>& epoch1Done) const {
   auto tile = std::make_unique<DatasetTile>();
   tile->name = name;
   progress.report(0.0, name + ": grid subsampling (dl0)");
-  GridSubsampling s1 = gridSubsample(pair.epoch1(), options_.firstGridSize);
-  progress.checkCancel();
-  GridSubsampling s2 = gridSubsample(pair.epoch2(), options_.firstGridSize);
-  progress.checkCancel();
-  tile->dl0First = std::move(s1.cloud);
-  tile->dl0Second = std::move(s2.cloud);
-  tile->voxelOfRaw1 = std::move(s1.voxelOf);
-  tile->voxelOfRaw2 = std::move(s2.voxelOf);
-  if (options_.handCraftedFeatures) {
-    tile->handCrafted1 = handCraftedTable(tile->dl0First, options_, name, pair.name1());
-    tile->handCrafted2 = handCraftedTable(tile->dl0Second, options_, name, pair.name2());
-  }
-  // The cylinders read positions and the tables alone: the dl0 clouds' channels (the source's
-  // dimensions, f0..f9 and the context again) would be half of what a resident tile holds.
-  for (PointCloud* dl0 : {&tile->dl0First, &tile->dl0Second}) {
-    std::vector<std::string> names;
-    for (const AttributeChannel& c : dl0->attributes()) names.push_back(c.info().name);
-    for (const std::string& n : names) dl0->removeAttribute(n);
-  }
+  // The dl0 clouds hold positions alone: the cylinders read them and the input tables. A dl0
+  // cloud with every channel (the source's dimensions, f0..f9 and the context again) would be
+  // half of what a resident tile holds, and lived beside the raw pair at a streamed read's peak.
+  const auto dl0Of = [&](const PointCloud& raw, const std::string& epoch, PointCloud& dl0, std::vector<std::uint32_t>& voxelOf,
+                         std::vector<float>& table) {
+    GridSubsampling s = gridSubsamplePoints(raw, options_.firstGridSize);
+    dl0 = std::move(s.cloud);
+    voxelOf = std::move(s.voxelOf);
+    if (options_.handCraftedFeatures) table = handCraftedTable(raw, voxelOf, dl0.size(), options_, name, epoch);
+    progress.checkCancel();
+  };
+  dl0Of(pair.epoch1(), pair.name1(), tile->dl0First, tile->voxelOfRaw1, tile->handCrafted1);
+  if (epoch1Done) epoch1Done();
+  dl0Of(pair.epoch2(), pair.name2(), tile->dl0Second, tile->voxelOfRaw2, tile->handCrafted2);
   progress.report(0.6, name + ": cylinder trees");
   tile->sampler = std::make_unique<CylinderSampler>(tile->dl0First, tile->dl0Second);
   return tile;
@@ -154,8 +155,9 @@ void CylinderDataset::addStreamedTile(const std::string& name, TilePairLoader lo
   if (!loader) throw Error("dataset: tile " + name + ": no loader (internal)");
   SubProgress load(progress, 0.0, 0.7), build(progress, 0.7, 1.0);
   {
-    const EpochPair pair = loader(load);
-    indexTile(buildTile(pair, name, build), pair, std::move(loader));
+    EpochPair pair = loader(load);
+    std::unique_ptr<DatasetTile> tile = buildTile(pair, name, build, [&] { pair.epoch1() = PointCloud(); });
+    indexTile(std::move(tile), pair, std::move(loader));
   }
   // Tiles read again between resident ones leave holes glibc keeps: a 4 km² campaign at 18
   // resident tiles peaked at 2.34 GB without this, 1.47 GB with it, for ~30 s of system time.
@@ -202,8 +204,8 @@ std::shared_ptr<const DatasetTile> CylinderDataset::acquire(std::uint32_t t) con
   releaseBeyond(capacity_ - 1, t);  // room first: the peak is capacity_ tiles
   std::unique_ptr<DatasetTile> tile;
   {
-    const EpochPair pair = e.loader(noProgress());
-    tile = buildTile(pair, e.name, noProgress());
+    EpochPair pair = e.loader(noProgress());
+    tile = buildTile(pair, e.name, noProgress(), [&] { pair.epoch1() = PointCloud(); });
   }
   returnFreedMemory();
   if (tile->dl0Second.size() != e.dl0Points2)

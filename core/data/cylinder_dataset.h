@@ -65,6 +65,11 @@ struct DatasetOptions {
   AugmentOptions augmentation;
 };
 
+// The point channels a dataset reads from its pairs, after the constant 1 of the input: f0..f9,
+// then the change context (none without hand-crafted features). With the label attribute, all a
+// tile is built from: a loader may drop the rest before it computes them.
+std::vector<std::string> datasetInputChannels(const DatasetOptions& options);
+
 // One tile: everything the pipeline needs from an EpochPair, kept after the raw clouds are gone.
 struct DatasetTile {
   std::string name;
@@ -184,7 +189,10 @@ class CylinderDataset {
     std::shared_ptr<const DatasetTile> resident;
     std::uint64_t lastUse = 0;
   };
-  std::unique_ptr<DatasetTile> buildTile(const EpochPair& pair, const std::string& name, Progress& progress) const;
+  // `epoch1Done` (optional) is called once epoch 1's dl0 is built: a streamed read frees its raw
+  // epoch 1 there rather than hold it through epoch 2's.
+  std::unique_ptr<DatasetTile> buildTile(const EpochPair& pair, const std::string& name, Progress& progress,
+                                         const std::function<void()>& epoch1Done = {}) const;
   void indexTile(std::unique_ptr<DatasetTile> tile, const EpochPair& pair, TilePairLoader loader);
   // The tile, loaded if it is not resident (then the least recently used beyond the capacity is
   // released). Thread-safe.

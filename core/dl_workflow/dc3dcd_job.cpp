@@ -81,14 +81,22 @@ TrainingData streamedTrainingData(const std::vector<PairFiles>& files, const Mod
   data.dataset->setResidencyLimits(limits);
   const std::optional<PairPreparation> prepare = preparation ? std::optional<PairPreparation>(*preparation) : std::nullopt;
   const NetworkConfig network = config.network;
+  // What a tile is built from; the source's other dimensions (~26 B a point of LAS 1.2) would
+  // stay beside the features while they are computed, in the pass's peak.
+  std::vector<std::string> kept = datasetInputChannels(data.dataset->options());
+  kept.push_back(data.dataset->options().labelAttribute);
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t t = 0; t < files.size(); ++t) {
     auto record = std::make_shared<nlohmann::json>(nlohmann::json::object());
     const PairFiles f = files[t];
-    TilePairLoader load = [f, prepare, network, features, record](Progress& p) {
+    TilePairLoader load = [f, prepare, network, features, record, kept](Progress& p) {
       SubProgress read(p, 0.0, 0.5), compute(p, 0.5, 1.0);
       EpochPair pair = loadEpochPair(f.epoch1, f.epoch2, read);
       if (prepare) *record = preparePair(pair, *prepare, read);
+      for (PointCloud* epoch : {&pair.epoch1(), &pair.epoch2()}) {
+        epoch->retainAttributes(kept);
+        epoch->dropSourceGrid();  // the records of a grid finer than float: for writing, not training
+      }
       ensureNetworkInputs(pair, network, features, compute);
       return pair;
     };

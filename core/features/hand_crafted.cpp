@@ -157,6 +157,25 @@ FeatureSet computeHandCraftedFeatures(const EpochPair& pair, WhichEpoch which, c
                                     progress);
 }
 
+void recomputeNeighbourhoodFeatures(FeatureSet& features, const float* xyz, const std::vector<std::uint32_t>& which,
+                                    const float* wider, std::size_t widerCount, const FeatureOptions& o) {
+  if (which.empty()) return;
+  const KdTree tree(wider, widerCount, 3);
+  std::vector<std::uint32_t> idx(std::size_t(o.knn));
+  std::vector<float> dist(std::size_t(o.knn));
+  for (const std::uint32_t i : which) {
+    if (i >= features.count) throw Error("hand-crafted features: a point past the cloud (internal)");
+    const float* p = xyz + 3 * std::size_t(i);
+    const std::size_t found = tree.knn(p, std::size_t(o.knn), idx.data(), dist.data());
+    // The point itself (or one at its place: the same z) comes first: neighbourhoodFeatures
+    // reads its own z there.
+    if (!found || dist[0] != 0.0f) throw Error("hand-crafted features: the wider cloud lacks a point of the part (internal)");
+    const std::array<float, 8> f = neighbourhoodFeatures(wider, idx[0], idx.data(), found);
+    std::copy(f.begin(), f.end(), features.values.data() + kHandCraftedFeatures * std::size_t(i));
+    if (!features.reach.empty()) features.reach[i] = std::sqrt(dist[found - 1]);
+  }
+}
+
 void addFeatureChannels(PointCloud& cloud, const FeatureSet& features) {
   if (features.count != cloud.size() || features.values.size() != features.count * kHandCraftedFeatures)
     throw Error("hand-crafted features: " + std::to_string(features.count) + " feature rows for a cloud of " +

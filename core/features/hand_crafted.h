@@ -83,6 +83,14 @@ FeatureSet computeHandCraftedFeatures(const float* xyz, std::size_t count, const
                                       std::size_t otherCount, const FeatureOptions& options = {},
                                       Progress& progress = noProgress());
 
+// f0-f7 (and the reach, with keepReach) of the points `which` of the cloud `xyz` that `features`
+// were computed on, again, their k nearest neighbours sought in `wider`: a larger part of the same
+// epoch on the same origin, holding each of those points. f8 and f9 stay. How a part of a cloud
+// whose neighbourhoods pass its edge at a few points gets the wider cloud's f0-f7 there, without
+// its other points computed again.
+void recomputeNeighbourhoodFeatures(FeatureSet& features, const float* xyz, const std::vector<std::uint32_t>& which,
+                                    const float* wider, std::size_t widerCount, const FeatureOptions& options);
+
 // Writes float32 channels f0..f9 (with descriptions) so the LAS/PLY writers export them as extra
 // dimensions. Throws Error when the sizes differ.
 void addFeatureChannels(PointCloud& cloud, const FeatureSet& features);

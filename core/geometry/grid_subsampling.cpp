@@ -76,6 +76,34 @@ void reduceAttribute(const AttributeChannel& in, AttributeChannel& out, const Vo
   }
 }
 
+// The runs of a subsampling rebuilt from its voxel map by a counting sort: input order inside a
+// voxel, as groupByVoxel's stable sort leaves it, so that a reduction sees the same values in the
+// same order (the same sums).
+VoxelRuns runsOf(const std::vector<std::uint32_t>& voxelOf, std::size_t voxels) {
+  VoxelRuns runs;
+  runs.start.assign(voxels + 1, 0);
+  for (const std::uint32_t v : voxelOf) {
+    if (v >= voxels) throw Error("grid subsampling: a voxel index past the voxels (internal)");
+    ++runs.start[v + 1];
+  }
+  for (std::size_t v = 0; v < voxels; ++v) runs.start[v + 1] += runs.start[v];
+  std::vector<std::uint32_t> next(runs.start.begin(), runs.start.end() - 1);
+  runs.order.resize(voxelOf.size());
+  for (std::size_t i = 0; i < voxelOf.size(); ++i) runs.order[next[voxelOf[i]]++] = std::uint32_t(i);
+  return runs;
+}
+
+GridSubsampling pointsOf(const PointCloud& cloud, const VoxelRuns& runs) {
+  GridSubsampling result;
+  result.cloud.setOrigin(cloud.origin());
+  result.cloud.header() = cloud.header();
+  result.cloud.positionVector() = barycentres(cloud.positions(), runs);
+  result.voxelOf.resize(cloud.size());
+  for (std::size_t v = 0; v + 1 < runs.start.size(); ++v)
+    for (std::uint32_t k = runs.start[v]; k < runs.start[v + 1]; ++k) result.voxelOf[runs.order[k]] = std::uint32_t(v);
+  return result;
+}
+
 }  // namespace
 
 bool isRealValuedAttribute(const AttributeInfo& info) {
@@ -89,15 +117,30 @@ bool isRealValuedAttribute(const AttributeInfo& info) {
 
 GridSubsampling gridSubsample(const PointCloud& cloud, double voxelSize) {
   const VoxelRuns runs = groupByVoxel(cloud.positions(), cloud.size(), voxelSize, cloud.origin());
-  GridSubsampling result;
-  result.cloud.setOrigin(cloud.origin());
-  result.cloud.header() = cloud.header();
-  result.cloud.positionVector() = barycentres(cloud.positions(), runs);
+  GridSubsampling result = pointsOf(cloud, runs);
   for (const auto& a : cloud.attributes()) reduceAttribute(a, result.cloud.addAttribute(a.info()), runs);
-  result.voxelOf.resize(cloud.size());
-  for (std::size_t v = 0; v + 1 < runs.start.size(); ++v)
-    for (std::uint32_t k = runs.start[v]; k < runs.start[v + 1]; ++k) result.voxelOf[runs.order[k]] = std::uint32_t(v);
   return result;
+}
+
+GridSubsampling gridSubsamplePoints(const PointCloud& cloud, double voxelSize) {
+  return pointsOf(cloud, groupByVoxel(cloud.positions(), cloud.size(), voxelSize, cloud.origin()));
+}
+
+void reduceChannelsOverVoxels(const PointCloud& cloud, const std::vector<std::uint32_t>& voxelOf, std::size_t voxels,
+                              const std::vector<std::string>& names,
+                              const std::function<void(std::size_t, const AttributeChannel*)>& take) {
+  if (voxelOf.size() != cloud.size()) throw Error("grid subsampling: a voxel map of another cloud (internal)");
+  const VoxelRuns runs = runsOf(voxelOf, voxels);
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const AttributeChannel* in = cloud.find(names[c]);
+    if (!in) {
+      take(c, nullptr);
+      continue;
+    }
+    AttributeChannel out(in->info(), voxels);
+    reduceAttribute(*in, out, runs);
+    take(c, &out);
+  }
 }
 
 std::vector<float> gridSubsamplePositions(const float* xyz, std::size_t count, double voxelSize,

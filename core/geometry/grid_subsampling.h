@@ -7,6 +7,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <vector>
 
 #include "cloud/point_cloud.h"
@@ -20,6 +22,16 @@ struct GridSubsampling {
 
 // Voxels are ordered by their (x, y, z) key, so the result does not depend on input order.
 GridSubsampling gridSubsample(const PointCloud& cloud, double voxelSize);
+// Positions and the voxel map alone, no channel reduced.
+GridSubsampling gridSubsamplePoints(const PointCloud& cloud, double voxelSize);
+
+// The channels `names` of `cloud` reduced over the voxels of its subsampling (voxelOf, `voxels`
+// of them) as gridSubsample reduces them, handed to `take` one at a time with their index in
+// `names`: a table of a few channels built without a subsampled cloud of all of them at once.
+// Names the cloud lacks are handed as nullptr.
+void reduceChannelsOverVoxels(const PointCloud& cloud, const std::vector<std::uint32_t>& voxelOf, std::size_t voxels,
+                              const std::vector<std::string>& names,
+                              const std::function<void(std::size_t, const AttributeChannel*)>& take);
 
 // Positions only, on interleaved float xyz in the frame whose origin is `origin` (for the network
 // pyramid, where points are already cylinder-normalised: pass origin = 0 and the grid is aligned

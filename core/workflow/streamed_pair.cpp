@@ -269,42 +269,60 @@ PointCloud StreamedPair::readWindow(int epoch, double x0, double y0, double x1, 
 EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& progress,
                                std::vector<std::uint32_t>* fileOf2, std::vector<std::uint32_t>* pointOf2) const {
   const double x0 = tile.x0 - buffer, y0 = tile.y0 - buffer, x1 = tile.x0 + tile.size + buffer, y1 = tile.y0 + tile.size + buffer;
-  // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the read window
-  // (closer than its edge), f9 where the stability radius does: a margin beyond the radius,
-  // doubled until every point of the tile and its buffer has its neighbours inside.
-  // The change context's own-epoch top reaches as far (a few metres, within the margin's 5).
+  // The window is read with a margin beyond the stability radius, so that f9 of every point of
+  // the tile and its buffer is the whole cloud's; the change context's own-epoch top reaches as
+  // far (a few metres, within the margin's 5). f0-f7 below.
   const double reach = std::max(options_.radius, changeContext_ ? contextOptions_.ownTopRadius : 0.0f);
-  double margin = features_ ? reach + 5.0 : 0.0;
-  for (;;) {
+  const double margin = features_ ? reach + 5.0 : 0.0;
+  const auto inside = [&](const PointCloud& c, std::size_t i) {
+    const double x = absolute(c, i, 0), y = absolute(c, i, 1);
+    return x >= x0 && x < x1 && y >= y0 && y < y1;
+  };
+  // A window over the whole pair holds every neighbour.
+  const auto coversPair = [&](double m) {
+    return x0 - m <= pairBox_.min.x() && y0 - m <= pairBox_.min.y() && x1 + m > pairBox_.max.x() && y1 + m > pairBox_.max.y();
+  };
+  // Of `points` (of the tile and its buffer), those whose k nearest neighbours may pass the edge
+  // of the window read with margin `m`.
+  const auto pastEdge = [&](const PointCloud& c, const FeatureSet& f, const std::vector<std::uint32_t>& points, double m) {
+    std::vector<std::uint32_t> out;
+    if (coversPair(m)) return out;
+    for (const std::uint32_t i : points) {
+      const double x = absolute(c, i, 0), y = absolute(c, i, 1);
+      const double edge = std::min({x - (x0 - m), x1 + m - x, y - (y0 - m), y1 + m - y});
+      if (!(f.reach[i] < edge)) out.push_back(i);
+    }
+    return out;
+  };
+  {
     PointCloud e[2];
     std::vector<std::uint32_t> fileOf, pointOf;
     for (int k = 0; k < 2; ++k)
       e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress, k == 1 ? &fileOf : nullptr,
                         k == 1 && pointOf2 ? &pointOf : nullptr);
-    // A window over the whole pair holds every neighbour.
-    const bool whole = x0 - margin <= pairBox_.min.x() && y0 - margin <= pairBox_.min.y() &&
-                       x1 + margin > pairBox_.max.x() && y1 + margin > pairBox_.max.y();
-    bool complete = true;
     for (int k = 0; k < 2 && features_; ++k) {
       if (hasFeatureChannels(e[k]) || e[k].empty() || e[1 - k].empty()) continue;
       FeatureOptions o = options_;
       o.givenDtm = &dtm_[std::size_t(k)];
       o.keepReach = true;
-      const FeatureSet f = computeHandCraftedFeatures(e[k], e[1 - k], o, progress);
-      for (std::size_t i = 0; i < e[k].size() && complete && !whole; ++i) {
-        const double x = absolute(e[k], i, 0), y = absolute(e[k], i, 1);
-        if (!(x >= x0 && x < x1 && y >= y0 && y < y1)) continue;
-        const double edge = std::min({x - (x0 - margin), x1 + margin - x, y - (y0 - margin), y1 + margin - y});
-        complete = f.reach[i] < edge;
+      FeatureSet f = computeHandCraftedFeatures(e[k], e[1 - k], o, progress);
+      std::vector<std::uint32_t> tilePoints;
+      for (std::size_t i = 0; i < e[k].size(); ++i)
+        if (inside(e[k], i)) tilePoints.push_back(std::uint32_t(i));
+      // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the window
+      // (closer than its edge); the few whose neighbourhood passes it take theirs from the epoch
+      // read again with the margin doubled, until none does. f8 is the campaign's DTM, and f9's
+      // radius is inside the margin: neither changes.
+      std::vector<std::uint32_t> past = pastEdge(e[k], f, tilePoints, margin);
+      for (double wider = margin; !past.empty();) {
+        wider *= 2;
+        logInfo("tile " + tile.name + ": " + std::to_string(past.size()) + " point" + (past.size() > 1 ? "s'" : "'s") +
+                " neighbours reach beyond the window; theirs from a " + std::to_string(int(wider)) + " m margin");
+        const PointCloud more = readWindow(k, x0 - wider, y0 - wider, x1 + wider, y1 + wider, progress);
+        recomputeNeighbourhoodFeatures(f, e[k].positions(), past, more.positions(), more.size(), o);
+        past = pastEdge(e[k], f, past, wider);
       }
-      if (!complete) break;
       addFeatureChannels(e[k], f);
-    }
-    if (!complete) {
-      margin *= 2;
-      logInfo("tile " + tile.name + ": a point's neighbours reach beyond the window; reading it again with a " +
-              std::to_string(int(margin)) + " m margin");
-      continue;
     }
     // f8 comes from the campaign's DTM and f9 is complete 5 m inside the margin, so the context
     // of a point of the tile and its buffer (epoch 1's f8, its own f9 or top within a few metres)
@@ -314,19 +332,17 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
     // The margin served the features only: the window is the tile and its buffer.
     for (int k = 0; k < 2; ++k) {
       PointCloud& c = e[k];
-      std::vector<std::uint32_t> inside;
-      for (std::size_t i = 0; i < c.size(); ++i) {
-        const double x = absolute(c, i, 0), y = absolute(c, i, 1);
-        if (x >= x0 && x < x1 && y >= y0 && y < y1) inside.push_back(std::uint32_t(i));
-      }
-      if (inside.size() < c.size()) c = c.subset(inside);
+      std::vector<std::uint32_t> kept;
+      for (std::size_t i = 0; i < c.size(); ++i)
+        if (inside(c, i)) kept.push_back(std::uint32_t(i));
+      if (kept.size() < c.size()) c = c.subset(kept);
       if (k == 1 && fileOf2) {
         fileOf2->clear();
-        for (const std::uint32_t i : inside) fileOf2->push_back(fileOf[i]);
+        for (const std::uint32_t i : kept) fileOf2->push_back(fileOf[i]);
       }
       if (k == 1 && pointOf2) {
         pointOf2->clear();
-        for (const std::uint32_t i : inside) pointOf2->push_back(pointOf[i]);
+        for (const std::uint32_t i : kept) pointOf2->push_back(pointOf[i]);
       }
     }
     if (e[0].empty() || e[1].empty())

@@ -12,6 +12,7 @@
 #include "../data/synthetic_scene.h"
 #include "../train/tiny_network.h"
 #include "common/error.h"
+#include "common/log.h"
 #include "dl_workflow/dc3dcd_job.h"
 #include "features/change_context.h"
 #include "io/cloud_io.h"
@@ -60,9 +61,27 @@ std::vector<std::int32_t> predictTiled(ChangeSegmentationModel& model, const Epo
   return cluster;
 }
 
+// A wire 30 m above the scene across its middle, a point every 6 m: each wire point's 10 nearest
+// neighbours are wire points up to 30 m away, past any window's first margin.
+void addWire(PointCloud& epoch) {
+  Eigen::Vector3f lo = epoch.offsetAt(0), hi = lo;
+  for (std::size_t i = 0; i < epoch.size(); ++i) lo = lo.cwiseMin(epoch.offsetAt(i)), hi = hi.cwiseMax(epoch.offsetAt(i));
+  const std::size_t n = std::size_t((hi.x() - lo.x() - 2) / 6);
+  std::vector<std::uint32_t> ids(n);
+  for (std::size_t i = 0; i < n; ++i) ids[i] = std::uint32_t(i);
+  PointCloud wire = epoch.subset(ids);  // the channels of the epoch's first points
+  for (std::size_t i = 0; i < n; ++i) {
+    wire.positionVector()[3 * i] = lo.x() + 1.0f + 6.0f * float(i);
+    wire.positionVector()[3 * i + 1] = 0.5f * (lo.y() + hi.y()) + 0.3f;
+    wire.positionVector()[3 * i + 2] = hi.z() + 30.0f;
+  }
+  epoch.append(wire, ids);
+}
+
 // The scene written as `e1.<ext>`, `e2.<ext>`; epoch 2 carries its point's index (point_id).
-std::pair<std::string, std::string> writeScene(const std::string& ext) {
+std::pair<std::string, std::string> writeScene(const std::string& ext, bool wire = false) {
   EpochPair pair = scene(false);
+  if (wire) addWire(pair.epoch2());
   std::vector<std::uint32_t> id(pair.epoch2().size());
   for (std::size_t i = 0; i < id.size(); ++i) id[i] = std::uint32_t(i);
   pair.epoch2().add<std::uint32_t>("point_id", id);
@@ -259,6 +278,31 @@ TEST_CASE("streamed tiles: DTMs built in strips of rows narrower than the raster
         }
       }
   }
+  CHECK_EQ(compared, whole.epoch2().size());
+  CHECK_EQ(differs, std::size_t(0));
+}
+
+TEST_CASE("streamed tiles: points whose neighbours pass the window's margin (a wire above the scene) get the whole pair's features") {
+  const auto [p1, p2] = writeScene("las", true);
+  EpochPair whole = loadEpochPair(p1, p2);
+  REQUIRE(ensureFeatureChannels(whole, FeatureOptions{}));
+  const StreamedPair stream(p1, p2, 45, true);
+  std::size_t widened = 0, compared = 0, differs = 0;
+  setLogSink([&](LogLevel, const std::string& m) { widened += m.find("neighbours reach beyond the window") != std::string::npos; });
+  for (const PlanTile& tile : stream.tiles()) {
+    const EpochPair window = stream.window(tile, 0);
+    const std::vector<std::uint32_t> ids = pointIds(window.epoch2());
+    for (std::size_t i = 0; i < ids.size(); ++i, ++compared)
+      for (int f = 0; f < kHandCraftedFeatures; ++f) {
+        const std::string name = "f" + std::to_string(f);
+        if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
+          ++differs;
+          break;
+        }
+      }
+  }
+  setLogSink(nullptr);
+  CHECK(widened >= 2);  // the wire crosses the tiles: the margin doubled in more than one
   CHECK_EQ(compared, whole.epoch2().size());
   CHECK_EQ(differs, std::size_t(0));
 }

@@ -105,6 +105,36 @@ TEST_CASE("positions-only subsampling and voxelMajority agree with gridSubsample
   CHECK_THROWS_WITH(voxelMajority({5}, 2, ref), "out of range");
 }
 
+TEST_CASE("points alone, then channels one at a time from the voxel map, equal gridSubsample bit for bit") {
+  Rng rng(23);
+  const PointCloud c = randomLabelledCloud(rng, 3000);
+  for (double voxel : {0.7, 2.0}) {
+    const GridSubsampling g = gridSubsample(c, voxel);
+    const GridSubsampling p = gridSubsamplePoints(c, voxel);
+    CHECK(p.voxelOf == g.voxelOf);
+    CHECK(p.cloud.positionVector() == g.cloud.positionVector());
+    CHECK(p.cloud.attributes().empty());
+    const std::vector<std::string> names = {attr::Intensity, "absent", "f3", attr::ChangeLabel};
+    std::vector<std::size_t> seen;
+    reduceChannelsOverVoxels(c, p.voxelOf, p.cloud.size(), names, [&](std::size_t k, const AttributeChannel* a) {
+      seen.push_back(k);
+      if (names[k] == "absent") {
+        CHECK(a == nullptr);
+        return;
+      }
+      REQUIRE(a != nullptr);
+      const AttributeChannel& ref = g.cloud.attribute(names[k]);
+      REQUIRE(a->size() == ref.size());
+      CHECK(a->type() == ref.type());
+      std::size_t differ = 0;
+      for (std::size_t v = 0; v < ref.size(); ++v) differ += a->raw(v) != ref.raw(v);
+      CHECK_EQ(differ, std::size_t(0));
+    });
+    CHECK((seen == std::vector<std::size_t>{0, 1, 2, 3}));
+  }
+  CHECK_THROWS_WITH(reduceChannelsOverVoxels(c, {0, 1}, 2, {"f3"}, {}), "another cloud");
+}
+
 TEST_CASE("real-valued vs categorical attributes") {
   CHECK(isRealValuedAttribute({"f0", ScalarType::Float32}));
   CHECK(isRealValuedAttribute({attr::Intensity, ScalarType::UInt16}));
