@@ -6,12 +6,14 @@
 #include <exception>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 
 #include "common/error.h"
 #include "common/parallel_chunks.h"
 #include "features/hand_crafted.h"
 #include "geometry/kd_tree.h"
+#include "geometry/planar_grid.h"
 #include "geometry/spatial_order.h"
 
 namespace dc3dcd {
@@ -31,18 +33,19 @@ std::vector<float> featureColumn(const PointCloud& cloud, int f, const std::stri
   return column;
 }
 
-// The two trees of an epoch: planar (the other epoch's cylinders and planimetric nearest point)
-// and 3-D (the other epoch's cloud-to-cloud distance where its cylinder misses the nearest
-// point, and its own stability ball). Built once per epoch, they serve both epochs' context.
+// The searches of an epoch: a planar grid (the other epoch's cylinders, its planimetric nearest
+// point, the own top) and a 3-D tree (the other epoch's cloud-to-cloud distance where its
+// cylinder misses the nearest point, and its own stability ball). Built once per epoch, they
+// serve both epochs' context.
 struct EpochTrees {
-  explicit EpochTrees(const PointCloud& cloud) {
-    // nanoflann builds a tree on one thread: the two at once.
+  explicit EpochTrees(const PointCloud& cloud) : cloud_(&cloud) {
+    // nanoflann builds a tree on one thread: the grid's counting sort beside it.
     std::exception_ptr failed[2];
 #pragma omp parallel sections if (cloud.size() > 20000)
     {
 #pragma omp section
       try {
-        planar = std::make_unique<KdTree>(cloud, 2);
+        planar = std::make_unique<PlanarGrid>(cloud.positions(), cloud.size());
       } catch (...) {
         failed[0] = std::current_exception();  // exceptions must not leave an OpenMP block
       }
@@ -56,12 +59,34 @@ struct EpochTrees {
     for (const std::exception_ptr& f : failed)
       if (f) std::rethrow_exception(f);
   }
-  std::unique_ptr<KdTree> planar, spatial;
+  // The vertical cylinders of a few metres go to a planar grid: a handful of cells per query
+  // against a 2-D tree's descent, the same points and distances (PlanarGrid::radius), 2-3× fewer
+  // CPU seconds in the context of a 1 km² pair's cells.
+  std::unique_ptr<PlanarGrid> planar;
+  std::unique_ptr<KdTree> spatial;
+
+  // The planar-nearest point by (distance, index) at any distance: the grid's cells a few out, a
+  // 2-D tree beyond (built on first need: an epoch reaching past the other, or a grid too loaded).
+  std::uint32_t nearestInPlan(const float* q, float* sq) const {
+    if (!planar->usesTrees()) {
+      const std::uint32_t j = planar->nearestInPlanByIndex(q, 8 * planar->cellSize(), sq);
+      if (j != kNoNeighbour) return j;
+    }
+    std::call_once(farBuilt_, [&] { far_ = std::make_unique<KdTree>(*cloud_, 2); });
+    std::uint32_t j = kNoNeighbour;
+    far_->knnByIndex(q, 1, &j, sq);
+    return j;
+  }
+
+ private:
+  const PointCloud* cloud_;
+  mutable std::once_flag farBuilt_;
+  mutable std::unique_ptr<KdTree> far_;
 };
 
 // The context of `self`'s points (self's 3-D tree given, and its planar one for c4') against
 // `other` (its trees given).
-std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, const KdTree* selfPlanar,
+std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, const PlanarGrid* selfPlanar,
                              const PointCloud& other, const EpochTrees& otherTrees, const ChangeContextOptions& options,
                              const std::string& selfName, const std::string& otherName, Progress& progress) {
   const float radius = options.radius, ownTop = options.ownTopRadius;
@@ -73,11 +98,12 @@ std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, 
   const float *pOther = other.positions(), *pSelf = self.positions();
   const float r2 = radius * radius;  // KdTree::radius's own bound: the cylinder holds every point with d² <= r2
   std::vector<float> out(n * c, 0.0f);
-  // Every value is independent of the trees' visiting order, so that a streamed window (a subset
-  // in the same index order) gives the whole pair's bits: max and min over the whole cylinder,
-  // a distance, the nearest point by (distance, index), and a sum in index order. The cylinder's
-  // squared planar distances are the trees' own, so the nearest planar point and the nearest
-  // 3-D one read off it are the ones their own queries would find, to the bit.
+  // Every value is independent of the searches' visiting order, so that a streamed window (a
+  // subset in the same index order) gives the whole pair's bits: max and min over the whole
+  // cylinder, a distance, the nearest point by (distance, index), and a sum in index order. The
+  // cylinder's squared planar distances are a 2-D tree's own (the grid computes them alike), so
+  // the nearest planar point and the nearest 3-D one read off it are the ones the trees' own
+  // queries would find, to the bit.
   struct Scratch {
     std::vector<std::uint32_t> near;
     std::vector<float> nearD2;
@@ -103,7 +129,7 @@ std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, 
     // A point within r in 3-D lies in the cylinder; beyond r the nearest may lie outside it.
     if (!(nearest3d <= r2)) otherTrees.spatial->nearest(q, &nearest3d);
     o[2] = std::sqrt(nearest3d);
-    if (planarNearest == kNoNeighbour) otherTrees.planar->knnByIndex(q, 1, &planarNearest, &planarBest);
+    if (planarNearest == kNoNeighbour) planarNearest = otherTrees.nearestInPlan(q, &planarBest);
     o[3] = otherHeight[planarNearest];
     if (ownTop > 0) {
       selfPlanar->radius(q, ownTop, near);  // p itself among them: 0 where nothing is above it
@@ -131,8 +157,8 @@ std::vector<float> changeContextFeatures(const PointCloud& self, const PointClou
                                          const std::string& selfName, const std::string& otherName, Progress& progress) {
   const EpochTrees otherTrees(other);
   const KdTree selfSpatial(self, 3);  // one epoch's context (the forest's): three trees, not four
-  std::optional<KdTree> selfPlanar;
-  if (options.ownTopRadius > 0) selfPlanar.emplace(self, 2);
+  std::optional<PlanarGrid> selfPlanar;
+  if (options.ownTopRadius > 0) selfPlanar.emplace(self.positions(), self.size());
   return contextOf(self, selfSpatial, selfPlanar ? &*selfPlanar : nullptr, other, otherTrees, options, selfName,
                    otherName, progress);
 }

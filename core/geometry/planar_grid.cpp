@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "geometry/kd_tree.h"
@@ -100,17 +101,56 @@ PlanarGrid& PlanarGrid::operator=(PlanarGrid&&) noexcept = default;
 PlanarGrid::~PlanarGrid() = default;
 
 std::uint32_t PlanarGrid::nearestInPlan(const float* q, float maxRadius, float* sqOut) const {
-  std::uint32_t best = kNoNeighbour;
-  float bestSq = maxRadius * maxRadius;
   if (sqOut) *sqOut = std::numeric_limits<float>::infinity();
-  if (original_.empty() || !(maxRadius >= 0)) return best;
+  if (original_.empty() || !(maxRadius >= 0)) return kNoNeighbour;
   if (planarTree_) {
     float d;
     const std::uint32_t k = planarTree_->nearest(q, &d);
-    if (!(d <= bestSq)) return best;
+    if (!(d <= maxRadius * maxRadius)) return kNoNeighbour;
     if (sqOut) *sqOut = d;
     return original_[k];
   }
+  return ringNearest(q, maxRadius, sqOut);
+}
+
+std::uint32_t PlanarGrid::nearestInPlanByIndex(const float* q, float maxRadius, float* sqOut) const {
+  if (sqOut) *sqOut = std::numeric_limits<float>::infinity();
+  if (original_.empty() || !(maxRadius >= 0)) return kNoNeighbour;
+  return ringNearest(q, maxRadius, sqOut);
+}
+
+void PlanarGrid::radius(const float* q, float radius, std::vector<std::uint32_t>& indices,
+                        std::vector<float>* sqDistances) const {
+  indices.clear();
+  if (sqDistances) sqDistances->clear();
+  if (original_.empty() || !(radius >= 0)) return;
+  if (planarTree_) {  // the same set and distances: the tree's arithmetic is the grid's
+    planarTree_->radius(q, radius, indices, sqDistances);
+    for (std::uint32_t& k : indices) k = original_[k];
+    return;
+  }
+  const float r2 = radius * radius;
+  const PlanarCells& g = cells_;
+  // The cells a millimetre past the circle: a float dx² + dy² a hair under r² still counts.
+  const double reach = double(radius) + 1e-3;
+  const long xa = std::max(0L, g.column(double(q[0]) - reach)), xb = std::min(g.nx - 1, g.column(double(q[0]) + reach));
+  const long ya = std::max(0L, g.row(double(q[1]) - reach)), yb = std::min(g.ny - 1, g.row(double(q[1]) + reach));
+  for (long y = ya; y <= yb && xa <= xb; ++y) {
+    const std::uint32_t a = g.start[std::size_t(y * g.nx + xa)], b = g.start[std::size_t(y * g.nx + xb + 1)];
+    for (std::uint32_t k = a; k < b; ++k) {
+      const float dx = xyz_[3 * std::size_t(k)] - q[0], dy = xyz_[3 * std::size_t(k) + 1] - q[1];
+      const float d = dx * dx + dy * dy;
+      if (d <= r2) {
+        indices.push_back(original_[k]);
+        if (sqDistances) sqDistances->push_back(d);
+      }
+    }
+  }
+}
+
+std::uint32_t PlanarGrid::ringNearest(const float* q, float maxRadius, float* sqOut) const {
+  std::uint32_t best = kNoNeighbour;
+  float bestSq = maxRadius * maxRadius;
   const float qx = q[0], qy = q[1];
   const PlanarCells& g = cells_;
   const long cx = g.column(qx), cy = g.row(qy);

@@ -57,6 +57,14 @@ class PlanarGrid {
   // Index (into the input) of the planar-nearest point within `maxRadius` (inclusive), or
   // kNoNeighbour; `sq`: its squared planar distance.
   std::uint32_t nearestInPlan(const float* query, float maxRadius, float* sq = nullptr) const;
+  // The same by the grid's cells whatever their load (not through the k-d trees): the lowest
+  // index among equally near points, KdTree::knnByIndex's answer for k = 1 where one lies within
+  // `maxRadius`.
+  std::uint32_t nearestInPlanByIndex(const float* query, float maxRadius, float* sq = nullptr) const;
+  // Every point within the planar distance `radius` (inclusive: dx² + dy² <= radius², in float),
+  // unsorted, with its squared planar distance: KdTree::radius's set and distances on a 2-D tree.
+  void radius(const float* query, float radius, std::vector<std::uint32_t>& indices,
+              std::vector<float>* sqDistances = nullptr) const;
   // Whether some point lies within the 3-D distance `radius`: double(dx² + dy² + dz²) <= radius².
   bool anyWithin(const float* query, double radius) const;
 
@@ -71,6 +79,8 @@ class PlanarGrid {
                                                    std::vector<float>* sq = nullptr) const;
 
  private:
+  std::uint32_t ringNearest(const float* query, float maxRadius, float* sq) const;
+
   PlanarCells cells_;
   std::vector<float> xyz_;               // the points in cell order, interleaved
   std::vector<std::uint32_t> original_;  // cell-order position -> input index
