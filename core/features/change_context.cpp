@@ -132,10 +132,7 @@ std::vector<float> contextOf(const PointCloud& self, const KdTree& selfSpatial, 
     if (planarNearest == kNoNeighbour) planarNearest = otherTrees.nearestInPlan(q, &planarBest);
     o[3] = otherHeight[planarNearest];
     if (ownTop > 0) {
-      selfPlanar->radius(q, ownTop, near);  // p itself among them: 0 where nothing is above it
-      float top = q[2];
-      for (std::uint32_t k : near) top = std::max(top, pSelf[3 * std::size_t(k) + 2]);
-      o[4] = top - q[2];
+      o[4] = selfPlanar->topWithin(q, ownTop, q[2]) - q[2];  // p itself among them: 0 where nothing is above it
       return;
     }
     selfSpatial.radius(q, radius, near);  // p itself among them

@@ -84,6 +84,9 @@ PlanarGrid::PlanarGrid(const float* xyz, std::size_t count, float cellSize)
   xyz_.resize(3 * count);
   for (std::size_t k = 0; k < count; ++k)
     std::copy_n(xyz + 3 * std::size_t(original_[k]), 3, xyz_.begin() + std::ptrdiff_t(3 * k));
+  cellTop_.assign(cells_.start.size() - 1, -std::numeric_limits<float>::infinity());
+  for (std::size_t c = 0; c + 1 < cells_.start.size(); ++c)
+    for (std::uint32_t k = cells_.start[c]; k < cells_.start[c + 1]; ++k) cellTop_[c] = std::max(cellTop_[c], xyz_[3 * std::size_t(k) + 2]);
   // The mean number of points in a query's own cell (a point's, weighted by where points are).
   double load = 0;
   for (std::size_t c = 0; c + 1 < cells_.start.size(); ++c) {
@@ -146,6 +149,44 @@ void PlanarGrid::radius(const float* q, float radius, std::vector<std::uint32_t>
       }
     }
   }
+}
+
+float PlanarGrid::topWithin(const float* q, float r, float floor) const {
+  float top = floor;
+  if (original_.empty() || !(r >= 0)) return top;
+  if (planarTree_) {
+    std::vector<std::uint32_t> near;
+    planarTree_->radius(q, r, near);  // the tree's indices are cell order
+    for (const std::uint32_t k : near) top = std::max(top, xyz_[3 * std::size_t(k) + 2]);
+    return top;
+  }
+  const float r2 = r * r;
+  const PlanarCells& g = cells_;
+  const double reach = double(r) + 1e-3;  // as radius(): a hair past the circle
+  const long xa = std::max(0L, g.column(double(q[0]) - reach)), xb = std::min(g.nx - 1, g.column(double(q[0]) + reach));
+  const long ya = std::max(0L, g.row(double(q[1]) - reach)), yb = std::min(g.ny - 1, g.row(double(q[1]) + reach));
+  // A cell whose farthest corner is a millimetre inside the circle holds only points its float
+  // test would keep: its highest z stands for them.
+  const double inside = std::max(0.0, double(r) - 1e-3), inside2 = inside * inside;
+  for (long y = ya; y <= yb; ++y) {
+    const double cy0 = double(g.y0) + double(y) * g.cell, cy1 = cy0 + g.cell;
+    const double fy = std::max(std::abs(cy0 - q[1]), std::abs(cy1 - q[1]));
+    for (long x = xa; x <= xb; ++x) {
+      const std::size_t c = std::size_t(y * g.nx + x);
+      if (!(cellTop_[c] > top)) continue;  // nothing higher there (or no point)
+      const double cx0 = double(g.x0) + double(x) * g.cell, cx1 = cx0 + g.cell;
+      const double fx = std::max(std::abs(cx0 - q[0]), std::abs(cx1 - q[0]));
+      if (fx * fx + fy * fy <= inside2) {
+        top = cellTop_[c];
+        continue;
+      }
+      for (std::uint32_t k = g.start[c]; k < g.start[c + 1]; ++k) {
+        const float dx = xyz_[3 * std::size_t(k)] - q[0], dy = xyz_[3 * std::size_t(k) + 1] - q[1];
+        if (dx * dx + dy * dy <= r2) top = std::max(top, xyz_[3 * std::size_t(k) + 2]);
+      }
+    }
+  }
+  return top;
 }
 
 std::uint32_t PlanarGrid::ringNearest(const float* q, float maxRadius, float* sqOut) const {

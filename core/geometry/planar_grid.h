@@ -65,6 +65,10 @@ class PlanarGrid {
   // unsorted, with its squared planar distance: KdTree::radius's set and distances on a 2-D tree.
   void radius(const float* query, float radius, std::vector<std::uint32_t>& indices,
               std::vector<float>* sqDistances = nullptr) const;
+  // The highest z among `floor` and the points within the planar distance `radius` (the set of
+  // radius()): cells wholly inside the circle answer by their own highest z, only the cells its
+  // edge crosses point by point.
+  float topWithin(const float* query, float radius, float floor) const;
   // Whether some point lies within the 3-D distance `radius`: double(dx² + dy² + dz²) <= radius².
   bool anyWithin(const float* query, double radius) const;
 
@@ -84,6 +88,7 @@ class PlanarGrid {
   PlanarCells cells_;
   std::vector<float> xyz_;               // the points in cell order, interleaved
   std::vector<std::uint32_t> original_;  // cell-order position -> input index
+  std::vector<float> cellTop_;           // per cell, its points' highest z (-inf: none)
   std::unique_ptr<KdTree> planarTree_, spatialTree_;  // only for a cloud the grid cannot split
 };
 

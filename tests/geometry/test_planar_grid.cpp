@@ -1,6 +1,7 @@
 // The planar grid's searches against brute force and the k-d tree (same float arithmetic):
 // nearest in plan within a radius, any point within a 3-D radius, and the nearest at any
 // distance (queries far outside the cloud go to the k-d tree fallback).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -159,6 +160,45 @@ TEST_CASE("a cloud the grid cannot split is searched through k-d trees, with the
       std::vector<float> sq;
       grid.nearestInPlanAnywhere(q, 1, &sq);
       CHECK_EQ(sq[0], anywhere);
+    }
+  }
+}
+
+TEST_CASE("vertical cylinders: the points within a planar radius and their highest z equal brute force, grid or trees") {
+  Rng rng(45);
+  std::vector<float> pts = tile(rng, 9000);
+  std::vector<float> stray = pts;
+  stray.insert(stray.end(), {4.0e5f, 3.0e5f, 0});  // a grid that falls back to trees
+  for (const std::vector<float>* cloud : {&pts, &stray}) {
+    for (float cell : {0.0f, 0.4f, 3.0f}) {
+      const PlanarGrid grid(cloud->data(), cloud->size() / 3, cloud == &stray ? 0.0f : cell);
+      const std::size_t n = cloud->size() / 3;
+      int found = 0, interior = 0;
+      for (int t = 0; t < 300; ++t) {
+        float q[3] = {float(1190 + 100 * uniform01(rng)), float(-810 + 70 * uniform01(rng)), float(12 * uniform01(rng))};
+        if (t == 0) q[0] = 1210.5f, q[1] = -790.25f;  // on the wall
+        if (t == 1) q[0] = (*cloud)[3], q[1] = (*cloud)[4] + 3.0f;  // a point exactly at 3 m
+        for (float r : {0.75f, 3.0f}) {
+          std::vector<std::uint32_t> got;
+          std::vector<float> gotSq;
+          grid.radius(q, r, got, &gotSq);
+          std::vector<std::pair<std::uint32_t, float>> mine, want;
+          for (std::size_t k = 0; k < got.size(); ++k) mine.push_back({got[k], gotSq[k]});
+          float top = q[2];
+          for (std::size_t i = 0; i < n; ++i) {
+            const float dx = (*cloud)[3 * i] - q[0], dy = (*cloud)[3 * i + 1] - q[1];
+            const float d = dx * dx + dy * dy;
+            if (d <= r * r) want.push_back({std::uint32_t(i), d}), top = std::max(top, (*cloud)[3 * i + 2]);
+          }
+          std::sort(mine.begin(), mine.end());
+          CHECK((mine == want));
+          CHECK_EQ(grid.topWithin(q, r, q[2]), top);
+          found += !want.empty();
+          interior += r > 4 * grid.cellSize();
+        }
+      }
+      CHECK(found > 300);
+      if (cloud == &pts && cell == 0.4f) CHECK(interior > 0);  // radii spanning cells wholly inside the circle
     }
   }
 }
