@@ -294,62 +294,60 @@ EpochPair StreamedPair::window(const PlanTile& tile, double buffer, Progress& pr
     }
     return out;
   };
-  {
-    PointCloud e[2];
-    std::vector<std::uint32_t> fileOf, pointOf;
-    for (int k = 0; k < 2; ++k)
-      e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress, k == 1 ? &fileOf : nullptr,
-                        k == 1 && pointOf2 ? &pointOf : nullptr);
-    for (int k = 0; k < 2 && features_; ++k) {
-      if (hasFeatureChannels(e[k]) || e[k].empty() || e[1 - k].empty()) continue;
-      FeatureOptions o = options_;
-      o.givenDtm = &dtm_[std::size_t(k)];
-      o.keepReach = true;
-      FeatureSet f = computeHandCraftedFeatures(e[k], e[1 - k], o, progress);
-      std::vector<std::uint32_t> tilePoints;
-      for (std::size_t i = 0; i < e[k].size(); ++i)
-        if (inside(e[k], i)) tilePoints.push_back(std::uint32_t(i));
-      // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the window
-      // (closer than its edge); the few whose neighbourhood passes it take theirs from the epoch
-      // read again with the margin doubled, until none does. f8 is the campaign's DTM, and f9's
-      // radius is inside the margin: neither changes.
-      std::vector<std::uint32_t> past = pastEdge(e[k], f, tilePoints, margin);
-      for (double wider = margin; !past.empty();) {
-        wider *= 2;
-        logInfo("tile " + tile.name + ": " + std::to_string(past.size()) + " point" + (past.size() > 1 ? "s'" : "'s") +
-                " neighbours reach beyond the window; theirs from a " + std::to_string(int(wider)) + " m margin");
-        const PointCloud more = readWindow(k, x0 - wider, y0 - wider, x1 + wider, y1 + wider, progress);
-        recomputeNeighbourhoodFeatures(f, e[k].positions(), past, more.positions(), more.size(), o);
-        past = pastEdge(e[k], f, past, wider);
-      }
-      addFeatureChannels(e[k], f);
+  PointCloud e[2];
+  std::vector<std::uint32_t> fileOf, pointOf;
+  for (int k = 0; k < 2; ++k)
+    e[k] = readWindow(k, x0 - margin, y0 - margin, x1 + margin, y1 + margin, progress, k == 1 ? &fileOf : nullptr,
+                      k == 1 && pointOf2 ? &pointOf : nullptr);
+  for (int k = 0; k < 2 && features_; ++k) {
+    if (hasFeatureChannels(e[k]) || e[k].empty() || e[1 - k].empty()) continue;
+    FeatureOptions o = options_;
+    o.givenDtm = &dtm_[std::size_t(k)];
+    o.keepReach = true;
+    FeatureSet f = computeHandCraftedFeatures(e[k], e[1 - k], o, progress);
+    std::vector<std::uint32_t> tilePoints;
+    for (std::size_t i = 0; i < e[k].size(); ++i)
+      if (inside(e[k], i)) tilePoints.push_back(std::uint32_t(i));
+    // f0-f7 are the whole cloud's where a point's k nearest neighbours all lie in the window
+    // (closer than its edge); the few whose neighbourhood passes it take theirs from the epoch
+    // read again with the margin doubled, until none does. f8 is the campaign's DTM, and f9's
+    // radius is inside the margin: neither changes.
+    std::vector<std::uint32_t> past = pastEdge(e[k], f, tilePoints, margin);
+    for (double wider = margin; !past.empty();) {
+      wider *= 2;
+      logInfo("tile " + tile.name + ": " + std::to_string(past.size()) + " point" + (past.size() > 1 ? "s'" : "'s") +
+              " neighbours reach beyond the window; theirs from a " + std::to_string(int(wider)) + " m margin");
+      const PointCloud more = readWindow(k, x0 - wider, y0 - wider, x1 + wider, y1 + wider, progress);
+      recomputeNeighbourhoodFeatures(f, e[k].positions(), past, more.positions(), more.size(), o);
+      past = pastEdge(e[k], f, past, wider);
     }
-    // f8 comes from the campaign's DTM and f9 is complete 5 m inside the margin, so the context
-    // of a point of the tile and its buffer (epoch 1's f8, its own f9 or top within a few metres)
-    // is the pair's.
-    if (changeContext_ && features_ && !e[0].empty() && !e[1].empty())
-      ensureChangeContextChannels(e[0], e[1], contextOptions_, path1_, path2_, progress);
-    // The margin served the features only: the window is the tile and its buffer.
-    for (int k = 0; k < 2; ++k) {
-      PointCloud& c = e[k];
-      std::vector<std::uint32_t> kept;
-      for (std::size_t i = 0; i < c.size(); ++i)
-        if (inside(c, i)) kept.push_back(std::uint32_t(i));
-      if (kept.size() < c.size()) c = c.subset(kept);
-      if (k == 1 && fileOf2) {
-        fileOf2->clear();
-        for (const std::uint32_t i : kept) fileOf2->push_back(fileOf[i]);
-      }
-      if (k == 1 && pointOf2) {
-        pointOf2->clear();
-        for (const std::uint32_t i : kept) pointOf2->push_back(pointOf[i]);
-      }
-    }
-    if (e[0].empty() || e[1].empty())
-      throw Error("tile " + tile.name + ": " + (e[0].empty() ? path1_ : path2_) +
-                  " has no point within the tile and its buffer");
-    return EpochPair(std::move(e[0]), std::move(e[1]), path1_, path2_, EpochPair::KeepOrigin{});
+    addFeatureChannels(e[k], f);
   }
+  // f8 comes from the campaign's DTM and f9 is complete 5 m inside the margin, so the context
+  // of a point of the tile and its buffer (epoch 1's f8, its own f9 or top within a few metres)
+  // is the pair's.
+  if (changeContext_ && features_ && !e[0].empty() && !e[1].empty())
+    ensureChangeContextChannels(e[0], e[1], contextOptions_, path1_, path2_, progress);
+  // The margin served the features only: the window is the tile and its buffer.
+  for (int k = 0; k < 2; ++k) {
+    PointCloud& c = e[k];
+    std::vector<std::uint32_t> kept;
+    for (std::size_t i = 0; i < c.size(); ++i)
+      if (inside(c, i)) kept.push_back(std::uint32_t(i));
+    if (kept.size() < c.size()) c = c.subset(kept);
+    if (k == 1 && fileOf2) {
+      fileOf2->clear();
+      for (const std::uint32_t i : kept) fileOf2->push_back(fileOf[i]);
+    }
+    if (k == 1 && pointOf2) {
+      pointOf2->clear();
+      for (const std::uint32_t i : kept) pointOf2->push_back(pointOf[i]);
+    }
+  }
+  if (e[0].empty() || e[1].empty())
+    throw Error("tile " + tile.name + ": " + (e[0].empty() ? path1_ : path2_) +
+                " has no point within the tile and its buffer");
+  return EpochPair(std::move(e[0]), std::move(e[1]), path1_, path2_, EpochPair::KeepOrigin{});
 }
 
 EpochPair StreamedPair::fileWindow(std::size_t file, const std::string& name, double buffer,
