@@ -98,6 +98,25 @@ std::vector<std::uint32_t> pointIds(const PointCloud& c) {
   return out;
 }
 
+// The epoch-2 points of the stream's windows (tiles without buffers) whose f0..f9 differ from the
+// whole pair's; `compared` counts the points seen.
+std::size_t windowFeatureDifferences(const StreamedPair& stream, const EpochPair& whole, std::size_t& compared) {
+  std::size_t differs = 0;
+  for (const PlanTile& tile : stream.tiles()) {
+    const EpochPair window = stream.window(tile, 0);
+    const std::vector<std::uint32_t> ids = pointIds(window.epoch2());
+    for (std::size_t i = 0; i < ids.size(); ++i, ++compared)
+      for (int f = 0; f < kHandCraftedFeatures; ++f) {
+        const std::string name = "f" + std::to_string(f);
+        if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
+          ++differs;
+          break;
+        }
+      }
+  }
+  return differs;
+}
+
 // Per point of the whole pair's epoch 2, its cluster predicted tile by tile from the stream;
 // `featureDiffers` counts the window points whose inputs (f0..f9, the change context) differ from
 // the whole pair's.
@@ -265,19 +284,8 @@ TEST_CASE("streamed tiles: DTMs built in strips of rows narrower than the raster
   EpochPair whole = loadEpochPair(p1, p2);
   REQUIRE(ensureFeatureChannels(whole, o));
   const StreamedPair stream(p1, p2, 45, true, o);
-  std::size_t compared = 0, differs = 0;
-  for (const PlanTile& tile : stream.tiles()) {
-    const EpochPair window = stream.window(tile, 0);
-    const std::vector<std::uint32_t> ids = pointIds(window.epoch2());
-    for (std::size_t i = 0; i < ids.size(); ++i, ++compared)
-      for (int f = 0; f < kHandCraftedFeatures; ++f) {
-        const std::string name = "f" + std::to_string(f);
-        if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
-          ++differs;
-          break;
-        }
-      }
-  }
+  std::size_t compared = 0;
+  const std::size_t differs = windowFeatureDifferences(stream, whole, compared);
   CHECK_EQ(compared, whole.epoch2().size());
   CHECK_EQ(differs, std::size_t(0));
 }
@@ -287,20 +295,9 @@ TEST_CASE("streamed tiles: points whose neighbours pass the window's margin (a w
   EpochPair whole = loadEpochPair(p1, p2);
   REQUIRE(ensureFeatureChannels(whole, FeatureOptions{}));
   const StreamedPair stream(p1, p2, 45, true);
-  std::size_t widened = 0, compared = 0, differs = 0;
+  std::size_t widened = 0, compared = 0;
   setLogSink([&](LogLevel, const std::string& m) { widened += m.find("neighbours reach beyond the window") != std::string::npos; });
-  for (const PlanTile& tile : stream.tiles()) {
-    const EpochPair window = stream.window(tile, 0);
-    const std::vector<std::uint32_t> ids = pointIds(window.epoch2());
-    for (std::size_t i = 0; i < ids.size(); ++i, ++compared)
-      for (int f = 0; f < kHandCraftedFeatures; ++f) {
-        const std::string name = "f" + std::to_string(f);
-        if (window.epoch2().attribute(name).value(i) != whole.epoch2().attribute(name).value(ids[i])) {
-          ++differs;
-          break;
-        }
-      }
-  }
+  const std::size_t differs = windowFeatureDifferences(stream, whole, compared);
   setLogSink(nullptr);
   CHECK(widened >= 2);  // the wire crosses the tiles: the margin doubled in more than one
   CHECK_EQ(compared, whole.epoch2().size());
