@@ -60,8 +60,8 @@ struct EpochTrees {
       if (f) std::rethrow_exception(f);
   }
   // The vertical cylinders of a few metres go to a planar grid: a handful of cells per query
-  // against a 2-D tree's descent, the same points and distances (PlanarGrid::radius), 2-3× fewer
-  // CPU seconds in the context of a 1 km² pair's cells.
+  // against a 2-D tree's descent, the same points and distances (PlanarGrid::radius); 35 → 18
+  // CPU s in the 1 km² pair's cells (perf), and less again with the own top's topWithin.
   std::unique_ptr<PlanarGrid> planar;
   std::unique_ptr<KdTree> spatial;
 
