@@ -131,10 +131,10 @@ TrainingData trainingDataOfThisRank(TrainCommandOptions& o, const ModelConfig& c
   const bool automatic = o.residentTiles == "auto";
   ResidencyLimits limits;
   // 512 MiB of tiles (~27 B per point of both epochs: ~19 M points) beside LibTorch's ~0.3 GB,
-  // the steps, and a tile being read in the pass (~0.5 GB while its raw points and features are
-  // live): 4 km² (12 tiles of 400 m, 475 MiB) peaks at 1.56 GB; 384 MiB (9 tiles) at 1.33 GB,
-  // but its smaller window gave models 2.6 and 4.1 mIoU_ch worse in two seeds
-  // (docs/benchmarks.md, "One big pair").
+  // the steps, and a tile being read in the pass (its raw points, features and searches live):
+  // 4 km² (12 tiles of 400 m, 475 MiB) peaks at 1.48 GB. 384 MiB (9 tiles) peaked lower, but its
+  // smaller window gave models 2.6 and 4.1 mIoU_ch worse in two seeds (docs/benchmarks.md,
+  // "One big pair").
   if (automatic) limits.bytes = std::size_t(512) << 20;
   else limits.tiles = std::size_t(std::stoul(o.residentTiles));
   // These read the raw points of every tile during training.

@@ -93,14 +93,20 @@ VoxelRuns runsOf(const std::vector<std::uint32_t>& voxelOf, std::size_t voxels) 
   return runs;
 }
 
+// Input point -> its voxel (runsOf's inverse).
+std::vector<std::uint32_t> voxelMap(const VoxelRuns& runs, std::size_t count) {
+  std::vector<std::uint32_t> voxelOf(count);
+  for (std::size_t v = 0; v + 1 < runs.start.size(); ++v)
+    for (std::uint32_t k = runs.start[v]; k < runs.start[v + 1]; ++k) voxelOf[runs.order[k]] = std::uint32_t(v);
+  return voxelOf;
+}
+
 GridSubsampling pointsOf(const PointCloud& cloud, const VoxelRuns& runs) {
   GridSubsampling result;
   result.cloud.setOrigin(cloud.origin());
   result.cloud.header() = cloud.header();
   result.cloud.positionVector() = barycentres(cloud.positions(), runs);
-  result.voxelOf.resize(cloud.size());
-  for (std::size_t v = 0; v + 1 < runs.start.size(); ++v)
-    for (std::uint32_t k = runs.start[v]; k < runs.start[v + 1]; ++k) result.voxelOf[runs.order[k]] = std::uint32_t(v);
+  result.voxelOf = voxelMap(runs, cloud.size());
   return result;
 }
 
@@ -147,11 +153,7 @@ std::vector<float> gridSubsamplePositions(const float* xyz, std::size_t count, d
                                           const Eigen::Vector3d& origin,
                                           std::vector<std::uint32_t>* voxelOf) {
   const VoxelRuns runs = groupByVoxel(xyz, count, voxelSize, origin);
-  if (voxelOf) {
-    voxelOf->resize(count);
-    for (std::size_t v = 0; v + 1 < runs.start.size(); ++v)
-      for (std::uint32_t k = runs.start[v]; k < runs.start[v + 1]; ++k) (*voxelOf)[runs.order[k]] = std::uint32_t(v);
-  }
+  if (voxelOf) *voxelOf = voxelMap(runs, count);
   return barycentres(xyz, runs);
 }
 
